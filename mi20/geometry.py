@@ -1,0 +1,127 @@
+"""Robots as oriented rectangles: poses, corners, projections and the Separating Axis Theorem."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+Vector = tuple[float, float]
+
+#: Half side of a MiroSoT robot, a 7.5 cm cube (metres).
+MIROSOT_HALF_SIDE = 0.0375
+
+
+def wrap_angle(angle: float) -> float:
+    """Angle wrapped to (-pi, pi], so headings and residuals compare the short way round."""
+    wrapped = math.remainder(angle, math.tau)
+    return math.pi if wrapped == -math.pi else wrapped
+
+
+@dataclass(frozen=True, slots=True)
+class Pose:
+    """Position of a robot's centre (m) and its heading (rad) in field coordinates."""
+
+    x: float
+    y: float
+    theta: float
+
+    def moved(self, dx: float, dy: float, dtheta: float = 0.0) -> Pose:
+        """This pose translated by (dx, dy) and turned by dtheta."""
+        return Pose(self.x + dx, self.y + dy, self.theta + dtheta)
+
+
+def interpolate(start: Pose, end: Pose, t: float) -> Pose:
+    """Pose a fraction t of the way from start to end, turning the short way round."""
+    return Pose(
+        start.x + t * (end.x - start.x),
+        start.y + t * (end.y - start.y),
+        start.theta + t * wrap_angle(end.theta - start.theta),
+    )
+
+
+@dataclass(frozen=True, slots=True)
+class Box:
+    """A robot's footprint: half-length along its heading, half-width across it (m)."""
+
+    half_length: float = MIROSOT_HALF_SIDE
+    half_width: float = MIROSOT_HALF_SIDE
+
+    def __post_init__(self) -> None:
+        if not (self.half_length > 0 and self.half_width > 0):
+            raise ValueError("a box needs positive half-length and half-width")
+
+    @property
+    def bounding_radius(self) -> float:
+        """Radius of the circle around the box: the broad phase's cheap test."""
+        return math.hypot(self.half_length, self.half_width)
+
+    def projection_radius(self, theta: float, ax: float, ay: float) -> float:
+        """R(a) = l |d.a| + w |n.a|: half the extent of the box along the unit axis a."""
+        c, s = math.cos(theta), math.sin(theta)
+        return self.half_length * abs(c * ax + s * ay) + self.half_width * abs(c * ay - s * ax)
+
+    def corners(self, pose: Pose) -> list[Vector]:
+        """The four corners, counter-clockwise from front-left."""
+        c, s = math.cos(pose.theta), math.sin(pose.theta)
+        dx, dy = self.half_length * c, self.half_length * s
+        nx, ny = -self.half_width * s, self.half_width * c
+        return [
+            (pose.x + dx + nx, pose.y + dy + ny),
+            (pose.x - dx + nx, pose.y - dy + ny),
+            (pose.x - dx - nx, pose.y - dy - ny),
+            (pose.x + dx - nx, pose.y + dy - ny),
+        ]
+
+
+def box_axes(theta: float) -> tuple[Vector, Vector]:
+    """The box's two SAT axes: heading d and its normal n (d turned +90 degrees)."""
+    c, s = math.cos(theta), math.sin(theta)
+    return (c, s), (-s, c)
+
+
+def sat_axes(theta_a: float, theta_b: float) -> list[tuple[Vector, int]]:
+    """The four candidate separating axes of two boxes, each with its owner (0 = A, 1 = B)."""
+    d_a, n_a = box_axes(theta_a)
+    d_b, n_b = box_axes(theta_b)
+    return [(d_a, 0), (n_a, 0), (d_b, 1), (n_b, 1)]
+
+
+@dataclass(frozen=True, slots=True)
+class Penetration:
+    """How two boxes overlap: the minimum translation vector.
+
+    Moving B by ``depth * normal`` (or A by the opposite) separates them; ``normal`` is a unit
+    vector from A towards B along the SAT axis of least overlap, which belongs to box
+    ``owner`` (0 = A, 1 = B).
+    """
+
+    depth: float
+    normal: Vector
+    owner: int
+
+
+def penetration(box_a: Box, pose_a: Pose, box_b: Box, pose_b: Pose) -> Penetration | None:
+    """SAT overlap test: None when the boxes are separated or just touch, else the MTV."""
+    dx, dy = pose_b.x - pose_a.x, pose_b.y - pose_a.y
+    best: Penetration | None = None
+    for (ax, ay), owner in sat_axes(pose_a.theta, pose_b.theta):
+        gap = dx * ax + dy * ay
+        reach = box_a.projection_radius(pose_a.theta, ax, ay) + box_b.projection_radius(
+            pose_b.theta, ax, ay
+        )
+        depth = reach - abs(gap)
+        if depth <= 0.0:
+            return None
+        if best is None or depth < best.depth:
+            sign = 1.0 if gap >= 0.0 else -1.0
+            best = Penetration(depth, (sign * ax, sign * ay), owner)
+    return best
+
+
+def circles_may_touch(
+    centre_a: Vector, radius_a: float, centre_b: Vector, radius_b: float
+) -> bool:
+    """Broad phase: True unless the two bounding circles are clearly apart."""
+    reach = radius_a + radius_b
+    dx, dy = centre_b[0] - centre_a[0], centre_b[1] - centre_a[1]
+    return dx * dx + dy * dy < reach * reach
