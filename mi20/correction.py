@@ -1,0 +1,384 @@
+"""Pre-collision correction and collision response for all robots of one frame.
+
+Each robot moves uniformly from its last state to its prediction. Contacts are resolved in
+time order, the way an event-driven simulator does: the earliest first contact t* of any pair
+(or of a robot with a wall) sets both robots back to the pre-collision point; in ``full`` mode
+the impulse gives them new velocities and they finish the frame from t* with those, in
+``no-physics`` mode they stay at the pre-collision point. Their new motions may meet others,
+so the search repeats until no contact is left. A last static pass separates anything still
+overlapping along the minimum translation vector, in inverse proportion to mass.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+from enum import StrEnum
+
+import numpy as np
+
+from mi20.field import Field, Wall, first_wall_contact, wall_penetration
+from mi20.geometry import (
+    Box,
+    Pose,
+    Vector,
+    circles_may_touch,
+    interpolate,
+    penetration,
+    wrap_angle,
+)
+from mi20.response import (
+    RigidBody,
+    Velocity,
+    collide,
+    face_contact_point,
+    fixed_body,
+    robot_contact,
+)
+from mi20.sweep import first_contact
+
+
+class CollisionMode(StrEnum):
+    """How the estimator handles physically impossible predictions (the paper's three ways)."""
+
+    FULL = "full"
+    NO_PHYSICS = "no-physics"
+    OFF = "off"
+
+
+@dataclass(frozen=True, slots=True)
+class CorrectionSettings:
+    """Parameters of the correction; ``slop`` is the overlap (m) tolerated as touching."""
+
+    mode: CollisionMode = CollisionMode.FULL
+    restitution: float = 0.05
+    wall_restitution: float = 0.3
+    walls: bool = True
+    refinements: int = 2
+    slop: float = 1e-10
+    events_per_robot: int = 8
+    separation_passes: int = 25
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "mode", CollisionMode(self.mode))
+        if not (0.0 <= self.restitution <= 1.0 and 0.0 <= self.wall_restitution <= 1.0):
+            raise ValueError("restitution and wall_restitution must lie in [0, 1]")
+        if self.refinements < 0 or self.events_per_robot < 1 or self.separation_passes < 1:
+            raise ValueError("refinements >= 0, events_per_robot >= 1, separation_passes >= 1")
+        if not 0.0 <= self.slop < 1e-6:
+            raise ValueError("slop must lie in [0, 1e-6) m")
+
+
+@dataclass(frozen=True, slots=True)
+class MovingBody:
+    """A robot during one frame: from its last state to its (uncorrected) prediction."""
+
+    box: Box
+    mass: float
+    last: Pose
+    pred: Pose
+    velocity: Velocity
+
+
+@dataclass(frozen=True, slots=True)
+class ContactEvent:
+    """One resolved contact: bodies ``a`` and ``b`` (None for a wall) at fraction t, with the
+    contact point and the normal (unit, from b towards a)."""
+
+    a: int
+    b: int | None
+    t: float
+    point: Vector
+    normal: Vector
+
+
+@dataclass(frozen=True, slots=True)
+class CorrectedBody:
+    """A robot's corrected prediction, and whether a contact changed it this frame."""
+
+    pose: Pose
+    velocity: Velocity
+    collided: bool
+
+
+@dataclass(frozen=True, slots=True)
+class Correction:
+    """Result of one frame's correction, in the order the bodies were given."""
+
+    bodies: tuple[CorrectedBody, ...]
+    contacts: tuple[ContactEvent, ...]
+
+
+@dataclass(slots=True)
+class _Motion:
+    """A body's current plan for the rest of the frame: from ``start`` at t0 to ``end`` at 1."""
+
+    t0: float
+    start: Pose
+    end: Pose
+    velocity: Velocity
+    collided: bool = False
+
+    def at(self, t: float) -> Pose:
+        if t <= self.t0 or self.t0 >= 1.0:
+            return self.start
+        return interpolate(self.start, self.end, (t - self.t0) / (1.0 - self.t0))
+
+    def path_velocity(self, dt: float) -> Velocity:
+        """Velocity of the planned uniform motion (what the sweep saw)."""
+        span = (1.0 - self.t0) * dt
+        if span <= 0.0:
+            return self.velocity
+        return Velocity(
+            (self.end.x - self.start.x) / span,
+            (self.end.y - self.start.y) / span,
+            wrap_angle(self.end.theta - self.start.theta) / span,
+        )
+
+
+@dataclass(slots=True)
+class _Frame:
+    """Working state of one correction: bodies in canonical order and their motions."""
+
+    bodies: list[MovingBody]
+    dt: float
+    settings: CorrectionSettings
+    walls: tuple[Wall, ...]
+    motions: list[_Motion] = field(default_factory=list)
+    contacts: list[ContactEvent] = field(default_factory=list)
+
+
+def correct(
+    bodies: Sequence[MovingBody],
+    dt: float,
+    settings: CorrectionSettings,
+    field_: Field | None = None,
+) -> Correction:
+    """Correct every prediction for robots overlapping each other or the walls."""
+    if settings.mode is CollisionMode.OFF or not bodies:
+        unchanged = tuple(CorrectedBody(b.pred, b.velocity, False) for b in bodies)
+        return Correction(unchanged, ())
+    order = sorted(range(len(bodies)), key=lambda i: _canonical_key(bodies[i]))
+    walls = field_.walls if (field_ is not None and settings.walls) else ()
+    frame = _Frame([bodies[i] for i in order], dt, settings, walls)
+    frame.motions = [_Motion(0.0, b.last, b.pred, b.velocity) for b in frame.bodies]
+    _resolve_events(frame)
+    _separate_statically(frame)
+    result: list[CorrectedBody | None] = [None] * len(bodies)
+    for rank, original in enumerate(order):
+        m = frame.motions[rank]
+        result[original] = CorrectedBody(m.end, m.velocity, m.collided)
+    contacts = tuple(
+        ContactEvent(order[c.a], None if c.b is None else order[c.b], c.t, c.point, c.normal)
+        for c in frame.contacts
+    )
+    return Correction(tuple(r for r in result if r is not None), contacts)
+
+
+def _canonical_key(body: MovingBody) -> tuple[float, ...]:
+    """Sort key that makes the result independent of the order the robots come in."""
+    return (
+        body.last.x, body.last.y, body.last.theta, body.pred.x, body.pred.y, body.pred.theta,
+        body.mass, body.box.half_length, body.box.half_width,
+    )
+
+
+def _swept_circle(box: Box, start: Pose, end: Pose) -> tuple[Vector, float]:
+    centre = ((start.x + end.x) / 2, (start.y + end.y) / 2)
+    return centre, math.hypot(end.x - start.x, end.y - start.y) / 2 + box.bounding_radius
+
+
+def _initial_candidates(frame: _Frame) -> list[tuple[int, int]]:
+    """Broad phase over all pairs at once: swept bounding circles that intersect."""
+    n = len(frame.bodies)
+    if n < 2:
+        return []
+    last = np.array([[b.last.x, b.last.y] for b in frame.bodies])
+    pred = np.array([[b.pred.x, b.pred.y] for b in frame.bodies])
+    radius = np.array([b.box.bounding_radius for b in frame.bodies])
+    centre = (last + pred) / 2
+    radius = radius + np.linalg.norm(pred - last, axis=1) / 2
+    gap = np.linalg.norm(centre[:, None, :] - centre[None, :, :], axis=2)
+    near = np.triu(gap < radius[:, None] + radius[None, :], k=1)
+    return [(int(i), int(j)) for i, j in zip(*np.nonzero(near), strict=True)]
+
+
+def _pair_event(frame: _Frame, i: int, j: int):
+    """Earliest contact of bodies i and j in what is left of the frame, or None."""
+    mi, mj = frame.motions[i], frame.motions[j]
+    t_lo = max(mi.t0, mj.t0)
+    if t_lo >= 1.0:
+        return None
+    bi, bj = frame.bodies[i].box, frame.bodies[j].box
+    si, sj = mi.at(t_lo), mj.at(t_lo)
+    ci, ri = _swept_circle(bi, si, mi.end)
+    cj, rj = _swept_circle(bj, sj, mj.end)
+    if not circles_may_touch(ci, ri, cj, rj):
+        return None
+    s = frame.settings
+    contact = first_contact(bi, si, mi.end, bj, sj, mj.end, s.refinements, s.slop)
+    if contact is None:
+        return None
+    return t_lo + contact.t * (1.0 - t_lo), contact
+
+
+def _wall_event(frame: _Frame, i: int):
+    """Earliest contact of body i with any wall in what is left of the frame, or None."""
+    m = frame.motions[i]
+    if m.t0 >= 1.0:
+        return None
+    s = frame.settings
+    best = None
+    for wall in frame.walls:
+        hit = first_wall_contact(frame.bodies[i].box, m.start, m.end, wall, s.refinements, s.slop)
+        if hit is not None and (best is None or hit.t < best.t):
+            best = hit
+    if best is None:
+        return None
+    return m.t0 + best.t * (1.0 - m.t0), best
+
+
+def _resolve_events(frame: _Frame) -> None:
+    """Resolve contacts earliest first until none is left (or the event budget is spent)."""
+    n = len(frame.bodies)
+    pair_events = {(i, j): _pair_event(frame, i, j) for i, j in _initial_candidates(frame)}
+    wall_events = {i: _wall_event(frame, i) for i in range(n)} if frame.walls else {}
+    for _ in range(frame.settings.events_per_robot * n + 4):
+        best_key, best = None, None
+        for key, event in pair_events.items():
+            if event is not None and (best is None or event[0] < best[0]):
+                best_key, best = key, event
+        for i, event in wall_events.items():
+            if event is not None and (best is None or event[0] < best[0]):
+                best_key, best = i, event
+        if best is None:
+            return
+        if isinstance(best_key, tuple):
+            _apply_pair_contact(frame, *best_key, *best)
+            touched = set(best_key)
+        else:
+            _apply_wall_contact(frame, best_key, *best)
+            touched = {best_key}
+        for k in touched:
+            for other in range(n):
+                if other != k:
+                    pair = (min(k, other), max(k, other))
+                    pair_events[pair] = _pair_event(frame, *pair)
+            if frame.walls:
+                wall_events[k] = _wall_event(frame, k)
+
+
+def _share(inverse_a: float, inverse_b: float) -> tuple[float, float]:
+    """How a separation is split: in inverse proportion to mass."""
+    total = inverse_a + inverse_b
+    if total == 0.0:
+        return 0.5, 0.5
+    return inverse_a / total, inverse_b / total
+
+
+def _inverse_mass(mass: float) -> float:
+    return 0.0 if math.isinf(mass) else 1.0 / mass
+
+
+def _apply_pair_contact(frame: _Frame, i: int, j: int, t: float, contact) -> None:
+    bi, bj = frame.bodies[i], frame.bodies[j]
+    mi, mj = frame.motions[i], frame.motions[j]
+    mi.collided = mj.collided = True
+    if contact.axis is None:
+        _separate_overlap(frame, i, j, t, contact.pose_a, contact.pose_b)
+        return
+    pose_i, pose_j = contact.pose_a, contact.pose_b
+    point, normal = robot_contact(bi.box, pose_i, bj.box, pose_j, contact.axis, contact.owner)
+    frame.contacts.append(ContactEvent(i, j, t, point, normal))
+    if frame.settings.mode is CollisionMode.FULL:
+        body_i = RigidBody.robot(bi.box, pose_i, mi.path_velocity(frame.dt), bi.mass)
+        body_j = RigidBody.robot(bj.box, pose_j, mj.path_velocity(frame.dt), bj.mass)
+        vi, vj = collide(body_i, body_j, point, normal, frame.settings.restitution)
+        if (vi, vj) != (body_i.velocity, body_j.velocity):
+            _finish(frame, mi, t, pose_i, vi)
+            _finish(frame, mj, t, pose_j, vj)
+            return
+    # no-physics, or the velocities at P already part: stay at the pre-collision point
+    _stop(mi, t, pose_i)
+    _stop(mj, t, pose_j)
+
+
+def _separate_overlap(frame: _Frame, i: int, j: int, t: float, pose_i: Pose, pose_j: Pose) -> None:
+    """Robots already overlapping at t: move them apart along the minimum translation
+    vector, split in inverse proportion to mass, and let them go on with their motion from
+    there (the sweep then sees whether they still drive into each other)."""
+    bi, bj = frame.bodies[i], frame.bodies[j]
+    mi, mj = frame.motions[i], frame.motions[j]
+    overlap = penetration(bi.box, pose_i, bj.box, pose_j)
+    if overlap is None:
+        return
+    share_i, share_j = _share(_inverse_mass(bi.mass), _inverse_mass(bj.mass))
+    nx, ny = overlap.normal
+    di, dj = -overlap.depth * share_i, overlap.depth * share_j
+    for m, pose, d in ((mi, pose_i, di), (mj, pose_j, dj)):
+        m.t0, m.start, m.end = t, pose.moved(d * nx, d * ny), m.end.moved(d * nx, d * ny)
+    point, normal = robot_contact(bi.box, mi.start, bj.box, mj.start, overlap.normal, overlap.owner)
+    frame.contacts.append(ContactEvent(i, j, t, point, normal))
+
+
+def _apply_wall_contact(frame: _Frame, i: int, t: float, contact) -> None:
+    body, m = frame.bodies[i], frame.motions[i]
+    wall: Wall = contact.wall
+    pose = contact.pose
+    if contact.t == 0.0:  # already through the wall: push it back inside, then go on
+        depth = max(0.0, wall_penetration(body.box, pose, wall))
+        dx, dy = depth * wall.inward[0], depth * wall.inward[1]
+        m.t0, m.start, m.end = t, pose.moved(dx, dy), m.end.moved(dx, dy)
+        m.collided = True
+        return
+    clearance = wall.clearance(pose.x, pose.y)
+    foot = (pose.x - clearance * wall.inward[0], pose.y - clearance * wall.inward[1])
+    point = face_contact_point(body.box.corners(pose), foot, wall.inward, math.inf)
+    frame.contacts.append(ContactEvent(i, None, t, point, wall.inward))
+    m.collided = True
+    if frame.settings.mode is CollisionMode.FULL:
+        robot = RigidBody.robot(body.box, pose, m.path_velocity(frame.dt), body.mass)
+        v, _ = collide(robot, fixed_body(foot), point, wall.inward, frame.settings.wall_restitution)
+        if v != robot.velocity:
+            _finish(frame, m, t, pose, v)
+            return
+    _stop(m, t, pose)
+
+
+def _finish(frame: _Frame, m: _Motion, t: float, pose: Pose, v: Velocity) -> None:
+    """Finish the frame from the pre-collision point with the new velocity."""
+    rest = (1.0 - t) * frame.dt
+    m.t0, m.start, m.velocity = t, pose, v
+    m.end = Pose(pose.x + rest * v.vx, pose.y + rest * v.vy, pose.theta + rest * v.omega)
+
+
+def _stop(m: _Motion, t: float, pose: Pose) -> None:
+    """Keep the robot at the pre-collision point for the rest of the frame."""
+    m.t0, m.start, m.end = t, pose, pose
+
+
+def _separate_statically(frame: _Frame) -> None:
+    """Push apart whatever still overlaps at the end of the frame (a few Gauss-Seidel passes)."""
+    n, slop = len(frame.bodies), frame.settings.slop
+    for _ in range(frame.settings.separation_passes):
+        moved = False
+        for i in range(n):
+            bi, mi = frame.bodies[i], frame.motions[i]
+            for j in range(i + 1, n):
+                bj, mj = frame.bodies[j], frame.motions[j]
+                overlap = penetration(bi.box, mi.end, bj.box, mj.end)
+                if overlap is None or overlap.depth <= slop:
+                    continue
+                share_i, share_j = _share(_inverse_mass(bi.mass), _inverse_mass(bj.mass))
+                nx, ny = overlap.normal
+                mi.end = mi.end.moved(-overlap.depth * share_i * nx, -overlap.depth * share_i * ny)
+                mj.end = mj.end.moved(overlap.depth * share_j * nx, overlap.depth * share_j * ny)
+                mi.collided = mj.collided = moved = True
+            for wall in frame.walls:
+                depth = wall_penetration(bi.box, mi.end, wall)
+                if depth > slop:
+                    mi.end = mi.end.moved(depth * wall.inward[0], depth * wall.inward[1])
+                    mi.collided = moved = True
+        if not moved:
+            return

@@ -1,0 +1,108 @@
+"""The playing field: its size and its four walls, each a half-plane of infinite mass."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from mi20.geometry import Box, Pose, Vector, interpolate
+
+#: MiroSoT field sizes (length along x, width along y), in metres.
+FIELD_SIZES: dict[str, tuple[float, float]] = {
+    "3x3": (1.50, 1.30),
+    "5x5": (2.20, 1.80),
+    "7x7": (2.80, 2.20),
+}
+
+
+@dataclass(frozen=True, slots=True)
+class Wall:
+    """A wall: points p in the field satisfy ``inward . p >= offset``."""
+
+    inward: Vector
+    offset: float
+
+    def clearance(self, x: float, y: float) -> float:
+        """Signed distance of a point from the wall, positive inside the field."""
+        return self.inward[0] * x + self.inward[1] * y - self.offset
+
+
+@dataclass(frozen=True, slots=True)
+class Field:
+    """A rectangular field centred on the origin, x along its length."""
+
+    length: float
+    width: float
+
+    def __post_init__(self) -> None:
+        if not (self.length > 0 and self.width > 0):
+            raise ValueError("a field needs positive length and width")
+
+    @classmethod
+    def named(cls, size: str) -> Field:
+        """One of the MiroSoT sizes: '3x3', '5x5' or '7x7'."""
+        try:
+            return cls(*FIELD_SIZES[size])
+        except KeyError:
+            known = ", ".join(FIELD_SIZES)
+            raise ValueError(f"unknown field size {size!r} (known: {known})") from None
+
+    @property
+    def walls(self) -> tuple[Wall, Wall, Wall, Wall]:
+        """Right, left, top and bottom walls."""
+        hx, hy = self.length / 2, self.width / 2
+        return (
+            Wall((-1.0, 0.0), -hx),
+            Wall((1.0, 0.0), -hx),
+            Wall((0.0, -1.0), -hy),
+            Wall((0.0, 1.0), -hy),
+        )
+
+
+@dataclass(frozen=True, slots=True)
+class WallContact:
+    """First contact of a box with a wall: fraction t of the motion and the touching pose."""
+
+    t: float
+    pose: Pose
+    wall: Wall
+
+
+def wall_penetration(box: Box, pose: Pose, wall: Wall) -> float:
+    """How far the box reaches past the wall (m); 0 or less when it is inside."""
+    reach = box.projection_radius(pose.theta, *wall.inward)
+    return reach - wall.clearance(pose.x, pose.y)
+
+
+def first_wall_contact(
+    box: Box, start: Pose, end: Pose, wall: Wall, refinements: int = 2, slop: float = 0.0
+) -> WallContact | None:
+    """First contact of a box moving start -> end with the wall (t = 0: already through)."""
+    theta = start.theta
+    t = _entry(box, start, end, wall, theta, slop)
+    if t is None:
+        theta = end.theta
+        t = _entry(box, start, end, wall, theta, slop)
+        if t is None:
+            return None
+    for _ in range(refinements):
+        at = interpolate(start, end, t).theta
+        refined = _entry(box, start, end, wall, at, slop)
+        if refined is None:
+            break
+        t, theta = refined, at
+    p = interpolate(start, end, t)
+    return WallContact(t, Pose(p.x, p.y, theta), wall)
+
+
+def _entry(
+    box: Box, start: Pose, end: Pose, wall: Wall, theta: float, slop: float
+) -> float | None:
+    """Start of the t in [0, 1] where the box, held at theta, reaches past the wall."""
+    reach = box.projection_radius(theta, *wall.inward) - slop
+    c0 = wall.clearance(start.x, start.y)
+    c1 = wall.clearance(end.x, end.y)
+    if c0 < reach:
+        return 0.0
+    if c1 >= reach:
+        return None
+    return (c0 - reach) / (c0 - c1)
