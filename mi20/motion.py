@@ -1,0 +1,162 @@
+"""Time-update models f(x, u, dt) with their Jacobians, for the Extended Kalman filters.
+
+Robot state x = (x, y, theta, vx, vy, omega) as a (6, 1) column; ball state (x, y, vx, vy)
+as a (4, 1) column. Each model returns the predicted state and the Jacobian F = df/dx.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from mi20.checks import require_positive
+from mi20.field import Field
+
+
+@dataclass(frozen=True, slots=True)
+class Control:
+    """Commanded linear (m/s) and angular (rad/s) velocity of an own robot."""
+
+    v: float
+    omega: float
+
+    @classmethod
+    def from_wheels(cls, v_left: float, v_right: float, wheel_base: float) -> Control:
+        """c_v = (v_r + v_l) / 2, c_omega = (v_r - v_l) / b."""
+        return cls((v_right + v_left) / 2.0, (v_right - v_left) / wheel_base)
+
+
+@dataclass(frozen=True, slots=True)
+class DriveModel:
+    """A differential-drive robot whose motors follow the command with a first-order lag.
+
+    ``motor_time_constant`` (s) is the lag of speed and turn rate towards the command,
+    limited to ``max_acceleration`` (m/s^2) and ``max_angular_acceleration`` (rad/s^2);
+    ``lateral_time_constant`` (s) is how fast the tyres kill sideways sliding after a shove.
+    """
+
+    motor_time_constant: float = 0.1
+    max_acceleration: float = 8.0
+    max_angular_acceleration: float = 150.0
+    lateral_time_constant: float = 0.02
+
+    def __post_init__(self) -> None:
+        require_positive(self)
+
+
+def _lag(value: float, target: float, alpha: float, limit: float) -> tuple[float, float]:
+    """One lagged, rate-limited step towards target; returns (new value, d new / d value)."""
+    step = alpha * (target - value)
+    if abs(step) > limit:
+        return value + math.copysign(limit, step), 1.0
+    return value + step, 1.0 - alpha
+
+
+def drive(
+    x: np.ndarray, control: Control, dt: float, model: DriveModel
+) -> tuple[np.ndarray, np.ndarray]:
+    """Own robot driven by its control: speed along the heading and turn rate lag towards
+    the command, sideways velocity decays, and the pose integrates at the midpoint."""
+    _, _, theta, vx, vy, omega = x[:, 0]
+    c, s = math.cos(theta), math.sin(theta)
+    v, u = vx * c + vy * s, -vx * s + vy * c  # forward and sideways speed
+    alpha = -math.expm1(-dt / model.motor_time_constant)
+    beta = math.exp(-dt / model.lateral_time_constant)
+    v1, kv = _lag(v, control.v, alpha, model.max_acceleration * dt)
+    w1, kw = _lag(omega, control.omega, alpha, model.max_angular_acceleration * dt)
+    u1 = beta * u
+    v_avg, u_avg, w_avg = (v + v1) / 2, (u + u1) / 2, (omega + w1) / 2
+    th_mid, th1 = theta + w_avg * dt / 2, theta + w_avg * dt
+    cm, sm, c1, s1 = math.cos(th_mid), math.sin(th_mid), math.cos(th1), math.sin(th1)
+    new = np.array(
+        [
+            [x[0, 0] + dt * (v_avg * cm - u_avg * sm)],
+            [x[1, 0] + dt * (v_avg * sm + u_avg * cm)],
+            [th1],
+            [v1 * c1 - u1 * s1],
+            [v1 * s1 + u1 * c1],
+            [w1],
+        ]
+    )
+    # Forward-mode derivatives of the intermediate values w.r.t. the state.
+    d_v = np.array([0.0, 0.0, u, c, s, 0.0])
+    d_u = np.array([0.0, 0.0, -v, -s, c, 0.0])
+    d_w = np.array([0.0, 0.0, 0.0, 0.0, 0.0, 1.0])
+    d_th = np.array([0.0, 0.0, 1.0, 0.0, 0.0, 0.0])
+    d_v1, d_u1, d_w1 = kv * d_v, beta * d_u, kw * d_w
+    d_vavg, d_uavg, d_wavg = (d_v + d_v1) / 2, (d_u + d_u1) / 2, (d_w + d_w1) / 2
+    d_thm, d_th1 = d_th + d_wavg * dt / 2, d_th + d_wavg * dt
+    jac = np.empty((6, 6))
+    jac[0] = dt * (d_vavg * cm - v_avg * sm * d_thm - d_uavg * sm - u_avg * cm * d_thm)
+    jac[1] = dt * (d_vavg * sm + v_avg * cm * d_thm + d_uavg * cm - u_avg * sm * d_thm)
+    jac[0, 0] += 1.0
+    jac[1, 1] += 1.0
+    jac[2] = d_th1
+    jac[3] = d_v1 * c1 - v1 * s1 * d_th1 - d_u1 * s1 - u1 * c1 * d_th1
+    jac[4] = d_v1 * s1 + v1 * c1 * d_th1 + d_u1 * c1 - u1 * s1 * d_th1
+    jac[5] = d_w1
+    return new, jac
+
+
+def constant_velocity(x: np.ndarray, dt: float) -> tuple[np.ndarray, np.ndarray]:
+    """A robot whose control is unknown (an opponent): it keeps its velocity."""
+    jac = np.eye(6)
+    jac[0, 3] = jac[1, 4] = jac[2, 5] = dt
+    return jac @ x, jac
+
+
+@dataclass(frozen=True, slots=True)
+class BallModel:
+    """A rolling golf ball: constant rolling deceleration (m/s^2), bouncy walls."""
+
+    radius: float = 0.02135
+    rolling_deceleration: float = 0.4
+    wall_restitution: float = 0.6
+
+    def __post_init__(self) -> None:
+        if not (self.radius > 0 and self.rolling_deceleration >= 0):
+            raise ValueError("radius must be positive and rolling_deceleration not negative")
+        if not 0.0 <= self.wall_restitution <= 1.0:
+            raise ValueError("wall_restitution must lie in [0, 1]")
+
+
+def roll(
+    x: np.ndarray, dt: float, model: BallModel, field: Field
+) -> tuple[np.ndarray, np.ndarray]:
+    """Ball rolling with friction, reflected by the walls it reaches during the step."""
+    px, py, vx, vy = x[:, 0]
+    speed = math.hypot(vx, vy)
+    slow = model.rolling_deceleration * dt
+    if speed > slow:  # still rolling at the end of the step: speed drops by `slow`
+        keep = 1.0 - slow / speed
+        d_keep = (slow * vx / speed**3, slow * vy / speed**3)
+        mean, d_mean = (1.0 + keep) / 2.0, (d_keep[0] / 2.0, d_keep[1] / 2.0)
+    elif speed > 0.0:  # stops within the step, after speed^2 / (2 a)
+        keep, d_keep = 0.0, (0.0, 0.0)
+        mean = speed / (2.0 * slow)
+        d_mean = (vx / (speed * 2.0 * slow), vy / (speed * 2.0 * slow))
+    else:
+        keep, d_keep, mean, d_mean = 0.0, (0.0, 0.0), 0.0, (0.0, 0.0)
+    state = [px + mean * vx * dt, py + mean * vy * dt, keep * vx, keep * vy]
+    jac = np.array(
+        [
+            [1.0, 0.0, dt * (mean + vx * d_mean[0]), dt * vx * d_mean[1]],
+            [0.0, 1.0, dt * vy * d_mean[0], dt * (mean + vy * d_mean[1])],
+            [0.0, 0.0, keep + vx * d_keep[0], vx * d_keep[1]],
+            [0.0, 0.0, vy * d_keep[0], keep + vy * d_keep[1]],
+        ]
+    )
+    limits = (field.length / 2 - model.radius, field.width / 2 - model.radius)
+    for axis in (0, 1):
+        lim = limits[axis]
+        for side in (1.0, -1.0):
+            past = side * state[axis] - lim
+            if past > 0.0:  # reflect the part of the step beyond the wall
+                e = model.wall_restitution
+                state[axis] = side * (lim - e * past)
+                state[axis + 2] = -e * state[axis + 2]
+                jac[axis] *= -e
+                jac[axis + 2] *= -e
+    return np.array(state).reshape(4, 1), jac
