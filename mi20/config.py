@@ -1,0 +1,158 @@
+"""Estimator configuration: frozen dataclasses, loaded from TOML with unknown keys rejected.
+
+Each section is the settings object of the module that uses it; this file only composes them
+and reads TOML. Every error names the file and the key's dotted path.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import enum
+import math
+import tomllib
+import types
+import typing
+from collections.abc import Mapping
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any, TypeVar
+
+from mi20.correction import CorrectionSettings
+from mi20.field import Field
+from mi20.filters import BallNoise, RobotNoise
+from mi20.gating import GatingSettings
+from mi20.geometry import MIROSOT_HALF_SIDE, Box
+from mi20.motion import BallModel, DriveModel
+
+T = TypeVar("T")
+
+
+class ConfigError(ValueError):
+    """A configuration file or value that cannot be used; the message names file and key."""
+
+
+@dataclass(frozen=True, slots=True)
+class FieldConfig:
+    """Field by MiroSoT size name; ``length``/``width`` (m) override it for a custom field."""
+
+    size: str = "5x5"
+    length: float | None = None
+    width: float | None = None
+
+    def __post_init__(self) -> None:
+        self.build()
+
+    def build(self) -> Field:
+        named = Field.named(self.size)
+        return Field(self.length or named.length, self.width or named.width)
+
+
+@dataclass(frozen=True, slots=True)
+class RobotConfig:
+    """Own robots' body: half sides (m), mass (kg) and wheel base (m)."""
+
+    half_length: float = MIROSOT_HALF_SIDE
+    half_width: float = MIROSOT_HALF_SIDE
+    mass: float = 0.5
+    wheel_base: float = 0.065
+
+    def __post_init__(self) -> None:
+        Box(self.half_length, self.half_width)
+        if not (self.mass > 0 and self.wheel_base > 0):
+            raise ValueError("mass and wheel_base must be positive")
+
+    @property
+    def box(self) -> Box:
+        return Box(self.half_length, self.half_width)
+
+
+@dataclass(frozen=True, slots=True)
+class TrackingConfig:
+    """Own robots are reported lost after ``lost_after`` s unseen; opponent tracks dropped
+    after ``opponent_timeout`` s; opponents are taken to weigh ``opponent_mass`` kg."""
+
+    lost_after: float = 0.5
+    opponent_timeout: float = 0.5
+    opponent_mass: float = 0.5
+
+    def __post_init__(self) -> None:
+        if not (self.lost_after > 0 and self.opponent_timeout > 0 and self.opponent_mass > 0):
+            raise ValueError("timeouts and opponent_mass must be positive")
+
+
+@dataclass(frozen=True, slots=True)
+class EstimatorConfig:
+    """Everything the estimator needs; the defaults are a MiroSoT 5x5 game."""
+
+    field: FieldConfig = dataclasses.field(default_factory=FieldConfig)
+    robot: RobotConfig = dataclasses.field(default_factory=RobotConfig)
+    drive: DriveModel = dataclasses.field(default_factory=DriveModel)
+    ball: BallModel = dataclasses.field(default_factory=BallModel)
+    robot_noise: RobotNoise = dataclasses.field(default_factory=RobotNoise)
+    ball_noise: BallNoise = dataclasses.field(default_factory=BallNoise)
+    collision: CorrectionSettings = dataclasses.field(default_factory=CorrectionSettings)
+    gating: GatingSettings = dataclasses.field(default_factory=GatingSettings)
+    tracking: TrackingConfig = dataclasses.field(default_factory=TrackingConfig)
+
+
+def load_config(path: str | Path) -> EstimatorConfig:
+    """Read an estimator configuration from a TOML file."""
+    path = Path(path)
+    try:
+        data = tomllib.loads(path.read_text(encoding="utf-8"))
+    except OSError as exc:
+        raise ConfigError(f"{path}: cannot read: {exc.strerror or exc}") from None
+    except tomllib.TOMLDecodeError as exc:
+        raise ConfigError(f"{path}: not valid TOML: {exc}") from None
+    return from_mapping(EstimatorConfig, data, source=str(path))
+
+
+def from_mapping(cls: type[T], data: Mapping[str, Any], source: str, prefix: str = "") -> T:
+    """Build the dataclass ``cls`` from a mapping, checking every key and type."""
+    if not isinstance(data, Mapping):
+        raise ConfigError(f"{source}: {prefix or '(top level)'}: expected a table")
+    hints = typing.get_type_hints(cls)
+    known = {f.name for f in dataclasses.fields(cls)}  # type: ignore[arg-type]
+    for key in data:
+        if key not in known:
+            where = f"{prefix}.{key}" if prefix else key
+            allowed = ", ".join(sorted(known))
+            raise ConfigError(f"{source}: {where}: unknown key (known here: {allowed})")
+    values = {}
+    for key, raw in data.items():
+        where = f"{prefix}.{key}" if prefix else key
+        values[key] = _convert(hints[key], raw, source, where)
+    try:
+        return cls(**values)
+    except (TypeError, ValueError) as exc:
+        raise ConfigError(f"{source}: {prefix or '(top level)'}: {exc}") from None
+
+
+def _convert(kind: Any, raw: Any, source: str, where: str) -> Any:
+    """One value checked against its annotated type."""
+    if dataclasses.is_dataclass(kind):
+        return from_mapping(kind, raw, source, where)
+    options = typing.get_args(kind) if isinstance(kind, types.UnionType) else (kind,)
+    if raw is None and type(None) in options:
+        return None
+    for option in options:
+        if option is type(None):
+            continue
+        if isinstance(option, type) and issubclass(option, enum.Enum):
+            try:
+                return option(raw)
+            except ValueError:
+                choices = ", ".join(repr(m.value) for m in option)
+                raise ConfigError(
+                    f"{source}: {where}: {raw!r} is not one of {choices}"
+                ) from None
+        if option is float and isinstance(raw, int | float) and not isinstance(raw, bool):
+            if not math.isfinite(raw):
+                raise ConfigError(f"{source}: {where}: must be a finite number")
+            return float(raw)
+        if option is int and isinstance(raw, int) and not isinstance(raw, bool):
+            return raw
+        if option in (str, bool) and isinstance(raw, option):
+            return raw
+    names = " or ".join(getattr(o, "__name__", str(o)) for o in options if o is not type(None))
+    raise ConfigError(f"{source}: {where}: expected {names}, got {type(raw).__name__} {raw!r}")

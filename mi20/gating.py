@@ -1,0 +1,97 @@
+"""Gating: which anonymous measurement belongs to which prediction.
+
+``nearest`` is the paper's: each prediction takes the closest measurement under its distance
+threshold (closest pairs first, each measurement used once), and a prediction that finds none
+has its threshold enlarged for the next frame. ``global`` is an optimal assignment
+(``scipy.optimize.linear_sum_assignment``) on the squared Mahalanobis distance of the
+innovation, with a chi-square gate.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from enum import StrEnum
+
+import numpy as np
+from scipy.optimize import linear_sum_assignment
+from scipy.stats import chi2
+
+from mi20.geometry import wrap_angle
+
+
+class GatingMethod(StrEnum):
+    NEAREST = "nearest"
+    GLOBAL = "global"
+
+
+@dataclass(frozen=True, slots=True)
+class GatingSettings:
+    """``threshold`` (m) is the nearest gate, grown by ``growth`` up to ``max_threshold``
+    while a track finds nothing; ``probability`` sets the chi-square gate of ``global``."""
+
+    method: GatingMethod = GatingMethod.NEAREST
+    threshold: float = 0.05
+    growth: float = 1.5
+    max_threshold: float = 0.30
+    probability: float = 0.9999
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "method", GatingMethod(self.method))
+        if not self.threshold > 0 or self.max_threshold < self.threshold:
+            raise ValueError("need 0 < threshold <= max_threshold")
+        if self.growth < 1.0:
+            raise ValueError("growth must be at least 1")
+        if not 0.0 < self.probability < 1.0:
+            raise ValueError("probability must lie strictly between 0 and 1")
+
+    def gate(self, dof: int) -> float:
+        """Squared Mahalanobis distance under which a measurement may be taken."""
+        return float(chi2.ppf(self.probability, dof))
+
+
+Pairs = list[tuple[int, int]]
+
+
+def nearest(predicted: np.ndarray, measured: np.ndarray, thresholds: np.ndarray) -> Pairs:
+    """Closest-first matching of predicted (n, 2) to measured (m, 2) positions: each pair is
+    taken if both are free and the distance is under the prediction's threshold."""
+    if len(predicted) == 0 or len(measured) == 0:
+        return []
+    dist = np.linalg.norm(predicted[:, None, :] - measured[None, :, :], axis=2)
+    rows, cols = np.nonzero(dist < thresholds[:, None])
+    order = np.lexsort((cols, rows, dist[rows, cols]))
+    used_rows: set[int] = set()
+    used_cols: set[int] = set()
+    pairs: Pairs = []
+    for k in order:
+        r, c = int(rows[k]), int(cols[k])
+        if r not in used_rows and c not in used_cols:
+            used_rows.add(r)
+            used_cols.add(c)
+            pairs.append((r, c))
+    return pairs
+
+
+def mahalanobis_costs(
+    predicted: list[np.ndarray], inverse_s: list[np.ndarray], measured: np.ndarray,
+    angle_index: int | None = None,
+) -> np.ndarray:
+    """Squared Mahalanobis distances (n, m) between predicted measurements and measured
+    rows, the residual's angle component (if any) wrapped."""
+    costs = np.empty((len(predicted), len(measured)))
+    for i, (z_hat, s_inv) in enumerate(zip(predicted, inverse_s, strict=True)):
+        y = measured - z_hat
+        if angle_index is not None:
+            y[:, angle_index] = [wrap_angle(a) for a in y[:, angle_index]]
+        costs[i] = np.einsum("ij,jk,ik->i", y, s_inv, y)
+    return costs
+
+
+def global_assignment(costs: np.ndarray, gate: float) -> Pairs:
+    """Optimal one-to-one assignment minimising the total cost; pairs over the gate dropped."""
+    if costs.size == 0:
+        return []
+    big = gate * 1e6 + 1.0
+    bounded = np.where(costs <= gate, costs, big)
+    rows, cols = linear_sum_assignment(bounded)
+    return [(int(r), int(c)) for r, c in zip(rows, cols, strict=True) if costs[r, c] <= gate]

@@ -1,0 +1,82 @@
+"""What goes into the estimator (a vision frame) and what comes out (the world state)."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from enum import StrEnum
+
+from mi20.geometry import Pose
+from mi20.response import Velocity
+
+
+@dataclass(frozen=True, slots=True)
+class BallDetection:
+    """A ball seen by vision, position in metres."""
+
+    x: float
+    y: float
+
+
+@dataclass(frozen=True, slots=True)
+class VisionFrame:
+    """One camera frame: anonymous own-colour robots, opponents and balls, in any order."""
+
+    timestamp: float
+    own: tuple[Pose, ...] = ()
+    opponents: tuple[Pose, ...] = ()
+    balls: tuple[BallDetection, ...] = ()
+    frame_number: int = 0
+
+
+class Visibility(StrEnum):
+    """Whether a track took a measurement this frame."""
+
+    SEEN = "seen"
+    COASTING = "coasting"  # no measurement, predicted on
+    LOST = "lost"  # no measurement for too long: its pose is not to be trusted
+
+
+@dataclass(frozen=True, slots=True)
+class RobotState:
+    """A robot's estimate. ``predicted`` is the prediction for this frame as the filter made
+    it, ``corrected`` the same after collision correction (the paper's MP and MC refer to
+    them); ``collided`` says a collision was corrected this frame."""
+
+    id: int
+    pose: Pose
+    velocity: Velocity
+    visibility: Visibility
+    collided: bool
+    predicted: Pose
+    corrected: Pose
+
+
+@dataclass(frozen=True, slots=True)
+class BallState:
+    """The ball's estimate (m, m/s)."""
+
+    x: float
+    y: float
+    vx: float
+    vy: float
+    seen: bool
+
+
+@dataclass(frozen=True, slots=True)
+class WorldState:
+    """The estimator's answer for one frame; own robots sorted by id."""
+
+    timestamp: float
+    frame_number: int
+    own: tuple[RobotState, ...]
+    opponents: tuple[RobotState, ...]
+    ball: BallState | None
+    contacts: int
+    unmatched_own: int = 0
+
+    def robot(self, robot_id: int) -> RobotState:
+        """The own robot with this id."""
+        for robot in self.own:
+            if robot.id == robot_id:
+                return robot
+        raise KeyError(robot_id)
