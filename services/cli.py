@@ -1,0 +1,63 @@
+"""The ``mi20`` command: one entry point, a subcommand per job."""
+
+from __future__ import annotations
+
+import argparse
+import logging
+import sys
+from collections.abc import Sequence
+from pathlib import Path
+
+from mi20.config import ConfigError, EstimatorConfig, load_config
+from mi20.services import demo_view
+
+log = logging.getLogger(__name__)
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(
+        prog="mi20",
+        description=(
+            "mi20 runs a MiroSoT robot-soccer team: a collision-aware state estimator keeps "
+            "the ID of every identical-looking robot, even when they collide."
+        ),
+    )
+    parser.add_argument("-v", "--verbose", action="store_true", help="log debug messages")
+    commands = parser.add_subparsers(dest="command", metavar="COMMAND", required=True)
+    demo = commands.add_parser(
+        "demo",
+        help="show the estimator keeping IDs through a head-on collision",
+        description=(
+            "Two own robots drive at each other at 2 m/s, meet and keep pushing, seen by a "
+            "noisy 30 frames/s camera. The estimator runs with collision correction 'full' "
+            "and 'off' on the same frames; the tables show each frame around the contact "
+            "(truth, prediction, corrected prediction, estimate) and whether IDs swapped."
+        ),
+    )
+    demo.add_argument("--config", type=Path, help="estimator TOML file (default: built-in)")
+    demo.add_argument("--seed", type=int, default=0, help="seed of the vision noise (default 0)")
+    demo.add_argument("--speed", type=float, default=2.0,
+                      help="speed of each robot before contact, m/s (default 2)")
+    demo.set_defaults(handler=demo_view.run)
+    return parser
+
+
+def load_estimator_config(path: Path | None) -> EstimatorConfig:
+    """The configuration from a file, or the built-in defaults."""
+    return EstimatorConfig() if path is None else load_config(path)
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    args = build_parser().parse_args(argv)
+    logging.basicConfig(level=logging.DEBUG if args.verbose else logging.WARNING,
+                        format="%(levelname)s %(name)s: %(message)s")
+    try:
+        config = load_estimator_config(args.config)
+    except ConfigError as exc:
+        print(f"mi20: {exc}", file=sys.stderr)
+        return 2
+    return args.handler(args, config)
+
+
+if __name__ == "__main__":
+    sys.exit(main())
