@@ -49,16 +49,16 @@ class CollisionMode(StrEnum):
 
 @dataclass(frozen=True, slots=True)
 class CorrectionSettings:
-    """Parameters of the correction; ``slop`` is the overlap (m) tolerated as touching."""
+    """Parameters of the correction; robots within ``skin`` (m) of each other touch."""
 
     mode: CollisionMode = CollisionMode.FULL
     restitution: float = 0.05
     wall_restitution: float = 0.3
     walls: bool = True
     refinements: int = 2
-    slop: float = 1e-10
+    skin: float = 1e-10
     events_per_robot: int = 8
-    separation_passes: int = 25
+    separation_passes: int = 100
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "mode", CollisionMode(self.mode))
@@ -66,8 +66,8 @@ class CorrectionSettings:
             raise ValueError("restitution and wall_restitution must lie in [0, 1]")
         if self.refinements < 0 or self.events_per_robot < 1 or self.separation_passes < 1:
             raise ValueError("refinements >= 0, events_per_robot >= 1, separation_passes >= 1")
-        if not 0.0 <= self.slop < 1e-6:
-            raise ValueError("slop must lie in [0, 1e-6) m")
+        if not 0.0 <= self.skin < 1e-6:
+            raise ValueError("skin must lie in [0, 1e-6) m")
 
 
 @dataclass(frozen=True, slots=True)
@@ -217,7 +217,7 @@ def _pair_event(frame: _Frame, i: int, j: int):
     if not circles_may_touch(ci, ri, cj, rj):
         return None
     s = frame.settings
-    contact = first_contact(bi, si, mi.end, bj, sj, mj.end, s.refinements, s.slop)
+    contact = first_contact(bi, si, mi.end, bj, sj, mj.end, s.refinements, s.skin)
     if contact is None:
         return None
     return t_lo + contact.t * (1.0 - t_lo), contact
@@ -229,9 +229,15 @@ def _wall_event(frame: _Frame, i: int):
     if m.t0 >= 1.0:
         return None
     s = frame.settings
+    box = frame.bodies[i].box
+    clear = box.bounding_radius + s.skin
     best = None
     for wall in frame.walls:
-        hit = first_wall_contact(frame.bodies[i].box, m.start, m.end, wall, s.refinements, s.slop)
+        # clearance is linear along the path: both ends far from the wall means all of it is
+        far_at_start = wall.clearance(m.start.x, m.start.y) > clear
+        if far_at_start and wall.clearance(m.end.x, m.end.y) > clear:
+            continue
+        hit = first_wall_contact(box, m.start, m.end, wall, s.refinements, s.skin)
         if hit is not None and (best is None or hit.t < best.t):
             best = hit
     if best is None:
@@ -326,7 +332,7 @@ def _apply_wall_contact(frame: _Frame, i: int, t: float, contact) -> None:
     body, m = frame.bodies[i], frame.motions[i]
     wall: Wall = contact.wall
     pose = contact.pose
-    if contact.t == 0.0:  # already through the wall: push it back inside, then go on
+    if contact.through:  # already through the wall: push it back inside, then go on
         depth = max(0.0, wall_penetration(body.box, pose, wall))
         dx, dy = depth * wall.inward[0], depth * wall.inward[1]
         m.t0, m.start, m.end = t, pose.moved(dx, dy), m.end.moved(dx, dy)
@@ -359,26 +365,39 @@ def _stop(m: _Motion, t: float, pose: Pose) -> None:
 
 
 def _separate_statically(frame: _Frame) -> None:
-    """Push apart whatever still overlaps at the end of the frame (a few Gauss-Seidel passes)."""
-    n, slop = len(frame.bodies), frame.settings.slop
+    """Push apart whatever still overlaps at the end of the frame (Gauss-Seidel passes)."""
+    skin = frame.settings.skin
+    radius = np.array([b.box.bounding_radius for b in frame.bodies])
+    reach = radius[:, None] + radius[None, :]
     for _ in range(frame.settings.separation_passes):
         moved = False
-        for i in range(n):
-            bi, mi = frame.bodies[i], frame.motions[i]
-            for j in range(i + 1, n):
-                bj, mj = frame.bodies[j], frame.motions[j]
-                overlap = penetration(bi.box, mi.end, bj.box, mj.end)
-                if overlap is None or overlap.depth <= slop:
-                    continue
-                share_i, share_j = _share(_inverse_mass(bi.mass), _inverse_mass(bj.mass))
-                nx, ny = overlap.normal
-                mi.end = mi.end.moved(-overlap.depth * share_i * nx, -overlap.depth * share_i * ny)
-                mj.end = mj.end.moved(overlap.depth * share_j * nx, overlap.depth * share_j * ny)
-                mi.collided = mj.collided = moved = True
+        for i, j in _close_pairs(frame, reach):
+            bi, mi, bj, mj = frame.bodies[i], frame.motions[i], frame.bodies[j], frame.motions[j]
+            overlap = penetration(bi.box, mi.end, bj.box, mj.end)
+            if overlap is None or overlap.depth <= skin:
+                continue
+            share_i, share_j = _share(_inverse_mass(bi.mass), _inverse_mass(bj.mass))
+            nx, ny = overlap.normal
+            mi.end = mi.end.moved(-overlap.depth * share_i * nx, -overlap.depth * share_i * ny)
+            mj.end = mj.end.moved(overlap.depth * share_j * nx, overlap.depth * share_j * ny)
+            mi.collided = mj.collided = moved = True
+        for body, m in zip(frame.bodies, frame.motions, strict=True):
             for wall in frame.walls:
-                depth = wall_penetration(bi.box, mi.end, wall)
-                if depth > slop:
-                    mi.end = mi.end.moved(depth * wall.inward[0], depth * wall.inward[1])
-                    mi.collided = moved = True
+                if wall.clearance(m.end.x, m.end.y) > body.box.bounding_radius:
+                    continue
+                depth = wall_penetration(body.box, m.end, wall)
+                if depth > skin:
+                    m.end = m.end.moved(depth * wall.inward[0], depth * wall.inward[1])
+                    m.collided = moved = True
         if not moved:
             return
+
+
+def _close_pairs(frame: _Frame, reach: np.ndarray) -> list[tuple[int, int]]:
+    """Pairs whose bounding circles at the end of the frame intersect."""
+    if len(frame.motions) < 2:
+        return []
+    ends = np.array([[m.end.x, m.end.y] for m in frame.motions])
+    gap = np.linalg.norm(ends[:, None, :] - ends[None, :, :], axis=2)
+    near = np.triu(gap < reach, k=1)
+    return [(int(i), int(j)) for i, j in zip(*np.nonzero(near), strict=True)]

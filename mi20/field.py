@@ -60,11 +60,17 @@ class Field:
 
 @dataclass(frozen=True, slots=True)
 class WallContact:
-    """First contact of a box with a wall: fraction t of the motion and the touching pose."""
+    """First contact of a box with a wall: fraction t of the motion, the touching pose, and
+    whether the box was already through the wall at the start (then t = 0)."""
 
     t: float
     pose: Pose
     wall: Wall
+    through: bool = False
+
+
+#: A box touching a wall must close faster than this (m per frame) to make a new contact.
+_CLOSING = 1e-12
 
 
 def wall_penetration(box: Box, pose: Pose, wall: Wall) -> float:
@@ -74,35 +80,38 @@ def wall_penetration(box: Box, pose: Pose, wall: Wall) -> float:
 
 
 def first_wall_contact(
-    box: Box, start: Pose, end: Pose, wall: Wall, refinements: int = 2, slop: float = 0.0
+    box: Box, start: Pose, end: Pose, wall: Wall, refinements: int = 2, skin: float = 0.0
 ) -> WallContact | None:
-    """First contact of a box moving start -> end with the wall (t = 0: already through)."""
+    """First contact of a box moving start -> end with the wall, stopping ``skin`` short."""
     theta = start.theta
-    t = _entry(box, start, end, wall, theta, slop)
-    if t is None:
+    found = _entry(box, start, end, wall, theta, skin)
+    if found is None:
         theta = end.theta
-        t = _entry(box, start, end, wall, theta, slop)
-        if t is None:
+        found = _entry(box, start, end, wall, theta, skin)
+        if found is None:
             return None
     for _ in range(refinements):
-        at = interpolate(start, end, t).theta
-        refined = _entry(box, start, end, wall, at, slop)
+        at = interpolate(start, end, found[0]).theta
+        refined = _entry(box, start, end, wall, at, skin)
         if refined is None:
             break
-        t, theta = refined, at
-    p = interpolate(start, end, t)
-    return WallContact(t, Pose(p.x, p.y, theta), wall)
+        found, theta = refined, at
+    p = interpolate(start, end, found[0])
+    return WallContact(found[0], Pose(p.x, p.y, theta), wall, found[1])
 
 
 def _entry(
-    box: Box, start: Pose, end: Pose, wall: Wall, theta: float, slop: float
-) -> float | None:
-    """Start of the t in [0, 1] where the box, held at theta, reaches past the wall."""
-    reach = box.projection_radius(theta, *wall.inward) - slop
+    box: Box, start: Pose, end: Pose, wall: Wall, theta: float, skin: float
+) -> tuple[float, bool] | None:
+    """(t, through): when in [0, 1] the box, held at theta, comes within ``skin`` of the wall
+    and whether it was through it at the start; None if it stays clear or moves away."""
+    reach = box.projection_radius(theta, *wall.inward)
     c0 = wall.clearance(start.x, start.y)
     c1 = wall.clearance(end.x, end.y)
     if c0 < reach:
-        return 0.0
-    if c1 >= reach:
+        return 0.0, True
+    if c0 < reach + skin:
+        return (0.0, False) if c0 - c1 > _CLOSING else None
+    if c1 >= reach + skin:
         return None
-    return (c0 - reach) / (c0 - c1)
+    return (c0 - reach - skin) / (c0 - c1), False
