@@ -21,7 +21,7 @@ from mi20.geometry import Pose
 from mi20.motion import Control, constant_velocity, drive, roll
 from mi20.response import Velocity
 from mi20.tracks import Track
-from mi20.world import BallState, VisionFrame, Visibility, WorldState
+from mi20.world import BallState, Visibility, VisionFrame, WorldState
 
 
 @dataclass(slots=True)
@@ -229,7 +229,8 @@ class Estimator:
         if association.ball is not None:
             seen = frame.balls[association.ball]
             if self.ball is None:
-                self.ball = BallFilter(seen.x, seen.y, self.config.ball_noise, self._ball_transition)
+                noise = self.config.ball_noise
+                self.ball = BallFilter(seen.x, seen.y, noise, self._ball_transition)
             else:
                 self.ball.update(seen.x, seen.y)
 

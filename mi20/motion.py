@@ -80,23 +80,35 @@ def drive(
             [w1],
         ]
     )
-    # Forward-mode derivatives of the intermediate values w.r.t. the state.
-    d_v = np.array([0.0, 0.0, u, c, s, 0.0])
-    d_u = np.array([0.0, 0.0, -v, -s, c, 0.0])
-    d_w = np.array([0.0, 0.0, 0.0, 0.0, 0.0, 1.0])
-    d_th = np.array([0.0, 0.0, 1.0, 0.0, 0.0, 0.0])
-    d_v1, d_u1, d_w1 = kv * d_v, beta * d_u, kw * d_w
-    d_vavg, d_uavg, d_wavg = (d_v + d_v1) / 2, (d_u + d_u1) / 2, (d_w + d_w1) / 2
-    d_thm, d_th1 = d_th + d_wavg * dt / 2, d_th + d_wavg * dt
-    jac = np.empty((6, 6))
-    jac[0] = dt * (d_vavg * cm - v_avg * sm * d_thm - d_uavg * sm - u_avg * cm * d_thm)
-    jac[1] = dt * (d_vavg * sm + v_avg * cm * d_thm + d_uavg * cm - u_avg * sm * d_thm)
-    jac[0, 0] += 1.0
-    jac[1, 1] += 1.0
-    jac[2] = d_th1
-    jac[3] = d_v1 * c1 - v1 * s1 * d_th1 - d_u1 * s1 - u1 * c1 * d_th1
-    jac[4] = d_v1 * s1 + v1 * c1 * d_th1 + d_u1 * c1 - u1 * s1 * d_th1
-    jac[5] = d_w1
+    # Chain rule through (v, u, omega, theta); ka, kb, kc: d(mean)/d(start) of v, u, omega.
+    ka, kb, kc = (1.0 + kv) / 2, (1.0 + beta) / 2, (1.0 + kw) / 2
+    turn_mid, turn_end = kc * dt / 2, kc * dt
+    jac = np.array(
+        [
+            [1.0, 0.0,
+             dt * (ka * u * cm - v_avg * sm + kb * v * sm - u_avg * cm),
+             dt * (ka * c * cm + kb * s * sm),
+             dt * (ka * s * cm - kb * c * sm),
+             dt * (-v_avg * sm - u_avg * cm) * turn_mid],
+            [0.0, 1.0,
+             dt * (ka * u * sm + v_avg * cm - kb * v * cm - u_avg * sm),
+             dt * (ka * c * sm - kb * s * cm),
+             dt * (ka * s * sm + kb * c * cm),
+             dt * (v_avg * cm - u_avg * sm) * turn_mid],
+            [0.0, 0.0, 1.0, 0.0, 0.0, turn_end],
+            [0.0, 0.0,
+             kv * u * c1 - v1 * s1 + beta * v * s1 - u1 * c1,
+             kv * c * c1 + beta * s * s1,
+             kv * s * c1 - beta * c * s1,
+             (-v1 * s1 - u1 * c1) * turn_end],
+            [0.0, 0.0,
+             kv * u * s1 + v1 * c1 - beta * v * c1 - u1 * s1,
+             kv * c * s1 - beta * s * c1,
+             kv * s * s1 + beta * c * c1,
+             (v1 * c1 - u1 * s1) * turn_end],
+            [0.0, 0.0, 0.0, 0.0, 0.0, kw],
+        ]
+    )
     return new, jac
 
 
@@ -136,7 +148,7 @@ def roll(
     elif speed > 0.0:  # stops within the step, after speed^2 / (2 a)
         keep, d_keep = 0.0, (0.0, 0.0)
         mean = speed / (2.0 * slow)
-        d_mean = (vx / (speed * 2.0 * slow), vy / (speed * 2.0 * slow))
+        d_mean = ((vx / speed) / (2.0 * slow), (vy / speed) / (2.0 * slow))
     else:
         keep, d_keep, mean, d_mean = 0.0, (0.0, 0.0), 0.0, (0.0, 0.0)
     state = [px + mean * vx * dt, py + mean * vy * dt, keep * vx, keep * vy]
