@@ -8,8 +8,9 @@ import sys
 from collections.abc import Sequence
 from pathlib import Path
 
-from mi20.config import ConfigError, EstimatorConfig, load_config
 from mi20.services import demo_view
+
+from mi20.config import ConfigError, EstimatorConfig, load_config
 
 log = logging.getLogger(__name__)
 

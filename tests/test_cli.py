@@ -1,0 +1,41 @@
+"""The mi20 command: help, the demonstration, config errors."""
+
+import shutil
+import subprocess
+import sys
+
+import pytest
+from mi20.services.cli import main
+
+
+def test_help_lists_the_subcommands(capsys):
+    with pytest.raises(SystemExit) as done:
+        main(["--help"])
+    assert done.value.code == 0
+    out = capsys.readouterr().out
+    assert "demo" in out and "state estimator" in out
+
+
+def test_demo_keeps_ids_with_correction_and_swaps_without(capsys):
+    assert main(["demo", "--seed", "3"]) == 0
+    out = capsys.readouterr().out
+    summary = out[out.index("Summary"):]
+    full = next(line for line in summary.splitlines() if " full " in line)
+    off = next(line for line in summary.splitlines() if " off " in line)
+    assert "IDs kept" in full
+    assert "frame" in off and "IDs kept" not in off
+
+
+def test_a_bad_config_is_reported_not_raised(tmp_path, capsys):
+    bad = tmp_path / "bad.toml"
+    bad.write_text("[gating]\nmetod = 'global'\n")
+    assert main(["demo", "--config", str(bad)]) == 2
+    err = capsys.readouterr().err
+    assert f"{bad}: gating.metod: unknown key" in err
+
+
+def test_the_installed_command_runs():
+    exe = shutil.which("mi20") or str(__import__("pathlib").Path(sys.executable).with_name("mi20"))
+    done = subprocess.run([exe, "demo", "--help"], capture_output=True, text=True, timeout=60)
+    assert done.returncode == 0
+    assert "drive at each other" in done.stdout

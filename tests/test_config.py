@@ -1,0 +1,75 @@
+"""Strict TOML configuration: defaults, overrides, and errors that name file and key."""
+
+from pathlib import Path
+
+import pytest
+
+from mi20.config import ConfigError, EstimatorConfig, load_config
+from mi20.correction import CollisionMode
+from mi20.gating import GatingMethod
+
+CONFIGS = Path(__file__).resolve().parent.parent / "configs"
+
+
+def _write(tmp_path, text):
+    path = tmp_path / "estimator.toml"
+    path.write_text(text)
+    return path
+
+
+def test_the_shipped_file_is_the_defaults():
+    assert load_config(CONFIGS / "estimator.toml") == EstimatorConfig()
+
+
+def test_an_empty_file_gives_the_defaults(tmp_path):
+    assert load_config(_write(tmp_path, "")) == EstimatorConfig()
+
+
+def test_values_override_the_defaults(tmp_path):
+    config = load_config(_write(tmp_path, """
+[field]
+size = "7x7"
+[collision]
+mode = "no-physics"
+restitution = 0
+[gating]
+method = "global"
+"""))
+    assert config.field.build().length == 2.80
+    assert config.collision.mode is CollisionMode.NO_PHYSICS
+    assert config.collision.restitution == 0.0
+    assert config.gating.method is GatingMethod.GLOBAL
+
+
+def test_a_custom_field(tmp_path):
+    config = load_config(_write(tmp_path, "[field]\nlength = 4.0\nwidth = 3.0\n"))
+    field = config.field.build()
+    assert (field.length, field.width) == (4.0, 3.0)
+
+
+@pytest.mark.parametrize(
+    ("text", "message"),
+    [
+        ("[gating]\nmetod = 'global'\n", "gating.metod: unknown key"),
+        ("[colision]\nmode = 'off'\n", "colision: unknown key"),
+        ("[collision]\nmode = 'fast'\n", "collision.mode: 'fast' is not one of"),
+        ("[robot]\nmass = 'heavy'\n", "robot.mass: expected float, got str"),
+        ("[collision]\nwalls = 1\n", "collision.walls: expected bool"),
+        ("[collision]\nrestitution = 1.5\n", "collision: restitution"),
+        ("[field]\nsize = '9x9'\n", "field: unknown field size '9x9'"),
+        ("robot = 3\n", "robot: expected a table"),
+        ("[robot_noise]\nposition = nan\n", "robot_noise.position: must be a finite number"),
+        ("[gating\n", "not valid TOML"),
+    ],
+)
+def test_errors_name_the_file_and_the_key(tmp_path, text, message):
+    path = _write(tmp_path, text)
+    with pytest.raises(ConfigError) as raised:
+        load_config(path)
+    assert str(raised.value).startswith(f"{path}: ")
+    assert message in str(raised.value)
+
+
+def test_a_missing_file(tmp_path):
+    with pytest.raises(ConfigError, match="cannot read"):
+        load_config(tmp_path / "nope.toml")

@@ -1,0 +1,213 @@
+"""Pre-collision correction and response for whole frames: by hand and as invariants."""
+
+import math
+
+import pytest
+from hypothesis import assume, given
+from hypothesis import strategies as st
+
+from mi20.correction import CollisionMode, CorrectionSettings, MovingBody, correct
+from mi20.field import Field
+from mi20.geometry import Box, Pose, penetration
+from mi20.response import Velocity
+
+CUBE = Box()
+DT = 1 / 30
+FIELD = Field.named("5x5")
+
+
+def _body(last, pred, mass=0.5):
+    last, pred = Pose(*last), Pose(*pred)
+    v = Velocity((pred.x - last.x) / DT, (pred.y - last.y) / DT, (pred.theta - last.theta) / DT)
+    return MovingBody(CUBE, mass, last, pred, v)
+
+
+def _settings(mode="full", **kw):
+    return CorrectionSettings(mode=CollisionMode(mode), **kw)
+
+
+def _head_on():
+    return [_body((-0.1, 0, 0), (0, 0, 0)), _body((0.1, 0, math.pi), (0, 0, math.pi))]
+
+
+def _max_overlap(bodies, result):
+    worst = 0.0
+    poses = [b.pose for b in result.bodies]
+    for i in range(len(poses)):
+        for j in range(i + 1, len(poses)):
+            hit = penetration(bodies[i].box, poses[i], bodies[j].box, poses[j])
+            worst = max(worst, hit.depth if hit else 0.0)
+    return worst
+
+
+def test_head_on_inelastic_stops_both_where_they_touch():
+    result = correct(_head_on(), DT, _settings(restitution=0.0), FIELD)
+    a, b = result.bodies
+    assert (a.pose.x, b.pose.x) == pytest.approx((-0.0375, 0.0375))
+    assert a.velocity.vx == pytest.approx(0.0, abs=1e-12)
+    assert b.velocity.vx == pytest.approx(0.0, abs=1e-12)
+    assert a.collided and b.collided
+    [contact] = result.contacts
+    assert contact.t == pytest.approx(0.625)
+    assert contact.point == pytest.approx((0.0, 0.0), abs=1e-9)
+
+
+def test_head_on_elastic_bounces_back_for_the_rest_of_the_frame():
+    result = correct(_head_on(), DT, _settings(restitution=1.0), FIELD)
+    a, b = result.bodies
+    # 3 m/s each, exchanged at t* = 0.625, then 0.375 of a frame backwards
+    assert a.velocity.vx == pytest.approx(-3.0)
+    assert a.pose.x == pytest.approx(-0.0375 - 0.375 * 0.1)
+    assert b.pose.x == pytest.approx(0.0375 + 0.375 * 0.1)
+
+
+def test_no_physics_stays_at_the_pre_collision_point_with_its_velocity():
+    bodies = _head_on()
+    a, b = correct(bodies, DT, _settings("no-physics"), FIELD).bodies
+    assert (a.pose.x, b.pose.x) == pytest.approx((-0.0375, 0.0375))
+    assert a.velocity == bodies[0].velocity
+
+
+def test_off_changes_nothing():
+    bodies = _head_on()
+    result = correct(bodies, DT, _settings("off"), FIELD)
+    assert [b.pose for b in result.bodies] == [b.pred for b in bodies]
+    assert not any(b.collided for b in result.bodies)
+
+
+def test_robots_that_do_not_meet_are_untouched():
+    bodies = [_body((-0.5, 0, 0), (-0.4, 0, 0)), _body((0.5, 0, 0), (0.4, 0, 0))]
+    result = correct(bodies, DT, _settings(), FIELD)
+    assert [b.pose for b in result.bodies] == [b.pred for b in bodies]
+    assert result.contacts == ()
+
+
+def test_already_overlapping_robots_separate_in_inverse_proportion_to_mass():
+    heavy = _body((0, 0, 0), (0, 0, 0), mass=1.5)
+    light = _body((0.065, 0, 0), (0.065, 0, 0), mass=0.5)
+    a, b = correct([heavy, light], DT, _settings(), FIELD).bodies
+    # 1 cm overlap: the heavy robot moves a quarter of it, the light one three quarters
+    assert a.pose.x == pytest.approx(-0.0025)
+    assert b.pose.x == pytest.approx(0.0725)
+
+
+def test_a_push_into_a_row_of_robots_moves_them_all_and_overlaps_none():
+    # A at 6 m/s drives into B, which touches C; perfectly inelastic: momentum is shared
+    bodies = [_body((-0.2, 0, 0), (0.0, 0, 0)), _body((0.075, 0, 0), (0.075, 0, 0)),
+              _body((0.150, 0, 0), (0.150, 0, 0))]
+    result = correct(bodies, DT, _settings(restitution=0.0), FIELD)
+    assert _max_overlap(bodies, result) <= 1e-9
+    momentum = sum(0.5 * b.velocity.vx for b in result.bodies)
+    assert momentum == pytest.approx(0.5 * 6.0, rel=1e-6)
+    assert all(b.collided for b in result.bodies)
+    assert result.bodies[2].pose.x > 0.150  # the push reached the far robot
+
+
+def test_wall_stops_a_robot_at_the_wall():
+    robot = _body((1.0, 0.0, 0.0), (1.1, 0.0, 0.0))
+    [r] = correct([robot], DT, _settings(wall_restitution=0.0), FIELD).bodies
+    assert r.pose.x == pytest.approx(1.1 - 0.0375)
+    assert r.velocity.vx == pytest.approx(0.0, abs=1e-12)
+
+
+def test_wall_bounces_with_its_restitution():
+    robot = _body((0.0, -0.8, math.pi / 2), (0.0, -0.9, math.pi / 2))  # 3 m/s down
+    [r] = correct([robot], DT, _settings(wall_restitution=0.5), FIELD).bodies
+    wall_y = -0.9 + 0.0375
+    t_star = (-0.8 - wall_y) / 0.1
+    assert r.velocity.vy == pytest.approx(1.5)
+    assert r.pose.y == pytest.approx(wall_y + (1 - t_star) * DT * 1.5)
+
+
+def test_a_robot_outside_the_field_is_put_back():
+    robot = _body((1.2, 0.0, 0.0), (1.2, 0.0, 0.0))
+    [r] = correct([robot], DT, _settings(), FIELD).bodies
+    assert r.pose.x == pytest.approx(1.1 - 0.0375)
+    assert r.collided
+
+
+def test_walls_can_be_switched_off():
+    robot = _body((1.2, 0.0, 0.0), (1.2, 0.0, 0.0))
+    [r] = correct([robot], DT, _settings(walls=False), FIELD).bodies
+    assert r.pose.x == 1.2 and not r.collided
+
+
+coordinate = st.floats(-0.15, 0.15)
+angle = st.floats(-math.pi, math.pi)
+pose = st.tuples(coordinate, coordinate, angle)
+step = st.tuples(st.floats(-0.15, 0.15), st.floats(-0.15, 0.15), st.floats(-0.3, 0.3))
+
+
+@st.composite
+def frames(draw, min_size=2, max_size=4, turning=True):
+    n = draw(st.integers(min_size, max_size))
+    bodies = []
+    for _ in range(n):
+        last = draw(pose)
+        dx, dy, dth = draw(step)
+        if not turning:
+            dth = 0.0
+        mass = draw(st.sampled_from([0.5, 0.5, 1.0, math.inf]))
+        bodies.append(_body(last, (last[0] + dx, last[1] + dy, last[2] + dth), mass))
+    return bodies
+
+
+@given(frames(), st.sampled_from(["full", "no-physics"]), st.floats(0.0, 1.0))
+def test_no_pair_overlaps_after_correction(bodies, mode, e):
+    assume(sum(math.isinf(b.mass) for b in bodies) <= 1)
+    result = correct(bodies, DT, _settings(mode, restitution=e), FIELD)
+    assert _max_overlap(bodies, result) <= 1e-9
+
+
+def _separate_at_start(bodies):
+    return all(
+        penetration(a.box, a.last, b.box, b.last) is None
+        for k, a in enumerate(bodies) for b in bodies[k + 1:]
+    )
+
+
+@given(frames(turning=False))
+def test_pre_collision_step_never_moves_a_robot_past_its_prediction(bodies):
+    assume(_separate_at_start(bodies))
+    result = correct(bodies, DT, _settings("no-physics"), FIELD)
+    for body, corrected in zip(bodies, result.bodies, strict=True):
+        last, pred, got = body.last, body.pred, corrected.pose
+        along = math.dist((last.x, last.y), (got.x, got.y)) + math.dist(
+            (got.x, got.y), (pred.x, pred.y))
+        assert along == pytest.approx(math.dist((last.x, last.y), (pred.x, pred.y)), abs=1e-9)
+
+
+@given(frames(min_size=2, max_size=4), st.randoms(use_true_random=False),
+       st.sampled_from(["full", "no-physics"]))
+def test_result_does_not_depend_on_the_order_of_the_robots(bodies, rnd, mode):
+    # two robots identical in every respect may swap places: nothing tells them apart
+    assume(len({(b.last, b.pred, b.mass) for b in bodies}) == len(bodies))
+    order = list(range(len(bodies)))
+    rnd.shuffle(order)
+    settings = _settings(mode)
+    straight = correct(bodies, DT, settings, FIELD).bodies
+    shuffled = correct([bodies[i] for i in order], DT, settings, FIELD).bodies
+    for rank, i in enumerate(order):
+        assert shuffled[rank] == straight[i]
+
+
+finite = st.floats(-3.0, 3.0)
+
+
+@given(st.tuples(finite, finite, st.floats(-10, 10)), st.tuples(finite, finite, st.floats(-10, 10)),
+       st.tuples(finite, finite, st.floats(-10, 10)), st.tuples(finite, finite, st.floats(-10, 10)))
+def test_everything_stays_finite_for_any_pair_of_poses(a_last, a_pred, b_last, b_pred):
+    bodies = [_body(a_last, a_pred), _body(b_last, b_pred)]
+    result = correct(bodies, DT, _settings(), FIELD)
+    for b in result.bodies:
+        values = (b.pose.x, b.pose.y, b.pose.theta, b.velocity.vx, b.velocity.vy, b.velocity.omega)
+        assert all(math.isfinite(v) for v in values)
+    assert _max_overlap(bodies, result) <= 1e-9
+
+
+def test_identical_poses_are_separated():
+    bodies = [_body((0, 0, 0), (0, 0, 0)), _body((0, 0, 0), (0, 0, 0))]
+    result = correct(bodies, DT, _settings(), FIELD)
+    assert _max_overlap(bodies, result) <= 1e-9
+    a, b = result.bodies
+    assert math.dist((a.pose.x, a.pose.y), (b.pose.x, b.pose.y)) == pytest.approx(0.075)

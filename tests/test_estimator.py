@@ -1,0 +1,196 @@
+"""The estimator on scripted trajectories with vision noise."""
+
+import dataclasses
+import math
+
+import numpy as np
+import pytest
+
+from mi20.config import EstimatorConfig
+from mi20.correction import CollisionMode
+from mi20.estimator import Estimator
+from mi20.gating import GatingMethod
+from mi20.geometry import Pose
+from mi20.motion import Control
+from mi20.scripted import VisionNoise, head_on, observe, swapped_ids
+from mi20.world import BallDetection, Visibility, VisionFrame
+
+FPS = 30.0
+
+
+def _config(mode="full", gating="nearest", **tracking):
+    base = EstimatorConfig()
+    return dataclasses.replace(
+        base,
+        collision=dataclasses.replace(base.collision, mode=CollisionMode(mode)),
+        gating=dataclasses.replace(base.gating, method=GatingMethod(gating)),
+        tracking=dataclasses.replace(base.tracking, **tracking),
+    )
+
+
+def _run_head_on(mode, gating, seed):
+    script = head_on(speed=2.0, fps=FPS, seed=seed)
+    estimator = Estimator(_config(mode, gating), script[0].truth)
+    swapped = False
+    collided = False
+    for scripted in script:
+        state = estimator.step(scripted.frame, scripted.controls)
+        collided |= any(r.collided for r in state.own)
+        swapped |= bool(swapped_ids(scripted.truth, {r.id: r.pose for r in state.own}))
+    return swapped, collided
+
+
+@pytest.mark.parametrize("seed", range(5))
+def test_head_on_without_correction_swaps_the_ids(seed):
+    swapped, collided = _run_head_on("off", "nearest", seed)
+    assert swapped and not collided
+
+
+@pytest.mark.parametrize("seed", range(5))
+@pytest.mark.parametrize("mode", ["full", "no-physics"])
+@pytest.mark.parametrize("gating", ["nearest", "global"])
+def test_head_on_with_correction_keeps_the_ids(seed, mode, gating):
+    swapped, collided = _run_head_on(mode, gating, seed)
+    assert collided and not swapped
+
+
+def _straight_line(n_frames, speed=1.0, drop=(), seed=1):
+    noise = VisionNoise()
+    rng = np.random.default_rng(seed)
+    frames = []
+    for k in range(n_frames):
+        if k in drop:
+            continue
+        t = k / FPS
+        truth = {7: Pose(-0.8 + speed * t, 0.2, 0.0), 3: Pose(0.9, -0.3 + 0.5 * t, math.pi / 2)}
+        frames.append((observe(t, k, truth, noise, rng), truth))
+    return frames
+
+
+def test_tracks_two_robots_closely():
+    frames = _straight_line(40)
+    estimator = Estimator(_config(), frames[0][1])
+    controls = {7: Control(1.0, 0.0), 3: Control(0.5, 0.0)}
+    errors = []
+    for frame, truth in frames:
+        state = estimator.step(frame, controls)
+        for r in state.own:
+            errors.append(math.dist((r.pose.x, r.pose.y), (truth[r.id].x, truth[r.id].y)))
+            assert r.visibility is Visibility.SEEN
+    assert max(errors[10:]) < 0.005
+    assert [r.id for r in state.own] == [3, 7]
+    assert state.robot(7).velocity.vx == pytest.approx(1.0, abs=0.1)
+
+
+def test_dropped_frames_are_a_longer_step():
+    frames = _straight_line(40, drop={20, 21, 22})
+    estimator = Estimator(_config(), frames[0][1])
+    for frame, truth in frames:
+        state = estimator.step(frame, {7: Control(1.0, 0.0), 3: Control(0.5, 0.0)})
+        assert not swapped_ids(truth, {r.id: r.pose for r in state.own})
+    assert state.robot(7).pose.x == pytest.approx(truth[7].x, abs=0.005)
+
+
+def test_without_controls_robots_are_predicted_at_constant_velocity():
+    frames = _straight_line(40)
+    estimator = Estimator(_config(), frames[0][1])
+    for frame, _ in frames:
+        state = estimator.step(frame)
+    assert state.robot(7).velocity.vx == pytest.approx(1.0, abs=0.1)
+
+
+def test_a_robot_that_disappears_coasts_then_is_lost_and_never_takes_another_measurement():
+    frames = _straight_line(50)
+    estimator = Estimator(_config(lost_after=0.3), frames[0][1])
+    visibility = []
+    for frame, _truth in frames:
+        if frame.frame_number >= 20:  # robot 3 (heading +y) is taken off the field
+            frame = VisionFrame(frame.timestamp, own=tuple(
+                p for p in frame.own if abs(p.theta) < 0.5), frame_number=frame.frame_number)
+        state = estimator.step(frame)
+        visibility.append(state.robot(3).visibility)
+        assert state.robot(7).visibility is Visibility.SEEN
+    assert visibility[20] is Visibility.COASTING
+    assert visibility[-1] is Visibility.LOST
+    assert Visibility.LOST in visibility[20:31]
+    # the lost robot stays where it was last seen, not on robot 7
+    assert state.robot(3).pose.x == pytest.approx(0.9, abs=0.05)
+
+
+def test_a_lost_robot_is_found_again_by_an_unclaimed_detection():
+    estimator = Estimator(_config(lost_after=0.1), {1: Pose(0, 0, 0), 2: Pose(0.5, 0, 0)})
+    t = 0.0
+    for _ in range(10):
+        t += 1 / FPS
+        state = estimator.step(VisionFrame(t, own=(Pose(0, 0, 0),)))
+    assert state.robot(2).visibility is Visibility.LOST
+    t += 1 / FPS
+    state = estimator.step(VisionFrame(t, own=(Pose(0.52, 0.0, 0.0), Pose(0, 0, 0))))
+    assert state.robot(2).visibility is Visibility.SEEN
+    assert state.robot(1).pose.x == pytest.approx(0.0, abs=1e-3)
+
+
+def test_opponents_are_born_and_dropped():
+    estimator = Estimator(_config(opponent_timeout=0.2), {})
+    t = 0.0
+    for _ in range(10):
+        t += 1 / FPS
+        seen = (Pose(0.1 * t, 0, 0), Pose(-0.5, 0.5, 1.0))
+        state = estimator.step(VisionFrame(t, opponents=seen))
+    assert len(state.opponents) == 2
+    ids = {r.id for r in state.opponents}
+    for _ in range(10):
+        t += 1 / FPS
+        state = estimator.step(VisionFrame(t, opponents=(Pose(-0.5, 0.5, 1.0),)))
+    assert len(state.opponents) == 1
+    assert state.opponents[0].id in ids
+
+
+def test_the_ball_is_tracked_and_bounces_off_a_wall():
+    estimator = Estimator(_config(), {})
+    t, x, vx = 0.0, 0.9, 2.0
+    wall = 1.1 - estimator.config.ball.radius
+    for _ in range(30):
+        t += 1 / FPS
+        x += vx / FPS
+        if x > wall:
+            x, vx = wall - (x - wall), -vx * estimator.config.ball.wall_restitution
+        state = estimator.step(VisionFrame(t, balls=(BallDetection(x, 0.0),)))
+    assert state.ball.seen
+    assert state.ball.x == pytest.approx(x, abs=0.01)
+    assert state.ball.vx < 0.0
+
+
+def test_timestamps_must_increase():
+    estimator = Estimator(_config(), {1: Pose(0, 0, 0)})
+    estimator.step(VisionFrame(1.0, own=(Pose(0, 0, 0),)))
+    with pytest.raises(ValueError, match="not after"):
+        estimator.step(VisionFrame(1.0, own=(Pose(0, 0, 0),)))
+
+
+def test_a_robot_pushed_against_the_wall_is_kept_inside():
+    # robot 1 drives into the right wall of the 5x5 field and keeps pushing
+    estimator = Estimator(_config(), {1: Pose(1.0, 0.0, 0.0)})
+    t = 0.0
+    for _ in range(20):
+        t += 1 / FPS
+        x = min(1.0 + 1.0 * t, 1.1 - 0.0375)
+        state = estimator.step(VisionFrame(t, own=(Pose(x, 0.0, 0.0),)), {1: Control(2.0, 0.0)})
+        r = state.robot(1)
+        assert r.corrected.x <= 1.1 - 0.0375 + 1e-9
+    assert r.collided
+
+
+def test_three_robots_in_a_scrum_keep_their_ids():
+    # robots 1 and 2 pinch robot 3 from both sides while it stands still
+    rng = np.random.default_rng(5)
+    start = {1: Pose(-0.4, 0.0, 0.0), 2: Pose(0.4, 0.0, math.pi), 3: Pose(0.0, 0.0, 0.0)}
+    estimator = Estimator(_config(), start)
+    controls = {1: Control(1.5, 0.0), 2: Control(1.5, 0.0), 3: Control(0.0, 0.0)}
+    for k in range(45):
+        t = k / FPS
+        run = min(0.4 - 0.075, 1.5 * max(0.0, t - 0.1) + 0.75 * min(t, 0.1))
+        truth = {1: Pose(-0.4 + run, 0.0, 0.0), 2: Pose(0.4 - run, 0.0, math.pi), 3: start[3]}
+        state = estimator.step(observe(t, k, truth, VisionNoise(), rng), controls)
+        assert not swapped_ids(truth, {r.id: r.pose for r in state.own})
+    assert any(r.collided for r in state.own)

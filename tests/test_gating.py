@@ -1,0 +1,59 @@
+"""Gating: the paper's nearest rule and the global assignment."""
+
+import math
+
+import numpy as np
+import pytest
+from scipy.stats import chi2
+
+from mi20.gating import GatingSettings, global_assignment, mahalanobis_costs, nearest
+
+
+def test_nearest_takes_the_closest_pairs_first():
+    predicted = np.array([[0.0, 0.0], [0.1, 0.0]])
+    measured = np.array([[0.11, 0.0], [0.04, 0.0]])
+    # prediction 1 is 1 cm from measurement 0: that pair goes first; then 0 with 1
+    assert sorted(nearest(predicted, measured, np.array([0.05, 0.05]))) == [(0, 1), (1, 0)]
+
+
+def test_nearest_respects_each_threshold():
+    predicted = np.array([[0.0, 0.0]])
+    measured = np.array([[0.06, 0.0]])
+    assert nearest(predicted, measured, np.array([0.05])) == []
+    assert nearest(predicted, measured, np.array([0.075])) == [(0, 0)]
+
+
+def test_nearest_can_be_wrong_where_global_is_right():
+    # greedy takes the 1 cm pair and leaves the other prediction 9 cm away
+    predicted = np.array([[0.0, 0.0], [0.05, 0.0]])
+    measured = np.array([[0.04, 0.0], [0.1, 0.0]])
+    greedy = nearest(predicted, measured, np.array([0.2, 0.2]))
+    assert sorted(greedy) == [(0, 1), (1, 0)]
+    costs = np.sum((predicted[:, None] - measured[None]) ** 2, axis=2)
+    assert sorted(global_assignment(costs, gate=1.0)) == [(0, 0), (1, 1)]
+
+
+def test_global_assignment_drops_pairs_beyond_the_gate():
+    costs = np.array([[1.0, 50.0], [60.0, 70.0]])
+    assert global_assignment(costs, gate=10.0) == [(0, 0)]
+    assert global_assignment(np.empty((0, 3)), gate=10.0) == []
+
+
+def test_mahalanobis_costs_wrap_the_heading():
+    z_hat = [np.array([0.0, 0.0, math.pi - 0.01])]
+    s_inv = [np.diag([1 / 0.01**2, 1 / 0.01**2, 1 / 0.1**2])]
+    measured = np.array([[0.01, 0.0, -math.pi + 0.01]])
+    # residual (0.01, 0, 0.02): 1 + 0.04
+    assert mahalanobis_costs(z_hat, s_inv, measured, angle_index=2)[0, 0] == pytest.approx(1.04)
+
+
+def test_chi_square_gate():
+    settings = GatingSettings(probability=0.99)
+    assert settings.gate(3) == pytest.approx(chi2.ppf(0.99, 3))
+
+
+def test_settings_are_checked():
+    with pytest.raises(ValueError, match="threshold"):
+        GatingSettings(threshold=0.5, max_threshold=0.1)
+    with pytest.raises(ValueError):
+        GatingSettings(method="closest")
