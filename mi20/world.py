@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from enum import StrEnum
 
@@ -26,6 +27,16 @@ class VisionFrame:
     opponents: tuple[Pose, ...] = ()
     balls: tuple[BallDetection, ...] = ()
     frame_number: int = 0
+
+    def __post_init__(self) -> None:
+        """Refuse non-finite numbers here, naming the field, before they reach a filter."""
+        if not math.isfinite(self.timestamp):
+            raise ValueError(f"timestamp is not a finite number: {self.timestamp!r}")
+        for name in ("own", "opponents", "balls"):
+            for k, item in enumerate(getattr(self, name)):
+                for axis in item.__slots__:
+                    if not math.isfinite(getattr(item, axis)):
+                        raise ValueError(f"{name}[{k}].{axis} is not a finite number")
 
 
 class Visibility(StrEnum):

@@ -194,3 +194,26 @@ def test_three_robots_in_a_scrum_keep_their_ids():
         state = estimator.step(observe(t, k, truth, VisionNoise(), rng), controls)
         assert not swapped_ids(truth, {r.id: r.pose for r in state.own})
     assert any(r.collided for r in state.own)
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "message"),
+    [
+        ({"timestamp": math.nan}, "timestamp is not a finite number"),
+        ({"timestamp": 0.0, "own": (Pose(0, 0, 0), Pose(0, math.inf, 0))}, r"own\[1\].y"),
+        ({"timestamp": 0.0, "opponents": (Pose(0, 0, math.nan),)}, r"opponents\[0\].theta"),
+        ({"timestamp": 0.0, "balls": (BallDetection(math.nan, 0),)}, r"balls\[0\].x"),
+    ],
+)
+def test_a_frame_with_non_finite_numbers_is_refused_by_name(kwargs, message):
+    with pytest.raises(ValueError, match=message):
+        VisionFrame(**kwargs)
+
+
+def test_extra_and_missing_detections_are_counted_not_misassigned():
+    estimator = Estimator(_config(), {1: Pose(0, 0, 0), 2: Pose(0.5, 0, 0)})
+    seen = (Pose(0, 0, 0), Pose(0.5, 0, 0), Pose(-0.6, 0.4, 0))
+    state = estimator.step(VisionFrame(0.0, own=seen))
+    assert state.unmatched_own == 1
+    state = estimator.step(VisionFrame(1 / FPS))
+    assert {r.visibility for r in state.own} == {Visibility.COASTING}
