@@ -57,7 +57,8 @@ class CorrectionSettings:
     walls: bool = True
     refinements: int = 2
     skin: float = 1e-10
-    events_per_robot: int = 8
+    events_per_robot: int = 16
+    impulses_per_pair: int = 12
     separation_passes: int = 100
 
     def __post_init__(self) -> None:
@@ -66,6 +67,8 @@ class CorrectionSettings:
             raise ValueError("restitution and wall_restitution must lie in [0, 1]")
         if self.refinements < 0 or self.events_per_robot < 1 or self.separation_passes < 1:
             raise ValueError("refinements >= 0, events_per_robot >= 1, separation_passes >= 1")
+        if self.impulses_per_pair < 1:
+            raise ValueError("impulses_per_pair must be at least 1")
         if not 0.0 <= self.skin < 1e-6:
             raise ValueError("skin must lie in [0, 1e-6) m")
 
@@ -147,6 +150,17 @@ class _Frame:
     walls: tuple[Wall, ...]
     motions: list[_Motion] = field(default_factory=list)
     contacts: list[ContactEvent] = field(default_factory=list)
+    impulses: dict[tuple[int, int | None], int] = field(default_factory=dict)
+
+    def restitution_for(self, pair: tuple[int, int | None], first: float) -> float | None:
+        """Restitution of the next impulse of this pair (robot, robot or wall) in this frame:
+        the given one first, then 0 for the resting contact that follows when their turning
+        brings them together again; None once the pair has had its budget of impulses."""
+        count = self.impulses.get(pair, 0)
+        if count >= self.settings.impulses_per_pair:
+            return None
+        self.impulses[pair] = count + 1
+        return first if count == 0 else 0.0
 
 
 def correct(
@@ -163,6 +177,7 @@ def correct(
     walls = field_.walls if (field_ is not None and settings.walls) else ()
     frame = _Frame([bodies[i] for i in order], dt, settings, walls)
     frame.motions = [_Motion(0.0, b.last, b.pred, b.velocity) for b in frame.bodies]
+    _separate_statically(frame, at_start=True)
     _resolve_events(frame)
     _separate_statically(frame)
     result: list[CorrectedBody | None] = [None] * len(bodies)
@@ -297,17 +312,20 @@ def _apply_pair_contact(frame: _Frame, i: int, j: int, t: float, contact) -> Non
     pose_i, pose_j = contact.pose_a, contact.pose_b
     point, normal = robot_contact(bi.box, pose_i, bj.box, pose_j, contact.axis, contact.owner)
     frame.contacts.append(ContactEvent(i, j, t, point, normal))
+    e = None
     if frame.settings.mode is CollisionMode.FULL:
+        e = frame.restitution_for((i, j), frame.settings.restitution)
+    if e is not None:
         body_i = RigidBody.robot(bi.box, pose_i, mi.path_velocity(frame.dt), bi.mass)
         body_j = RigidBody.robot(bj.box, pose_j, mj.path_velocity(frame.dt), bj.mass)
-        vi, vj = collide(body_i, body_j, point, normal, frame.settings.restitution)
+        vi, vj = collide(body_i, body_j, point, normal, e)
         if (vi, vj) != (body_i.velocity, body_j.velocity):
             _finish(frame, mi, t, pose_i, vi)
             _finish(frame, mj, t, pose_j, vj)
             return
     # no-physics, or the velocities at P already part: stay at the pre-collision point
-    _stop(mi, t, pose_i)
-    _stop(mj, t, pose_j)
+    _stop(frame, mi, t, pose_i)
+    _stop(frame, mj, t, pose_j)
 
 
 def _separate_overlap(frame: _Frame, i: int, j: int, t: float, pose_i: Pose, pose_j: Pose) -> None:
@@ -343,13 +361,16 @@ def _apply_wall_contact(frame: _Frame, i: int, t: float, contact) -> None:
     point = face_contact_point(body.box.corners(pose), foot, wall.inward, math.inf)
     frame.contacts.append(ContactEvent(i, None, t, point, wall.inward))
     m.collided = True
+    e = None
     if frame.settings.mode is CollisionMode.FULL:
+        e = frame.restitution_for((i, None), frame.settings.wall_restitution)
+    if e is not None:
         robot = RigidBody.robot(body.box, pose, m.path_velocity(frame.dt), body.mass)
-        v, _ = collide(robot, fixed_body(foot), point, wall.inward, frame.settings.wall_restitution)
+        v, _ = collide(robot, fixed_body(foot), point, wall.inward, e)
         if v != robot.velocity:
             _finish(frame, m, t, pose, v)
             return
-    _stop(m, t, pose)
+    _stop(frame, m, t, pose)
 
 
 def _finish(frame: _Frame, m: _Motion, t: float, pose: Pose, v: Velocity) -> None:
@@ -359,45 +380,62 @@ def _finish(frame: _Frame, m: _Motion, t: float, pose: Pose, v: Velocity) -> Non
     m.end = Pose(pose.x + rest * v.vx, pose.y + rest * v.vy, pose.theta + rest * v.omega)
 
 
-def _stop(m: _Motion, t: float, pose: Pose) -> None:
-    """Keep the robot at the pre-collision point for the rest of the frame."""
+def _stop(frame: _Frame, m: _Motion, t: float, pose: Pose) -> None:
+    """Keep the robot at the pre-collision point for the rest of the frame. Without the
+    physical model its velocity stays as predicted (the paper's 'physical model off'); with
+    it, a robot wedged in so that impulses no longer free it stands still."""
     m.t0, m.start, m.end = t, pose, pose
+    if frame.settings.mode is CollisionMode.FULL:
+        m.velocity = Velocity(0.0, 0.0, 0.0)
 
 
-def _separate_statically(frame: _Frame) -> None:
-    """Push apart whatever still overlaps at the end of the frame (Gauss-Seidel passes)."""
+def _separate_statically(frame: _Frame, at_start: bool = False) -> None:
+    """Push apart whatever overlaps, at the end of the frame or (``at_start``) at its start,
+    along the minimum translation vector, in Gauss-Seidel passes. At the start the whole
+    motion moves with the robot, so its path is kept."""
     skin = frame.settings.skin
     radius = np.array([b.box.bounding_radius for b in frame.bodies])
     reach = radius[:, None] + radius[None, :]
+
+    def pose(m: _Motion) -> Pose:
+        return m.start if at_start else m.end
+
+    def move(m: _Motion, dx: float, dy: float) -> None:
+        m.end = m.end.moved(dx, dy)
+        if at_start:
+            m.start = m.start.moved(dx, dy)
+        m.collided = True
+
     for _ in range(frame.settings.separation_passes):
         moved = False
-        for i, j in _close_pairs(frame, reach):
+        for i, j in _close_pairs([pose(m) for m in frame.motions], reach):
             bi, mi, bj, mj = frame.bodies[i], frame.motions[i], frame.bodies[j], frame.motions[j]
-            overlap = penetration(bi.box, mi.end, bj.box, mj.end)
+            overlap = penetration(bi.box, pose(mi), bj.box, pose(mj))
             if overlap is None or overlap.depth <= skin:
                 continue
             share_i, share_j = _share(_inverse_mass(bi.mass), _inverse_mass(bj.mass))
             nx, ny = overlap.normal
-            mi.end = mi.end.moved(-overlap.depth * share_i * nx, -overlap.depth * share_i * ny)
-            mj.end = mj.end.moved(overlap.depth * share_j * nx, overlap.depth * share_j * ny)
-            mi.collided = mj.collided = moved = True
+            move(mi, -overlap.depth * share_i * nx, -overlap.depth * share_i * ny)
+            move(mj, overlap.depth * share_j * nx, overlap.depth * share_j * ny)
+            moved = True
         for body, m in zip(frame.bodies, frame.motions, strict=True):
+            here = pose(m)
             for wall in frame.walls:
-                if wall.clearance(m.end.x, m.end.y) > body.box.bounding_radius:
+                if wall.clearance(here.x, here.y) > body.box.bounding_radius:
                     continue
-                depth = wall_penetration(body.box, m.end, wall)
+                depth = wall_penetration(body.box, here, wall)
                 if depth > skin:
-                    m.end = m.end.moved(depth * wall.inward[0], depth * wall.inward[1])
-                    m.collided = moved = True
+                    move(m, depth * wall.inward[0], depth * wall.inward[1])
+                    here, moved = pose(m), True
         if not moved:
             return
 
 
-def _close_pairs(frame: _Frame, reach: np.ndarray) -> list[tuple[int, int]]:
-    """Pairs whose bounding circles at the end of the frame intersect."""
-    if len(frame.motions) < 2:
+def _close_pairs(poses: list[Pose], reach: np.ndarray) -> list[tuple[int, int]]:
+    """Pairs whose bounding circles at these poses intersect."""
+    if len(poses) < 2:
         return []
-    ends = np.array([[m.end.x, m.end.y] for m in frame.motions])
-    gap = np.linalg.norm(ends[:, None, :] - ends[None, :, :], axis=2)
+    centres = np.array([[p.x, p.y] for p in poses])
+    gap = np.linalg.norm(centres[:, None, :] - centres[None, :, :], axis=2)
     near = np.triu(gap < reach, k=1)
     return [(int(i), int(j)) for i, j in zip(*np.nonzero(near), strict=True)]

@@ -86,7 +86,7 @@ def overlap_interval(
     if closing is not None:
         return t_enter, t_exit, closing, closing_owner
     gap, (ax, ay), owner, p0, slope = widest
-    if gap < 0.0:  # overlapping on every axis: a real overlap at the start
+    if gap < -skin:  # overlapping by more than the skin on every axis: a real overlap
         return 0.0, t_exit, None, 0
     sign = 1.0 if p0 >= 0.0 else -1.0
     if -sign * slope <= _CLOSING:  # touching, but not driving further into each other
