@@ -39,9 +39,10 @@ class RobotNoise:
     initial_heading: float = 0.2
     initial_speed: float = 0.5
     initial_turn_rate: float = 2.0
-    collision_position: float = 0.003
-    collision_speed: float = 0.3
-    collision_turn_rate: float = 3.0
+    collision_position: float = 0.005
+    collision_heading: float = 0.05
+    collision_speed: float = 0.5
+    collision_turn_rate: float = 10.0
 
     def __post_init__(self) -> None:
         require_positive(self)
@@ -157,7 +158,7 @@ class RobotFilter:
                 [
                     n.collision_position**2,
                     n.collision_position**2,
-                    0.0,
+                    n.collision_heading**2,
                     n.collision_speed**2,
                     n.collision_speed**2,
                     n.collision_turn_rate**2,

@@ -32,15 +32,17 @@ class Control:
 class DriveModel:
     """A differential-drive robot whose motors follow the command with a first-order lag.
 
-    ``motor_time_constant`` (s) is the lag of speed and turn rate towards the command,
-    limited to ``max_acceleration`` (m/s^2) and ``max_angular_acceleration`` (rad/s^2);
-    ``lateral_time_constant`` (s) is how fast the tyres kill sideways sliding after a shove.
+    ``motor_time_constant`` (s) is the lag of speed and turn rate towards the command; what
+    the tyres can transmit limits the change to ``max_acceleration`` (m/s^2) and
+    ``max_angular_acceleration`` (rad/s^2), and brakes a sideways slide after a shove at
+    ``lateral_deceleration`` (m/s^2). The defaults are a 0.5 kg MiroSoT robot on tyres with a
+    friction coefficient of 0.8 (0.8 g = 7.85 m/s^2).
     """
 
-    motor_time_constant: float = 0.1
-    max_acceleration: float = 8.0
-    max_angular_acceleration: float = 150.0
-    lateral_time_constant: float = 0.02
+    motor_time_constant: float = 0.05
+    max_acceleration: float = 7.85
+    max_angular_acceleration: float = 270.0
+    lateral_deceleration: float = 7.85
 
     def __post_init__(self) -> None:
         require_positive(self)
@@ -63,10 +65,11 @@ def drive(
     c, s = math.cos(theta), math.sin(theta)
     v, u = vx * c + vy * s, -vx * s + vy * c  # forward and sideways speed
     alpha = -math.expm1(-dt / model.motor_time_constant)
-    beta = math.exp(-dt / model.lateral_time_constant)
     v1, kv = _lag(v, control.v, alpha, model.max_acceleration * dt)
     w1, kw = _lag(omega, control.omega, alpha, model.max_angular_acceleration * dt)
-    u1 = beta * u
+    # tyres brake the sideways slide (Coulomb friction): beta = d u1 / d u
+    brake = model.lateral_deceleration * dt
+    u1, beta = (u - math.copysign(brake, u), 1.0) if abs(u) > brake else (0.0, 0.0)
     v_avg, u_avg, w_avg = (v + v1) / 2, (u + u1) / 2, (omega + w1) / 2
     th_mid, th1 = theta + w_avg * dt / 2, theta + w_avg * dt
     cm, sm, c1, s1 = math.cos(th_mid), math.sin(th_mid), math.cos(th1), math.sin(th1)

@@ -11,8 +11,10 @@ from dataclasses import dataclass
 
 from mi20.geometry import Box, Pose, Vector
 
-#: Corners closer than this (m) to the deepest one along the normal count as one touching edge.
-FACE_TOLERANCE = 1e-6
+#: Corners within this (m) of the deepest one along the normal count as one touching edge:
+#: two 7.5 cm faces within about 3 degrees of parallel (twice what vision can tell apart)
+#: touch face to face.
+FACE_TOLERANCE = 0.004
 
 
 def moment_of_inertia(mass: float, box: Box) -> float:

@@ -54,6 +54,7 @@ def test_a_collision_makes_the_state_less_certain():
     assert f.state == pytest.approx([0.1, 0.2, 0.3, 1.0, 2.0, 3.0])
     grown = np.diag(f.ekf.P - before)
     assert grown[0] == pytest.approx(noise.collision_position**2)
+    assert grown[2] == pytest.approx(noise.collision_heading**2)
     assert grown[3] == pytest.approx(noise.collision_speed**2)
     assert grown[5] == pytest.approx(noise.collision_turn_rate**2)
 

@@ -11,7 +11,7 @@ from mi20.field import Field
 from mi20.motion import BallModel, Control, DriveModel, constant_velocity, drive, roll
 
 MODEL = DriveModel(motor_time_constant=0.1, max_acceleration=8.0,
-                   max_angular_acceleration=150.0, lateral_time_constant=0.02)
+                   max_angular_acceleration=150.0, lateral_deceleration=8.0)
 FIELD = Field.named("5x5")
 
 
@@ -36,7 +36,7 @@ def test_control_from_wheels():
 
 def test_speed_follows_the_command_with_the_motor_time_constant():
     # no rate limit in the way: after one time constant 63 % of the step is reached
-    model = DriveModel(0.1, 1e6, 1e6, 0.02)
+    model = DriveModel(0.1, 1e6, 1e6, 8.0)
     x = _state(0, 0, 0, 0, 0, 0)
     for _ in range(10):
         x, _ = drive(x, Control(1.0, 0.0), 0.01, model)
@@ -57,10 +57,13 @@ def test_robot_drives_along_its_heading():
     assert x[1, 0] == pytest.approx(0.1)
 
 
-def test_sideways_slide_dies_out():
-    x = _state(0, 0, 0, 0, 0.5, 0)  # shoved sideways
+def test_sideways_slide_is_braked_by_the_tyres():
+    x = _state(0, 0, 0, 0, 0.5, 0)  # shoved sideways at 0.5 m/s
     x, _ = drive(x, Control(0.0, 0.0), 0.02, MODEL)
-    assert x[4, 0] == pytest.approx(0.5 * math.exp(-1))
+    assert x[4, 0] == pytest.approx(0.5 - 8.0 * 0.02)
+    assert x[1, 0] == pytest.approx(0.02 * (0.5 + 0.34) / 2)
+    x, _ = drive(x, Control(0.0, 0.0), 0.1, MODEL)  # brakes to a stop, not beyond
+    assert x[4, 0] == 0.0
 
 
 @given(st.lists(st.floats(-3, 3), min_size=6, max_size=6), st.floats(-2, 2), st.floats(-10, 10),
