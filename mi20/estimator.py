@@ -16,7 +16,14 @@ import numpy as np
 from mi20.config import EstimatorConfig
 from mi20.correction import CollisionMode, MovingBody, correct
 from mi20.filters import BallFilter, RobotFilter
-from mi20.gating import GatingMethod, Pairs, global_assignment, mahalanobis_costs, nearest
+from mi20.gating import (
+    GatingMethod,
+    Pairs,
+    distances,
+    global_assignment,
+    mahalanobis_costs,
+    nearest,
+)
 from mi20.geometry import Pose
 from mi20.motion import Control, constant_velocity, drive, roll
 from mi20.response import Velocity
@@ -47,6 +54,7 @@ class Estimator:
         self.time: float | None = None
         self.dt = 0.0
         self.contacts = 0
+        self._chi2_gate = config.gating.gate(3)
         noise, threshold = config.robot_noise, config.gating.threshold
         self.own = [
             Track(robot_id, RobotFilter(pose, noise, self._own_transition), threshold, math.nan)
@@ -56,6 +64,17 @@ class Estimator:
         self.ball: BallFilter | None = None
         self.ball_seen = False
         self._next_opponent = 0
+
+    def reidentify(self, own: Mapping[int, Pose]) -> None:
+        """Start the given own robots afresh at these poses (the user interface's
+        re-identification after an ID swap); the others keep their tracks."""
+        noise, threshold = self.config.robot_noise, self.config.gating.threshold
+        for track in self.own:
+            if track.id in own:
+                track.filter = RobotFilter(own[track.id], noise, self._own_transition)
+                track.threshold = threshold
+                track.visibility = Visibility.SEEN
+                track.last_seen = self.time if self.time is not None else math.nan
 
     # -- models -------------------------------------------------------------------------
     def _own_transition(self, x: np.ndarray, control: object, dt: float):
@@ -162,8 +181,8 @@ class Estimator:
             return []
         start = np.array([[t.filter.pose.x, t.filter.pose.y] for t in self.own])
         seen = np.array([d[:2] for d in detections])
-        costs = np.sum((start[:, None, :] - seen[None, :, :]) ** 2, axis=2)
-        return global_assignment(costs, self.config.gating.max_threshold**2)
+        costs = distances(start, seen)
+        return global_assignment(costs, costs <= self.config.gating.max_threshold)
 
     def _gate(self, tracks: list[Track], detections: list[np.ndarray], usable) -> Pairs:
         """Match tracks with the usable detections; returns (track, detection) indices."""
@@ -172,16 +191,17 @@ class Estimator:
             return []
         measured = np.array([detections[k] for k in usable])
         gating = self.config.gating
+        predicted = np.array([[t.filter.pose.x, t.filter.pose.y] for t in tracks])
+        thresholds = np.array([t.threshold for t in tracks])
         if gating.method is GatingMethod.NEAREST:
-            predicted = np.array([[t.filter.pose.x, t.filter.pose.y] for t in tracks])
-            thresholds = np.array([t.threshold for t in tracks])
             pairs = nearest(predicted, measured[:, :2], thresholds)
         else:
             innovations = [t.filter.innovation() for t in tracks]
             costs = mahalanobis_costs(
                 [z for z, _ in innovations], [s for _, s in innovations], measured, angle_index=2
             )
-            pairs = global_assignment(costs, gating.gate(3))
+            near = distances(predicted, measured[:, :2]) < thresholds[:, None]
+            pairs = global_assignment(costs, (costs <= self._chi2_gate) | near)
         return [(i, usable[k]) for i, k in pairs]
 
     def update(self, frame: VisionFrame, association: Association) -> None:

@@ -4,7 +4,9 @@
 threshold (closest pairs first, each measurement used once), and a prediction that finds none
 has its threshold enlarged for the next frame. ``global`` is an optimal assignment
 (``scipy.optimize.linear_sum_assignment``) on the squared Mahalanobis distance of the
-innovation, with a chi-square gate.
+innovation; a pair is admissible inside the chi-square gate or, as with ``nearest``, within
+the track's distance threshold (a collision can push a robot further than its covariance
+says, and a coasting track must be able to find its robot again).
 """
 
 from __future__ import annotations
@@ -57,7 +59,7 @@ def nearest(predicted: np.ndarray, measured: np.ndarray, thresholds: np.ndarray)
     taken if both are free and the distance is under the prediction's threshold."""
     if len(predicted) == 0 or len(measured) == 0:
         return []
-    dist = np.linalg.norm(predicted[:, None, :] - measured[None, :, :], axis=2)
+    dist = distances(predicted, measured)
     rows, cols = np.nonzero(dist < thresholds[:, None])
     order = np.lexsort((cols, rows, dist[rows, cols]))
     used_rows: set[int] = set()
@@ -87,11 +89,17 @@ def mahalanobis_costs(
     return costs
 
 
-def global_assignment(costs: np.ndarray, gate: float) -> Pairs:
-    """Optimal one-to-one assignment minimising the total cost; pairs over the gate dropped."""
-    if costs.size == 0:
+def global_assignment(costs: np.ndarray, admissible: np.ndarray) -> Pairs:
+    """Optimal one-to-one assignment minimising the total cost over the admissible pairs
+    (a boolean matrix like ``costs``); inadmissible pairs are never returned."""
+    if costs.size == 0 or not admissible.any():
         return []
-    big = gate * 1e6 + 1.0
-    bounded = np.where(costs <= gate, costs, big)
+    big = float(np.max(costs[admissible])) * 1e3 + 1e6
+    bounded = np.where(admissible, costs, big)
     rows, cols = linear_sum_assignment(bounded)
-    return [(int(r), int(c)) for r, c in zip(rows, cols, strict=True) if costs[r, c] <= gate]
+    return [(int(r), int(c)) for r, c in zip(rows, cols, strict=True) if admissible[r, c]]
+
+
+def distances(predicted: np.ndarray, measured: np.ndarray) -> np.ndarray:
+    """Euclidean distances (n, m) between predicted and measured positions."""
+    return np.linalg.norm(predicted[:, None, :] - measured[None, :, :], axis=2)

@@ -30,13 +30,20 @@ def test_nearest_can_be_wrong_where_global_is_right():
     greedy = nearest(predicted, measured, np.array([0.2, 0.2]))
     assert sorted(greedy) == [(0, 1), (1, 0)]
     costs = np.sum((predicted[:, None] - measured[None]) ** 2, axis=2)
-    assert sorted(global_assignment(costs, gate=1.0)) == [(0, 0), (1, 1)]
+    assert sorted(global_assignment(costs, costs <= 1.0)) == [(0, 0), (1, 1)]
 
 
 def test_global_assignment_drops_pairs_beyond_the_gate():
     costs = np.array([[1.0, 50.0], [60.0, 70.0]])
-    assert global_assignment(costs, gate=10.0) == [(0, 0)]
-    assert global_assignment(np.empty((0, 3)), gate=10.0) == []
+    assert global_assignment(costs, costs <= 10.0) == [(0, 0)]
+    assert global_assignment(np.empty((0, 3)), np.empty((0, 3), bool)) == []
+
+
+def test_global_assignment_never_returns_an_inadmissible_pair():
+    # the cheap pair (0, 1) is ruled out; the assignment must make do without it
+    costs = np.array([[5.0, 0.1], [0.2, 9.0]])
+    admissible = np.array([[True, False], [True, True]])
+    assert sorted(global_assignment(costs, admissible)) == [(0, 0), (1, 1)]
 
 
 def test_mahalanobis_costs_wrap_the_heading():
