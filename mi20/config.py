@@ -17,8 +17,9 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, TypeVar
 
+from mi20.checks import InvalidSetting, require, require_positive
 from mi20.correction import CorrectionSettings
-from mi20.field import Field
+from mi20.field import FIELD_SIZES, Field
 from mi20.filters import BallNoise, RobotNoise
 from mi20.gating import GatingSettings
 from mi20.geometry import MIROSOT_HALF_SIDE, Box
@@ -40,11 +41,16 @@ class FieldConfig:
     width: float | None = None
 
     def __post_init__(self) -> None:
-        self.build()
+        known = ", ".join(FIELD_SIZES)
+        require(self.size in FIELD_SIZES, "size", f"{self.size!r} is not one of {known}")
+        for name in ("length", "width"):
+            value = getattr(self, name)
+            require(value is None or value > 0, name, "must be positive")
 
     def build(self) -> Field:
         named = Field.named(self.size)
-        return Field(self.length or named.length, self.width or named.width)
+        return Field(named.length if self.length is None else self.length,
+                     named.width if self.width is None else self.width)
 
 
 @dataclass(frozen=True, slots=True)
@@ -57,9 +63,7 @@ class RobotConfig:
     wheel_base: float = 0.065
 
     def __post_init__(self) -> None:
-        Box(self.half_length, self.half_width)
-        if not (self.mass > 0 and self.wheel_base > 0):
-            raise ValueError("mass and wheel_base must be positive")
+        require_positive(self)
 
     @property
     def box(self) -> Box:
@@ -76,8 +80,7 @@ class TrackingConfig:
     opponent_mass: float = 0.5
 
     def __post_init__(self) -> None:
-        if not (self.lost_after > 0 and self.opponent_timeout > 0 and self.opponent_mass > 0):
-            raise ValueError("timeouts and opponent_mass must be positive")
+        require_positive(self)
 
 
 @dataclass(frozen=True, slots=True)
@@ -93,6 +96,12 @@ class EstimatorConfig:
     collision: CorrectionSettings = dataclasses.field(default_factory=CorrectionSettings)
     gating: GatingSettings = dataclasses.field(default_factory=GatingSettings)
     tracking: TrackingConfig = dataclasses.field(default_factory=TrackingConfig)
+
+    def __post_init__(self) -> None:
+        field_ = self.field.build()
+        robot = self.robot.box
+        if 2 * robot.bounding_radius >= min(field_.length, field_.width):
+            raise InvalidSetting("robot", "does not fit on the field")
 
 
 def load_config(path: str | Path) -> EstimatorConfig:
@@ -124,6 +133,9 @@ def from_mapping(cls: type[T], data: Mapping[str, Any], source: str, prefix: str
         values[key] = _convert(hints[key], raw, source, where)
     try:
         return cls(**values)
+    except InvalidSetting as exc:
+        where = f"{prefix}.{exc.key}" if prefix else exc.key
+        raise ConfigError(f"{source}: {where}: {exc.message}") from None
     except (TypeError, ValueError) as exc:
         raise ConfigError(f"{source}: {prefix or '(top level)'}: {exc}") from None
 

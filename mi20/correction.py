@@ -18,6 +18,7 @@ from enum import StrEnum
 
 import numpy as np
 
+from mi20.checks import require
 from mi20.field import Field, Wall, first_wall_contact, wall_penetration
 from mi20.geometry import (
     Box,
@@ -63,14 +64,12 @@ class CorrectionSettings:
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "mode", CollisionMode(self.mode))
-        if not (0.0 <= self.restitution <= 1.0 and 0.0 <= self.wall_restitution <= 1.0):
-            raise ValueError("restitution and wall_restitution must lie in [0, 1]")
-        if self.refinements < 0 or self.events_per_robot < 1 or self.separation_passes < 1:
-            raise ValueError("refinements >= 0, events_per_robot >= 1, separation_passes >= 1")
-        if self.impulses_per_pair < 1:
-            raise ValueError("impulses_per_pair must be at least 1")
-        if not 0.0 <= self.skin < 1e-6:
-            raise ValueError("skin must lie in [0, 1e-6) m")
+        for name in ("restitution", "wall_restitution"):
+            require(0.0 <= getattr(self, name) <= 1.0, name, "must lie in [0, 1]")
+        require(self.refinements >= 0, "refinements", "cannot be negative")
+        for name in ("events_per_robot", "impulses_per_pair", "separation_passes"):
+            require(getattr(self, name) >= 1, name, "must be at least 1")
+        require(0.0 <= self.skin < 1e-6, "skin", "must lie in [0, 1e-6) m")
 
 
 @dataclass(frozen=True, slots=True)
@@ -370,7 +369,18 @@ def _apply_wall_contact(frame: _Frame, i: int, t: float, contact) -> None:
         if v != robot.velocity:
             _finish(frame, m, t, pose, v)
             return
+    if frame.settings.mode is CollisionMode.NO_PHYSICS:
+        _slide_along(m, t, pose, wall, body.box)
+        return
     _stop(frame, m, t, pose)
+
+
+def _slide_along(m: _Motion, t: float, pose: Pose, wall: Wall, box: Box) -> None:
+    """Without the physical model a wall only takes away the motion into it: the robot
+    goes on from the contact point to its prediction held back inside the field."""
+    depth = max(0.0, wall_penetration(box, m.end, wall))
+    m.t0, m.start = t, pose
+    m.end = m.end.moved(depth * wall.inward[0], depth * wall.inward[1])
 
 
 def _finish(frame: _Frame, m: _Motion, t: float, pose: Pose, v: Velocity) -> None:

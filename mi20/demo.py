@@ -41,7 +41,7 @@ def run_head_on(config: EstimatorConfig, mode: CollisionMode, seed: int = 0,
                 speed: float = 2.0) -> DemoRun:
     """Two robots meeting head-on at ``speed`` each, through the estimator in ``mode``."""
     config = dataclasses.replace(config, collision=dataclasses.replace(config.collision, mode=mode))
-    script = head_on(speed=speed, seed=seed)
+    script = head_on(speed=speed, seed=seed, half_length=config.robot.half_length)
     estimator = Estimator(config, script[0].truth)
     frames = []
     for scripted in script:

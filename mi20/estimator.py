@@ -56,6 +56,9 @@ class Estimator:
         self.contacts = 0
         self._chi2_gate = config.gating.gate(3)
         noise, threshold = config.robot_noise, config.gating.threshold
+        for robot_id in own:
+            if not isinstance(robot_id, int) or isinstance(robot_id, bool):
+                raise TypeError(f"own robot ids must be integers, got {robot_id!r}")
         self.own = [
             Track(robot_id, RobotFilter(pose, noise, self._own_transition), threshold, math.nan)
             for robot_id, pose in sorted(own.items())
@@ -102,6 +105,10 @@ class Estimator:
         """Time update of every filter to the frame's timestamp (s)."""
         if self.time is not None and not now > self.time:
             raise ValueError(f"frame timestamp {now!r} is not after the previous {self.time!r}")
+        for robot_id, control in controls.items():
+            if not isinstance(control, Control):
+                raise TypeError(f"control of robot {robot_id} must be a Control, "
+                                f"got {type(control).__name__}")
         self.dt = 0.0 if self.time is None else now - self.time
         self.time = now
         for track in self.own:
@@ -149,7 +156,7 @@ class Estimator:
         result = Association()
         own = [np.array([p.x, p.y, p.theta]) for p in frame.own]
         if self.own and all(math.isnan(t.last_seen) for t in self.own):
-            result.own = self._initial_assignment(own)
+            result.own = self._closest_overall(self.own, own, range(len(own)))
         else:
             live = [i for i, t in enumerate(self.own) if t.active]
             lost = [i for i, t in enumerate(self.own) if not t.active]
@@ -158,7 +165,7 @@ class Estimator:
             taken = {k for _, k in pairs}
             leftovers = [k for k in range(len(own)) if k not in taken]
             if lost and leftovers:
-                again = self._gate([self.own[i] for i in lost], own, leftovers)
+                again = self._closest_overall([self.own[i] for i in lost], own, leftovers)
                 result.own += [(lost[i], k) for i, k in again]
         result.unmatched_own = len(own) - len(result.own)
         opponents = [np.array([p.x, p.y, p.theta]) for p in frame.opponents]
@@ -175,14 +182,19 @@ class Estimator:
                 )
         return result
 
-    def _initial_assignment(self, detections: list[np.ndarray]) -> Pairs:
-        """First frame: the closest overall match of detections to the initial poses."""
-        if not detections:
+    @staticmethod
+    def _closest_overall(tracks: list[Track], detections: list[np.ndarray], usable) -> Pairs:
+        """The closest overall match, at any distance: for the first frame (the initial
+        poses may be rough) and for lost robots, which may reappear anywhere; they only
+        ever get detections that no live robot claimed."""
+        usable = list(usable)
+        if not tracks or not usable:
             return []
-        start = np.array([[t.filter.pose.x, t.filter.pose.y] for t in self.own])
-        seen = np.array([d[:2] for d in detections])
-        costs = distances(start, seen)
-        return global_assignment(costs, costs <= self.config.gating.max_threshold)
+        where = np.array([[t.filter.pose.x, t.filter.pose.y] for t in tracks])
+        seen = np.array([detections[k][:2] for k in usable])
+        costs = distances(where, seen)
+        pairs = global_assignment(costs, np.ones_like(costs, dtype=bool))
+        return [(i, usable[k]) for i, k in pairs]
 
     def _gate(self, tracks: list[Track], detections: list[np.ndarray], usable) -> Pairs:
         """Match tracks with the usable detections; returns (track, detection) indices."""

@@ -18,6 +18,7 @@ import numpy as np
 from scipy.optimize import linear_sum_assignment
 from scipy.stats import chi2
 
+from mi20.checks import require
 from mi20.geometry import wrap_angle
 
 
@@ -39,12 +40,10 @@ class GatingSettings:
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "method", GatingMethod(self.method))
-        if not self.threshold > 0 or self.max_threshold < self.threshold:
-            raise ValueError("need 0 < threshold <= max_threshold")
-        if self.growth < 1.0:
-            raise ValueError("growth must be at least 1")
-        if not 0.0 < self.probability < 1.0:
-            raise ValueError("probability must lie strictly between 0 and 1")
+        require(self.threshold > 0, "threshold", "must be positive")
+        require(self.max_threshold >= self.threshold, "max_threshold", "must be at least threshold")
+        require(self.growth >= 1.0, "growth", "must be at least 1")
+        require(0.0 < self.probability < 1.0, "probability", "must lie strictly between 0 and 1")
 
     def gate(self, dof: int) -> float:
         """Squared Mahalanobis distance under which a measurement may be taken."""

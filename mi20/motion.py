@@ -11,7 +11,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from mi20.checks import require_positive
+from mi20.checks import require, require_positive
 from mi20.field import Field
 
 
@@ -21,6 +21,10 @@ class Control:
 
     v: float
     omega: float
+
+    def __post_init__(self) -> None:
+        if not (math.isfinite(self.v) and math.isfinite(self.omega)):
+            raise ValueError(f"control is not finite: v={self.v!r}, omega={self.omega!r}")
 
     @classmethod
     def from_wheels(cls, v_left: float, v_right: float, wheel_base: float) -> Control:
@@ -131,10 +135,9 @@ class BallModel:
     wall_restitution: float = 0.6
 
     def __post_init__(self) -> None:
-        if not (self.radius > 0 and self.rolling_deceleration >= 0):
-            raise ValueError("radius must be positive and rolling_deceleration not negative")
-        if not 0.0 <= self.wall_restitution <= 1.0:
-            raise ValueError("wall_restitution must lie in [0, 1]")
+        require(self.radius > 0, "radius", "must be positive")
+        require(self.rolling_deceleration >= 0, "rolling_deceleration", "cannot be negative")
+        require(0.0 <= self.wall_restitution <= 1.0, "wall_restitution", "must lie in [0, 1]")
 
 
 def roll(

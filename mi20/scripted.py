@@ -37,20 +37,22 @@ class ScriptedFrame:
 def head_on(
     speed: float = 2.0,
     fps: float = 30.0,
-    start_gap: float = 1.0,
-    duration: float = 1.2,
     acceleration: float = 6.0,
+    half_length: float = MIROSOT_HALF_SIDE,
     lateral_offset: float = 0.0,
     noise: VisionNoise | None = None,
     seed: int = 0,
 ) -> list[ScriptedFrame]:
-    """Robots 1 (from the left, heading 0) and 2 (from the right, heading pi) start at rest,
-    speed up at ``acceleration`` to ``speed``, touch, and then push against each other
-    standing still until ``duration``."""
+    """Robots 1 (from the left, heading 0) and 2 (from the right, heading pi) start at rest
+    far enough apart to speed up at ``acceleration`` to ``speed``, touch, and push against
+    each other standing still for 0.6 s more."""
+    if not (speed > 0 and acceleration > 0 and half_length > 0):
+        raise ValueError("speed, acceleration and half_length must be positive")
     noise = noise or VisionNoise()
     rng = np.random.default_rng(seed)
-    side = 2 * MIROSOT_HALF_SIDE
-    start = side / 2 + start_gap / 2
+    start_gap = max(1.0, speed * speed / acceleration + 0.3)
+    duration = (start_gap / 2) / speed + speed / (2 * acceleration) + 0.6
+    start = half_length + start_gap / 2
     phase = rng.uniform(0.0, 1.0 / fps)  # where within a frame the contact falls
     controls = {1: Control(speed, 0.0), 2: Control(speed, 0.0)}
     frames = []

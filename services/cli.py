@@ -23,10 +23,15 @@ def build_parser() -> argparse.ArgumentParser:
             "the ID of every identical-looking robot, even when they collide."
         ),
     )
+    common = argparse.ArgumentParser(add_help=False)
+    # SUPPRESS: a subcommand's own default must not undo 'mi20 -v demo'
+    common.add_argument("-v", "--verbose", action="store_true", default=argparse.SUPPRESS,
+                        help="log debug messages")
     parser.add_argument("-v", "--verbose", action="store_true", help="log debug messages")
     commands = parser.add_subparsers(dest="command", metavar="COMMAND", required=True)
     demo = commands.add_parser(
         "demo",
+        parents=[common],
         help="show the estimator keeping IDs through a head-on collision",
         description=(
             "Two own robots drive at each other at 2 m/s, meet and keep pushing, seen by a "
@@ -36,11 +41,27 @@ def build_parser() -> argparse.ArgumentParser:
         ),
     )
     demo.add_argument("--config", type=Path, help="estimator TOML file (default: built-in)")
-    demo.add_argument("--seed", type=int, default=0, help="seed of the vision noise (default 0)")
-    demo.add_argument("--speed", type=float, default=2.0,
-                      help="speed of each robot before contact, m/s (default 2)")
+    demo.add_argument("--seed", type=seed, default=0, help="seed of the vision noise (default 0)")
+    demo.add_argument("--speed", type=speed, default=2.0,
+                      help="speed of each robot before contact, 0 to 3 m/s (default 2)")
     demo.set_defaults(handler=demo_view.run)
     return parser
+
+
+def seed(text: str) -> int:
+    """A random seed: a whole number, zero or more."""
+    value = int(text)
+    if value < 0:
+        raise argparse.ArgumentTypeError(f"a seed is zero or more, not {value}")
+    return value
+
+
+def speed(text: str) -> float:
+    """A robot speed in m/s, more than 0 and at most 3 (a MiroSoT robot's top speed)."""
+    value = float(text)
+    if not 0.0 < value <= 3.0:
+        raise argparse.ArgumentTypeError(f"speed must be more than 0 and at most 3 m/s, not {text}")
+    return value
 
 
 def load_estimator_config(path: Path | None) -> EstimatorConfig:

@@ -44,7 +44,7 @@ def run(args: argparse.Namespace, config: EstimatorConfig) -> int:
 def _frames_table(demo: DemoRun) -> Table:
     first_touch = next(
         (i for i, f in enumerate(demo.frames)
-         if abs(f.scripted.truth[2].x - f.scripted.truth[1].x) < 0.0751),
+         if f.scripted.truth[1].x == demo.frames[-1].scripted.truth[1].x),
         len(demo.frames) // 2,
     )
     shown = demo.frames[max(0, first_touch - _BEFORE): first_touch + _AFTER + 1]

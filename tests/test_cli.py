@@ -39,3 +39,22 @@ def test_the_installed_command_runs():
     done = subprocess.run([exe, "demo", "--help"], capture_output=True, text=True, timeout=60)
     assert done.returncode == 0
     assert "drive at each other" in done.stdout
+
+
+@pytest.mark.parametrize(("args", "message"), [
+    (["demo", "--seed", "-3"], "a seed is zero or more"),
+    (["demo", "--speed", "nan"], "speed must be more than 0"),
+    (["demo", "--speed", "10"], "at most 3 m/s"),
+])
+def test_bad_arguments_are_refused_with_a_reason(capsys, args, message):
+    with pytest.raises(SystemExit) as done:
+        main(args)
+    assert done.value.code == 2
+    assert message in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("args", [["-v", "demo"], ["demo", "-v"]])
+def test_verbose_before_or_after_the_subcommand(args):
+    from mi20.services.cli import build_parser
+
+    assert build_parser().parse_args(args).verbose is True

@@ -211,3 +211,14 @@ def test_identical_poses_are_separated():
     assert _max_overlap(bodies, result) <= 1e-9
     a, b = result.bodies
     assert math.dist((a.pose.x, a.pose.y), (b.pose.x, b.pose.y)) == pytest.approx(0.075)
+
+
+def test_without_physics_a_robot_slides_along_the_wall():
+    # driving right along the bottom wall, heading slightly into it: only the part of the
+    # motion into the wall is taken away
+    robot = _body((0.0, -0.86, -0.05), (0.1, -0.87, -0.05))
+    [r] = correct([robot], DT, _settings("no-physics"), FIELD).bodies
+    assert r.pose.x == pytest.approx(0.1)
+    reach = CUBE.projection_radius(-0.05, 0.0, 1.0)
+    assert r.pose.y == pytest.approx(-0.9 + reach)
+    assert r.collided

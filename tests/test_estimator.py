@@ -217,3 +217,41 @@ def test_extra_and_missing_detections_are_counted_not_misassigned():
     assert state.unmatched_own == 1
     state = estimator.step(VisionFrame(1 / FPS))
     assert {r.visibility for r in state.own} == {Visibility.COASTING}
+
+
+def test_a_lost_robot_that_reappears_far_away_is_found_again():
+    estimator = Estimator(_config(lost_after=0.1), {1: Pose(0, 0, 0), 2: Pose(0.5, 0, 0)})
+    t = 0.0
+    for _ in range(10):  # robot 2 is picked up off the field
+        t += 1 / FPS
+        state = estimator.step(VisionFrame(t, own=(Pose(0, 0, 0),)))
+    assert state.robot(2).visibility is Visibility.LOST
+    t += 1 / FPS  # and put down 1 m away: the only own robot nobody claims
+    state = estimator.step(VisionFrame(t, own=(Pose(0, 0, 0), Pose(-0.5, -0.6, 1.0))))
+    assert state.robot(2).visibility is Visibility.SEEN
+    assert state.robot(2).pose.x == pytest.approx(-0.5, abs=0.01)
+    assert state.robot(1).pose.x == pytest.approx(0.0, abs=1e-3)
+
+
+def test_rough_initial_poses_are_assigned_by_the_closest_overall_match():
+    estimator = Estimator(_config(), {1: Pose(-0.5, 0, 0), 2: Pose(0.5, 0, 0)})
+    state = estimator.step(VisionFrame(0.0, own=(Pose(0.9, 0.1, 0), Pose(-0.9, -0.1, 0))))
+    assert state.robot(1).pose.x == pytest.approx(-0.9, abs=0.05)
+    assert state.robot(2).pose.x == pytest.approx(0.9, abs=0.05)
+    assert all(r.visibility is Visibility.SEEN for r in state.own)
+
+
+def test_controls_must_be_controls_and_finite():
+    estimator = Estimator(_config(), {1: Pose(0, 0, 0)})
+    estimator.step(VisionFrame(0.0, own=(Pose(0, 0, 0),)))
+    with pytest.raises(TypeError, match="control of robot 1 must be a Control"):
+        estimator.step(VisionFrame(0.1, own=(Pose(0, 0, 0),)), {1: (1.0, 0.0)})
+    with pytest.raises(ValueError, match="not finite"):
+        Control(math.nan, 0.0)
+    state = estimator.step(VisionFrame(0.1, own=(Pose(0, 0, 0),)), {1: Control(0.0, 0.0)})
+    assert math.isfinite(state.robot(1).pose.x)
+
+
+def test_robot_ids_must_be_integers():
+    with pytest.raises(TypeError, match="integers"):
+        Estimator(_config(), {"one": Pose(0, 0, 0)})
