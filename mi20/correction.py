@@ -150,6 +150,7 @@ class _Frame:
     motions: list[_Motion] = field(default_factory=list)
     contacts: list[ContactEvent] = field(default_factory=list)
     impulses: dict[tuple[int, int | None], int] = field(default_factory=dict)
+    resting: set[tuple[int, int | None]] = field(default_factory=set)
 
     def restitution_for(self, pair: tuple[int, int | None], first: float) -> float | None:
         """Restitution of the next impulse of this pair (robot, robot or wall) in this frame:
@@ -222,7 +223,7 @@ def _pair_event(frame: _Frame, i: int, j: int):
     """Earliest contact of bodies i and j in what is left of the frame, or None."""
     mi, mj = frame.motions[i], frame.motions[j]
     t_lo = max(mi.t0, mj.t0)
-    if t_lo >= 1.0:
+    if t_lo >= 1.0 or (i, j) in frame.resting:
         return None
     bi, bj = frame.bodies[i].box, frame.bodies[j].box
     si, sj = mi.at(t_lo), mj.at(t_lo)
@@ -240,7 +241,7 @@ def _pair_event(frame: _Frame, i: int, j: int):
 def _wall_event(frame: _Frame, i: int):
     """Earliest contact of body i with any wall in what is left of the frame, or None."""
     m = frame.motions[i]
-    if m.t0 >= 1.0:
+    if m.t0 >= 1.0 or (i, None) in frame.resting:
         return None
     s = frame.settings
     box = frame.bodies[i].box
@@ -311,9 +312,11 @@ def _apply_pair_contact(frame: _Frame, i: int, j: int, t: float, contact) -> Non
     pose_i, pose_j = contact.pose_a, contact.pose_b
     point, normal = robot_contact(bi.box, pose_i, bj.box, pose_j, contact.axis, contact.owner)
     frame.contacts.append(ContactEvent(i, j, t, point, normal))
-    e = None
-    if frame.settings.mode is CollisionMode.FULL:
-        e = frame.restitution_for((i, j), frame.settings.restitution)
+    if frame.settings.mode is CollisionMode.NO_PHYSICS:  # stay at the pre-collision point
+        _stop(mi, t, pose_i)
+        _stop(mj, t, pose_j)
+        return
+    e = frame.restitution_for((i, j), frame.settings.restitution)
     if e is not None:
         body_i = RigidBody.robot(bi.box, pose_i, mi.path_velocity(frame.dt), bi.mass)
         body_j = RigidBody.robot(bj.box, pose_j, mj.path_velocity(frame.dt), bj.mass)
@@ -322,9 +325,10 @@ def _apply_pair_contact(frame: _Frame, i: int, j: int, t: float, contact) -> Non
             _finish(frame, mi, t, pose_i, vi)
             _finish(frame, mj, t, pose_j, vj)
             return
-    # no-physics, or the velocities at P already part: stay at the pre-collision point
-    _stop(frame, mi, t, pose_i)
-    _stop(frame, mj, t, pose_j)
+    # The contact point already separates (the robots turn apart while their centres still
+    # close) or the pair has had its impulses: resting contact for the rest of the frame,
+    # left to the final separation.
+    frame.resting.add((i, j))
 
 
 def _separate_overlap(frame: _Frame, i: int, j: int, t: float, pose_i: Pose, pose_j: Pose) -> None:
@@ -360,19 +364,17 @@ def _apply_wall_contact(frame: _Frame, i: int, t: float, contact) -> None:
     point = face_contact_point(body.box.corners(pose), foot, wall.inward, math.inf)
     frame.contacts.append(ContactEvent(i, None, t, point, wall.inward))
     m.collided = True
-    e = None
-    if frame.settings.mode is CollisionMode.FULL:
-        e = frame.restitution_for((i, None), frame.settings.wall_restitution)
+    if frame.settings.mode is CollisionMode.NO_PHYSICS:
+        _slide_along(m, t, pose, wall, body.box)
+        return
+    e = frame.restitution_for((i, None), frame.settings.wall_restitution)
     if e is not None:
         robot = RigidBody.robot(body.box, pose, m.path_velocity(frame.dt), body.mass)
         v, _ = collide(robot, fixed_body(foot), point, wall.inward, e)
         if v != robot.velocity:
             _finish(frame, m, t, pose, v)
             return
-    if frame.settings.mode is CollisionMode.NO_PHYSICS:
-        _slide_along(m, t, pose, wall, body.box)
-        return
-    _stop(frame, m, t, pose)
+    frame.resting.add((i, None))
 
 
 def _slide_along(m: _Motion, t: float, pose: Pose, wall: Wall, box: Box) -> None:
@@ -390,13 +392,10 @@ def _finish(frame: _Frame, m: _Motion, t: float, pose: Pose, v: Velocity) -> Non
     m.end = Pose(pose.x + rest * v.vx, pose.y + rest * v.vy, pose.theta + rest * v.omega)
 
 
-def _stop(frame: _Frame, m: _Motion, t: float, pose: Pose) -> None:
-    """Keep the robot at the pre-collision point for the rest of the frame. Without the
-    physical model its velocity stays as predicted (the paper's 'physical model off'); with
-    it, a robot wedged in so that impulses no longer free it stands still."""
+def _stop(m: _Motion, t: float, pose: Pose) -> None:
+    """Keep the robot at the pre-collision point for the rest of the frame, its velocity as
+    predicted (the paper's correction without the physical model)."""
     m.t0, m.start, m.end = t, pose, pose
-    if frame.settings.mode is CollisionMode.FULL:
-        m.velocity = Velocity(0.0, 0.0, 0.0)
 
 
 def _separate_statically(frame: _Frame, at_start: bool = False) -> None:

@@ -70,7 +70,7 @@ class WallContact:
 
 
 #: A box touching a wall must close faster than this (m per frame) to make a new contact.
-_CLOSING = 1e-12
+_CLOSING = 1e-4
 
 
 def wall_penetration(box: Box, pose: Pose, wall: Wall) -> float:

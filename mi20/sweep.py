@@ -15,8 +15,9 @@ from mi20.geometry import Box, Pose, Vector, interpolate, sat_axes
 
 #: Slopes of the projected offset below this (m per frame) count as no relative motion.
 _STILL = 1e-15
-#: Touching robots must close faster than this (m per frame) to make a new contact.
-_CLOSING = 1e-12
+#: Touching robots must close faster than this (m per frame, 3 mm/s at 30 frames/s) to
+#: make a new contact: slower approaches are resting contact, left to the final separation.
+_CLOSING = 1e-4
 
 
 @dataclass(frozen=True, slots=True)

@@ -92,13 +92,13 @@ def test_already_overlapping_robots_separate_in_inverse_proportion_to_mass():
 
 
 def test_a_push_into_a_row_of_robots_moves_them_all_and_overlaps_none():
-    # A at 6 m/s drives into B, which touches C; perfectly inelastic: momentum is shared
-    bodies = [_body((-0.2, 0, 0), (0.0, 0, 0)), _body((0.075, 0, 0), (0.075, 0, 0)),
+    # A at 6.6 m/s drives into B, which touches C; perfectly inelastic: momentum is shared
+    bodies = [_body((-0.2, 0, 0), (0.02, 0, 0)), _body((0.075, 0, 0), (0.075, 0, 0)),
               _body((0.150, 0, 0), (0.150, 0, 0))]
     result = correct(bodies, DT, _settings(restitution=0.0), FIELD)
     assert _max_overlap(bodies, result) <= 1e-9
     momentum = sum(0.5 * b.velocity.vx for b in result.bodies)
-    assert momentum == pytest.approx(0.5 * 6.0, rel=1e-6)
+    assert momentum == pytest.approx(0.5 * 6.6, rel=1e-6)
     assert all(b.collided for b in result.bodies)
     assert result.bodies[2].pose.x > 0.150  # the push reached the far robot
 
