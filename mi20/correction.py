@@ -39,6 +39,10 @@ from mi20.response import (
 )
 from mi20.sweep import first_contact
 
+#: Separation looks for neighbours within this much more than touching (m), and looks
+#: again once a robot has been pushed half as far.
+_NEIGHBOUR_MARGIN = 0.02
+
 
 class CollisionMode(StrEnum):
     """How the estimator handles physically impossible predictions (the paper's three ways)."""
@@ -177,9 +181,11 @@ def correct(
     walls = field_.walls if (field_ is not None and settings.walls) else ()
     frame = _Frame([bodies[i] for i in order], dt, settings, walls)
     frame.motions = [_Motion(0.0, b.last, b.pred, b.velocity) for b in frame.bodies]
-    _separate_statically(frame, at_start=True)
-    _resolve_events(frame)
-    _separate_statically(frame)
+    candidates = _initial_candidates(frame)  # swept circles: they hold the start circles too
+    _separate_statically(frame, at_start=True, neighbours=candidates)
+    _resolve_events(frame, candidates)
+    if any(m.collided for m in frame.motions):  # nothing met: the predictions are clear
+        _separate_statically(frame)
     result: list[CorrectedBody | None] = [None] * len(bodies)
     for rank, original in enumerate(order):
         m = frame.motions[rank]
@@ -260,10 +266,10 @@ def _wall_event(frame: _Frame, i: int):
     return m.t0 + best.t * (1.0 - m.t0), best
 
 
-def _resolve_events(frame: _Frame) -> None:
+def _resolve_events(frame: _Frame, candidates: list[tuple[int, int]]) -> None:
     """Resolve contacts earliest first until none is left (or the event budget is spent)."""
     n = len(frame.bodies)
-    pair_events = {(i, j): _pair_event(frame, i, j) for i, j in _initial_candidates(frame)}
+    pair_events = {(i, j): _pair_event(frame, i, j) for i, j in candidates}
     wall_events = {i: _wall_event(frame, i) for i in range(n)} if frame.walls else {}
     for _ in range(frame.settings.events_per_robot * n + 4):
         best_key, best = None, None
@@ -398,46 +404,60 @@ def _stop(m: _Motion, t: float, pose: Pose) -> None:
     m.t0, m.start, m.end = t, pose, pose
 
 
-def _separate_statically(frame: _Frame, at_start: bool = False) -> None:
+def _separate_statically(frame: _Frame, at_start: bool = False,
+                         neighbours: list[tuple[int, int]] | None = None) -> None:
     """Push apart whatever overlaps, at the end of the frame or (``at_start``) at its start,
     along the minimum translation vector, in Gauss-Seidel passes. At the start the whole
-    motion moves with the robot, so its path is kept."""
+    motion moves with the robot, so its path is kept. Each pass only looks again at robots
+    the previous pass moved, among neighbours found every few passes."""
     skin = frame.settings.skin
     radius = np.array([b.box.bounding_radius for b in frame.bodies])
-    reach = radius[:, None] + radius[None, :]
+    reach = radius[:, None] + radius[None, :] + _NEIGHBOUR_MARGIN
 
     def pose(m: _Motion) -> Pose:
         return m.start if at_start else m.end
 
-    def move(m: _Motion, dx: float, dy: float) -> None:
+    drift = [0.0] * len(frame.bodies)  # how far each robot moved since neighbours were found
+
+    def move(k: int, dx: float, dy: float) -> None:
+        m = frame.motions[k]
         m.end = m.end.moved(dx, dy)
         if at_start:
             m.start = m.start.moved(dx, dy)
         m.collided = True
+        drift[k] += math.hypot(dx, dy)
 
+    dirty = set(range(len(frame.bodies)))
     for _ in range(frame.settings.separation_passes):
-        moved = False
-        for i, j in _close_pairs([pose(m) for m in frame.motions], reach):
+        if neighbours is None or max(drift) > _NEIGHBOUR_MARGIN / 2:
+            neighbours = _close_pairs([pose(m) for m in frame.motions], reach)
+            drift = [0.0] * len(frame.bodies)
+        moved: set[int] = set()
+        for i, j in neighbours:
+            if i not in dirty and j not in dirty:
+                continue
             bi, mi, bj, mj = frame.bodies[i], frame.motions[i], frame.bodies[j], frame.motions[j]
             overlap = penetration(bi.box, pose(mi), bj.box, pose(mj))
             if overlap is None or overlap.depth <= skin:
                 continue
             share_i, share_j = _share(_inverse_mass(bi.mass), _inverse_mass(bj.mass))
             nx, ny = overlap.normal
-            move(mi, -overlap.depth * share_i * nx, -overlap.depth * share_i * ny)
-            move(mj, overlap.depth * share_j * nx, overlap.depth * share_j * ny)
-            moved = True
-        for body, m in zip(frame.bodies, frame.motions, strict=True):
-            here = pose(m)
+            move(i, -overlap.depth * share_i * nx, -overlap.depth * share_i * ny)
+            move(j, overlap.depth * share_j * nx, overlap.depth * share_j * ny)
+            moved.update((i, j))
+        for i in dirty:
+            body, m = frame.bodies[i], frame.motions[i]
             for wall in frame.walls:
+                here = pose(m)
                 if wall.clearance(here.x, here.y) > body.box.bounding_radius:
                     continue
                 depth = wall_penetration(body.box, here, wall)
                 if depth > skin:
-                    move(m, depth * wall.inward[0], depth * wall.inward[1])
-                    here, moved = pose(m), True
+                    move(i, depth * wall.inward[0], depth * wall.inward[1])
+                    moved.add(i)
         if not moved:
             return
+        dirty = moved
 
 
 def _close_pairs(poses: list[Pose], reach: np.ndarray) -> list[tuple[int, int]]:

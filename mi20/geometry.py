@@ -73,17 +73,25 @@ class Box:
         ]
 
 
-def box_axes(theta: float) -> tuple[Vector, Vector]:
-    """The box's two SAT axes: heading d and its normal n (d turned +90 degrees)."""
-    c, s = math.cos(theta), math.sin(theta)
-    return (c, s), (-s, c)
+def sat_reaches(
+    box_a: Box, theta_a: float, box_b: Box, theta_b: float
+) -> list[tuple[float, float, int, float]]:
+    """The four SAT axes (ax, ay, owner, reach), reach = R_a(axis) + R_b(axis).
 
-
-def sat_axes(theta_a: float, theta_b: float) -> list[tuple[Vector, int]]:
-    """The four candidate separating axes of two boxes, each with its owner (0 = A, 1 = B)."""
-    d_a, n_a = box_axes(theta_a)
-    d_b, n_b = box_axes(theta_b)
-    return [(d_a, 0), (n_a, 0), (d_b, 1), (n_b, 1)]
+    On a box's own axes its radius is just l or w, and the other box's radius depends only
+    on the angle between them, so two sines and cosines do for all sixteen projections.
+    """
+    ca, sa = math.cos(theta_a), math.sin(theta_a)
+    cb, sb = math.cos(theta_b), math.sin(theta_b)
+    c = abs(ca * cb + sa * sb)  # |cos(theta_a - theta_b)|
+    s = abs(sa * cb - ca * sb)  # |sin(theta_a - theta_b)|
+    la, wa, lb, wb = box_a.half_length, box_a.half_width, box_b.half_length, box_b.half_width
+    return [
+        (ca, sa, 0, la + lb * c + wb * s),
+        (-sa, ca, 0, wa + lb * s + wb * c),
+        (cb, sb, 1, lb + la * c + wa * s),
+        (-sb, cb, 1, wb + la * s + wa * c),
+    ]
 
 
 @dataclass(frozen=True, slots=True)
@@ -104,11 +112,8 @@ def penetration(box_a: Box, pose_a: Pose, box_b: Box, pose_b: Pose) -> Penetrati
     """SAT overlap test: None when the boxes are separated or just touch, else the MTV."""
     dx, dy = pose_b.x - pose_a.x, pose_b.y - pose_a.y
     best: Penetration | None = None
-    for (ax, ay), owner in sat_axes(pose_a.theta, pose_b.theta):
+    for ax, ay, owner, reach in sat_reaches(box_a, pose_a.theta, box_b, pose_b.theta):
         gap = dx * ax + dy * ay
-        reach = box_a.projection_radius(pose_a.theta, ax, ay) + box_b.projection_radius(
-            pose_b.theta, ax, ay
-        )
         depth = reach - abs(gap)
         if depth <= 0.0:
             return None

@@ -11,7 +11,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from mi20.geometry import Box, Pose, Vector, interpolate, sat_axes
+from mi20.geometry import Box, Pose, Vector, interpolate, sat_reaches
 
 #: Slopes of the projected offset below this (m per frame) count as no relative motion.
 _STILL = 1e-15
@@ -61,10 +61,7 @@ def overlap_interval(
     closing: Vector | None = None
     closing_owner = 0
     widest = (-math.inf, (1.0, 0.0), 0, 0.0, 0.0)  # gap at the start, axis, owner, p0, slope
-    for (ax, ay), owner in sat_axes(theta_a, theta_b):
-        reach = box_a.projection_radius(theta_a, ax, ay) + box_b.projection_radius(
-            theta_b, ax, ay
-        )
+    for ax, ay, owner, reach in sat_reaches(box_a, theta_a, box_b, theta_b):
         p0 = dx0 * ax + dy0 * ay
         slope = (dx1 * ax + dy1 * ay) - p0
         if abs(p0) - reach > widest[0]:
