@@ -1,0 +1,108 @@
+"""The simulated overhead camera: noisy, anonymous, shuffled detections, with the truth kept.
+
+Like MI20's vision, it reports own-colour robots and opponents without identities, in any
+order, plus the ball. Optional latency (the frame is delivered later than it was taken),
+dropped frames and missed detections. The ground truth travels beside every frame so an
+evaluation can tell which detection was which robot.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from mi20.geometry import Pose
+from mi20.sim.physics import BallTruth, RobotTruth, SimField, Team
+from mi20.world import BallDetection, VisionFrame
+
+
+@dataclass(frozen=True, slots=True)
+class CameraConfig:
+    """Frame rate (frames/s), noise (standard deviations, m and rad), latency (s), and the
+    probabilities of dropping a whole frame or missing one detection."""
+
+    rate: float = 30.0
+    position_noise: float = 0.0015
+    heading_noise: float = math.radians(1.0)
+    latency: float = 0.0
+    drop_rate: float = 0.0
+    miss_rate: float = 0.0
+
+    def __post_init__(self) -> None:
+        if not self.rate > 0:
+            raise ValueError("rate must be positive")
+        if self.position_noise < 0 or self.heading_noise < 0 or self.latency < 0:
+            raise ValueError("noise and latency cannot be negative")
+        if not (0.0 <= self.drop_rate < 1.0 and 0.0 <= self.miss_rate < 1.0):
+            raise ValueError("drop_rate and miss_rate must lie in [0, 1)")
+
+
+@dataclass(frozen=True, slots=True)
+class CameraFrame:
+    """A frame as vision delivers it, and the truth behind it.
+
+    ``own_ids[k]`` is the true id of ``frame.own[k]`` (likewise ``opponent_ids``);
+    ``delivered_at`` is when the frame reaches the vision receiver (taken + latency).
+    """
+
+    frame: VisionFrame
+    delivered_at: float
+    robots: tuple[RobotTruth, ...]
+    ball: BallTruth | None
+    own_ids: tuple[int, ...]
+    opponent_ids: tuple[int, ...]
+
+
+class Camera:
+    """Takes pictures of a simulated field; deterministic for a given random generator."""
+
+    def __init__(self, config: CameraConfig, rng: np.random.Generator) -> None:
+        self.config = config
+        self.rng = rng
+        self.frames_taken = 0
+
+    @property
+    def period(self) -> float:
+        return 1.0 / self.config.rate
+
+    def capture(self, sim: SimField) -> CameraFrame | None:
+        """One frame of the field as it is now, or None if this frame is dropped."""
+        number = self.frames_taken
+        self.frames_taken += 1
+        truth = tuple(sim.robots())
+        ball = sim.ball()
+        # draw every random number whether or not it is used, so that a dropped frame or a
+        # missed detection does not change the noise of everything after it
+        dropped = self.rng.random() < self.config.drop_rate
+        noisy = [(r, self._noisy(r.pose), self.rng.random() < self.config.miss_rate)
+                 for r in truth]
+        ball_noise = self.rng.normal(0.0, self.config.position_noise, 2)
+        ball_missed = self.rng.random() < self.config.miss_rate
+        if dropped:
+            return None
+        own = [(r.id, pose) for r, pose, missed in noisy if r.team is Team.OWN and not missed]
+        opponents = [(r.id, pose) for r, pose, missed in noisy
+                     if r.team is Team.OPPONENT and not missed]
+        own = [own[k] for k in self.rng.permutation(len(own))]
+        opponents = [opponents[k] for k in self.rng.permutation(len(opponents))]
+        balls = ()
+        if ball is not None and not ball_missed:
+            balls = (BallDetection(ball.x + ball_noise[0], ball.y + ball_noise[1]),)
+        frame = VisionFrame(
+            timestamp=sim.time,
+            own=tuple(p for _, p in own),
+            opponents=tuple(p for _, p in opponents),
+            balls=balls,
+            frame_number=number,
+        )
+        return CameraFrame(frame, sim.time + self.config.latency, truth, ball,
+                           tuple(i for i, _ in own), tuple(i for i, _ in opponents))
+
+    def _noisy(self, pose: Pose) -> Pose:
+        cfg = self.config
+        dx, dy = self.rng.normal(0.0, cfg.position_noise, 2)
+        return Pose(pose.x + dx, pose.y + dy,
+                    math.remainder(pose.theta + self.rng.normal(0.0, cfg.heading_noise),
+                                   math.tau))

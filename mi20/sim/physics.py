@@ -1,0 +1,249 @@
+"""The simulated field: a pymunk world of walls, differential-drive robots and a golf ball.
+
+Top-down, no gravity. Each robot is pulled along by a kinematic "ground" body through a pivot
+joint and a gear joint whose maximum force and torque are what its tyres can deliver (the
+pymunk tank recipe): it drives along its heading at the speed of its wheels, resists sliding
+sideways, and can still be shoved by a robot that pushes harder. The wheels follow their
+commands with a motor time constant, up to a top speed. The ball rolls with friction the same
+way, against a still ground body. Time advances in fixed physics steps; no wall clock.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from enum import StrEnum
+
+import pymunk
+
+from mi20.checks import require_positive
+from mi20.field import Field
+from mi20.geometry import Pose, wrap_angle
+from mi20.response import Velocity
+
+#: Gravity on the floor, for friction forces (m/s^2).
+GRAVITY = 9.81
+
+
+class Team(StrEnum):
+    OWN = "own"
+    OPPONENT = "opponent"
+
+
+@dataclass(frozen=True, slots=True)
+class SimRobotConfig:
+    """A MiroSoT robot: 7.5 cm cube, about 0.5 kg, two wheels, top speed about 2 m/s.
+
+    ``tyre_friction`` (coefficient) sets the largest force the tyres transmit, forwards and
+    sideways: it limits acceleration and how hard a robot pushes or resists a shove.
+    """
+
+    side: float = 0.075
+    mass: float = 0.5
+    wheel_base: float = 0.065
+    top_speed: float = 2.0
+    motor_time_constant: float = 0.05
+    tyre_friction: float = 0.8
+    body_friction: float = 0.2
+    elasticity: float = 0.0
+
+    def __post_init__(self) -> None:
+        for name in ("side", "mass", "wheel_base", "top_speed", "motor_time_constant",
+                     "tyre_friction"):
+            if not getattr(self, name) > 0:
+                raise ValueError(f"{name} must be positive")
+
+
+@dataclass(frozen=True, slots=True)
+class SimBallConfig:
+    """A golf ball: 42.7 mm, 46 g, rolling to a stop at ``rolling_deceleration`` m/s^2."""
+
+    radius: float = 0.02135
+    mass: float = 0.046
+    rolling_deceleration: float = 0.4
+    elasticity: float = 0.6
+
+    def __post_init__(self) -> None:
+        require_positive(self)
+
+
+@dataclass(frozen=True, slots=True)
+class SimConfig:
+    """The physics world: ``physics_rate`` steps per second (at least 500). At 1200 a
+    4 m/s closing moves 3 mm a step, so robots overlap by less than half a millimetre."""
+
+    physics_rate: float = 1200.0
+    wall_elasticity: float = 0.3
+    robot: SimRobotConfig = field(default_factory=SimRobotConfig)
+    ball: SimBallConfig = field(default_factory=SimBallConfig)
+
+    def __post_init__(self) -> None:
+        if self.physics_rate < 500.0:
+            raise ValueError("physics_rate must be at least 500 steps per second")
+
+
+@dataclass(frozen=True, slots=True)
+class RobotTruth:
+    """Where a simulated robot really is and how it really moves."""
+
+    team: Team
+    id: int
+    pose: Pose
+    velocity: Velocity
+
+
+@dataclass(frozen=True, slots=True)
+class BallTruth:
+    x: float
+    y: float
+    vx: float
+    vy: float
+
+
+@dataclass(slots=True)
+class _Robot:
+    team: Team
+    id: int
+    body: pymunk.Body
+    ground: pymunk.Body
+    shape: pymunk.Poly
+    left: float = 0.0  # wheel speeds now (m/s)
+    right: float = 0.0
+    command: tuple[float, float] = (0.0, 0.0)
+
+
+class SimField:
+    """The simulated field with its robots and ball, stepped at a fixed rate."""
+
+    def __init__(
+        self,
+        field_: Field,
+        own: Mapping[int, Pose],
+        opponents: Mapping[int, Pose] | None = None,
+        ball: tuple[float, float] | None = None,
+        config: SimConfig | None = None,
+    ) -> None:
+        self.config = config or SimConfig()
+        self.field = field_
+        self.time = 0.0
+        self.step_length = 1.0 / self.config.physics_rate
+        self.space = pymunk.Space()
+        self.space.gravity = (0.0, 0.0)
+        self.space.iterations = 20
+        self.space.collision_slop = 0.0002  # pymunk's default is 0.1 (units): 10 cm here
+        self.space.collision_bias = 0.5**600  # push overlaps apart: half of one per 1/600 s
+        self._add_walls()
+        self._robots: dict[tuple[Team, int], _Robot] = {}
+        for robot_id, pose in own.items():
+            self._add_robot(Team.OWN, robot_id, pose)
+        for robot_id, pose in (opponents or {}).items():
+            self._add_robot(Team.OPPONENT, robot_id, pose)
+        self._ball = self._add_ball(*ball) if ball is not None else None
+
+    # -- building -----------------------------------------------------------------------
+    def _add_walls(self) -> None:
+        hx, hy, thick = self.field.length / 2, self.field.width / 2, 0.05
+        corners = [(-hx, -hy), (hx, -hy), (hx, hy), (-hx, hy)]
+        for k in range(4):
+            (ax, ay), (bx, by) = corners[k], corners[(k + 1) % 4]
+            # a thick segment whose inner face lies on the field's edge
+            nx, ny = -(by - ay), bx - ax
+            norm = math.hypot(nx, ny)
+            ox, oy = -nx / norm * thick, -ny / norm * thick
+            wall = pymunk.Segment(self.space.static_body, (ax + ox, ay + oy), (bx + ox, by + oy),
+                                  thick)
+            wall.elasticity = self.config.wall_elasticity
+            wall.friction = 0.2
+            self.space.add(wall)
+
+    def _add_robot(self, team: Team, robot_id: int, pose: Pose) -> None:
+        cfg = self.config.robot
+        moment = pymunk.moment_for_box(cfg.mass, (cfg.side, cfg.side))
+        body = pymunk.Body(cfg.mass, moment)
+        body.position, body.angle = (pose.x, pose.y), pose.theta
+        shape = pymunk.Poly.create_box(body, (cfg.side, cfg.side), 0.0)
+        shape.friction, shape.elasticity = cfg.body_friction, cfg.elasticity
+        ground = pymunk.Body(body_type=pymunk.Body.KINEMATIC)
+        ground.position, ground.angle = body.position, body.angle
+        traction = cfg.tyre_friction * cfg.mass * GRAVITY
+        pivot = pymunk.PivotJoint(ground, body, (0.0, 0.0), (0.0, 0.0))
+        pivot.max_bias, pivot.max_force = 0.0, traction
+        gear = pymunk.GearJoint(ground, body, 0.0, 1.0)
+        # turning: the same tyres, acting at half the wheel base from the centre
+        gear.max_bias, gear.max_force = 0.0, traction * cfg.wheel_base / 2
+        self.space.add(body, shape, ground, pivot, gear)
+        self._robots[(team, robot_id)] = _Robot(team, robot_id, body, ground, shape)
+
+    def _add_ball(self, x: float, y: float) -> pymunk.Body:
+        cfg = self.config.ball
+        body = pymunk.Body(cfg.mass, pymunk.moment_for_circle(cfg.mass, 0.0, cfg.radius))
+        body.position = (x, y)
+        shape = pymunk.Circle(body, cfg.radius)
+        shape.elasticity, shape.friction = cfg.elasticity, 0.1
+        rolling = pymunk.PivotJoint(self.space.static_body, body, (0.0, 0.0), (0.0, 0.0))
+        rolling.max_bias, rolling.max_force = 0.0, cfg.mass * cfg.rolling_deceleration
+        self.space.add(body, shape, rolling)
+        return body
+
+    # -- driving ------------------------------------------------------------------------
+    def command(self, team: Team, robot_id: int, v_left: float, v_right: float) -> None:
+        """Set a robot's wheel velocity command (m/s), as the radio would."""
+        robot = self._robots[(Team(team), robot_id)]
+        robot.command = (float(v_left), float(v_right))
+
+    def kick_ball(self, vx: float, vy: float) -> None:
+        """Give the ball a velocity (m/s), for scenarios."""
+        if self._ball is not None:
+            self._ball.velocity = (vx, vy)
+
+    def advance(self, duration: float) -> None:
+        """Run the physics for ``duration`` seconds in fixed steps (the last one whole)."""
+        steps = max(0, round(duration / self.step_length))
+        for _ in range(steps):
+            self._step()
+
+    def _step(self) -> None:
+        cfg = self.config.robot
+        h = self.step_length
+        lag = -math.expm1(-h / cfg.motor_time_constant)
+        for robot in self._robots.values():
+            target_l, target_r = (max(-cfg.top_speed, min(cfg.top_speed, c)) for c in robot.command)
+            robot.left += (target_l - robot.left) * lag
+            robot.right += (target_r - robot.right) * lag
+            forward = (robot.left + robot.right) / 2
+            heading = robot.body.rotation_vector
+            robot.ground.velocity = (heading.x * forward, heading.y * forward)
+            robot.ground.angular_velocity = (robot.right - robot.left) / cfg.wheel_base
+        self.space.step(h)
+        self.time += h
+
+    # -- what is true -------------------------------------------------------------------
+    def robots(self) -> list[RobotTruth]:
+        """Every robot's true pose and velocity, own robots first, by id."""
+        out = []
+        for (team, robot_id), robot in sorted(self._robots.items()):
+            b = robot.body
+            out.append(RobotTruth(team, robot_id,
+                                  Pose(b.position.x, b.position.y, wrap_angle(b.angle)),
+                                  Velocity(b.velocity.x, b.velocity.y, b.angular_velocity)))
+        return out
+
+    def ball(self) -> BallTruth | None:
+        if self._ball is None:
+            return None
+        p, v = self._ball.position, self._ball.velocity
+        return BallTruth(p.x, p.y, v.x, v.y)
+
+    def contacts(self) -> set[tuple[tuple[Team, int], tuple[Team, int]]]:
+        """Pairs of robots touching each other now (from pymunk's arbiters)."""
+        by_body = {robot.body: key for key, robot in self._robots.items()}
+        pairs = set()
+        for key, robot in self._robots.items():
+            def note(arbiter: pymunk.Arbiter, key=key) -> None:
+                a, b = arbiter.shapes
+                other = by_body.get(b.body if a.body is self._robots[key].body else a.body)
+                if other is not None and arbiter.contact_point_set.points:
+                    pairs.add(tuple(sorted((key, other))))
+            robot.body.each_arbiter(note)
+        return pairs
