@@ -53,7 +53,8 @@ class Estimator:
         self.box = config.robot.box
         self.time: float | None = None
         self.dt = 0.0
-        self.contacts = 0
+        self.contacts = 0  # contacts resolved in the last frame ...
+        self.corrected = 0  # ... and robots whose prediction that changed
         self._chi2_gate = config.gating.gate(3)
         noise, threshold = config.robot_noise, config.gating.threshold
         for robot_id in own:
@@ -129,7 +130,7 @@ class Estimator:
 
     def correct(self) -> None:
         """Collision correction of the predictions (robots against robots and walls)."""
-        self.contacts = 0
+        self.contacts = self.corrected = 0
         settings = self.config.collision
         if settings.mode is CollisionMode.OFF or self.dt <= 0.0:
             return
@@ -144,6 +145,7 @@ class Estimator:
             bodies.append(MovingBody(self.box, mass, track.last, track.predicted, velocity))
         result = correct(bodies, self.dt, settings, self.field)
         self.contacts = len(result.contacts)
+        self.corrected = sum(1 for c in result.bodies if c.collided)
         for track, corrected in zip(tracks, result.bodies, strict=True):
             if corrected.collided:
                 v = corrected.velocity

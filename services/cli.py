@@ -8,9 +8,8 @@ import sys
 from collections.abc import Sequence
 from pathlib import Path
 
-from mi20.services import demo_view
-
 from mi20.config import ConfigError, EstimatorConfig, load_config
+from mi20.services import bench_view, demo_view, eval_view
 
 log = logging.getLogger(__name__)
 
@@ -45,6 +44,8 @@ def build_parser() -> argparse.ArgumentParser:
     demo.add_argument("--speed", type=speed, default=2.0,
                       help="speed of each robot before contact, 0 to 3 m/s (default 2)")
     demo.set_defaults(handler=demo_view.run)
+    eval_view.add_parser(commands, common)
+    bench_view.add_parser(commands, common)
     return parser
 
 

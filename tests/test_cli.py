@@ -5,6 +5,7 @@ import subprocess
 import sys
 
 import pytest
+
 from mi20.services.cli import main
 
 

@@ -1,0 +1,221 @@
+"""The paper's evaluation: ID swaps and positional errors of the estimator on recorded runs.
+
+Counting follows the paper. An own robot's ID whose estimate now lies nearer another true
+robot than its own has swapped; the swap is counted, the robots are re-identified (as the
+paper's operator did) and the run goes on. Positional errors are distances from the
+prediction (MP) and from the corrected prediction (MC) to the measurement that follows:
+"typical" for a moving robot away from any collision, "peak" and "average" over the frames
+of one collision (a robot touching another, from the simulator's truth).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from collections.abc import Iterable, Sequence
+from dataclasses import dataclass
+
+import numpy as np
+
+from mi20.config import EstimatorConfig
+from mi20.correction import CollisionMode
+from mi20.estimator import Estimator
+from mi20.gating import GatingMethod
+from mi20.sim.physics import Team
+from mi20.sim.recording import Recording, record
+from mi20.sim.scenarios import SCENARIOS
+
+#: A robot counts as moving (for "typical" errors) above this true speed (m/s) ...
+MOVING_SPEED = 0.3
+#: ... and as away from a collision this many frames before and after one.
+COLLISION_MARGIN = 5
+
+
+@dataclass(frozen=True, slots=True)
+class Variant:
+    """One way of running the estimator: collision correction mode and gating."""
+
+    mode: CollisionMode
+    gating: GatingMethod
+
+
+ALL_VARIANTS = tuple(Variant(m, g) for m in CollisionMode for g in GatingMethod)
+
+
+@dataclass(frozen=True, slots=True)
+class Collision:
+    """Positional errors (m) over the frames of one robot's collision."""
+
+    frames: int
+    peak_mp: float
+    peak_mc: float
+    avg_mp: float
+    avg_mc: float
+
+
+@dataclass(frozen=True, slots=True)
+class RunResult:
+    """One recorded run through one variant. ``trace`` holds, per own robot id, the frames'
+    (frame number, MP, MC, in contact) when asked for (for plots)."""
+
+    scenario: str
+    seed: int
+    variant: Variant
+    swaps: int
+    collisions: tuple[Collision, ...]
+    typical_mp: tuple[float, ...]
+    trace: dict[int, tuple[tuple[int, float, float, bool], ...]] | None = None
+
+
+def variant_config(base: EstimatorConfig, field_size: str, variant: Variant) -> EstimatorConfig:
+    """The base configuration on the scenario's field, in the variant's mode and gating."""
+    return dataclasses.replace(
+        base,
+        field=dataclasses.replace(base.field, size=field_size, length=None, width=None),
+        collision=dataclasses.replace(base.collision, mode=variant.mode),
+        gating=dataclasses.replace(base.gating, method=variant.gating),
+    )
+
+
+def evaluate(recording: Recording, variant: Variant, base: EstimatorConfig,
+             keep_trace: bool = False) -> RunResult:
+    """Run the estimator over a recording; count swaps and collect positional errors."""
+    field_size = SCENARIOS[recording.scenario].field_size
+    estimator = Estimator(variant_config(base, field_size, variant), recording.own_start)
+    swaps = 0
+    errors: dict[int, list[tuple[int, float, float, bool, float]]] = {
+        rid: [] for rid in recording.own_start
+    }
+    for recorded in recording.frames:
+        camera = recorded.camera
+        state = estimator.step(camera.frame, recorded.controls)
+        truth = {r.id: r for r in camera.robots if r.team is Team.OWN}
+        touching = {key[1] for pair in recorded.contacts for key in pair if key[0] is Team.OWN}
+        for robot in state.own:
+            if robot.id not in camera.own_ids:
+                continue  # missed by the camera: no measurement to compare with
+            seen = camera.frame.own[camera.own_ids.index(robot.id)]
+            mp = math.dist((seen.x, seen.y), (robot.predicted.x, robot.predicted.y))
+            mc = math.dist((seen.x, seen.y), (robot.corrected.x, robot.corrected.y))
+            speed = math.hypot(truth[robot.id].velocity.vx, truth[robot.id].velocity.vy)
+            errors[robot.id].append((camera.frame.frame_number, mp, mc, robot.id in touching,
+                                     speed))
+        if _swapped(state, truth):
+            swaps += 1
+            estimator.reidentify({rid: r.pose for rid, r in truth.items()})
+    collisions, typical = [], []
+    for series in errors.values():
+        collisions += _collisions(series)
+        typical += _typical(series)
+    trace = None
+    if keep_trace:
+        trace = {rid: tuple(s[:4] for s in series) for rid, series in errors.items()}
+    return RunResult(recording.scenario, recording.seed, variant, swaps, tuple(collisions),
+                     tuple(typical), trace)
+
+
+def _swapped(state, truth) -> bool:
+    for robot in state.own:
+        nearest = min(truth, key=lambda rid: math.dist(
+            (truth[rid].pose.x, truth[rid].pose.y), (robot.pose.x, robot.pose.y)))
+        if nearest != robot.id:
+            return True
+    return False
+
+
+def _collisions(series: list[tuple[int, float, float, bool, float]]) -> list[Collision]:
+    """Runs of consecutive frames in contact, each one collision."""
+    out, current = [], []
+    for sample in [*series, (-1, 0.0, 0.0, False, 0.0)]:
+        if sample[3]:
+            current.append(sample)
+        elif current:
+            mp = [s[1] for s in current]
+            mc = [s[2] for s in current]
+            out.append(Collision(len(current), max(mp), max(mc), float(np.mean(mp)),
+                                 float(np.mean(mc))))
+            current = []
+    return out
+
+
+def _typical(series: list[tuple[int, float, float, bool, float]]) -> list[float]:
+    """MP of frames where the robot moves and no collision is near."""
+    contact_frames = [s[0] for s in series if s[3]]
+    out = []
+    for number, mp, _, touching, speed in series:
+        near = any(abs(number - c) <= COLLISION_MARGIN for c in contact_frames)
+        if speed > MOVING_SPEED and not touching and not near:
+            out.append(mp)
+    return out
+
+
+def run_job(scenario: str, seed: int, variants: Sequence[Variant], base: EstimatorConfig,
+            keep_trace: bool = False) -> list[RunResult]:
+    """Record one run of a scenario and evaluate it in every variant (one worker's job)."""
+    recording = record(SCENARIOS[scenario], seed)
+    return [evaluate(recording, v, base, keep_trace) for v in variants]
+
+
+@dataclass(frozen=True, slots=True)
+class Spread:
+    """Mean and standard deviation, in cm."""
+
+    mean: float
+    std: float
+
+    @classmethod
+    def of(cls, values_m: Iterable[float]) -> Spread:
+        values = np.asarray(list(values_m), dtype=float) * 100.0
+        if values.size == 0:
+            return cls(math.nan, math.nan)
+        return cls(float(values.mean()), float(values.std()))
+
+    def as_dict(self) -> dict[str, float | None]:
+        return {k: (None if math.isnan(v) else round(v, 4))
+                for k, v in (("mean", self.mean), ("std", self.std))}
+
+
+@dataclass(frozen=True, slots=True)
+class Row:
+    """One line of the results: a scenario in one variant over all its runs."""
+
+    scenario: str
+    mode: CollisionMode
+    gating: GatingMethod
+    runs: int
+    swaps: int
+    runs_with_swap: int
+    collisions: int
+    typical_mp_cm: Spread
+    peak_mp_cm: Spread
+    peak_mc_cm: Spread
+    avg_mp_cm: Spread
+    avg_mc_cm: Spread
+
+    def as_dict(self) -> dict:
+        out = {}
+        for f in dataclasses.fields(self):
+            value = getattr(self, f.name)
+            out[f.name] = value.as_dict() if isinstance(value, Spread) else (
+                str(value) if isinstance(value, CollisionMode | GatingMethod) else value)
+        return out
+
+
+def summarise(results: Iterable[RunResult]) -> list[Row]:
+    """Rows per (scenario, variant), in scenario then variant order."""
+    groups: dict[tuple[str, Variant], list[RunResult]] = {}
+    for r in results:
+        groups.setdefault((r.scenario, r.variant), []).append(r)
+    rows = []
+    order = {v: k for k, v in enumerate(ALL_VARIANTS)}
+    for (scenario, variant), runs in sorted(groups.items(),
+                                            key=lambda kv: (kv[0][0], order[kv[0][1]])):
+        collisions = [c for r in runs for c in r.collisions]
+        rows.append(Row(
+            scenario, variant.mode, variant.gating, len(runs),
+            sum(r.swaps for r in runs), sum(1 for r in runs if r.swaps), len(collisions),
+            Spread.of(v for r in runs for v in r.typical_mp),
+            Spread.of(c.peak_mp for c in collisions), Spread.of(c.peak_mc for c in collisions),
+            Spread.of(c.avg_mp for c in collisions), Spread.of(c.avg_mc for c in collisions),
+        ))
+    return rows

@@ -1,0 +1,199 @@
+"""``mi20 eval``: the paper's evaluation on the simulated field, on all cores."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import os
+from concurrent.futures import ProcessPoolExecutor, as_completed
+from pathlib import Path
+
+from rich.console import Console
+from rich.progress import BarColumn, MofNCompleteColumn, Progress, TimeElapsedColumn
+from rich.table import Table
+
+from mi20 import paper
+from mi20.config import EstimatorConfig
+from mi20.correction import CollisionMode
+from mi20.evaluation import ALL_VARIANTS, Row, RunResult, Spread, run_job, summarise
+from mi20.gating import GatingMethod
+from mi20.sim.scenarios import PAPER_SCENARIOS, SCENARIOS
+
+ERRORS = (("typical_mp", "typical MP"), ("peak_mp", "peak MP"), ("peak_mc", "peak MC"),
+          ("avg_mp", "average MP"), ("avg_mc", "average MC"))
+
+
+def add_parser(commands: argparse._SubParsersAction, common: argparse.ArgumentParser) -> None:
+    p = commands.add_parser(
+        "eval", parents=[common],
+        help="count ID swaps and positional errors on the simulated field, beside the paper's",
+        description=(
+            "Runs the scenarios on the simulated field (pymunk), each run randomised from its "
+            "seed, and feeds the same recorded frames to the estimator in every collision "
+            "mode (full, no-physics, off) and gating (nearest, global). Prints the paper's "
+            "Table I (ID swaps) and Tables II-IV (positional errors, cm) beside ours, and "
+            "writes DIR/results.json and two plots."
+        ),
+    )
+    p.add_argument("--scenario", action="append", choices=sorted(SCENARIOS), metavar="NAME",
+                   help="a scenario (repeatable; default: the paper's three: "
+                        + ", ".join(PAPER_SCENARIOS) + "); all: " + ", ".join(SCENARIOS))
+    p.add_argument("--runs", type=_positive_int, default=50, help="runs per scenario (50)")
+    p.add_argument("--seed", type=_seed, default=0, help="seed of the first run (0)")
+    p.add_argument("--out", type=Path, default=Path("eval-results"),
+                   help="folder for results.json and the plots (eval-results)")
+    p.add_argument("--workers", type=_positive_int, default=os.cpu_count() or 1,
+                   help="processes to run in parallel (all cores)")
+    p.add_argument("--config", type=Path, help="estimator TOML file (default: built-in)")
+    p.set_defaults(handler=run)
+
+
+def _positive_int(text: str) -> int:
+    value = int(text)
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"must be at least 1, not {value}")
+    return value
+
+
+def _seed(text: str) -> int:
+    value = int(text)
+    if value < 0:
+        raise argparse.ArgumentTypeError(f"a seed is zero or more, not {value}")
+    return value
+
+
+def run(args: argparse.Namespace, config: EstimatorConfig) -> int:
+    console = Console()
+    scenarios = args.scenario or list(PAPER_SCENARIOS)
+    jobs = [(name, args.seed + k) for name in scenarios for k in range(args.runs)]
+    results = _run_all(jobs, config, args.workers, console)
+    rows = summarise(results)
+    console.print(swaps_table(rows, scenarios))
+    for name in scenarios:
+        console.print(errors_table(rows, name))
+    args.out.mkdir(parents=True, exist_ok=True)
+    path = args.out / "results.json"
+    path.write_text(json.dumps({"seed": args.seed, "rows": [r.as_dict() for r in rows]},
+                               indent=1))
+    traced = [r for r in results if r.trace is not None]
+    plots = write_plots(traced[0], args.out) if traced else []
+    console.print(f"Wrote {path}" + "".join(f", {p}" for p in plots))
+    return 0
+
+
+def _run_all(jobs, config, workers, console) -> list[RunResult]:
+    """Every (scenario, seed) job on its own core; the first one keeps a trace for plots."""
+    results: list[RunResult] = []
+    columns = ("[progress.description]{task.description}", BarColumn(), MofNCompleteColumn(),
+               TimeElapsedColumn())
+    with Progress(*columns, console=console, transient=False) as progress:
+        task = progress.add_task("runs", total=len(jobs))
+        if workers == 1:
+            for k, (name, seed) in enumerate(jobs):
+                results += run_job(name, seed, ALL_VARIANTS, config, keep_trace=k == 0)
+                progress.advance(task)
+            return results
+        with ProcessPoolExecutor(max_workers=workers) as pool:
+            futures = [pool.submit(run_job, name, seed, ALL_VARIANTS, config, k == 0)
+                       for k, (name, seed) in enumerate(jobs)]
+            for future in as_completed(futures):
+                results += future.result()
+                progress.advance(task)
+    return results
+
+
+def _cell(spread: Spread) -> str:
+    if math.isnan(spread.mean):
+        return "-"
+    return f"{spread.mean:.3f} ± {spread.std:.3f}"
+
+
+def swaps_table(rows: list[Row], scenarios: list[str]) -> Table:
+    """Table I: runs with an ID swap, per scenario, mode and gating; the paper's beside."""
+    table = Table(title="Table I: runs with an ID swap (ours / runs) [paper, of 50]")
+    table.add_column("correction")
+    table.add_column("gating")
+    for name in scenarios:
+        table.add_column(name, justify="right")
+    by_key = {(r.scenario, r.mode, r.gating): r for r in rows}
+    for mode in CollisionMode:
+        for gating in GatingMethod:
+            cells = []
+            for name in scenarios:
+                row = by_key.get((name, mode, gating))
+                text = "-" if row is None else f"{row.runs_with_swap}/{row.runs}"
+                reference = paper.SWAPS_IN_50_RUNS.get(name, {}).get(str(mode))
+                if reference is not None and gating is GatingMethod.NEAREST:
+                    text += f" [{reference}]"
+                cells.append(text)
+            table.add_row(str(mode), str(gating), *cells)
+    return table
+
+
+def errors_table(rows: list[Row], scenario: str) -> Table:
+    """Tables II-IV: positional errors (cm) with correction on, ours beside the paper's."""
+    table = Table(title=f"Positional errors (cm), {scenario}, correction 'full'")
+    table.add_column("")
+    for gating in GatingMethod:
+        table.add_column(f"ours, {gating}", justify="right")
+    reference = paper.POSITIONAL_ERRORS_CM.get(scenario)
+    if reference:
+        table.add_column("paper", justify="right")
+    by_gating = {r.gating: r for r in rows if r.scenario == scenario
+                 and r.mode is CollisionMode.FULL}
+    for key, label in ERRORS:
+        cells = [_cell(getattr(by_gating[g], f"{key}_cm")) if g in by_gating else "-"
+                 for g in GatingMethod]
+        if reference:
+            mean, std = reference[key]
+            cells.append(f"{mean:.3f} ± {std:.3f}")
+        table.add_row(label, *cells)
+    counts = [str(by_gating[g].collisions) if g in by_gating else "-" for g in GatingMethod]
+    if reference:
+        counts.append(str(paper.COLLISIONS[scenario]))
+    table.add_row("collisions", *counts)
+    return table
+
+
+def write_plots(result: RunResult, out: Path) -> list[Path]:
+    """The paper's figures 13 and 14 from one traced run: positional error against frame
+    for a robot away from collisions and for the robot that collided most."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    trace = result.trace or {}
+    if not trace:
+        return []
+    busiest = max(trace, key=lambda rid: sum(1 for s in trace[rid] if s[3]))
+    quietest = min(trace, key=lambda rid: sum(1 for s in trace[rid] if s[3]))
+    paths = []
+    for name, rid, title in (
+        ("fig13-non-colliding.png", quietest, "robot away from collisions"),
+        ("fig14-colliding.png", busiest, "colliding robot"),
+    ):
+        samples = trace[rid]
+        first_contact = next((s[0] for s in samples if s[3]), None)
+        if name.startswith("fig13") and first_contact is not None:
+            samples = tuple(s for s in samples if s[0] < first_contact) or samples
+        frames = [s[0] for s in samples]
+        fig, ax = plt.subplots(figsize=(7, 3.5))
+        ax.plot(frames, [100 * s[1] for s in samples], label="MP (prediction)")
+        ax.plot(frames, [100 * s[2] for s in samples], label="MC (corrected prediction)",
+                linestyle="--")
+        for s in samples:
+            if s[3]:
+                ax.axvspan(s[0] - 0.5, s[0] + 0.5, color="orange", alpha=0.2, lw=0)
+        ax.set_xlabel("frame")
+        ax.set_ylabel("positional error (cm)")
+        ax.set_title(f"{result.scenario} seed {result.seed}, {result.variant.mode}/"
+                     f"{result.variant.gating}: {title} (id {rid}; shaded: in contact)")
+        ax.legend()
+        fig.tight_layout()
+        path = out / name
+        fig.savefig(path, dpi=100)
+        plt.close(fig)
+        paths.append(path)
+    return paths

@@ -1,0 +1,26 @@
+"""mi20 bench: it measures every stage and writes its figures; no timing is asserted."""
+
+import json
+
+from mi20.services.cli import main
+
+
+def test_bench_writes_a_row_per_case_class_and_stage(tmp_path, capsys):
+    path = tmp_path / "bench.json"
+    assert main(["bench", "--frames", "150", "--json", str(path)]) == 0
+    assert "Estimator latency" in capsys.readouterr().out
+    rows = json.loads(path.read_text())["rows"]
+    stages = {"total", "predict", "correct", "associate", "update"}
+    for row in rows:
+        assert row["case"] in {"5v5", "11v11"}
+        assert row["collisions"] in {True, False}
+        assert row["stage"] in stages
+        assert 0 < row["p50_ms"] <= row["p99_ms"] <= row["max_ms"]
+    for case in ("5v5", "11v11"):
+        mine = [r for r in rows if r["case"] == case]
+        assert {r["stage"] for r in mine} == stages
+        assert sum(r["frames"] for r in mine if r["stage"] == "total") == 150
+
+
+def test_bench_refuses_too_few_frames(capsys):
+    assert main(["bench", "--frames", "10"]) == 2
