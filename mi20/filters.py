@@ -85,6 +85,21 @@ def white_acceleration(dt: float, sigmas: tuple[float, ...]) -> np.ndarray:
     return q
 
 
+class ProcessNoise:
+    """white_acceleration for a filter's sigmas, kept for the last dt: at a steady frame
+    rate every step has the same dt, and building Q was a tenth of the predict stage."""
+
+    def __init__(self, sigmas: tuple[float, ...]) -> None:
+        self.sigmas = sigmas
+        self._dt = math.nan
+        self._q = np.zeros((2 * len(sigmas), 2 * len(sigmas)))
+
+    def __call__(self, dt: float) -> np.ndarray:
+        if dt != self._dt:
+            self._dt, self._q = dt, white_acceleration(dt, self.sigmas)
+        return self._q
+
+
 def _robot_residual(z: np.ndarray, hx: np.ndarray) -> np.ndarray:
     y = z - hx
     y[2, 0] = wrap_angle(y[2, 0])
@@ -117,7 +132,8 @@ class RobotFilter:
             ]
         )
         self.ekf.R = np.diag([noise.position**2, noise.position**2, noise.heading**2])
-        self._sigmas = (noise.acceleration, noise.acceleration, noise.angular_acceleration)
+        self._process = ProcessNoise((noise.acceleration, noise.acceleration,
+                                      noise.angular_acceleration))
 
     @property
     def state(self) -> np.ndarray:
@@ -132,7 +148,7 @@ class RobotFilter:
     def predict(self, dt: float, control: object = None) -> None:
         """Time update over dt (s) with the control, if the model takes one."""
         self.ekf.dt = dt
-        self.ekf.Q = white_acceleration(dt, self._sigmas)
+        self.ekf.Q = self._process(dt)
         self.ekf.predict(u=control)
         self.ekf.x[2, 0] = wrap_angle(self.ekf.x[2, 0])
 
@@ -188,7 +204,7 @@ class BallFilter:
             [noise.initial_position**2] * 2 + [noise.initial_speed**2] * 2
         )
         self.ekf.R = np.eye(2) * noise.position**2
-        self._sigmas = (noise.acceleration, noise.acceleration)
+        self._process = ProcessNoise((noise.acceleration, noise.acceleration))
 
     @property
     def state(self) -> np.ndarray:
@@ -196,7 +212,7 @@ class BallFilter:
 
     def predict(self, dt: float) -> None:
         self.ekf.dt = dt
-        self.ekf.Q = white_acceleration(dt, self._sigmas)
+        self.ekf.Q = self._process(dt)
         self.ekf.predict()
 
     def update(self, x: float, y: float) -> None:

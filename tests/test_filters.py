@@ -87,3 +87,12 @@ def constant_velocity4(x, dt):
 def test_noise_must_be_positive():
     with pytest.raises(ValueError, match="position"):
         RobotNoise(position=0.0)
+
+
+def test_process_noise_is_rebuilt_when_dt_changes():
+    from mi20.filters import ProcessNoise
+
+    q = ProcessNoise((2.0,))
+    assert q(0.1) == pytest.approx(white_acceleration(0.1, (2.0,)))
+    assert q(0.1) is q(0.1)
+    assert q(0.2) == pytest.approx(white_acceleration(0.2, (2.0,)))
