@@ -225,6 +225,12 @@ def _initial_candidates(frame: _Frame) -> list[tuple[int, int]]:
     return [(int(i), int(j)) for i, j in zip(*np.nonzero(near), strict=True)]
 
 
+def _motion_circle(frame: _Frame, k: int) -> tuple[Vector, float]:
+    """Circle around everything body k sweeps in the rest of the frame (broad phase)."""
+    m = frame.motions[k]
+    return _swept_circle(frame.bodies[k].box, m.start, m.end)
+
+
 def _pair_event(frame: _Frame, i: int, j: int):
     """Earliest contact of bodies i and j in what is left of the frame, or None."""
     mi, mj = frame.motions[i], frame.motions[j]
@@ -269,6 +275,7 @@ def _wall_event(frame: _Frame, i: int):
 def _resolve_events(frame: _Frame, candidates: list[tuple[int, int]]) -> None:
     """Resolve contacts earliest first until none is left (or the event budget is spent)."""
     n = len(frame.bodies)
+    circles = [_motion_circle(frame, k) for k in range(n)]
     pair_events = {(i, j): _pair_event(frame, i, j) for i, j in candidates}
     wall_events = {i: _wall_event(frame, i) for i in range(n)} if frame.walls else {}
     for _ in range(frame.settings.events_per_robot * n + 4):
@@ -288,10 +295,19 @@ def _resolve_events(frame: _Frame, candidates: list[tuple[int, int]]) -> None:
             _apply_wall_contact(frame, best_key, *best)
             touched = {best_key}
         for k in touched:
+            circles[k] = _motion_circle(frame, k)
+        for k in touched:
+            (kx, ky), kr = circles[k]
             for other in range(n):
-                if other != k:
-                    pair = (min(k, other), max(k, other))
+                if other == k:
+                    continue
+                pair = (min(k, other), max(k, other))
+                (ox, oy), orad = circles[other]
+                reach = kr + orad
+                if (ox - kx) ** 2 + (oy - ky) ** 2 < reach * reach:
                     pair_events[pair] = _pair_event(frame, *pair)
+                else:  # the whole remaining motions are apart: no contact this frame
+                    pair_events.pop(pair, None)
             if frame.walls:
                 wall_events[k] = _wall_event(frame, k)
 

@@ -255,3 +255,12 @@ def test_controls_must_be_controls_and_finite():
 def test_robot_ids_must_be_integers():
     with pytest.raises(TypeError, match="integers"):
         Estimator(_config(), {"one": Pose(0, 0, 0)})
+
+
+def test_reidentify_starts_the_named_robots_afresh():
+    estimator = Estimator(_config(), {1: Pose(0, 0, 0), 2: Pose(0.5, 0, 0)})
+    estimator.step(VisionFrame(0.0, own=(Pose(0, 0, 0), Pose(0.5, 0, 0))))
+    estimator.reidentify({1: Pose(0.5, 0, 0), 2: Pose(0, 0, 0)})  # the operator swaps them
+    state = estimator.step(VisionFrame(1 / FPS, own=(Pose(0, 0, 0), Pose(0.5, 0, 0))))
+    assert state.robot(1).pose.x == pytest.approx(0.5, abs=1e-3)
+    assert state.robot(2).pose.x == pytest.approx(0.0, abs=1e-3)

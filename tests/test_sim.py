@@ -155,3 +155,12 @@ def test_every_scenario_makes_robots_collide_inside_the_field(name):
 def test_physics_rate_must_be_at_least_500():
     with pytest.raises(ValueError, match="500"):
         SimConfig(physics_rate=300.0)
+
+
+@pytest.mark.parametrize("name", sorted(SCENARIOS))
+def test_no_two_robots_start_on_top_of_each_other(name):
+    for seed in range(30):
+        starts = [p.start for p in SCENARIOS[name].setup(seed).plans.values()]
+        for k, a in enumerate(starts):
+            for b in starts[k + 1:]:
+                assert math.dist((a.x, a.y), (b.x, b.y)) >= 0.12

@@ -19,8 +19,10 @@ from mi20.geometry import Pose
 from mi20.sim.camera import CameraConfig
 from mi20.sim.physics import RobotTruth, Team
 
-#: How far short of a wall a start pose keeps (m).
+#: How far short of a wall a start pose keeps (m) ...
 _WALL_MARGIN = 0.08
+#: ... and how far apart robots start at the least: clear of each other at any heading.
+_START_GAP = 0.12
 
 
 @dataclass(frozen=True, slots=True)
@@ -74,8 +76,16 @@ class Scenario:
         return Field.named(self.field_size)
 
     def setup(self, seed: int) -> Setup:
-        """The setup for one run."""
-        return self.build(np.random.default_rng([seed, _stable_hash(self.name)]), self.field)
+        """The setup for one run: drawn again (from the same generator, so still determined
+        by the seed) until no two robots start closer than ``_START_GAP``."""
+        rng = np.random.default_rng([seed, _stable_hash(self.name)])
+        for _ in range(1000):
+            setup = self.build(rng, self.field)
+            starts = [p.start for p in setup.plans.values()]
+            if all(math.dist((a.x, a.y), (b.x, b.y)) >= _START_GAP
+                   for k, a in enumerate(starts) for b in starts[k + 1:]):
+                return setup
+        raise RuntimeError(f"{self.name}: no setup without overlapping robots for seed {seed}")
 
 
 def _stable_hash(text: str) -> int:
