@@ -144,7 +144,7 @@ def _center(rng: np.random.Generator, field_: Field) -> Setup:
     base = rng.uniform(0.0, math.tau)
     headings = [base + k * math.tau / 3 + rng.uniform(-0.6, 0.6) for k in range(3)]
     # heading of travel points *into* the meeting point: robots come from opposite sides
-    speeds = list(rng.uniform(0.8, 2.0, 3))
+    speeds = list(rng.uniform(0.7, 1.9, 3))
     return _converge(rng, field_, meet, headings, speeds, _own(3))
 
 
