@@ -74,9 +74,10 @@ def test_without_correction_fast_collisions_swap_ids():
 
 
 def test_correction_brings_the_error_over_a_collision_down():
-    [full] = run_job("center-5x5", 2, [FULL_GLOBAL], EstimatorConfig())
-    mp = sum(c.avg_mp for c in full.collisions) / len(full.collisions)
-    mc = sum(c.avg_mc for c in full.collisions) / len(full.collisions)
+    collisions = [c for seed in range(4)
+                  for c in run_job("center-5x5", seed, [FULL_GLOBAL], EstimatorConfig())[0].collisions]
+    mp = sum(c.avg_mp for c in collisions) / len(collisions)
+    mc = sum(c.avg_mc for c in collisions) / len(collisions)
     assert mc < 0.7 * mp
 
 
