@@ -74,8 +74,8 @@ def test_without_correction_fast_collisions_swap_ids():
 
 
 def test_correction_brings_the_error_over_a_collision_down():
-    collisions = [c for seed in range(4)
-                  for c in run_job("center-5x5", seed, [FULL_GLOBAL], EstimatorConfig())[0].collisions]
+    runs = [run_job("center-5x5", seed, [FULL_GLOBAL], EstimatorConfig())[0] for seed in range(4)]
+    collisions = [c for run in runs for c in run.collisions]
     mp = sum(c.avg_mp for c in collisions) / len(collisions)
     mc = sum(c.avg_mc for c in collisions) / len(collisions)
     assert mc < 0.7 * mp
