@@ -1,0 +1,323 @@
+"""Wire messages between the mi20 modules: msgpack maps, checked field by field (PROTOCOL.md).
+
+Every message is one msgpack map with ``type`` and ``version``. Field names follow the
+RoboCup SSL tracker protocol where one exists (``frame_number``, ``timestamp``, ``robot_id``
+as ``id``, ``pos``, ``orientation``, ``vel``, ``vel_angular``, ``visibility``); robots travel
+as lists of maps with an ``id`` field, never as int-keyed maps. Units are SI. Decoding never
+trusts its input: a message that is too large, not msgpack, of an unknown type or version, or
+with a missing, extra, mistyped, non-finite or out-of-range field raises ProtocolError naming
+the field. No I/O here.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import msgpack
+
+from mi20.geometry import Pose
+from mi20.response import Velocity
+from mi20.world import BallDetection, BallState, RobotState, Visibility, VisionFrame, WorldState
+
+VERSION = 1
+#: Hard limit on one encoded message (bytes); the transport enforces it as well.
+MAX_MESSAGE = 64 * 1024
+ROLES = ("camera", "vision", "estimator", "decision", "rf", "sim")
+#: Coordinates beyond this (m) are no field's.
+MAX_COORDINATE = 10.0
+MAX_SPEED = 20.0
+MAX_ROBOTS = 32
+
+
+class ProtocolError(ValueError):
+    """A message that cannot be accepted; ``field`` is the dotted path of the culprit."""
+
+    def __init__(self, field: str, message: str) -> None:
+        super().__init__(f"{field}: {message}" if field else message)
+        self.field = field
+
+
+@dataclass(frozen=True, slots=True)
+class Hello:
+    role: str
+    name: str
+
+
+@dataclass(frozen=True, slots=True)
+class Heartbeat:
+    timestamp: float
+
+
+@dataclass(frozen=True, slots=True)
+class Error:
+    code: str
+    detail: str
+
+
+@dataclass(frozen=True, slots=True)
+class WheelsMessage:
+    """Wheel velocity commands (m/s) for own robots, sent at ``timestamp`` (s)."""
+
+    timestamp: float
+    commands: tuple[tuple[int, float, float], ...]  # (id, left, right)
+
+
+Message = Hello | Heartbeat | Error | VisionFrame | WorldState | WheelsMessage
+
+
+# -- encoding ----------------------------------------------------------------------------
+def _pose(p: Pose) -> dict:
+    return {"pos": [p.x, p.y], "orientation": p.theta}
+
+
+def to_wire(message: Message) -> dict:
+    """The message as the plain map that goes on the wire."""
+    head = {"version": VERSION}
+    if isinstance(message, Hello):
+        return {"type": "hello", **head, "role": message.role, "name": message.name}
+    if isinstance(message, Heartbeat):
+        return {"type": "heartbeat", **head, "timestamp": message.timestamp}
+    if isinstance(message, Error):
+        return {"type": "error", **head, "code": message.code, "detail": message.detail}
+    if isinstance(message, WheelsMessage):
+        return {"type": "wheels", **head, "timestamp": message.timestamp,
+                "commands": [{"id": i, "left": left, "right": right}
+                             for i, left, right in message.commands]}
+    if isinstance(message, VisionFrame):
+        return {"type": "vision", **head, "frame_number": message.frame_number,
+                "timestamp": message.timestamp,
+                "own": [_pose(p) for p in message.own],
+                "opponents": [_pose(p) for p in message.opponents],
+                "balls": [{"pos": [b.x, b.y]} for b in message.balls]}
+    if isinstance(message, WorldState):
+        def robot(r, team):
+            return {"id": r.id, "team": team, **_pose(r.pose),
+                    "vel": [r.velocity.vx, r.velocity.vy], "vel_angular": r.velocity.omega,
+                    "visibility": str(r.visibility), "collided": r.collided}
+        ball = None
+        if message.ball is not None:
+            b = message.ball
+            ball = {"pos": [b.x, b.y], "vel": [b.vx, b.vy],
+                    "visibility": "seen" if b.seen else "coasting"}
+        return {"type": "world", **head, "frame_number": message.frame_number,
+                "timestamp": message.timestamp,
+                "robots": [robot(r, "own") for r in message.own]
+                + [robot(r, "opponent") for r in message.opponents],
+                "ball": ball}
+    raise TypeError(f"not a protocol message: {type(message).__name__}")
+
+
+def encode(message: Message) -> bytes:
+    """The message's msgpack bytes (floats as float64, so encoding is exact)."""
+    data = msgpack.packb(to_wire(message), use_bin_type=True, use_single_float=False)
+    if len(data) > MAX_MESSAGE:
+        raise ProtocolError("", f"message of {len(data)} bytes is over {MAX_MESSAGE}")
+    return data
+
+
+# -- decoding ----------------------------------------------------------------------------
+def decode(data: bytes) -> Message:
+    """Check and decode one message; ProtocolError names what is wrong."""
+    if len(data) > MAX_MESSAGE:
+        raise ProtocolError("", f"message of {len(data)} bytes is over {MAX_MESSAGE}")
+    try:
+        raw = msgpack.unpackb(data, raw=False, strict_map_key=True)
+    except (msgpack.UnpackException, ValueError, TypeError, OverflowError) as exc:
+        raise ProtocolError("", f"not a msgpack message ({exc.__class__.__name__})") from None
+    if not isinstance(raw, dict):
+        raise ProtocolError("", "a message is a map")
+    kind = _text(raw, "type", "")
+    version = _integer(raw, "version", "", 0, 1 << 31)
+    if version != VERSION:
+        raise ProtocolError("version", f"version {version} is not spoken here "
+                                       f"(this is version {VERSION})")
+    parser = _PARSERS.get(kind)
+    if parser is None:
+        raise ProtocolError("type", f"unknown message type {kind!r} "
+                                    f"(known: {', '.join(_PARSERS)})")
+    return parser(raw)
+
+
+def _fields(raw: dict, where: str, required: set[str], optional: set[str] = frozenset()):
+    present = set(raw)
+    for key in sorted(required - present):
+        raise ProtocolError(_path(where, key), "missing")
+    for key in sorted(present - required - optional):
+        raise ProtocolError(_path(where, str(key)), "unknown field")
+
+
+def _path(where: str, key: str | int) -> str:
+    if isinstance(key, int):
+        return f"{where}[{key}]"
+    return f"{where}.{key}" if where else key
+
+
+def _get(raw: dict, key: str, where: str):
+    if key not in raw:
+        raise ProtocolError(_path(where, key), "missing")
+    return raw[key]
+
+
+def _number(raw, key, where, low=-math.inf, high=math.inf) -> float:
+    value = _get(raw, key, where) if isinstance(key, str) else raw[key]
+    path = _path(where, key)
+    if isinstance(value, bool) or not isinstance(value, int | float):
+        raise ProtocolError(path, f"expected a number, got {type(value).__name__}")
+    value = float(value)
+    if not math.isfinite(value):
+        raise ProtocolError(path, "not a finite number")
+    if not low <= value <= high:
+        raise ProtocolError(path, f"{value} is outside [{low}, {high}]")
+    return value
+
+
+def _integer(raw, key, where, low, high) -> int:
+    value = _get(raw, key, where)
+    path = _path(where, key)
+    if isinstance(value, bool) or not isinstance(value, int):
+        raise ProtocolError(path, f"expected an integer, got {type(value).__name__}")
+    if not low <= value <= high:
+        raise ProtocolError(path, f"{value} is outside [{low}, {high}]")
+    return value
+
+
+def _text(raw, key, where, choices: tuple[str, ...] | None = None, limit: int = 200) -> str:
+    value = _get(raw, key, where)
+    path = _path(where, key)
+    if not isinstance(value, str):
+        raise ProtocolError(path, f"expected a string, got {type(value).__name__}")
+    if len(value) > limit:
+        raise ProtocolError(path, f"longer than {limit} characters")
+    if choices is not None and value not in choices:
+        raise ProtocolError(path, f"{value!r} is not one of {', '.join(choices)}")
+    return value
+
+
+def _list(raw, key, where, limit: int) -> list:
+    value = _get(raw, key, where)
+    path = _path(where, key)
+    if not isinstance(value, list):
+        raise ProtocolError(path, f"expected a list, got {type(value).__name__}")
+    if len(value) > limit:
+        raise ProtocolError(path, f"{len(value)} entries: at most {limit}")
+    return value
+
+
+def _map(value, path) -> dict:
+    if not isinstance(value, dict):
+        raise ProtocolError(path, f"expected a map, got {type(value).__name__}")
+    return value
+
+
+def _pair(raw, key, where, limit) -> tuple[float, float]:
+    values = _list(raw, key, where, 2)
+    path = _path(where, key)
+    if len(values) != 2:
+        raise ProtocolError(path, "expected two numbers [x, y]")
+    return (_number(values, 0, path, -limit, limit), _number(values, 1, path, -limit, limit))
+
+
+def _detection(value, path) -> Pose:
+    raw = _map(value, path)
+    _fields(raw, path, {"pos", "orientation"})
+    x, y = _pair(raw, "pos", path, MAX_COORDINATE)
+    return Pose(x, y, _number(raw, "orientation", path, -4 * math.pi, 4 * math.pi))
+
+
+def _timestamp(raw) -> float:
+    return _number(raw, "timestamp", "", 0.0, 1e10)
+
+
+def _parse_hello(raw) -> Hello:
+    _fields(raw, "", {"type", "version", "role", "name"})
+    return Hello(_text(raw, "role", "", ROLES), _text(raw, "name", ""))
+
+
+def _parse_heartbeat(raw) -> Heartbeat:
+    _fields(raw, "", {"type", "version", "timestamp"})
+    return Heartbeat(_timestamp(raw))
+
+
+def _parse_error(raw) -> Error:
+    _fields(raw, "", {"type", "version", "code", "detail"})
+    return Error(_text(raw, "code", ""), _text(raw, "detail", "", limit=2000))
+
+
+def _parse_wheels(raw) -> WheelsMessage:
+    _fields(raw, "", {"type", "version", "timestamp", "commands"})
+    commands, ids = [], set()
+    for k, value in enumerate(_list(raw, "commands", "", MAX_ROBOTS)):
+        path = f"commands[{k}]"
+        c = _map(value, path)
+        _fields(c, path, {"id", "left", "right"})
+        robot_id = _integer(c, "id", path, 0, 255)
+        if robot_id in ids:
+            raise ProtocolError(_path(path, "id"), f"robot {robot_id} commanded twice")
+        ids.add(robot_id)
+        commands.append((robot_id, _number(c, "left", path, -MAX_SPEED, MAX_SPEED),
+                         _number(c, "right", path, -MAX_SPEED, MAX_SPEED)))
+    return WheelsMessage(_timestamp(raw), tuple(commands))
+
+
+def _parse_vision(raw) -> VisionFrame:
+    _fields(raw, "", {"type", "version", "frame_number", "timestamp", "own", "opponents",
+                      "balls"})
+    own = tuple(_detection(v, f"own[{k}]")
+                for k, v in enumerate(_list(raw, "own", "", MAX_ROBOTS)))
+    opponents = tuple(_detection(v, f"opponents[{k}]")
+                      for k, v in enumerate(_list(raw, "opponents", "", MAX_ROBOTS)))
+    balls = []
+    for k, value in enumerate(_list(raw, "balls", "", 4)):
+        path = f"balls[{k}]"
+        b = _map(value, path)
+        _fields(b, path, {"pos"})
+        balls.append(BallDetection(*_pair(b, "pos", path, MAX_COORDINATE)))
+    return VisionFrame(_timestamp(raw), own, opponents, tuple(balls),
+                       _integer(raw, "frame_number", "", 0, 1 << 62))
+
+
+def _parse_world(raw) -> WorldState:
+    _fields(raw, "", {"type", "version", "frame_number", "timestamp", "robots", "ball"})
+    own, opponents, seen = [], [], set()
+    for k, value in enumerate(_list(raw, "robots", "", 2 * MAX_ROBOTS)):
+        path = f"robots[{k}]"
+        r = _map(value, path)
+        _fields(r, path, {"id", "team", "pos", "orientation", "vel", "vel_angular",
+                          "visibility", "collided"})
+        robot_id = _integer(r, "id", path, 0, 1 << 31)
+        team = _text(r, "team", path, ("own", "opponent"))
+        if (team, robot_id) in seen:
+            raise ProtocolError(_path(path, "id"), f"{team} robot {robot_id} listed twice")
+        seen.add((team, robot_id))
+        x, y = _pair(r, "pos", path, MAX_COORDINATE)
+        pose = Pose(x, y, _number(r, "orientation", path, -4 * math.pi, 4 * math.pi))
+        vx, vy = _pair(r, "vel", path, MAX_SPEED)
+        omega = _number(r, "vel_angular", path, -1000.0, 1000.0)
+        visibility = Visibility(_text(r, "visibility", path, tuple(v.value for v in Visibility)))
+        collided = _get(r, "collided", path)
+        if not isinstance(collided, bool):
+            raise ProtocolError(_path(path, "collided"), "expected true or false")
+        state = RobotState(robot_id, pose, Velocity(vx, vy, omega), visibility, collided,
+                           pose, pose)
+        (own if team == "own" else opponents).append(state)
+    ball = raw["ball"]
+    if ball is not None:
+        b = _map(ball, "ball")
+        _fields(b, "ball", {"pos", "vel", "visibility"})
+        x, y = _pair(b, "pos", "ball", MAX_COORDINATE)
+        vx, vy = _pair(b, "vel", "ball", MAX_SPEED)
+        visible = _text(b, "visibility", "ball", ("seen", "coasting"))
+        ball = BallState(x, y, vx, vy, visible == "seen")
+    return WorldState(_timestamp(raw), _integer(raw, "frame_number", "", 0, 1 << 62),
+                      tuple(own), tuple(opponents), ball, 0)
+
+
+_PARSERS = {
+    "hello": _parse_hello,
+    "heartbeat": _parse_heartbeat,
+    "error": _parse_error,
+    "wheels": _parse_wheels,
+    "vision": _parse_vision,
+    "world": _parse_world,
+}

@@ -1,0 +1,30 @@
+"""The messages behind protocol/golden/*: what each golden file must decode to."""
+
+from mi20.geometry import Pose
+from mi20.protocol.messages import Error, Heartbeat, Hello, WheelsMessage
+from mi20.protocol.radio import RadioFrame, WheelCommand
+from mi20.response import Velocity
+from mi20.world import BallDetection, BallState, RobotState, Visibility, VisionFrame, WorldState
+
+_own = Pose(0.25, -0.5, 1.5)
+
+MESSAGES = {
+    "hello": Hello(role="estimator", name="estimator-1"),
+    "heartbeat": Heartbeat(timestamp=12.5),
+    "error": Error(code="bad-field", detail="own[1].pos[0]: not a finite number"),
+    "wheels": WheelsMessage(timestamp=12.5, commands=((1, 1.25, 0.75), (2, -0.5, -0.5))),
+    "vision": VisionFrame(timestamp=12.5, own=(Pose(0.1, 0.2, 0.0), _own),
+                          opponents=(Pose(-0.75, 0.125, 3.0),), balls=(BallDetection(0.0, 0.5),),
+                          frame_number=375),
+    "world": WorldState(
+        timestamp=12.5, frame_number=375,
+        own=(RobotState(1, _own, Velocity(0.5, 0.0, -1.0), Visibility.SEEN, True, _own, _own),),
+        opponents=(RobotState(0, Pose(-0.75, 0.125, 3.0), Velocity(0.0, 0.0, 0.0),
+                              Visibility.COASTING, False, Pose(-0.75, 0.125, 3.0),
+                              Pose(-0.75, 0.125, 3.0)),),
+        ball=BallState(0.0, 0.5, -1.0, 0.25, True), contacts=0),
+}
+
+RADIO = RadioFrame(sequence=200, commands=(WheelCommand(1, 1.25, 0.75),
+                                            WheelCommand(2, -0.5, -0.5),
+                                            WheelCommand(3, 0.0, 2.0)))

@@ -1,0 +1,101 @@
+"""Wire messages: golden vectors, round trips, and refusals that name the field."""
+
+import contextlib
+import math
+from pathlib import Path
+
+import msgpack
+import pytest
+from golden_messages import MESSAGES
+from hypothesis import given
+from hypothesis import strategies as st
+
+from mi20.geometry import Pose
+from mi20.protocol import messages
+from mi20.protocol.messages import MAX_MESSAGE, ProtocolError, decode, encode
+from mi20.world import VisionFrame
+
+GOLDEN = Path(__file__).resolve().parent.parent / "protocol" / "golden"
+
+
+@pytest.mark.parametrize("name", sorted(MESSAGES))
+def test_golden_vectors_decode_and_encode_byte_for_byte(name):
+    data = (GOLDEN / f"{name}.msgpack").read_bytes()
+    assert decode(data) == MESSAGES[name]
+    assert encode(MESSAGES[name]) == data
+
+
+def test_robots_travel_as_lists_with_an_id_field():
+    wire = msgpack.unpackb((GOLDEN / "world.msgpack").read_bytes())
+    assert isinstance(wire["robots"], list)
+    assert wire["robots"][0]["id"] == 1 and wire["robots"][0]["team"] == "own"
+    assert set(wire["robots"][0]) == {"id", "team", "pos", "orientation", "vel", "vel_angular",
+                                      "visibility", "collided"}
+
+
+def _vision(**changes):
+    wire = messages.to_wire(MESSAGES["vision"])
+    wire.update(changes)
+    return msgpack.packb(wire)
+
+
+@pytest.mark.parametrize(("data", "field", "text"), [
+    (b"\xc1garbage", "", "not a msgpack message"),
+    (msgpack.packb([1, 2]), "", "a message is a map"),
+    (msgpack.packb({"type": "vision"}), "version", "missing"),
+    (_vision(version=2), "version", "version 2 is not spoken here"),
+    (_vision(type="telemetry"), "type", "unknown message type 'telemetry'"),
+    (_vision(timestamp="noon"), "timestamp", "expected a number, got str"),
+    (_vision(timestamp=math.nan), "timestamp", "not a finite number"),
+    (_vision(frame_number=-1), "frame_number", "outside"),
+    (_vision(own=[{"pos": [0.1, math.inf], "orientation": 0.0}]), "own[0].pos[1]",
+     "not a finite number"),
+    (_vision(own=[{"pos": [0.1], "orientation": 0.0}]), "own[0].pos", "two numbers"),
+    (_vision(own=[{"pos": [0.1, 0.2]}]), "own[0].orientation", "missing"),
+    (_vision(own=[{"pos": [0.1, 0.2], "orientation": 0.0, "id": 3}]), "own[0].id",
+     "unknown field"),
+    (_vision(opponents=[{"pos": [50.0, 0.0], "orientation": 0.0}]), "opponents[0].pos[0]",
+     "outside"),
+    (_vision(balls="none"), "balls", "expected a list"),
+    (_vision(colour="blue"), "colour", "unknown field"),
+])
+def test_bad_messages_are_refused_naming_the_field(data, field, text):
+    with pytest.raises(ProtocolError) as refused:
+        decode(data)
+    assert refused.value.field == field
+    assert text in str(refused.value)
+
+
+def test_int_keyed_maps_are_refused():
+    data = msgpack.packb({"type": "vision", "version": 1, 1: "x"})
+    with pytest.raises(ProtocolError, match="not a msgpack message"):
+        decode(data)
+
+
+def test_wheels_for_one_robot_twice_are_refused():
+    wire = messages.to_wire(MESSAGES["wheels"])
+    wire["commands"].append({"id": 1, "left": 0.0, "right": 0.0})
+    with pytest.raises(ProtocolError, match=r"commands\[2\].id: robot 1 commanded twice"):
+        decode(msgpack.packb(wire))
+
+
+def test_oversized_messages_are_refused_before_unpacking():
+    with pytest.raises(ProtocolError, match="over"):
+        decode(b"\x00" * (MAX_MESSAGE + 1))
+
+
+coordinate = st.floats(-2.0, 2.0)
+poses = st.builds(Pose, coordinate, coordinate, st.floats(-math.pi, math.pi))
+
+
+@given(st.floats(0.0, 1e6), st.lists(poses, max_size=11), st.lists(poses, max_size=11),
+       st.integers(0, 2**40))
+def test_vision_frames_round_trip(timestamp, own, opponents, number):
+    frame = VisionFrame(timestamp, tuple(own), tuple(opponents), (), number)
+    assert decode(encode(frame)) == frame
+
+
+@given(st.binary(max_size=300))
+def test_any_bytes_give_a_message_or_a_protocol_error(data):
+    with contextlib.suppress(ProtocolError):
+        decode(data)
