@@ -184,17 +184,32 @@ def correct(
     candidates = _initial_candidates(frame)  # swept circles: they hold the start circles too
     _separate_statically(frame, at_start=True, neighbours=candidates)
     _resolve_events(frame, candidates)
-    if any(m.collided for m in frame.motions):  # nothing met: the predictions are clear
-        _separate_statically(frame)
+    # if nothing met, the motions are the swept ones and the broad phase's pairs still hold
+    met = any(m.collided for m in frame.motions)
+    _separate_statically(frame, neighbours=None if met else candidates)
     result: list[CorrectedBody | None] = [None] * len(bodies)
     for rank, original in enumerate(order):
-        m = frame.motions[rank]
-        result[original] = CorrectedBody(m.end, m.velocity, m.collided)
+        m, body = frame.motions[rank], frame.bodies[rank]
+        velocity = m.velocity
+        if m.collided and settings.mode is CollisionMode.NO_PHYSICS:
+            velocity = _implied_velocity(body.last, m.end, dt)
+        result[original] = CorrectedBody(m.end, velocity, m.collided)
     contacts = tuple(
         ContactEvent(order[c.a], None if c.b is None else order[c.b], c.t, c.point, c.normal)
         for c in frame.contacts
     )
     return Correction(tuple(r for r in result if r is not None), contacts)
+
+
+def _implied_velocity(last: Pose, corrected: Pose, dt: float) -> Velocity:
+    """The velocity the corrected motion implies. Without the physical model the prediction's
+    velocity would still drive through the other robot: kept, it turns every measurement
+    update's residual (measured against a position set back) into a push along the old
+    velocity, and the estimate runs away while the robots are in contact."""
+    if dt <= 0.0:
+        return Velocity(0.0, 0.0, 0.0)
+    return Velocity((corrected.x - last.x) / dt, (corrected.y - last.y) / dt,
+                    wrap_angle(corrected.theta - last.theta) / dt)
 
 
 def _canonical_key(body: MovingBody) -> tuple[float, ...]:
@@ -415,8 +430,8 @@ def _finish(frame: _Frame, m: _Motion, t: float, pose: Pose, v: Velocity) -> Non
 
 
 def _stop(m: _Motion, t: float, pose: Pose) -> None:
-    """Keep the robot at the pre-collision point for the rest of the frame, its velocity as
-    predicted (the paper's correction without the physical model)."""
+    """Keep the robot at the pre-collision point for the rest of the frame (the paper's
+    correction without the physical model)."""
     m.t0, m.start, m.end = t, pose, pose
 
 

@@ -108,7 +108,7 @@ def _entry(
     reach = box.projection_radius(theta, *wall.inward)
     c0 = wall.clearance(start.x, start.y)
     c1 = wall.clearance(end.x, end.y)
-    if c0 < reach:
+    if c0 < reach - skin:  # through by more than the skin (one that was just pushed back is not)
         return 0.0, True
     if c0 < reach + skin:
         return (0.0, False) if c0 - c1 > _CLOSING else None

@@ -61,11 +61,13 @@ def test_head_on_elastic_bounces_back_for_the_rest_of_the_frame():
     assert b.pose.x == pytest.approx(0.0375 + 0.375 * 0.1)
 
 
-def test_no_physics_stays_at_the_pre_collision_point_with_its_velocity():
+def test_no_physics_stays_at_the_pre_collision_point_with_the_velocity_that_implies():
     bodies = _head_on()
     a, b = correct(bodies, DT, _settings("no-physics"), FIELD).bodies
     assert (a.pose.x, b.pose.x) == pytest.approx((-0.0375, 0.0375))
-    assert a.velocity == bodies[0].velocity
+    # from -0.1 to -0.0375 in one frame: 1.875 m/s, not the predicted 3 m/s
+    assert a.velocity.vx == pytest.approx(0.0625 / DT)
+    assert b.velocity.vx == pytest.approx(-0.0625 / DT)
 
 
 def test_off_changes_nothing():
@@ -117,6 +119,36 @@ def test_wall_bounces_with_its_restitution():
     t_star = (-0.8 - wall_y) / 0.1
     assert r.velocity.vy == pytest.approx(1.5)
     assert r.pose.y == pytest.approx(wall_y + (1 - t_star) * DT * 1.5)
+
+
+def test_a_robot_on_the_wall_by_rounding_is_not_through_it():
+    from mi20.field import first_wall_contact
+
+    wall = FIELD.walls[0]  # x <= 1.1
+    reach = CUBE.projection_radius(0.3, *wall.inward)
+    on_wall = Pose(1.1 - reach + 1e-15, 0.0, 0.3)  # what pushing it back leaves
+    hit = first_wall_contact(CUBE, on_wall, on_wall, wall, skin=1e-10)
+    assert hit is None  # touching and not moving: nothing to do, no endless "through"
+    deeper = Pose(1.1 - reach + 1e-6, 0.0, 0.3)
+    assert first_wall_contact(CUBE, deeper, deeper, wall, skin=1e-10).through
+
+
+def test_a_robot_just_pushed_back_from_a_wall_does_not_use_up_the_frame():
+    # 1 um into the right wall, while a second robot drives into a third
+    bodies = [_body((1.1 - 0.0375 + 1e-6, 0.5, 0.0), (1.1 - 0.0375 + 1e-6, 0.5, 0.0)),
+              _body((-0.2, 0.0, 0.0), (0.0, 0.0, 0.0)), _body((0.05, 0.0, 0.0), (0.05, 0.0, 0.0))]
+    result = correct(bodies, DT, _settings(restitution=0.0), FIELD)
+    assert result.bodies[1].velocity.vx == pytest.approx(3.0, rel=1e-6)  # shared 6 m/s
+    assert [c for c in result.contacts if c.b is not None]
+    assert len(result.contacts) < 5
+
+
+def test_slow_resting_overlap_is_still_separated():
+    # touching and closing by 50 um: too slow for a contact, the last pass separates them
+    bodies = [_body((0.0, 0.0, 0.0), (0.00005, 0.0, 0.0)), _body((0.075, 0.0, 0.0),
+                                                                   (0.075, 0.0, 0.0))]
+    result = correct(bodies, DT, _settings(), FIELD)
+    assert _max_overlap(bodies, result) <= 1e-9
 
 
 def test_a_robot_outside_the_field_is_put_back():
