@@ -165,7 +165,7 @@ class Estimator:
             pairs = self._gate([self.own[i] for i in live], own, range(len(own)))
             result.own = [(live[i], k) for i, k in pairs]
             taken = {k for _, k in pairs}
-            leftovers = [k for k in range(len(own)) if k not in taken]
+            leftovers = self._unclaimed(own, taken, [self.own[i] for i in live])
             if lost and leftovers:
                 again = self._closest_overall([self.own[i] for i in lost], own, leftovers)
                 result.own += [(lost[i], k) for i, k in again]
@@ -183,6 +183,22 @@ class Estimator:
                     key=lambda k: self.ball.distance_to(frame.balls[k].x, frame.balls[k].y),
                 )
         return result
+
+    def _unclaimed(self, detections: list[np.ndarray], taken: set[int],
+                   live: list[Track]) -> list[int]:
+        """Detections no live robot took and none could still claim: a live robot shoved
+        beyond its gate this frame leaves its detection within ``max_threshold`` of its
+        prediction, and that one is kept from the lost robots."""
+        reach = self.config.gating.max_threshold
+        free = []
+        for k, d in enumerate(detections):
+            if k in taken:
+                continue
+            if any(math.hypot(d[0] - t.filter.pose.x, d[1] - t.filter.pose.y) < reach
+                   for t in live):
+                continue
+            free.append(k)
+        return free
 
     @staticmethod
     def _closest_overall(tracks: list[Track], detections: list[np.ndarray], usable) -> Pairs:

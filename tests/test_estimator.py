@@ -264,3 +264,19 @@ def test_reidentify_starts_the_named_robots_afresh():
     state = estimator.step(VisionFrame(1 / FPS, own=(Pose(0, 0, 0), Pose(0.5, 0, 0))))
     assert state.robot(1).pose.x == pytest.approx(0.5, abs=1e-3)
     assert state.robot(2).pose.x == pytest.approx(0.0, abs=1e-3)
+
+
+def test_a_lost_robot_never_takes_a_shoved_live_robots_detection():
+    estimator = Estimator(_config(lost_after=0.1), {1: Pose(0, 0, 0), 2: Pose(0.5, 0.5, 0)})
+    t = 0.0
+    for _ in range(10):  # robot 2 disappears and is lost
+        t += 1 / FPS
+        state = estimator.step(VisionFrame(t, own=(Pose(0, 0, 0),)))
+    assert state.robot(2).visibility is Visibility.LOST
+    t += 1 / FPS  # robot 1 is shoved 6 cm, beyond its 5 cm gate
+    state = estimator.step(VisionFrame(t, own=(Pose(0.06, 0, 0),)))
+    assert state.robot(2).visibility is Visibility.LOST
+    assert state.robot(2).pose.x == pytest.approx(0.5, abs=0.01)
+    t += 1 / FPS  # with its gate grown, robot 1 takes it back
+    state = estimator.step(VisionFrame(t, own=(Pose(0.06, 0, 0),)))
+    assert state.robot(1).visibility is Visibility.SEEN
