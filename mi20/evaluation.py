@@ -24,6 +24,7 @@ from mi20.gating import GatingMethod
 from mi20.sim.physics import Team
 from mi20.sim.recording import Recording, record
 from mi20.sim.scenarios import SCENARIOS
+from mi20.world import Visibility
 
 #: A robot counts as moving (for "typical" errors) above this true speed (m/s) ...
 MOVING_SPEED = 0.3
@@ -65,6 +66,7 @@ class RunResult:
     collisions: tuple[Collision, ...]
     typical_mp: tuple[float, ...]
     trace: dict[int, tuple[tuple[int, float, float, bool], ...]] | None = None
+    lost_while_seen: int = 0  # frames in which a robot the camera saw had a lost track
 
 
 def variant_config(base: EstimatorConfig, field_size: str, variant: Variant) -> EstimatorConfig:
@@ -82,7 +84,7 @@ def evaluate(recording: Recording, variant: Variant, base: EstimatorConfig,
     """Run the estimator over a recording; count swaps and collect positional errors."""
     field_size = SCENARIOS[recording.scenario].field_size
     estimator = Estimator(variant_config(base, field_size, variant), recording.own_start)
-    swaps = 0
+    swaps = lost_while_seen = 0
     errors: dict[int, list[tuple[int, float, float, bool, float]]] = {
         rid: [] for rid in recording.own_start
     }
@@ -94,6 +96,8 @@ def evaluate(recording: Recording, variant: Variant, base: EstimatorConfig,
         for robot in state.own:
             if robot.id not in camera.own_ids:
                 continue  # missed by the camera: no measurement to compare with
+            if robot.visibility is Visibility.LOST:
+                lost_while_seen += 1
             seen = camera.frame.own[camera.own_ids.index(robot.id)]
             mp = math.dist((seen.x, seen.y), (robot.predicted.x, robot.predicted.y))
             mc = math.dist((seen.x, seen.y), (robot.corrected.x, robot.corrected.y))
@@ -111,7 +115,7 @@ def evaluate(recording: Recording, variant: Variant, base: EstimatorConfig,
     if keep_trace:
         trace = {rid: tuple(s[:4] for s in series) for rid, series in errors.items()}
     return RunResult(recording.scenario, recording.seed, variant, swaps, tuple(collisions),
-                     tuple(typical), trace)
+                     tuple(typical), trace, lost_while_seen)
 
 
 def _swapped(state, truth) -> bool:
@@ -186,6 +190,7 @@ class Row:
     swaps: int
     runs_with_swap: int
     collisions: int
+    runs_with_lost_track: int
     typical_mp_cm: Spread
     peak_mp_cm: Spread
     peak_mc_cm: Spread
@@ -193,8 +198,11 @@ class Row:
     avg_mc_cm: Spread
 
     def as_dict(self) -> dict:
+        """The row as results.json has it (the schema the evaluation issue fixed)."""
         out = {}
         for f in dataclasses.fields(self):
+            if f.name == "runs_with_lost_track":  # printed, not part of the file's schema
+                continue
             value = getattr(self, f.name)
             out[f.name] = value.as_dict() if isinstance(value, Spread) else (
                 str(value) if isinstance(value, CollisionMode | GatingMethod) else value)
@@ -214,6 +222,7 @@ def summarise(results: Iterable[RunResult]) -> list[Row]:
         rows.append(Row(
             scenario, variant.mode, variant.gating, len(runs),
             sum(r.swaps for r in runs), sum(1 for r in runs if r.swaps), len(collisions),
+            sum(1 for r in runs if r.lost_while_seen),
             Spread.of(v for r in runs for v in r.typical_mp),
             Spread.of(c.peak_mp for c in collisions), Spread.of(c.peak_mc for c in collisions),
             Spread.of(c.avg_mp for c in collisions), Spread.of(c.avg_mc for c in collisions),

@@ -111,7 +111,9 @@ def _cell(spread: Spread) -> str:
 
 def swaps_table(rows: list[Row], scenarios: list[str]) -> Table:
     """Table I: runs with an ID swap, per scenario, mode and gating; the paper's beside."""
-    table = Table(title="Table I: runs with an ID swap (ours / runs) [paper, of 50]")
+    table = Table(title="Table I: runs with an ID swap (ours / runs) [paper: swaps in 50]",
+                  caption="(s, l): swaps counted; runs in which a robot the camera saw was "
+                          "reported lost")
     table.add_column("correction")
     table.add_column("gating")
     for name in scenarios:
@@ -122,7 +124,8 @@ def swaps_table(rows: list[Row], scenarios: list[str]) -> Table:
             cells = []
             for name in scenarios:
                 row = by_key.get((name, mode, gating))
-                text = "-" if row is None else f"{row.runs_with_swap}/{row.runs}"
+                text = "-" if row is None else (
+                    f"{row.runs_with_swap}/{row.runs} ({row.swaps}, {row.runs_with_lost_track})")
                 reference = paper.SWAPS_IN_50_RUNS.get(name, {}).get(str(mode))
                 if reference is not None and gating is GatingMethod.NEAREST:
                     text += f" [{reference}]"

@@ -9,14 +9,17 @@ from pathlib import Path
 import pytest
 
 ROOT = Path(__file__).resolve().parent.parent
-CORE_MODULES = sorted(p.stem for p in (ROOT / "mi20").glob("*.py") if p.stem != "__init__")
+CORE_MODULES = sorted(
+    ".".join(p.relative_to(ROOT / "mi20").with_suffix("").parts)
+    for p in (ROOT / "mi20").rglob("*.py") if p.stem != "__init__"
+)
 
 
 FORBIDDEN = {"asyncio", "socket", "serial", "zmq", "selectors", "mi20.services", "mi20.protocol"}
 
 
 def test_the_core_imports_no_io():
-    for path in (ROOT / "mi20").glob("*.py"):
+    for path in (ROOT / "mi20").rglob("*.py"):
         for node in ast.walk(ast.parse(path.read_text())):
             if isinstance(node, ast.Import):
                 names = [alias.name for alias in node.names]

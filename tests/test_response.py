@@ -112,6 +112,17 @@ def test_impulse_conserves_momentum_and_never_adds_energy(vax, vay, wa, vbx, vby
     b = RigidBody.robot(CUBE, Pose(-0.0375, 0.0, 0.0), Velocity(vbx, vby, wb), mass_b)
     normal = (math.cos(angle), math.sin(angle))
     va, vb = collide(a, b, (0.0, contact_y), normal, e)
+
+    def normal_speed(v_a, v_b):  # relative velocity of the contact points along n
+        r_a, r_b = (-contact_y, -0.0375), (-contact_y, 0.0375)  # perp of r_AP and r_BP
+        ua = (v_a.vx + v_a.omega * r_a[0], v_a.vy + v_a.omega * r_a[1])
+        ub = (v_b.vx + v_b.omega * r_b[0], v_b.vy + v_b.omega * r_b[1])
+        return (ua[0] - ub[0]) * normal[0] + (ua[1] - ub[1]) * normal[1]
+
+    before_n = normal_speed(a.velocity, b.velocity)
+    after_n = normal_speed(va, vb)
+    # Newton's law of restitution at P, or nothing when they already part
+    assert after_n == pytest.approx(-e * before_n if before_n < 0 else before_n, abs=1e-9)
     px = mass_a * (va.vx - vax) + mass_b * (vb.vx - vbx)
     py = mass_a * (va.vy - vay) + mass_b * (vb.vy - vby)
     assert abs(px) < 1e-9 and abs(py) < 1e-9

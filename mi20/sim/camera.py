@@ -73,8 +73,8 @@ class Camera:
         self.frames_taken += 1
         truth = tuple(sim.robots())
         ball = sim.ball()
-        # draw every random number whether or not it is used, so that a dropped frame or a
-        # missed detection does not change the noise of everything after it
+        # the noise is drawn for every robot whether or not the frame is dropped or the robot
+        # missed (the shuffles that follow do depend on that); all modes share one recording
         dropped = self.rng.random() < self.config.drop_rate
         noisy = [(r, self._noisy(r.pose), self.rng.random() < self.config.miss_rate)
                  for r in truth]
