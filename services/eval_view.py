@@ -117,7 +117,7 @@ def swaps_table(rows: list[Row], scenarios: list[str]) -> Table:
     table.add_column("correction")
     table.add_column("gating")
     for name in scenarios:
-        table.add_column(name, justify="right")
+        table.add_column(name, justify="right", no_wrap=True)
     by_key = {(r.scenario, r.mode, r.gating): r for r in rows}
     for mode in CollisionMode:
         for gating in GatingMethod:
