@@ -21,6 +21,7 @@ from mi20.estimator import Estimator
 from mi20.field import Field
 from mi20.geometry import Pose
 from mi20.motion import Control
+from mi20.services import argtypes
 from mi20.sim.camera import Camera, CameraConfig
 from mi20.sim.physics import SimField, Team
 from mi20.world import VisionFrame
@@ -43,7 +44,8 @@ def add_parser(commands: argparse._SubParsersAction, common: argparse.ArgumentPa
             "frames/s. The same run, the same machine: compare figures as ratios."
         ),
     )
-    p.add_argument("--frames", type=int, default=3000, help="frames per case (3000)")
+    p.add_argument("--frames", type=argtypes.positive_int, default=3000,
+                   help="frames per case, at least 100 (3000)")
     p.add_argument("--json", type=Path, metavar="FILE", help="also write the figures here")
     p.add_argument("--config", type=Path, help="estimator TOML file (default: built-in)")
     p.set_defaults(handler=run)

@@ -9,7 +9,7 @@ from collections.abc import Sequence
 from pathlib import Path
 
 from mi20.config import ConfigError, EstimatorConfig, load_config
-from mi20.services import bench_view, demo_view, eval_view
+from mi20.services import argtypes, bench_view, demo_view, eval_view
 
 log = logging.getLogger(__name__)
 
@@ -40,29 +40,14 @@ def build_parser() -> argparse.ArgumentParser:
         ),
     )
     demo.add_argument("--config", type=Path, help="estimator TOML file (default: built-in)")
-    demo.add_argument("--seed", type=seed, default=0, help="seed of the vision noise (default 0)")
-    demo.add_argument("--speed", type=speed, default=2.0,
+    demo.add_argument("--seed", type=argtypes.seed, default=0,
+                      help="seed of the vision noise (default 0)")
+    demo.add_argument("--speed", type=argtypes.speed, default=2.0,
                       help="speed of each robot before contact, 0 to 3 m/s (default 2)")
     demo.set_defaults(handler=demo_view.run)
     eval_view.add_parser(commands, common)
     bench_view.add_parser(commands, common)
     return parser
-
-
-def seed(text: str) -> int:
-    """A random seed: a whole number, zero or more."""
-    value = int(text)
-    if value < 0:
-        raise argparse.ArgumentTypeError(f"a seed is zero or more, not {value}")
-    return value
-
-
-def speed(text: str) -> float:
-    """A robot speed in m/s, more than 0 and at most 3 (a MiroSoT robot's top speed)."""
-    value = float(text)
-    if not 0.0 < value <= 3.0:
-        raise argparse.ArgumentTypeError(f"speed must be more than 0 and at most 3 m/s, not {text}")
-    return value
 
 
 def load_estimator_config(path: Path | None) -> EstimatorConfig:

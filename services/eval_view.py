@@ -18,6 +18,7 @@ from mi20.config import EstimatorConfig
 from mi20.correction import CollisionMode
 from mi20.evaluation import ALL_VARIANTS, Row, RunResult, Spread, run_job, summarise
 from mi20.gating import GatingMethod
+from mi20.services import argtypes
 from mi20.sim.scenarios import PAPER_SCENARIOS, SCENARIOS
 
 ERRORS = (("typical_mp", "typical MP"), ("peak_mp", "peak MP"), ("peak_mc", "peak MC"),
@@ -39,28 +40,14 @@ def add_parser(commands: argparse._SubParsersAction, common: argparse.ArgumentPa
     p.add_argument("--scenario", action="append", choices=sorted(SCENARIOS), metavar="NAME",
                    help="a scenario (repeatable; default: the paper's three: "
                         + ", ".join(PAPER_SCENARIOS) + "); all: " + ", ".join(SCENARIOS))
-    p.add_argument("--runs", type=_positive_int, default=50, help="runs per scenario (50)")
-    p.add_argument("--seed", type=_seed, default=0, help="seed of the first run (0)")
+    p.add_argument("--runs", type=argtypes.positive_int, default=50, help="runs per scenario (50)")
+    p.add_argument("--seed", type=argtypes.seed, default=0, help="seed of the first run (0)")
     p.add_argument("--out", type=Path, default=Path("eval-results"),
                    help="folder for results.json and the plots (eval-results)")
-    p.add_argument("--workers", type=_positive_int, default=os.cpu_count() or 1,
+    p.add_argument("--workers", type=argtypes.positive_int, default=os.cpu_count() or 1,
                    help="processes to run in parallel (all cores)")
     p.add_argument("--config", type=Path, help="estimator TOML file (default: built-in)")
     p.set_defaults(handler=run)
-
-
-def _positive_int(text: str) -> int:
-    value = int(text)
-    if value < 1:
-        raise argparse.ArgumentTypeError(f"must be at least 1, not {value}")
-    return value
-
-
-def _seed(text: str) -> int:
-    value = int(text)
-    if value < 0:
-        raise argparse.ArgumentTypeError(f"a seed is zero or more, not {value}")
-    return value
 
 
 def run(args: argparse.Namespace, config: EstimatorConfig) -> int:

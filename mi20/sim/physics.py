@@ -49,10 +49,8 @@ class SimRobotConfig:
     elasticity: float = 0.0
 
     def __post_init__(self) -> None:
-        for name in ("side", "mass", "wheel_base", "top_speed", "motor_time_constant",
-                     "tyre_friction"):
-            if not getattr(self, name) > 0:
-                raise ValueError(f"{name} must be positive")
+        require_positive(self, "side", "mass", "wheel_base", "top_speed",
+                         "motor_time_constant", "tyre_friction")
 
 
 @dataclass(frozen=True, slots=True)

@@ -1,0 +1,29 @@
+"""Command-line value types: each refuses a bad value with a reason argparse prints."""
+
+from __future__ import annotations
+
+import argparse
+
+
+def seed(text: str) -> int:
+    """A random seed: a whole number, zero or more."""
+    value = int(text)
+    if value < 0:
+        raise argparse.ArgumentTypeError(f"a seed is zero or more, not {value}")
+    return value
+
+
+def positive_int(text: str) -> int:
+    """A count: a whole number, one or more."""
+    value = int(text)
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"must be at least 1, not {value}")
+    return value
+
+
+def speed(text: str) -> float:
+    """A robot speed in m/s, more than 0 and at most 3 (a MiroSoT robot's top speed)."""
+    value = float(text)
+    if not 0.0 < value <= 3.0:
+        raise argparse.ArgumentTypeError(f"speed must be more than 0 and at most 3 m/s, not {text}")
+    return value
