@@ -1,0 +1,120 @@
+"""Links between the mi20 modules: msgpack messages over ZeroMQ publish/subscribe.
+
+A link is chosen by URL: ``tcp://host:port`` between processes, ``inproc://name`` inside
+the all-in-one process; the code is the same. ZeroMQ does the framing, reconnection (with
+backoff), heartbeats (a dead peer is noticed within half a second), high-water marks and
+the size limit; a subscriber keeps only the latest message (``ZMQ_CONFLATE``), so a slow one
+never builds a queue. A well-framed message whose content fails the checks is dropped,
+logged and counted, and the link goes on.
+"""
+
+from __future__ import annotations
+
+import logging
+from dataclasses import dataclass
+
+import zmq
+import zmq.asyncio
+
+from mi20.protocol.messages import MAX_MESSAGE, Message, ProtocolError, decode, encode
+
+log = logging.getLogger(__name__)
+
+
+@dataclass(frozen=True, slots=True)
+class LinkOptions:
+    """Socket settings shared by both ends (milliseconds, bytes, messages)."""
+
+    heartbeat_interval: int = 100
+    heartbeat_timeout: int = 500
+    reconnect_interval: int = 50
+    reconnect_interval_max: int = 1000
+    max_message: int = MAX_MESSAGE
+    high_water_mark: int = 10
+    conflate: bool = True
+
+
+def _common(sock: zmq.Socket, options: LinkOptions) -> None:
+    sock.setsockopt(zmq.LINGER, 0)
+    sock.setsockopt(zmq.HEARTBEAT_IVL, options.heartbeat_interval)
+    sock.setsockopt(zmq.HEARTBEAT_TIMEOUT, options.heartbeat_timeout)
+    sock.setsockopt(zmq.HEARTBEAT_TTL, options.heartbeat_timeout)
+    sock.setsockopt(zmq.RECONNECT_IVL, options.reconnect_interval)
+    sock.setsockopt(zmq.RECONNECT_IVL_MAX, options.reconnect_interval_max)
+
+
+class Publisher:
+    """Sends messages to whoever subscribes; binds (or connects) to ``url``."""
+
+    def __init__(self, context: zmq.asyncio.Context, url: str, bind: bool = True,
+                 options: LinkOptions | None = None) -> None:
+        self.options = options or LinkOptions()
+        self.socket = context.socket(zmq.PUB)
+        _common(self.socket, self.options)
+        self.socket.setsockopt(zmq.SNDHWM, self.options.high_water_mark)
+        if self.options.conflate:  # the newest message replaces one not yet sent
+            self.socket.setsockopt(zmq.CONFLATE, 1)
+        if bind:
+            self.socket.bind(url)
+        else:
+            self.socket.connect(url)
+        self.sent = 0
+
+    @property
+    def endpoint(self) -> str:
+        """The address actually bound (``tcp://127.0.0.1:*`` becomes a real port)."""
+        return self.socket.getsockopt_string(zmq.LAST_ENDPOINT)
+
+    async def send(self, message: Message) -> None:
+        await self.socket.send(encode(message), copy=False)
+        self.sent += 1
+
+    async def send_raw(self, data: bytes) -> None:
+        """Send bytes as they are (for tests of a misbehaving peer)."""
+        await self.socket.send(data, copy=False)
+
+    def close(self) -> None:
+        self.socket.close(linger=0)
+
+
+class Subscriber:
+    """Receives messages from a publisher; keeps only the latest unless told otherwise.
+
+    ``received`` counts messages handed out, ``rejected`` those that failed the checks,
+    ``last_error`` says why the latest one failed.
+    """
+
+    def __init__(self, context: zmq.asyncio.Context, url: str, bind: bool = False,
+                 options: LinkOptions | None = None) -> None:
+        self.options = options or LinkOptions()
+        self.socket = context.socket(zmq.SUB)
+        _common(self.socket, self.options)
+        self.socket.setsockopt(zmq.MAXMSGSIZE, self.options.max_message)
+        self.socket.setsockopt(zmq.RCVHWM, self.options.high_water_mark)
+        if self.options.conflate:
+            self.socket.setsockopt(zmq.CONFLATE, 1)
+        self.socket.setsockopt(zmq.SUBSCRIBE, b"")
+        if bind:
+            self.socket.bind(url)
+        else:
+            self.socket.connect(url)
+        self.received = 0
+        self.rejected = 0
+        self.last_error: str | None = None
+
+    async def receive(self) -> Message:
+        """The next message that passes the checks; bad ones are logged and counted."""
+        while True:
+            data = await self.socket.recv(copy=True)
+            try:
+                message = decode(data)
+            except ProtocolError as exc:
+                self.rejected += 1
+                self.last_error = str(exc)
+                log.warning("dropped a bad message (%d so far): %s", self.rejected, exc)
+                continue
+            self.received += 1
+            return message
+
+    def close(self) -> None:
+        self.socket.close(linger=0)
