@@ -6,7 +6,8 @@
 Wheel velocities travel in mm/s as signed 16-bit integers. The CRC is CRC-16/CCITT-FALSE
 (polynomial 0x1021, initial value 0xFFFF) over everything after the start byte. A receiver
 fed any byte stream finds the frames in it: after garbage or a corrupted frame it moves on to
-the next start byte and tries again.
+the next start byte and tries again, and a stray start byte that claims a longer frame than
+has arrived does not hold back a complete frame behind it.
 """
 
 from __future__ import annotations
@@ -123,7 +124,15 @@ class RadioReceiver:
                 continue
             size = _HEADER + _PER_ROBOT * count + _CRC
             if len(self._buffer) < size:
-                return out
+                # A stray start byte may claim a frame longer than what has come; a complete,
+                # valid frame starting later in the buffer proves it was garbage.
+                later = self._complete_frame_after_start()
+                if later is None:
+                    return out
+                self.errors += 1
+                self.bytes_skipped += later
+                del self._buffer[:later]
+                continue
             raw = bytes(self._buffer[:size])
             frame = _parse(raw)
             if frame is None:
@@ -132,6 +141,19 @@ class RadioReceiver:
             del self._buffer[:size]
             self.frames_ok += 1
             out.append(frame)
+
+    def _complete_frame_after_start(self) -> int | None:
+        """Offset of the first later start byte that begins a complete, valid frame."""
+        at = self._buffer.find(START, 1)
+        while at >= 0:
+            if len(self._buffer) - at >= 2:
+                count = self._buffer[at + 1]
+                size = _HEADER + _PER_ROBOT * count + _CRC
+                if count <= MAX_ROBOTS and len(self._buffer) - at >= size and _parse(
+                        bytes(self._buffer[at:at + size])) is not None:
+                    return at
+            at = self._buffer.find(START, at + 1)
+        return None
 
     def _resync(self) -> None:
         """Drop this start byte: the real frame, if any, begins at a later one."""
