@@ -1,0 +1,101 @@
+"""The RF broadcaster: wheel commands in, one radio frame per control tick out, to a serial
+port opened by pyserial URL (a device path for the real dongle, ``socket://`` for the mock).
+
+``Broadcaster`` is the sans-I/O part: it keeps the latest commands and, each tick, says what
+to send; commands older than ``stale_after`` (100 ms) turn into a stop for every robot it has
+commanded, and so does shutting down. ``RfService`` moves its frames to the port.
+"""
+
+from __future__ import annotations
+
+import asyncio
+import contextlib
+import logging
+
+import serial
+
+from mi20.protocol import radio
+from mi20.protocol.messages import WheelsMessage
+
+log = logging.getLogger(__name__)
+
+
+class Broadcaster:
+    """What the radio says each tick: the latest fresh commands, or stop."""
+
+    def __init__(self, stale_after: float = 0.1) -> None:
+        self.stale_after = stale_after
+        self._commands: dict[int, tuple[float, float]] = {}
+        self._received_at: float | None = None
+        self._sequence = 0
+        self.stops_sent = 0
+
+    def command(self, now: float, message: WheelsMessage) -> None:
+        """Take new commands (received at ``now`` on the broadcaster's clock)."""
+        for robot_id, left, right in message.commands:
+            self._commands[robot_id] = (left, right)
+        self._received_at = now
+
+    def stale(self, now: float) -> bool:
+        return self._received_at is None or now - self._received_at > self.stale_after
+
+    def tick(self, now: float) -> bytes | None:
+        """The frame to send now, or None before any robot was ever commanded."""
+        if not self._commands:
+            return None
+        if self.stale(now):
+            return self.stop()
+        return self._frame(self._commands)
+
+    def stop(self) -> bytes | None:
+        """A frame that stops every robot ever commanded."""
+        if not self._commands:
+            return None
+        self.stops_sent += 1
+        return self._frame({robot_id: (0.0, 0.0) for robot_id in self._commands})
+
+    def _frame(self, commands: dict[int, tuple[float, float]]) -> bytes:
+        frame = radio.RadioFrame(self._sequence, tuple(
+            radio.WheelCommand(i, left, right) for i, (left, right) in sorted(commands.items())))
+        self._sequence = (self._sequence + 1) % 256
+        return radio.encode(frame)
+
+
+class RfService:
+    """Writes the broadcaster's frames to the serial port every ``period`` seconds."""
+
+    def __init__(self, port_url: str, period: float = 1 / 60, stale_after: float = 0.1,
+                 baudrate: int = 115200) -> None:
+        self.port = serial.serial_for_url(port_url, baudrate=baudrate, timeout=0,
+                                          write_timeout=0.05)
+        self.period = period
+        self.broadcaster = Broadcaster(stale_after)
+        self.frames_written = 0
+        self.write_errors = 0
+
+    def command(self, message: WheelsMessage) -> None:
+        self.broadcaster.command(asyncio.get_running_loop().time(), message)
+
+    async def run(self, stop: asyncio.Event) -> None:
+        """Broadcast until ``stop`` is set, then send stop to every robot and close."""
+        loop = asyncio.get_running_loop()
+        next_tick = loop.time()
+        try:
+            while not stop.is_set():
+                await self._write(self.broadcaster.tick(loop.time()))
+                next_tick += self.period
+                with contextlib.suppress(TimeoutError):  # the tick's wait, cut short by stop
+                    await asyncio.wait_for(stop.wait(), max(0.0, next_tick - loop.time()))
+        finally:
+            await self._write(self.broadcaster.stop())
+            self.port.close()
+
+    async def _write(self, data: bytes | None) -> None:
+        if data is None:
+            return
+        try:
+            await asyncio.to_thread(self.port.write, data)
+            self.frames_written += 1
+        except serial.SerialException as exc:  # a dongle unplugged: say so, keep trying
+            self.write_errors += 1
+            log.warning("radio write failed (%d so far): %s", self.write_errors, exc)
