@@ -27,3 +27,11 @@ def speed(text: str) -> float:
     if not 0.0 < value <= 3.0:
         raise argparse.ArgumentTypeError(f"speed must be more than 0 and at most 3 m/s, not {text}")
     return value
+
+
+def positive_float(text: str) -> float:
+    """A duration or amount: a finite number above zero."""
+    value = float(text)
+    if not (value > 0 and value < float("inf")):
+        raise argparse.ArgumentTypeError(f"must be a number above 0, not {text}")
+    return value

@@ -9,7 +9,7 @@ from collections.abc import Sequence
 from pathlib import Path
 
 from mi20.config import ConfigError, EstimatorConfig, load_config
-from mi20.services import argtypes, bench_view, demo_view, eval_view
+from mi20.services import argtypes, bench_view, demo_view, eval_view, run_view
 
 log = logging.getLogger(__name__)
 
@@ -47,6 +47,7 @@ def build_parser() -> argparse.ArgumentParser:
     demo.set_defaults(handler=demo_view.run)
     eval_view.add_parser(commands, common)
     bench_view.add_parser(commands, common)
+    run_view.add_parser(commands, common)
     return parser
 
 

@@ -1,0 +1,66 @@
+"""The decision stub: turns the world state into wheel commands (pure, no I/O).
+
+Policies: ``hold`` (stand still), ``goto`` (each robot to its own point), ``chase`` (every
+robot at the ball) and ``collide`` (robots in pairs drive at each other and push, the
+scripted collision scenario that shows the estimator keeping IDs).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+from mi20.control import DriveController, Wheels
+from mi20.world import Visibility, WorldState
+
+POLICIES = ("hold", "goto", "chase", "collide")
+
+
+@dataclass(frozen=True, slots=True)
+class DecisionConfig:
+    """Which policy, how fast (m/s), and ``goto``'s points by robot id."""
+
+    policy: str = "collide"
+    speed: float = 1.5
+    points: dict[int, tuple[float, float]] = field(default_factory=dict)
+
+    def __post_init__(self) -> None:
+        if self.policy not in POLICIES:
+            raise ValueError(f"policy {self.policy!r} is not one of {', '.join(POLICIES)}")
+
+
+class Decision:
+    """One policy applied to each world state."""
+
+    def __init__(self, config: DecisionConfig, controller: DriveController | None = None):
+        self.config = config
+        self.controller = controller or DriveController()
+
+    def wheels(self, world: WorldState) -> dict[int, Wheels]:
+        """Wheel commands for every own robot; lost robots are told to stop."""
+        out = {}
+        robots = sorted(world.own, key=lambda r: r.id)
+        for k, robot in enumerate(robots):
+            if robot.visibility is Visibility.LOST:
+                out[robot.id] = Wheels.stop()
+                continue
+            target = self._target(world, robots, k)
+            out[robot.id] = (Wheels.stop() if target is None else
+                             self.controller.towards(robot.pose, *target, self.config.speed))
+        return out
+
+    def _target(self, world, robots, k) -> tuple[float, float] | None:
+        policy, robot = self.config.policy, robots[k]
+        if policy == "goto":
+            return self.config.points.get(robot.id)
+        if policy == "chase":
+            return None if world.ball is None else (world.ball.x, world.ball.y)
+        if policy == "collide":
+            partner = robots[k ^ 1] if (k ^ 1) < len(robots) else None
+            if partner is None:
+                return None
+            # drive through the partner: aim beyond it, so the pair meets and keeps pushing
+            dx, dy = partner.pose.x - robot.pose.x, partner.pose.y - robot.pose.y
+            gap = math.hypot(dx, dy) or 1.0
+            return partner.pose.x + 0.3 * dx / gap, partner.pose.y + 0.3 * dy / gap
+        return None

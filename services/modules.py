@@ -1,0 +1,241 @@
+"""The mi20 modules as asyncio services, each a thin shell around the pure core.
+
+sim (mock hardware: the simulated field in real time, its camera, a mock radio dongle on TCP
+usable as ``socket://``) -> vision receiver -> estimator -> decision -> RF broadcaster ->
+serial port -> mock dongle -> sim. Links are ZeroMQ URLs, so the same services run in one
+process (``inproc://``) or apart (``tcp://``).
+"""
+
+from __future__ import annotations
+
+import asyncio
+import contextlib
+import logging
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+import zmq.asyncio
+
+from mi20.config import EstimatorConfig
+from mi20.decision import Decision, DecisionConfig
+from mi20.estimator import Estimator
+from mi20.field import Field
+from mi20.geometry import Pose
+from mi20.motion import Control
+from mi20.protocol.messages import WheelsMessage
+from mi20.protocol.radio import RadioReceiver
+from mi20.services.links import Publisher, Subscriber
+from mi20.services.rf import RfService
+from mi20.sim.camera import Camera, CameraConfig
+from mi20.sim.physics import SimField, Team
+from mi20.world import VisionFrame, WorldState
+
+log = logging.getLogger(__name__)
+
+#: Robots stop by themselves when no valid radio frame came for this long (s), as firmware does.
+FIRMWARE_TIMEOUT = 0.25
+
+
+@dataclass(slots=True)
+class Counters:
+    """What a service has done, for the status line."""
+
+    frames: int = 0
+    errors: int = 0
+    last_latency: float = math.nan
+
+
+class MockDongle:
+    """The simulator's end of the radio: a TCP server that decodes real radio frames."""
+
+    def __init__(self) -> None:
+        self.receiver = RadioReceiver()
+        self.commands: dict[int, tuple[float, float]] = {}
+        self.heard_at = -math.inf
+        self.frames_heard = 0
+        self.server: asyncio.Server | None = None
+
+    async def start(self, host: str = "127.0.0.1", port: int = 0) -> int:
+        self.server = await asyncio.start_server(self._serve, host, port)
+        return self.server.sockets[0].getsockname()[1]
+
+    async def _serve(self, reader: asyncio.StreamReader, writer: asyncio.StreamWriter) -> None:
+        loop = asyncio.get_running_loop()
+        receiver = RadioReceiver()  # one per connection: a new dongle starts clean
+        try:
+            while data := await reader.read(1024):
+                for frame in receiver.feed(data):
+                    self.commands.update({c.id: (c.left, c.right) for c in frame.commands})
+                    self.heard_at = loop.time()
+                    self.frames_heard += 1
+        finally:
+            self.receiver.errors += receiver.errors
+            writer.close()
+
+    async def close(self) -> None:
+        if self.server is not None:
+            self.server.close()
+            await self.server.wait_closed()
+
+
+class SimService:
+    """The simulated field in real time: steps the physics, publishes camera frames, and
+    drives the robots with what the mock dongle hears (stopping them when it hears nothing)."""
+
+    def __init__(self, context: zmq.asyncio.Context, camera_url: str, field_: Field,
+                 own: dict[int, Pose], opponents: dict[int, Pose] | None = None,
+                 camera: CameraConfig | None = None, seed: int = 0) -> None:
+        self.sim = SimField(field_, own, opponents or {})
+        self.camera = Camera(camera or CameraConfig(), np.random.default_rng(seed))
+        self.out = Publisher(context, camera_url)
+        self.dongle = MockDongle()
+        self.counters = Counters()
+        self.truth: dict[int, Pose] = dict(own)
+
+    async def run(self, stop: asyncio.Event) -> None:
+        loop = asyncio.get_running_loop()
+        start = loop.time()
+        try:
+            while not stop.is_set():
+                fresh = loop.time() - self.dongle.heard_at <= FIRMWARE_TIMEOUT
+                for robot_id in self.truth:
+                    left, right = self.dongle.commands.get(robot_id, (0.0, 0.0)) if fresh \
+                        else (0.0, 0.0)
+                    self.sim.command(Team.OWN, robot_id, left, right)
+                self.sim.advance(self.camera.period)
+                shot = self.camera.capture(self.sim)
+                self.truth = {r.id: r.pose for r in self.sim.robots() if r.team is Team.OWN}
+                if shot is not None:
+                    await self.out.send(shot.frame)
+                    self.counters.frames += 1
+                wait = start + self.sim.time - loop.time()  # keep to real time
+                with contextlib.suppress(TimeoutError):
+                    await asyncio.wait_for(stop.wait(), max(0.0, wait))
+        finally:
+            self.out.close()
+
+
+class VisionService:
+    """The vision receiver: camera frames in (from the simulator or any camera client),
+    checked, stamped with the receiver's clock, out as vision frames."""
+
+    def __init__(self, context: zmq.asyncio.Context, camera_url: str, vision_url: str):
+        self.source = Subscriber(context, camera_url)
+        self.out = Publisher(context, vision_url)
+        self.counters = Counters()
+
+    async def run(self, stop: asyncio.Event) -> None:
+        try:
+            while not stop.is_set():
+                message = await self.source.receive()
+                if isinstance(message, VisionFrame):
+                    await self.out.send(message)
+                    self.counters.frames += 1
+                self.counters.errors = self.source.rejected
+        finally:
+            self.source.close()
+            self.out.close()
+
+
+class EstimatorService:
+    """The state estimator: vision frames and wheel commands in, world state out."""
+
+    def __init__(self, context: zmq.asyncio.Context, vision_url: str, wheels_url: str,
+                 world_url: str, config: EstimatorConfig, own: dict[int, Pose]) -> None:
+        self.vision = Subscriber(context, vision_url)
+        self.wheels = Subscriber(context, wheels_url)
+        self.out = Publisher(context, world_url)
+        self.estimator = Estimator(config, own)
+        self.controls: dict[int, Control] = {}
+        self.wheel_base = config.robot.wheel_base
+        self.counters = Counters()
+        self.last: WorldState | None = None
+
+    async def _follow_wheels(self) -> None:
+        while True:
+            message = await self.wheels.receive()
+            if isinstance(message, WheelsMessage):
+                self.controls = {i: Control.from_wheels(left, right, self.wheel_base)
+                                 for i, left, right in message.commands}
+
+    async def run(self, stop: asyncio.Event) -> None:
+        follower = asyncio.create_task(self._follow_wheels())
+        try:
+            while not stop.is_set():
+                frame = await self.vision.receive()
+                if not isinstance(frame, VisionFrame):
+                    continue
+                try:
+                    self.last = self.estimator.step(frame, self.controls)
+                except ValueError as exc:  # a frame out of order: counted, not fatal
+                    self.counters.errors += 1
+                    log.warning("frame %d dropped: %s", frame.frame_number, exc)
+                    continue
+                await self.out.send(self.last)
+                self.counters.frames += 1
+        finally:
+            follower.cancel()
+            self.vision.close()
+            self.wheels.close()
+            self.out.close()
+
+
+class DecisionService:
+    """The decision stub: world state in, wheel commands out."""
+
+    def __init__(self, context: zmq.asyncio.Context, world_url: str, wheels_url: str,
+                 config: DecisionConfig) -> None:
+        self.world = Subscriber(context, world_url)
+        self.out = Publisher(context, wheels_url)
+        self.decision = Decision(config)
+        self.counters = Counters()
+
+    async def run(self, stop: asyncio.Event) -> None:
+        try:
+            while not stop.is_set():
+                world = await self.world.receive()
+                if not isinstance(world, WorldState):
+                    continue
+                wheels = self.decision.wheels(world)
+                await self.out.send(WheelsMessage(world.timestamp, tuple(
+                    (i, w.left, w.right) for i, w in sorted(wheels.items()))))
+                self.counters.frames += 1
+        finally:
+            self.world.close()
+            self.out.close()
+
+
+class RadioService:
+    """The RF broadcaster's shell: wheel commands from the link into ``RfService``."""
+
+    def __init__(self, context: zmq.asyncio.Context, wheels_url: str, port_url: str):
+        self.wheels = Subscriber(context, wheels_url)
+        self.rf = RfService(port_url)
+
+    async def run(self, stop: asyncio.Event) -> None:
+        writer = asyncio.create_task(self.rf.run(stop))
+        try:
+            while not stop.is_set():
+                receive = asyncio.create_task(self.wheels.receive())
+                stopped = asyncio.create_task(stop.wait())
+                done, _ = await asyncio.wait({receive, stopped},
+                                             return_when=asyncio.FIRST_COMPLETED)
+                stopped.cancel()
+                if receive in done and isinstance(receive.result(), WheelsMessage):
+                    self.rf.command(receive.result())
+                else:
+                    receive.cancel()
+        finally:
+            await writer
+            self.wheels.close()
+
+
+@dataclass(slots=True)
+class Status:
+    """What the all-in-one run shows: frames, swaps against the truth, collisions."""
+
+    frames: int = 0
+    swaps: int = 0
+    corrected: int = 0
+    ids: dict[int, str] = field(default_factory=dict)

@@ -1,0 +1,168 @@
+"""``mi20 run``: every module in one process on in-process links, the simulated field as
+hardware, with a live status and a summary at the end."""
+
+from __future__ import annotations
+
+import argparse
+import asyncio
+import contextlib
+import math
+import signal
+from dataclasses import dataclass
+from pathlib import Path
+
+import zmq.asyncio
+from rich.console import Console
+from rich.live import Live
+from rich.table import Table
+
+from mi20.config import EstimatorConfig
+from mi20.decision import DecisionConfig
+from mi20.geometry import Pose
+from mi20.services import argtypes
+from mi20.services.modules import (
+    DecisionService,
+    EstimatorService,
+    RadioService,
+    SimService,
+    VisionService,
+)
+
+#: Two pairs of robots facing each other: the collide policy drives them together.
+START = {1: Pose(-0.45, 0.3, 0.0), 2: Pose(0.45, 0.3, math.pi),
+         3: Pose(-0.45, -0.3, 0.0), 4: Pose(0.45, -0.3, math.pi)}
+
+
+def add_parser(commands: argparse._SubParsersAction, common: argparse.ArgumentParser) -> None:
+    p = commands.add_parser(
+        "run", parents=[common],
+        help="run every module in one process on the simulated field, with a live status",
+        description=(
+            "Starts the simulated field (the mock hardware: pymunk robots, camera, mock radio "
+            "dongle), the vision receiver, the state estimator, the decision stub and the RF "
+            "broadcaster in one process, linked in-process; the broadcaster writes real radio "
+            "frames to the mock dongle through pyserial's socket://. Four robots are driven "
+            "at each other in pairs and keep pushing; the status shows each robot's ID "
+            "against the simulator's truth. Ends after --duration seconds or on Ctrl-C."
+        ),
+    )
+    p.add_argument("--duration", type=argtypes.positive_float, default=10.0,
+                   help="seconds to run (10)")
+    p.add_argument("--config", type=Path, help="estimator TOML file (default: built-in)")
+    p.set_defaults(handler=run)
+
+
+@dataclass(slots=True)
+class Summary:
+    seconds: float
+    frames: int
+    corrected_frames: int
+    swaps: int
+    rf_frames: int
+    robots_stopped: bool  # the last radio frame the dongle heard stopped every robot
+
+
+def run(args: argparse.Namespace, config: EstimatorConfig) -> int:
+    console = Console()
+    summary = asyncio.run(run_all_in_one(config, args.duration, console))
+    table = Table(title="Summary")
+    for column in ("seconds", "vision frames", "frames with a corrected collision",
+                   "ID swaps against the truth", "radio frames sent"):
+        table.add_column(column, justify="right")
+    table.add_row(f"{summary.seconds:.1f}", str(summary.frames), str(summary.corrected_frames),
+                  str(summary.swaps), str(summary.rf_frames))
+    console.print()
+    console.print(table)
+    if not summary.robots_stopped:
+        console.print("[red]the robots were not stopped at the end[/]")
+        return 1
+    return 0
+
+
+async def run_all_in_one(config: EstimatorConfig, duration: float,
+                         console: Console | None = None) -> Summary:
+    """Run the whole system for ``duration`` seconds; the status goes to ``console``."""
+    context = zmq.asyncio.Context()
+    field_ = config.field.build()
+    sim = SimService(context, "inproc://camera", field_, START)
+    vision = VisionService(context, "inproc://camera", "inproc://vision")
+    estimator = EstimatorService(context, "inproc://vision", "inproc://wheels",
+                                 "inproc://world", config, START)
+    decision = DecisionService(context, "inproc://world", "inproc://wheels",
+                               DecisionConfig("collide"))
+    port = await sim.dongle.start()
+    radio = RadioService(context, "inproc://wheels", f"socket://127.0.0.1:{port}")
+    stop = asyncio.Event()
+    loop = asyncio.get_running_loop()
+    for sig in (signal.SIGINT, signal.SIGTERM):
+        with contextlib.suppress(NotImplementedError, RuntimeError):
+            loop.add_signal_handler(sig, stop.set)
+    workers = [asyncio.create_task(s.run(stop)) for s in (sim, vision, estimator, decision)]
+    radio_task = asyncio.create_task(radio.run(stop))
+    start = loop.time()
+    swaps = corrected = 0
+    swapped_before: set[int] = set()
+    seen_frames = -1
+    live = Live(console=console, refresh_per_second=4, transient=False) if console else None
+    with live if live else contextlib.nullcontext():
+        while not stop.is_set() and loop.time() - start < duration:
+            with contextlib.suppress(TimeoutError):
+                await asyncio.wait_for(stop.wait(), 0.1)
+            world = estimator.last
+            if world is None or world.frame_number == seen_frames:
+                continue
+            seen_frames = world.frame_number
+            corrected += any(r.collided for r in world.own)
+            swapped = _swapped(world, sim.truth)
+            swaps += len(swapped - swapped_before)
+            swapped_before = swapped
+            if live:
+                live.update(_status(loop.time() - start, sim, estimator, radio, swaps,
+                                    corrected, swapped))
+    stop.set()
+    await radio_task  # it sends stop to every robot on the way out
+    for task in workers:
+        task.cancel()
+    await asyncio.gather(*workers, return_exceptions=True)
+    await _until_heard(sim.dongle, radio.rf.frames_written)
+    await sim.dongle.close()
+    context.destroy(linger=0)
+    stopped = all(left == 0.0 and right == 0.0 for left, right in sim.dongle.commands.values())
+    return Summary(loop.time() - start, estimator.counters.frames, corrected, swaps,
+                   radio.rf.frames_written, stopped)
+
+
+async def _until_heard(dongle, frames: int, timeout: float = 2.0) -> None:
+    """Give the dongle's connection the time to read the last frames written to it."""
+    loop = asyncio.get_running_loop()
+    deadline = loop.time() + timeout
+    while dongle.frames_heard < frames and loop.time() < deadline:
+        await asyncio.sleep(0)  # yield to the dongle's reader; bounded by the deadline
+
+
+def _swapped(world, truth: dict[int, Pose]) -> set[int]:
+    out = set()
+    for robot in world.own:
+        nearest = min(truth, key=lambda i: math.dist((truth[i].x, truth[i].y),
+                                                      (robot.pose.x, robot.pose.y)))
+        if nearest != robot.id:
+            out.add(robot.id)
+    return out
+
+
+def _status(elapsed, sim, estimator, radio, swaps, corrected, swapped) -> Table:
+    rate = estimator.counters.frames / elapsed if elapsed > 0 else 0.0
+    table = Table(title=f"mi20 all-in-one: {elapsed:5.1f} s, {rate:4.1f} frames/s, "
+                        f"{corrected} frames with a corrected collision, {swaps} ID swaps")
+    for column in ("id", "estimate (cm)", "truth (cm)", "visibility", "collided", "ID"):
+        table.add_column(column, justify="right")
+    world = estimator.last
+    for robot in world.own:
+        true = sim.truth.get(robot.id)
+        table.add_row(str(robot.id), f"{100 * robot.pose.x:6.1f} {100 * robot.pose.y:6.1f}",
+                      f"{100 * true.x:6.1f} {100 * true.y:6.1f}" if true else "-",
+                      str(robot.visibility), "yes" if robot.collided else "",
+                      "[red]SWAP[/]" if robot.id in swapped else "[green]ok[/]")
+    table.caption = (f"radio frames {radio.rf.frames_written}, vision errors "
+                     f"{sim.counters.errors}, estimator errors {estimator.counters.errors}")
+    return table
