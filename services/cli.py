@@ -9,7 +9,15 @@ from collections.abc import Sequence
 from pathlib import Path
 
 from mi20.config import ConfigError, EstimatorConfig, load_config
-from mi20.services import argtypes, bench_view, demo_view, eval_view, run_view
+from mi20.services import (
+    argtypes,
+    bench_view,
+    demo_view,
+    eval_view,
+    launch_view,
+    node,
+    run_view,
+)
 
 log = logging.getLogger(__name__)
 
@@ -48,6 +56,8 @@ def build_parser() -> argparse.ArgumentParser:
     eval_view.add_parser(commands, common)
     bench_view.add_parser(commands, common)
     run_view.add_parser(commands, common)
+    launch_view.add_parser(commands, common)
+    node.add_parsers(commands, common)
     return parser
 
 
@@ -60,6 +70,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
     logging.basicConfig(level=logging.DEBUG if args.verbose else logging.WARNING,
                         format="%(levelname)s %(name)s: %(message)s")
+    if getattr(args, "config_kind", "estimator") == "system":
+        return args.handler(args, EstimatorConfig())  # it reads its system file itself
     try:
         config = load_estimator_config(args.config)
     except ConfigError as exc:

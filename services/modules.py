@@ -12,7 +12,7 @@ import asyncio
 import contextlib
 import logging
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
 import zmq.asyncio
@@ -29,7 +29,7 @@ from mi20.services.links import Publisher, Subscriber
 from mi20.services.rf import RfService
 from mi20.sim.camera import Camera, CameraConfig
 from mi20.sim.physics import SimField, Team
-from mi20.world import VisionFrame, WorldState
+from mi20.world import RobotState, Visibility, VisionFrame, WorldState
 
 log = logging.getLogger(__name__)
 
@@ -85,10 +85,12 @@ class SimService:
 
     def __init__(self, context: zmq.asyncio.Context, camera_url: str, field_: Field,
                  own: dict[int, Pose], opponents: dict[int, Pose] | None = None,
-                 camera: CameraConfig | None = None, seed: int = 0) -> None:
+                 camera: CameraConfig | None = None, seed: int = 0,
+                 truth_url: str | None = None) -> None:
         self.sim = SimField(field_, own, opponents or {})
         self.camera = Camera(camera or CameraConfig(), np.random.default_rng(seed))
-        self.out = Publisher(context, camera_url)
+        self.out = Publisher(context, camera_url, bind=False)  # a camera connects to vision
+        self.truth_out = Publisher(context, truth_url) if truth_url else None
         self.dongle = MockDongle()
         self.counters = Counters()
         self.truth: dict[int, Pose] = dict(own)
@@ -109,11 +111,21 @@ class SimService:
                 if shot is not None:
                     await self.out.send(shot.frame)
                     self.counters.frames += 1
+                    if self.truth_out is not None:
+                        await self.truth_out.send(self._truth_state(shot.frame))
                 wait = start + self.sim.time - loop.time()  # keep to real time
                 with contextlib.suppress(TimeoutError):
                     await asyncio.wait_for(stop.wait(), max(0.0, wait))
         finally:
             self.out.close()
+            if self.truth_out is not None:
+                self.truth_out.close()
+
+    def _truth_state(self, frame: VisionFrame) -> WorldState:
+        """The simulator's truth as a world state, for status and evaluation tools."""
+        own = tuple(RobotState(r.id, r.pose, r.velocity, Visibility.SEEN, False, r.pose, r.pose)
+                    for r in self.sim.robots() if r.team is Team.OWN)
+        return WorldState(frame.timestamp, frame.frame_number, own, (), None, 0)
 
 
 class VisionService:
@@ -121,7 +133,7 @@ class VisionService:
     checked, stamped with the receiver's clock, out as vision frames."""
 
     def __init__(self, context: zmq.asyncio.Context, camera_url: str, vision_url: str):
-        self.source = Subscriber(context, camera_url)
+        self.source = Subscriber(context, camera_url, bind=True)  # cameras connect here
         self.out = Publisher(context, vision_url)
         self.counters = Counters()
 
@@ -209,9 +221,10 @@ class DecisionService:
 class RadioService:
     """The RF broadcaster's shell: wheel commands from the link into ``RfService``."""
 
-    def __init__(self, context: zmq.asyncio.Context, wheels_url: str, port_url: str):
+    def __init__(self, context: zmq.asyncio.Context, wheels_url: str, port_url: str,
+                 period: float = 1 / 60, stale_after: float = 0.1):
         self.wheels = Subscriber(context, wheels_url)
-        self.rf = RfService(port_url)
+        self.rf = RfService(port_url, period=period, stale_after=stale_after)
 
     async def run(self, stop: asyncio.Event) -> None:
         writer = asyncio.create_task(self.rf.run(stop))
@@ -231,11 +244,7 @@ class RadioService:
             self.wheels.close()
 
 
-@dataclass(slots=True)
-class Status:
-    """What the all-in-one run shows: frames, swaps against the truth, collisions."""
-
-    frames: int = 0
-    swaps: int = 0
-    corrected: int = 0
-    ids: dict[int, str] = field(default_factory=dict)
+#: Two pairs of own robots facing each other, as the operator places them before a run;
+#: the estimator is given the same poses (the paper's initial assignment).
+COLLISION_START = {1: Pose(-0.45, 0.3, 0.0), 2: Pose(0.45, 0.3, math.pi),
+                   3: Pose(-0.45, -0.3, 0.0), 4: Pose(0.45, -0.3, math.pi)}

@@ -21,6 +21,7 @@ from mi20.decision import DecisionConfig
 from mi20.geometry import Pose
 from mi20.services import argtypes
 from mi20.services.modules import (
+    COLLISION_START,
     DecisionService,
     EstimatorService,
     RadioService,
@@ -28,9 +29,7 @@ from mi20.services.modules import (
     VisionService,
 )
 
-#: Two pairs of robots facing each other: the collide policy drives them together.
-START = {1: Pose(-0.45, 0.3, 0.0), 2: Pose(0.45, 0.3, math.pi),
-         3: Pose(-0.45, -0.3, 0.0), 4: Pose(0.45, -0.3, math.pi)}
+START = COLLISION_START
 
 
 def add_parser(commands: argparse._SubParsersAction, common: argparse.ArgumentParser) -> None:
@@ -113,7 +112,7 @@ async def run_all_in_one(config: EstimatorConfig, duration: float,
                 continue
             seen_frames = world.frame_number
             corrected += any(r.collided for r in world.own)
-            swapped = _swapped(world, sim.truth)
+            swapped = swapped_ids(world, sim.truth)
             swaps += len(swapped - swapped_before)
             swapped_before = swapped
             if live:
@@ -140,9 +139,12 @@ async def _until_heard(dongle, frames: int, timeout: float = 2.0) -> None:
         await asyncio.sleep(0)  # yield to the dongle's reader; bounded by the deadline
 
 
-def _swapped(world, truth: dict[int, Pose]) -> set[int]:
+def swapped_ids(world, truth: dict[int, Pose]) -> set[int]:
+    """Own robots whose estimate lies nearer another true robot than their own."""
     out = set()
     for robot in world.own:
+        if not truth:
+            break
         nearest = min(truth, key=lambda i: math.dist((truth[i].x, truth[i].y),
                                                       (robot.pose.x, robot.pose.y)))
         if nearest != robot.id:
@@ -150,19 +152,25 @@ def _swapped(world, truth: dict[int, Pose]) -> set[int]:
     return out
 
 
-def _status(elapsed, sim, estimator, radio, swaps, corrected, swapped) -> Table:
-    rate = estimator.counters.frames / elapsed if elapsed > 0 else 0.0
-    table = Table(title=f"mi20 all-in-one: {elapsed:5.1f} s, {rate:4.1f} frames/s, "
-                        f"{corrected} frames with a corrected collision, {swaps} ID swaps")
+def world_table(world, truth: dict[int, Pose], swapped: set[int], title: str) -> Table:
+    """Every own robot: estimate against truth, visibility, collision, whether its ID holds."""
+    table = Table(title=title)
     for column in ("id", "estimate (cm)", "truth (cm)", "visibility", "collided", "ID"):
         table.add_column(column, justify="right")
-    world = estimator.last
     for robot in world.own:
-        true = sim.truth.get(robot.id)
+        true = truth.get(robot.id)
         table.add_row(str(robot.id), f"{100 * robot.pose.x:6.1f} {100 * robot.pose.y:6.1f}",
                       f"{100 * true.x:6.1f} {100 * true.y:6.1f}" if true else "-",
                       str(robot.visibility), "yes" if robot.collided else "",
                       "[red]SWAP[/]" if robot.id in swapped else "[green]ok[/]")
+    return table
+
+
+def _status(elapsed, sim, estimator, radio, swaps, corrected, swapped) -> Table:
+    rate = estimator.counters.frames / elapsed if elapsed > 0 else 0.0
+    table = world_table(estimator.last, sim.truth, swapped,
+                        f"mi20 all-in-one: {elapsed:5.1f} s, {rate:4.1f} frames/s, "
+                        f"{corrected} frames with a corrected collision, {swaps} ID swaps")
     table.caption = (f"radio frames {radio.rf.frames_written}, vision errors "
                      f"{sim.counters.errors}, estimator errors {estimator.counters.errors}")
     return table

@@ -1,0 +1,119 @@
+"""``mi20 launch``: every module as its own process on this PC, linked over TCP, with the
+same live status and summary as ``mi20 run``; stops them all at the end."""
+
+from __future__ import annotations
+
+import argparse
+import asyncio
+import contextlib
+import signal
+import sys
+from pathlib import Path
+
+import zmq.asyncio
+from rich.console import Console
+from rich.live import Live
+
+from mi20.config import ConfigError, EstimatorConfig
+from mi20.services import argtypes
+from mi20.services.links import Subscriber
+from mi20.services.run_view import swapped_ids, world_table
+from mi20.services.system_config import MODULES, load_system
+from mi20.world import WorldState
+
+#: Stop order: the decision module first, so the broadcaster's watchdog and its own
+#: shutdown stop the robots, then the rest.
+STOP_ORDER = ("decision", "rf", "estimator", "vision", "sim")
+
+
+def add_parser(commands: argparse._SubParsersAction, common: argparse.ArgumentParser) -> None:
+    p = commands.add_parser(
+        "launch", parents=[common],
+        help="run every module as its own process over TCP, with a live status",
+        description=(
+            "Starts sim, vision, estimator, decision and rf as separate processes, linked "
+            "over TCP as the system file says, shows the same status as 'mi20 run' (from the "
+            "world state and the simulator's truth links), and stops them all after "
+            "--duration seconds or on Ctrl-C."
+        ),
+    )
+    p.add_argument("--config", type=Path, default=Path("configs/system.toml"),
+                   help="system TOML file (configs/system.toml)")
+    p.add_argument("--duration", type=argtypes.positive_float, default=10.0,
+                   help="seconds to run (10)")
+    p.set_defaults(handler=run, config_kind="system")
+
+
+def run(args: argparse.Namespace, _config: EstimatorConfig) -> int:
+    console = Console()
+    try:
+        system, _ = load_system(args.config)
+    except ConfigError as exc:
+        console.print(f"mi20 launch: {exc}")
+        return 2
+    result = asyncio.run(launch(args.config, system, args.duration, console))
+    console.print(f"\nworld states shown {result['frames']}, ID swaps {result['swaps']}, "
+                  f"modules that exited cleanly {result['clean']}/{len(MODULES)}")
+    return 0 if result["clean"] == len(MODULES) else 1
+
+
+async def launch(config_path: Path, system, duration: float, console: Console | None) -> dict:
+    """Start the five processes, watch them for ``duration`` seconds, stop them."""
+    processes = {
+        name: await asyncio.create_subprocess_exec(
+            sys.executable, "-m", "mi20.services.cli", name, "--config", str(config_path))
+        for name in MODULES
+    }
+    context = zmq.asyncio.Context()
+    world_link = Subscriber(context, system.links.world)
+    truth_link = Subscriber(context, system.links.truth)
+    latest: dict[str, WorldState] = {}
+    stop = asyncio.Event()
+    loop = asyncio.get_running_loop()
+    for sig in (signal.SIGINT, signal.SIGTERM):
+        with contextlib.suppress(NotImplementedError, RuntimeError):
+            loop.add_signal_handler(sig, stop.set)
+
+    async def follow(name: str, link: Subscriber) -> None:
+        while True:
+            message = await link.receive()
+            if isinstance(message, WorldState):
+                latest[name] = message
+
+    followers = [asyncio.create_task(follow("world", world_link)),
+                 asyncio.create_task(follow("truth", truth_link))]
+    start = loop.time()
+    frames, swaps, seen, before = 0, 0, -1, set()
+    live = Live(console=console, refresh_per_second=4) if console else None
+    with live if live else contextlib.nullcontext():
+        while not stop.is_set() and loop.time() - start < duration:
+            with contextlib.suppress(TimeoutError):
+                await asyncio.wait_for(stop.wait(), 0.1)
+            world, truth = latest.get("world"), latest.get("truth")
+            if world is None or truth is None or world.frame_number == seen:
+                continue
+            seen, frames = world.frame_number, frames + 1
+            now = swapped_ids(world, {r.id: r.pose for r in truth.own})
+            swaps += len(now - before)
+            before = now
+            if live:
+                live.update(world_table(world, {r.id: r.pose for r in truth.own}, now,
+                                        f"mi20 launch: {loop.time() - start:5.1f} s, "
+                                        f"{swaps} ID swaps"))
+    for task in followers:
+        task.cancel()
+    await asyncio.gather(*followers, return_exceptions=True)
+    world_link.close()
+    truth_link.close()
+    context.destroy(linger=0)
+    clean = 0
+    for name in STOP_ORDER:
+        process = processes[name]
+        if process.returncode is None:
+            process.send_signal(signal.SIGTERM)
+        try:
+            clean += await asyncio.wait_for(process.wait(), 5.0) == 0
+        except TimeoutError:
+            process.kill()
+            await process.wait()
+    return {"frames": frames, "swaps": swaps, "clean": clean}

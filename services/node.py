@@ -1,0 +1,101 @@
+"""One mi20 module as its own process: ``mi20 sim|vision|estimator|decision|rf --config FILE``.
+
+It serves until SIGINT or SIGTERM, then shuts down cleanly (the RF broadcaster sends stop
+to every robot on its way out).
+"""
+
+from __future__ import annotations
+
+import argparse
+import asyncio
+import contextlib
+import logging
+import signal
+from pathlib import Path
+
+import zmq.asyncio
+
+from mi20.config import ConfigError, EstimatorConfig
+from mi20.decision import DecisionConfig
+from mi20.services.modules import (
+    COLLISION_START,
+    DecisionService,
+    EstimatorService,
+    RadioService,
+    SimService,
+    VisionService,
+)
+from mi20.services.system_config import MODULES, SystemConfig, load_system
+
+log = logging.getLogger(__name__)
+
+HELP = {
+    "sim": "the simulated field as hardware: camera frames out, radio frames in",
+    "vision": "the vision receiver: camera frames in, checked vision frames out",
+    "estimator": "the state estimator: vision frames and wheel commands in, world state out",
+    "decision": "the decision stub: world state in, wheel commands out",
+    "rf": "the RF broadcaster: wheel commands in, radio frames out on a serial port",
+}
+
+
+def add_parsers(commands: argparse._SubParsersAction, common: argparse.ArgumentParser) -> None:
+    for name in MODULES:
+        p = commands.add_parser(name, parents=[common], help=HELP[name],
+                                description=f"Runs {HELP[name]}, until SIGINT or SIGTERM.")
+        p.add_argument("--config", type=Path, default=Path("configs/system.toml"),
+                       help="system TOML file (configs/system.toml)")
+        p.set_defaults(handler=run, module=name, config_kind="system")
+
+
+def run(args: argparse.Namespace, _config: EstimatorConfig) -> int:
+    try:
+        system, estimator = load_system(args.config)
+    except ConfigError as exc:
+        print(f"mi20 {args.module}: {exc}")
+        return 2
+    asyncio.run(serve(args.module, system, estimator))
+    return 0
+
+
+def build(module: str, context: zmq.asyncio.Context, system: SystemConfig,
+          estimator: EstimatorConfig):
+    """The service object for one module."""
+    links, radio = system.links, system.radio
+    if module == "sim":
+        return SimService(context, links.camera, estimator.field.build(), COLLISION_START,
+                          truth_url=links.truth)
+    if module == "vision":
+        return VisionService(context, links.camera, links.vision)
+    if module == "estimator":
+        return EstimatorService(context, links.vision, links.wheels, links.world, estimator,
+                                COLLISION_START)
+    if module == "decision":
+        return DecisionService(context, links.world, links.wheels,
+                               DecisionConfig(system.decision.policy, system.decision.speed))
+    if module == "rf":
+        return RadioService(context, links.wheels, radio.port, radio.period, radio.stale_after)
+    raise ValueError(f"unknown module {module!r}")
+
+
+async def serve(module: str, system: SystemConfig, estimator: EstimatorConfig) -> None:
+    """Run one module until a signal asks it to stop."""
+    context = zmq.asyncio.Context()
+    stop = asyncio.Event()
+    loop = asyncio.get_running_loop()
+    for sig in (signal.SIGINT, signal.SIGTERM):
+        with contextlib.suppress(NotImplementedError, RuntimeError):
+            loop.add_signal_handler(sig, stop.set)
+    service = build(module, context, system, estimator)
+    if isinstance(service, SimService):
+        await service.dongle.start(system.radio.dongle_host, system.radio.dongle_port)
+    task = asyncio.create_task(service.run(stop))
+    log.info("%s running", module)
+    await stop.wait()
+    if isinstance(service, RadioService):
+        await asyncio.wait_for(task, 2.0)  # it sends stop to the robots on its way out
+    else:
+        task.cancel()
+        await asyncio.gather(task, return_exceptions=True)
+    if isinstance(service, SimService):
+        await service.dongle.close()
+    context.destroy(linger=0)

@@ -1,0 +1,87 @@
+"""Configuration of the networked system: where each link lives, the radio, the decision
+policy, and which estimator configuration to use. One TOML file serves every module (each
+reads what it needs); configs/ holds one per module and one for the whole set."""
+
+from __future__ import annotations
+
+import dataclasses
+import tomllib
+from dataclasses import dataclass
+from pathlib import Path
+
+from mi20.checks import require
+from mi20.config import ConfigError, EstimatorConfig, from_mapping, load_config
+from mi20.decision import POLICIES
+
+MODULES = ("sim", "vision", "estimator", "decision", "rf")
+
+
+@dataclass(frozen=True, slots=True)
+class Links:
+    """ZeroMQ URLs of the links. Publishers bind, except cameras, which connect to the
+    vision receiver's ``camera`` address."""
+
+    camera: str = "tcp://127.0.0.1:5601"
+    vision: str = "tcp://127.0.0.1:5602"
+    world: str = "tcp://127.0.0.1:5603"
+    wheels: str = "tcp://127.0.0.1:5604"
+    truth: str = "tcp://127.0.0.1:5605"
+
+    def __post_init__(self) -> None:
+        for name in ("camera", "vision", "world", "wheels", "truth"):
+            url = getattr(self, name)
+            require(url.startswith(("tcp://", "inproc://", "ipc://")), name,
+                    f"{url!r} is not a tcp://, ipc:// or inproc:// URL")
+
+
+@dataclass(frozen=True, slots=True)
+class Radio:
+    """The serial port the broadcaster opens (a device path, or ``socket://`` to the mock
+    dongle, which listens on ``dongle_host:dongle_port``), its tick and its watchdog."""
+
+    port: str = "socket://127.0.0.1:5610"
+    dongle_host: str = "127.0.0.1"
+    dongle_port: int = 5610
+    period: float = 1 / 60
+    stale_after: float = 0.1
+
+    def __post_init__(self) -> None:
+        require(0 < self.dongle_port < 65536, "dongle_port", "must be a TCP port")
+        require(self.period > 0, "period", "must be positive")
+        require(self.stale_after > 0, "stale_after", "must be positive")
+
+
+@dataclass(frozen=True, slots=True)
+class DecisionSettings:
+    policy: str = "collide"
+    speed: float = 1.5
+
+    def __post_init__(self) -> None:
+        require(self.policy in POLICIES, "policy", f"{self.policy!r} is not one of "
+                + ", ".join(POLICIES))
+        require(0 < self.speed <= 3.0, "speed", "must be more than 0 and at most 3 m/s")
+
+
+@dataclass(frozen=True, slots=True)
+class SystemConfig:
+    """``estimator`` is the estimator's TOML file, relative to this one ('' for defaults)."""
+
+    links: Links = dataclasses.field(default_factory=Links)
+    radio: Radio = dataclasses.field(default_factory=Radio)
+    decision: DecisionSettings = dataclasses.field(default_factory=DecisionSettings)
+    estimator: str = ""
+
+
+def load_system(path: str | Path) -> tuple[SystemConfig, EstimatorConfig]:
+    """The system configuration and the estimator configuration it names."""
+    path = Path(path)
+    try:
+        data = tomllib.loads(path.read_text(encoding="utf-8"))
+    except OSError as exc:
+        raise ConfigError(f"{path}: cannot read: {exc.strerror or exc}") from None
+    except tomllib.TOMLDecodeError as exc:
+        raise ConfigError(f"{path}: not valid TOML: {exc}") from None
+    system = from_mapping(SystemConfig, data, source=str(path))
+    estimator = (load_config(path.parent / system.estimator) if system.estimator
+                 else EstimatorConfig())
+    return system, estimator

@@ -1,0 +1,69 @@
+"""Networked mode: every module its own process, linked over loopback TCP on free ports."""
+
+import asyncio
+import socket
+import sys
+from pathlib import Path
+
+import pytest
+
+from mi20.services.launch_view import launch
+from mi20.services.system_config import load_system
+
+ROOT = Path(__file__).resolve().parent.parent
+
+
+def _free_ports(n):
+    sockets = [socket.socket() for _ in range(n)]
+    for s in sockets:
+        s.bind(("127.0.0.1", 0))
+    ports = [s.getsockname()[1] for s in sockets]
+    for s in sockets:
+        s.close()
+    return ports
+
+
+@pytest.fixture
+def system_file(tmp_path):
+    camera, vision, world, wheels, truth, dongle = _free_ports(6)
+    path = tmp_path / "system.toml"
+    path.write_text(f"""
+estimator = "{ROOT / 'configs' / 'estimator.toml'}"
+[links]
+camera = "tcp://127.0.0.1:{camera}"
+vision = "tcp://127.0.0.1:{vision}"
+world = "tcp://127.0.0.1:{world}"
+wheels = "tcp://127.0.0.1:{wheels}"
+truth = "tcp://127.0.0.1:{truth}"
+[radio]
+port = "socket://127.0.0.1:{dongle}"
+dongle_port = {dongle}
+""")
+    return path
+
+
+def test_the_shipped_system_files_load():
+    for path in [ROOT / "configs" / "system.toml", *(ROOT / "configs" / "modules").glob("*.toml")]:
+        system, estimator = load_system(path)
+        assert system.links.camera.startswith("tcp://127.0.0.1:")
+        assert estimator.field.size == "5x5"
+
+
+@pytest.mark.timeout(120)
+def test_five_processes_over_tcp_keep_the_ids_and_exit_cleanly(system_file):
+    system, _ = load_system(system_file)
+    result = asyncio.run(launch(system_file, system, duration=8.0, console=None))
+    assert result["clean"] == 5  # every module stopped on SIGTERM with exit code 0
+    assert result["frames"] > 10  # world states came through the TCP links
+    assert result["swaps"] == 0
+
+
+def test_a_module_with_a_bad_config_says_which_key(tmp_path):
+    bad = tmp_path / "bad.toml"
+    bad.write_text("[links]\ncamera = 'http://example'\n")
+    import subprocess
+
+    done = subprocess.run([sys.executable, "-m", "mi20.services.cli", "vision", "--config",
+                           str(bad)], capture_output=True, text=True, timeout=60)
+    assert done.returncode == 2
+    assert "links.camera" in done.stdout + done.stderr
