@@ -66,8 +66,9 @@ class RfService:
 
     def __init__(self, port_url: str, period: float = 1 / 60, stale_after: float = 0.1,
                  baudrate: int = 115200) -> None:
-        self.port = serial.serial_for_url(port_url, baudrate=baudrate, timeout=0,
-                                          write_timeout=0.05)
+        self.port_url = port_url
+        self.baudrate = baudrate
+        self.port: serial.SerialBase | None = None
         self.period = period
         self.broadcaster = Broadcaster(stale_after)
         self.frames_written = 0
@@ -88,14 +89,28 @@ class RfService:
                     await asyncio.wait_for(stop.wait(), max(0.0, next_tick - loop.time()))
         finally:
             await self._write(self.broadcaster.stop())
-            self.port.close()
+            if self.port is not None:
+                self.port.close()
+
+    def _open(self) -> serial.SerialBase:
+        return serial.serial_for_url(self.port_url, baudrate=self.baudrate, timeout=0,
+                                     write_timeout=0.05)
 
     async def _write(self, data: bytes | None) -> None:
+        """Write a frame, opening the port first if needed. A dongle not there yet or
+        unplugged costs that frame, is logged and counted, and is tried again next tick."""
         if data is None:
             return
         try:
+            if self.port is None:
+                self.port = await asyncio.to_thread(self._open)
             await asyncio.to_thread(self.port.write, data)
             self.frames_written += 1
-        except serial.SerialException as exc:  # a dongle unplugged: say so, keep trying
+        except (serial.SerialException, OSError) as exc:
             self.write_errors += 1
-            log.warning("radio write failed (%d so far): %s", self.write_errors, exc)
+            if self.port is not None:
+                self.port.close()
+                self.port = None
+            if self.write_errors == 1 or self.write_errors % 100 == 0:
+                log.warning("radio port %s: %s (%d failures)", self.port_url, exc,
+                            self.write_errors)

@@ -90,3 +90,34 @@ async def test_rf_writes_frames_to_a_dongle_and_stops_the_robots_when_commands_s
     assert stopped(heard[-1])
     server.close()
     await server.wait_closed()
+
+
+@pytest.mark.asyncio
+async def test_rf_keeps_trying_until_the_dongle_is_there():
+    import socket as sockets
+
+    probe = sockets.socket()
+    probe.bind(("127.0.0.1", 0))
+    port = probe.getsockname()[1]
+    probe.close()  # nothing listens there yet
+    rf = RfService(f"socket://127.0.0.1:{port}", period=0.01)
+    rf.command(GO)
+    stop = asyncio.Event()
+    task = asyncio.create_task(rf.run(stop))
+    heard = asyncio.Event()
+
+    async def dongle(reader, writer):
+        if await reader.read(64):
+            heard.set()
+        writer.close()
+
+    async def until_errors():
+        while rf.write_errors == 0:
+            await asyncio.sleep(0.01)
+    await asyncio.wait_for(until_errors(), 3.0)  # it failed at least once ...
+    server = await asyncio.start_server(dongle, "127.0.0.1", port)
+    await asyncio.wait_for(heard.wait(), 3.0)  # ... and then got through
+    stop.set()
+    await asyncio.wait_for(task, 3.0)
+    server.close()
+    await server.wait_closed()
