@@ -1,8 +1,9 @@
 """The decision stub: turns the world state into wheel commands (pure, no I/O).
 
 Policies: ``hold`` (stand still), ``goto`` (each robot to its own point), ``chase`` (every
-robot at the ball) and ``collide`` (robots in pairs drive at each other and push, the
-scripted collision scenario that shows the estimator keeping IDs).
+robot at the ball), ``collide`` (robots in pairs drive at each other and push, the
+scripted collision scenario that shows the estimator keeping IDs) and ``circle`` (every robot
+drives a small circle where it is: always moving, never meeting, for watchdog tests).
 """
 
 from __future__ import annotations
@@ -13,7 +14,7 @@ from dataclasses import dataclass, field
 from mi20.control import DriveController, Wheels
 from mi20.world import Visibility, WorldState
 
-POLICIES = ("hold", "goto", "chase", "collide")
+POLICIES = ("hold", "goto", "chase", "collide", "circle")
 
 
 @dataclass(frozen=True, slots=True)
@@ -43,6 +44,9 @@ class Decision:
         for k, robot in enumerate(robots):
             if robot.visibility is Visibility.LOST:
                 out[robot.id] = Wheels.stop()
+                continue
+            if self.config.policy == "circle":  # wheels at 0.8 and 1.2 of the speed
+                out[robot.id] = Wheels(0.8 * self.config.speed, 1.2 * self.config.speed)
                 continue
             target = self._target(world, robots, k)
             out[robot.id] = (Wheels.stop() if target is None else
