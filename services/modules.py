@@ -25,7 +25,7 @@ from mi20.geometry import Pose
 from mi20.motion import Control
 from mi20.protocol.messages import WheelsMessage
 from mi20.protocol.radio import RadioReceiver
-from mi20.services.links import Publisher, Subscriber
+from mi20.services.links import LinkOptions, Publisher, Subscriber
 from mi20.services.rf import RfService
 from mi20.sim.camera import Camera, CameraConfig
 from mi20.sim.physics import SimField, Team
@@ -133,7 +133,10 @@ class VisionService:
     checked, stamped with the receiver's clock, out as vision frames."""
 
     def __init__(self, context: zmq.asyncio.Context, camera_url: str, vision_url: str):
-        self.source = Subscriber(context, camera_url, bind=True)  # cameras connect here
+        # cameras connect here; every frame is checked and counted, so none is conflated away
+        # (the queue is still bounded by the high-water mark)
+        self.source = Subscriber(context, camera_url, bind=True,
+                                 options=LinkOptions(conflate=False))
         self.out = Publisher(context, vision_url)
         self.counters = Counters()
 
