@@ -104,16 +104,20 @@ class EstimatorConfig:
             raise InvalidSetting("robot", "does not fit on the field")
 
 
-def load_config(path: str | Path) -> EstimatorConfig:
-    """Read an estimator configuration from a TOML file."""
+def read_toml(path: str | Path) -> dict[str, Any]:
+    """A TOML file's tables; ConfigError (naming the file) if it cannot be read or parsed."""
     path = Path(path)
     try:
-        data = tomllib.loads(path.read_text(encoding="utf-8"))
+        return tomllib.loads(path.read_text(encoding="utf-8"))
     except OSError as exc:
         raise ConfigError(f"{path}: cannot read: {exc.strerror or exc}") from None
     except tomllib.TOMLDecodeError as exc:
         raise ConfigError(f"{path}: not valid TOML: {exc}") from None
-    return from_mapping(EstimatorConfig, data, source=str(path))
+
+
+def load_config(path: str | Path) -> EstimatorConfig:
+    """Read an estimator configuration from a TOML file."""
+    return from_mapping(EstimatorConfig, read_toml(path), source=str(path))
 
 
 def from_mapping(cls: type[T], data: Mapping[str, Any], source: str, prefix: str = "") -> T:

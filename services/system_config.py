@@ -5,12 +5,11 @@ reads what it needs); configs/ holds one per module and one for the whole set.""
 from __future__ import annotations
 
 import dataclasses
-import tomllib
 from dataclasses import dataclass
 from pathlib import Path
 
 from mi20.checks import require
-from mi20.config import ConfigError, EstimatorConfig, from_mapping, load_config
+from mi20.config import EstimatorConfig, from_mapping, load_config, read_toml
 from mi20.decision import POLICIES
 
 MODULES = ("sim", "vision", "estimator", "decision", "rf")
@@ -75,13 +74,7 @@ class SystemConfig:
 def load_system(path: str | Path) -> tuple[SystemConfig, EstimatorConfig]:
     """The system configuration and the estimator configuration it names."""
     path = Path(path)
-    try:
-        data = tomllib.loads(path.read_text(encoding="utf-8"))
-    except OSError as exc:
-        raise ConfigError(f"{path}: cannot read: {exc.strerror or exc}") from None
-    except tomllib.TOMLDecodeError as exc:
-        raise ConfigError(f"{path}: not valid TOML: {exc}") from None
-    system = from_mapping(SystemConfig, data, source=str(path))
+    system = from_mapping(SystemConfig, read_toml(path), source=str(path))
     estimator = (load_config(path.parent / system.estimator) if system.estimator
                  else EstimatorConfig())
     return system, estimator
