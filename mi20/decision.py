@@ -15,6 +15,10 @@ from mi20.control import DriveController, Wheels
 from mi20.world import Visibility, WorldState
 
 POLICIES = ("hold", "goto", "chase", "collide", "circle")
+#: A robot id no robot has: its "left wheel" carries the frame number, in thousandths, so the
+#: pipeline benchmark can tell which camera frame a radio frame answers.
+PROBE_ID = 250
+PROBE_MODULUS = 20000
 
 
 @dataclass(frozen=True, slots=True)
@@ -24,6 +28,7 @@ class DecisionConfig:
     policy: str = "collide"
     speed: float = 1.5
     points: dict[int, tuple[float, float]] = field(default_factory=dict)
+    probe: bool = False  # add PROBE_ID's command carrying the frame number (for latency)
 
     def __post_init__(self) -> None:
         if self.policy not in POLICIES:
@@ -51,6 +56,8 @@ class Decision:
             target = self._target(world, robots, k)
             out[robot.id] = (Wheels.stop() if target is None else
                              self.controller.towards(robot.pose, *target, self.config.speed))
+        if self.config.probe:
+            out[PROBE_ID] = Wheels((world.frame_number % PROBE_MODULUS) / 1000.0, 0.0)
         return out
 
     def _target(self, world, robots, k) -> tuple[float, float] | None:

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import asyncio
 import dataclasses
 import gc
 import json
@@ -47,6 +48,10 @@ def add_parser(commands: argparse._SubParsersAction, common: argparse.ArgumentPa
     p.add_argument("--frames", type=argtypes.positive_int, default=3000,
                    help="frames per case, at least 100 (3000)")
     p.add_argument("--json", type=Path, metavar="FILE", help="also write the figures here")
+    p.add_argument("--pipeline", action="store_true",
+                   help="instead: end-to-end latency from a camera frame leaving the simulated "
+                        "field to its radio frame reaching the mock dongle, 5v5 at 60 "
+                        "frames/s, all-in-one and networked")
     p.add_argument("--config", type=Path, help="estimator TOML file (default: built-in)")
     p.set_defaults(handler=run)
 
@@ -56,6 +61,8 @@ def run(args: argparse.Namespace, config: EstimatorConfig) -> int:
     if args.frames < 100:
         console.print("mi20 bench: --frames must be at least 100")
         return 2
+    if args.pipeline:
+        return run_pipeline(args, config, console)
     rows = []
     with Progress(console=console, transient=True) as progress:
         for case, (per_team, field_) in CASES.items():
@@ -171,3 +178,84 @@ def bench_table(rows: list[dict]) -> Table:
                       f"{row['max_ms']:.3f}", *shares,
                       end_section=row["stage"] == "total")
     return table
+
+
+def run_pipeline(args: argparse.Namespace, config: EstimatorConfig, console: Console) -> int:
+    """Camera frame out of the simulator -> radio frame into the mock dongle, both stamped
+    in the simulator's process: all-in-one (inproc links) and networked (five processes)."""
+    seconds = args.frames / 60.0
+    rows = []
+    for mode, measure in (("all-in-one", _pipeline_all_in_one),
+                          ("networked", _pipeline_networked)):
+        with console.status(f"{mode}: {seconds:.0f} s of 5v5 at 60 frames/s"):
+            latencies = np.array(asyncio.run(measure(config, seconds))) * 1000.0
+        if latencies.size == 0:
+            console.print(f"[red]{mode}: no radio frame answered a camera frame[/]")
+            return 1
+        rows.append({"mode": mode, "frames": int(latencies.size),
+                     "p50_ms": round(float(np.percentile(latencies, 50)), 4),
+                     "p99_ms": round(float(np.percentile(latencies, 99)), 4)})
+    table = Table(title="Camera frame to radio frame, 5v5 at 60 frames/s (ms)")
+    for column in ("mode", "frames", "p50", "p99"):
+        table.add_column(column, justify="right")
+    for row in rows:
+        table.add_row(row["mode"], str(row["frames"]), f"{row['p50_ms']:.3f}",
+                      f"{row['p99_ms']:.3f}")
+    console.print(table)
+    if args.json:
+        args.json.write_text(json.dumps({"rows": rows}, indent=1))
+        console.print(f"Wrote {args.json}")
+    return 0
+
+
+async def _pipeline_all_in_one(config: EstimatorConfig, seconds: float) -> list[float]:
+    from mi20.decision import DecisionConfig
+    from mi20.services.modules import facing_pairs, opponents_row
+    from mi20.services.run_view import run_all_in_one
+
+    field_ = config.field.build()
+    summary = await run_all_in_one(config, seconds, None, facing_pairs(5),
+                                   opponents_row(5, field_.width), CameraConfig(rate=60.0),
+                                   DecisionConfig("hold", probe=True))
+    return summary.latencies
+
+
+async def _pipeline_networked(config: EstimatorConfig, seconds: float) -> list[float]:
+    import socket
+    import tempfile
+
+    from mi20.services.launch_view import launch
+    from mi20.services.system_config import load_system
+
+    with tempfile.TemporaryDirectory() as folder:
+        ports = []
+        for _ in range(6):
+            with socket.socket() as probe:
+                probe.bind(("127.0.0.1", 0))
+                ports.append(probe.getsockname()[1])
+        log = Path(folder) / "latencies.json"
+        estimator_file = Path(folder) / "estimator.toml"
+        estimator_file.write_text(f'[field]\nsize = "{config.field.size}"\n')
+        path = Path(folder) / "system.toml"
+        path.write_text(f"""estimator = "estimator.toml"
+[links]
+camera = "tcp://127.0.0.1:{ports[0]}"
+vision = "tcp://127.0.0.1:{ports[1]}"
+world = "tcp://127.0.0.1:{ports[2]}"
+wheels = "tcp://127.0.0.1:{ports[3]}"
+truth = "tcp://127.0.0.1:{ports[4]}"
+[radio]
+port = "socket://127.0.0.1:{ports[5]}"
+dongle_port = {ports[5]}
+[decision]
+policy = "hold"
+probe = true
+[sim]
+camera_rate = 60.0
+own = 5
+opponents = 5
+latency_log = "{log}"
+""")
+        system, _ = load_system(path)
+        await launch(path, system, seconds + 3.0, None)  # the processes take a while to start
+        return json.loads(log.read_text()) if log.exists() else []

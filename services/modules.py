@@ -18,7 +18,7 @@ import numpy as np
 import zmq.asyncio
 
 from mi20.config import EstimatorConfig
-from mi20.decision import Decision, DecisionConfig
+from mi20.decision import PROBE_ID, PROBE_MODULUS, Decision, DecisionConfig
 from mi20.estimator import Estimator
 from mi20.field import Field
 from mi20.geometry import Pose
@@ -54,6 +54,8 @@ class MockDongle:
         self.commands: dict[int, tuple[float, float]] = {}
         self.heard_at = -math.inf
         self.frames_heard = 0
+        self.sent_at: dict[int, float] = {}  # probe frame numbers -> when the camera sent them
+        self.latencies: list[float] = []  # camera frame sent -> its radio frame heard (s)
         self.server: asyncio.Server | None = None
 
     async def start(self, host: str = "127.0.0.1", port: int = 0) -> int:
@@ -69,9 +71,17 @@ class MockDongle:
                     self.commands.update({c.id: (c.left, c.right) for c in frame.commands})
                     self.heard_at = loop.time()
                     self.frames_heard += 1
+                    self._time_probe(frame)
         finally:
             self.receiver.errors += receiver.errors
             writer.close()
+
+    def _time_probe(self, frame) -> None:
+        for command in frame.commands:
+            if command.id == PROBE_ID:
+                sent = self.sent_at.pop(round(command.left * 1000), None)
+                if sent is not None:  # the first radio frame that answers this camera frame
+                    self.latencies.append(self.heard_at - sent)
 
     async def close(self) -> None:
         if self.server is not None:
@@ -109,6 +119,8 @@ class SimService:
                 shot = self.camera.capture(self.sim)
                 self.truth = {r.id: r.pose for r in self.sim.robots() if r.team is Team.OWN}
                 if shot is not None:
+                    number = shot.frame.frame_number % PROBE_MODULUS
+                    self.dongle.sent_at[number] = loop.time()
                     await self.out.send(shot.frame)
                     self.counters.frames += 1
                     if self.truth_out is not None:
@@ -240,6 +252,7 @@ class RadioService:
                 stopped.cancel()
                 if receive in done and isinstance(receive.result(), WheelsMessage):
                     self.rf.command(receive.result())
+                    await self.rf.send_now()
                 else:
                     receive.cancel()
         finally:
@@ -247,7 +260,22 @@ class RadioService:
             self.wheels.close()
 
 
-#: Two pairs of own robots facing each other, as the operator places them before a run;
-#: the estimator is given the same poses (the paper's initial assignment).
-COLLISION_START = {1: Pose(-0.45, 0.3, 0.0), 2: Pose(0.45, 0.3, math.pi),
-                   3: Pose(-0.45, -0.3, 0.0), 4: Pose(0.45, -0.3, math.pi)}
+def facing_pairs(n: int) -> dict[int, Pose]:
+    """Own robots 1..n in facing pairs, 0.9 m apart, rows 0.3 m apart: how the operator
+    places them before a run; the estimator is given the same poses."""
+    out = {}
+    for k in range(n):
+        row, side = k // 2, -1.0 if k % 2 == 0 else 1.0
+        y = 0.3 * (row - (math.ceil(n / 2) - 1) / 2) * 2
+        out[k + 1] = Pose(0.45 * side, y, 0.0 if side < 0 else math.pi)
+    return out
+
+
+def opponents_row(n: int, width: float) -> dict[int, Pose]:
+    """Opponents standing in a row near the far side."""
+    return {k + 1: Pose(-0.9 + 1.8 * k / max(1, n - 1), -width / 2 + 0.15, math.pi / 2)
+            for k in range(n)}
+
+
+#: Two pairs of own robots facing each other (the all-in-one run's start).
+COLLISION_START = facing_pairs(4)

@@ -9,6 +9,7 @@ from __future__ import annotations
 import argparse
 import asyncio
 import contextlib
+import json
 import logging
 import signal
 from pathlib import Path
@@ -18,14 +19,16 @@ import zmq.asyncio
 from mi20.config import ConfigError, EstimatorConfig
 from mi20.decision import DecisionConfig
 from mi20.services.modules import (
-    COLLISION_START,
     DecisionService,
     EstimatorService,
     RadioService,
     SimService,
     VisionService,
+    facing_pairs,
+    opponents_row,
 )
 from mi20.services.system_config import MODULES, SystemConfig, load_system
+from mi20.sim.camera import CameraConfig
 
 log = logging.getLogger(__name__)
 
@@ -60,18 +63,22 @@ def run(args: argparse.Namespace, _config: EstimatorConfig) -> int:
 def build(module: str, context: zmq.asyncio.Context, system: SystemConfig,
           estimator: EstimatorConfig):
     """The service object for one module."""
-    links, radio = system.links, system.radio
+    links, radio, sim = system.links, system.radio, system.sim
+    own = facing_pairs(sim.own)
     if module == "sim":
-        return SimService(context, links.camera, estimator.field.build(), COLLISION_START,
-                          truth_url=links.truth)
+        field_ = estimator.field.build()
+        return SimService(context, links.camera, field_, own,
+                          opponents_row(sim.opponents, field_.width),
+                          CameraConfig(rate=sim.camera_rate), truth_url=links.truth)
     if module == "vision":
         return VisionService(context, links.camera, links.vision)
     if module == "estimator":
         return EstimatorService(context, links.vision, links.wheels, links.world, estimator,
-                                COLLISION_START)
+                                own)
     if module == "decision":
+        d = system.decision
         return DecisionService(context, links.world, links.wheels,
-                               DecisionConfig(system.decision.policy, system.decision.speed))
+                               DecisionConfig(d.policy, d.speed, probe=d.probe))
     if module == "rf":
         return RadioService(context, links.wheels, radio.port, radio.period, radio.stale_after)
     raise ValueError(f"unknown module {module!r}")
@@ -98,4 +105,6 @@ async def serve(module: str, system: SystemConfig, estimator: EstimatorConfig) -
         await asyncio.gather(task, return_exceptions=True)
     if isinstance(service, SimService):
         await service.dongle.close()
+        if system.sim.latency_log:
+            Path(system.sim.latency_log).write_text(json.dumps(service.dongle.latencies))
     context.destroy(linger=0)

@@ -73,9 +73,15 @@ class RfService:
         self.broadcaster = Broadcaster(stale_after)
         self.frames_written = 0
         self.write_errors = 0
+        self._writing = asyncio.Lock()  # one frame on the wire at a time
 
     def command(self, message: WheelsMessage) -> None:
         self.broadcaster.command(asyncio.get_running_loop().time(), message)
+
+    async def send_now(self) -> None:
+        """Broadcast the latest commands at once, not at the next tick: new commands should
+        not wait up to a tick on the way to the robots."""
+        await self._write(self.broadcaster.tick(asyncio.get_running_loop().time()))
 
     async def run(self, stop: asyncio.Event) -> None:
         """Broadcast until ``stop`` is set, then send stop to every robot and close."""
@@ -101,6 +107,10 @@ class RfService:
         unplugged costs that frame, is logged and counted, and is tried again next tick."""
         if data is None:
             return
+        async with self._writing:
+            await self._write_locked(data)
+
+    async def _write_locked(self, data: bytes) -> None:
         try:
             if self.port is None:
                 self.port = await asyncio.to_thread(self._open)

@@ -28,6 +28,7 @@ from mi20.services.modules import (
     SimService,
     VisionService,
 )
+from mi20.sim.camera import CameraConfig
 
 START = COLLISION_START
 
@@ -59,6 +60,7 @@ class Summary:
     swaps: int
     rf_frames: int
     robots_stopped: bool  # the last radio frame the dongle heard stopped every robot
+    latencies: list[float]  # camera frame sent -> first radio frame answering it (s)
 
 
 def run(args: argparse.Namespace, config: EstimatorConfig) -> int:
@@ -79,16 +81,20 @@ def run(args: argparse.Namespace, config: EstimatorConfig) -> int:
 
 
 async def run_all_in_one(config: EstimatorConfig, duration: float,
-                         console: Console | None = None) -> Summary:
+                         console: Console | None = None, own: dict[int, Pose] | None = None,
+                         opponents: dict[int, Pose] | None = None,
+                         camera: CameraConfig | None = None,
+                         decision_config: DecisionConfig | None = None) -> Summary:
     """Run the whole system for ``duration`` seconds; the status goes to ``console``."""
+    own = own or START
     context = zmq.asyncio.Context()
     field_ = config.field.build()
-    sim = SimService(context, "inproc://camera", field_, START)
+    sim = SimService(context, "inproc://camera", field_, own, opponents, camera)
     vision = VisionService(context, "inproc://camera", "inproc://vision")
     estimator = EstimatorService(context, "inproc://vision", "inproc://wheels",
-                                 "inproc://world", config, START)
+                                 "inproc://world", config, own)
     decision = DecisionService(context, "inproc://world", "inproc://wheels",
-                               DecisionConfig("collide"))
+                               decision_config or DecisionConfig("collide"))
     port = await sim.dongle.start()
     radio = RadioService(context, "inproc://wheels", f"socket://127.0.0.1:{port}")
     stop = asyncio.Event()
@@ -126,9 +132,10 @@ async def run_all_in_one(config: EstimatorConfig, duration: float,
     await _until_heard(sim.dongle, radio.rf.frames_written)
     await sim.dongle.close()
     context.destroy(linger=0)
-    stopped = all(left == 0.0 and right == 0.0 for left, right in sim.dongle.commands.values())
+    stopped = all(left == 0.0 and right == 0.0 for robot, (left, right)
+                  in sim.dongle.commands.items() if robot in own)
     return Summary(loop.time() - start, estimator.counters.frames, corrected, swaps,
-                   radio.rf.frames_written, stopped)
+                   radio.rf.frames_written, stopped, sim.dongle.latencies)
 
 
 async def _until_heard(dongle, frames: int, timeout: float = 2.0) -> None:

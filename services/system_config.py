@@ -54,11 +54,29 @@ class Radio:
 class DecisionSettings:
     policy: str = "collide"
     speed: float = 1.5
+    probe: bool = False  # carry frame numbers to the dongle, for mi20 bench --pipeline
 
     def __post_init__(self) -> None:
         require(self.policy in POLICIES, "policy", f"{self.policy!r} is not one of "
                 + ", ".join(POLICIES))
         require(0 < self.speed <= 3.0, "speed", "must be more than 0 and at most 3 m/s")
+
+
+@dataclass(frozen=True, slots=True)
+class SimSettings:
+    """The simulated field as hardware: camera rate (frames/s), own robots (2, 4 or more,
+    started in facing pairs), opponents standing on the other half, and a file to write
+    the pipeline latencies to on shutdown ('' for none)."""
+
+    camera_rate: float = 30.0
+    own: int = 4
+    opponents: int = 0
+    latency_log: str = ""
+
+    def __post_init__(self) -> None:
+        require(0 < self.camera_rate <= 200, "camera_rate", "must lie in (0, 200] frames/s")
+        require(1 <= self.own <= 11, "own", "must be 1 to 11 robots")
+        require(0 <= self.opponents <= 11, "opponents", "must be 0 to 11 robots")
 
 
 @dataclass(frozen=True, slots=True)
@@ -68,6 +86,7 @@ class SystemConfig:
     links: Links = dataclasses.field(default_factory=Links)
     radio: Radio = dataclasses.field(default_factory=Radio)
     decision: DecisionSettings = dataclasses.field(default_factory=DecisionSettings)
+    sim: SimSettings = dataclasses.field(default_factory=SimSettings)
     estimator: str = ""
 
 

@@ -24,3 +24,14 @@ def test_bench_writes_a_row_per_case_class_and_stage(tmp_path, capsys):
 
 def test_bench_refuses_too_few_frames(capsys):
     assert main(["bench", "--frames", "10"]) == 2
+
+
+def test_bench_pipeline_measures_both_modes(tmp_path, capsys):
+    path = tmp_path / "pipeline.json"
+    assert main(["bench", "--pipeline", "--frames", "120", "--json", str(path)]) == 0
+    rows = json.loads(path.read_text())["rows"]
+    assert [r["mode"] for r in rows] == ["all-in-one", "networked"]
+    for row in rows:
+        assert set(row) == {"mode", "frames", "p50_ms", "p99_ms"}
+        assert row["frames"] > 50  # most camera frames were answered by a radio frame
+        assert 0 < row["p50_ms"] <= row["p99_ms"]
