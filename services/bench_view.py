@@ -8,6 +8,8 @@ import dataclasses
 import gc
 import json
 import math
+import socket
+import tempfile
 import time
 from pathlib import Path
 
@@ -18,11 +20,16 @@ from rich.table import Table
 
 from mi20.config import EstimatorConfig
 from mi20.control import DriveController
+from mi20.decision import DecisionConfig
 from mi20.estimator import Estimator
 from mi20.field import Field
 from mi20.geometry import Pose
 from mi20.motion import Control
 from mi20.services import argtypes
+from mi20.services.launch_view import launch
+from mi20.services.modules import facing_pairs, opponents_row
+from mi20.services.run_view import run_all_in_one
+from mi20.services.system_config import load_system
 from mi20.sim.camera import Camera, CameraConfig
 from mi20.sim.physics import SimField, Team
 from mi20.world import VisionFrame
@@ -209,10 +216,6 @@ def run_pipeline(args: argparse.Namespace, config: EstimatorConfig, console: Con
 
 
 async def _pipeline_all_in_one(config: EstimatorConfig, seconds: float) -> list[float]:
-    from mi20.decision import DecisionConfig
-    from mi20.services.modules import facing_pairs, opponents_row
-    from mi20.services.run_view import run_all_in_one
-
     field_ = config.field.build()
     summary = await run_all_in_one(config, seconds, None, facing_pairs(5),
                                    opponents_row(5, field_.width), CameraConfig(rate=60.0),
@@ -221,12 +224,6 @@ async def _pipeline_all_in_one(config: EstimatorConfig, seconds: float) -> list[
 
 
 async def _pipeline_networked(config: EstimatorConfig, seconds: float) -> list[float]:
-    import socket
-    import tempfile
-
-    from mi20.services.launch_view import launch
-    from mi20.services.system_config import load_system
-
     with tempfile.TemporaryDirectory() as folder:
         ports = []
         for _ in range(6):

@@ -43,7 +43,6 @@ class Counters:
 
     frames: int = 0
     errors: int = 0
-    last_latency: float = math.nan
 
 
 class MockDongle:
@@ -54,7 +53,9 @@ class MockDongle:
         self.commands: dict[int, tuple[float, float]] = {}
         self.heard_at = -math.inf
         self.frames_heard = 0
-        self.sent_at: dict[int, float] = {}  # probe frame numbers -> when the camera sent them
+        # probe frame numbers -> when the camera sent them (keys wrap at PROBE_MODULUS, so
+        # the table stays bounded when no probe answers)
+        self.sent_at: dict[int, float] = {}
         self.latencies: list[float] = []  # camera frame sent -> its radio frame heard (s)
         self.server: asyncio.Server | None = None
 
