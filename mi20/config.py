@@ -131,6 +131,12 @@ def from_mapping(cls: type[T], data: Mapping[str, Any], source: str, prefix: str
             where = f"{prefix}.{key}" if prefix else key
             allowed = ", ".join(sorted(known))
             raise ConfigError(f"{source}: {where}: unknown key (known here: {allowed})")
+    for f in dataclasses.fields(cls):  # type: ignore[arg-type]
+        required = (f.default is dataclasses.MISSING
+                    and f.default_factory is dataclasses.MISSING)
+        if required and f.name not in data:
+            where = f"{prefix}.{f.name}" if prefix else f.name
+            raise ConfigError(f"{source}: {where}: missing")
     values = {}
     for key, raw in data.items():
         where = f"{prefix}.{key}" if prefix else key
@@ -148,6 +154,13 @@ def _convert(kind: Any, raw: Any, source: str, where: str) -> Any:
     """One value checked against its annotated type."""
     if dataclasses.is_dataclass(kind):
         return from_mapping(kind, raw, source, where)
+    if typing.get_origin(kind) is tuple:  # tuple[X, ...]: a TOML array, each item checked
+        if not isinstance(raw, list):
+            raise ConfigError(f"{source}: {where}: expected an array, got "
+                              f"{type(raw).__name__} {raw!r}")
+        (item, _ellipsis) = typing.get_args(kind)
+        return tuple(_convert(item, value, source, f"{where}[{k}]")
+                     for k, value in enumerate(raw))
     options = typing.get_args(kind) if isinstance(kind, types.UnionType) else (kind,)
     if raw is None and type(None) in options:
         return None

@@ -17,7 +17,6 @@ from pathlib import Path
 import zmq.asyncio
 
 from mi20.config import ConfigError, EstimatorConfig
-from mi20.decision import DecisionConfig
 from mi20.services.modules import (
     DecisionService,
     EstimatorService,
@@ -76,9 +75,7 @@ def build(module: str, context: zmq.asyncio.Context, system: SystemConfig,
         return EstimatorService(context, links.vision, links.wheels, links.world, estimator,
                                 own)
     if module == "decision":
-        d = system.decision
-        return DecisionService(context, links.world, links.wheels,
-                               DecisionConfig(d.policy, d.speed, probe=d.probe))
+        return DecisionService(context, links.world, links.wheels, system.decision.build())
     if module == "rf":
         return RadioService(context, links.wheels, radio.port, radio.period, radio.stale_after)
     raise ValueError(f"unknown module {module!r}")

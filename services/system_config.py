@@ -9,8 +9,8 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from mi20.checks import require
-from mi20.config import EstimatorConfig, from_mapping, load_config, read_toml
-from mi20.decision import POLICIES
+from mi20.config import ConfigError, EstimatorConfig, from_mapping, load_config, read_toml
+from mi20.decision import POLICIES, DecisionConfig
 
 MODULES = ("sim", "vision", "estimator", "decision", "rf")
 
@@ -51,15 +51,41 @@ class Radio:
 
 
 @dataclass(frozen=True, slots=True)
+class Target:
+    """Where ``goto`` sends one own robot: its radio id and a point on the field (m)."""
+
+    id: int
+    x: float
+    y: float
+
+
+@dataclass(frozen=True, slots=True)
 class DecisionSettings:
+    """The decision stub's policy, speed (m/s), and ``goto``'s targets (one per robot;
+    a robot without one holds still)."""
+
     policy: str = "collide"
     speed: float = 1.5
     probe: bool = False  # carry frame numbers to the dongle, for mi20 bench --pipeline
+    targets: tuple[Target, ...] = ()
 
     def __post_init__(self) -> None:
         require(self.policy in POLICIES, "policy", f"{self.policy!r} is not one of "
                 + ", ".join(POLICIES))
         require(0 < self.speed <= 3.0, "speed", "must be more than 0 and at most 3 m/s")
+        seen: set[int] = set()
+        for k, target in enumerate(self.targets):
+            require(target.id not in seen, f"targets[{k}].id",
+                    f"robot {target.id} already has a target")
+            seen.add(target.id)
+
+    @property
+    def points(self) -> dict[int, tuple[float, float]]:
+        """The targets as ``DecisionConfig`` takes them."""
+        return {t.id: (t.x, t.y) for t in self.targets}
+
+    def build(self) -> DecisionConfig:
+        return DecisionConfig(self.policy, self.speed, self.points, self.probe)
 
 
 @dataclass(frozen=True, slots=True)
@@ -89,6 +115,11 @@ class SystemConfig:
     sim: SimSettings = dataclasses.field(default_factory=SimSettings)
     estimator: str = ""
 
+    def __post_init__(self) -> None:
+        for k, target in enumerate(self.decision.targets):
+            require(1 <= target.id <= self.sim.own, f"decision.targets[{k}].id",
+                    f"robot {target.id} is not one of the {self.sim.own} own robots (sim.own)")
+
 
 def load_system(path: str | Path) -> tuple[SystemConfig, EstimatorConfig]:
     """The system configuration and the estimator configuration it names."""
@@ -96,4 +127,12 @@ def load_system(path: str | Path) -> tuple[SystemConfig, EstimatorConfig]:
     system = from_mapping(SystemConfig, read_toml(path), source=str(path))
     estimator = (load_config(path.parent / system.estimator) if system.estimator
                  else EstimatorConfig())
+    field_ = estimator.field.build()
+    margin = estimator.robot.box.bounding_radius
+    for k, target in enumerate(system.decision.targets):
+        for axis, half in (("x", field_.length / 2), ("y", field_.width / 2)):
+            if abs(getattr(target, axis)) > half - margin:
+                raise ConfigError(f"{path}: decision.targets[{k}].{axis}: "
+                                  f"{getattr(target, axis)} m is off the field (a robot's "
+                                  f"centre stays within ±{half - margin:.3f} m)")
     return system, estimator

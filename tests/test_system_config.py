@@ -1,0 +1,54 @@
+"""The system configuration: goto targets from TOML, each error naming the file and key."""
+
+import pytest
+
+from mi20.config import ConfigError
+from mi20.services.system_config import Target, load_system
+
+TARGETS = """
+[decision]
+policy = "goto"
+[[decision.targets]]
+id = 1
+x = -0.7
+y = -0.6
+[[decision.targets]]
+id = 3
+x = 0.25
+y = 0.5
+"""
+
+
+def test_goto_targets_come_from_the_file(tmp_path):
+    path = tmp_path / "system.toml"
+    path.write_text(TARGETS)
+    system, _ = load_system(path)
+    assert system.decision.targets == (Target(1, -0.7, -0.6), Target(3, 0.25, 0.5))
+    built = system.decision.build()
+    assert built.policy == "goto"
+    assert built.points == {1: (-0.7, -0.6), 3: (0.25, 0.5)}
+
+
+@pytest.mark.parametrize(("change", "message"), [
+    (("x = 0.25", "x = 1.2"), "decision.targets[1].x: 1.2 m is off the field"),
+    (("y = -0.6", "y = -0.89"), "decision.targets[0].y: -0.89 m is off the field"),
+    (("id = 3", "id = 1"), "decision.targets[1].id: robot 1 already has a target"),
+    (("id = 3", "id = 5"), "decision.targets[1].id: robot 5 is not one of the 4 own robots"),
+    (("id = 3", 'id = "three"'), "decision.targets[1].id: expected int, got str"),
+    (("x = 0.25", "z = 0.25"), "decision.targets[1].z: unknown key"),
+    (("x = 0.25\n", ""), "decision.targets[1].x: missing"),
+])
+def test_a_bad_target_is_named(tmp_path, change, message):
+    path = tmp_path / "system.toml"
+    path.write_text(TARGETS.replace(*change))
+    with pytest.raises(ConfigError) as caught:
+        load_system(path)
+    assert str(path) in str(caught.value)
+    assert message in str(caught.value)
+
+
+def test_targets_must_be_an_array_of_tables(tmp_path):
+    path = tmp_path / "system.toml"
+    path.write_text('[decision]\ntargets = 3\n')
+    with pytest.raises(ConfigError, match=r"decision\.targets: expected an array, got int 3"):
+        load_system(path)
