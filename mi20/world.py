@@ -27,6 +27,9 @@ class VisionFrame:
     opponents: tuple[Pose, ...] = ()
     balls: tuple[BallDetection, ...] = ()
     frame_number: int = 0
+    #: when the vision receiver took the frame in (Unix time, s; None before it did): the
+    #: reference the pipeline's per-stage latencies are measured from
+    t_received: float | None = None
 
     def __post_init__(self) -> None:
         """Refuse non-finite numbers here, naming the field, before they reach a filter."""
@@ -84,6 +87,7 @@ class WorldState:
     ball: BallState | None
     contacts: int
     unmatched_own: int = 0
+    t_received: float | None = None  # of the vision frame it answers
 
     def robot(self, robot_id: int) -> RobotState:
         """The own robot with this id."""

@@ -61,6 +61,7 @@ class WheelsMessage:
 
     timestamp: float
     commands: tuple[tuple[int, float, float], ...]  # (id, left, right)
+    t_received: float | None = None  # of the vision frame the commands answer
 
 
 Message = Hello | Heartbeat | Error | VisionFrame | WorldState | WheelsMessage
@@ -73,6 +74,14 @@ def _pose(p: Pose) -> dict:
 
 def to_wire(message: Message) -> dict:
     """The message as the plain map that goes on the wire."""
+    wire = _to_wire(message)
+    received = getattr(message, "t_received", None)
+    if received is not None:
+        wire["t_received"] = received
+    return wire
+
+
+def _to_wire(message: Message) -> dict:
     head = {"version": VERSION}
     if isinstance(message, Hello):
         return {"type": "hello", **head, "role": message.role, "name": message.name}
@@ -229,6 +238,11 @@ def _timestamp(raw) -> float:
     return _number(raw, "timestamp", "", 0.0, 1e10)
 
 
+def _received(raw) -> float | None:
+    """The optional ``t_received`` stamp (Unix time, s)."""
+    return _number(raw, "t_received", "", 0.0, 1e10) if "t_received" in raw else None
+
+
 def _parse_hello(raw) -> Hello:
     _fields(raw, "", {"type", "version", "role", "name"})
     return Hello(_text(raw, "role", "", ROLES), _text(raw, "name", ""))
@@ -245,7 +259,7 @@ def _parse_error(raw) -> Error:
 
 
 def _parse_wheels(raw) -> WheelsMessage:
-    _fields(raw, "", {"type", "version", "timestamp", "commands"})
+    _fields(raw, "", {"type", "version", "timestamp", "commands"}, {"t_received"})
     commands, ids = [], set()
     for k, value in enumerate(_list(raw, "commands", "", MAX_ROBOTS)):
         path = f"commands[{k}]"
@@ -257,12 +271,12 @@ def _parse_wheels(raw) -> WheelsMessage:
         ids.add(robot_id)
         commands.append((robot_id, _number(c, "left", path, -MAX_SPEED, MAX_SPEED),
                          _number(c, "right", path, -MAX_SPEED, MAX_SPEED)))
-    return WheelsMessage(_timestamp(raw), tuple(commands))
+    return WheelsMessage(_timestamp(raw), tuple(commands), _received(raw))
 
 
 def _parse_vision(raw) -> VisionFrame:
     _fields(raw, "", {"type", "version", "frame_number", "timestamp", "own", "opponents",
-                      "balls"})
+                      "balls"}, {"t_received"})
     own = tuple(_detection(v, f"own[{k}]")
                 for k, v in enumerate(_list(raw, "own", "", MAX_ROBOTS)))
     opponents = tuple(_detection(v, f"opponents[{k}]")
@@ -274,11 +288,12 @@ def _parse_vision(raw) -> VisionFrame:
         _fields(b, path, {"pos"})
         balls.append(BallDetection(*_pair(b, "pos", path, MAX_COORDINATE)))
     return VisionFrame(_timestamp(raw), own, opponents, tuple(balls),
-                       _integer(raw, "frame_number", "", 0, 1 << 62))
+                       _integer(raw, "frame_number", "", 0, 1 << 62), _received(raw))
 
 
 def _parse_world(raw) -> WorldState:
-    _fields(raw, "", {"type", "version", "frame_number", "timestamp", "robots", "ball"})
+    _fields(raw, "", {"type", "version", "frame_number", "timestamp", "robots", "ball"},
+            {"t_received"})
     own, opponents, seen = [], [], set()
     for k, value in enumerate(_list(raw, "robots", "", 2 * MAX_ROBOTS)):
         path = f"robots[{k}]"
@@ -310,7 +325,7 @@ def _parse_world(raw) -> WorldState:
         visible = _text(b, "visibility", "ball", ("seen", "coasting"))
         ball = BallState(x, y, vx, vy, visible == "seen")
     return WorldState(_timestamp(raw), _integer(raw, "frame_number", "", 0, 1 << 62),
-                      tuple(own), tuple(opponents), ball, 0)
+                      tuple(own), tuple(opponents), ball, 0, t_received=_received(raw))
 
 
 _PARSERS = {

@@ -10,8 +10,10 @@ from __future__ import annotations
 
 import asyncio
 import contextlib
+import dataclasses
 import logging
 import math
+import time
 from dataclasses import dataclass
 
 import numpy as np
@@ -25,6 +27,7 @@ from mi20.geometry import Pose
 from mi20.motion import Control
 from mi20.protocol.messages import WheelsMessage
 from mi20.protocol.radio import RadioReceiver
+from mi20.services.latency import StageLatency
 from mi20.services.links import LinkOptions, Publisher, Subscriber
 from mi20.services.rf import RfService
 from mi20.sim.camera import Camera, CameraConfig
@@ -152,13 +155,16 @@ class VisionService:
                                  options=LinkOptions(conflate=False))
         self.out = Publisher(context, vision_url)
         self.counters = Counters()
+        self.latency = StageLatency()
 
     async def run(self, stop: asyncio.Event) -> None:
         try:
             while not stop.is_set():
                 message = await self.source.receive()
                 if isinstance(message, VisionFrame):
-                    await self.out.send(message)
+                    frame = dataclasses.replace(message, t_received=time.time())
+                    await self.out.send(frame)
+                    self.latency.mark(frame.t_received)
                     self.counters.frames += 1
                 self.counters.errors = self.source.rejected
         finally:
@@ -178,6 +184,7 @@ class EstimatorService:
         self.controls: dict[int, Control] = {}
         self.wheel_base = config.robot.wheel_base
         self.counters = Counters()
+        self.latency = StageLatency()
         self.last: WorldState | None = None
 
     async def _follow_wheels(self) -> None:
@@ -195,12 +202,14 @@ class EstimatorService:
                 if not isinstance(frame, VisionFrame):
                     continue
                 try:
-                    self.last = self.estimator.step(frame, self.controls)
+                    world = self.estimator.step(frame, self.controls)
                 except ValueError as exc:  # a frame out of order: counted, not fatal
                     self.counters.errors += 1
                     log.warning("frame %d dropped: %s", frame.frame_number, exc)
                     continue
+                self.last = dataclasses.replace(world, t_received=frame.t_received)
                 await self.out.send(self.last)
+                self.latency.mark(frame.t_received)
                 self.counters.frames += 1
         finally:
             follower.cancel()
@@ -218,6 +227,7 @@ class DecisionService:
         self.out = Publisher(context, wheels_url)
         self.decision = Decision(config)
         self.counters = Counters()
+        self.latency = StageLatency()
 
     async def run(self, stop: asyncio.Event) -> None:
         try:
@@ -227,7 +237,8 @@ class DecisionService:
                     continue
                 wheels = self.decision.wheels(world)
                 await self.out.send(WheelsMessage(world.timestamp, tuple(
-                    (i, w.left, w.right) for i, w in sorted(wheels.items()))))
+                    (i, w.left, w.right) for i, w in sorted(wheels.items())), world.t_received))
+                self.latency.mark(world.t_received)
                 self.counters.frames += 1
         finally:
             self.world.close()
@@ -241,6 +252,7 @@ class RadioService:
                  period: float = 1 / 60, stale_after: float = 0.1):
         self.wheels = Subscriber(context, wheels_url)
         self.rf = RfService(port_url, period=period, stale_after=stale_after)
+        self.latency = StageLatency()  # until the radio frame is written to the port
 
     async def run(self, stop: asyncio.Event) -> None:
         writer = asyncio.create_task(self.rf.run(stop))
@@ -253,7 +265,8 @@ class RadioService:
                 stopped.cancel()
                 if receive in done and isinstance(receive.result(), WheelsMessage):
                     self.rf.command(receive.result())
-                    await self.rf.send_now()
+                    if await self.rf.send_now():
+                        self.latency.mark(receive.result().t_received)
                 else:
                     receive.cancel()
         finally:

@@ -74,14 +74,15 @@ class RfService:
         self.frames_written = 0
         self.write_errors = 0
         self._writing = asyncio.Lock()  # one frame on the wire at a time
+        self._closed = False  # set once the final stop frame has gone out
 
     def command(self, message: WheelsMessage) -> None:
         self.broadcaster.command(asyncio.get_running_loop().time(), message)
 
-    async def send_now(self) -> None:
+    async def send_now(self) -> bool:
         """Broadcast the latest commands at once, not at the next tick: new commands should
-        not wait up to a tick on the way to the robots."""
-        await self._write(self.broadcaster.tick(asyncio.get_running_loop().time()))
+        not wait up to a tick on the way to the robots. True if a frame was written."""
+        return await self._write(self.broadcaster.tick(asyncio.get_running_loop().time()))
 
     async def run(self, stop: asyncio.Event) -> None:
         """Broadcast until ``stop`` is set, then send stop to every robot and close."""
@@ -95,27 +96,33 @@ class RfService:
                     await asyncio.wait_for(stop.wait(), max(0.0, next_tick - loop.time()))
         finally:
             await self._write(self.broadcaster.stop())
+            self._closed = True  # commands still arriving must not reopen the port
             if self.port is not None:
                 self.port.close()
+                self.port = None
 
     def _open(self) -> serial.SerialBase:
         return serial.serial_for_url(self.port_url, baudrate=self.baudrate, timeout=0,
                                      write_timeout=0.05)
 
-    async def _write(self, data: bytes | None) -> None:
+    async def _write(self, data: bytes | None) -> bool:
         """Write a frame, opening the port first if needed. A dongle not there yet or
-        unplugged costs that frame, is logged and counted, and is tried again next tick."""
+        unplugged costs that frame, is logged and counted, and is tried again next tick.
+        True if the frame was written."""
         if data is None:
-            return
+            return False
         async with self._writing:
-            await self._write_locked(data)
+            if self._closed:  # checked under the lock: a write queued behind the last one
+                return False
+            return await self._write_locked(data)
 
-    async def _write_locked(self, data: bytes) -> None:
+    async def _write_locked(self, data: bytes) -> bool:
         try:
             if self.port is None:
                 self.port = await asyncio.to_thread(self._open)
             await asyncio.to_thread(self.port.write, data)
             self.frames_written += 1
+            return True
         except (serial.SerialException, OSError) as exc:
             self.write_errors += 1
             if self.port is not None:
@@ -124,3 +131,4 @@ class RfService:
             if self.write_errors == 1 or self.write_errors % 100 == 0:
                 log.warning("radio port %s: %s (%d failures)", self.port_url, exc,
                             self.write_errors)
+            return False

@@ -16,6 +16,11 @@ MESSAGES = {
     "vision": VisionFrame(timestamp=12.5, own=(Pose(0.1, 0.2, 0.0), _own),
                           opponents=(Pose(-0.75, 0.125, 3.0),), balls=(BallDetection(0.0, 0.5),),
                           frame_number=375),
+    # the same frame as the vision receiver passes it on, stamped when it came in
+    "vision_received": VisionFrame(timestamp=12.5, own=(Pose(0.1, 0.2, 0.0), _own),
+                                   opponents=(Pose(-0.75, 0.125, 3.0),),
+                                   balls=(BallDetection(0.0, 0.5),), frame_number=375,
+                                   t_received=1797170400.125),
     "world": WorldState(
         timestamp=12.5, frame_number=375,
         own=(RobotState(1, _own, Velocity(0.5, 0.0, -1.0), Visibility.SEEN, True, _own, _own),),

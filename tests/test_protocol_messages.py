@@ -1,6 +1,7 @@
 """Wire messages: golden vectors, round trips, and refusals that name the field."""
 
 import contextlib
+import dataclasses
 import math
 from pathlib import Path
 
@@ -99,3 +100,20 @@ def test_vision_frames_round_trip(timestamp, own, opponents, number):
 def test_any_bytes_give_a_message_or_a_protocol_error(data):
     with contextlib.suppress(ProtocolError):
         decode(data)
+
+
+@pytest.mark.parametrize("name", ["vision", "world", "wheels"])
+def test_the_receipt_stamp_travels_with_each_stage(name):
+    message = dataclasses.replace(MESSAGES[name], t_received=1797170400.5)
+    assert decode(encode(message)).t_received == 1797170400.5
+    assert "t_received" not in messages.to_wire(MESSAGES[name])  # cameras do not send it
+
+
+@pytest.mark.parametrize(("stamp", "text"), [
+    ("noon", "expected a number, got str"), (math.nan, "not a finite number"),
+    (-1.0, "outside"),
+])
+def test_a_bad_receipt_stamp_is_named(stamp, text):
+    with pytest.raises(ProtocolError) as refused:
+        decode(_vision(t_received=stamp))
+    assert refused.value.field == "t_received" and text in str(refused.value)
