@@ -20,16 +20,14 @@ from rich.table import Table
 
 from mi20.config import EstimatorConfig
 from mi20.control import DriveController
-from mi20.decision import DecisionConfig
 from mi20.estimator import Estimator
 from mi20.field import Field
 from mi20.geometry import Pose
 from mi20.motion import Control
 from mi20.services import argtypes
 from mi20.services.launch_view import launch
-from mi20.services.modules import facing_pairs, opponents_row
 from mi20.services.run_view import run_all_in_one
-from mi20.services.system_config import load_system
+from mi20.services.system_config import DecisionSettings, SimSettings, SystemConfig, load_system
 from mi20.sim.camera import Camera, CameraConfig
 from mi20.sim.physics import SimField, Team
 from mi20.world import VisionFrame
@@ -216,10 +214,9 @@ def run_pipeline(args: argparse.Namespace, config: EstimatorConfig, console: Con
 
 
 async def _pipeline_all_in_one(config: EstimatorConfig, seconds: float) -> list[float]:
-    field_ = config.field.build()
-    summary = await run_all_in_one(config, seconds, None, facing_pairs(5),
-                                   opponents_row(5, field_.width), CameraConfig(rate=60.0),
-                                   DecisionConfig("hold", probe=True))
+    system = SystemConfig(decision=DecisionSettings("hold", probe=True),
+                          sim=SimSettings(camera_rate=60.0, own=5, opponents=5))
+    summary = await run_all_in_one(config, seconds, None, system)
     return summary.latencies
 
 
@@ -254,5 +251,5 @@ opponents = 5
 latency_log = "{log}"
 """)
         system, _ = load_system(path)
-        await launch(path, system, seconds + 3.0, None)  # the processes take a while to start
+        await launch(path, system, seconds, None)  # counted from the first world state
         return json.loads(log.read_text()) if log.exists() else []

@@ -16,6 +16,7 @@ from rich.live import Live
 
 from mi20.config import ConfigError, EstimatorConfig
 from mi20.services import argtypes
+from mi20.services.latency import StageLatency
 from mi20.services.links import Subscriber
 from mi20.services.run_view import swapped_ids, world_table
 from mi20.services.system_config import MODULES, load_system
@@ -57,8 +58,10 @@ def run(args: argparse.Namespace, _config: EstimatorConfig) -> int:
     return 0 if result["clean"] == len(MODULES) else 1
 
 
-async def launch(config_path: Path, system, duration: float, console: Console | None) -> dict:
-    """Start the five processes, watch them for ``duration`` seconds, stop them."""
+async def launch(config_path: Path, system, duration: float, console: Console | None,
+                 startup_timeout: float = 30.0) -> dict:
+    """Start the five processes, watch them for ``duration`` seconds from the first world
+    state (waiting at most ``startup_timeout`` for it), stop them."""
     processes = {
         name: await asyncio.create_subprocess_exec(
             sys.executable, "-m", "mi20.services.cli", name, "--config", str(config_path))
@@ -74,32 +77,46 @@ async def launch(config_path: Path, system, duration: float, console: Console | 
         with contextlib.suppress(NotImplementedError, RuntimeError):
             loop.add_signal_handler(sig, stop.set)
 
+    world_latency = StageLatency()  # vision receipt -> world state here, over TCP
+
     async def follow(name: str, link: Subscriber) -> None:
         while True:
             message = await link.receive()
             if isinstance(message, WorldState):
                 latest[name] = message
+                if name == "world":
+                    world_latency.mark(message.t_received)
 
     followers = [asyncio.create_task(follow("world", world_link)),
                  asyncio.create_task(follow("truth", truth_link))]
-    start = loop.time()
+    launched = loop.time()
+    start: float | None = None  # the duration counts from the first world state
     frames, swaps, seen, before = 0, 0, -1, set()
     live = Live(console=console, refresh_per_second=4) if console else None
     with live if live else contextlib.nullcontext():
-        while not stop.is_set() and loop.time() - start < duration:
+        while not stop.is_set():
+            now = loop.time()
+            if start is None and now - launched > startup_timeout:
+                break  # the modules never came up: the summary says so
+            if start is not None and now - start >= duration:
+                break
             with contextlib.suppress(TimeoutError):
                 await asyncio.wait_for(stop.wait(), 0.1)
             world, truth = latest.get("world"), latest.get("truth")
             if world is None or truth is None or world.frame_number == seen:
                 continue
+            if start is None:
+                start = loop.time()
             seen, frames = world.frame_number, frames + 1
-            now = swapped_ids(world, {r.id: r.pose for r in truth.own})
-            swaps += len(now - before)
-            before = now
+            swapped = swapped_ids(world, {r.id: r.pose for r in truth.own})
+            swaps += len(swapped - before)
+            before = swapped
             if live:
-                live.update(world_table(world, {r.id: r.pose for r in truth.own}, now,
-                                        f"mi20 launch: {loop.time() - start:5.1f} s, "
-                                        f"{swaps} ID swaps"))
+                table = world_table(world, {r.id: r.pose for r in truth.own}, swapped,
+                                    f"mi20 launch: {loop.time() - start:5.1f} s, "
+                                    f"{swaps} ID swaps")
+                table.caption = _latency_caption(world_latency)
+                live.update(table)
     for task in followers:
         task.cancel()
     await asyncio.gather(*followers, return_exceptions=True)
@@ -116,4 +133,13 @@ async def launch(config_path: Path, system, duration: float, console: Console | 
         except TimeoutError:
             process.kill()
             await process.wait()
-    return {"frames": frames, "swaps": swaps, "clean": clean}
+    return {"frames": frames, "swaps": swaps, "clean": clean,
+            "world_latency": world_latency.percentiles()}
+
+
+def _latency_caption(latency: StageLatency) -> str:
+    figures = latency.percentiles()
+    if figures is None:
+        return ""
+    return (f"world state here {1000 * figures[0]:.2f}/{1000 * figures[1]:.2f} ms "
+            "(p50/p99) after the vision receiver took its frame in")

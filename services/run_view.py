@@ -6,6 +6,7 @@ from __future__ import annotations
 import argparse
 import asyncio
 import contextlib
+import dataclasses
 import math
 import signal
 from dataclasses import dataclass
@@ -16,21 +17,13 @@ from rich.console import Console
 from rich.live import Live
 from rich.table import Table
 
-from mi20.config import EstimatorConfig
-from mi20.decision import DecisionConfig
+from mi20.config import ConfigError, EstimatorConfig
 from mi20.geometry import Pose
 from mi20.services import argtypes
-from mi20.services.modules import (
-    COLLISION_START,
-    DecisionService,
-    EstimatorService,
-    RadioService,
-    SimService,
-    VisionService,
-)
-from mi20.sim.camera import CameraConfig
-
-START = COLLISION_START
+from mi20.services.latency import StageLatency, describe
+from mi20.services.modules import facing_pairs
+from mi20.services.node import build
+from mi20.services.system_config import Links, SystemConfig, load_system
 
 
 def add_parser(commands: argparse._SubParsersAction, common: argparse.ArgumentParser) -> None:
@@ -41,15 +34,19 @@ def add_parser(commands: argparse._SubParsersAction, common: argparse.ArgumentPa
             "Starts the simulated field (the mock hardware: pymunk robots, camera, mock radio "
             "dongle), the vision receiver, the state estimator, the decision stub and the RF "
             "broadcaster in one process, linked in-process; the broadcaster writes real radio "
-            "frames to the mock dongle through pyserial's socket://. Four robots are driven "
-            "at each other in pairs and keep pushing; the status shows each robot's ID "
-            "against the simulator's truth. Ends after --duration seconds or on Ctrl-C."
+            "frames to the mock dongle through pyserial's socket://. By default four robots "
+            "are driven at each other in pairs and keep pushing; the status shows each "
+            "robot's ID against the simulator's truth and each stage's latency. Ends after "
+            "--duration seconds or on Ctrl-C."
         ),
     )
     p.add_argument("--duration", type=argtypes.positive_float, default=10.0,
                    help="seconds to run (10)")
-    p.add_argument("--config", type=Path, help="estimator TOML file (default: built-in)")
-    p.set_defaults(handler=run)
+    p.add_argument("--config", type=Path,
+                   help="system TOML file, as for 'mi20 launch' (its [decision], [sim], "
+                        "[radio] and estimator file apply; links are in-process); default: "
+                        "built-in")
+    p.set_defaults(handler=run, config_kind="system")
 
 
 @dataclass(slots=True)
@@ -61,11 +58,19 @@ class Summary:
     rf_frames: int
     robots_stopped: bool  # the last radio frame the dongle heard stopped every robot
     latencies: list[float]  # camera frame sent -> first radio frame answering it (s)
+    stages: dict[str, StageLatency]  # per stage, since the vision receiver took a frame in
+    truth: dict[int, Pose]  # where the simulator's own robots ended
 
 
-def run(args: argparse.Namespace, config: EstimatorConfig) -> int:
+def run(args: argparse.Namespace, _config: EstimatorConfig) -> int:
     console = Console()
-    summary = asyncio.run(run_all_in_one(config, args.duration, console))
+    try:
+        system, estimator = (load_system(args.config) if args.config
+                             else (SystemConfig(), EstimatorConfig()))
+    except ConfigError as exc:
+        console.print(f"mi20 run: {exc}")
+        return 2
+    summary = asyncio.run(run_all_in_one(estimator, args.duration, console, system))
     table = Table(title="Summary")
     for column in ("seconds", "vision frames", "frames with a corrected collision",
                    "ID swaps against the truth", "radio frames sent"):
@@ -74,29 +79,36 @@ def run(args: argparse.Namespace, config: EstimatorConfig) -> int:
                   str(summary.swaps), str(summary.rf_frames))
     console.print()
     console.print(table)
+    console.print(describe(summary.stages))
     if not summary.robots_stopped:
         console.print("[red]the robots were not stopped at the end[/]")
         return 1
     return 0
 
 
+#: The all-in-one process's links: the same services as the networked mode, in-process.
+INPROC = Links(camera="inproc://camera", vision="inproc://vision", world="inproc://world",
+               wheels="inproc://wheels", truth="inproc://truth")
+
+
 async def run_all_in_one(config: EstimatorConfig, duration: float,
-                         console: Console | None = None, own: dict[int, Pose] | None = None,
-                         opponents: dict[int, Pose] | None = None,
-                         camera: CameraConfig | None = None,
-                         decision_config: DecisionConfig | None = None) -> Summary:
-    """Run the whole system for ``duration`` seconds; the status goes to ``console``."""
-    own = own or START
+                         console: Console | None = None,
+                         system: SystemConfig | None = None) -> Summary:
+    """Run the whole system for ``duration`` seconds; the status goes to ``console``.
+
+    ``system`` places the robots and sets the decision policy, camera and radio as in the
+    networked mode; its links are replaced by in-process ones."""
+    system = dataclasses.replace(system or SystemConfig(), links=INPROC)
+    own = facing_pairs(system.sim.own)
     context = zmq.asyncio.Context()
-    field_ = config.field.build()
-    sim = SimService(context, "inproc://camera", field_, own, opponents, camera)
-    vision = VisionService(context, "inproc://camera", "inproc://vision")
-    estimator = EstimatorService(context, "inproc://vision", "inproc://wheels",
-                                 "inproc://world", config, own)
-    decision = DecisionService(context, "inproc://world", "inproc://wheels",
-                               decision_config or DecisionConfig("collide"))
-    port = await sim.dongle.start()
-    radio = RadioService(context, "inproc://wheels", f"socket://127.0.0.1:{port}")
+    sim = build("sim", context, system, config)
+    port = await sim.dongle.start()  # any free port: nothing outside this process needs it
+    system = dataclasses.replace(
+        system, radio=dataclasses.replace(system.radio, port=f"socket://127.0.0.1:{port}"))
+    vision, estimator, decision, radio = (build(name, context, system, config)
+                                          for name in ("vision", "estimator", "decision", "rf"))
+    stages = {"vision": vision.latency, "estimator": estimator.latency,
+              "decision": decision.latency, "rf": radio.latency}
     stop = asyncio.Event()
     loop = asyncio.get_running_loop()
     for sig in (signal.SIGINT, signal.SIGTERM):
@@ -122,8 +134,8 @@ async def run_all_in_one(config: EstimatorConfig, duration: float,
             swaps += len(swapped - swapped_before)
             swapped_before = swapped
             if live:
-                live.update(_status(loop.time() - start, sim, estimator, radio, swaps,
-                                    corrected, swapped))
+                live.update(_status(loop.time() - start, sim, vision, estimator, radio,
+                                    swaps, corrected, swapped, stages))
     stop.set()
     await radio_task  # it sends stop to every robot on the way out
     for task in workers:
@@ -135,7 +147,8 @@ async def run_all_in_one(config: EstimatorConfig, duration: float,
     stopped = all(left == 0.0 and right == 0.0 for robot, (left, right)
                   in sim.dongle.commands.items() if robot in own)
     return Summary(loop.time() - start, estimator.counters.frames, corrected, swaps,
-                   radio.rf.frames_written, stopped, sim.dongle.latencies)
+                   radio.rf.frames_written, stopped, sim.dongle.latencies, stages,
+                   dict(sim.truth))
 
 
 async def _until_heard(dongle, frames: int, timeout: float = 2.0) -> None:
@@ -173,11 +186,13 @@ def world_table(world, truth: dict[int, Pose], swapped: set[int], title: str) ->
     return table
 
 
-def _status(elapsed, sim, estimator, radio, swaps, corrected, swapped) -> Table:
+def _status(elapsed, sim, vision, estimator, radio, swaps, corrected, swapped,
+            stages) -> Table:
     rate = estimator.counters.frames / elapsed if elapsed > 0 else 0.0
     table = world_table(estimator.last, sim.truth, swapped,
                         f"mi20 all-in-one: {elapsed:5.1f} s, {rate:4.1f} frames/s, "
                         f"{corrected} frames with a corrected collision, {swaps} ID swaps")
     table.caption = (f"radio frames {radio.rf.frames_written}, vision errors "
-                     f"{sim.counters.errors}, estimator errors {estimator.counters.errors}")
+                     f"{vision.counters.errors}, estimator errors {estimator.counters.errors}\n"
+                     + describe(stages))
     return table

@@ -1,11 +1,19 @@
 """The all-in-one system on the simulated field: real services, in-process links, a real
 radio byte stream over socket:// to the mock dongle."""
 
+import math
+
 import pytest
 
 from mi20.config import EstimatorConfig
 from mi20.services.cli import main
+from mi20.services.latency import STAGES
 from mi20.services.run_view import run_all_in_one
+from mi20.services.system_config import DecisionSettings, SystemConfig, Target
+
+#: Each of the four robots to a point behind it, so it must turn round first.
+TARGETS = (Target(1, -0.7, -0.6), Target(2, 0.7, -0.6), Target(3, -0.7, 0.6),
+           Target(4, 0.2, 0.55))
 
 
 @pytest.mark.asyncio
@@ -16,9 +24,33 @@ async def test_the_robots_collide_keep_their_ids_and_are_stopped_at_the_end():
     assert summary.swaps == 0
     assert summary.rf_frames > 100  # the radio ticks faster than the camera
     assert summary.robots_stopped
+    # every stage saw nearly every frame, each later than the one before it
+    p50 = [summary.stages[name].percentiles()[0] for name in STAGES]
+    assert all(len(summary.stages[name].samples) > 50 for name in STAGES)
+    assert p50 == sorted(p50) and 0 < p50[0] < 0.05
+
+
+@pytest.mark.asyncio
+async def test_the_robots_reach_the_targets_the_config_gives():
+    system = SystemConfig(decision=DecisionSettings("goto", speed=1.0, targets=TARGETS))
+    summary = await run_all_in_one(EstimatorConfig(), duration=4.0, system=system)
+    for target in TARGETS:
+        at = summary.truth[target.id]
+        assert math.dist((at.x, at.y), (target.x, target.y)) < 0.02, target
+    assert summary.swaps == 0 and summary.robots_stopped
 
 
 def test_mi20_run_ends_with_a_summary_and_exit_code_0(capsys):
     assert main(["run", "--duration", "1.5"]) == 0
     out = capsys.readouterr().out
     assert "Summary" in out and "ID swaps" in out
+    assert "ms since vision receipt" in out
+
+
+def test_mi20_run_takes_a_system_file(tmp_path, capsys):
+    path = tmp_path / "system.toml"
+    path.write_text('[decision]\npolicy = "hold"\n[sim]\nown = 2\ncamera_rate = 60.0\n')
+    assert main(["run", "--duration", "1.0", "--config", str(path)]) == 0
+    path.write_text('[decision]\npolicy = "sprint"\n')
+    assert main(["run", "--duration", "1.0", "--config", str(path)]) == 2
+    assert "decision.policy: 'sprint' is not one of" in capsys.readouterr().out
