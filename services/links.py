@@ -23,10 +23,12 @@ log = logging.getLogger(__name__)
 
 @dataclass(frozen=True, slots=True)
 class LinkOptions:
-    """Socket settings shared by both ends (milliseconds, bytes, messages)."""
+    """Socket settings shared by both ends (milliseconds, bytes, messages). A peer that
+    stops answering is dropped at most ``heartbeat_interval + heartbeat_timeout`` after it
+    last sent anything: 0.4 s, inside the half second the system promises."""
 
     heartbeat_interval: int = 100
-    heartbeat_timeout: int = 500
+    heartbeat_timeout: int = 300
     reconnect_interval: int = 50
     reconnect_interval_max: int = 1000
     max_message: int = MAX_MESSAGE
@@ -38,7 +40,9 @@ def _common(sock: zmq.Socket, options: LinkOptions) -> None:
     sock.setsockopt(zmq.LINGER, 0)
     sock.setsockopt(zmq.HEARTBEAT_IVL, options.heartbeat_interval)
     sock.setsockopt(zmq.HEARTBEAT_TIMEOUT, options.heartbeat_timeout)
-    sock.setsockopt(zmq.HEARTBEAT_TTL, options.heartbeat_timeout)
+    # how long the peer may go without hearing from us (ZeroMQ counts it in tenths of a
+    # second; a ping goes out every interval, so one late ping is no reason to drop us)
+    sock.setsockopt(zmq.HEARTBEAT_TTL, options.heartbeat_interval + options.heartbeat_timeout)
     sock.setsockopt(zmq.RECONNECT_IVL, options.reconnect_interval)
     sock.setsockopt(zmq.RECONNECT_IVL_MAX, options.reconnect_interval_max)
 

@@ -61,6 +61,7 @@ class MockDongle:
         self.sent_at: dict[int, float] = {}
         self.latencies: list[float] = []  # camera frame sent -> its radio frame heard (s)
         self.server: asyncio.Server | None = None
+        self._connections: dict[asyncio.StreamWriter, asyncio.Task] = {}
 
     async def start(self, host: str = "127.0.0.1", port: int = 0) -> int:
         self.server = await asyncio.start_server(self._serve, host, port)
@@ -69,6 +70,7 @@ class MockDongle:
     async def _serve(self, reader: asyncio.StreamReader, writer: asyncio.StreamWriter) -> None:
         loop = asyncio.get_running_loop()
         receiver = RadioReceiver()  # one per connection: a new dongle starts clean
+        self._connections[writer] = asyncio.current_task()
         try:
             while data := await reader.read(1024):
                 for frame in receiver.feed(data):
@@ -76,7 +78,10 @@ class MockDongle:
                     self.heard_at = loop.time()
                     self.frames_heard += 1
                     self._time_probe(frame)
+        except ConnectionError:
+            pass  # the broadcaster went away: it may connect again
         finally:
+            self._connections.pop(writer, None)
             self.receiver.errors += receiver.errors
             writer.close()
 
@@ -88,8 +93,14 @@ class MockDongle:
                     self.latencies.append(self.heard_at - sent)
 
     async def close(self) -> None:
+        """Stop listening and hang up on the broadcasters, letting each reader finish."""
         if self.server is not None:
             self.server.close()
+            readers = list(self._connections.values())
+            for writer in list(self._connections):
+                writer.close()  # each reader sees the end of its stream and returns
+            if readers:  # (Python 3.11 logs an error for a reader still running at exit)
+                await asyncio.wait(readers, timeout=1.0)
             await self.server.wait_closed()
 
 

@@ -91,3 +91,65 @@ async def test_a_slow_subscriber_gets_the_latest_not_a_queue(context):
         seen.append((await asyncio.wait_for(sub.receive(), 5.0)).timestamp)
     assert seen[-1] == 199.0
     assert len(seen) <= 2  # at most one stale message waited, never the 199 sent
+
+
+PUBLISHER = """
+import asyncio, sys, zmq.asyncio
+from mi20.protocol.messages import Heartbeat
+from mi20.services.links import Publisher
+
+async def main():
+    publisher = Publisher(zmq.asyncio.Context(), "tcp://127.0.0.1:*")
+    print(publisher.endpoint, flush=True)
+    while True:
+        await publisher.send(Heartbeat(1.0))
+        await asyncio.sleep(0.01)  # a publisher's own pace, not a test's wait
+
+asyncio.run(main())
+"""
+
+
+async def _event(monitor, wanted, timeout):
+    """Wait for the monitor event ``wanted``; return the loop time it came."""
+    loop = asyncio.get_running_loop()
+
+    async def wait():
+        while True:
+            event = zmq.utils.monitor.parse_monitor_message(await monitor.recv_multipart())
+            if event["event"] == wanted:
+                return loop.time()
+    return await asyncio.wait_for(wait(), timeout)
+
+
+@pytest.mark.timeout(60)
+async def test_heartbeats_drop_a_frozen_peer_within_half_a_second_and_it_comes_back(context):
+    """A process that stops (SIGSTOP: its TCP connection stays open, it just never answers)
+    is noticed by the heartbeats alone; when it runs again the subscriber reconnects."""
+    import signal
+    import sys
+
+    import zmq.utils.monitor
+
+    process = await asyncio.create_subprocess_exec(sys.executable, "-c", PUBLISHER,
+                                                   stdout=asyncio.subprocess.PIPE)
+    try:
+        endpoint = (await asyncio.wait_for(process.stdout.readline(), 30.0)).decode().strip()
+        sub = Subscriber(context, endpoint)
+        monitor = sub.socket.get_monitor_socket()
+        await _event(monitor, zmq.EVENT_HANDSHAKE_SUCCEEDED, 10.0)
+        assert isinstance(await asyncio.wait_for(sub.receive(), 5.0), Heartbeat)
+        loop = asyncio.get_running_loop()
+        process.send_signal(signal.SIGSTOP)
+        frozen = loop.time()
+        dropped = await _event(monitor, zmq.EVENT_DISCONNECTED, 5.0)
+        assert dropped - frozen < 0.5
+        process.send_signal(signal.SIGCONT)
+        await _event(monitor, zmq.EVENT_HANDSHAKE_SUCCEEDED, 5.0)  # reconnected
+        assert isinstance(await asyncio.wait_for(sub.receive(), 5.0), Heartbeat)
+        sub.socket.disable_monitor()
+        monitor.close(linger=0)
+        sub.close()
+    finally:
+        process.send_signal(signal.SIGCONT)
+        process.kill()
+        await process.wait()

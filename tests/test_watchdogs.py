@@ -1,51 +1,18 @@
-"""Mock-hardware integration: real processes on loopback; kill one and the robots stop."""
+"""Mock-hardware integration: real processes on loopback; kill one and the robots stop,
+start it again and they go on."""
 
 import asyncio
 import math
-import signal
-import sys
 
 import pytest
 import zmq.asyncio
+from processes import fastest, start_all, start_module, stop_all, watch
 from test_launch import system_file  # noqa: F401 (the fixture)
 
 from mi20.services.links import Subscriber
-from mi20.services.system_config import MODULES, load_system
-from mi20.world import WorldState
+from mi20.services.system_config import load_system
 
-
-async def _start(path):
-    return {name: await asyncio.create_subprocess_exec(
-        sys.executable, "-m", "mi20.services.cli", name, "--config", str(path))
-        for name in MODULES}
-
-
-async def _stop_all(processes):
-    for process in processes.values():
-        if process.returncode is None:
-            process.send_signal(signal.SIGTERM)
-    for process in processes.values():
-        try:
-            await asyncio.wait_for(process.wait(), 5.0)
-        except TimeoutError:
-            process.kill()
-            await process.wait()
-
-
-def _fastest(truth: WorldState) -> float:
-    return max(math.hypot(r.velocity.vx, r.velocity.vy) for r in truth.own)
-
-
-async def _watch(truth_link, predicate, timeout):
-    """Wait for a truth message that satisfies predicate; return the loop time it came."""
-    loop = asyncio.get_running_loop()
-
-    async def wait():
-        while True:
-            truth = await truth_link.receive()
-            if isinstance(truth, WorldState) and predicate(truth):
-                return loop.time()
-    return await asyncio.wait_for(wait(), timeout)
+CIRCLE = '\n[decision]\npolicy = "circle"\nspeed = 1.0\n'
 
 
 @pytest.mark.timeout(120)
@@ -56,25 +23,69 @@ async def _watch(truth_link, predicate, timeout):
     # with rf gone the robots' own firmware stops them 250 ms after the last radio frame
     ("rf", 0.25 + 0.15 + 0.1),
 ])
-def test_killing_a_module_stops_the_robots(system_file, victim, limit):  # noqa: F811
+def test_killing_a_module_stops_the_robots_and_restarting_it_resumes(
+        system_file, victim, limit):  # noqa: F811
     path = system_file
-    path.write_text(path.read_text() + '\n[decision]\npolicy = "circle"\nspeed = 1.0\n')
+    path.write_text(path.read_text() + CIRCLE)
     system, _ = load_system(path)
 
     async def scenario():
         context = zmq.asyncio.Context()
         truth = Subscriber(context, system.links.truth)
-        processes = await _start(path)
+        processes = await start_all(path)
         try:
-            await _watch(truth, lambda t: _fastest(t) > 0.9, 60.0)  # all up and driving
+            await watch(truth, lambda t: fastest(t) > 0.9, 60.0)  # all up and driving
             loop = asyncio.get_running_loop()
             processes[victim].kill()
             killed = loop.time()
-            halted = await _watch(truth, lambda t: _fastest(t) < 0.02, 10.0)
+            halted, _ = await watch(truth, lambda t: fastest(t) < 0.02, 10.0)
+            await processes[victim].wait()
+            processes[victim] = await start_module(victim, path)
+            await watch(truth, lambda t: fastest(t) > 0.9, 60.0)  # driving again
             return halted - killed
         finally:
             truth.close()
             context.destroy(linger=0)
-            await _stop_all(processes)
+            await stop_all(processes)
 
     assert asyncio.run(scenario()) < limit
+
+
+#: Each of the four robots to a point behind it, so it must turn round first.
+TARGETS = {1: (-0.7, -0.6), 2: (0.7, -0.6), 3: (-0.7, 0.6), 4: (0.2, 0.55)}
+
+
+@pytest.mark.timeout(120)
+def test_robots_reach_the_targets_of_the_config_over_tcp(system_file):  # noqa: F811
+    path = system_file
+    targets = "".join(f"[[decision.targets]]\nid = {i}\nx = {x}\ny = {y}\n"
+                      for i, (x, y) in TARGETS.items())
+    path.write_text(path.read_text() + '\n[decision]\npolicy = "goto"\nspeed = 1.0\n'
+                    + targets)
+    system, _ = load_system(path)
+
+    last = []
+
+    def arrived(truth):
+        last[:] = [(r.id, round(r.pose.x, 3), round(r.pose.y, 3),
+                    round(math.hypot(r.velocity.vx, r.velocity.vy), 3)) for r in truth.own]
+        return all(math.dist((r.pose.x, r.pose.y), TARGETS[r.id]) < 0.02
+                   and math.hypot(r.velocity.vx, r.velocity.vy) < 0.01 for r in truth.own)
+
+    async def scenario():
+        context = zmq.asyncio.Context()
+        truth = Subscriber(context, system.links.truth)
+        processes = await start_all(path)
+        try:
+            try:  # the processes' start-up included: each robot starts 0.35 m or more away
+                _, there = await watch(truth, arrived, 60.0)
+            except TimeoutError:
+                pytest.fail(f"not there after 60 s: (id, x, y, speed) {last}")
+            return there
+        finally:
+            truth.close()
+            context.destroy(linger=0)
+            await stop_all(processes)
+
+    there = asyncio.run(scenario())
+    assert sorted(r.id for r in there.own) == [1, 2, 3, 4]
