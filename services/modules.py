@@ -193,6 +193,7 @@ class EstimatorService:
         self.out = Publisher(context, world_url)
         self.estimator = Estimator(config, own)
         self.controls: dict[int, Control] = {}
+        self.commands_applied = asyncio.Event()  # set whenever new commands take effect
         self.wheel_base = config.robot.wheel_base
         self.counters = Counters()
         self.latency = StageLatency()
@@ -204,6 +205,7 @@ class EstimatorService:
             if isinstance(message, WheelsMessage):
                 self.controls = {i: Control.from_wheels(left, right, self.wheel_base)
                                  for i, left, right in message.commands}
+                self.commands_applied.set()
 
     async def run(self, stop: asyncio.Event) -> None:
         follower = asyncio.create_task(self._follow_wheels())

@@ -1,5 +1,6 @@
-"""The transport changes nothing: the same recorded frames through the estimator service over
-inproc and over TCP give the world states the estimator gives when called directly."""
+"""The transport changes nothing: the same recorded frames and wheel commands through the
+estimator service over inproc and over TCP give the world states the estimator gives when
+called directly."""
 
 import asyncio
 
@@ -8,7 +9,8 @@ import zmq.asyncio
 
 from mi20.config import EstimatorConfig
 from mi20.estimator import Estimator
-from mi20.protocol.messages import decode, encode
+from mi20.motion import Control
+from mi20.protocol.messages import WheelsMessage, decode, encode
 from mi20.services.links import LinkOptions, Publisher, Subscriber
 from mi20.services.modules import EstimatorService
 from mi20.sim.recording import record
@@ -16,16 +18,27 @@ from mi20.sim.scenarios import SCENARIOS
 
 pytestmark = pytest.mark.asyncio
 
+WHEEL_BASE = EstimatorConfig().robot.wheel_base
+
 
 def _recording():
     return record(SCENARIOS["center-5x5"], 0)
 
 
-async def _through_service(urls, frames, own):
+def _wheels(controls: dict[int, Control], timestamp: float) -> WheelsMessage:
+    """The recorded controls as the decision module would send them."""
+    half = WHEEL_BASE / 2
+    return WheelsMessage(timestamp, tuple((i, c.v - c.omega * half, c.v + c.omega * half)
+                                          for i, c in sorted(controls.items())))
+
+
+async def _through_service(urls, steps, own):
+    """Each step's commands, then its frame, each waited for before the next is sent: the
+    two links are independent, so this fixes which commands a frame is predicted with."""
     context = zmq.asyncio.Context()
     queued = LinkOptions(conflate=False)
     feed = Publisher(context, urls["vision"], options=queued)
-    wheels = Publisher(context, urls["wheels"])  # no commands: the frames alone decide
+    wheels = Publisher(context, urls["wheels"])
     service = EstimatorService(context, feed.endpoint, wheels.endpoint, urls["world"],
                                EstimatorConfig(), own)
     world = Subscriber(context, service.out.endpoint, options=queued)
@@ -33,16 +46,25 @@ async def _through_service(urls, frames, own):
     task = asyncio.create_task(service.run(stop))
     states = []
     try:
-        # the links are up once a first world state comes back: send frame 0 until it does
+        # the links are up once a first world state and a first command have come through
         while not states:
-            await feed.send(frames[0])
+            await feed.send(steps[0][1])
             try:
                 states.append(await asyncio.wait_for(world.receive(), 0.2))
             except TimeoutError:
                 continue
+        while not service.commands_applied.is_set():
+            await wheels.send(steps[0][0])
+            try:
+                await asyncio.wait_for(service.commands_applied.wait(), 0.2)
+            except TimeoutError:
+                continue
         service.estimator = Estimator(EstimatorConfig(), own)  # start the estimator afresh
         states = []
-        for frame in frames:
+        for commands, frame in steps:
+            service.commands_applied.clear()
+            await wheels.send(commands)
+            await asyncio.wait_for(service.commands_applied.wait(), 5.0)
             await feed.send(frame)
             states.append(await asyncio.wait_for(world.receive(), 5.0))
     finally:
@@ -56,15 +78,24 @@ async def _through_service(urls, frames, own):
 
 async def test_inproc_and_tcp_give_the_states_the_estimator_gives():
     recording = _recording()
-    frames = [f.camera.frame for f in recording.frames]
+    steps = [(_wheels(f.controls, f.camera.frame.timestamp), f.camera.frame)
+             for f in recording.frames]
+    assert any(c.v != 0.0 for f in recording.frames for c in f.controls.values())
     direct = Estimator(EstimatorConfig(), recording.own_start)
-    # what a world message carries of each state (it is what crosses any link)
-    expected = [decode(encode(direct.step(f))) for f in frames]
+    # what a world message carries of each state (it is what crosses any link), the
+    # controls decoded from the wheels exactly as the service decodes them
+    expected = []
+    for commands, frame in steps:
+        controls = {i: Control.from_wheels(left, right, WHEEL_BASE)
+                    for i, left, right in commands.commands}
+        expected.append(decode(encode(direct.step(frame, controls))))
+    without_commands = Estimator(EstimatorConfig(), recording.own_start)
+    assert expected != [decode(encode(without_commands.step(f))) for _, f in steps]
     inproc = await _through_service(
         {"vision": "inproc://v", "wheels": "inproc://w", "world": "inproc://o"},
-        frames, recording.own_start)
+        steps, recording.own_start)
     tcp = await _through_service(
         {"vision": "tcp://127.0.0.1:*", "wheels": "tcp://127.0.0.1:*",
-         "world": "tcp://127.0.0.1:*"}, frames, recording.own_start)
+         "world": "tcp://127.0.0.1:*"}, steps, recording.own_start)
     assert inproc == expected
     assert tcp == expected
