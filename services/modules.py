@@ -267,22 +267,24 @@ class RadioService:
         self.rf = RfService(port_url, period=period, stale_after=stale_after)
         self.latency = StageLatency()  # until the radio frame is written to the port
 
+    async def _follow(self) -> None:
+        while True:
+            message = await self.wheels.receive()
+            if isinstance(message, WheelsMessage):
+                self.rf.command(message)
+                if await self.rf.send_now():
+                    self.latency.mark(message.t_received)
+
     async def run(self, stop: asyncio.Event) -> None:
+        # one long-lived receiving task (not new tasks per message: they cost ~0.1 ms);
+        # stop ends it, and the broadcaster then sends stop to every robot
         writer = asyncio.create_task(self.rf.run(stop))
+        follower = asyncio.create_task(self._follow())
         try:
-            while not stop.is_set():
-                receive = asyncio.create_task(self.wheels.receive())
-                stopped = asyncio.create_task(stop.wait())
-                done, _ = await asyncio.wait({receive, stopped},
-                                             return_when=asyncio.FIRST_COMPLETED)
-                stopped.cancel()
-                if receive in done and isinstance(receive.result(), WheelsMessage):
-                    self.rf.command(receive.result())
-                    if await self.rf.send_now():
-                        self.latency.mark(receive.result().t_received)
-                else:
-                    receive.cancel()
+            await stop.wait()
         finally:
+            follower.cancel()
+            await asyncio.gather(follower, return_exceptions=True)
             await writer
             self.wheels.close()
 

@@ -10,7 +10,10 @@ from __future__ import annotations
 
 import asyncio
 import contextlib
+import io
 import logging
+import select
+import socket
 
 import serial
 
@@ -102,8 +105,15 @@ class RfService:
                 self.port = None
 
     def _open(self) -> serial.SerialBase:
-        return serial.serial_for_url(self.port_url, baudrate=self.baudrate, timeout=0,
+        port = serial.serial_for_url(self.port_url, baudrate=self.baudrate, timeout=0,
                                      write_timeout=0.05)
+        # socket:// (the mock dongle, or a dongle behind a serial-over-TCP server): frames are
+        # small and the dongle never answers, so Nagle's algorithm could hold one back
+        # waiting for a delayed ACK; pyserial has no option for it, hence its socket
+        sock = getattr(port, "_socket", None)
+        if isinstance(sock, socket.socket):
+            sock.setsockopt(socket.IPPROTO_TCP, socket.TCP_NODELAY, 1)
+        return port
 
     async def _write(self, data: bytes | None) -> bool:
         """Write a frame, opening the port first if needed. A dongle not there yet or
@@ -120,7 +130,10 @@ class RfService:
         try:
             if self.port is None:
                 self.port = await asyncio.to_thread(self._open)
-            await asyncio.to_thread(self.port.write, data)
+            if _writable_now(self.port):  # a frame fits the buffer: no worker thread
+                self.port.write(data)
+            else:  # the dongle is not draining: wait for it (up to write_timeout) elsewhere
+                await asyncio.to_thread(self.port.write, data)
             self.frames_written += 1
             return True
         except (serial.SerialException, OSError) as exc:
@@ -132,3 +145,15 @@ class RfService:
                 log.warning("radio port %s: %s (%d failures)", self.port_url, exc,
                             self.write_errors)
             return False
+
+
+def _writable_now(port: serial.SerialBase) -> bool:
+    """Whether a frame can be written without blocking the event loop: the port's kernel
+    buffer has room (a frame is a few dozen bytes), or the port lives in memory (loop://).
+    Writing directly saves the thread hop, about 0.3 ms a frame."""
+    try:
+        fd = port.fileno()
+    except (AttributeError, io.UnsupportedOperation, serial.SerialException):
+        return True
+    _, ready, _ = select.select([], [fd], [], 0)
+    return bool(ready)

@@ -121,3 +121,39 @@ async def test_rf_keeps_trying_until_the_dongle_is_there():
     await asyncio.wait_for(task, 3.0)
     server.close()
     await server.wait_closed()
+
+
+def test_a_frame_is_written_directly_only_while_the_port_has_room():
+    import socket
+
+    import serial
+
+    from mi20.services.rf import _writable_now
+
+    assert _writable_now(serial.serial_for_url("loop://"))  # in memory: never blocks
+    with socket.create_server(("127.0.0.1", 0)) as server:  # a dongle that never reads
+        port = serial.serial_for_url(f"socket://127.0.0.1:{server.getsockname()[1]}")
+        peer, _ = server.accept()
+        try:
+            assert _writable_now(port)
+            port._socket.setblocking(False)
+            with pytest.raises(BlockingIOError):  # fill the kernel's buffers on both ends
+                while True:
+                    port._socket.send(b"\xa5" * 65536)
+            assert not _writable_now(port)  # now a write would block: it goes to a thread
+        finally:
+            peer.close()
+            port.close()
+
+
+@pytest.mark.asyncio
+async def test_the_socket_port_sends_without_nagle_delay():
+    import socket
+
+    with socket.create_server(("127.0.0.1", 0)) as server:
+        rf = RfService(f"socket://127.0.0.1:{server.getsockname()[1]}")
+        port = await asyncio.to_thread(rf._open)
+        try:
+            assert port._socket.getsockopt(socket.IPPROTO_TCP, socket.TCP_NODELAY) == 1
+        finally:
+            port.close()
