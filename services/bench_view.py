@@ -26,6 +26,7 @@ from mi20.geometry import Pose
 from mi20.motion import Control
 from mi20.services import argtypes
 from mi20.services.launch_view import launch
+from mi20.services.pipeline_floor import measure_floor
 from mi20.services.run_view import run_all_in_one
 from mi20.services.system_config import DecisionSettings, SimSettings, SystemConfig, load_system
 from mi20.sim.camera import Camera, CameraConfig
@@ -187,7 +188,8 @@ def bench_table(rows: list[dict]) -> Table:
 
 def run_pipeline(args: argparse.Namespace, config: EstimatorConfig, console: Console) -> int:
     """Camera frame out of the simulator -> radio frame into the mock dongle, both stamped
-    in the simulator's process: all-in-one (inproc links) and networked (five processes)."""
+    in the simulator's process: all-in-one (inproc links) and networked (five processes);
+    and the same shape with no work at all, the floor this machine sets."""
     seconds = args.frames / 60.0
     rows = []
     for mode, measure in (("all-in-one", _pipeline_all_in_one),
@@ -197,20 +199,31 @@ def run_pipeline(args: argparse.Namespace, config: EstimatorConfig, console: Con
         if latencies.size == 0:
             console.print(f"[red]{mode}: no radio frame answered a camera frame[/]")
             return 1
-        rows.append({"mode": mode, "frames": int(latencies.size),
-                     "p50_ms": round(float(np.percentile(latencies, 50)), 4),
-                     "p99_ms": round(float(np.percentile(latencies, 99)), 4)})
-    table = Table(title="Camera frame to radio frame, 5v5 at 60 frames/s (ms)")
-    for column in ("mode", "frames", "p50", "p99"):
+        rows.append(_percentiles(latencies, mode=mode))
+    with console.status(f"floor: {seconds:.0f} s of the same hops doing nothing"):
+        floor = _percentiles(np.array(asyncio.run(measure_floor(seconds))) * 1000.0)
+    table = Table(title="Camera frame to radio frame, 5v5 at 60 frames/s (ms)",
+                  caption="floor: four in-process ZeroMQ hops and a TCP write, no work: "
+                          "what this machine's scheduling alone costs")
+    for column in ("mode", "frames", "p50", "p99", "p50 / floor", "p99 / floor"):
         table.add_column(column, justify="right")
     for row in rows:
         table.add_row(row["mode"], str(row["frames"]), f"{row['p50_ms']:.3f}",
-                      f"{row['p99_ms']:.3f}")
+                      f"{row['p99_ms']:.3f}", f"{row['p50_ms'] / floor['p50_ms']:.1f}",
+                      f"{row['p99_ms'] / floor['p99_ms']:.1f}")
+    table.add_row("floor", str(floor["frames"]), f"{floor['p50_ms']:.3f}",
+                  f"{floor['p99_ms']:.3f}", "1.0", "1.0", style="dim")
     console.print(table)
     if args.json:
-        args.json.write_text(json.dumps({"rows": rows}, indent=1))
+        args.json.write_text(json.dumps({"rows": rows, "floor": floor}, indent=1))
         console.print(f"Wrote {args.json}")
     return 0
+
+
+def _percentiles(latencies_ms: np.ndarray, **extra) -> dict:
+    return {**extra, "frames": int(latencies_ms.size),
+            "p50_ms": round(float(np.percentile(latencies_ms, 50)), 4),
+            "p99_ms": round(float(np.percentile(latencies_ms, 99)), 4)}
 
 
 async def _pipeline_all_in_one(config: EstimatorConfig, seconds: float) -> list[float]:

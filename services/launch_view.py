@@ -68,8 +68,9 @@ async def launch(config_path: Path, system, duration: float, console: Console | 
         for name in MODULES
     }
     context = zmq.asyncio.Context()
-    world_link = Subscriber(context, system.links.world)
-    truth_link = Subscriber(context, system.links.truth)
+    links = {"world": Subscriber(context, system.links.world)}
+    if system.links.truth:  # without it there is nothing to count swaps against
+        links["truth"] = Subscriber(context, system.links.truth)
     latest: dict[str, WorldState] = {}
     stop = asyncio.Event()
     loop = asyncio.get_running_loop()
@@ -87,8 +88,7 @@ async def launch(config_path: Path, system, duration: float, console: Console | 
                 if name == "world":
                     world_latency.mark(message.t_received)
 
-    followers = [asyncio.create_task(follow("world", world_link)),
-                 asyncio.create_task(follow("truth", truth_link))]
+    followers = [asyncio.create_task(follow(name, link)) for name, link in links.items()]
     launched = loop.time()
     start: float | None = None  # the duration counts from the first world state
     frames, swaps, seen, before = 0, 0, -1, set()
@@ -103,16 +103,18 @@ async def launch(config_path: Path, system, duration: float, console: Console | 
             with contextlib.suppress(TimeoutError):
                 await asyncio.wait_for(stop.wait(), 0.1)
             world, truth = latest.get("world"), latest.get("truth")
-            if world is None or truth is None or world.frame_number == seen:
+            if world is None or world.frame_number == seen or (truth is None
+                                                               and "truth" in links):
                 continue
+            true_poses = {r.id: r.pose for r in truth.own} if truth else {}
             if start is None:
                 start = loop.time()
             seen, frames = world.frame_number, frames + 1
-            swapped = swapped_ids(world, {r.id: r.pose for r in truth.own})
+            swapped = swapped_ids(world, true_poses)
             swaps += len(swapped - before)
             before = swapped
             if live:
-                table = world_table(world, {r.id: r.pose for r in truth.own}, swapped,
+                table = world_table(world, true_poses, swapped,
                                     f"mi20 launch: {loop.time() - start:5.1f} s, "
                                     f"{swaps} ID swaps")
                 table.caption = _latency_caption(world_latency)
@@ -120,8 +122,8 @@ async def launch(config_path: Path, system, duration: float, console: Console | 
     for task in followers:
         task.cancel()
     await asyncio.gather(*followers, return_exceptions=True)
-    world_link.close()
-    truth_link.close()
+    for link in links.values():
+        link.close()
     context.destroy(linger=0)
     clean = 0
     for name in STOP_ORDER:

@@ -68,7 +68,7 @@ def build(module: str, context: zmq.asyncio.Context, system: SystemConfig,
         field_ = estimator.field.build()
         return SimService(context, links.camera, field_, own,
                           opponents_row(sim.opponents, field_.width),
-                          CameraConfig(rate=sim.camera_rate), truth_url=links.truth)
+                          CameraConfig(rate=sim.camera_rate), truth_url=links.truth or None)
     if module == "vision":
         return VisionService(context, links.camera, links.vision)
     if module == "estimator":

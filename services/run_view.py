@@ -87,8 +87,9 @@ def run(args: argparse.Namespace, _config: EstimatorConfig) -> int:
 
 
 #: The all-in-one process's links: the same services as the networked mode, in-process.
+#: No truth link: the status reads the simulator's truth directly.
 INPROC = Links(camera="inproc://camera", vision="inproc://vision", world="inproc://world",
-               wheels="inproc://wheels", truth="inproc://truth")
+               wheels="inproc://wheels", truth="")
 
 
 async def run_all_in_one(config: EstimatorConfig, duration: float,

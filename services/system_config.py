@@ -18,7 +18,8 @@ MODULES = ("sim", "vision", "estimator", "decision", "rf")
 @dataclass(frozen=True, slots=True)
 class Links:
     """ZeroMQ URLs of the links. Publishers bind, except cameras, which connect to the
-    vision receiver's ``camera`` address."""
+    vision receiver's ``camera`` address. ``truth`` may be '' (the simulator publishes no
+    truth; status tools then have none to compare with)."""
 
     camera: str = "tcp://127.0.0.1:5601"
     vision: str = "tcp://127.0.0.1:5602"
@@ -29,6 +30,8 @@ class Links:
     def __post_init__(self) -> None:
         for name in ("camera", "vision", "world", "wheels", "truth"):
             url = getattr(self, name)
+            if name == "truth" and url == "":
+                continue  # no truth link: nothing outside the simulator needs it
             require(url.startswith(("tcp://", "inproc://", "ipc://")), name,
                     f"{url!r} is not a tcp://, ipc:// or inproc:// URL")
 

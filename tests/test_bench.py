@@ -35,3 +35,6 @@ def test_bench_pipeline_measures_both_modes(tmp_path, capsys):
         assert set(row) == {"mode", "frames", "p50_ms", "p99_ms"}
         assert row["frames"] > 50  # most camera frames were answered by a radio frame
         assert 0 < row["p50_ms"] <= row["p99_ms"]
+    floor = json.loads(path.read_text())["floor"]  # the same hops, no work
+    assert floor["frames"] > 50 and 0 < floor["p50_ms"] <= floor["p99_ms"]
+    assert "p99 / floor" in capsys.readouterr().out

@@ -52,3 +52,12 @@ def test_targets_must_be_an_array_of_tables(tmp_path):
     path.write_text('[decision]\ntargets = 3\n')
     with pytest.raises(ConfigError, match=r"decision\.targets: expected an array, got int 3"):
         load_system(path)
+
+
+def test_the_truth_link_may_be_left_out_but_no_other(tmp_path):
+    path = tmp_path / "system.toml"
+    path.write_text('[links]\ntruth = ""\n')
+    assert load_system(path)[0].links.truth == ""
+    path.write_text('[links]\nworld = ""\n')
+    with pytest.raises(ConfigError, match=r"links\.world: '' is not a tcp://"):
+        load_system(path)
