@@ -200,22 +200,29 @@ def run_pipeline(args: argparse.Namespace, config: EstimatorConfig, console: Con
             console.print(f"[red]{mode}: no radio frame answered a camera frame[/]")
             return 1
         rows.append(_percentiles(latencies, mode=mode))
-    with console.status(f"floor: {seconds:.0f} s of the same hops doing nothing"):
-        floor = _percentiles(np.array(asyncio.run(measure_floor(seconds))) * 1000.0)
+    floors = {}
+    for mode, networked in (("all-in-one", False), ("networked", True)):
+        with console.status(f"floor, {mode}: {seconds:.0f} s of the same hops doing nothing"):
+            floors[mode] = _percentiles(
+                np.array(asyncio.run(measure_floor(seconds, networked))) * 1000.0, mode=mode)
     table = Table(title="Camera frame to radio frame, 5v5 at 60 frames/s (ms)",
-                  caption="floor: four in-process ZeroMQ hops and a TCP write, no work: "
-                          "what this machine's scheduling alone costs")
-    for column in ("mode", "frames", "p50", "p99", "p50 / floor", "p99 / floor"):
-        table.add_column(column, justify="right")
+                  caption="floor: the same four ZeroMQ hops and TCP write doing no work "
+                          "(in one process, or four over TCP): what this machine's "
+                          "scheduling and the links alone cost. x floor: p50 / p99 as "
+                          "multiples of the floor's")
+    table.add_column("mode", no_wrap=True)
+    for column in ("frames", "p50", "p99", "floor p50", "floor p99", "x floor"):
+        table.add_column(column, justify="right", no_wrap=True)
     for row in rows:
-        table.add_row(row["mode"], str(row["frames"]), f"{row['p50_ms']:.3f}",
-                      f"{row['p99_ms']:.3f}", f"{row['p50_ms'] / floor['p50_ms']:.1f}",
+        floor = floors[row["mode"]]
+        table.add_row(row["mode"], str(row["frames"]), f"{row['p50_ms']:.2f}",
+                      f"{row['p99_ms']:.2f}", f"{floor['p50_ms']:.2f}", f"{floor['p99_ms']:.2f}",
+                      f"{row['p50_ms'] / floor['p50_ms']:.1f} / "
                       f"{row['p99_ms'] / floor['p99_ms']:.1f}")
-    table.add_row("floor", str(floor["frames"]), f"{floor['p50_ms']:.3f}",
-                  f"{floor['p99_ms']:.3f}", "1.0", "1.0", style="dim")
     console.print(table)
     if args.json:
-        args.json.write_text(json.dumps({"rows": rows, "floor": floor}, indent=1))
+        args.json.write_text(json.dumps({"rows": rows, "floor": list(floors.values())},
+                                        indent=1))
         console.print(f"Wrote {args.json}")
     return 0
 

@@ -35,6 +35,8 @@ def test_bench_pipeline_measures_both_modes(tmp_path, capsys):
         assert set(row) == {"mode", "frames", "p50_ms", "p99_ms"}
         assert row["frames"] > 50  # most camera frames were answered by a radio frame
         assert 0 < row["p50_ms"] <= row["p99_ms"]
-    floor = json.loads(path.read_text())["floor"]  # the same hops, no work
-    assert floor["frames"] > 50 and 0 < floor["p50_ms"] <= floor["p99_ms"]
-    assert "p99 / floor" in capsys.readouterr().out
+    floors = json.loads(path.read_text())["floor"]  # the same hops, no work
+    assert [f["mode"] for f in floors] == ["all-in-one", "networked"]
+    for floor in floors:
+        assert floor["frames"] > 50 and 0 < floor["p50_ms"] <= floor["p99_ms"]
+    assert "x floor" in capsys.readouterr().out
