@@ -22,6 +22,11 @@ from mi20.protocol.messages import WheelsMessage
 
 log = logging.getLogger(__name__)
 
+#: How long a write may wait for a dongle that is not draining (s). Not shorter: pyserial
+#: checks the deadline after each send, so a thread descheduled for longer than this (the
+#: VMs here stall for up to 70 ms) reports a timeout for a frame that went out whole.
+WRITE_TIMEOUT = 0.5
+
 
 class Broadcaster:
     """What the radio says each tick: the latest fresh commands, or stop."""
@@ -106,7 +111,7 @@ class RfService:
 
     def _open(self) -> serial.SerialBase:
         port = serial.serial_for_url(self.port_url, baudrate=self.baudrate, timeout=0,
-                                     write_timeout=0.05)
+                                     write_timeout=WRITE_TIMEOUT)
         # socket:// (the mock dongle, or a dongle behind a serial-over-TCP server): frames are
         # small and the dongle never answers, so Nagle's algorithm could hold one back
         # waiting for a delayed ACK; pyserial has no option for it, hence its socket
