@@ -304,7 +304,3 @@ def opponents_row(n: int, width: float) -> dict[int, Pose]:
     """Opponents standing in a row near the far side."""
     return {k + 1: Pose(-0.9 + 1.8 * k / max(1, n - 1), -width / 2 + 0.15, math.pi / 2)
             for k in range(n)}
-
-
-#: Two pairs of own robots facing each other (the all-in-one run's start).
-COLLISION_START = facing_pairs(4)
