@@ -26,7 +26,7 @@ from mi20.field import Field
 from mi20.geometry import Pose
 from mi20.motion import Control
 from mi20.protocol.messages import WheelsMessage
-from mi20.protocol.radio import RadioReceiver
+from mi20.protocol.radio import RadioError, RadioReceiver
 from mi20.services.latency import StageLatency
 from mi20.services.links import LinkOptions, Publisher, Subscriber
 from mi20.services.rf import RfService
@@ -266,27 +266,39 @@ class RadioService:
         self.wheels = Subscriber(context, wheels_url)
         self.rf = RfService(port_url, period=period, stale_after=stale_after)
         self.latency = StageLatency()  # until the radio frame is written to the port
+        self.rejected = 0  # wheels messages that could not be broadcast
 
     async def _follow(self) -> None:
         while True:
             message = await self.wheels.receive()
-            if isinstance(message, WheelsMessage):
+            if not isinstance(message, WheelsMessage):
+                continue
+            try:
                 self.rf.command(message)
-                if await self.rf.send_now():
-                    self.latency.mark(message.t_received)
+            except RadioError as exc:  # well-formed but not broadcastable: counted
+                self.rejected += 1
+                log.warning("wheel commands dropped (%d so far): %s", self.rejected, exc)
+                continue
+            if await self.rf.send_now():
+                self.latency.mark(message.t_received)
 
     async def run(self, stop: asyncio.Event) -> None:
         # one long-lived receiving task (not new tasks per message: they cost ~0.1 ms);
         # stop ends it, and the broadcaster then sends stop to every robot
         writer = asyncio.create_task(self.rf.run(stop))
         follower = asyncio.create_task(self._follow())
+        stopped = asyncio.create_task(stop.wait())
         try:
-            await stop.wait()
+            await asyncio.wait({follower, writer, stopped}, return_when=asyncio.FIRST_COMPLETED)
         finally:
+            stop.set()  # whichever ended first, the rest shut down and the robots stop
             follower.cancel()
-            await asyncio.gather(follower, return_exceptions=True)
+            stopped.cancel()
+            await asyncio.gather(follower, stopped, return_exceptions=True)
             await writer
             self.wheels.close()
+        if not follower.cancelled() and follower.exception() is not None:
+            raise follower.exception()  # the broadcaster died: say why, not exit quietly
 
 
 def facing_pairs(n: int) -> dict[int, Pose]:

@@ -10,9 +10,8 @@ from __future__ import annotations
 
 import asyncio
 import contextlib
-import io
 import logging
-import select
+import os
 import socket
 
 import serial
@@ -39,7 +38,12 @@ class Broadcaster:
         self.stops_sent = 0
 
     def command(self, now: float, message: WheelsMessage) -> None:
-        """Take new commands (received at ``now`` on the broadcaster's clock)."""
+        """Take new commands (received at ``now`` on the broadcaster's clock). RadioError,
+        and nothing taken, if they would make more robots than one radio frame carries."""
+        robots = set(self._commands) | {robot_id for robot_id, _, _ in message.commands}
+        if len(robots) > radio.MAX_ROBOTS:
+            raise radio.RadioError(f"{len(robots)} robots commanded: a radio frame carries "
+                                   f"at most {radio.MAX_ROBOTS}")
         for robot_id, left, right in message.commands:
             self._commands[robot_id] = (left, right)
         self._received_at = now
@@ -109,7 +113,8 @@ class RfService:
                 self.port.close()
                 self.port = None
 
-    def _open(self) -> serial.SerialBase:
+    def _open(self) -> None:
+        """Open the port (blocking: run in a thread) and keep it as ``self.port``."""
         port = serial.serial_for_url(self.port_url, baudrate=self.baudrate, timeout=0,
                                      write_timeout=WRITE_TIMEOUT)
         # socket:// (the mock dongle, or a dongle behind a serial-over-TCP server): frames are
@@ -118,7 +123,7 @@ class RfService:
         sock = getattr(port, "_socket", None)
         if isinstance(sock, socket.socket):
             sock.setsockopt(socket.IPPROTO_TCP, socket.TCP_NODELAY, 1)
-        return port
+        self.port = port
 
     async def _write(self, data: bytes | None) -> bool:
         """Write a frame, opening the port first if needed. A dongle not there yet or
@@ -133,12 +138,11 @@ class RfService:
 
     async def _write_locked(self, data: bytes) -> bool:
         try:
-            if self.port is None:
-                self.port = await asyncio.to_thread(self._open)
-            if _writable_now(self.port):  # a frame fits the buffer: no worker thread
-                self.port.write(data)
-            else:  # the dongle is not draining: wait for it (up to write_timeout) elsewhere
-                await asyncio.to_thread(self.port.write, data)
+            if self.port is None:  # kept even if cancelled meanwhile, so closed at the end
+                await _finish_in_thread(self._open)
+            written = _write_now(self.port, data)  # no worker thread: ~0.3 ms saved a frame
+            if written < len(data):  # the dongle is not draining: wait for it elsewhere
+                await _finish_in_thread(self.port.write, data[written:])
             self.frames_written += 1
             return True
         except (serial.SerialException, OSError) as exc:
@@ -152,13 +156,32 @@ class RfService:
             return False
 
 
-def _writable_now(port: serial.SerialBase) -> bool:
-    """Whether a frame can be written without blocking the event loop: the port's kernel
-    buffer has room (a frame is a few dozen bytes), or the port lives in memory (loop://).
-    Writing directly saves the thread hop, about 0.3 ms a frame."""
+def _write_now(port: serial.SerialBase, data: bytes) -> int:
+    """Write what the port takes at once, never blocking; the number of bytes written.
+    pyserial's own write waits for the port after every chunk, so the port's non-blocking
+    descriptor (a device path) or socket (``socket://``) is written directly; an in-memory
+    port (``loop://``) never blocks."""
+    sock = getattr(port, "_socket", None)
+    fd = getattr(port, "fd", None)
     try:
-        fd = port.fileno()
-    except (AttributeError, io.UnsupportedOperation, serial.SerialException):
-        return True
-    _, ready, _ = select.select([], [fd], [], 0)
-    return bool(ready)
+        if isinstance(sock, socket.socket):
+            return sock.send(data, socket.MSG_DONTWAIT)
+        if isinstance(fd, int):
+            return os.write(fd, data)  # pyserial opens the device O_NONBLOCK
+    except BlockingIOError:
+        return 0
+    port.write(data)
+    return len(data)
+
+
+async def _finish_in_thread(function, *args):
+    """Run a blocking port call in a worker thread. If the caller is cancelled meanwhile,
+    wait for the call to finish first: a frame half written while the next one (the final
+    stop) starts, or a port opened and then forgotten, is worse than the wait."""
+    call = asyncio.ensure_future(asyncio.to_thread(function, *args))
+    try:
+        return await asyncio.shield(call)
+    except asyncio.CancelledError:
+        with contextlib.suppress(Exception):
+            await call
+        raise

@@ -123,27 +123,65 @@ async def test_rf_keeps_trying_until_the_dongle_is_there():
     await server.wait_closed()
 
 
-def test_a_frame_is_written_directly_only_while_the_port_has_room():
+def test_a_frame_is_written_at_once_as_far_as_the_port_takes_it():
     import socket
 
     import serial
 
-    from mi20.services.rf import _writable_now
+    from mi20.services.rf import _write_now
 
-    assert _writable_now(serial.serial_for_url("loop://"))  # in memory: never blocks
+    loop = serial.serial_for_url("loop://")  # in memory: never blocks
+    assert _write_now(loop, b"\xa5\x01") == 2 and loop.read(2) == b"\xa5\x01"
     with socket.create_server(("127.0.0.1", 0)) as server:  # a dongle that never reads
         port = serial.serial_for_url(f"socket://127.0.0.1:{server.getsockname()[1]}")
         peer, _ = server.accept()
         try:
-            assert _writable_now(port)
-            port._socket.setblocking(False)
-            with pytest.raises(BlockingIOError):  # fill the kernel's buffers on both ends
-                while True:
-                    port._socket.send(b"\xa5" * 65536)
-            assert not _writable_now(port)  # now a write would block: it goes to a thread
+            assert _write_now(port, b"\xa5" * 40) == 40
+            while _write_now(port, b"\xa5" * 65536) > 0:  # fill the kernel's buffers
+                pass
+            assert _write_now(port, b"\xa5" * 40) == 0  # the rest would go to a thread
         finally:
             peer.close()
             port.close()
+
+
+@pytest.mark.asyncio
+async def test_a_cancelled_write_finishes_before_the_next_one_starts():
+    """The final stop frame must not interleave with a frame still being written."""
+    import threading
+
+    from mi20.services.rf import _finish_in_thread
+
+    inside = threading.Event()
+    release = threading.Event()
+    log = []
+
+    def slow_write():
+        inside.set()
+        release.wait(5.0)
+        log.append("first done")
+
+    task = asyncio.create_task(_finish_in_thread(slow_write))
+    await asyncio.to_thread(inside.wait, 5.0)
+    task.cancel()
+    await asyncio.sleep(0)  # let the cancellation arrive while the thread still writes
+    assert not task.done()  # it waits for the thread instead of leaving it behind
+    release.set()
+    with pytest.raises(asyncio.CancelledError):
+        await task
+    assert log == ["first done"]
+
+
+def test_more_robots_than_a_radio_frame_carries_are_refused_whole():
+    from mi20.protocol.radio import MAX_ROBOTS, RadioError
+
+    broadcaster = Broadcaster()
+    broadcaster.command(0.0, GO)
+    too_many = WheelsMessage(0.0, tuple((i, 0.5, 0.5) for i in range(10, 10 + MAX_ROBOTS)))
+    with pytest.raises(RadioError, match=f"{MAX_ROBOTS + 2} robots commanded"):
+        broadcaster.command(0.01, too_many)
+    sent = _decode(broadcaster.tick(0.02))  # what it had before goes on, unchanged
+    assert [(c.id, c.left, c.right) for c in sent.commands] == [(1, 1.0, 1.2), (2, -0.5, 0.5)]
 
 
 @pytest.mark.asyncio
@@ -152,8 +190,40 @@ async def test_the_socket_port_sends_without_nagle_delay():
 
     with socket.create_server(("127.0.0.1", 0)) as server:
         rf = RfService(f"socket://127.0.0.1:{server.getsockname()[1]}")
-        port = await asyncio.to_thread(rf._open)
+        await asyncio.to_thread(rf._open)
         try:
-            assert port._socket.getsockopt(socket.IPPROTO_TCP, socket.TCP_NODELAY) == 1
+            assert rf.port._socket.getsockopt(socket.IPPROTO_TCP, socket.TCP_NODELAY) == 1
         finally:
-            port.close()
+            rf.port.close()
+
+
+@pytest.mark.asyncio
+async def test_the_rf_service_counts_commands_it_cannot_broadcast_and_goes_on():
+    import zmq.asyncio
+
+    from mi20.protocol.radio import MAX_ROBOTS
+    from mi20.services.links import Publisher
+    from mi20.services.modules import RadioService
+
+    context = zmq.asyncio.Context()
+    link = Publisher(context, "inproc://wheels-rf-test")
+    service = RadioService(context, "inproc://wheels-rf-test", "loop://")
+    stop = asyncio.Event()
+    task = asyncio.create_task(service.run(stop))
+    too_many = WheelsMessage(0.0, tuple((i, 0.5, 0.5) for i in range(1, MAX_ROBOTS + 2)))
+
+    async def until(condition, message):
+        while not condition():  # PUB/SUB drops what it sends before the subscription
+            await link.send(message)
+            await asyncio.sleep(0.01)
+
+    try:
+        await asyncio.wait_for(until(lambda: service.rejected > 0, too_many), 5.0)
+        assert not task.done()  # the service lives on
+        await asyncio.wait_for(until(lambda: service.rf.frames_written > 0, GO), 5.0)
+    finally:
+        stop.set()
+        await asyncio.wait_for(task, 5.0)
+        link.close()
+        context.destroy(linger=0)
+    assert service.rf.broadcaster.stops_sent == 1  # and it stopped the robots at the end
