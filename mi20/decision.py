@@ -54,8 +54,8 @@ class Decision:
                 out[robot.id] = Wheels(0.8 * self.config.speed, 1.2 * self.config.speed)
                 continue
             target = self._target(world, robots, k)
-            out[robot.id] = (Wheels.stop() if target is None else
-                             self.controller.towards(robot.pose, *target, self.config.speed))
+            out[robot.id] = (Wheels.stop() if target is None else self.controller.towards(
+                robot.pose, *target, self.config.speed, arrive=self.config.policy == "goto"))
         if self.config.probe:
             out[PROBE_ID] = Wheels((world.frame_number % PROBE_MODULUS) / 1000.0, 0.0)
         return out

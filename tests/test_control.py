@@ -16,9 +16,13 @@ def test_straight_ahead_far_away_drives_at_the_speed():
     assert CONTROLLER.towards(Pose(0, 0, 0), 1.0, 0.0, 1.5) == Wheels(1.5, 1.5)
 
 
-def test_near_the_target_the_speed_falls_with_the_distance():
-    wheels = CONTROLLER.towards(Pose(0, 0, 0), 0.1, 0.0, 1.5)  # 4 /s * 0.1 m = 0.4 m/s
+def test_arriving_the_speed_falls_with_the_distance_left():
+    wheels = CONTROLLER.towards(Pose(0, 0, 0), 0.1, 0.0, 1.5, arrive=True)  # 4 /s * 0.1 m
     assert wheels.left == pytest.approx(0.4) and wheels.right == pytest.approx(0.4)
+
+
+def test_driving_through_a_point_keeps_the_speed_up_to_it():
+    assert CONTROLLER.towards(Pose(0, 0, 0), 0.1, 0.0, 1.5) == Wheels(1.5, 1.5)
 
 
 def test_a_target_to_the_left_turns_left_and_slows():
@@ -35,8 +39,11 @@ def test_a_target_behind_turns_on_the_spot():
     assert wheels.left > 0  # the target is behind and a little to the right: turn right
 
 
-def test_arrived_means_stop():
-    assert CONTROLLER.towards(Pose(0.5, 0.5, 1.0), 0.505, 0.5, 1.0) == Wheels.stop()
+def test_within_the_radius_means_stop():
+    assert CONTROLLER.towards(Pose(0.5, 0.5, 1.0), 0.515, 0.5, 1.0) == Wheels.stop()
+    arriving = CONTROLLER.towards(Pose(0.5, 0.5, 0.0), 0.515, 0.5, 1.0, arrive=True)
+    assert arriving.left == pytest.approx(0.06)  # 1.5 cm out: still settling, at 4 * 0.015
+    assert CONTROLLER.towards(Pose(0.5, 0.5, 1.0), 0.505, 0.5, 1.0, arrive=True) == Wheels.stop()
 
 
 def test_wheels_are_scaled_together_to_the_top_speed():

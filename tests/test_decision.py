@@ -26,10 +26,11 @@ def test_hold_stops_everyone():
 
 
 def test_goto_drives_each_robot_to_its_own_point_and_holds_the_others():
-    decision = Decision(DecisionConfig("goto", 1.0, {1: (1.0, 0.0)}))
-    wheels = decision.wheels(world(robot(1, 0, 0), robot(2, 0.5, 0.5)))
+    decision = Decision(DecisionConfig("goto", 1.0, {1: (1.0, 0.0), 3: (0.1, 0.0)}))
+    wheels = decision.wheels(world(robot(1, 0, 0), robot(2, 0.5, 0.5), robot(3, 0, 0)))
     assert wheels[1] == Wheels(1.0, 1.0)  # straight ahead, far away
     assert wheels[2] == Wheels.stop()  # no target
+    assert wheels[3].left == pytest.approx(0.4)  # 0.1 m from its point: slowing to arrive
 
 
 def test_chase_goes_for_the_ball_and_stops_without_one():
