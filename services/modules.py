@@ -299,20 +299,3 @@ class RadioService:
             self.wheels.close()
         if not follower.cancelled() and follower.exception() is not None:
             raise follower.exception()  # the broadcaster died: say why, not exit quietly
-
-
-def facing_pairs(n: int) -> dict[int, Pose]:
-    """Own robots 1..n in facing pairs, 0.9 m apart, rows 0.3 m apart: how the operator
-    places them before a run; the estimator is given the same poses."""
-    out = {}
-    for k in range(n):
-        row, side = k // 2, -1.0 if k % 2 == 0 else 1.0
-        y = 0.3 * (row - (math.ceil(n / 2) - 1) / 2) * 2
-        out[k + 1] = Pose(0.45 * side, y, 0.0 if side < 0 else math.pi)
-    return out
-
-
-def opponents_row(n: int, width: float) -> dict[int, Pose]:
-    """Opponents standing in a row near the far side."""
-    return {k + 1: Pose(-0.9 + 1.8 * k / max(1, n - 1), -width / 2 + 0.15, math.pi / 2)
-            for k in range(n)}

@@ -23,8 +23,6 @@ from mi20.services.modules import (
     RadioService,
     SimService,
     VisionService,
-    facing_pairs,
-    opponents_row,
 )
 from mi20.services.system_config import MODULES, SystemConfig, load_system
 from mi20.sim.camera import CameraConfig
@@ -63,11 +61,11 @@ def build(module: str, context: zmq.asyncio.Context, system: SystemConfig,
           estimator: EstimatorConfig):
     """The service object for one module."""
     links, radio, sim = system.links, system.radio, system.sim
-    own = facing_pairs(sim.own)
+    own = sim.own_start()
     if module == "sim":
         field_ = estimator.field.build()
         return SimService(context, links.camera, field_, own,
-                          opponents_row(sim.opponents, field_.width),
+                          sim.opponents_start(field_),
                           CameraConfig(rate=sim.camera_rate), truth_url=links.truth or None)
     if module == "vision":
         return VisionService(context, links.camera, links.vision)

@@ -21,7 +21,6 @@ from mi20.config import ConfigError, EstimatorConfig
 from mi20.geometry import Pose
 from mi20.services import argtypes
 from mi20.services.latency import StageLatency, describe
-from mi20.services.modules import facing_pairs
 from mi20.services.node import build
 from mi20.services.system_config import Links, SystemConfig, load_system
 
@@ -100,7 +99,8 @@ async def run_all_in_one(config: EstimatorConfig, duration: float,
     ``system`` places the robots and sets the decision policy, camera and radio as in the
     networked mode; its links are replaced by in-process ones."""
     system = dataclasses.replace(system or SystemConfig(), links=INPROC)
-    own = facing_pairs(system.sim.own)
+    system.check_layout(config)
+    own = system.sim.own_start()
     context = zmq.asyncio.Context()
     sim = build("sim", context, system, config)
     port = await sim.dongle.start()  # any free port: nothing outside this process needs it

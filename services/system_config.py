@@ -5,12 +5,15 @@ reads what it needs); configs/ holds one per module and one for the whole set.""
 from __future__ import annotations
 
 import dataclasses
+import math
 from dataclasses import dataclass
 from pathlib import Path
 
-from mi20.checks import require
+from mi20.checks import InvalidSetting, require
 from mi20.config import ConfigError, EstimatorConfig, from_mapping, load_config, read_toml
 from mi20.decision import POLICIES, DecisionConfig
+from mi20.field import Field
+from mi20.geometry import Pose
 
 MODULES = ("sim", "vision", "estimator", "decision", "rf")
 
@@ -107,6 +110,24 @@ class SimSettings:
         require(1 <= self.own <= 11, "own", "must be 1 to 11 robots")
         require(0 <= self.opponents <= 11, "opponents", "must be 0 to 11 robots")
 
+    def own_start(self) -> dict[int, Pose]:
+        """Own robots 1..n in facing pairs 0.9 m apart, the rows 0.25 m apart about the
+        centre line: how the operator places them; the estimator is given the same poses."""
+        rows = math.ceil(self.own / 2)
+        out = {}
+        for k in range(self.own):
+            side = -1.0 if k % 2 == 0 else 1.0
+            y = 0.25 * (k // 2 - (rows - 1) / 2)
+            out[k + 1] = Pose(0.45 * side, y, 0.0 if side < 0 else math.pi)
+        return out
+
+    def opponents_start(self, field_: Field) -> dict[int, Pose]:
+        """Opponents standing in a row 0.1 m from the bottom wall, spread along it."""
+        span = field_.length / 2 - 0.15
+        n = self.opponents
+        return {k + 1: Pose(-span + 2 * span * k / max(1, n - 1) if n > 1 else 0.0,
+                            -field_.width / 2 + 0.1, math.pi / 2) for k in range(n)}
+
 
 @dataclass(frozen=True, slots=True)
 class SystemConfig:
@@ -123,6 +144,30 @@ class SystemConfig:
             require(1 <= target.id <= self.sim.own, f"decision.targets[{k}].id",
                     f"robot {target.id} is not one of the {self.sim.own} own robots (sim.own)")
 
+    def check_layout(self, estimator: EstimatorConfig) -> None:
+        """InvalidSetting, naming the key, if a goto target or a starting robot lies off the
+        estimator's field, or robots would start on top of each other."""
+        field_ = estimator.field.build()
+        margin = estimator.robot.box.bounding_radius
+        limits = (("x", field_.length / 2 - margin), ("y", field_.width / 2 - margin))
+        for k, target in enumerate(self.decision.targets):
+            for axis, limit in limits:
+                value = getattr(target, axis)
+                require(abs(value) <= limit, f"decision.targets[{k}].{axis}",
+                        f"{value} m is off the field (a robot's centre stays within "
+                        f"±{limit:.3f} m)")
+        starts = [("sim.own", p) for p in self.sim.own_start().values()]
+        starts += [("sim.opponents", p) for p in self.sim.opponents_start(field_).values()]
+        for key, pose in starts:
+            for axis, limit in limits:
+                require(abs(getattr(pose, axis)) <= limit, key,
+                        f"the robots do not fit on a {field_.length} x {field_.width} m "
+                        "field in their starting rows")
+        for a, (key, first) in enumerate(starts):
+            for _, second in starts[a + 1:]:
+                require(math.dist((first.x, first.y), (second.x, second.y)) > 2 * margin, key,
+                        "so many robots would start on top of each other")
+
 
 def load_system(path: str | Path) -> tuple[SystemConfig, EstimatorConfig]:
     """The system configuration and the estimator configuration it names."""
@@ -130,12 +175,8 @@ def load_system(path: str | Path) -> tuple[SystemConfig, EstimatorConfig]:
     system = from_mapping(SystemConfig, read_toml(path), source=str(path))
     estimator = (load_config(path.parent / system.estimator) if system.estimator
                  else EstimatorConfig())
-    field_ = estimator.field.build()
-    margin = estimator.robot.box.bounding_radius
-    for k, target in enumerate(system.decision.targets):
-        for axis, half in (("x", field_.length / 2), ("y", field_.width / 2)):
-            if abs(getattr(target, axis)) > half - margin:
-                raise ConfigError(f"{path}: decision.targets[{k}].{axis}: "
-                                  f"{getattr(target, axis)} m is off the field (a robot's "
-                                  f"centre stays within ±{half - margin:.3f} m)")
+    try:
+        system.check_layout(estimator)
+    except InvalidSetting as exc:
+        raise ConfigError(f"{path}: {exc.key}: {exc.message}") from None
     return system, estimator

@@ -1,5 +1,7 @@
 """The system configuration: goto targets from TOML, each error naming the file and key."""
 
+import math
+
 import pytest
 
 from mi20.config import ConfigError
@@ -61,3 +63,29 @@ def test_the_truth_link_may_be_left_out_but_no_other(tmp_path):
     path.write_text('[links]\nworld = ""\n')
     with pytest.raises(ConfigError, match=r"links\.world: '' is not a tcp://"):
         load_system(path)
+
+
+def test_the_starting_rows_fit_the_field_or_the_config_says_which_key(tmp_path):
+    estimator = tmp_path / "small.toml"
+    estimator.write_text('[field]\nsize = "3x3"\n')
+    path = tmp_path / "system.toml"
+    path.write_text(f'estimator = "{estimator.name}"\n[sim]\nown = 9\n')
+    system, _ = load_system(path)  # five rows fit a 3x3 field
+    assert len(system.sim.own_start()) == 9
+    path.write_text(f'estimator = "{estimator.name}"\n[sim]\nown = 11\n')
+    with pytest.raises(ConfigError, match=r"sim\.own: the robots do not fit on a 1.5 x 1.3"):
+        load_system(path)
+    path.write_text(f'estimator = "{estimator.name}"\n[sim]\nown = 9\nopponents = 11\n')
+    with pytest.raises(ConfigError, match=r"sim\.own: so many robots would start on top"):
+        load_system(path)
+
+
+def test_a_full_game_starts_on_the_5x5_field_with_every_robot_apart(tmp_path):
+    path = tmp_path / "system.toml"
+    path.write_text("[sim]\nown = 11\nopponents = 11\n")
+    system, estimator = load_system(path)
+    field_ = estimator.field.build()
+    poses = [*system.sim.own_start().values(), *system.sim.opponents_start(field_).values()]
+    assert len(poses) == 22
+    assert min(math.dist((a.x, a.y), (b.x, b.y))
+               for k, a in enumerate(poses) for b in poses[k + 1:]) > 0.106
