@@ -158,7 +158,10 @@ def _convert(kind: Any, raw: Any, source: str, where: str) -> Any:
         if not isinstance(raw, list):
             raise ConfigError(f"{source}: {where}: expected an array, got "
                               f"{type(raw).__name__} {raw!r}")
-        (item, _ellipsis) = typing.get_args(kind)
+        args = typing.get_args(kind)
+        if len(args) != 2 or args[1] is not Ellipsis:
+            raise TypeError(f"{where}: only tuple[X, ...] settings can be read, not {kind}")
+        item = args[0]
         return tuple(_convert(item, value, source, f"{where}[{k}]")
                      for k, value in enumerate(raw))
     options = typing.get_args(kind) if isinstance(kind, types.UnionType) else (kind,)

@@ -5,9 +5,18 @@ from __future__ import annotations
 import argparse
 
 
+def _number(text: str, kind: type) -> float | int:
+    """``text`` as a number of ``kind``, or an error argparse prints as it is."""
+    try:
+        return kind(text)
+    except ValueError:
+        noun = "a whole number" if kind is int else "a number"
+        raise argparse.ArgumentTypeError(f"{text!r} is not {noun}") from None
+
+
 def seed(text: str) -> int:
     """A random seed: a whole number, zero or more."""
-    value = int(text)
+    value = _number(text, int)
     if value < 0:
         raise argparse.ArgumentTypeError(f"a seed is zero or more, not {value}")
     return value
@@ -15,7 +24,7 @@ def seed(text: str) -> int:
 
 def positive_int(text: str) -> int:
     """A count: a whole number, one or more."""
-    value = int(text)
+    value = _number(text, int)
     if value < 1:
         raise argparse.ArgumentTypeError(f"must be at least 1, not {value}")
     return value
@@ -23,7 +32,7 @@ def positive_int(text: str) -> int:
 
 def speed(text: str) -> float:
     """A robot speed in m/s, more than 0 and at most 3 (a MiroSoT robot's top speed)."""
-    value = float(text)
+    value = _number(text, float)
     if not 0.0 < value <= 3.0:
         raise argparse.ArgumentTypeError(f"speed must be more than 0 and at most 3 m/s, not {text}")
     return value
@@ -31,7 +40,7 @@ def speed(text: str) -> float:
 
 def positive_float(text: str) -> float:
     """A duration or amount: a finite number above zero."""
-    value = float(text)
+    value = _number(text, float)
     if not (value > 0 and value < float("inf")):
         raise argparse.ArgumentTypeError(f"must be a number above 0, not {text}")
     return value

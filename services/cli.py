@@ -42,9 +42,10 @@ def build_parser() -> argparse.ArgumentParser:
         help="show the estimator keeping IDs through a head-on collision",
         description=(
             "Two own robots drive at each other at 2 m/s, meet and keep pushing, seen by a "
-            "noisy 30 frames/s camera. The estimator runs with collision correction 'full' "
-            "and 'off' on the same frames; the tables show each frame around the contact "
-            "(truth, prediction, corrected prediction, estimate) and whether IDs swapped."
+            "noisy 30 frames/s camera. The estimator runs with collision correction 'full', "
+            "'no-physics' and 'off' on the same frames; the tables show each frame around the "
+            "contact (truth, prediction, corrected prediction, estimate) and whether IDs "
+            "swapped."
         ),
     )
     demo.add_argument("--config", type=Path, help="estimator TOML file (default: built-in)")

@@ -132,12 +132,14 @@ async def test_heartbeats_drop_a_frozen_peer_within_half_a_second_and_it_comes_b
 
     process = await asyncio.create_subprocess_exec(sys.executable, "-c", PUBLISHER,
                                                    stdout=asyncio.subprocess.PIPE)
+    sub = monitor = None
     try:
         endpoint = (await asyncio.wait_for(process.stdout.readline(), 30.0)).decode().strip()
         sub = Subscriber(context, endpoint)
         monitor = sub.socket.get_monitor_socket()
-        await _event(monitor, zmq.EVENT_HANDSHAKE_SUCCEEDED, 10.0)
-        assert isinstance(await asyncio.wait_for(sub.receive(), 5.0), Heartbeat)
+        # a heartbeat message arriving shows the link is up (the handshake event itself may
+        # have come before the monitor was attached)
+        assert isinstance(await asyncio.wait_for(sub.receive(), 10.0), Heartbeat)
         loop = asyncio.get_running_loop()
         process.send_signal(signal.SIGSTOP)
         frozen = loop.time()
@@ -146,10 +148,11 @@ async def test_heartbeats_drop_a_frozen_peer_within_half_a_second_and_it_comes_b
         process.send_signal(signal.SIGCONT)
         await _event(monitor, zmq.EVENT_HANDSHAKE_SUCCEEDED, 5.0)  # reconnected
         assert isinstance(await asyncio.wait_for(sub.receive(), 5.0), Heartbeat)
-        sub.socket.disable_monitor()
-        monitor.close(linger=0)
-        sub.close()
     finally:
+        if sub is not None:
+            sub.socket.disable_monitor()
+            monitor.close(linger=0)
+            sub.close()
         process.send_signal(signal.SIGCONT)
         process.kill()
         await process.wait()
