@@ -41,7 +41,7 @@ def add_parser(commands: argparse._SubParsersAction, common: argparse.ArgumentPa
     p.add_argument("--config", type=Path, default=Path("configs/system.toml"),
                    help="system TOML file (configs/system.toml)")
     p.add_argument("--duration", type=argtypes.positive_float, default=10.0,
-                   help="seconds to run (10)")
+                   help="seconds to run, from the first world state (10)")
     p.set_defaults(handler=run, config_kind="system")
 
 
@@ -53,9 +53,15 @@ def run(args: argparse.Namespace, _config: EstimatorConfig) -> int:
         console.print(f"mi20 launch: {exc}")
         return 2
     result = asyncio.run(launch(args.config, system, args.duration, console))
-    console.print(f"\nworld states shown {result['frames']}, ID swaps {result['swaps']}, "
+    console.print(f"\nworld states received {result['received']}, ID swaps {result['swaps']}, "
                   f"modules that exited cleanly {result['clean']}/{len(MODULES)}")
-    return 0 if result["clean"] == len(MODULES) else 1
+    if result["failed"]:
+        console.print(f"[red]mi20 launch: {', '.join(result['failed'])} stopped before the "
+                      "end (its message is above)[/]")
+    if result["frames"] == 0:
+        console.print("[red]mi20 launch: no world state came; the modules never linked up[/]")
+    ok = result["clean"] == len(MODULES) and result["frames"] > 0 and not result["failed"]
+    return 0 if ok else 1
 
 
 async def launch(config_path: Path, system, duration: float, console: Console | None,
@@ -79,13 +85,17 @@ async def launch(config_path: Path, system, duration: float, console: Console | 
             loop.add_signal_handler(sig, stop.set)
 
     world_latency = StageLatency()  # vision receipt -> world state here, over TCP
+    received = 0  # world states that reached this status
+    failed: list[str] = []
 
     async def follow(name: str, link: Subscriber) -> None:
+        nonlocal received
         while True:
             message = await link.receive()
             if isinstance(message, WorldState):
                 latest[name] = message
                 if name == "world":
+                    received += 1
                     world_latency.mark(message.t_received)
 
     followers = [asyncio.create_task(follow(name, link)) for name, link in links.items()]
@@ -100,6 +110,9 @@ async def launch(config_path: Path, system, duration: float, console: Console | 
                 break  # the modules never came up: the summary says so
             if start is not None and now - start >= duration:
                 break
+            failed = [name for name, p in processes.items() if p.returncode is not None]
+            if failed:
+                break  # a module died (its own message says why): stop the rest
             with contextlib.suppress(TimeoutError):
                 await asyncio.wait_for(stop.wait(), 0.1)
             world, truth = latest.get("world"), latest.get("truth")
@@ -135,7 +148,8 @@ async def launch(config_path: Path, system, duration: float, console: Console | 
         except TimeoutError:
             process.kill()
             await process.wait()
-    return {"frames": frames, "swaps": swaps, "clean": clean,
+    return {"frames": frames, "received": received, "swaps": swaps, "clean": clean,
+            "failed": failed,
             "world_latency": world_latency.percentiles()}
 
 

@@ -12,8 +12,10 @@ import contextlib
 import json
 import logging
 import signal
+import sys
 from pathlib import Path
 
+import zmq
 import zmq.asyncio
 
 from mi20.config import ConfigError, EstimatorConfig
@@ -53,7 +55,12 @@ def run(args: argparse.Namespace, _config: EstimatorConfig) -> int:
     except ConfigError as exc:
         print(f"mi20 {args.module}: {exc}")
         return 2
-    asyncio.run(serve(args.module, system, estimator))
+    try:
+        asyncio.run(serve(args.module, system, estimator))
+    except (zmq.ZMQError, OSError) as exc:  # a link or the dongle's port is taken
+        print(f"mi20 {args.module}: cannot open its links or port: {exc} (is another mi20 "
+              f"{args.module} running, or another program on that port?)", file=sys.stderr)
+        return 2
     return 0
 
 

@@ -69,3 +69,19 @@ def test_a_module_with_a_bad_config_says_which_key(tmp_path):
                            str(bad)], capture_output=True, text=True, timeout=60)
     assert done.returncode == 2
     assert "links.camera" in done.stdout + done.stderr
+
+
+@pytest.mark.timeout(120)
+def test_a_module_that_cannot_start_is_named_and_the_rest_are_stopped(system_file, capfd):
+    """Another program holds the vision receiver's port: vision says so and exits 2, and
+    launch stops the others instead of running on without it."""
+    system, _ = load_system(system_file)
+    port = int(system.links.vision.rsplit(":", 1)[1])
+    with socket.socket() as squatter:
+        squatter.bind(("127.0.0.1", port))
+        squatter.listen()
+        result = asyncio.run(launch(system_file, system, duration=30.0, console=None))
+    assert result["failed"] == ["vision"]
+    assert result["frames"] == 0 and result["clean"] == 4
+    err = capfd.readouterr().err
+    assert "mi20 vision: cannot open its links or port" in err and "Traceback" not in err
