@@ -42,9 +42,10 @@ def add_parser(commands: argparse._SubParsersAction, common: argparse.ArgumentPa
     p.add_argument("--duration", type=argtypes.positive_float, default=10.0,
                    help="seconds to run (10)")
     p.add_argument("--config", type=Path,
-                   help="system TOML file, as for 'mi20 launch' (its [decision], [sim], "
-                        "[radio] and estimator file apply; links are in-process); default: "
-                        "built-in")
+                   help="system TOML file, as for 'mi20 launch': its [decision], [sim], "
+                        "estimator file and [radio] period and stale_after apply; the links "
+                        "are in-process and the radio port is the mock dongle's (default: "
+                        "built-in settings)")
     p.set_defaults(handler=run, config_kind="system")
 
 

@@ -6,8 +6,13 @@ import math
 import signal
 import sys
 
-from mi20.services.system_config import MODULES
+from mi20.services.system_config import MODULES, Target
 from mi20.world import WorldState
+
+#: goto targets for the four robots of the default start, each behind its robot so that it
+#: must turn round first (the all-in-one and the networked tests send them to the same points)
+TARGETS = (Target(1, -0.7, -0.6), Target(2, 0.7, -0.6), Target(3, -0.7, 0.6),
+           Target(4, 0.2, 0.55))
 
 
 async def start_module(name, path):

@@ -8,7 +8,7 @@ from pathlib import Path
 import pytest
 
 from mi20.services.launch_view import launch
-from mi20.services.system_config import load_system
+from mi20.services.system_config import SimSettings, load_system
 
 ROOT = Path(__file__).resolve().parent.parent
 
@@ -47,6 +47,7 @@ def test_the_shipped_system_files_load():
         system, estimator = load_system(path)
         assert system.links.camera.startswith("tcp://127.0.0.1:")
         assert estimator.field.size == "5x5"
+        assert system.sim == SimSettings()  # the [sim] section shows the defaults
 
 
 @pytest.mark.timeout(120)

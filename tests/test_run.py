@@ -4,16 +4,13 @@ radio byte stream over socket:// to the mock dongle."""
 import math
 
 import pytest
+from processes import TARGETS
 
 from mi20.config import EstimatorConfig
 from mi20.services.cli import main
 from mi20.services.latency import STAGES
 from mi20.services.run_view import run_all_in_one
-from mi20.services.system_config import DecisionSettings, SystemConfig, Target
-
-#: Each of the four robots to a point behind it, so it must turn round first.
-TARGETS = (Target(1, -0.7, -0.6), Target(2, 0.7, -0.6), Target(3, -0.7, 0.6),
-           Target(4, 0.2, 0.55))
+from mi20.services.system_config import DecisionSettings, SystemConfig
 
 
 @pytest.mark.asyncio

@@ -6,7 +6,7 @@ import math
 
 import pytest
 import zmq.asyncio
-from processes import fastest, start_all, start_module, stop_all, watch
+from processes import TARGETS, fastest, start_all, start_module, stop_all, watch
 from test_launch import system_file  # noqa: F401 (the fixture)
 
 from mi20.services.links import Subscriber
@@ -51,15 +51,14 @@ def test_killing_a_module_stops_the_robots_and_restarting_it_resumes(
     assert asyncio.run(scenario()) < limit
 
 
-#: Each of the four robots to a point behind it, so it must turn round first.
-TARGETS = {1: (-0.7, -0.6), 2: (0.7, -0.6), 3: (-0.7, 0.6), 4: (0.2, 0.55)}
 
 
 @pytest.mark.timeout(120)
 def test_robots_reach_the_targets_of_the_config_over_tcp(system_file):  # noqa: F811
     path = system_file
-    targets = "".join(f"[[decision.targets]]\nid = {i}\nx = {x}\ny = {y}\n"
-                      for i, (x, y) in TARGETS.items())
+    targets = "".join(f"[[decision.targets]]\nid = {t.id}\nx = {t.x}\ny = {t.y}\n"
+                      for t in TARGETS)
+    points = {t.id: (t.x, t.y) for t in TARGETS}
     path.write_text(path.read_text() + '\n[decision]\npolicy = "goto"\nspeed = 1.0\n'
                     + targets)
     system, _ = load_system(path)
@@ -69,7 +68,7 @@ def test_robots_reach_the_targets_of_the_config_over_tcp(system_file):  # noqa: 
     def arrived(truth):
         last[:] = [(r.id, round(r.pose.x, 3), round(r.pose.y, 3),
                     round(math.hypot(r.velocity.vx, r.velocity.vy), 3)) for r in truth.own]
-        return all(math.dist((r.pose.x, r.pose.y), TARGETS[r.id]) < 0.02
+        return all(math.dist((r.pose.x, r.pose.y), points[r.id]) < 0.02
                    and math.hypot(r.velocity.vx, r.velocity.vy) < 0.01 for r in truth.own)
 
     async def scenario():
