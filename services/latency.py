@@ -31,11 +31,13 @@ class StageLatency:
         return float(p50), float(p99)
 
 
+def in_ms(latency: StageLatency) -> str:
+    """p50/p99 in milliseconds, '-' before the first sample."""
+    figures = latency.percentiles()
+    return "-" if figures is None else f"{1000 * figures[0]:.2f}/{1000 * figures[1]:.2f}"
+
+
 def describe(stages: dict[str, StageLatency]) -> str:
     """One line for the status: each stage's p50/p99 in milliseconds."""
-    parts = []
-    for name in STAGES:
-        figures = stages[name].percentiles() if name in stages else None
-        parts.append(f"{name} " + ("-" if figures is None else
-                                   f"{1000 * figures[0]:.2f}/{1000 * figures[1]:.2f}"))
+    parts = [f"{name} {in_ms(stages[name]) if name in stages else '-'}" for name in STAGES]
     return "ms since vision receipt, p50/p99: " + ", ".join(parts)

@@ -16,7 +16,7 @@ from rich.live import Live
 
 from mi20.config import ConfigError, EstimatorConfig
 from mi20.services import argtypes
-from mi20.services.latency import StageLatency
+from mi20.services.latency import StageLatency, in_ms
 from mi20.services.links import Subscriber
 from mi20.services.run_view import swapped_ids, world_table
 from mi20.services.system_config import MODULES, load_system
@@ -154,8 +154,4 @@ async def launch(config_path: Path, system, duration: float, console: Console | 
 
 
 def _latency_caption(latency: StageLatency) -> str:
-    figures = latency.percentiles()
-    if figures is None:
-        return ""
-    return (f"world state here {1000 * figures[0]:.2f}/{1000 * figures[1]:.2f} ms "
-            "(p50/p99) after the vision receiver took its frame in")
+    return f"world state here {in_ms(latency)} ms (p50/p99) after vision receipt"

@@ -91,6 +91,7 @@ class DecisionSettings:
         return {t.id: (t.x, t.y) for t in self.targets}
 
     def build(self) -> DecisionConfig:
+        """The decision core's configuration."""
         return DecisionConfig(self.policy, self.speed, self.points, self.probe)
 
 
