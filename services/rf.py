@@ -15,6 +15,7 @@ import os
 import socket
 
 import serial
+from serial.urlhandler.protocol_socket import Serial as SocketSerial
 
 from mi20.protocol import radio
 from mi20.protocol.messages import WheelsMessage
@@ -158,16 +159,15 @@ class RfService:
 
 def _write_now(port: serial.SerialBase, data: bytes) -> int:
     """Write what the port takes at once, never blocking; the number of bytes written.
-    pyserial's own write waits for the port after every chunk, so the port's non-blocking
-    descriptor (a device path) or socket (``socket://``) is written directly; an in-memory
-    port (``loop://``) never blocks."""
-    sock = getattr(port, "_socket", None)
-    fd = getattr(port, "fd", None)
+    pyserial's own write waits for the port after every chunk, so a device path's
+    non-blocking descriptor and ``socket://``'s socket are written directly. Any other kind
+    (``loop://`` in memory, or ``rfc2217://``, which must escape bytes) goes through
+    pyserial, blocking at most ``WRITE_TIMEOUT``."""
     try:
-        if isinstance(sock, socket.socket):
-            return sock.send(data, socket.MSG_DONTWAIT)
-        if isinstance(fd, int):
-            return os.write(fd, data)  # pyserial opens the device O_NONBLOCK
+        if type(port) is SocketSerial:
+            return port._socket.send(data, socket.MSG_DONTWAIT)
+        if type(port) is serial.Serial and isinstance(getattr(port, "fd", None), int):
+            return os.write(port.fd, data)  # pyserial opens the device O_NONBLOCK
     except BlockingIOError:
         return 0
     port.write(data)

@@ -126,7 +126,7 @@ class SimSettings:
         """Opponents standing in a row 0.1 m from the bottom wall, spread along it."""
         span = field_.length / 2 - 0.15
         n = self.opponents
-        return {k + 1: Pose(-span + 2 * span * k / max(1, n - 1) if n > 1 else 0.0,
+        return {k + 1: Pose(-span + 2 * span * k / (n - 1) if n > 1 else 0.0,
                             -field_.width / 2 + 0.1, math.pi / 2) for k in range(n)}
 
 

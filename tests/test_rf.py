@@ -227,3 +227,36 @@ async def test_the_rf_service_counts_commands_it_cannot_broadcast_and_goes_on():
         link.close()
         context.destroy(linger=0)
     assert service.rf.broadcaster.stops_sent == 1  # and it stopped the robots at the end
+
+
+@pytest.mark.asyncio
+async def test_rf_drives_a_device_path_like_the_real_dongle():
+    """A pseudo-terminal stands in for the USB dongle's /dev/ttyUSB0: frames written to the
+    device path come out whole at the other end, with the stop frame last."""
+    import os
+    import pty
+    import tty
+
+    dongle, device = pty.openpty()
+    tty.setraw(device)  # a dongle's line passes bytes as they are
+    rf = RfService(os.ttyname(device), period=0.01)
+    stop = asyncio.Event()
+    task = asyncio.create_task(rf.run(stop))
+    receiver, frames = RadioReceiver(), []
+    loop = asyncio.get_running_loop()
+    try:
+        rf.command(GO)
+        while not frames:
+            frames += receiver.feed(await loop.run_in_executor(None, os.read, dongle, 256))
+        stop.set()
+        await asyncio.wait_for(task, 5.0)
+        while not any(all(c.left == c.right == 0.0 for c in f.commands) for f in frames):
+            frames += receiver.feed(await loop.run_in_executor(None, os.read, dongle, 256))
+    finally:
+        stop.set()
+        await asyncio.gather(task, return_exceptions=True)
+        os.close(dongle)
+        os.close(device)
+    assert [(c.id, c.left, c.right) for c in frames[0].commands] == [(1, 1.0, 1.2),
+                                                                      (2, -0.5, 0.5)]
+    assert receiver.errors == 0
