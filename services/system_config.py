@@ -174,8 +174,11 @@ def load_system(path: str | Path) -> tuple[SystemConfig, EstimatorConfig]:
     """The system configuration and the estimator configuration it names."""
     path = Path(path)
     system = from_mapping(SystemConfig, read_toml(path), source=str(path))
-    estimator = (load_config(path.parent / system.estimator) if system.estimator
-                 else EstimatorConfig())
+    try:
+        estimator = (load_config(path.parent / system.estimator) if system.estimator
+                     else EstimatorConfig())
+    except ConfigError as exc:  # say which file sent us there
+        raise ConfigError(f"{path}: estimator: {exc}") from None
     try:
         system.check_layout(estimator)
     except InvalidSetting as exc:

@@ -89,3 +89,10 @@ def test_a_full_game_starts_on_the_5x5_field_with_every_robot_apart(tmp_path):
     assert len(poses) == 22
     assert min(math.dist((a.x, a.y), (b.x, b.y))
                for k, a in enumerate(poses) for b in poses[k + 1:]) > 0.106
+
+
+def test_a_bad_estimator_file_is_named_with_the_key_that_points_to_it(tmp_path):
+    path = tmp_path / "system.toml"
+    path.write_text('estimator = "nope.toml"\n')
+    with pytest.raises(ConfigError, match=r"system\.toml: estimator: .*nope\.toml: cannot read"):
+        load_system(path)
