@@ -31,13 +31,13 @@ class StageLatency:
         return float(p50), float(p99)
 
 
-def in_ms(latency: StageLatency) -> str:
-    """p50/p99 in milliseconds, '-' before the first sample."""
-    figures = latency.percentiles()
+def in_ms(figures: tuple[float, float] | None) -> str:
+    """p50/p99 (s) in milliseconds, '-' when there are none."""
     return "-" if figures is None else f"{1000 * figures[0]:.2f}/{1000 * figures[1]:.2f}"
 
 
 def describe(stages: dict[str, StageLatency]) -> str:
     """One line for the status: each stage's p50/p99 in milliseconds."""
-    parts = [f"{name} {in_ms(stages[name]) if name in stages else '-'}" for name in STAGES]
+    parts = [f"{name} {in_ms(stages[name].percentiles()) if name in stages else '-'}"
+             for name in STAGES]
     return "ms since vision receipt, p50/p99: " + ", ".join(parts)
