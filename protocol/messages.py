@@ -108,11 +108,16 @@ def _to_wire(message: Message) -> dict:
             b = message.ball
             ball = {"pos": [b.x, b.y], "vel": [b.vx, b.vy],
                     "visibility": "seen" if b.seen else "coasting"}
-        return {"type": "world", **head, "frame_number": message.frame_number,
+        wire = {"type": "world", **head, "frame_number": message.frame_number,
                 "timestamp": message.timestamp,
                 "robots": [robot(r, "own") for r in message.own]
                 + [robot(r, "opponent") for r in message.opponents],
                 "ball": ball}
+        if message.contacts:  # what the correction did this frame, when it did anything
+            wire["contacts"] = message.contacts
+        if message.budget_hit:
+            wire["budget_hit"] = True
+        return wire
     raise TypeError(f"not a protocol message: {type(message).__name__}")
 
 
@@ -292,7 +297,7 @@ def _parse_vision(raw) -> VisionFrame:
 
 def _parse_world(raw) -> WorldState:
     _fields(raw, "", {"type", "version", "frame_number", "timestamp", "robots", "ball"},
-            {"t_received"})
+            {"t_received", "contacts", "budget_hit"})
     own, opponents, seen = [], [], set()
     for k, value in enumerate(_list(raw, "robots", "", 2 * MAX_ROBOTS)):
         path = f"robots[{k}]"
@@ -323,8 +328,15 @@ def _parse_world(raw) -> WorldState:
         vx, vy = _pair(b, "vel", "ball", MAX_SPEED)
         visible = _text(b, "visibility", "ball", ("seen", "coasting"))
         ball = BallState(x, y, vx, vy, visible == "seen")
+    contacts = _integer(raw, "contacts", "", 1, 1 << 31) if "contacts" in raw else 0
+    budget_hit = False
+    if "budget_hit" in raw:
+        if raw["budget_hit"] is not True:
+            raise ProtocolError("budget_hit", "only true is sent; leave it out for false")
+        budget_hit = True
     return WorldState(_timestamp(raw), _integer(raw, "frame_number", "", 0, 1 << 62),
-                      tuple(own), tuple(opponents), ball, 0, t_received=_received(raw))
+                      tuple(own), tuple(opponents), ball, contacts, t_received=_received(raw),
+                      budget_hit=budget_hit)
 
 
 _PARSERS = {

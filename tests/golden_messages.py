@@ -27,6 +27,11 @@ MESSAGES = {
                               Visibility.COASTING, False, Pose(-0.75, 0.125, 3.0),
                               Pose(-0.75, 0.125, 3.0)),),
         ball=BallState(0.0, 0.5, -1.0, 0.25, True), contacts=0),
+    # a frame in a pile-up: the correction resolved 37 contacts and ran out of its budget
+    "world_contacts": WorldState(
+        timestamp=12.5, frame_number=376,
+        own=(RobotState(1, _own, Velocity(0.5, 0.0, -1.0), Visibility.SEEN, True, _own, _own),),
+        opponents=(), ball=None, contacts=37, budget_hit=True),
 }
 
 RADIO = RadioFrame(sequence=200, commands=(WheelCommand(1, 1.25, 0.75),

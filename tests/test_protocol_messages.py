@@ -34,6 +34,32 @@ def test_robots_travel_as_lists_with_an_id_field():
                                       "visibility", "collided"}
 
 
+def _world(**changes):
+    wire = messages.to_wire(MESSAGES["world_contacts"])
+    wire.update(changes)
+    return msgpack.packb(wire)
+
+
+@pytest.mark.parametrize(("data", "field", "text"), [
+    (_world(contacts=0), "contacts", "outside"),
+    (_world(contacts=-3), "contacts", "outside"),
+    (_world(contacts=2.5), "contacts", "expected an integer"),
+    (_world(budget_hit=False), "budget_hit", "only true is sent"),
+    (_world(budget_hit=1), "budget_hit", "only true is sent"),
+])
+def test_a_bad_contact_report_is_refused_by_name(data, field, text):
+    with pytest.raises(ProtocolError, match=text) as caught:
+        decode(data)
+    assert caught.value.field == field
+
+
+def test_an_ordinary_frame_reports_no_contacts_on_the_wire():
+    wire = msgpack.unpackb(encode(MESSAGES["world"]))
+    assert "contacts" not in wire and "budget_hit" not in wire
+    busy = decode((GOLDEN / "world_contacts.msgpack").read_bytes())
+    assert (busy.contacts, busy.budget_hit) == (37, True)
+
+
 def _vision(**changes):
     wire = messages.to_wire(MESSAGES["vision"])
     wire.update(changes)
