@@ -9,11 +9,17 @@ contact: the earliest first contact t* of any of its pairs (the paper's pre-coll
 touching then gets its impulse in a few sequential-impulse passes (for a lone contact the
 first pass is exactly the paper's j = -(1 + e) v_AB.n / ..., later passes let a push travel
 along a row of touching robots), and the robots finish the frame with their new velocities.
-At most ``substeps`` contact times are resolved per island; if contacts are left, the
-island's robots stop where the first of them meets them (in order: nothing is pushed through
-anything), and a bounded static separation takes what still overlaps. So the work per frame
-grows with the number of robots, not with how badly they pile up, and the result says
-whether a budget ran out.
+A pair that meets again after its impulses (turning brings it back: a robot spinning while
+pushed) is resting contact: both robots stop turning and closing in on each other for the
+rest of the frame. A pair touching at a contact time meets then if its paths end pressed
+together and not at all if they only slide along each other, and an impulse too small to
+change a velocity by 1e-9 m/s is none: the solver's choices do not hang on rounding, so the
+batched and the filterpy filters, 1e-13 apart, give the same corrections.
+At most ``substeps`` contact times are resolved per island; if contacts are left, each robot
+of a pair still to meet stops at its first meeting (nothing is pushed through anything), the
+rest of the island drives on, and a bounded static separation takes what still overlaps. So
+the work per frame grows with the number of robots, not with how badly they pile up, and
+the result says whether a budget ran out.
 """
 
 from __future__ import annotations
@@ -33,6 +39,10 @@ _SIMULTANEOUS = 1e-9
 _START_MARGIN = 0.01
 #: Pairs this close (m) at a contact time take part in its impulses.
 _TOUCHING = 1e-6
+#: A contact whose impulses change its normal velocity by less than this (m/s) gave none:
+#: rounding leaves 1e-17 where a push is exactly zero, and counting that as a push would make
+#: the solver's choices (resting, bounce or not) hang on the last bits of its input.
+_NO_PUSH = 1e-9
 #: A pair meets again after its impulse when turning brings it back together (a rod's
 #: bounces, closer each time): after this many impulses in a frame it is resting contact,
 #: left to the separation, and no longer spends the island's contact times.
@@ -167,6 +177,14 @@ def _apart(pa, ea, hla, hwa, moving_a, pb, eb, hlb, hwb, moving_b, skin):
 
 
 @njit(cache=True)
+def _pressed(ea, eb, hla, hwa, hlb, hwb):
+    """Whether two boxes at the ends of their paths overlap by more than ``_TOUCHING``."""
+    hit, depth, _, _, _ = kernels.penetration(hla, hwa, ea[0], ea[1], ea[2],
+                                              hlb, hwb, eb[0], eb[1], eb[2])
+    return hit and depth > _TOUCHING
+
+
+@njit(cache=True)
 def _clear_of_wall(a, b, hl, hw, wall, wl, ww, skin):
     """A robot sweeping from a to b stays clear of a wall's box: its swept circle lies
     beyond the box's long sides or ends."""
@@ -237,6 +255,8 @@ def solve(half_l, half_w, inv_m, inv_i, wall, last, pred, vel, dt, physics, rest
     changed = np.zeros(n, np.bool_)  # its motion was changed by a contact
     current = vel.copy()  # each body's velocity, as the contacts leave it
     moved = np.zeros(n, np.bool_)  # pushed apart by the static separation
+    kicked = np.zeros(n, np.bool_)  # given an impulse at the current contact time
+    stop_at = np.full(n, math.inf)  # out of contact times: where each robot stops
     impulses = np.zeros(n_pairs, np.int64)  # contacts each pair had this frame ...
     impulse_time = -np.ones(n_pairs)  # ... and when its last one was
     resting = np.zeros(n_pairs, np.bool_)  # touching without a push: left to the separation
@@ -259,10 +279,10 @@ def solve(half_l, half_w, inv_m, inv_i, wall, last, pred, vel, dt, physics, rest
         first = last_pair
         if pairs.shape[0] == 0:
             continue
-        # 1. robots already overlapping when the frame starts (vision noise): apart first,
-        # each with its whole path
+        # 1. robots already overlapping when the frame starts (vision noise, or one pressed
+        # into another): apart first, each with its whole path, without their approach
         count, done = separate(start, end, True, half_l, half_w, inv_m, pi[pairs], pj[pairs],
-                               passes, skin, moved, current, False)
+                               passes, skin, moved, current, physics)
         resolved += count
         budget_hit |= not done
         # 2. contact times, earliest first, at most `substeps` of them
@@ -272,7 +292,7 @@ def solve(half_l, half_w, inv_m, inv_i, wall, last, pred, vel, dt, physics, rest
             for q in range(pairs.shape[0]):
                 p = pairs[q]
                 toi[p] = math.inf
-                if resting[p] or impulses[p] >= _IMPULSES_PER_PAIR:
+                if resting[p]:
                     continue
                 i, j = pi[p], pj[p]
                 _pose_at(i, t_now, movable, t0, start, end, last, pred, pa)
@@ -282,31 +302,59 @@ def solve(half_l, half_w, inv_m, inv_i, wall, last, pred, vel, dt, physics, rest
                 if _apart(pa, ei, half_l[i], half_w[i], movable[i],
                           pb, ej, half_l[j], half_w[j], movable[j], skin):
                     continue
-                found, t, _, _, has, ax, ay, own = kernels.first_contact(
-                    half_l[i], half_w[i], pa[0], pa[1], pa[2], ei[0], ei[1], ei[2],
-                    half_l[j], half_w[j], pb[0], pb[1], pb[2], ej[0], ej[1], ej[2],
-                    refinements, skin)
+                gap, tax, tay, town = kernels.widest_axis(
+                    half_l[i], half_w[i], pa[0], pa[1], pa[2],
+                    half_l[j], half_w[j], pb[0], pb[1], pb[2])
+                if abs(gap) <= _TOUCHING:
+                    # touching now (a contact time leaves a pair `skin` apart): they meet now
+                    # if their paths end pressed together, and not at all if they only slide
+                    # along each other. Asking the sweep instead would hang on rounding
+                    # (a gap of skin less 1e-17 is a contact now, plus 1e-17 one much later)
+                    if not _pressed(ei, ej, half_l[i], half_w[i], half_l[j], half_w[j]):
+                        continue
+                    found, t, has, ax, ay, own = True, 0.0, True, tax, tay, town
+                else:
+                    found, t, _, _, has, ax, ay, own = kernels.first_contact(
+                        half_l[i], half_w[i], pa[0], pa[1], pa[2], ei[0], ei[1], ei[2],
+                        half_l[j], half_w[j], pb[0], pb[1], pb[2], ej[0], ej[1], ej[2],
+                        refinements, skin)
                 if found:
                     at = t_now + t * (1.0 - t_now)
-                    if at <= impulse_time[p] + _SIMULTANEOUS:
-                        # met again the instant it was resolved: the contact point parts
-                        # while the centres close (turning); resting, left to the separation
+                    if impulses[p] >= _IMPULSES_PER_PAIR or at <= impulse_time[p] + _SIMULTANEOUS:
+                        # met again after its impulses, or the instant they were given: their
+                        # turning brings them back together (a rod's bounces, a robot turning
+                        # on the spot while pushed). Pressed together, two robots stop turning
+                        # for the rest of the frame, while a robot on a wall turns on (it
+                        # pivots on a post into a goal): resting contact, left to the separation
                         resting[p] = True
+                        if movable[i] and movable[j]:
+                            for k in (i, j):
+                                _hold_heading(k, t_now, movable, t0, start, end, last, pred,
+                                              current, collided, changed, pa)
+                            _stop_approach(i, j, t_now, dt, has, ax, ay, inv_m, start, end,
+                                           current)
                         continue
                     toi[p] = at
                     has_axis[p], axes[p, 0], axes[p, 1], owner[p] = has, ax, ay, own
                     t_min = min(t_min, toi[p])
             if t_min == math.inf:
                 break
-            if step == substeps:  # contacts left over: the island stops where it first
-                budget_hit = True  # meets them, in order, instead of being pushed apart
-                _advance(pairs, pi, pj, t_min, dt, movable, t0, start, end, last, pred, v,
-                         pa, va)
+            if step == substeps:  # contacts left over: each robot of a pair still to meet
+                budget_hit = True  # stops at its first meeting (instead of passing through);
+                stop_at[:] = math.inf  # the rest of the island drives on
+                for q in range(pairs.shape[0]):
+                    p = pairs[q]
+                    for k in (pi[p], pj[p]):
+                        if movable[k]:
+                            stop_at[k] = min(stop_at[k], toi[p])
                 for q in range(pairs.shape[0]):
                     for k in (pi[pairs[q]], pj[pairs[q]]):
-                        if movable[k] and t0[k] == t_min:
-                            end[k, 0], end[k, 1], end[k, 2] = start[k, 0], start[k, 1], \
-                                start[k, 2]
+                        if stop_at[k] < math.inf:
+                            _pose_at(k, stop_at[k], movable, t0, start, end, last, pred, pa)
+                            start[k, 0], start[k, 1], start[k, 2] = pa[0], pa[1], pa[2]
+                            end[k, 0], end[k, 1], end[k, 2] = pa[0], pa[1], pa[2]
+                            t0[k] = stop_at[k]
+                            stop_at[k] = math.inf
                             collided[k] = changed[k] = True
                 break
             t_now = t_min
@@ -321,6 +369,10 @@ def solve(half_l, half_w, inv_m, inv_i, wall, last, pred, vel, dt, physics, rest
                     resolved += _separate_pair(pi[p], pj[p], t_now, half_l, half_w, inv_m,
                                                movable, t0, start, end, last, pred, collided,
                                                records, kept, pa, pb)
+            for q in range(pairs.shape[0]):  # met now, but no contact to resolve (two
+                p = pairs[q]  # bodies no impulse moves): left alone, not met again and again
+                if toi[p] <= t_min + _SIMULTANEOUS and has_axis[p] and contact[p, 7] == 0.0:
+                    resting[p] = True
             if in_contact == 0:
                 continue
             if physics:
@@ -328,13 +380,17 @@ def solve(half_l, half_w, inv_m, inv_i, wall, last, pred, vel, dt, physics, rest
                           t0, start, end, last, pred, iterations, pa, pb)
             for q in range(pairs.shape[0]):
                 p = pairs[q]
+                kicked[pi[p]] = kicked[pj[p]] = False
+            for q in range(pairs.shape[0]):
+                p = pairs[q]
                 if contact[p, 7] == 0.0:
                     continue
                 i, j = pi[p], pj[p]
-                if physics and contact[p, 6] <= 0.0:
+                if physics and contact[p, 6] * contact[p, 4] <= _NO_PUSH:
                     if toi[p] <= t_min + _SIMULTANEOUS:  # its contact point already parts
                         resting[p] = True
                     continue
+                kicked[i], kicked[j] = movable[i], movable[j]
                 impulses[p] += 1
                 impulse_time[p] = t_now
                 resolved += 1
@@ -354,6 +410,10 @@ def solve(half_l, half_w, inv_m, inv_i, wall, last, pred, vel, dt, physics, rest
                             end[k, 1] = start[k, 1] + rest * v[k, 1]
                             end[k, 2] = start[k, 2] + rest * v[k, 2]
                             current[k, 0], current[k, 1], current[k, 2] = v[k, 0], v[k, 1], v[k, 2]
+            for q in range(pairs.shape[0]):  # a resting pair one of whose robots was
+                p = pairs[q]  # pushed now may be driven together again: watch it
+                if resting[p] and (kicked[pi[p]] or kicked[pj[p]]):
+                    resting[p] = False
         # 3. what still overlaps at the end of the frame
         count, done = separate(end, end, False, half_l, half_w, inv_m, pi[pairs], pj[pairs],
                                passes, skin, moved, current, physics)
@@ -418,7 +478,7 @@ def _contacts(pairs, pi, pj, t_now, t_min, physics, restitution, wall_restitutio
         rix, riy, rjx, rjy = px - pa[0], py - pa[1], px - pb[0], py - pb[1]
         k_eff = kernels.effective_mass(rix, riy, rjx, rjy, nx, ny,
                                        inv_m[i], inv_i[i], inv_m[j], inv_i[j])
-        if k_eff <= 0.0:
+        if k_eff <= 0.0 and physics:  # two bodies no impulse can move: nothing to give
             continue
         closing = kernels.approach_speed(v[i, 0], v[i, 1], v[i, 2], rix, riy,
                                          v[j, 0], v[j, 1], v[j, 2], rjx, rjy, nx, ny)
@@ -488,6 +548,53 @@ def _impulses(pairs, pi, pj, contact, v, inv_m, inv_i, movable, t_now, t0, start
             v[j, 0] -= jx * inv_m[j]
             v[j, 1] -= jy * inv_m[j]
             v[j, 2] -= (-rjy * jx + rjx * jy) * inv_i[j]
+
+
+@njit(cache=True)
+def _hold_heading(k, t_now, movable, t0, start, end, last, pred, current, collided, changed,
+                  pa):
+    """Robot k keeps the heading it has at t_now for the rest of the frame (its motion
+    along its path goes on): a contact that keeps meeting it stops it turning."""
+    if t0[k] < t_now:
+        _pose_at(k, t_now, movable, t0, start, end, last, pred, pa)
+        start[k, 0], start[k, 1], start[k, 2] = pa[0], pa[1], pa[2]
+        t0[k] = t_now
+    end[k, 2] = start[k, 2]
+    current[k, 2] = 0.0
+    collided[k] = changed[k] = True
+
+
+@njit(cache=True)
+def _stop_approach(i, j, t_now, dt, has_axis, ax, ay, inv_m, start, end, current):
+    """Robots i and j, both at t_now (``_hold_heading``), stop closing in on each other along
+    their contact axis for the rest of the frame (shared as a push is): resting contact is
+    touching, not driving through each other until the end's separation, which could only
+    guess which side each belongs on."""
+    rest = (1.0 - t_now) * dt
+    if rest <= 0.0:
+        return
+    dx, dy = start[j, 0] - start[i, 0], start[j, 1] - start[i, 1]
+    if has_axis:
+        nx, ny = ax, ay
+    else:
+        norm = math.hypot(dx, dy)
+        if norm == 0.0:
+            return
+        nx, ny = dx / norm, dy / norm
+    if nx * dx + ny * dy < 0.0:  # from i to j
+        nx, ny = -nx, -ny
+    uix, uiy = (end[i, 0] - start[i, 0]) / rest, (end[i, 1] - start[i, 1]) / rest
+    ujx, ujy = (end[j, 0] - start[j, 0]) / rest, (end[j, 1] - start[j, 1]) / rest
+    closing = (ujx - uix) * nx + (ujy - uiy) * ny
+    if closing >= 0.0:
+        return
+    share_i, share_j = share(inv_m[i], inv_m[j])
+    uix, uiy = uix + share_i * closing * nx, uiy + share_i * closing * ny
+    ujx, ujy = ujx - share_j * closing * nx, ujy - share_j * closing * ny
+    end[i, 0], end[i, 1] = start[i, 0] + rest * uix, start[i, 1] + rest * uiy
+    end[j, 0], end[j, 1] = start[j, 0] + rest * ujx, start[j, 1] + rest * ujy
+    current[i, 0], current[i, 1] = uix, uiy
+    current[j, 0], current[j, 1] = ujx, ujy
 
 
 @njit(cache=True)
