@@ -452,6 +452,52 @@ def gate_costs(z_hat, s_inv, measured, thresholds, gate):
 
 
 @njit(cache=True)
+def segment_gate_costs(z_hat, moved, s_inv, measured, thresholds, gate):
+    """``gate_costs`` against the segment from where each robot was predicted
+    (``z_hat - moved``) to where the collision correction put it (``z_hat``): each pair
+    costs its least squared Mahalanobis distance to a point of the segment. A correction
+    built on commands may be right, wrong, or half right; the detection decides, and no
+    point beyond either end is believed (a covariance grown by the move would be)."""
+    n, m = z_hat.shape[0], measured.shape[0]
+    costs = np.empty((n, m))
+    admissible = np.empty((n, m), np.bool_)
+    d = np.empty(3)
+    largest = 0.0
+    for i in range(n):
+        mm = 0.0
+        for a in range(3):
+            for b in range(3):
+                mm += moved[i, a] * s_inv[i, a, b] * moved[i, b]
+        for j in range(m):
+            d[0] = measured[j, 0] - (z_hat[i, 0] - moved[i, 0])
+            d[1] = measured[j, 1] - (z_hat[i, 1] - moved[i, 1])
+            d[2] = kernels.wrap(measured[j, 2] - (z_hat[i, 2] - moved[i, 2]))
+            s = 0.0
+            if mm > 0.0:
+                md = 0.0
+                for a in range(3):
+                    for b in range(3):
+                        md += moved[i, a] * s_inv[i, a, b] * d[b]
+                s = min(1.0, max(0.0, md / mm))
+            for a in range(3):
+                d[a] -= s * moved[i, a]
+            d[2] = kernels.wrap(d[2])
+            q = 0.0
+            for a in range(3):
+                for b in range(3):
+                    q += d[a] * s_inv[i, a, b] * d[b]
+            costs[i, j] = q
+            largest = max(largest, q)
+            admissible[i, j] = q <= gate or math.hypot(d[0], d[1]) < thresholds[i]
+    big = largest * 1e3 + 1e6  # what an inadmissible pair costs the assignment
+    for i in range(n):
+        for j in range(m):
+            if not admissible[i, j]:
+                costs[i, j] = big
+    return costs, admissible
+
+
+@njit(cache=True)
 def wrap_rows(x, rows, column):
     """Wrap one column of the given rows to (-pi, pi], in place."""
     for r in rows:

@@ -77,6 +77,8 @@ class Corrected:
     opponents_collided: np.ndarray
     contacts: int = 0
     budget_hit: bool = False
+    own_moved: np.ndarray | None = None  # per bank row: how far the correction moved it
+    opponents_moved: np.ndarray | None = None
 
 
 @dataclass(slots=True)
@@ -245,20 +247,25 @@ class Estimator:
                              prediction.opponent_predicted, opponents_collided,
                              result.resolved, result.budget_hit)
         own, opponents = prediction.own_predicted.copy(), prediction.opponent_predicted.copy()
+        own_moved, opponents_moved = np.zeros_like(own), np.zeros_like(opponents)
         noise = self.config.robot_noise.collision
-        for bank, rows, offset, poses, collided in (
-                (self.own_bank, own_rows, 0, own, own_collided),
-                (self.opponent_bank, np.arange(n_opp), n_own, opponents, opponents_collided)):
+        for bank, rows, offset, poses, collided, moved in (
+                (self.own_bank, own_rows, 0, own, own_collided, own_moved),
+                (self.opponent_bank, np.arange(n_opp), n_own, opponents, opponents_collided,
+                 opponents_moved)):
             hit = np.nonzero(result.collided[offset:offset + len(rows)])[0]
             if not len(hit):
                 continue
             changed = rows[hit]
+            before = bank.x[changed, :3]
             bank.apply_correction(changed, result.pose[offset + hit],
                                   result.velocity[offset + hit], noise)
             poses[changed] = bank.x[changed, :3]
+            moved[changed] = poses[changed] - before
+            moved[changed, 2] = np.arctan2(np.sin(moved[changed, 2]), np.cos(moved[changed, 2]))
             collided[changed] = True
         return Corrected(own, own_collided, opponents, opponents_collided, result.resolved,
-                         result.budget_hit)
+                         result.budget_hit, own_moved, opponents_moved)
 
     def _bodies(self, prediction: Prediction, own_rows: np.ndarray) -> FrameBodies:
         """The robots taking part in the correction: active own robots, then opponents."""
@@ -289,7 +296,8 @@ class Estimator:
             active = self.own.active
             live = np.nonzero(active)[0]
             lost = np.nonzero(~active)[0]
-            pairs = self._gate(self.own_bank, self.own, live, own)
+            moved = corrected.own_moved if corrected is not None else None
+            pairs = self._gate(self.own_bank, self.own, live, own, moved)
             result.own = pairs
             if len(lost) and len(pairs) < len(own):
                 taken = {k for _, k in pairs}
@@ -299,7 +307,8 @@ class Estimator:
         result.unmatched_own = len(own) - len(result.own)
         opponents = _detections(frame.opponents)
         result.opponents = self._gate(self.opponent_bank, self.opponents,
-                                      np.arange(len(self.opponents)), opponents)
+                                      np.arange(len(self.opponents)), opponents,
+                                      corrected.opponents_moved if corrected else None)
         if len(result.opponents) < len(opponents):
             taken = {k for _, k in result.opponents}
             result.new_opponents = [k for k in range(len(opponents)) if k not in taken]
@@ -336,15 +345,25 @@ class Estimator:
         return [(rows[i], usable[k]) for i, k in pairs]
 
     def _gate(self, bank: FilterBank, tracks: Tracks, rows: np.ndarray,
-              detections: np.ndarray) -> Pairs:
-        """Match the given tracks with the detections: (track row, detection index)."""
+              detections: np.ndarray, moved: np.ndarray | None = None) -> Pairs:
+        """Match the given tracks with the detections: (track row, detection index). With
+        global gating, a robot the correction moved (``moved``, per bank row) is gated
+        against the segment from its prediction to its correction (``segment_gate_costs``),
+        with the covariance it had before the correction grew it by the move."""
         if not len(rows) or not len(detections):
             return []
         thresholds = tracks.threshold[rows]
         if self.config.gating.method is GatingMethod.NEAREST:
             pairs = nearest(bank.x[rows, :2], detections[:, :2], thresholds)
-        else:
+        elif moved is None or not moved[rows].any():
             pairs = assign_gated(*bank.gate(rows, detections, thresholds, self._chi2_gate))
+        else:
+            step = np.ascontiguousarray(moved[rows])
+            covariance = bank.P[rows, :3, :3] - step[:, :, None] * step[:, None, :] \
+                + bank.shape.measurement
+            pairs = assign_gated(*bank_kernels.segment_gate_costs(
+                np.ascontiguousarray(bank.x[rows, :3]), step, np.linalg.inv(covariance),
+                np.ascontiguousarray(detections, dtype=float), thresholds, self._chi2_gate))
         return [(int(rows[i]), k) for i, k in pairs]
 
     def update(self, frame: VisionFrame, association: Association,

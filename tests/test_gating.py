@@ -77,3 +77,22 @@ def test_settings_are_checked():
         GatingSettings(threshold=0.5, max_threshold=0.1)
     with pytest.raises(ValueError):
         GatingSettings(method="closest")
+
+
+def test_a_moved_robot_is_gated_against_the_segment_from_prediction_to_correction():
+    # predicted at the origin, corrected to (1, 0, 0): unit covariance, gate 9
+    from mi20.bank_kernels import gate_costs, segment_gate_costs
+
+    z_hat, moved, s_inv = np.array([[1.0, 0.0, 0.0]]), np.array([[1.0, 0.0, 0.0]]), \
+        np.eye(3)[None]
+    measured = np.array([[0.5, 0.2, 0.0],  # beside the middle of the segment
+                         [2.0, 0.0, 0.0],  # a correction's length beyond it: not believed
+                         [-1.0, 0.0, 0.0],  # as far behind the prediction
+                         [0.0, 0.0, 0.3]])  # at the prediction, turned
+    costs, admissible = segment_gate_costs(z_hat, moved, s_inv, measured, np.array([0.0]), 9.0)
+    assert costs[0] == pytest.approx([0.04, 1.0, 1.0, 0.09])
+    assert admissible.all()
+    # not moved: the plain gate
+    still = segment_gate_costs(z_hat, np.zeros((1, 3)), s_inv, measured, np.array([0.0]), 9.0)
+    plain = gate_costs(z_hat, s_inv, measured, np.array([0.0]), 9.0)
+    assert np.allclose(still[0], plain[0]) and (still[1] == plain[1]).all()
