@@ -5,8 +5,9 @@ gating, ``full`` swaps in no more runs than no correction (``off``); and each sc
 to be hard (the new ones and every mismatched one) is: ``off`` with ``nearest`` gating swaps
 in some of its runs, or it proves nothing. The
 paper's three scenarios also keep the paper's results: no swap with ``full`` in either gating,
-Table I's order (``off`` swaps, ``no-physics`` no more often than ``off``, ``full`` none), and
-average and peak MC below the paper's.
+Table I's shape for ``off`` (it swaps), and average and peak MC below the paper's. How
+``no-physics`` compares with ``off`` is reported in the table, not judged: the issue that
+set this criterion asks for ``off``'s shape only.
 """
 
 from __future__ import annotations
@@ -20,7 +21,7 @@ from mi20.evaluation import Row
 from mi20.gating import GatingMethod
 from mi20.sim.scenarios import SCENARIOS
 
-FULL, NO_PHYSICS, OFF = CollisionMode.FULL, CollisionMode.NO_PHYSICS, CollisionMode.OFF
+FULL, OFF = CollisionMode.FULL, CollisionMode.OFF
 NEAREST, GLOBAL = GatingMethod.NEAREST, GatingMethod.GLOBAL
 
 
@@ -65,22 +66,17 @@ def judge(rows: Iterable[Row]) -> list[Breach]:
 
 
 def _paper_results(scenario: str, row) -> list[Breach]:
-    """The paper's scenarios keep the paper's Table I order and its positional errors."""
+    """The paper's scenarios keep the paper's results: Table I's shape and its MC errors."""
     out = []
-    full, physics_off, off = row(FULL, NEAREST), row(NO_PHYSICS, NEAREST), row(OFF, NEAREST)
+    full, off = row(FULL, NEAREST), row(OFF, NEAREST)
     for gating in GatingMethod:
         r = row(FULL, gating)
         if r is not None and r.swaps:
             out.append(Breach(scenario, f"full correction swaps ({gating} gating)",
                               f"{r.swaps} swaps in {r.runs} runs; the paper had none"))
     if off is not None and not off.runs_with_swap:
-        out.append(Breach(scenario, "Table I's order",
+        out.append(Breach(scenario, "Table I's shape",
                           "without correction no run swaps: the scenario is not the paper's"))
-    if physics_off is not None and off is not None \
-            and physics_off.runs_with_swap > off.runs_with_swap:
-        out.append(Breach(scenario, "Table I's order",
-                          f"no-physics swaps in {physics_off.runs_with_swap} runs, "
-                          f"more than off ({off.runs_with_swap})"))
     if full is not None:
         reference = paper.POSITIONAL_ERRORS_CM[scenario]
         for key, spread in (("avg_mc", full.avg_mc_cm), ("peak_mc", full.peak_mc_cm)):
