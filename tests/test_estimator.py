@@ -156,10 +156,23 @@ def test_the_ball_is_tracked_and_bounces_off_a_wall():
         x += vx / FPS
         if x > wall:
             x, vx = wall - (x - wall), -vx * estimator.config.ball.wall_restitution
-        state = estimator.step(VisionFrame(t, balls=(BallDetection(x, 0.0),)))
+        state = estimator.step(VisionFrame(t, balls=(BallDetection(x, 0.5),)))  # beside the goal
     assert state.ball.seen
     assert state.ball.x == pytest.approx(x, abs=0.01)
     assert state.ball.vx < 0.0
+
+
+def test_the_ball_is_tracked_into_the_goal():
+    # through the mouth (|y| < 0.2) at 1 m/s, past the goal line x = 1.1: no wall there, so
+    # the ball's prediction rolls on with it, to within a millimetre or two of each sighting
+    estimator = Estimator(_config(), {})
+    t, x = 0.0, 0.9
+    for _ in range(9):
+        t += 1 / FPS
+        x += 1.0 / FPS
+        state = estimator.step(VisionFrame(t, balls=(BallDetection(x, 0.0),)))
+        assert state.ball.x == pytest.approx(x, abs=0.003)
+    assert x > 1.15 and state.ball.vx > 0.9
 
 
 def test_timestamps_must_increase():
@@ -194,6 +207,29 @@ def test_a_robot_driven_deep_into_the_goal_is_tracked_there():
         r = state.robot(1)
         assert math.dist((r.pose.x, r.pose.y), (x, 0.05)) < 0.005
     assert r.pose.x > 1.2
+
+
+def test_a_robot_driving_along_a_corner_wall_is_tracked_along_it():
+    # the 45-degree wall of the bottom-right corner runs from (1.03, -0.9) to (1.1, -0.83);
+    # a robot facing along it, one face on it, drives 2 cm along its middle: the wall
+    # takes nothing from a motion along it, so the estimate follows the robot
+    along, inward = (math.sqrt(0.5), math.sqrt(0.5)), (-math.sqrt(0.5), math.sqrt(0.5))
+    middle, half = (1.065, -0.865), 0.0375 + 1e-4  # 0.1 mm off the wall
+
+    def at(s):
+        return Pose(middle[0] + half * inward[0] + s * along[0],
+                    middle[1] + half * inward[1] + s * along[1], math.pi / 4)
+
+    estimator = Estimator(_config(), {1: at(-0.01)})
+    t = 0.0
+    for k in range(1, 7):
+        t = k / FPS
+        truth = at(-0.01 + 0.1 * t)
+        state = estimator.step(VisionFrame(t, own=(truth,)), {1: Control(0.1, 0.0)})
+        r = state.robot(1)
+        assert math.dist((r.pose.x, r.pose.y), (truth.x, truth.y)) < 0.002
+        assert math.dist((r.corrected.x, r.corrected.y), (r.predicted.x, r.predicted.y)) < 1e-6
+    assert r.visibility is Visibility.SEEN
 
 
 def test_three_robots_in_a_scrum_keep_their_ids():
