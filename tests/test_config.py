@@ -21,6 +21,28 @@ def test_the_shipped_file_is_the_defaults():
     assert load_config(CONFIGS / "estimator.toml") == EstimatorConfig()
 
 
+def test_the_shipped_file_writes_out_every_key():
+    """Every section and key of the configuration appears in the shipped file (optional
+    overrides as comments), so that a user reading it sees every setting there is."""
+    import dataclasses
+    import re
+
+    text = (CONFIGS / "estimator.toml").read_text()
+    sections = {m.group(1): m.start() for m in re.finditer(r"^\[(\w+)\]", text, re.M)}
+    order = [*sorted(sections.values()), len(text)]
+    missing = []
+    for section in dataclasses.fields(EstimatorConfig):
+        if section.name not in sections:
+            missing.append(f"[{section.name}]")
+            continue
+        start = sections[section.name]
+        body = text[start:order[order.index(start) + 1]]
+        for key in dataclasses.fields(section.default_factory()):
+            if not re.search(rf"^#?\s*{key.name}\s*=", body, re.M):
+                missing.append(f"{section.name}.{key.name}")
+    assert not missing, f"not in configs/estimator.toml: {missing}"
+
+
 def test_an_empty_file_gives_the_defaults(tmp_path):
     assert load_config(_write(tmp_path, "")) == EstimatorConfig()
 
