@@ -307,10 +307,14 @@ def solve(half_l, half_w, inv_m, inv_i, wall, last, pred, vel, dt, physics, rest
                     half_l[j], half_w[j], pb[0], pb[1], pb[2])
                 if abs(gap) <= _TOUCHING:
                     # touching now (a contact time leaves a pair `skin` apart): they meet now
-                    # if their paths end pressed together, and not at all if they only slide
-                    # along each other. Asking the sweep instead would hang on rounding
-                    # (a gap of skin less 1e-17 is a contact now, plus 1e-17 one much later)
-                    if not _pressed(ei, ej, half_l[i], half_w[i], half_l[j], half_w[j]):
+                    # if they close in along their contact axis or their paths end pressed
+                    # together, and not at all if they only slide along each other. Asking
+                    # the sweep instead would hang on rounding (a gap of skin less 1e-17 is
+                    # a contact now, plus 1e-17 one much later)
+                    closing = ((ej[0] - pb[0]) - (ei[0] - pa[0])) * tax \
+                        + ((ej[1] - pb[1]) - (ei[1] - pa[1])) * tay
+                    if closing >= -_TOUCHING and not _pressed(
+                            ei, ej, half_l[i], half_w[i], half_l[j], half_w[j]):
                         continue
                     found, t, has, ax, ay, own = True, 0.0, True, tax, tay, town
                 else:
@@ -369,10 +373,6 @@ def solve(half_l, half_w, inv_m, inv_i, wall, last, pred, vel, dt, physics, rest
                     resolved += _separate_pair(pi[p], pj[p], t_now, half_l, half_w, inv_m,
                                                movable, t0, start, end, last, pred, collided,
                                                records, kept, pa, pb)
-            for q in range(pairs.shape[0]):  # met now, but no contact to resolve (two
-                p = pairs[q]  # bodies no impulse moves): left alone, not met again and again
-                if toi[p] <= t_min + _SIMULTANEOUS and has_axis[p] and contact[p, 7] == 0.0:
-                    resting[p] = True
             if in_contact == 0:
                 continue
             if physics:
@@ -386,6 +386,17 @@ def solve(half_l, half_w, inv_m, inv_i, wall, last, pred, vel, dt, physics, rest
                 if contact[p, 7] == 0.0:
                     continue
                 i, j = pi[p], pj[p]
+                if physics and contact[p, 4] <= 0.0:
+                    # no impulse moves either (a robot of infinite mass against a wall or
+                    # another): stopped at the contact, or sliding along the wall
+                    _stop_immovable(i, j, t_now, dt, wall, movable, contact[p, 2],
+                                    contact[p, 3], start, end, v, collided, changed)
+                    impulses[p] += 1
+                    impulse_time[p] = t_now
+                    resolved += 1
+                    _record_point(records, kept, i, j, t_now, contact[p, 0], contact[p, 1],
+                                  contact[p, 2], contact[p, 3])
+                    continue
                 if physics and contact[p, 6] * contact[p, 4] <= _NO_PUSH:
                     if toi[p] <= t_min + _SIMULTANEOUS:  # its contact point already parts
                         resting[p] = True
@@ -478,8 +489,6 @@ def _contacts(pairs, pi, pj, t_now, t_min, physics, restitution, wall_restitutio
         rix, riy, rjx, rjy = px - pa[0], py - pa[1], px - pb[0], py - pb[1]
         k_eff = kernels.effective_mass(rix, riy, rjx, rjy, nx, ny,
                                        inv_m[i], inv_i[i], inv_m[j], inv_i[j])
-        if k_eff <= 0.0 and physics:  # two bodies no impulse can move: nothing to give
-            continue
         closing = kernels.approach_speed(v[i, 0], v[i, 1], v[i, 2], rix, riy,
                                          v[j, 0], v[j, 1], v[j, 2], rjx, rjy, nx, ny)
         e = wall_restitution if (wall[i] or wall[j]) else restitution
@@ -526,7 +535,7 @@ def _impulses(pairs, pi, pj, contact, v, inv_m, inv_i, movable, t_now, t0, start
     for _ in range(iterations):
         for q in range(pairs.shape[0]):
             p = pairs[q]
-            if contact[p, 7] == 0.0:
+            if contact[p, 7] == 0.0 or contact[p, 4] <= 0.0:  # none, or no impulse moves it
                 continue
             i, j = pi[p], pj[p]
             _pose_at(i, t_now, movable, t0, start, end, last, pred, pa)
@@ -595,6 +604,21 @@ def _stop_approach(i, j, t_now, dt, has_axis, ax, ay, inv_m, start, end, current
     end[j, 0], end[j, 1] = start[j, 0] + rest * ujx, start[j, 1] + rest * ujy
     current[i, 0], current[i, 1] = uix, uiy
     current[j, 0], current[j, 1] = ujx, ujy
+
+
+@njit(cache=True)
+def _stop_immovable(i, j, t_now, dt, wall, movable, nx, ny, start, end, v, collided, changed):
+    """``_stop_or_slide`` for bodies no impulse moves, with the physical model: their
+    velocities (``v``, with which they finish the frame) follow the motion left to them."""
+    _stop_or_slide(i, j, wall, nx, ny, start, end)
+    rest = (1.0 - t_now) * dt
+    for k in (i, j):
+        if movable[k]:
+            if rest > 0.0:
+                v[k, 0] = (end[k, 0] - start[k, 0]) / rest
+                v[k, 1] = (end[k, 1] - start[k, 1]) / rest
+                v[k, 2] = kernels.wrap(end[k, 2] - start[k, 2]) / rest
+            collided[k] = changed[k] = True
 
 
 @njit(cache=True)

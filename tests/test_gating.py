@@ -96,3 +96,23 @@ def test_a_moved_robot_is_gated_against_the_segment_from_prediction_to_correctio
     still = segment_gate_costs(z_hat, np.zeros((1, 3)), s_inv, measured, np.array([0.0]), 9.0)
     plain = gate_costs(z_hat, s_inv, measured, np.array([0.0]), 9.0)
     assert np.allclose(still[0], plain[0]) and (still[1] == plain[1]).all()
+
+
+def test_the_segment_s_closest_point_is_the_mahalanobis_one_across_the_heading_wrap():
+    from mi20.bank_kernels import segment_gate_costs
+
+    # predicted at the origin, corrected to (1, 1): x four times as certain as y. The
+    # Mahalanobis-closest point to (1, 0) is at s = 0.8 (cost 0.8), not the Euclidean s = 0.5
+    # (cost 1.25); a detection 10 sigma off is not admissible and priced out
+    s_inv = np.diag([4.0, 1.0, 1.0])[None]
+    costs, admissible = segment_gate_costs(
+        np.array([[1.0, 1.0, 0.0]]), np.array([[1.0, 1.0, 0.0]]), s_inv,
+        np.array([[1.0, 0.0, 0.0], [1.0, -9.0, 0.0]]), np.array([0.0]), 9.0)
+    assert costs[0, 0] == pytest.approx(0.8)
+    assert admissible.tolist() == [[True, False]] and costs[0, 1] > 1e6
+    # heading: predicted 3.0 rad, corrected by +0.2 to 3.2 (wrapped: -3.083); a detection at
+    # -3.1 rad lies on the segment, 0.183 rad past the prediction
+    corrected = np.array([[0.0, 0.0, math.remainder(3.2, math.tau)]])
+    costs, _ = segment_gate_costs(corrected, np.array([[0.0, 0.0, 0.2]]), np.eye(3)[None],
+                                  np.array([[0.0, 0.0, -3.1]]), np.array([0.0]), 9.0)
+    assert costs[0, 0] == pytest.approx(0.0, abs=1e-12)

@@ -129,3 +129,25 @@ def test_no_overlap_is_left_unless_the_budget_says_so(robots, mode):
     bodies = [_body((x, y, t), (x + dx, y + dy, t + dt)) for x, y, t, dx, dy, dt in robots]
     result = correct(bodies, DT, CorrectionSettings(mode=CollisionMode(mode)), WALLS)
     assert result.budget_hit or _overlap(bodies, result) <= SEPARATED
+
+
+@pytest.mark.parametrize("mode", ["full", "no-physics"])
+def test_a_robot_touching_another_at_the_start_does_not_drive_through_it(mode):
+    # B touches A's right face when the frame starts (what a separation leaves) and is
+    # predicted 0.2 m through it, ending clear on the other side: it must not get there
+    a = _body((0.0, 0.0, 0.0), (0.0, 0.0, 0.0))
+    b = _body((0.075, 0.0, 0.0), (-0.2, 0.0, 0.0))
+    settings = CorrectionSettings(mode=CollisionMode(mode))
+    ra, rb = correct([a, b], DT, settings, WALLS).bodies
+    assert rb.pose.x >= ra.pose.x + 0.075 - SEPARATED
+    assert rb.collided
+
+
+def test_a_robot_of_infinite_mass_stops_at_a_wall():
+    # no impulse moves it, and the separation cannot either: it is stopped where it meets
+    # the wall (x <= 1.1 beside the goal), with the velocity its stop leaves it
+    wall_x = 1.1 - 0.0375
+    robot = _body((wall_x - 0.02, 0.5, 0.0), (wall_x + 0.05, 0.5, 0.0), mass=math.inf)
+    [r] = correct([robot], DT, CorrectionSettings(), WALLS).bodies
+    assert r.pose.x == pytest.approx(wall_x, abs=1e-6)
+    assert r.collided and abs(r.velocity.vx) < 1e-6
