@@ -11,15 +11,17 @@ first pass is exactly the paper's j = -(1 + e) v_AB.n / ..., later passes let a 
 along a row of touching robots), and the robots finish the frame with their new velocities.
 A pair that meets again after its impulses (turning brings it back: a robot spinning while
 pushed) is resting contact: both robots stop turning and closing in on each other for the
-rest of the frame. A pair touching at a contact time meets then if its paths end pressed
-together and not at all if they only slide along each other, and an impulse too small to
-change a velocity by 1e-9 m/s is none: the solver's choices do not hang on rounding, so the
-batched and the filterpy filters, 1e-13 apart, give the same corrections.
+rest of the frame. A pair touching at a contact time meets then if it closes in along its
+contact axis or its paths end pressed together, and not at all if it only slides along
+itself; an impulse too small to change a velocity by 1e-9 m/s is none. These replace exact
+comparisons on which the solver's choices hung on rounding (the batched and the filterpy
+filters, 1e-13 apart, took different branches). A robot no impulse moves (infinite mass)
+stops at its contact, or slides along a wall.
 At most ``substeps`` contact times are resolved per island; if contacts are left, each robot
-of a pair still to meet stops at its first meeting (nothing is pushed through anything), the
-rest of the island drives on, and a bounded static separation takes what still overlaps. So
-the work per frame grows with the number of robots, not with how badly they pile up, and
-the result says whether a budget ran out.
+of a pair still to meet stops at its first meeting, the rest of the island drives on, and a
+bounded static separation takes what still overlaps (including a robot that drove on into
+one that stopped). So the work per frame grows with the number of robots, not with how badly
+they pile up, and the result says whether a budget ran out.
 """
 
 from __future__ import annotations
