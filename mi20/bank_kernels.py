@@ -430,24 +430,14 @@ def gate_costs(z_hat, s_inv, measured, thresholds, gate):
     costs = np.empty((n, m))
     admissible = np.empty((n, m), np.bool_)
     y = np.empty(3)
-    largest = 0.0
     for i in range(n):
         for j in range(m):
             y[0] = measured[j, 0] - z_hat[i, 0]
             y[1] = measured[j, 1] - z_hat[i, 1]
             y[2] = kernels.wrap(measured[j, 2] - z_hat[i, 2])
-            q = 0.0
-            for a in range(3):
-                for b in range(3):
-                    q += y[a] * s_inv[i, a, b] * y[b]
-            costs[i, j] = q
-            largest = max(largest, q)
-            admissible[i, j] = q <= gate or math.hypot(y[0], y[1]) < thresholds[i]
-    big = largest * 1e3 + 1e6  # what an inadmissible pair costs the assignment
-    for i in range(n):
-        for j in range(m):
-            if not admissible[i, j]:
-                costs[i, j] = big
+            costs[i, j] = _quadratic(y, s_inv[i], y)
+            admissible[i, j] = costs[i, j] <= gate or math.hypot(y[0], y[1]) < thresholds[i]
+    _price_out(costs, admissible)
     return costs, admissible
 
 
@@ -462,39 +452,44 @@ def segment_gate_costs(z_hat, moved, s_inv, measured, thresholds, gate):
     costs = np.empty((n, m))
     admissible = np.empty((n, m), np.bool_)
     d = np.empty(3)
-    largest = 0.0
     for i in range(n):
-        mm = 0.0
-        for a in range(3):
-            for b in range(3):
-                mm += moved[i, a] * s_inv[i, a, b] * moved[i, b]
+        mm = _quadratic(moved[i], s_inv[i], moved[i])
         for j in range(m):
             d[0] = measured[j, 0] - (z_hat[i, 0] - moved[i, 0])
             d[1] = measured[j, 1] - (z_hat[i, 1] - moved[i, 1])
             d[2] = kernels.wrap(measured[j, 2] - (z_hat[i, 2] - moved[i, 2]))
-            s = 0.0
-            if mm > 0.0:
-                md = 0.0
-                for a in range(3):
-                    for b in range(3):
-                        md += moved[i, a] * s_inv[i, a, b] * d[b]
-                s = min(1.0, max(0.0, md / mm))
+            s = min(1.0, max(0.0, _quadratic(moved[i], s_inv[i], d) / mm)) if mm > 0.0 else 0.0
             for a in range(3):
                 d[a] -= s * moved[i, a]
             d[2] = kernels.wrap(d[2])
-            q = 0.0
-            for a in range(3):
-                for b in range(3):
-                    q += d[a] * s_inv[i, a, b] * d[b]
-            costs[i, j] = q
-            largest = max(largest, q)
-            admissible[i, j] = q <= gate or math.hypot(d[0], d[1]) < thresholds[i]
-    big = largest * 1e3 + 1e6  # what an inadmissible pair costs the assignment
-    for i in range(n):
-        for j in range(m):
+            costs[i, j] = _quadratic(d, s_inv[i], d)
+            admissible[i, j] = costs[i, j] <= gate or math.hypot(d[0], d[1]) < thresholds[i]
+    _price_out(costs, admissible)
+    return costs, admissible
+
+
+@njit(cache=True)
+def _quadratic(u, a, w):
+    """u' A w for 3-vectors and a 3 x 3 matrix."""
+    q = 0.0
+    for i in range(3):
+        for j in range(3):
+            q += u[i] * a[i, j] * w[j]
+    return q
+
+
+@njit(cache=True)
+def _price_out(costs, admissible):
+    """Inadmissible pairs, in place, cost more than any admissible assignment can."""
+    largest = 0.0
+    for i in range(costs.shape[0]):
+        for j in range(costs.shape[1]):
+            largest = max(largest, costs[i, j])
+    big = largest * 1e3 + 1e6
+    for i in range(costs.shape[0]):
+        for j in range(costs.shape[1]):
             if not admissible[i, j]:
                 costs[i, j] = big
-    return costs, admissible
 
 
 @njit(cache=True)
