@@ -390,7 +390,10 @@ def solve(half_l, half_w, inv_m, inv_i, wall, last, pred, vel, dt, physics, rest
                 i, j = pi[p], pj[p]
                 if physics and contact[p, 4] <= 0.0:
                     # no impulse moves either (a robot of infinite mass against a wall or
-                    # another): stopped at the contact, or sliding along the wall
+                    # another): meeting now, it stops at the contact, or slides along the
+                    # wall; merely touching (no contact time now), it goes on
+                    if toi[p] > t_min + _SIMULTANEOUS:
+                        continue
                     _stop_immovable(i, j, t_now, dt, wall, movable, contact[p, 2],
                                     contact[p, 3], start, end, v, collided, changed)
                     impulses[p] += 1

@@ -151,3 +151,12 @@ def test_a_robot_of_infinite_mass_stops_at_a_wall():
     [r] = correct([robot], DT, CorrectionSettings(), WALLS).bodies
     assert r.pose.x == pytest.approx(wall_x, abs=1e-6)
     assert r.collided and abs(r.velocity.vx) < 1e-6
+
+
+def test_two_robots_of_infinite_mass_touching_and_parting_are_left_alone():
+    # touching when the frame starts and driving apart: nothing to stop
+    a = _body((0.0, 0.0, 0.0), (-0.02, 0.0, 0.0), mass=math.inf)
+    b = _body((0.075, 0.0, 0.0), (0.095, 0.0, 0.0), mass=math.inf)
+    c = _body((0.15, 0.03, 0.0), (0.12, 0.03, 0.0))  # touching b too, and driving into it
+    ra, rb, _ = correct([a, b, c], DT, CorrectionSettings(), WALLS).bodies
+    assert (ra.pose.x, rb.pose.x) == pytest.approx((-0.02, 0.095), abs=1e-9)
