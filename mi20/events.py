@@ -294,8 +294,9 @@ def _separate(frame: _Frame, at_start: bool, passes: int) -> tuple[int, bool]:
                                np.zeros((len(motions), 3)), False)
         separations += count
         left -= _REFRESH
-        if done:
-            break
+        if done and count == 0:
+            break  # nothing overlapped, among neighbours found after the last push
+        done = done and count == 0  # pushed: converged only once fresh neighbours say so
     for k in np.nonzero(moved)[0]:
         m = motions[k]
         m.start, m.end = Pose(*start[k]), Pose(*end[k])
