@@ -442,30 +442,83 @@ def gate_costs(z_hat, s_inv, measured, thresholds, gate):
 
 
 @njit(cache=True)
-def segment_gate_costs(z_hat, moved, s_inv, measured, thresholds, gate):
-    """``gate_costs`` against the segment from where each robot was predicted
-    (``z_hat - moved``) to where the collision correction put it (``z_hat``): each pair
-    costs its least squared Mahalanobis distance to a point of the segment. A correction
-    built on commands may be right, wrong, or half right; the detection decides, and no
-    point beyond either end is believed (a covariance grown by the move would be)."""
+def hypothesis_gate_costs(z_hat, moved, s_inv, measured, thresholds, gate, partial):
+    """``gate_costs`` for robots the collision correction moved: the correction, built on
+    commands, is a hypothesis. Each pair costs -2 ln of the detection's likelihood under
+    three: the correction was right (the robot is at ``z_hat``), wrong (it is where it was
+    predicted, ``z_hat - moved``), each with prior ``(1 - partial) / 2``, or partly right
+    (anywhere on the segment between, uniformly, prior ``partial``), all with the same
+    innovation covariance (``s_inv`` is its inverse). A pair is admissible when some
+    hypothesis admits it: the segment's Mahalanobis-closest point lies inside the
+    chi-square ``gate`` or within the track's distance threshold (m); the priors, which
+    only add a constant to a robot's costs, must not shrink its gate. Not moved
+    (``moved`` zero): the plain gate."""
     n, m = z_hat.shape[0], measured.shape[0]
     costs = np.empty((n, m))
     admissible = np.empty((n, m), np.bool_)
-    d = np.empty(3)
+    at_prediction, at_correction, on_segment = np.empty(3), np.empty(3), np.empty(3)
     for i in range(n):
-        mm = _quadratic(moved[i], s_inv[i], moved[i])
+        a = _quadratic(moved[i], s_inv[i], moved[i])
         for j in range(m):
-            d[0] = measured[j, 0] - (z_hat[i, 0] - moved[i, 0])
-            d[1] = measured[j, 1] - (z_hat[i, 1] - moved[i, 1])
-            d[2] = kernels.wrap(measured[j, 2] - (z_hat[i, 2] - moved[i, 2]))
-            s = min(1.0, max(0.0, _quadratic(moved[i], s_inv[i], d) / mm)) if mm > 0.0 else 0.0
-            for a in range(3):
-                d[a] -= s * moved[i, a]
-            d[2] = kernels.wrap(d[2])
-            costs[i, j] = _quadratic(d, s_inv[i], d)
-            admissible[i, j] = costs[i, j] <= gate or math.hypot(d[0], d[1]) < thresholds[i]
+            at_prediction[0] = measured[j, 0] - (z_hat[i, 0] - moved[i, 0])
+            at_prediction[1] = measured[j, 1] - (z_hat[i, 1] - moved[i, 1])
+            at_prediction[2] = kernels.wrap(measured[j, 2] - (z_hat[i, 2] - moved[i, 2]))
+            for k in range(3):
+                at_correction[k] = at_prediction[k] - moved[i, k]
+            at_correction[2] = kernels.wrap(at_correction[2])
+            right = _quadratic(at_correction, s_inv[i], at_correction)
+            if a <= 0.0:
+                costs[i, j] = closest = right
+                distance = math.hypot(at_correction[0], at_correction[1])
+            else:
+                wrong = _quadratic(at_prediction, s_inv[i], at_prediction)
+                b = _quadratic(moved[i], s_inv[i], at_prediction)
+                costs[i, j] = _mixture_cost(right, wrong, a, b, partial)
+                s = min(1.0, max(0.0, b / a))
+                for k in range(3):
+                    on_segment[k] = at_prediction[k] - s * moved[i, k]
+                on_segment[2] = kernels.wrap(on_segment[2])
+                closest = _quadratic(on_segment, s_inv[i], on_segment)
+                distance = math.hypot(on_segment[0], on_segment[1])
+            admissible[i, j] = closest <= gate or distance < thresholds[i]
     _price_out(costs, admissible)
     return costs, admissible
+
+
+@njit(cache=True)
+def _mixture_cost(right, wrong, a, b, partial):
+    """-2 ln of ((1 - partial)/2) (e^(-right/2) + e^(-wrong/2)) + partial * the mean over
+    s in [0, 1] of e^(-q(s)/2), where q(s) = a s^2 - 2 b s + wrong is the squared
+    Mahalanobis distance to the point s of the segment. The mean has a closed form in erf;
+    everything is taken relative to the least exponent (and the tails through erfcx), so
+    that nothing underflows however far the detection lies."""
+    s_star = b / a
+    least_on_line = wrong - b * b / a
+    r = math.sqrt(a / 2.0)
+    scale = math.sqrt(math.pi / (2.0 * a))
+    if 0.0 <= s_star <= 1.0:  # the segment holds the line's closest point
+        lowest = least_on_line
+        segment = scale * (math.erf(r * (1.0 - s_star)) + math.erf(r * s_star))
+    else:  # the closest point is an end, u_near from it along the line, u_near + r the other
+        lowest = min(right, wrong)
+        u_near = r * (s_star - 1.0) if s_star > 1.0 else -r * s_star
+        u_far = u_near + r
+        segment = scale * (_erfcx(u_near) - _erfcx(u_far) * math.exp(-r * (u_near + u_far)))
+    likelihood = ((1.0 - partial) / 2.0 * (math.exp(-0.5 * (right - lowest))
+                                           + math.exp(-0.5 * (wrong - lowest)))
+                  + partial * max(segment, 0.0))
+    return lowest - 2.0 * math.log(max(likelihood, 1e-300))
+
+
+@njit(cache=True)
+def _erfcx(x):
+    """The scaled complementary error function e^(x^2) erfc(x) for x >= 0, by its
+    asymptotic series where erfc itself would underflow (relative error below 1e-12)."""
+    if x < 25.0:
+        return math.exp(x * x) * math.erfc(x)
+    inv = 1.0 / (x * x)
+    series = 1.0 + inv * (-0.5 + inv * (0.75 + inv * (-1.875 + inv * 6.5625)))
+    return series / (x * math.sqrt(math.pi))
 
 
 @njit(cache=True)

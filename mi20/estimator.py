@@ -347,9 +347,10 @@ class Estimator:
     def _gate(self, bank: FilterBank, tracks: Tracks, rows: np.ndarray,
               detections: np.ndarray, moved: np.ndarray | None = None) -> Pairs:
         """Match the given tracks with the detections: (track row, detection index). With
-        global gating, a robot the correction moved (``moved``, per bank row) is gated
-        against the segment from its prediction to its correction (``segment_gate_costs``),
-        with the covariance it had before the correction grew it by the move."""
+        global gating, a robot the correction moved (``moved``, per bank row) costs its
+        detection's likelihood under three hypotheses, the correction right, wrong or
+        partly right (``hypothesis_gate_costs``), with the covariance it had before the
+        correction grew it by the move."""
         if not len(rows) or not len(detections):
             return []
         thresholds = tracks.threshold[rows]
@@ -361,9 +362,10 @@ class Estimator:
             step = np.ascontiguousarray(moved[rows])
             covariance = bank.P[rows, :3, :3] - step[:, :, None] * step[:, None, :] \
                 + bank.shape.measurement
-            pairs = assign_gated(*bank_kernels.segment_gate_costs(
+            pairs = assign_gated(*bank_kernels.hypothesis_gate_costs(
                 np.ascontiguousarray(bank.x[rows, :3]), step, np.linalg.inv(covariance),
-                np.ascontiguousarray(detections, dtype=float), thresholds, self._chi2_gate))
+                np.ascontiguousarray(detections, dtype=float), thresholds, self._chi2_gate,
+                self.config.gating.partial))
         return [(int(rows[i]), k) for i, k in pairs]
 
     def update(self, frame: VisionFrame, association: Association,

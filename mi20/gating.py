@@ -29,13 +29,17 @@ class GatingMethod(StrEnum):
 @dataclass(frozen=True, slots=True)
 class GatingSettings:
     """``threshold`` (m) is the nearest gate, grown by ``growth`` up to ``max_threshold``
-    while a track finds nothing; ``probability`` sets the chi-square gate of ``global``."""
+    while a track finds nothing; ``probability`` sets the chi-square gate of ``global``;
+    ``partial`` is global gating's prior that a collision correction was only partly right
+    (the robot ended between its prediction and its correction), the rest split evenly
+    between the correction right and wrong (``mi20.bank_kernels.hypothesis_gate_costs``)."""
 
     method: GatingMethod = GatingMethod.NEAREST
     threshold: float = 0.05
     growth: float = 1.5
     max_threshold: float = 0.30
     probability: float = 0.9999
+    partial: float = 0.2
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "method", GatingMethod(self.method))
@@ -43,6 +47,7 @@ class GatingSettings:
         require(self.max_threshold >= self.threshold, "max_threshold", "must be at least threshold")
         require(self.growth >= 1.0, "growth", "must be at least 1")
         require(0.0 < self.probability < 1.0, "probability", "must lie strictly between 0 and 1")
+        require(0.0 <= self.partial <= 1.0, "partial", "must lie between 0 and 1")
 
     def gate(self, dof: int) -> float:
         """Squared Mahalanobis distance under which a measurement may be taken."""

@@ -66,6 +66,17 @@ def test_full_correction_with_global_gating_never_swaps(name, seed):
     assert result.collisions  # the run did have collisions to get through
 
 
+@pytest.mark.parametrize(("name", "seed"), [("scrum-5x5-mm", 9), ("noisy-5x5", 41),
+                                            ("heavy-light-mm", 36)])
+def test_the_hardest_runs_of_the_50_run_evaluation_keep_every_id(name, seed):
+    # each broke one way of gating a corrected robot: against the whole segment from
+    # prediction to correction (scrum: a long correction's middle passed another robot's
+    # detection), against its two ends only (noisy: the robot ended half way, turned), and
+    # with the priors shrinking the gate (heavy-light: a blocked robot lost its detection)
+    [result] = run_job(name, seed, [FULL_GLOBAL], EstimatorConfig())
+    assert result.swaps == 0
+
+
 def test_without_correction_fast_collisions_swap_ids():
     swaps = [run_job("fast-5x5", seed, [OFF_NEAREST, FULL_GLOBAL], EstimatorConfig())
              for seed in range(3)]

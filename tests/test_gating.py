@@ -4,6 +4,8 @@ import math
 
 import numpy as np
 import pytest
+from hypothesis import assume, given, settings
+from hypothesis import strategies as st
 from scipy.stats import chi2
 
 from mi20.gating import GatingSettings, assign_gated, gate_costs, global_assignment, nearest
@@ -79,40 +81,87 @@ def test_settings_are_checked():
         GatingSettings(method="closest")
 
 
-def test_a_moved_robot_is_gated_against_the_segment_from_prediction_to_correction():
-    # predicted at the origin, corrected to (1, 0, 0): unit covariance, gate 9
-    from mi20.bank_kernels import gate_costs, segment_gate_costs
+def _hypotheses(z_hat, moved, s_inv, measured, partial, thresholds=(0.0,), gate=9.0):
+    from mi20.bank_kernels import hypothesis_gate_costs
 
-    z_hat, moved, s_inv = np.array([[1.0, 0.0, 0.0]]), np.array([[1.0, 0.0, 0.0]]), \
-        np.eye(3)[None]
-    measured = np.array([[0.5, 0.2, 0.0],  # beside the middle of the segment
-                         [2.0, 0.0, 0.0],  # a correction's length beyond it: not believed
-                         [-1.0, 0.0, 0.0],  # as far behind the prediction
-                         [0.0, 0.0, 0.3]])  # at the prediction, turned
-    costs, admissible = segment_gate_costs(z_hat, moved, s_inv, measured, np.array([0.0]), 9.0)
-    assert costs[0] == pytest.approx([0.04, 1.0, 1.0, 0.09])
+    return hypothesis_gate_costs(np.array(z_hat, dtype=float), np.array(moved, dtype=float),
+                                 np.array(s_inv, dtype=float), np.array(measured, dtype=float),
+                                 np.array(thresholds, dtype=float), gate, partial)
+
+
+def test_a_moved_robot_costs_its_likelihood_under_right_wrong_and_partly_right():
+    # predicted at the origin, corrected to (1, 0, 0), unit covariance
+    corrected, move, unit = [[1.0, 0.0, 0.0]], [[1.0, 0.0, 0.0]], np.eye(3)[None]
+    # right or wrong, half each: at the correction, -2 ln(e^0 / 2 + e^(-1/2) / 2)
+    costs, admissible = _hypotheses(corrected, move, unit, [[1.0, 0.0, 0.0], [0.0, 0.0, 0.0]],
+                                    partial=0.0)
+    assert costs[0] == pytest.approx([0.4381403928, 0.4381403928])
     assert admissible.all()
-    # not moved: the plain gate
-    still = segment_gate_costs(z_hat, np.zeros((1, 3)), s_inv, measured, np.array([0.0]), 9.0)
+    # only partly right: beside the middle, (0.5, 0.2): -2 ln of the mean over s of
+    # e^(-((0.5 - s)^2 + 0.04) / 2), = e^-0.02 sqrt(2 pi) (Phi(0.5) - Phi(-0.5))
+    costs, _ = _hypotheses(corrected, move, unit, [[0.5, 0.2, 0.0]], partial=1.0)
+    assert costs[0, 0] == pytest.approx(0.1219556010)
+    # a detection 10 sigma from every hypothesis is not admissible and is priced out
+    costs, admissible = _hypotheses(corrected, move, unit, [[0.5, 10.0, 0.0]], partial=0.2)
+    assert not admissible[0, 0] and costs[0, 0] > 1e6
+
+
+def test_a_robot_the_correction_did_not_move_gets_the_plain_gate():
+    z_hat, s_inv = np.array([[1.0, 0.0, 0.0]]), np.diag([4.0, 1.0, 1.0])[None]
+    measured = np.array([[0.5, 0.2, 0.0], [2.0, 0.0, 0.3], [1.0, -9.0, 0.0]])
+    still = _hypotheses(z_hat, np.zeros((1, 3)), s_inv, measured, partial=0.2)
     plain = gate_costs(z_hat, s_inv, measured, np.array([0.0]), 9.0)
     assert np.allclose(still[0], plain[0]) and (still[1] == plain[1]).all()
 
 
-def test_the_segment_s_closest_point_is_the_mahalanobis_one_across_the_heading_wrap():
-    from mi20.bank_kernels import segment_gate_costs
+def test_the_ends_of_a_long_correction_are_believed_more_than_its_middle():
+    # a correction 10 sigma long: a detection 1.5 sigma off its end costs less than one
+    # lying right on its middle, so a robot's segment passing another robot's detection
+    # does not outbid that robot (the pile-up of scrum-5x5-mm, seed 9)
+    costs, _ = _hypotheses([[10.0, 0.0, 0.0]], [[10.0, 0.0, 0.0]], np.eye(3)[None],
+                           [[11.5, 0.0, 0.0], [5.0, 0.0, 0.0]], partial=0.2)
+    assert costs[0, 0] < costs[0, 1]
 
-    # predicted at the origin, corrected to (1, 1): x four times as certain as y. The
-    # Mahalanobis-closest point to (1, 0) is at s = 0.8 (cost 0.8), not the Euclidean s = 0.5
-    # (cost 1.25); a detection 10 sigma off is not admissible and priced out
-    s_inv = np.diag([4.0, 1.0, 1.0])[None]
-    costs, admissible = segment_gate_costs(
-        np.array([[1.0, 1.0, 0.0]]), np.array([[1.0, 1.0, 0.0]]), s_inv,
-        np.array([[1.0, 0.0, 0.0], [1.0, -9.0, 0.0]]), np.array([0.0]), 9.0)
-    assert costs[0, 0] == pytest.approx(0.8)
-    assert admissible.tolist() == [[True, False]] and costs[0, 1] > 1e6
-    # heading: predicted 3.0 rad, corrected by +0.2 to 3.2 (wrapped: -3.083); a detection at
-    # -3.1 rad lies on the segment, 0.183 rad past the prediction
-    corrected = np.array([[0.0, 0.0, math.remainder(3.2, math.tau)]])
-    costs, _ = segment_gate_costs(corrected, np.array([[0.0, 0.0, 0.2]]), np.eye(3)[None],
-                                  np.array([[0.0, 0.0, -3.1]]), np.array([0.0]), 9.0)
-    assert costs[0, 0] == pytest.approx(0.0, abs=1e-12)
+
+def test_the_heading_residual_is_wrapped_for_every_hypothesis():
+    # predicted at 3.0 rad, corrected by +0.2 to 3.2 (wrapped: -3.083); detections at the
+    # correction and at the prediction, given across the wrap, cost as they do unwrapped
+    corrected = [[0.0, 0.0, math.remainder(3.2, math.tau)]]
+    wrapped, _ = _hypotheses(corrected, [[0.0, 0.0, 0.2]], np.eye(3)[None],
+                             [[0.0, 0.0, 3.2 - math.tau], [0.0, 0.0, 3.0]], partial=0.2)
+    plain, _ = _hypotheses([[0.0, 0.0, 0.2]], [[0.0, 0.0, 0.2]], np.eye(3)[None],
+                           [[0.0, 0.0, 0.2], [0.0, 0.0, 0.0]], partial=0.2)
+    assert wrapped[0] == pytest.approx(plain[0], abs=1e-12)
+
+
+@settings(max_examples=300, deadline=None)
+@given(move=st.tuples(*[st.floats(-3.0, 3.0)] * 2, st.floats(-1.0, 1.0)),
+       detection=st.tuples(*[st.floats(-60.0, 60.0)] * 2, st.floats(-3.0, 3.0)),
+       scales=st.tuples(*[st.floats(0.2, 5.0)] * 3), partial=st.floats(0.0, 1.0))
+def test_the_closed_form_is_the_integral_anywhere(move, detection, scales, partial):
+    # against numerical quadrature of the same mixture, near and 60 sigma away alike
+    from scipy.integrate import quad
+
+    s_inv = np.diag(scales)
+    m, y0 = np.array(move), np.array(detection)  # y0: the residual at the prediction
+    assume(float(m @ s_inv @ m) > 1e-6)
+    y0[2] = math.remainder(y0[2], math.tau)
+
+    def q(s):
+        y = y0 - s * m
+        y[2] = math.remainder(y[2], math.tau)
+        return float(y @ s_inv @ y)
+
+    grid = np.linspace(0.0, 1.0, 2001)
+    lowest = min(q(s) for s in grid)
+    if any(abs(y0[2] - s * m[2]) > math.pi for s in (0.0, 1.0)):
+        return  # the segment crosses the wrap of the heading: q is not one quadratic
+    mean, _ = quad(lambda s: math.exp(-0.5 * (q(s) - lowest)), 0.0, 1.0, epsabs=0,
+                   epsrel=1e-11, limit=200)
+    likelihood = (1 - partial) / 2 * (math.exp(-0.5 * (q(1.0) - lowest))
+                                      + math.exp(-0.5 * (q(0.0) - lowest))) + partial * mean
+    expected = lowest - 2.0 * math.log(likelihood)
+    costs, _ = _hypotheses([m.tolist()], [m.tolist()], s_inv[None], [(y0).tolist()], partial,
+                           gate=1e12)
+    assert math.isfinite(costs[0, 0])
+    assert costs[0, 0] == pytest.approx(expected, rel=1e-7, abs=1e-7)
