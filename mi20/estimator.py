@@ -83,13 +83,16 @@ class Corrected:
 
 @dataclass(slots=True)
 class Association:
-    """Which detection went to which track: (track row, detection index) pairs."""
+    """Which detection went to which track: (track row, detection index) pairs, and the
+    frame's detections as rows (k, 3) of x, y, theta, built once for the frame."""
 
     own: Pairs = field(default_factory=list)
     opponents: Pairs = field(default_factory=list)
     new_opponents: list[int] = field(default_factory=list)
     ball: int | None = None
     unmatched_own: int = 0
+    own_detections: np.ndarray = field(default_factory=lambda: np.zeros((0, 3)))
+    opponent_detections: np.ndarray = field(default_factory=lambda: np.zeros((0, 3)))
 
 
 @dataclass(frozen=True, slots=True)
@@ -287,8 +290,8 @@ class Estimator:
 
     def associate(self, frame: VisionFrame, corrected: Corrected | None = None) -> Association:
         """Gate the anonymous detections against the (corrected) predictions."""
-        result = Association()
-        own = _detections(frame.own)
+        own, opponents = _detections(frame.own), _detections(frame.opponents)
+        result = Association(own_detections=own, opponent_detections=opponents)
         if self.own.never_seen:
             result.own = self._closest_overall(self.own_bank, range(len(self.own)), own,
                                                range(len(own)))
@@ -305,7 +308,6 @@ class Estimator:
                 if leftovers:
                     result.own += self._closest_overall(self.own_bank, lost, own, leftovers)
         result.unmatched_own = len(own) - len(result.own)
-        opponents = _detections(frame.opponents)
         result.opponents = self._gate(self.opponent_bank, self.opponents,
                                       np.arange(len(self.opponents)), opponents,
                                       corrected.opponents_moved if corrected else None)
@@ -376,7 +378,7 @@ class Estimator:
         gating, tracking = self.config.gating, self.config.tracking
         matched = dict(association.own)
         rows = rows_of(sorted(matched))
-        measured = _detections([frame.own[matched[k]] for k in rows])
+        measured = association.own_detections[[matched[k] for k in rows]]
         self.own_bank.update(rows, measured)
         if models is not None:
             settings = self.config.trust
@@ -405,7 +407,8 @@ class Estimator:
         tracks = self.opponents
         matched = dict(association.opponents)
         rows = rows_of(sorted(matched))
-        self.opponent_bank.update(rows, _detections([frame.opponents[matched[k]] for k in rows]))
+        self.opponent_bank.update(rows, association.opponent_detections[[matched[k]
+                                                                          for k in rows]])
         _, kept = bank_kernels.bookkeep(tracks.state, tracks.last_seen, tracks.threshold, rows,
                                         now, gating.threshold, gating.growth,
                                         gating.max_threshold, tracking.opponent_timeout, True)
