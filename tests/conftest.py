@@ -1,4 +1,5 @@
-"""Shared test settings: hypothesis profiles and the reference cases from shared/design."""
+"""Shared test settings: hypothesis profiles and the reference collision cases (a copy of
+shared/design/collision-cases.json in tests/data, so that a clone tests on its own)."""
 
 import json
 import os
@@ -15,14 +16,10 @@ settings.register_profile(
 )
 settings.load_profile(os.environ.get("HYPOTHESIS_PROFILE", "default"))
 
-ROOT = Path(__file__).resolve().parent.parent
-DESIGN = ROOT.parent / "shared" / "design"
+DATA = Path(__file__).resolve().parent / "data"
 
 
 @pytest.fixture(scope="session")
 def collision_cases() -> list[dict]:
     """The brute-force reference cases of estimator.md section 4."""
-    path = DESIGN / "collision-cases.json"
-    if not path.exists():
-        pytest.fail(f"missing reference vectors {path} (shared/ must sit beside the repo)")
-    return json.loads(path.read_text())["cases"]
+    return json.loads((DATA / "collision-cases.json").read_text())["cases"]
