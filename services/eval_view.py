@@ -5,9 +5,10 @@ from __future__ import annotations
 import argparse
 import json
 import math
+import multiprocessing
 import os
+import signal
 import time
-from concurrent.futures import ProcessPoolExecutor, as_completed
 from pathlib import Path
 
 from rich.console import Console
@@ -64,7 +65,11 @@ def run(args: argparse.Namespace, config: EstimatorConfig) -> int:
         [*SUITES.get(args.suite or ("" if args.scenario else "paper"), ()),
          *(args.scenario or ())]))
     jobs = [(name, args.seed + k) for name in scenarios for k in range(args.runs)]
-    results = _run_all(jobs, config, args.workers, console)
+    try:
+        results = _run_all(jobs, config, args.workers, console)
+    except Interrupted as exc:
+        console.print(f"mi20 eval: {exc}; nothing written")
+        return 130
     rows = summarise(results)
     console.print(swaps_table(rows, scenarios))
     for name in scenarios:
@@ -104,26 +109,52 @@ def verdict(breaches) -> str:
     return "\n".join(lines + [f"  {b}" for b in breaches])
 
 
+class Interrupted(Exception):
+    """Ctrl-C during the runs: how many had finished."""
+
+    def __init__(self, done: int, total: int) -> None:
+        super().__init__(f"interrupted after {done} of {total} runs")
+        self.done, self.total = done, total
+
+
 def _run_all(jobs, config, workers, console) -> list[RunResult]:
-    """Every (scenario, seed) job on its own core; the first one keeps a trace for plots."""
+    """Every (scenario, seed) job on its own core; the first one keeps a trace for plots.
+    Ctrl-C (or SIGTERM) stops the workers at once and raises ``Interrupted``: the terminal
+    sends SIGINT to the whole process group, so the workers ignore it and are terminated."""
     results: list[RunResult] = []
     columns = ("[progress.description]{task.description}", BarColumn(), MofNCompleteColumn(),
                TimeElapsedColumn())
-    with Progress(*columns, console=console, transient=False) as progress:
-        task = progress.add_task("runs", total=len(jobs))
-        clock = time.perf_counter_ns
-        if workers == 1:
-            for k, (name, seed) in enumerate(jobs):
-                results += run_job(name, seed, ALL_VARIANTS, config, k == 0, clock)
+    tasks = [(*job, config, k == 0) for k, job in enumerate(jobs)]
+    pool = None
+    if workers > 1:
+        # the workers inherit SIGINT ignored and SIGTERM as it is from the fork (an
+        # initializer would come too late for a Ctrl-C during start-up)
+        interrupt = signal.signal(signal.SIGINT, signal.SIG_IGN)
+        try:
+            pool = multiprocessing.Pool(workers)
+        finally:
+            signal.signal(signal.SIGINT, interrupt)
+    previous_term = signal.signal(signal.SIGTERM, signal.default_int_handler)
+    try:
+        with Progress(*columns, console=console, transient=False) as progress:
+            task = progress.add_task("runs", total=len(jobs))
+            for k_results in (pool.imap_unordered(_job, tasks) if pool else map(_job, tasks)):
+                results += k_results
                 progress.advance(task)
-            return results
-        with ProcessPoolExecutor(max_workers=workers) as pool:
-            futures = [pool.submit(run_job, name, seed, ALL_VARIANTS, config, k == 0, clock)
-                       for k, (name, seed) in enumerate(jobs)]
-            for future in as_completed(futures):
-                results += future.result()
-                progress.advance(task)
+    except KeyboardInterrupt:
+        raise Interrupted(len({(r.scenario, r.seed) for r in results}), len(jobs)) from None
+    finally:
+        signal.signal(signal.SIGTERM, previous_term)
+        if pool is not None:
+            pool.terminate()  # at once: queued runs are dropped, running ones killed
+            pool.join()
     return results
+
+
+def _job(job) -> list[RunResult]:
+    name, seed, config, keep_trace = job
+    return run_job(name, seed, ALL_VARIANTS, config, keep_trace, time.perf_counter_ns)
+
 
 
 def _cell(spread: Spread) -> str:
