@@ -262,9 +262,10 @@ class RadioService:
     """The RF broadcaster's shell: wheel commands from the link into ``RfService``."""
 
     def __init__(self, context: zmq.asyncio.Context, wheels_url: str, port_url: str,
-                 period: float = 1 / 60, stale_after: float = 0.1):
+                 period: float = 1 / 60, stale_after: float = 0.1, baudrate: int = 115200):
+        self.rf = RfService(port_url, period=period, stale_after=stale_after,
+                            baudrate=baudrate)
         self.wheels = Subscriber(context, wheels_url)
-        self.rf = RfService(port_url, period=period, stale_after=stale_after)
         self.latency = StageLatency()  # until the radio frame is written to the port
         self.rejected = 0  # wheels messages that could not be broadcast
 

@@ -83,7 +83,8 @@ def build(module: str, context: zmq.asyncio.Context, system: SystemConfig,
         return DecisionService(context, links.world, links.wheels,
                                system.decision.build(estimator.robot.wheel_base))
     if module == "rf":
-        return RadioService(context, links.wheels, radio.port, radio.period, radio.stale_after)
+        return RadioService(context, links.wheels, radio.port, radio.period, radio.stale_after,
+                            radio.baudrate)
     raise ValueError(f"unknown module {module!r}")
 
 

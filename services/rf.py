@@ -22,6 +22,21 @@ from mi20.protocol.messages import WheelsMessage
 
 log = logging.getLogger(__name__)
 
+#: The pyserial URLs the broadcaster writes to, beside a plain device path. ``loop://`` is
+#: not one: nothing reads it, so it fills up; ``alt://``, ``cp2110://`` need what is not here.
+PORT_SCHEMES = ("socket://", "rfc2217://", "spy://", "hwgrep://")
+
+
+def port_url_problem(url: str) -> str | None:
+    """Why the broadcaster cannot use this port URL, or None if it can."""
+    if not url:
+        return "is empty"
+    if "://" not in url or url.startswith(PORT_SCHEMES):
+        return None
+    return (f"{url!r} is not supported: use a device path (/dev/ttyUSB0) or "
+            + ", ".join(f"{scheme}..." for scheme in PORT_SCHEMES))
+
+
 #: How long a write may wait for a dongle that is not draining (s). Not shorter: pyserial
 #: checks the deadline after each send, so a thread descheduled for longer than this (the
 #: VMs here stall for up to 70 ms) reports a timeout for a frame that went out whole.
@@ -79,6 +94,9 @@ class RfService:
 
     def __init__(self, port_url: str, period: float = 1 / 60, stale_after: float = 0.1,
                  baudrate: int = 115200) -> None:
+        problem = port_url_problem(port_url)
+        if problem:
+            raise ValueError(f"radio port {problem}")
         self.port_url = port_url
         self.baudrate = baudrate
         self.port: serial.SerialBase | None = None

@@ -14,6 +14,7 @@ from mi20.config import ConfigError, EstimatorConfig, from_mapping, load_config,
 from mi20.decision import POLICIES, DecisionConfig
 from mi20.field import Field
 from mi20.geometry import Pose
+from mi20.services.rf import port_url_problem
 
 MODULES = ("sim", "vision", "estimator", "decision", "rf")
 
@@ -42,15 +43,20 @@ class Links:
 @dataclass(frozen=True, slots=True)
 class Radio:
     """The serial port the broadcaster opens (a device path, or ``socket://`` to the mock
-    dongle, which listens on ``dongle_host:dongle_port``), its tick and its watchdog."""
+    dongle, which listens on ``dongle_host:dongle_port``) at ``baudrate``, its tick and its
+    watchdog."""
 
     port: str = "socket://127.0.0.1:5610"
+    baudrate: int = 115200
     dongle_host: str = "127.0.0.1"
     dongle_port: int = 5610
     period: float = 1 / 60
     stale_after: float = 0.1
 
     def __post_init__(self) -> None:
+        problem = port_url_problem(self.port)
+        require(problem is None, "port", problem or "")
+        require(self.baudrate > 0, "baudrate", "must be positive")
         require(0 < self.dongle_port < 65536, "dongle_port", "must be a TCP port")
         require(self.period > 0, "period", "must be positive")
         require(self.stale_after > 0, "stale_after", "must be positive")

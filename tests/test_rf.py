@@ -205,9 +205,13 @@ async def test_the_rf_service_counts_commands_it_cannot_broadcast_and_goes_on():
     from mi20.services.links import Publisher
     from mi20.services.modules import RadioService
 
+    import os
+    import pty
+
+    dongle, device = pty.openpty()  # a serial line nobody needs to read for this test
     context = zmq.asyncio.Context()
     link = Publisher(context, "inproc://wheels-rf-test")
-    service = RadioService(context, "inproc://wheels-rf-test", "loop://")
+    service = RadioService(context, "inproc://wheels-rf-test", os.ttyname(device))
     stop = asyncio.Event()
     task = asyncio.create_task(service.run(stop))
     too_many = WheelsMessage(0.0, tuple((i, 0.5, 0.5) for i in range(1, MAX_ROBOTS + 2)))
@@ -226,6 +230,8 @@ async def test_the_rf_service_counts_commands_it_cannot_broadcast_and_goes_on():
         await asyncio.wait_for(task, 5.0)
         link.close()
         context.destroy(linger=0)
+        os.close(dongle)
+        os.close(device)
     assert service.rf.broadcaster.stops_sent == 1  # and it stopped the robots at the end
 
 
@@ -235,11 +241,12 @@ async def test_rf_drives_a_device_path_like_the_real_dongle():
     device path come out whole at the other end, with the stop frame last."""
     import os
     import pty
+    import termios
     import tty
 
     dongle, device = pty.openpty()
     tty.setraw(device)  # a dongle's line passes bytes as they are
-    rf = RfService(os.ttyname(device), period=0.01)
+    rf = RfService(os.ttyname(device), period=0.01, baudrate=57600)
     stop = asyncio.Event()
     task = asyncio.create_task(rf.run(stop))
     receiver, frames = RadioReceiver(), []
@@ -248,6 +255,7 @@ async def test_rf_drives_a_device_path_like_the_real_dongle():
         rf.command(GO)
         while not frames:
             frames += receiver.feed(await loop.run_in_executor(None, os.read, dongle, 256))
+        assert termios.tcgetattr(device)[5] == termios.B57600  # the line's output speed
         stop.set()
         await asyncio.wait_for(task, 5.0)
         while not any(all(c.left == c.right == 0.0 for c in f.commands) for f in frames):
@@ -260,3 +268,10 @@ async def test_rf_drives_a_device_path_like_the_real_dongle():
     assert [(c.id, c.left, c.right) for c in frames[0].commands] == [(1, 1.0, 1.2),
                                                                       (2, -0.5, 0.5)]
     assert receiver.errors == 0
+
+
+@pytest.mark.parametrize("url", ["loop://", "alt:///dev/ttyUSB0?class=PosixPollSerial", ""])
+def test_a_port_url_the_broadcaster_cannot_drive_is_refused_at_once(url):
+    with pytest.raises(ValueError, match="radio port") as caught:
+        RfService(url)
+    assert url == "" or "use a device path" in str(caught.value)

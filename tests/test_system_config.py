@@ -97,3 +97,24 @@ def test_a_bad_estimator_file_is_named_with_the_key_that_points_to_it(tmp_path):
     path.write_text('estimator = "nope.toml"\n')
     with pytest.raises(ConfigError, match=r"system\.toml: estimator: .*nope\.toml: cannot read"):
         load_system(path)
+
+
+@pytest.mark.parametrize(("radio", "message"), [
+    ('port = "loop://"', "radio.port: 'loop://' is not supported: use a device path"),
+    ('port = ""', "radio.port: is empty"),
+    ("baudrate = 0", "radio.baudrate: must be positive"),
+])
+def test_a_radio_port_the_broadcaster_cannot_drive_is_refused_at_load(tmp_path, radio, message):
+    path = tmp_path / "system.toml"
+    path.write_text(f"[radio]\n{radio}\n")
+    with pytest.raises(ConfigError) as caught:
+        load_system(path)
+    assert str(path) in str(caught.value) and message in str(caught.value)
+    assert "socket://" in str(caught.value) or "loop" not in radio  # it says what works
+
+
+def test_the_radio_s_baud_rate_is_read(tmp_path):
+    path = tmp_path / "system.toml"
+    path.write_text('[radio]\nport = "/dev/ttyUSB0"\nbaudrate = 57600\n')
+    system, _ = load_system(path)
+    assert (system.radio.port, system.radio.baudrate) == ("/dev/ttyUSB0", 57600)
