@@ -59,3 +59,14 @@ def test_verbose_before_or_after_the_subcommand(args):
     from mi20.services.cli import build_parser
 
     assert build_parser().parse_args(args).verbose is True
+
+
+def test_version_is_the_package_s(capsys):
+    import tomllib
+    from pathlib import Path
+
+    with pytest.raises(SystemExit) as exit_:
+        main(["--version"])
+    assert exit_.value.code == 0
+    project = tomllib.loads((Path(__file__).parent.parent / "pyproject.toml").read_text())
+    assert capsys.readouterr().out.strip() == f"mi20 {project['project']['version']}"
