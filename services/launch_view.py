@@ -7,7 +7,10 @@ import argparse
 import asyncio
 import contextlib
 import dataclasses
+import errno
+import os
 import signal
+import socket
 import sys
 from dataclasses import dataclass
 from pathlib import Path
@@ -21,6 +24,7 @@ from mi20.config import ConfigError, EstimatorConfig
 from mi20.services import argtypes
 from mi20.services.latency import StageLatency, in_ms
 from mi20.services.links import LinkOptions, Subscriber
+from mi20.services.node import SUPERVISOR_ENV
 from mi20.services.run_view import world_table
 from mi20.services.system_config import MODULES, load_system
 from mi20.swaps import swapped_ids
@@ -56,6 +60,12 @@ def run(args: argparse.Namespace, _config: EstimatorConfig) -> int:
     except ConfigError as exc:
         console.print(f"mi20 launch: {exc}")
         return 2
+    busy = busy_addresses(system)
+    if busy:
+        for address, owner in busy:
+            console.print(f"mi20 launch: {address} ({owner}) is in use: is another mi20 "
+                          "running on this PC?")
+        return 2
     result = asyncio.run(launch(args.config, system, args.duration, console))
     table = Table(title="Summary")
     for column in ("seconds", "world states", "frames with a corrected collision",
@@ -70,10 +80,48 @@ def run(args: argparse.Namespace, _config: EstimatorConfig) -> int:
     if result["failed"]:
         console.print(f"[red]mi20 launch: {', '.join(result['failed'])} stopped before the "
                       "end (its message is above)[/]")
-    if result["frames"] == 0:
+    if result["frames"] == 0 and result["interrupted"]:
+        console.print("mi20 launch: stopped before the first world state")
+    elif result["frames"] == 0:
         console.print("[red]mi20 launch: no world state came; the modules never linked up[/]")
-    ok = result["clean"] == len(MODULES) and result["frames"] > 0 and not result["failed"]
+    ok = (result["clean"] == len(MODULES) and not result["failed"]
+          and (result["frames"] > 0 or result["interrupted"]))
     return 0 if ok else 1
+
+
+def busy_addresses(system) -> list[tuple[str, str]]:
+    """The TCP addresses this PC's modules would bind that something already holds, each
+    with the module that binds it: found before starting anything, since a second system's
+    status would otherwise read the first one's links."""
+    links, radio = system.links, system.radio
+    bound = [(links.camera, "the vision receiver's camera link"),
+             (links.vision, "the vision receiver's vision link"),
+             (links.world, "the estimator's world link"),
+             (links.wheels, "the decision module's wheels link"),
+             (links.truth, "the simulator's truth link"),
+             (f"tcp://{radio.dongle_host}:{radio.dongle_port}", "the simulator's mock dongle")]
+    busy = []
+    for url, owner in bound:
+        if not url.startswith("tcp://"):
+            continue
+        host, _, port = url.removeprefix("tcp://").rpartition(":")
+        if _in_use(host.strip("[]"), int(port)):
+            busy.append((url, owner))
+    return busy
+
+
+def _in_use(host: str, port: int) -> bool:
+    """Whether a listening socket holds host:port (as ZeroMQ binds: SO_REUSEADDR, so a
+    port left in TIME_WAIT is free). Other errors (a host not on this PC) are left to the
+    module, which names them."""
+    family = socket.AF_INET6 if ":" in host else socket.AF_INET
+    with socket.socket(family, socket.SOCK_STREAM) as probe:
+        probe.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
+        try:
+            probe.bind(("" if host == "*" else host, port))
+        except OSError as exc:
+            return exc.errno == errno.EADDRINUSE
+    return False
 
 
 @dataclass
@@ -114,9 +162,14 @@ async def launch(config_path: Path, system, duration: float, console: Console | 
                  startup_timeout: float = 30.0) -> dict:
     """Start the five processes, watch them for ``duration`` seconds from the first world
     state (waiting at most ``startup_timeout`` for it), stop them."""
+    # each module in its own session: the terminal's Ctrl-C reaches the launcher alone,
+    # which stops the modules in STOP_ORDER (the robots first); a module whose launcher
+    # is gone stops by itself (SUPERVISOR_ENV)
+    environment = {**os.environ, SUPERVISOR_ENV: str(os.getpid())}
     processes = {
         name: await asyncio.create_subprocess_exec(
-            sys.executable, "-m", "mi20.services.cli", name, "--config", str(config_path))
+            sys.executable, "-m", "mi20.services.cli", name, "--config", str(config_path),
+            start_new_session=True, env=environment)
         for name in MODULES
     }
     context = zmq.asyncio.Context()
@@ -170,6 +223,7 @@ async def launch(config_path: Path, system, duration: float, console: Console | 
                                     f"{watch.swaps} ID swaps")
                 table.caption = _latency_caption(watch.latency.percentiles())
                 live.update(table)
+    interrupted = stop.is_set()
     seconds = 0.0 if start is None else loop.time() - start
     for task in followers:
         task.cancel()
@@ -183,13 +237,18 @@ async def launch(config_path: Path, system, duration: float, console: Console | 
         if process.returncode is None:
             process.send_signal(signal.SIGTERM)
         try:
-            clean += await asyncio.wait_for(process.wait(), 5.0) == 0
+            code = await asyncio.wait_for(process.wait(), 5.0)
         except TimeoutError:
             process.kill()
             await process.wait()
+            continue
+        # 0: it shut down as asked; -SIGTERM: asked while still starting (importing), before
+        # it had a link or a port to close
+        clean += code == 0 or (code == -signal.SIGTERM and name not in failed)
     return {"seconds": seconds,
             "frames": watch.frames, "corrected": watch.corrected, "swaps": watch.swaps,
-            "clean": clean, "failed": failed, "world_latency": watch.latency.percentiles()}
+            "clean": clean, "failed": failed, "interrupted": interrupted,
+            "world_latency": watch.latency.percentiles()}
 
 
 def _latency_caption(figures: tuple[float, float] | None) -> str:

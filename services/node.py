@@ -11,6 +11,7 @@ import asyncio
 import contextlib
 import json
 import logging
+import os
 import signal
 import sys
 from pathlib import Path
@@ -30,6 +31,11 @@ from mi20.services.system_config import MODULES, SystemConfig, load_system
 from mi20.sim.camera import CameraConfig
 
 log = logging.getLogger(__name__)
+
+#: The environment variable that names a module's supervisor (``mi20 launch``): the module
+#: runs in its own session, out of reach of the terminal's Ctrl-C, and stops by itself
+#: when its supervisor is gone.
+SUPERVISOR_ENV = "MI20_SUPERVISOR_PID"
 
 HELP = {
     "sim": "the simulated field as hardware: camera frames out, radio frames in",
@@ -96,6 +102,7 @@ async def serve(module: str, system: SystemConfig, estimator: EstimatorConfig) -
     for sig in (signal.SIGINT, signal.SIGTERM):
         with contextlib.suppress(NotImplementedError, RuntimeError):
             loop.add_signal_handler(sig, stop.set)
+    orphaned = asyncio.create_task(_until_orphaned(stop))
     service = build(module, context, system, estimator)
     if isinstance(service, SimService):
         await service.dongle.start(system.radio.dongle_host, system.radio.dongle_port)
@@ -111,4 +118,17 @@ async def serve(module: str, system: SystemConfig, estimator: EstimatorConfig) -
         await service.dongle.close()
         if system.sim.latency_log:
             Path(system.sim.latency_log).write_text(json.dumps(service.dongle.latencies))
+    orphaned.cancel()
     context.destroy(linger=0)
+
+
+async def _until_orphaned(stop: asyncio.Event, every: float = 0.25) -> None:
+    """Under a supervisor (``mi20 launch`` names itself in the environment), stop when it
+    is gone: the module runs in its own session, so no Ctrl-C or hang-up would reach it."""
+    supervisor = os.environ.get(SUPERVISOR_ENV)
+    if not supervisor:
+        return
+    while os.getppid() == int(supervisor):
+        await asyncio.sleep(every)
+    log.warning("its supervisor (pid %s) is gone: stopping", supervisor)
+    stop.set()

@@ -55,3 +55,77 @@ def test_ctrl_c_stops_mi20_eval_at_once_with_one_line(tmp_path):
     assert "mi20 eval: interrupted after" in stdout and "nothing written" in stdout
     assert not out.exists()
     assert _wait_until(lambda: not _group(eval_.pid), 5.0)  # no worker left running
+
+
+def _first_message(url: str, timeout: float) -> bool:
+    """Whether a message comes on this ZeroMQ link within ``timeout`` seconds."""
+    import zmq
+
+    context = zmq.Context()
+    try:
+        link = context.socket(zmq.SUB)
+        link.setsockopt(zmq.SUBSCRIBE, b"")
+        link.setsockopt(zmq.LINGER, 0)
+        link.connect(url)
+        return bool(link.poll(int(timeout * 1000)))
+    finally:
+        context.destroy(linger=0)
+
+
+def _links_free(system) -> bool:
+    from mi20.services.launch_view import busy_addresses
+
+    return not busy_addresses(system)
+
+
+def _launch(system_file, seconds: str = "300") -> subprocess.Popen:
+    return _mi20("launch", "--config", str(system_file), "--duration", seconds)
+
+
+def test_ctrl_c_during_mi20_launch_stops_every_module_cleanly(system_file):
+    from mi20.services.system_config import load_system
+
+    system, _ = load_system(system_file)
+    launched = _launch(system_file)
+    try:
+        assert _first_message(system.links.world, 120.0)  # the system is up and running
+        os.killpg(launched.pid, signal.SIGINT)  # Ctrl-C in its terminal
+        stdout, stderr = launched.communicate(timeout=60.0)
+    finally:
+        if launched.poll() is None:
+            os.killpg(launched.pid, signal.SIGKILL)
+            launched.wait()
+    assert launched.returncode == 0, stdout + stderr
+    assert "5/5" in stdout and "Traceback" not in stdout + stderr
+    assert _wait_until(lambda: _links_free(system), 10.0)  # no module left holding a port
+
+
+def test_modules_stop_by_themselves_when_their_launcher_is_killed(system_file):
+    from mi20.services.system_config import load_system
+
+    system, _ = load_system(system_file)
+    launched = _launch(system_file)
+    try:
+        assert _first_message(system.links.world, 120.0)
+    finally:
+        os.killpg(launched.pid, signal.SIGKILL)  # no chance to stop its modules
+        launched.communicate()
+    assert _wait_until(lambda: _links_free(system), 20.0)
+
+
+def test_a_second_mi20_launch_fails_at_once_naming_the_busy_address(system_file):
+    import socket
+
+    from mi20.services.system_config import load_system
+
+    system, _ = load_system(system_file)
+    host, port = system.links.world.removeprefix("tcp://").rsplit(":", 1)
+    with socket.socket() as first:  # the world link of a system already running
+        first.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
+        first.bind((host, int(port)))
+        first.listen()
+        second = _launch(system_file, "5")
+        stdout, _ = second.communicate(timeout=60.0)
+    assert second.returncode == 2
+    assert f"{system.links.world} (the estimator's world link) is in use" in stdout
+    assert "Summary" not in stdout  # nothing was started, so nothing to sum up

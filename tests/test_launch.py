@@ -13,35 +13,6 @@ from mi20.services.system_config import SimSettings, load_system
 ROOT = Path(__file__).resolve().parent.parent
 
 
-def _free_ports(n):
-    sockets = [socket.socket() for _ in range(n)]
-    for s in sockets:
-        s.bind(("127.0.0.1", 0))
-    ports = [s.getsockname()[1] for s in sockets]
-    for s in sockets:
-        s.close()
-    return ports
-
-
-@pytest.fixture
-def system_file(tmp_path):
-    camera, vision, world, wheels, truth, dongle = _free_ports(6)
-    path = tmp_path / "system.toml"
-    path.write_text(f"""
-estimator = "{ROOT / 'configs' / 'estimator.toml'}"
-[links]
-camera = "tcp://127.0.0.1:{camera}"
-vision = "tcp://127.0.0.1:{vision}"
-world = "tcp://127.0.0.1:{world}"
-wheels = "tcp://127.0.0.1:{wheels}"
-truth = "tcp://127.0.0.1:{truth}"
-[radio]
-port = "socket://127.0.0.1:{dongle}"
-dongle_port = {dongle}
-""")
-    return path
-
-
 def test_the_shipped_system_files_load():
     for path in [ROOT / "configs" / "system.toml", *(ROOT / "configs" / "modules").glob("*.toml")]:
         system, estimator = load_system(path)

@@ -199,14 +199,14 @@ async def test_the_socket_port_sends_without_nagle_delay():
 
 @pytest.mark.asyncio
 async def test_the_rf_service_counts_commands_it_cannot_broadcast_and_goes_on():
+    import os
+    import pty
+
     import zmq.asyncio
 
     from mi20.protocol.radio import MAX_ROBOTS
     from mi20.services.links import Publisher
     from mi20.services.modules import RadioService
-
-    import os
-    import pty
 
     dongle, device = pty.openpty()  # a serial line nobody needs to read for this test
     context = zmq.asyncio.Context()

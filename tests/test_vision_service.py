@@ -8,7 +8,6 @@ import sys
 import msgpack
 import pytest
 import zmq.asyncio
-from test_launch import system_file  # noqa: F401 (the fixture)
 
 from mi20.geometry import Pose
 from mi20.protocol.messages import MAX_MESSAGE, encode
@@ -27,7 +26,7 @@ BAD = [  # in the order sent; the oversized one last, as it costs the rogue its 
 
 
 @pytest.mark.timeout(120)
-def test_garbage_from_one_client_costs_the_others_nothing(system_file):  # noqa: F811
+def test_garbage_from_one_client_costs_the_others_nothing(system_file):
     system, _ = load_system(system_file)
 
     async def scenario():

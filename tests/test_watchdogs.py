@@ -7,7 +7,6 @@ import math
 import pytest
 import zmq.asyncio
 from processes import TARGETS, fastest, start_all, start_module, stop_all, watch
-from test_launch import system_file  # noqa: F401 (the fixture)
 
 from mi20.services.links import Subscriber
 from mi20.services.system_config import load_system
@@ -24,7 +23,7 @@ CIRCLE = '\n[decision]\npolicy = "circle"\nspeed = 1.0\n'
     ("rf", 0.25 + 0.15 + 0.1),
 ])
 def test_killing_a_module_stops_the_robots_and_restarting_it_resumes(
-        system_file, victim, limit):  # noqa: F811
+        system_file, victim, limit):
     path = system_file
     path.write_text(path.read_text() + CIRCLE)
     system, _ = load_system(path)
@@ -54,7 +53,7 @@ def test_killing_a_module_stops_the_robots_and_restarting_it_resumes(
 
 
 @pytest.mark.timeout(120)
-def test_robots_reach_the_targets_of_the_config_over_tcp(system_file):  # noqa: F811
+def test_robots_reach_the_targets_of_the_config_over_tcp(system_file):
     path = system_file
     targets = "".join(f"[[decision.targets]]\nid = {t.id}\nx = {t.x}\ny = {t.y}\n"
                       for t in TARGETS)
