@@ -80,6 +80,9 @@ def run(args: argparse.Namespace, _config: EstimatorConfig) -> int:
     if result["failed"]:
         console.print(f"[red]mi20 launch: {', '.join(result['failed'])} stopped before the "
                       "end (its message is above)[/]")
+    if result["unclean"]:
+        console.print(f"[red]mi20 launch: {', '.join(result['unclean'])} ended badly (its "
+                      "message is above)[/]")
     if result["frames"] == 0 and result["interrupted"]:
         console.print("mi20 launch: stopped before the first world state")
     elif result["frames"] == 0:
@@ -231,7 +234,7 @@ async def launch(config_path: Path, system, duration: float, console: Console | 
     for link in links.values():
         link.close()
     context.destroy(linger=0)
-    clean = 0
+    clean, unclean = 0, []
     for name in STOP_ORDER:
         process = processes[name]
         if process.returncode is None:
@@ -241,13 +244,17 @@ async def launch(config_path: Path, system, duration: float, console: Console | 
         except TimeoutError:
             process.kill()
             await process.wait()
+            unclean.append(f"{name} (killed: no stop within 5 s)")
             continue
         # 0: it shut down as asked; -SIGTERM: asked while still starting (importing), before
         # it had a link or a port to close
-        clean += code == 0 or (code == -signal.SIGTERM and name not in failed)
+        if code == 0 or (code == -signal.SIGTERM and name not in failed):
+            clean += 1
+        elif name not in failed:
+            unclean.append(f"{name} (exit code {code})")
     return {"seconds": seconds,
             "frames": watch.frames, "corrected": watch.corrected, "swaps": watch.swaps,
-            "clean": clean, "failed": failed, "interrupted": interrupted,
+            "clean": clean, "failed": failed, "unclean": unclean, "interrupted": interrupted,
             "world_latency": watch.latency.percentiles()}
 
 

@@ -269,6 +269,14 @@ class RadioService:
         self.latency = StageLatency()  # until the radio frame is written to the port
         self.rejected = 0  # wheels messages that could not be broadcast
 
+    def failure(self) -> str | None:
+        """Why this run's radio never worked (its port never opened), or None."""
+        state = self.rf.state()
+        if state.ever_opened:
+            return None
+        return (f"the radio port {state.port} never opened: "
+                f"{state.last_error or 'stopped before the first try'}")
+
     async def _follow(self) -> None:
         while True:
             message = await self.wheels.receive()

@@ -62,11 +62,17 @@ def run(args: argparse.Namespace, _config: EstimatorConfig) -> int:
         print(f"mi20 {args.module}: {exc}")
         return 2
     try:
-        asyncio.run(serve(args.module, system, estimator))
+        failure = asyncio.run(serve(args.module, system, estimator))
     except (zmq.ZMQError, OSError) as exc:  # a link or the dongle's port is taken
         print(f"mi20 {args.module}: cannot open its links or port: {exc} (is another mi20 "
               f"{args.module} running, or another program on that port?)", file=sys.stderr)
         return 2
+    except ValueError as exc:  # a setting the module refuses (a radio port it cannot drive)
+        print(f"mi20 {args.module}: {exc}", file=sys.stderr)
+        return 2
+    if failure:
+        print(f"mi20 {args.module}: {failure}", file=sys.stderr)
+        return 1
     return 0
 
 
@@ -94,8 +100,9 @@ def build(module: str, context: zmq.asyncio.Context, system: SystemConfig,
     raise ValueError(f"unknown module {module!r}")
 
 
-async def serve(module: str, system: SystemConfig, estimator: EstimatorConfig) -> None:
-    """Run one module until a signal asks it to stop."""
+async def serve(module: str, system: SystemConfig, estimator: EstimatorConfig) -> str | None:
+    """Run one module until a signal asks it to stop; what went wrong for the whole run, if
+    anything (a radio port that never opened), or None."""
     context = zmq.asyncio.Context()
     stop = asyncio.Event()
     loop = asyncio.get_running_loop()
@@ -120,6 +127,9 @@ async def serve(module: str, system: SystemConfig, estimator: EstimatorConfig) -
             Path(system.sim.latency_log).write_text(json.dumps(service.dongle.latencies))
     orphaned.cancel()
     context.destroy(linger=0)
+    if isinstance(service, RadioService):
+        return service.failure()
+    return None
 
 
 async def _until_orphaned(stop: asyncio.Event, every: float = 0.25) -> None:

@@ -11,8 +11,10 @@ from __future__ import annotations
 import asyncio
 import contextlib
 import logging
+import math
 import os
 import socket
+from dataclasses import dataclass
 
 import serial
 from serial.urlhandler.protocol_socket import Serial as SocketSerial
@@ -89,11 +91,32 @@ class Broadcaster:
         return radio.encode(frame)
 
 
+@dataclass(frozen=True, slots=True)
+class RadioState:
+    """What the status shows of the radio: frames written, whether the port is open and
+    ever was, and the last error (opening or writing), with how many there were."""
+
+    port: str
+    frames_written: int
+    port_open: bool
+    ever_opened: bool
+    errors: int
+    last_error: str | None
+
+    def describe(self) -> str:
+        line = (f"radio {self.port}: {self.frames_written} frames, port "
+                f"{'open' if self.port_open else 'closed'}")
+        if self.last_error:
+            line += f", {self.errors} errors, last: {self.last_error}"
+        return line
+
+
 class RfService:
-    """Writes the broadcaster's frames to the serial port every ``period`` seconds."""
+    """Writes the broadcaster's frames to the serial port every ``period`` seconds. The port
+    is opened at start and, while it cannot be, tried again every ``retry_every`` seconds."""
 
     def __init__(self, port_url: str, period: float = 1 / 60, stale_after: float = 0.1,
-                 baudrate: int = 115200) -> None:
+                 baudrate: int = 115200, retry_every: float = 0.25) -> None:
         problem = port_url_problem(port_url)
         if problem:
             raise ValueError(f"radio port {problem}")
@@ -103,9 +126,17 @@ class RfService:
         self.period = period
         self.broadcaster = Broadcaster(stale_after)
         self.frames_written = 0
-        self.write_errors = 0
+        self.write_errors = 0  # failed opens and writes
+        self.last_error: str | None = None
+        self.ever_opened = False
+        self.retry_every = retry_every
+        self._next_open = -math.inf  # loop time of the next attempt to open the port
         self._writing = asyncio.Lock()  # one frame on the wire at a time
         self._closed = False  # set once the final stop frame has gone out
+
+    def state(self) -> RadioState:
+        return RadioState(self.port_url, self.frames_written, self.port is not None,
+                          self.ever_opened, self.write_errors, self.last_error)
 
     def command(self, message: WheelsMessage) -> None:
         self.broadcaster.command(asyncio.get_running_loop().time(), message)
@@ -121,11 +152,16 @@ class RfService:
         next_tick = loop.time()
         try:
             while not stop.is_set():
+                if self.port is None:  # at start, and after the dongle went away
+                    async with self._writing:
+                        if not self._closed:
+                            await self._open_locked()
                 await self._write(self.broadcaster.tick(loop.time()))
                 next_tick += self.period
                 with contextlib.suppress(TimeoutError):  # the tick's wait, cut short by stop
                     await asyncio.wait_for(stop.wait(), max(0.0, next_tick - loop.time()))
         finally:
+            self._next_open = -math.inf  # the last frame, stop, may try the port at once
             await self._write(self.broadcaster.stop())
             self._closed = True  # commands still arriving must not reopen the port
             if self.port is not None:
@@ -155,24 +191,48 @@ class RfService:
                 return False
             return await self._write_locked(data)
 
-    async def _write_locked(self, data: bytes) -> bool:
+    async def _open_locked(self) -> bool:
+        """Open the port unless an attempt failed less than ``retry_every`` ago; True if
+        it is open. Kept even if cancelled meanwhile, so that it is closed at the end."""
+        loop = asyncio.get_running_loop()
+        if self.port is not None:
+            return True
+        if loop.time() < self._next_open:
+            return False
+        self._next_open = loop.time() + self.retry_every
         try:
-            if self.port is None:  # kept even if cancelled meanwhile, so closed at the end
-                await _finish_in_thread(self._open)
+            await _finish_in_thread(self._open)
+        except (serial.SerialException, OSError) as exc:
+            self._failed(exc)
+            return False
+        self.ever_opened = True
+        log.info("radio port %s open", self.port_url)
+        return True
+
+    async def _write_locked(self, data: bytes) -> bool:
+        if not await self._open_locked():
+            return False  # the frame is lost; the watchdog's stop follows once it opens
+        try:
             written = _write_now(self.port, data)  # no worker thread: ~0.3 ms saved a frame
             if written < len(data):  # the dongle is not draining: wait for it elsewhere
                 await _finish_in_thread(self.port.write, data[written:])
             self.frames_written += 1
             return True
         except (serial.SerialException, OSError) as exc:
-            self.write_errors += 1
             if self.port is not None:
                 self.port.close()
                 self.port = None
-            if self.write_errors == 1 or self.write_errors % 100 == 0:
-                log.warning("radio port %s: %s (%d failures)", self.port_url, exc,
-                            self.write_errors)
+            self._failed(exc)
             return False
+
+    def _failed(self, exc: Exception) -> None:
+        """Count an error of the port, keep it for the status, log the first and every
+        100th."""
+        self.write_errors += 1
+        self.last_error = str(exc) or type(exc).__name__
+        if self.write_errors == 1 or self.write_errors % 100 == 0:
+            log.warning("radio port %s: %s (%d failures)", self.port_url, self.last_error,
+                        self.write_errors)
 
 
 def _write_now(port: serial.SerialBase, data: bytes) -> int:

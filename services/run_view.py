@@ -56,6 +56,8 @@ class Summary:
     corrected_frames: int
     swaps: int
     rf_frames: int
+    radio: str  # the radio's state at the end (RadioState.describe)
+    radio_failure: str | None  # why the radio never worked, if it did not
     robots_stopped: bool  # the last radio frame the dongle heard stopped every robot
     latencies: list[float]  # camera frame sent -> first radio frame answering it (s)
     stages: dict[str, StageLatency]  # per stage, since the vision receiver took a frame in
@@ -80,6 +82,10 @@ def run(args: argparse.Namespace, _config: EstimatorConfig) -> int:
     console.print()
     console.print(table)
     console.print(describe(summary.stages))
+    console.print(summary.radio)
+    if summary.radio_failure:
+        console.print(f"[red]mi20 run: {summary.radio_failure}[/]")
+        return 1
     if not summary.robots_stopped:
         console.print("[red]the robots were not stopped at the end[/]")
         return 1
@@ -149,7 +155,8 @@ async def run_all_in_one(config: EstimatorConfig, duration: float,
     stopped = all(left == 0.0 and right == 0.0 for robot, (left, right)
                   in sim.dongle.commands.items() if robot in own)
     return Summary(loop.time() - start, estimator.counters.frames, corrected, swaps,
-                   radio.rf.frames_written, stopped, sim.dongle.latencies, stages,
+                   radio.rf.frames_written, radio.rf.state().describe(), radio.failure(),
+                   stopped, sim.dongle.latencies, stages,
                    dict(sim.truth))
 
 
@@ -181,7 +188,7 @@ def _status(elapsed, sim, vision, estimator, radio, swaps, corrected, swapped,
     table = world_table(estimator.last, sim.truth, swapped,
                         f"mi20 all-in-one: {elapsed:5.1f} s, {rate:4.1f} frames/s, "
                         f"{corrected} frames with a corrected collision, {swaps} ID swaps")
-    table.caption = (f"radio frames {radio.rf.frames_written}, vision errors "
+    table.caption = (f"{radio.rf.state().describe()}; vision errors "
                      f"{vision.counters.errors}, estimator errors {estimator.counters.errors}\n"
                      + describe(stages))
     return table

@@ -129,3 +129,54 @@ def test_a_second_mi20_launch_fails_at_once_naming_the_busy_address(system_file)
     assert second.returncode == 2
     assert f"{system.links.world} (the estimator's world link) is in use" in stdout
     assert "Summary" not in stdout  # nothing was started, so nothing to sum up
+
+
+def _missing_radio(system_file):
+    text = system_file.read_text()
+    port = text.split('port = "socket://', 1)[1].split('"', 1)[0]
+    system_file.write_text(text.replace(f'port = "socket://{port}"',
+                                        'port = "/dev/ttyDOESNOTEXIST"'))
+    return system_file
+
+
+def _line_with(stream, text: str, timeout: float) -> str | None:
+    """The first line of a process's pipe that holds ``text``, read as it comes."""
+    import selectors
+
+    deadline = time.monotonic() + timeout
+    with selectors.DefaultSelector() as selector:
+        selector.register(stream, selectors.EVENT_READ)
+        while time.monotonic() < deadline:
+            if selector.select(deadline - time.monotonic()):
+                line = stream.readline()
+                if not line:
+                    return None
+                if text in line:
+                    return line
+    return None
+
+
+def test_the_rf_module_says_at_once_that_its_port_is_missing_and_fails(system_file):
+    rf = _mi20("rf", "--config", str(_missing_radio(system_file)))
+    try:
+        # no commands are needed for it to try the port: it says so while running ...
+        assert _line_with(rf.stderr, "radio port /dev/ttyDOESNOTEXIST", 60.0)
+        os.killpg(rf.pid, signal.SIGINT)
+        _, stderr = rf.communicate(timeout=30.0)
+    finally:
+        if rf.poll() is None:
+            os.killpg(rf.pid, signal.SIGKILL)
+            rf.wait()
+    # ... and ends non-zero with one line naming the port and the reason
+    assert rf.returncode == 1
+    assert ("mi20 rf: the radio port /dev/ttyDOESNOTEXIST never opened:" in stderr
+            and "No such file or directory" in stderr)
+    assert "Traceback" not in stderr
+
+
+def test_mi20_launch_whose_radio_never_opened_ends_non_zero_naming_it(system_file):
+    launched = _launch(_missing_radio(system_file), "3")
+    stdout, stderr = launched.communicate(timeout=120.0)
+    assert launched.returncode == 1
+    assert "4/5" in stdout and "rf (exit code 1) ended badly" in stdout
+    assert "mi20 rf: the radio port /dev/ttyDOESNOTEXIST never opened" in stderr

@@ -275,3 +275,36 @@ def test_a_port_url_the_broadcaster_cannot_drive_is_refused_at_once(url):
     with pytest.raises(ValueError, match="radio port") as caught:
         RfService(url)
     assert url == "" or "use a device path" in str(caught.value)
+
+
+@pytest.mark.asyncio
+async def test_the_radio_s_state_says_whether_its_port_opened_and_why_not():
+    import os
+    import pty
+
+    missing = RfService("/dev/ttyDOESNOTEXIST", period=0.01, retry_every=0.01)
+    stop = asyncio.Event()
+    task = asyncio.create_task(missing.run(stop))
+
+    async def until(condition):
+        while not condition():
+            await asyncio.sleep(0.01)
+    await asyncio.wait_for(until(lambda: missing.write_errors >= 3), 5.0)  # tried, again
+    stop.set()
+    await asyncio.wait_for(task, 5.0)
+    state = missing.state()
+    assert not state.port_open and not state.ever_opened and state.frames_written == 0
+    assert "No such file or directory" in state.last_error
+    assert "port closed" in state.describe() and "last: " in state.describe()
+
+    dongle, device = pty.openpty()
+    present, stop = RfService(os.ttyname(device), period=0.01), asyncio.Event()
+    task = asyncio.create_task(present.run(stop))
+    try:  # opened at start, before any command
+        await asyncio.wait_for(until(lambda: present.state().port_open), 5.0)
+        assert present.state().ever_opened and present.state().last_error is None
+    finally:
+        stop.set()
+        await asyncio.wait_for(task, 5.0)
+        os.close(dongle)
+        os.close(device)
