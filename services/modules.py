@@ -27,7 +27,7 @@ from mi20.geometry import Pose
 from mi20.motion import Control
 from mi20.protocol.messages import WheelsMessage
 from mi20.protocol.radio import RadioError, RadioReceiver
-from mi20.services.latency import StageLatency
+from mi20.services.latency import StageLatency, in_ms
 from mi20.services.links import LinkOptions, Publisher, Subscriber
 from mi20.services.rf import RfService
 from mi20.sim.camera import Camera, CameraConfig
@@ -46,6 +46,16 @@ class Counters:
 
     frames: int = 0
     errors: int = 0
+
+
+def activity(inputs: int, outputs: int, errors: int, latency: StageLatency | None = None,
+             extra: str = "") -> str:
+    """A module's one-line report: messages in and out, errors, its latency since vision
+    receipt (p50/p99, ms)."""
+    line = f"{inputs} in, {outputs} out, {errors} errors"
+    if latency is not None:
+        line += f", latency {in_ms(latency.percentiles())} ms"
+    return line + (f"; {extra}" if extra else "")
 
 
 class MockDongle:
@@ -148,6 +158,11 @@ class SimService:
             if self.truth_out is not None:
                 self.truth_out.close()
 
+    def report(self) -> str:
+        """Radio frames heard in, camera frames out, radio bytes that made no frame."""
+        return activity(self.dongle.frames_heard, self.counters.frames,
+                        self.dongle.receiver.errors)
+
     def _truth_state(self, frame: VisionFrame) -> WorldState:
         """The simulator's truth as a world state, for status and evaluation tools."""
         own = tuple(RobotState(r.id, r.pose, r.velocity, Visibility.SEEN, False, r.pose, r.pose)
@@ -181,6 +196,10 @@ class VisionService:
         finally:
             self.source.close()
             self.out.close()
+
+    def report(self) -> str:
+        return activity(self.source.received + self.source.rejected, self.counters.frames,
+                        self.source.rejected, self.latency)
 
 
 class EstimatorService:
@@ -230,6 +249,12 @@ class EstimatorService:
             self.wheels.close()
             self.out.close()
 
+    def report(self) -> str:
+        """Vision frames and wheel commands in, world states out."""
+        return activity(self.vision.received + self.wheels.received, self.counters.frames,
+                        self.counters.errors + self.vision.rejected + self.wheels.rejected,
+                        self.latency)
+
 
 class DecisionService:
     """The decision stub: world state in, wheel commands out."""
@@ -257,6 +282,10 @@ class DecisionService:
             self.world.close()
             self.out.close()
 
+    def report(self) -> str:
+        return activity(self.world.received, self.counters.frames, self.world.rejected,
+                        self.latency)
+
 
 class RadioService:
     """The RF broadcaster's shell: wheel commands from the link into ``RfService``."""
@@ -268,6 +297,12 @@ class RadioService:
         self.wheels = Subscriber(context, wheels_url)
         self.latency = StageLatency()  # until the radio frame is written to the port
         self.rejected = 0  # wheels messages that could not be broadcast
+
+    def report(self) -> str:
+        """Wheel commands in, radio frames out, and the port's state."""
+        return activity(self.wheels.received, self.rf.frames_written,
+                        self.wheels.rejected + self.rejected + self.rf.write_errors,
+                        self.latency, self.rf.state().describe())
 
     def failure(self) -> str | None:
         """Why this run's radio never worked (its port never opened), or None."""

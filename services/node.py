@@ -62,7 +62,9 @@ def run(args: argparse.Namespace, _config: EstimatorConfig) -> int:
         print(f"mi20 {args.module}: {exc}")
         return 2
     try:
-        failure = asyncio.run(serve(args.module, system, estimator))
+        failure = asyncio.run(serve(args.module, system, estimator,
+                                    report_every=1.0 if getattr(args, "verbose", False)
+                                    else None))
     except (zmq.ZMQError, OSError) as exc:  # a link or the dongle's port is taken
         print(f"mi20 {args.module}: cannot open its links or port: {exc} (is another mi20 "
               f"{args.module} running, or another program on that port?)", file=sys.stderr)
@@ -100,9 +102,12 @@ def build(module: str, context: zmq.asyncio.Context, system: SystemConfig,
     raise ValueError(f"unknown module {module!r}")
 
 
-async def serve(module: str, system: SystemConfig, estimator: EstimatorConfig) -> str | None:
+async def serve(module: str, system: SystemConfig, estimator: EstimatorConfig,
+                report_every: float | None = None) -> str | None:
     """Run one module until a signal asks it to stop; what went wrong for the whole run, if
-    anything (a radio port that never opened), or None."""
+    anything (a radio port that never opened), or None. With ``report_every`` (s; ``-v``)
+    it prints a line of what it did that often, so a module started by hand or in a
+    container can be watched."""
     context = zmq.asyncio.Context()
     stop = asyncio.Event()
     loop = asyncio.get_running_loop()
@@ -115,7 +120,11 @@ async def serve(module: str, system: SystemConfig, estimator: EstimatorConfig) -
         await service.dongle.start(system.radio.dongle_host, system.radio.dongle_port)
     task = asyncio.create_task(service.run(stop))
     log.info("%s running", module)
+    reporter = asyncio.create_task(_report(module, service, report_every, stop)) \
+        if report_every else None
     await stop.wait()
+    if reporter is not None:
+        reporter.cancel()
     if isinstance(service, RadioService):
         await asyncio.wait_for(task, 2.0)  # it sends stop to the robots on its way out
     else:
@@ -130,6 +139,14 @@ async def serve(module: str, system: SystemConfig, estimator: EstimatorConfig) -
     if isinstance(service, RadioService):
         return service.failure()
     return None
+
+
+async def _report(module: str, service, every: float, stop: asyncio.Event) -> None:
+    """A line of the module's activity every ``every`` seconds, until stopped."""
+    while not stop.is_set():
+        with contextlib.suppress(TimeoutError):
+            await asyncio.wait_for(stop.wait(), every)
+        print(f"mi20 {module}: {service.report()}", flush=True)
 
 
 async def _until_orphaned(stop: asyncio.Event, every: float = 0.25) -> None:

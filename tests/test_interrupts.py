@@ -31,10 +31,10 @@ def _wait_until(predicate, timeout: float) -> bool:
     return predicate()
 
 
-def _mi20(*args: str) -> subprocess.Popen:
+def _mi20(*args: str, stderr=subprocess.PIPE) -> subprocess.Popen:
     """mi20 in its own process group, as a shell runs a command in a terminal."""
     return subprocess.Popen([sys.executable, "-m", "mi20.services.cli", *args],
-                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                            stdout=subprocess.PIPE, stderr=stderr, text=True,
                             start_new_session=True)
 
 
@@ -140,20 +140,29 @@ def _missing_radio(system_file):
 
 
 def _line_with(stream, text: str, timeout: float) -> str | None:
-    """The first line of a process's pipe that holds ``text``, read as it comes."""
+    """The next line of a process's pipe that holds ``text``, read as it comes (from the
+    descriptor, so that no line waits in a buffer the selector cannot see)."""
     import selectors
 
+    pending = _pending.setdefault(stream.fileno(), [b""])
     deadline = time.monotonic() + timeout
     with selectors.DefaultSelector() as selector:
-        selector.register(stream, selectors.EVENT_READ)
-        while time.monotonic() < deadline:
-            if selector.select(deadline - time.monotonic()):
-                line = stream.readline()
-                if not line:
-                    return None
-                if text in line:
-                    return line
-    return None
+        selector.register(stream.fileno(), selectors.EVENT_READ)
+        while True:
+            while b"\n" in pending[0]:
+                line, pending[0] = pending[0].split(b"\n", 1)
+                if text in line.decode(errors="replace"):
+                    return line.decode(errors="replace")
+            left = deadline - time.monotonic()
+            if left <= 0 or not selector.select(left):
+                return None
+            chunk = os.read(stream.fileno(), 65536)
+            if not chunk:
+                return None
+            pending[0] += chunk
+
+
+_pending: dict[int, list[bytes]] = {}
 
 
 def test_the_rf_module_says_at_once_that_its_port_is_missing_and_fails(system_file):
@@ -180,3 +189,57 @@ def test_mi20_launch_whose_radio_never_opened_ends_non_zero_naming_it(system_fil
     assert launched.returncode == 1
     assert "4/5" in stdout and "rf (exit code 1) ended badly" in stdout
     assert "mi20 rf: the radio port /dev/ttyDOESNOTEXIST never opened" in stderr
+
+
+def test_a_module_started_by_hand_reports_a_line_a_second_with_v(system_file):
+    import zmq
+
+    from mi20.protocol.messages import encode
+    from mi20.services.system_config import load_system
+    from mi20.world import VisionFrame
+
+    other = _other_links(system_file)
+    quiet = _mi20("vision", "--config", str(system_file))
+    # -v logs debug messages too: they go where nobody has to read them
+    vision = _mi20("vision", "-v", "--config", str(other), stderr=subprocess.DEVNULL)
+    context = zmq.Context()
+    camera = context.socket(zmq.PUB)
+    camera.setsockopt(zmq.LINGER, 0)
+    try:
+        assert _line_with(vision.stdout, "mi20 vision: 0 in, 0 out, 0 errors", 60.0)
+        camera.connect(load_system(other)[0].links.camera)
+        frame, line = 0, None
+        while line is None and frame < 600:  # until a frame got through the subscription
+            frame += 1
+            camera.send(encode(VisionFrame(timestamp=frame / 30.0, frame_number=frame)))
+            line = _line_with(vision.stdout, "mi20 vision:", 2.0)
+            line = line if line and not line.startswith("mi20 vision: 0 in") else None
+        assert line and " out, 0 errors, latency " in line
+        for process in (quiet, vision):
+            os.killpg(process.pid, signal.SIGINT)
+        quiet_out, _ = quiet.communicate(timeout=30.0)
+        vision.communicate(timeout=30.0)
+    finally:
+        context.destroy(linger=0)
+        for process in (quiet, vision):
+            if process.poll() is None:
+                os.killpg(process.pid, signal.SIGKILL)
+                process.wait()
+    assert quiet_out == ""  # without -v a module prints nothing while it runs
+    assert (quiet.returncode, vision.returncode) == (0, 0)
+
+
+def _other_links(system_file):
+    """The same system on ports of its own, for a second module beside the first."""
+    from conftest import _free_ports
+
+    from mi20.services.system_config import load_system
+
+    other = system_file.with_name("other.toml")
+    text = system_file.read_text()
+    links = load_system(system_file)[0].links
+    for url, port in zip((links.camera, links.vision, links.world, links.wheels, links.truth),
+                         _free_ports(5), strict=True):
+        text = text.replace(url, f"tcp://127.0.0.1:{port}")
+    other.write_text(text)
+    return other
