@@ -23,8 +23,59 @@ def test_compose_runs_one_container_per_module_on_one_network():
         assert service["image"] == "mi20"
         assert service["command"][:2] == [name, "--config"]
         assert service["networks"] == ["mi20"]
-    assert any("/dev/ttyUSB0" in d for d in services["rf"]["devices"])
+    assert not any("devices" in service for service in services.values())  # no dongle needed
     assert "mi20" in compose["networks"]
+
+
+def test_the_hardware_override_gives_rf_the_dongle_and_leaves_the_simulator_out(tmp_path):
+    base = yaml.safe_load((DOCKER / "compose.yaml").read_text())["services"]
+    override = yaml.safe_load((DOCKER / "compose.hardware.yaml").read_text())["services"]
+    assert set(override) <= set(base)
+    assert any(d.startswith("/dev/ttyUSB0:") for d in override["rf"]["devices"])
+    assert override["sim"]["profiles"] == ["simulator"]  # never started without --profile
+    for name in set(base) - {"sim"}:  # every module reads the hardware system file
+        assert "./compose.hardware.toml:/opt/mi20/configs/compose.toml:ro" in \
+            override[name]["volumes"]
+    shutil.copy(DOCKER / "compose.hardware.toml", tmp_path / "compose.toml")
+    shutil.copy(ROOT / "configs" / "estimator.toml", tmp_path / "estimator.toml")
+    system, _ = load_system(tmp_path / "compose.toml")
+    assert system.radio.port == "/dev/ttyUSB0" and system.links.truth == ""
+    assert system.decision.policy == "hold"
+
+
+def _dockerfile() -> list[list[str]]:
+    return [line.split() for line in (DOCKER / "Dockerfile").read_text().splitlines()
+            if line and not line.startswith("#")]
+
+
+def test_the_build_context_is_only_what_the_image_copies():
+    import fnmatch
+
+    patterns = [line for line in (ROOT / ".dockerignore").read_text().splitlines()
+                if line and not line.startswith("#")]
+    assert patterns[0] == "*"  # everything else (a .venv is hundreds of MB) stays home
+    allowed = [p[1:].rstrip("/") for p in patterns[1:] if p.startswith("!")]
+    sources = [words[1] for words in _dockerfile() if words[0] == "COPY"]
+    assert sources and all(any(fnmatch.fnmatch(source.rstrip("/"), pattern)
+                               for pattern in allowed) for source in sources)
+
+
+def test_the_image_s_default_config_path_works_from_its_working_folder(tmp_path):
+    # the image's layout rebuilt here: its working folder with configs/ copied in, and the
+    # compose files mounted where compose.yaml puts them
+    lines = _dockerfile()
+    [workdir] = [words[1] for words in lines if words[0] == "WORKDIR"]
+    [destination] = [words[2] for words in lines if words[:2] == ["COPY", "configs/"]]
+    assert destination.rstrip("/") == f"{workdir}/configs"
+    folder = tmp_path / workdir.lstrip("/")
+    shutil.copytree(ROOT / "configs", folder / "configs")
+    shutil.copy(DOCKER / "compose.toml", folder / "configs" / "compose.toml")
+    for command in (["-c", "from mi20.services.system_config import load_system as load; "
+                     "load('configs/system.toml'); load('configs/compose.toml')"],
+                    ["-m", "mi20.services.cli", "rf", "--help"]):
+        done = subprocess.run([sys.executable, *command], cwd=folder, capture_output=True,
+                              text=True, timeout=120)
+        assert done.returncode == 0, done.stderr
 
 
 def test_the_compose_system_file_names_the_containers(tmp_path):
@@ -37,8 +88,7 @@ def test_the_compose_system_file_names_the_containers(tmp_path):
 
 
 def test_the_image_installs_the_wheel_and_runs_mi20():
-    lines = [line.split() for line in (DOCKER / "Dockerfile").read_text().splitlines()
-             if line and not line.startswith("#")]
+    lines = _dockerfile()
     assert lines[0][:2] == ["FROM", "python:3.11-slim"]
     assert any(words[:2] == ["COPY", "dist/*.whl"] for words in lines)
     assert any(words[:2] == ["RUN", "pip"] and any(w.endswith(".whl") for w in words)
