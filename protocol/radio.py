@@ -12,6 +12,7 @@ has arrived does not hold back a complete frame behind it.
 
 from __future__ import annotations
 
+import binascii
 import math
 import struct
 from dataclasses import dataclass
@@ -47,14 +48,10 @@ class RadioFrame:
 
 
 def crc16(data: bytes) -> int:
-    """CRC-16/CCITT-FALSE: polynomial 0x1021, initial 0xFFFF, no reflection, no final xor."""
-    crc = 0xFFFF
-    for byte in data:
-        crc ^= byte << 8
-        for _ in range(8):
-            crc = ((crc << 1) ^ 0x1021) if crc & 0x8000 else (crc << 1)
-            crc &= 0xFFFF
-    return crc
+    """CRC-16/CCITT-FALSE: polynomial 0x1021, initial 0xFFFF, no reflection, no final xor
+    (the standard library's ``binascii.crc_hqx`` from that initial value; a bit-by-bit loop
+    in Python cost 0.1 ms a frame)."""
+    return binascii.crc_hqx(data, 0xFFFF)
 
 
 def _to_fixed(speed: float, robot_id: int, wheel: str) -> int:

@@ -25,6 +25,16 @@ def test_crc16_ccitt_false_check_value():
     assert crc16(b"123456789") == 0x29B1  # the published check value of CRC-16/CCITT-FALSE
 
 
+@given(st.binary(max_size=200))
+def test_crc16_is_the_bit_by_bit_definition(data):
+    crc = 0xFFFF  # polynomial 0x1021 shifted in from the top, no reflection, no final xor
+    for byte in data:
+        crc ^= byte << 8
+        for _ in range(8):
+            crc = (((crc << 1) ^ 0x1021) if crc & 0x8000 else crc << 1) & 0xFFFF
+    assert crc16(data) == crc
+
+
 def test_golden_frame():
     data = GOLDEN.read_bytes()
     assert encode(RADIO) == data
