@@ -15,6 +15,7 @@ from mi20.services import (
     bench_view,
     demo_view,
     eval_view,
+    fuzz_view,
     launch_view,
     node,
     run_view,
@@ -58,6 +59,7 @@ def build_parser() -> argparse.ArgumentParser:
     demo.set_defaults(handler=demo_view.run)
     eval_view.add_parser(commands, common)
     bench_view.add_parser(commands, common)
+    fuzz_view.add_parser(commands, common)
     run_view.add_parser(commands, common)
     launch_view.add_parser(commands, common)
     node.add_parsers(commands, common)

@@ -81,6 +81,13 @@ class Publisher:
         self.socket.close(linger=0)
 
 
+def _worth_logging(count: int) -> bool:
+    """Log the first nine bad messages, then every 10th up to 100, every 100th up to 1000
+    and so on: a stream of garbage is seen at once and counted, without flooding the log."""
+    step = 10 ** (len(str(count)) - 1)
+    return count % step == 0
+
+
 class Subscriber:
     """Receives messages from a publisher; keeps only the latest unless told otherwise.
 
@@ -115,7 +122,8 @@ class Subscriber:
             except ProtocolError as exc:
                 self.rejected += 1
                 self.last_error = str(exc)
-                log.warning("dropped a bad message (%d so far): %s", self.rejected, exc)
+                if _worth_logging(self.rejected):
+                    log.warning("dropped a bad message (%d so far): %s", self.rejected, exc)
                 continue
             self.received += 1
             return message

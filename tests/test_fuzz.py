@@ -1,0 +1,44 @@
+"""Fuzzing every decoder (a small count here; `mi20 fuzz` runs a million per target)."""
+
+import json
+
+from mi20.protocol import fuzzing, messages
+from mi20.services.cli import main
+
+
+def test_the_message_decoder_accepts_or_rejects_every_input():
+    report = fuzzing.fuzz_messages(20_000, seed=1)
+    assert report.crashes == 0, report.examples[:1]
+    assert report.accepted + report.rejected == report.inputs == 20_000
+    assert report.accepted > 0 and report.rejected > 0  # both ways were taken
+
+
+def test_a_decoder_that_raises_anything_else_is_caught_with_its_input():
+    def fragile(data: bytes):
+        if len(data) % 7 == 0:
+            raise TypeError("not a ProtocolError")
+        return messages.decode(data)
+
+    report = fuzzing.fuzz_messages(2_000, seed=1, decode=fragile)
+    assert report.crashes > 0 and report.crashes + report.accepted + report.rejected == 2_000
+    data, trace = report.examples[0]
+    assert len(data) % 7 == 0 and "TypeError: not a ProtocolError" in trace
+    assert len(report.examples) == fuzzing.KEPT_CRASHES
+
+
+def test_the_radio_receiver_survives_any_stream_and_still_finds_frames():
+    report = fuzzing.fuzz_radio(20_000, seed=1)
+    assert report.crashes == 0, report.examples[:1]
+    assert report.accepted > 0 and report.rejected > 0
+
+
+def test_mi20_fuzz_feeds_every_decoder_and_a_running_vision_receiver(tmp_path, capsys):
+    out = tmp_path / "fuzz.json"
+    assert main(["fuzz", "--inputs", "3000", "--json", str(out)]) == 0
+    rows = {r["target"]: r for r in json.loads(out.read_text())["rows"]}
+    assert set(rows) == {"wire messages", "radio frames", "vision receiver"}
+    for row in rows.values():
+        assert row["inputs"] == 3000 and row["crashes"] == 0
+    receiver = rows["vision receiver"]
+    assert receiver["accepted"] + receiver["rejected"] == 3000  # every one counted
+    assert "Fuzzing" in capsys.readouterr().out
