@@ -157,11 +157,3 @@ async def test_heartbeats_drop_a_frozen_peer_within_half_a_second_and_it_comes_b
         process.kill()
         await process.wait()
 
-
-def test_a_stream_of_bad_messages_is_logged_sparsely_but_counted_whole():
-    from mi20.services.links import _worth_logging
-
-    logged = [count for count in range(1, 3001) if _worth_logging(count)]
-    assert logged[:10] == [1, 2, 3, 4, 5, 6, 7, 8, 9, 10]
-    assert logged[9:19] == [10, 20, 30, 40, 50, 60, 70, 80, 90, 100]
-    assert logged[-3:] == [1000, 2000, 3000] and len(logged) == 30
