@@ -53,6 +53,43 @@ def test_killing_a_module_stops_the_robots_and_restarting_it_resumes(
 
 
 @pytest.mark.timeout(120)
+def test_a_module_frozen_by_sigstop_stops_the_robots_and_sigcont_resumes_them(system_file):
+    """The decision module frozen for 2 s (SIGSTOP: a hung process, not a dead one): rf's
+    watchdog stops the robots within half a second, and within a second of SIGCONT the
+    frozen module picks up the latest world state and the robots drive again."""
+    import signal
+
+    path = system_file
+    path.write_text(path.read_text() + CIRCLE)
+    system, _ = load_system(path)
+
+    async def scenario():
+        context = zmq.asyncio.Context()
+        truth = Subscriber(context, system.links.truth)
+        processes = await start_all(path)
+        try:
+            await watch(truth, lambda t: fastest(t) > 0.9, 60.0)
+            loop = asyncio.get_running_loop()
+            processes["decision"].send_signal(signal.SIGSTOP)
+            frozen = loop.time()
+            halted, _ = await watch(truth, lambda t: fastest(t) < 0.02, 10.0)
+            await asyncio.sleep(max(0.0, frozen + 2.0 - loop.time()))  # frozen for 2 s
+            processes["decision"].send_signal(signal.SIGCONT)
+            thawed = loop.time()
+            driving, _ = await watch(truth, lambda t: fastest(t) > 0.5, 10.0)
+            return halted - frozen, driving - thawed
+        finally:
+            processes["decision"].send_signal(signal.SIGCONT)
+            truth.close()
+            context.destroy(linger=0)
+            await stop_all(processes)
+
+    halted_after, driving_after = asyncio.run(scenario())
+    assert halted_after < 0.5
+    assert driving_after < 1.0
+
+
+@pytest.mark.timeout(120)
 def test_robots_reach_the_targets_of_the_config_over_tcp(system_file):
     path = system_file
     targets = "".join(f"[[decision.targets]]\nid = {t.id}\nx = {t.x}\ny = {t.y}\n"
