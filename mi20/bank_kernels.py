@@ -448,7 +448,8 @@ def hypothesis_gate_costs(z_hat, moved, s_inv, measured, thresholds, gate, parti
     three: the correction was right (the robot is at ``z_hat``), wrong (it is where it was
     predicted, ``z_hat - moved``), each with prior ``(1 - partial) / 2``, or partly right
     (anywhere on the segment between, uniformly, prior ``partial``), all with the same
-    innovation covariance (``s_inv`` is its inverse). A pair is admissible when some
+    innovation covariance (``s_inv`` is its inverse); the heading residual is wrapped at the
+    segment's middle and runs on from there. A pair is admissible when some
     hypothesis admits it: the segment's Mahalanobis-closest point lies inside the
     chi-square ``gate`` or within the track's distance threshold (m); the priors, which
     only add a constant to a robot's costs, must not shrink its gate. Not moved
@@ -462,12 +463,15 @@ def hypothesis_gate_costs(z_hat, moved, s_inv, measured, thresholds, gate, parti
         for j in range(m):
             at_prediction[0] = measured[j, 0] - (z_hat[i, 0] - moved[i, 0])
             at_prediction[1] = measured[j, 1] - (z_hat[i, 1] - moved[i, 1])
-            at_prediction[2] = kernels.wrap(measured[j, 2] - (z_hat[i, 2] - moved[i, 2]))
-            for k in range(3):
+            # the heading residual wrapped once, at the segment's middle, so that it runs on
+            # unwrapped along the segment and both ends lie on the one quadratic q(s)
+            middle = kernels.wrap(measured[j, 2] - (z_hat[i, 2] - 0.5 * moved[i, 2]))
+            at_prediction[2] = middle + 0.5 * moved[i, 2]
+            for k in range(2):
                 at_correction[k] = at_prediction[k] - moved[i, k]
-            at_correction[2] = kernels.wrap(at_correction[2])
+            at_correction[2] = middle - 0.5 * moved[i, 2]
             right = _quadratic(at_correction, s_inv[i], at_correction)
-            if a <= 0.0:
+            if a <= 1e-12:  # moved by a millionth of a sigma or less: the plain gate
                 costs[i, j] = closest = right
                 distance = math.hypot(at_correction[0], at_correction[1])
             else:
@@ -497,7 +501,7 @@ def _mixture_cost(right, wrong, a, b, partial):
     r = math.sqrt(a / 2.0)
     scale = math.sqrt(math.pi / (2.0 * a))
     if 0.0 <= s_star <= 1.0:  # the segment holds the line's closest point
-        lowest = least_on_line
+        lowest = min(least_on_line, right, wrong)  # (equal to the first, but for rounding)
         segment = scale * (math.erf(r * (1.0 - s_star)) + math.erf(r * s_star))
     else:  # the closest point is an end, u_near from it along the line, u_near + r the other
         lowest = min(right, wrong)

@@ -136,32 +136,43 @@ def test_the_heading_residual_is_wrapped_for_every_hypothesis():
 
 @settings(max_examples=300, deadline=None)
 @given(move=st.tuples(*[st.floats(-3.0, 3.0)] * 2, st.floats(-1.0, 1.0)),
-       detection=st.tuples(*[st.floats(-60.0, 60.0)] * 2, st.floats(-3.0, 3.0)),
+       detection=st.tuples(*[st.floats(-60.0, 60.0)] * 2, st.floats(-3.2, 3.2)),
        scales=st.tuples(*[st.floats(0.2, 5.0)] * 3), partial=st.floats(0.0, 1.0))
 def test_the_closed_form_is_the_integral_anywhere(move, detection, scales, partial):
-    # against numerical quadrature of the same mixture, near and 60 sigma away alike
+    # against numerical quadrature of the same mixture, near and 60 sigma away alike, the
+    # heading residual taken at the segment's middle and run on from there (across the
+    # wrap too: a detection facing the other way must cost much, never -inf)
     from scipy.integrate import quad
 
     s_inv = np.diag(scales)
-    m, y0 = np.array(move), np.array(detection)  # y0: the residual at the prediction
+    m, measured = np.array(move), np.array(detection)  # predicted at the origin
     assume(float(m @ s_inv @ m) > 1e-6)
-    y0[2] = math.remainder(y0[2], math.tau)
+    middle = math.remainder(measured[2] - 0.5 * m[2], math.tau)
 
     def q(s):
-        y = y0 - s * m
-        y[2] = math.remainder(y[2], math.tau)
+        y = np.array([measured[0] - s * m[0], measured[1] - s * m[1],
+                      middle + (0.5 - s) * m[2]])
         return float(y @ s_inv @ y)
 
-    grid = np.linspace(0.0, 1.0, 2001)
-    lowest = min(q(s) for s in grid)
-    if any(abs(y0[2] - s * m[2]) > math.pi for s in (0.0, 1.0)):
-        return  # the segment crosses the wrap of the heading: q is not one quadratic
+    lowest = min(q(s) for s in np.linspace(0.0, 1.0, 2001))
     mean, _ = quad(lambda s: math.exp(-0.5 * (q(s) - lowest)), 0.0, 1.0, epsabs=0,
                    epsrel=1e-11, limit=200)
     likelihood = (1 - partial) / 2 * (math.exp(-0.5 * (q(1.0) - lowest))
                                       + math.exp(-0.5 * (q(0.0) - lowest))) + partial * mean
     expected = lowest - 2.0 * math.log(likelihood)
-    costs, _ = _hypotheses([m.tolist()], [m.tolist()], s_inv[None], [(y0).tolist()], partial,
-                           gate=1e12)
+    costs, _ = _hypotheses([m.tolist()], [m.tolist()], s_inv[None], [measured.tolist()],
+                           partial, gate=1e12)
     assert math.isfinite(costs[0, 0])
     assert costs[0, 0] == pytest.approx(expected, rel=1e-7, abs=1e-7)
+
+
+def test_a_detection_facing_the_other_way_costs_much_and_never_minus_infinity():
+    # the case review found: a short move that turns, a tight covariance, a detection about
+    # pi off in heading (the ends' residuals wrapped apart used to leave q(1) far from
+    # right, and the cost went to -inf, which the assignment refuses)
+    s_inv = np.diag([2.3e5, 2.3e5, 1060.0])[None]
+    move = [[-0.004, 0.067, -0.23]]
+    for heading in np.linspace(math.pi - 0.3, math.pi + 0.3, 61):
+        costs, _ = _hypotheses(move, move, s_inv, [[-0.004, 0.06, heading]], 0.2,
+                               thresholds=(0.05,))
+        assert math.isfinite(costs[0, 0]) and costs[0, 0] > 1e3
