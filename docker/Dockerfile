@@ -7,8 +7,9 @@ COPY dist/*.whl /tmp/wheels/
 RUN pip install --no-cache-dir /tmp/wheels/*.whl && rm -rf /tmp/wheels
 # the working folder holds configs/ as a clone does, so every command's default
 # --config configs/system.toml works here as it does there
+RUN mkdir -p /opt/mi20 && chown mi20:mi20 /opt/mi20
 WORKDIR /opt/mi20
-COPY configs/ /opt/mi20/configs/
+COPY --chown=mi20:mi20 configs/ /opt/mi20/configs/
 USER mi20
 ENTRYPOINT ["mi20"]
 CMD ["--help"]

@@ -126,16 +126,17 @@ def _run_all(jobs, config, workers, console) -> list[RunResult]:
                TimeElapsedColumn())
     tasks = [(*job, config, k == 0) for k, job in enumerate(jobs)]
     pool = None
-    if workers > 1:
-        # the workers inherit SIGINT ignored and SIGTERM as it is from the fork (an
-        # initializer would come too late for a Ctrl-C during start-up)
-        interrupt = signal.signal(signal.SIGINT, signal.SIG_IGN)
-        try:
-            pool = multiprocessing.Pool(workers)
-        finally:
-            signal.signal(signal.SIGINT, interrupt)
-    previous_term = signal.signal(signal.SIGTERM, signal.default_int_handler)
+    stops = {signal.SIGINT, signal.SIGTERM}
+    previous_term = signal.getsignal(signal.SIGTERM)
+    # both held back while the workers are forked: they start with them blocked and ignore
+    # Ctrl-C (the terminal sends it to the whole group; the parent terminates them), and a
+    # Ctrl-C meanwhile reaches the parent as soon as it can take it, inside the try
+    signal.pthread_sigmask(signal.SIG_BLOCK, stops)
     try:
+        if workers > 1:
+            pool = multiprocessing.Pool(workers, initializer=_worker_signals)
+        signal.signal(signal.SIGTERM, signal.default_int_handler)
+        signal.pthread_sigmask(signal.SIG_UNBLOCK, stops)
         with Progress(*columns, console=console, transient=False) as progress:
             task = progress.add_task("runs", total=len(jobs))
             for k_results in (pool.imap_unordered(_job, tasks) if pool else map(_job, tasks)):
@@ -144,11 +145,20 @@ def _run_all(jobs, config, workers, console) -> list[RunResult]:
     except KeyboardInterrupt:
         raise Interrupted(len({(r.scenario, r.seed) for r in results}), len(jobs)) from None
     finally:
+        signal.pthread_sigmask(signal.SIG_UNBLOCK, stops)
         signal.signal(signal.SIGTERM, previous_term)
         if pool is not None:
             pool.terminate()  # at once: queued runs are dropped, running ones killed
             pool.join()
     return results
+
+
+def _worker_signals() -> None:
+    """A worker ignores Ctrl-C (the parent stops it) and dies of SIGTERM, as it was forked
+    with both blocked."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    signal.signal(signal.SIGTERM, signal.SIG_DFL)
+    signal.pthread_sigmask(signal.SIG_UNBLOCK, {signal.SIGINT, signal.SIGTERM})
 
 
 def _job(job) -> list[RunResult]:

@@ -129,7 +129,11 @@ async def _fuzz_vision_receiver(inputs: int, seed: int, progress) -> ReceiverRep
     try:
         # the subscription first: good frames until one is counted, then no more in flight
         probe = messages.encode(VisionFrame(0.0, frame_number=0))
+        deadline = loop.time() + 10.0
         while counted() == 0 and not task.done():
+            if loop.time() > deadline:
+                report.problem = "it took no frame in 10 s: the link never came up"
+                return report
             await camera.send(probe)
             await asyncio.sleep(0.05)
         base, settled = counted(), loop.time()

@@ -80,15 +80,19 @@ def run(args: argparse.Namespace, _config: EstimatorConfig) -> int:
     if result["failed"]:
         console.print(f"[red]mi20 launch: {', '.join(result['failed'])} stopped before the "
                       "end (its message is above)[/]")
+    early = result["frames"] == 0 and result["interrupted"]  # stopped while starting up
     if result["unclean"]:
-        console.print(f"[red]mi20 launch: {', '.join(result['unclean'])} ended badly (its "
-                      "message is above)[/]")
-    if result["frames"] == 0 and result["interrupted"]:
+        console.print(f"[{'yellow' if early else 'red'}]mi20 launch: "
+                      f"{', '.join(result['unclean'])} ended badly (its message is above)"
+                      f"{': stopped before the system ran' if early else ''}[/]")
+    if early:
         console.print("mi20 launch: stopped before the first world state")
     elif result["frames"] == 0:
         console.print("[red]mi20 launch: no world state came; the modules never linked up[/]")
-    ok = (result["clean"] == len(MODULES) and not result["failed"]
-          and (result["frames"] > 0 or result["interrupted"]))
+    # stopped by the user before the first world state, a module may still have been
+    # waiting for its peers (rf for the simulator's dongle): only a module that died counts
+    ok = not result["failed"] and (early or (result["clean"] == len(MODULES)
+                                             and result["frames"] > 0))
     return 0 if ok else 1
 
 

@@ -27,6 +27,7 @@ from mi20.services.modules import (
     SimService,
     VisionService,
 )
+from mi20.services.rf import PortUrlError
 from mi20.services.system_config import MODULES, SystemConfig, load_system
 from mi20.sim.camera import CameraConfig
 
@@ -69,7 +70,7 @@ def run(args: argparse.Namespace, _config: EstimatorConfig) -> int:
         print(f"mi20 {args.module}: cannot open its links or port: {exc} (is another mi20 "
               f"{args.module} running, or another program on that port?)", file=sys.stderr)
         return 2
-    except ValueError as exc:  # a setting the module refuses (a radio port it cannot drive)
+    except PortUrlError as exc:  # a radio port it cannot drive
         print(f"mi20 {args.module}: {exc}", file=sys.stderr)
         return 2
     if failure:

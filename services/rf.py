@@ -29,6 +29,10 @@ log = logging.getLogger(__name__)
 PORT_SCHEMES = ("socket://", "rfc2217://", "spy://", "hwgrep://")
 
 
+class PortUrlError(ValueError):
+    """A radio port URL the broadcaster cannot drive."""
+
+
 def port_url_problem(url: str) -> str | None:
     """Why the broadcaster cannot use this port URL, or None if it can."""
     if not url:
@@ -119,7 +123,7 @@ class RfService:
                  baudrate: int = 115200, retry_every: float = 0.25) -> None:
         problem = port_url_problem(port_url)
         if problem:
-            raise ValueError(f"radio port {problem}")
+            raise PortUrlError(f"radio port {problem}")
         self.port_url = port_url
         self.baudrate = baudrate
         self.port: serial.SerialBase | None = None

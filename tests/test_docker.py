@@ -44,7 +44,9 @@ def test_the_hardware_override_gives_rf_the_dongle_and_leaves_the_simulator_out(
 
 
 def _dockerfile() -> list[list[str]]:
-    return [line.split() for line in (DOCKER / "Dockerfile").read_text().splitlines()
+    """The Dockerfile's instructions as words, options such as COPY's --chown left out."""
+    return [[word for word in line.split() if not word.startswith("--")]
+            for line in (DOCKER / "Dockerfile").read_text().splitlines()
             if line and not line.startswith("#")]
 
 
@@ -67,6 +69,8 @@ def test_the_image_s_default_config_path_works_from_its_working_folder(tmp_path)
     [workdir] = [words[1] for words in lines if words[0] == "WORKDIR"]
     [destination] = [words[2] for words in lines if words[:2] == ["COPY", "configs/"]]
     assert destination.rstrip("/") == f"{workdir}/configs"
+    assert any(words[:2] == ["RUN", "mkdir"] and workdir in words and "chown" in words
+               for words in lines)  # the user mi20 may write there (a latency log)
     folder = tmp_path / workdir.lstrip("/")
     shutil.copytree(ROOT / "configs", folder / "configs")
     shutil.copy(DOCKER / "compose.toml", folder / "configs" / "compose.toml")

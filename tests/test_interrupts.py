@@ -109,7 +109,7 @@ def test_modules_stop_by_themselves_when_their_launcher_is_killed(system_file):
         assert _first_message(system.links.world, 120.0)
     finally:
         os.killpg(launched.pid, signal.SIGKILL)  # no chance to stop its modules
-        launched.communicate()
+        launched.wait(timeout=30.0)
     assert _wait_until(lambda: _links_free(system), 20.0)
 
 
@@ -144,7 +144,7 @@ def _line_with(stream, text: str, timeout: float) -> str | None:
     descriptor, so that no line waits in a buffer the selector cannot see)."""
     import selectors
 
-    pending = _pending.setdefault(stream.fileno(), [b""])
+    pending = _pending.setdefault(id(stream), [b""])
     deadline = time.monotonic() + timeout
     with selectors.DefaultSelector() as selector:
         selector.register(stream.fileno(), selectors.EVENT_READ)
@@ -162,7 +162,7 @@ def _line_with(stream, text: str, timeout: float) -> str | None:
             pending[0] += chunk
 
 
-_pending: dict[int, list[bytes]] = {}
+_pending: dict[int, list[bytes]] = {}  # by the stream's identity: bytes read, no line yet
 
 
 def test_the_rf_module_says_at_once_that_its_port_is_missing_and_fails(system_file):

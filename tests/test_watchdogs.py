@@ -57,6 +57,7 @@ def test_a_module_frozen_by_sigstop_stops_the_robots_and_sigcont_resumes_them(sy
     """The decision module frozen for 2 s (SIGSTOP: a hung process, not a dead one): rf's
     watchdog stops the robots within half a second, and within a second of SIGCONT the
     frozen module picks up the latest world state and the robots drive again."""
+    import contextlib
     import signal
 
     path = system_file
@@ -79,7 +80,8 @@ def test_a_module_frozen_by_sigstop_stops_the_robots_and_sigcont_resumes_them(sy
             driving, _ = await watch(truth, lambda t: fastest(t) > 0.5, 10.0)
             return halted - frozen, driving - thawed
         finally:
-            processes["decision"].send_signal(signal.SIGCONT)
+            with contextlib.suppress(ProcessLookupError):
+                processes["decision"].send_signal(signal.SIGCONT)
             truth.close()
             context.destroy(linger=0)
             await stop_all(processes)
