@@ -112,7 +112,7 @@ def busy_addresses(system) -> list[tuple[str, str]]:
         if not url.startswith("tcp://"):
             continue
         host, _, port = url.removeprefix("tcp://").rpartition(":")
-        if _in_use(host.strip("[]"), int(port)):
+        if port.isdigit() and _in_use(host.strip("[]"), int(port)):  # not "*": any port
             busy.append((url, owner))
     return busy
 

@@ -59,3 +59,20 @@ def test_a_module_that_cannot_start_is_named_and_the_rest_are_stopped(system_fil
     assert result["frames"] == 0 and result["clean"] == 4
     err = capfd.readouterr().err
     assert "mi20 vision: cannot open its links or port" in err and "Traceback" not in err
+
+
+def test_the_busy_check_names_a_held_port_and_passes_over_wildcards(system_file):
+    from mi20.services.launch_view import busy_addresses
+
+    system, _ = load_system(system_file)
+    assert busy_addresses(system) == []
+    port = int(system.links.wheels.rsplit(":", 1)[1])
+    with socket.socket() as holder:
+        holder.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
+        holder.bind(("127.0.0.1", port))
+        holder.listen()
+        assert busy_addresses(system) == [(system.links.wheels,
+                                           "the decision module's wheels link")]
+    system_file.write_text(system_file.read_text().replace(system.links.world,
+                                                           "tcp://127.0.0.1:*"))
+    assert busy_addresses(load_system(system_file)[0]) == []  # any port: nothing to check
