@@ -1,6 +1,7 @@
 """Ctrl-C as a terminal sends it (SIGINT to the whole process group): clean stops, the
 right exit codes, one line, no process left behind."""
 
+import contextlib
 import os
 import signal
 import subprocess
@@ -38,18 +39,26 @@ def _mi20(*args: str, stderr=subprocess.PIPE) -> subprocess.Popen:
                             start_new_session=True)
 
 
+@contextlib.contextmanager
+def _reaped(*processes: subprocess.Popen):
+    """Whatever the test does, no process group of these is left running after it."""
+    try:
+        yield
+    finally:
+        for process in processes:
+            if process.poll() is None:
+                os.killpg(process.pid, signal.SIGKILL)
+                process.wait()
+
+
 def test_ctrl_c_stops_mi20_eval_at_once_with_one_line(tmp_path):
     out = tmp_path / "out"
     eval_ = _mi20("eval", "--suite", "all", "--runs", "50", "--workers", "2", "--out", str(out))
-    try:
+    with _reaped(eval_):
         # the workers are up (the parent and two workers in the group): interrupt the group
         assert _wait_until(lambda: len(_group(eval_.pid)) >= 3, 60.0)
         os.killpg(eval_.pid, signal.SIGINT)
         stdout, stderr = eval_.communicate(timeout=10.0)
-    finally:
-        if eval_.poll() is None:
-            os.killpg(eval_.pid, signal.SIGKILL)
-            eval_.wait()
     assert eval_.returncode == 130, stdout + stderr
     assert "Traceback" not in stdout + stderr and "KeyboardInterrupt" not in stdout + stderr
     assert "mi20 eval: interrupted after" in stdout and "nothing written" in stdout
@@ -87,14 +96,10 @@ def test_ctrl_c_during_mi20_launch_stops_every_module_cleanly(system_file):
 
     system, _ = load_system(system_file)
     launched = _launch(system_file)
-    try:
+    with _reaped(launched):
         assert _first_message(system.links.world, 120.0)  # the system is up and running
         os.killpg(launched.pid, signal.SIGINT)  # Ctrl-C in its terminal
         stdout, stderr = launched.communicate(timeout=60.0)
-    finally:
-        if launched.poll() is None:
-            os.killpg(launched.pid, signal.SIGKILL)
-            launched.wait()
     assert launched.returncode == 0, stdout + stderr
     assert "5/5" in stdout and "Traceback" not in stdout + stderr
     assert _wait_until(lambda: _links_free(system), 10.0)  # no module left holding a port
@@ -167,15 +172,11 @@ _pending: dict[int, list[bytes]] = {}  # by the stream's identity: bytes read, n
 
 def test_the_rf_module_says_at_once_that_its_port_is_missing_and_fails(system_file):
     rf = _mi20("rf", "--config", str(_missing_radio(system_file)))
-    try:
+    with _reaped(rf):
         # no commands are needed for it to try the port: it says so while running ...
         assert _line_with(rf.stderr, "radio port /dev/ttyDOESNOTEXIST", 60.0)
         os.killpg(rf.pid, signal.SIGINT)
         _, stderr = rf.communicate(timeout=30.0)
-    finally:
-        if rf.poll() is None:
-            os.killpg(rf.pid, signal.SIGKILL)
-            rf.wait()
     # ... and ends non-zero with one line naming the port and the reason
     assert rf.returncode == 1
     assert ("mi20 rf: the radio port /dev/ttyDOESNOTEXIST never opened:" in stderr
@@ -205,26 +206,23 @@ def test_a_module_started_by_hand_reports_a_line_a_second_with_v(system_file):
     context = zmq.Context()
     camera = context.socket(zmq.PUB)
     camera.setsockopt(zmq.LINGER, 0)
-    try:
-        assert _line_with(vision.stdout, "mi20 vision: 0 in, 0 out, 0 errors", 60.0)
-        camera.connect(load_system(other)[0].links.camera)
-        frame, line = 0, None
-        while line is None and frame < 600:  # until a frame got through the subscription
-            frame += 1
-            camera.send(encode(VisionFrame(timestamp=frame / 30.0, frame_number=frame)))
-            line = _line_with(vision.stdout, "mi20 vision:", 2.0)
-            line = line if line and not line.startswith("mi20 vision: 0 in") else None
-        assert line and " out, 0 errors, latency " in line
-        for process in (quiet, vision):
-            os.killpg(process.pid, signal.SIGINT)
-        quiet_out, _ = quiet.communicate(timeout=30.0)
-        vision.communicate(timeout=30.0)
-    finally:
-        context.destroy(linger=0)
-        for process in (quiet, vision):
-            if process.poll() is None:
-                os.killpg(process.pid, signal.SIGKILL)
-                process.wait()
+    with _reaped(quiet, vision):
+        try:
+            assert _line_with(vision.stdout, "mi20 vision: 0 in, 0 out, 0 errors", 60.0)
+            camera.connect(load_system(other)[0].links.camera)
+            frame, line = 0, None
+            while line is None and frame < 600:  # until a frame got through the subscription
+                frame += 1
+                camera.send(encode(VisionFrame(timestamp=frame / 30.0, frame_number=frame)))
+                line = _line_with(vision.stdout, "mi20 vision:", 2.0)
+                line = line if line and not line.startswith("mi20 vision: 0 in") else None
+            assert line and " out, 0 errors, latency " in line
+            for process in (quiet, vision):
+                os.killpg(process.pid, signal.SIGINT)
+            quiet_out, _ = quiet.communicate(timeout=30.0)
+            vision.communicate(timeout=30.0)
+        finally:
+            context.destroy(linger=0)
     assert quiet_out == ""  # without -v a module prints nothing while it runs
     assert (quiet.returncode, vision.returncode) == (0, 0)
 

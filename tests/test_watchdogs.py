@@ -2,7 +2,9 @@
 start it again and they go on."""
 
 import asyncio
+import contextlib
 import math
+import signal
 
 import pytest
 import zmq.asyncio
@@ -12,6 +14,24 @@ from mi20.services.links import Subscriber
 from mi20.services.system_config import load_system
 
 CIRCLE = '\n[decision]\npolicy = "circle"\nspeed = 1.0\n'
+
+
+@contextlib.asynccontextmanager
+async def _circling(path):
+    """The five modules driving the robots in circles, and the truth link to watch them,
+    once every robot is up to speed; everything stopped at the end."""
+    path.write_text(path.read_text() + CIRCLE)
+    system, _ = load_system(path)
+    context = zmq.asyncio.Context()
+    truth = Subscriber(context, system.links.truth)
+    processes = await start_all(path)
+    try:
+        await watch(truth, lambda t: fastest(t) > 0.9, 60.0)  # all up and driving
+        yield truth, processes
+    finally:
+        truth.close()
+        context.destroy(linger=0)
+        await stop_all(processes)
 
 
 @pytest.mark.timeout(120)
@@ -24,32 +44,18 @@ CIRCLE = '\n[decision]\npolicy = "circle"\nspeed = 1.0\n'
 ])
 def test_killing_a_module_stops_the_robots_and_restarting_it_resumes(
         system_file, victim, limit):
-    path = system_file
-    path.write_text(path.read_text() + CIRCLE)
-    system, _ = load_system(path)
-
     async def scenario():
-        context = zmq.asyncio.Context()
-        truth = Subscriber(context, system.links.truth)
-        processes = await start_all(path)
-        try:
-            await watch(truth, lambda t: fastest(t) > 0.9, 60.0)  # all up and driving
+        async with _circling(system_file) as (truth, processes):
             loop = asyncio.get_running_loop()
             processes[victim].kill()
             killed = loop.time()
             halted, _ = await watch(truth, lambda t: fastest(t) < 0.02, 10.0)
             await processes[victim].wait()
-            processes[victim] = await start_module(victim, path)
+            processes[victim] = await start_module(victim, system_file)
             await watch(truth, lambda t: fastest(t) > 0.9, 60.0)  # driving again
             return halted - killed
-        finally:
-            truth.close()
-            context.destroy(linger=0)
-            await stop_all(processes)
 
     assert asyncio.run(scenario()) < limit
-
-
 
 
 @pytest.mark.timeout(120)
@@ -57,34 +63,20 @@ def test_a_module_frozen_by_sigstop_stops_the_robots_and_sigcont_resumes_them(sy
     """The decision module frozen for 2 s (SIGSTOP: a hung process, not a dead one): rf's
     watchdog stops the robots within half a second, and within a second of SIGCONT the
     frozen module picks up the latest world state and the robots drive again."""
-    import contextlib
-    import signal
-
-    path = system_file
-    path.write_text(path.read_text() + CIRCLE)
-    system, _ = load_system(path)
-
     async def scenario():
-        context = zmq.asyncio.Context()
-        truth = Subscriber(context, system.links.truth)
-        processes = await start_all(path)
-        try:
-            await watch(truth, lambda t: fastest(t) > 0.9, 60.0)
+        async with _circling(system_file) as (truth, processes):
             loop = asyncio.get_running_loop()
             processes["decision"].send_signal(signal.SIGSTOP)
             frozen = loop.time()
-            halted, _ = await watch(truth, lambda t: fastest(t) < 0.02, 10.0)
-            await asyncio.sleep(max(0.0, frozen + 2.0 - loop.time()))  # frozen for 2 s
-            processes["decision"].send_signal(signal.SIGCONT)
+            try:
+                halted, _ = await watch(truth, lambda t: fastest(t) < 0.02, 10.0)
+                await asyncio.sleep(max(0.0, frozen + 2.0 - loop.time()))  # frozen for 2 s
+            finally:
+                with contextlib.suppress(ProcessLookupError):
+                    processes["decision"].send_signal(signal.SIGCONT)
             thawed = loop.time()
             driving, _ = await watch(truth, lambda t: fastest(t) > 0.5, 10.0)
             return halted - frozen, driving - thawed
-        finally:
-            with contextlib.suppress(ProcessLookupError):
-                processes["decision"].send_signal(signal.SIGCONT)
-            truth.close()
-            context.destroy(linger=0)
-            await stop_all(processes)
 
     halted_after, driving_after = asyncio.run(scenario())
     assert halted_after < 0.5
