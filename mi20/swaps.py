@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Mapping
+from dataclasses import dataclass, field
 
 from mi20.geometry import Pose
 
@@ -21,3 +22,19 @@ def swapped_ids(truth: Mapping[int, Pose], estimate: Mapping[int, Pose]) -> set[
         if nearest != robot_id:
             wrong.add(robot_id)
     return wrong
+
+
+@dataclass(slots=True)
+class SwapCounter:
+    """Counts ID swaps frame by frame as they begin: an id judged swapped counts once, and
+    again only after it has held its robot in between."""
+
+    swaps: int = 0
+    swapped: set[int] = field(default_factory=set)  # the ids swapped in the latest frame
+
+    def update(self, truth: Mapping[int, Pose], estimate: Mapping[int, Pose]) -> set[int]:
+        """Judge one frame; the ids swapped in it."""
+        swapped = swapped_ids(truth, estimate)
+        self.swaps += len(swapped - self.swapped)
+        self.swapped = swapped
+        return swapped

@@ -6,7 +6,7 @@ import math
 import signal
 import sys
 
-from mi20.services.system_config import MODULES, Target
+from mi20.services.system.config import MODULES, Target
 from mi20.world import WorldState
 
 #: goto targets for the four robots of the default start, each behind its robot so that it

@@ -9,7 +9,7 @@ from pathlib import Path
 
 import yaml
 
-from mi20.services.system_config import MODULES, load_system
+from mi20.services.system.config import MODULES, load_system
 
 ROOT = Path(__file__).resolve().parent.parent
 DOCKER = ROOT / "docker"
@@ -74,7 +74,7 @@ def test_the_image_s_default_config_path_works_from_its_working_folder(tmp_path)
     folder = tmp_path / workdir.lstrip("/")
     shutil.copytree(ROOT / "configs", folder / "configs")
     shutil.copy(DOCKER / "compose.toml", folder / "configs" / "compose.toml")
-    for command in (["-c", "from mi20.services.system_config import load_system as load; "
+    for command in (["-c", "from mi20.services.system.config import load_system as load; "
                      "load('configs/system.toml'); load('configs/compose.toml')"],
                     ["-m", "mi20.services.cli", "rf", "--help"]):
         done = subprocess.run([sys.executable, *command], cwd=folder, capture_output=True,

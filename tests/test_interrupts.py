@@ -82,7 +82,7 @@ def _first_message(url: str, timeout: float) -> bool:
 
 
 def _links_free(system) -> bool:
-    from mi20.services.launch_view import busy_addresses
+    from mi20.services.system.supervisor import busy_addresses
 
     return not busy_addresses(system)
 
@@ -92,7 +92,7 @@ def _launch(system_file, seconds: str = "300") -> subprocess.Popen:
 
 
 def test_ctrl_c_during_mi20_launch_stops_every_module_cleanly(system_file):
-    from mi20.services.system_config import load_system
+    from mi20.services.system.config import load_system
 
     system, _ = load_system(system_file)
     launched = _launch(system_file)
@@ -106,7 +106,7 @@ def test_ctrl_c_during_mi20_launch_stops_every_module_cleanly(system_file):
 
 
 def test_modules_stop_by_themselves_when_their_launcher_is_killed(system_file):
-    from mi20.services.system_config import load_system
+    from mi20.services.system.config import load_system
 
     system, _ = load_system(system_file)
     launched = _launch(system_file)
@@ -121,7 +121,7 @@ def test_modules_stop_by_themselves_when_their_launcher_is_killed(system_file):
 def test_a_second_mi20_launch_fails_at_once_naming_the_busy_address(system_file):
     import socket
 
-    from mi20.services.system_config import load_system
+    from mi20.services.system.config import load_system
 
     system, _ = load_system(system_file)
     host, port = system.links.world.removeprefix("tcp://").rsplit(":", 1)
@@ -196,7 +196,7 @@ def test_a_module_started_by_hand_reports_a_line_a_second_with_v(system_file):
     import zmq
 
     from mi20.protocol.messages import encode
-    from mi20.services.system_config import load_system
+    from mi20.services.system.config import load_system
     from mi20.world import VisionFrame
 
     other = _other_links(system_file)
@@ -231,7 +231,7 @@ def _other_links(system_file):
     """The same system on ports of its own, for a second module beside the first."""
     from conftest import _free_ports
 
-    from mi20.services.system_config import load_system
+    from mi20.services.system.config import load_system
 
     other = system_file.with_name("other.toml")
     text = system_file.read_text()

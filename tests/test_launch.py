@@ -7,8 +7,8 @@ from pathlib import Path
 
 import pytest
 
-from mi20.services.launch_view import launch
-from mi20.services.system_config import SimSettings, load_system
+from mi20.services.system.config import SimSettings, load_system
+from mi20.services.system.supervisor import launch
 
 ROOT = Path(__file__).resolve().parent.parent
 
@@ -24,7 +24,7 @@ def test_the_shipped_system_files_load():
 @pytest.mark.timeout(120)
 def test_five_processes_over_tcp_keep_the_ids_and_exit_cleanly(system_file):
     system, _ = load_system(system_file)
-    result = asyncio.run(launch(system_file, system, duration=8.0, console=None))
+    result = asyncio.run(launch(system_file, system, duration=8.0))
     assert result["clean"] == 5  # every module stopped on SIGTERM with exit code 0
     assert result["frames"] > 10  # world states came through the TCP links
     assert result["swaps"] == 0
@@ -54,7 +54,7 @@ def test_a_module_that_cannot_start_is_named_and_the_rest_are_stopped(system_fil
     with socket.socket() as squatter:
         squatter.bind(("127.0.0.1", port))
         squatter.listen()
-        result = asyncio.run(launch(system_file, system, duration=30.0, console=None))
+        result = asyncio.run(launch(system_file, system, duration=30.0))
     assert result["failed"] == ["vision"]
     assert result["frames"] == 0 and result["clean"] == 4
     err = capfd.readouterr().err
@@ -62,7 +62,7 @@ def test_a_module_that_cannot_start_is_named_and_the_rest_are_stopped(system_fil
 
 
 def test_the_busy_check_names_a_held_port_and_passes_over_wildcards(system_file):
-    from mi20.services.launch_view import busy_addresses
+    from mi20.services.system.supervisor import busy_addresses
 
     system, _ = load_system(system_file)
     assert busy_addresses(system) == []

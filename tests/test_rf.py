@@ -6,7 +6,7 @@ import pytest
 
 from mi20.protocol.messages import WheelsMessage
 from mi20.protocol.radio import RadioFrame, RadioReceiver, WheelCommand
-from mi20.services.rf import Broadcaster, RfService
+from mi20.services.nodes.radio_port import Broadcaster, RfService
 
 GO = WheelsMessage(0.0, ((1, 1.0, 1.2), (2, -0.5, 0.5)))
 
@@ -128,7 +128,7 @@ def test_a_frame_is_written_at_once_as_far_as_the_port_takes_it():
 
     import serial
 
-    from mi20.services.rf import _write_now
+    from mi20.services.nodes.radio_port import _write_now
 
     loop = serial.serial_for_url("loop://")  # in memory: never blocks
     assert _write_now(loop, b"\xa5\x01") == 2 and loop.read(2) == b"\xa5\x01"
@@ -150,7 +150,7 @@ async def test_a_cancelled_write_finishes_before_the_next_one_starts():
     """The final stop frame must not interleave with a frame still being written."""
     import threading
 
-    from mi20.services.rf import _finish_in_thread
+    from mi20.services.nodes.radio_port import _finish_in_thread
 
     inside = threading.Event()
     release = threading.Event()
@@ -206,7 +206,7 @@ async def test_the_rf_service_counts_commands_it_cannot_broadcast_and_goes_on():
 
     from mi20.protocol.radio import MAX_ROBOTS
     from mi20.services.links import Publisher
-    from mi20.services.modules import RadioService
+    from mi20.services.nodes import RadioService
 
     dongle, device = pty.openpty()  # a serial line nobody needs to read for this test
     context = zmq.asyncio.Context()
@@ -228,6 +228,7 @@ async def test_the_rf_service_counts_commands_it_cannot_broadcast_and_goes_on():
     finally:
         stop.set()
         await asyncio.wait_for(task, 5.0)
+        await service.close()
         link.close()
         context.destroy(linger=0)
         os.close(dongle)

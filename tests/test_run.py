@@ -9,8 +9,8 @@ from processes import TARGETS
 from mi20.config import EstimatorConfig
 from mi20.services.cli import main
 from mi20.services.latency import STAGES
-from mi20.services.run_view import run_all_in_one
-from mi20.services.system_config import DecisionSettings, SystemConfig
+from mi20.services.system.all_in_one import run_all_in_one
+from mi20.services.system.config import DecisionSettings, SystemConfig
 
 
 @pytest.mark.asyncio

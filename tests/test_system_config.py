@@ -5,7 +5,7 @@ import math
 import pytest
 
 from mi20.config import ConfigError
-from mi20.services.system_config import Target, load_system
+from mi20.services.system.config import Target, load_system
 
 TARGETS = """
 [decision]

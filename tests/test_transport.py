@@ -12,7 +12,7 @@ from mi20.estimator import Estimator
 from mi20.motion import Control
 from mi20.protocol.messages import WheelsMessage, decode, encode
 from mi20.services.links import LinkOptions, Publisher, Subscriber
-from mi20.services.modules import EstimatorService
+from mi20.services.nodes import EstimatorService
 from mi20.sim.recording import record
 from mi20.sim.scenarios import SCENARIOS
 
@@ -66,8 +66,9 @@ async def _through_service(urls, steps, own):
             await feed.send(frame)
             states.append(await asyncio.wait_for(world.receive(), 5.0))
     finally:
-        task.cancel()
-        await asyncio.gather(task, return_exceptions=True)
+        stop.set()
+        await asyncio.wait_for(task, 5.0)
+        await service.close()
         for link in (feed, wheels, world):
             link.close()
         context.destroy(linger=0)

@@ -12,7 +12,7 @@ import zmq.asyncio
 from mi20.geometry import Pose
 from mi20.protocol.messages import MAX_MESSAGE, encode
 from mi20.services.links import LinkOptions, Publisher, Subscriber
-from mi20.services.system_config import load_system
+from mi20.services.system.config import load_system
 from mi20.world import VisionFrame
 
 GOOD = VisionFrame(1.0, own=(Pose(0.1, 0.2, 0.3),), frame_number=0)

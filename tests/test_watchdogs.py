@@ -11,7 +11,7 @@ import zmq.asyncio
 from processes import TARGETS, fastest, start_all, start_module, stop_all, watch
 
 from mi20.services.links import Subscriber
-from mi20.services.system_config import load_system
+from mi20.services.system.config import load_system
 
 CIRCLE = '\n[decision]\npolicy = "circle"\nspeed = 1.0\n'
 

@@ -1,9 +1,9 @@
-"""``mi20 launch``: every module as its own process on this PC, linked over TCP, with the
-same live status and summary as ``mi20 run``; stops them all at the end."""
+"""The multi-process supervisor behind ``mi20 launch``: every module as its own process on
+this PC, linked over TCP; it watches the world-state and truth links and stops the modules
+in order at the end."""
 
 from __future__ import annotations
 
-import argparse
 import asyncio
 import contextlib
 import dataclasses
@@ -12,88 +12,22 @@ import os
 import signal
 import socket
 import sys
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 
 import zmq.asyncio
-from rich.console import Console
-from rich.live import Live
-from rich.table import Table
 
-from mi20.config import ConfigError, EstimatorConfig
-from mi20.services import argtypes
-from mi20.services.latency import StageLatency, in_ms
+from mi20.services.latency import StageLatency
 from mi20.services.links import LinkOptions, Subscriber
-from mi20.services.node import SUPERVISOR_ENV
-from mi20.services.run_view import world_table
-from mi20.services.system_config import MODULES, load_system
-from mi20.swaps import swapped_ids
+from mi20.services.system.config import MODULES, SystemConfig
+from mi20.services.system.single import SUPERVISOR_ENV, stop_on_signals
+from mi20.swaps import SwapCounter
 from mi20.world import WorldState
 
 #: Stop order: the decision module first, so the broadcaster's watchdog and its own
 #: shutdown stop the robots, then the rest.
 STOP_ORDER = ("decision", "rf", "estimator", "vision", "sim")
-
-
-def add_parser(commands: argparse._SubParsersAction, common: argparse.ArgumentParser) -> None:
-    p = commands.add_parser(
-        "launch", parents=[common],
-        help="run every module as its own process over TCP, with a live status",
-        description=(
-            "Starts sim, vision, estimator, decision and rf as separate processes, linked "
-            "over TCP as the system file says, shows the same status as 'mi20 run' (from the "
-            "world state and the simulator's truth links), and stops them all after "
-            "--duration seconds or on Ctrl-C."
-        ),
-    )
-    p.add_argument("--config", type=Path, default=Path("configs/system.toml"),
-                   help="system TOML file (configs/system.toml)")
-    p.add_argument("--duration", type=argtypes.positive_float, default=10.0,
-                   help="seconds to run, from the first world state (10)")
-    p.set_defaults(handler=run, config_kind="system")
-
-
-def run(args: argparse.Namespace, _config: EstimatorConfig) -> int:
-    console = Console()
-    try:
-        system, _ = load_system(args.config)
-    except ConfigError as exc:
-        console.print(f"mi20 launch: {exc}")
-        return 2
-    busy = busy_addresses(system)
-    if busy:
-        for address, owner in busy:
-            console.print(f"mi20 launch: {address} ({owner}) is in use: is another mi20 "
-                          "running on this PC?")
-        return 2
-    result = asyncio.run(launch(args.config, system, args.duration, console))
-    table = Table(title="Summary")
-    for column in ("seconds", "world states", "frames with a corrected collision",
-                   "ID swaps against the truth", "modules that exited cleanly"):
-        table.add_column(column, justify="right")
-    table.add_row(f"{result['seconds']:.1f}", str(result["frames"]), str(result["corrected"]),
-                  str(result["swaps"]) if system.links.truth else "-",
-                  f"{result['clean']}/{len(MODULES)}")
-    console.print()
-    console.print(table)
-    console.print(_latency_caption(result["world_latency"]))
-    if result["failed"]:
-        console.print(f"[red]mi20 launch: {', '.join(result['failed'])} stopped before the "
-                      "end (its message is above)[/]")
-    early = result["frames"] == 0 and result["interrupted"]  # stopped while starting up
-    if result["unclean"]:
-        console.print(f"[{'yellow' if early else 'red'}]mi20 launch: "
-                      f"{', '.join(result['unclean'])} ended badly (its message is above)"
-                      f"{': stopped before the system ran' if early else ''}[/]")
-    if early:
-        console.print("mi20 launch: stopped before the first world state")
-    elif result["frames"] == 0:
-        console.print("[red]mi20 launch: no world state came; the modules never linked up[/]")
-    # stopped by the user before the first world state, a module may still have been
-    # waiting for its peers (rf for the simulator's dongle): only a module that died counts
-    ok = not result["failed"] and (early or (result["clean"] == len(MODULES)
-                                             and result["frames"] > 0))
-    return 0 if ok else 1
 
 
 def busy_addresses(system) -> list[tuple[str, str]]:
@@ -132,17 +66,18 @@ def _in_use(host: str, port: int) -> bool:
 
 
 @dataclass
-class _Watch:
-    """What the status tools learn from the world-state and truth links, message by
+class Watch:
+    """What the supervisor learns from the world-state and truth links, message by
     message: each world state is compared with the truth of its own frame."""
 
     frames: int = 0  # world states received
     corrected: int = 0  # of them, with a collision corrected
-    swaps: int = 0
-    swapped: set[int] = dataclasses.field(default_factory=set)
+    swaps: SwapCounter = dataclasses.field(default_factory=SwapCounter)
     world: WorldState | None = None
     truths: dict[int, WorldState] = dataclasses.field(default_factory=dict)  # by frame
     latency: StageLatency = dataclasses.field(default_factory=StageLatency)
+    elapsed: float = 0.0  # seconds since the first world state
+    rate: float = 0.0  # world states a second since then
 
     def take_truth(self, truth: WorldState) -> None:
         self.truths[truth.frame_number] = truth
@@ -156,16 +91,20 @@ class _Watch:
         self.latency.mark(world.t_received)
         truth = self.truths.get(world.frame_number)
         if truth is not None:
-            swapped = swapped_ids(self.true_poses(truth), {r.id: r.pose for r in world.own})
-            self.swaps += len(swapped - self.swapped)
-            self.swapped = swapped
+            self.swaps.update(self.true_poses(truth), {r.id: r.pose for r in world.own})
+
+    def truth_now(self) -> dict:
+        """The true poses of the latest world state's frame, if the truth link gave them."""
+        truth = self.truths.get(self.world.frame_number) if self.world else None
+        return {r.id: r.pose for r in truth.own} if truth else {}
 
     @staticmethod
     def true_poses(truth: WorldState | None) -> dict:
         return {r.id: r.pose for r in truth.own} if truth else {}
 
 
-async def launch(config_path: Path, system, duration: float, console: Console | None,
+async def launch(config_path: Path, system: SystemConfig, duration: float,
+                 show: Callable[[Watch], None] | None = None,
                  startup_timeout: float = 30.0) -> dict:
     """Start the five processes, watch them for ``duration`` seconds from the first world
     state (waiting at most ``startup_timeout`` for it), stop them."""
@@ -185,12 +124,10 @@ async def launch(config_path: Path, system, duration: float, console: Console | 
     links = {"world": Subscriber(context, system.links.world, options=every)}
     if system.links.truth:  # without it there is nothing to count swaps against
         links["truth"] = Subscriber(context, system.links.truth, options=every)
-    watch = _Watch()
+    watch = Watch()
     stop = asyncio.Event()
+    stop_on_signals(stop)
     loop = asyncio.get_running_loop()
-    for sig in (signal.SIGINT, signal.SIGTERM):
-        with contextlib.suppress(NotImplementedError, RuntimeError):
-            loop.add_signal_handler(sig, stop.set)
 
     async def follow(name: str, link: Subscriber) -> None:
         take = watch.take_world if name == "world" else watch.take_truth
@@ -203,33 +140,25 @@ async def launch(config_path: Path, system, duration: float, console: Console | 
     launched = loop.time()
     start: float | None = None  # the duration counts from the first world state
     failed: list[str] = []
-    live = Live(console=console, refresh_per_second=4) if console else None
-    with live if live else contextlib.nullcontext():
-        while not stop.is_set():
-            now = loop.time()
-            if start is None and now - launched > startup_timeout:
-                break  # the modules never came up: the summary says so
-            if start is not None and now - start >= duration:
-                break
-            failed = [name for name, p in processes.items() if p.returncode is not None]
-            if failed:
-                break  # a module died (its own message says why): stop the rest
-            with contextlib.suppress(TimeoutError):
-                await asyncio.wait_for(stop.wait(), 0.1)
-            if watch.world is None:
-                continue
-            if start is None:
-                start, first = loop.time(), watch.frames
-            if live:
-                elapsed = loop.time() - start
-                rate = (watch.frames - first) / elapsed if elapsed > 0 else 0.0
-                truth = watch.truths.get(watch.world.frame_number)
-                table = world_table(watch.world, watch.true_poses(truth), watch.swapped,
-                                    f"mi20 launch: {elapsed:5.1f} s, {rate:4.1f} frames/s, "
-                                    f"{watch.corrected} frames with a corrected collision, "
-                                    f"{watch.swaps} ID swaps")
-                table.caption = _latency_caption(watch.latency.percentiles())
-                live.update(table)
+    while not stop.is_set():
+        now = loop.time()
+        if start is None and now - launched > startup_timeout:
+            break  # the modules never came up: the summary says so
+        if start is not None and now - start >= duration:
+            break
+        failed = [name for name, p in processes.items() if p.returncode is not None]
+        if failed:
+            break  # a module died (its own message says why): stop the rest
+        with contextlib.suppress(TimeoutError):
+            await asyncio.wait_for(stop.wait(), 0.1)
+        if watch.world is None:
+            continue
+        if start is None:
+            start, first = loop.time(), watch.frames
+        watch.elapsed = loop.time() - start
+        watch.rate = (watch.frames - first) / watch.elapsed if watch.elapsed > 0 else 0.0
+        if show is not None:
+            show(watch)
     interrupted = stop.is_set()
     seconds = 0.0 if start is None else loop.time() - start
     for task in followers:
@@ -257,10 +186,6 @@ async def launch(config_path: Path, system, duration: float, console: Console | 
         elif name not in failed:
             unclean.append(f"{name} (exit code {code})")
     return {"seconds": seconds,
-            "frames": watch.frames, "corrected": watch.corrected, "swaps": watch.swaps,
+            "frames": watch.frames, "corrected": watch.corrected, "swaps": watch.swaps.swaps,
             "clean": clean, "failed": failed, "unclean": unclean, "interrupted": interrupted,
             "world_latency": watch.latency.percentiles()}
-
-
-def _latency_caption(figures: tuple[float, float] | None) -> str:
-    return f"world state here {in_ms(figures)} ms (p50/p99) after vision receipt"

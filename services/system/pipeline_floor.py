@@ -3,7 +3,7 @@ hops, then a radio frame over TCP) with no work at any stage, at the same rate: 
 process over ``inproc://`` like the all-in-one mode, or through four relay processes over
 ``tcp://`` like the networked one. What it measures is what the host, the event loop and
 the links cost; the pipeline's own figures mean most as ratios to it, measured in the same
-run. ``python -m mi20.services.pipeline_floor IN OUT`` is one relay process."""
+run. ``python -m mi20.services.system.pipeline_floor IN OUT`` is one relay process."""
 
 from __future__ import annotations
 
@@ -137,7 +137,7 @@ async def _start_processes(camera: str, radio: str, started: list) -> list:
     for k in range(RELAYS):
         target = radio if k == RELAYS - 1 else "tcp://127.0.0.1:*"
         process = await asyncio.create_subprocess_exec(
-            sys.executable, "-m", "mi20.services.pipeline_floor", source, target,
+            sys.executable, "-m", "mi20.services.system.pipeline_floor", source, target,
             stdout=asyncio.subprocess.PIPE)
         started.append(process)
         source = (await asyncio.wait_for(process.stdout.readline(), 30.0)).decode().strip()

@@ -14,7 +14,7 @@ from mi20.config import ConfigError, EstimatorConfig, from_mapping, load_config,
 from mi20.decision import POLICIES, DecisionConfig
 from mi20.field import Field
 from mi20.geometry import Pose
-from mi20.services.rf import port_url_problem
+from mi20.services.nodes.radio_port import port_url_problem
 
 MODULES = ("sim", "vision", "estimator", "decision", "rf")
 

@@ -4,11 +4,7 @@ from __future__ import annotations
 
 import argparse
 import asyncio
-import dataclasses
-import gc
 import json
-import socket
-import tempfile
 import time
 from pathlib import Path
 
@@ -17,18 +13,13 @@ from rich.console import Console
 from rich.progress import Progress
 from rich.table import Table
 
+from mi20.benchmark import reference, time_estimator
 from mi20.config import EstimatorConfig
-from mi20.correction import Solver
-from mi20.estimator import STAGES, Estimator
 from mi20.field import Field
-from mi20.filters import Backend
-from mi20.motion import Control
-from mi20.services import argtypes
-from mi20.services.launch_view import launch
-from mi20.services.pipeline_floor import measure_floor
-from mi20.services.run_view import run_all_in_one
-from mi20.services.system_config import DecisionSettings, SimSettings, SystemConfig, load_system
-from mi20.sim.game import Game, record_game
+from mi20.services.cli import argtypes
+from mi20.services.system.pipeline import measure_all_in_one, measure_networked
+from mi20.services.system.pipeline_floor import measure_floor
+from mi20.sim.game import record_game
 
 RATES = (30.0, 60.0, 100.0)
 #: Fields of the benchmark cases: the MiroSoT 5v5 (middle league) and 11v11 (large league).
@@ -76,67 +67,12 @@ def run(args: argparse.Namespace, config: EstimatorConfig) -> int:
             for name, variant, runs in ((case, config, 2),
                                         (f"{case}-reference", reference(config), 1)):
                 progress.update(task, description=f"{name}: timing")
-                rows += time_estimator(name, game, variant, runs)
+                rows += time_estimator(name, game, variant, time.perf_counter_ns, runs)
     console.print(bench_table(rows))
     if args.json:
         args.json.write_text(json.dumps({"rows": rows}, indent=1))
         console.print(f"Wrote {args.json}")
     return 0
-
-
-def reference(config: EstimatorConfig) -> EstimatorConfig:
-    """What the estimator was before bounded islands and batched filters: filterpy's EKF per
-    robot and the event-ordered solver with its old budget, the same in everything else."""
-    return dataclasses.replace(
-        config, filter=dataclasses.replace(config.filter, backend=Backend.FILTERPY),
-        collision=dataclasses.replace(config.collision, solver=Solver.EVENTS,
-                                      separation_passes=100))
-
-
-def time_estimator(case: str, game: Game, config: EstimatorConfig, runs: int = 1) -> list[dict]:
-    """Stage timings (ms) of every frame of the game through ``Estimator.process``, split by
-    whether a collision was corrected: p50 and p99 of the first run, and (``max_ms``) the
-    worst frame that is slow in every run: a stall of the machine hits one run, a frame that
-    is slow by itself all of them."""
-    config = dataclasses.replace(config, field=dataclasses.replace(
-        config.field, length=game.field.length, width=game.field.width,
-        goal_width=game.field.goal_width, goal_depth=game.field.goal_depth,
-        corner=game.field.corner))
-    wheel_base = config.robot.wheel_base
-    controls = [{rid: Control.from_wheels(w.left, w.right, wheel_base)
-                 for rid, w in g.wheels.items()} for g in game.frames]
-    timings, collided, contacts = [], [], []
-    for _ in range(runs):
-        estimator = Estimator(config, game.own_start)
-        gc.collect()
-        run = []
-        collided, contacts = [], []
-        for g, control in zip(game.frames, controls, strict=True):
-            result = estimator.process(g.frame, control, time.perf_counter_ns)
-            stages = result.stage_ns
-            run.append([*stages, sum(stages)])
-            collided.append(bool(result.corrected.own_collided.any()
-                                 or result.corrected.opponents_collided.any()))
-            contacts.append(result.world.contacts)
-        timings.append(np.array(run) / 1e6)
-    first, fast = timings[0], np.minimum.reduce(timings)
-    collided, contacts = np.array(collided), np.array(contacts)
-    rows = []
-    for with_collision in (False, True):
-        mask = collided == with_collision
-        if not mask.any():
-            continue
-        for k, stage in enumerate((*STAGES, "total")):
-            column = first[mask, k]
-            rows.append({
-                "case": case, "collisions": with_collision, "stage": stage,
-                "frames": int(mask.sum()),
-                "p50_ms": round(float(np.percentile(column, 50)), 4),
-                "p99_ms": round(float(np.percentile(column, 99)), 4),
-                "max_ms": round(float(fast[mask, k].max()), 4),
-                "contacts_p99": round(float(np.percentile(contacts[mask], 99)), 1),
-            })
-    return rows
 
 
 def bench_table(rows: list[dict]) -> Table:
@@ -164,8 +100,8 @@ def run_pipeline(args: argparse.Namespace, config: EstimatorConfig, console: Con
     and the same shape with no work at all, the floor this machine sets."""
     seconds = args.frames / 60.0
     rows = []
-    for mode, measure in (("all-in-one", _pipeline_all_in_one),
-                          ("networked", _pipeline_networked)):
+    for mode, measure in (("all-in-one", measure_all_in_one),
+                          ("networked", measure_networked)):
         with console.status(f"{mode}: {seconds:.0f} s of 5v5 at 60 frames/s"):
             latencies = np.array(asyncio.run(measure(config, seconds))) * 1000.0
         if latencies.size == 0:
@@ -203,45 +139,3 @@ def _percentiles(latencies_ms: np.ndarray, **extra) -> dict:
     return {**extra, "frames": int(latencies_ms.size),
             "p50_ms": round(float(np.percentile(latencies_ms, 50)), 4),
             "p99_ms": round(float(np.percentile(latencies_ms, 99)), 4)}
-
-
-async def _pipeline_all_in_one(config: EstimatorConfig, seconds: float) -> list[float]:
-    system = SystemConfig(decision=DecisionSettings("hold", probe=True),
-                          sim=SimSettings(camera_rate=60.0, own=5, opponents=5))
-    summary = await run_all_in_one(config, seconds, None, system)
-    return summary.latencies
-
-
-async def _pipeline_networked(config: EstimatorConfig, seconds: float) -> list[float]:
-    with tempfile.TemporaryDirectory() as folder:
-        ports = []
-        for _ in range(6):
-            with socket.socket() as probe:
-                probe.bind(("127.0.0.1", 0))
-                ports.append(probe.getsockname()[1])
-        log = Path(folder) / "latencies.json"
-        estimator_file = Path(folder) / "estimator.toml"
-        estimator_file.write_text(f'[field]\nsize = "{config.field.size}"\n')
-        path = Path(folder) / "system.toml"
-        path.write_text(f"""estimator = "estimator.toml"
-[links]
-camera = "tcp://127.0.0.1:{ports[0]}"
-vision = "tcp://127.0.0.1:{ports[1]}"
-world = "tcp://127.0.0.1:{ports[2]}"
-wheels = "tcp://127.0.0.1:{ports[3]}"
-truth = "tcp://127.0.0.1:{ports[4]}"
-[radio]
-port = "socket://127.0.0.1:{ports[5]}"
-dongle_port = {ports[5]}
-[decision]
-policy = "hold"
-probe = true
-[sim]
-camera_rate = 60.0
-own = 5
-opponents = 5
-latency_log = "{log}"
-""")
-        system, _ = load_system(path)
-        await launch(path, system, seconds, None)  # counted from the first world state
-        return json.loads(log.read_text()) if log.exists() else []

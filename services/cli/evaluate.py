@@ -21,7 +21,7 @@ from mi20.correction import CollisionMode
 from mi20.criterion import judge
 from mi20.evaluation import ALL_VARIANTS, Row, RunResult, Spread, run_job, summarise
 from mi20.gating import GatingMethod
-from mi20.services import argtypes
+from mi20.services.cli import argtypes
 from mi20.sim.scenarios import PAPER_SCENARIOS, SCENARIOS, SUITES
 
 ERRORS = (("typical_mp", "typical MP"), ("peak_mp", "peak MP"), ("peak_mc", "peak MC"),

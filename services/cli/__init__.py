@@ -1,4 +1,5 @@
-"""The ``mi20`` command: one entry point, a subcommand per job."""
+"""The ``mi20`` command: one entry point, a subcommand per job. This package parses
+arguments and prints; the work is in ``mi20.services.system`` and the core."""
 
 from __future__ import annotations
 
@@ -10,16 +11,7 @@ from pathlib import Path
 
 from mi20 import __version__
 from mi20.config import ConfigError, EstimatorConfig, load_config
-from mi20.services import (
-    argtypes,
-    bench_view,
-    demo_view,
-    eval_view,
-    fuzz_view,
-    launch_view,
-    node,
-    run_view,
-)
+from mi20.services.cli import argtypes, bench, demo, evaluate, fuzz, launch, modules, run
 
 log = logging.getLogger(__name__)
 
@@ -39,7 +31,7 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument("-v", "--verbose", action="store_true", help="log debug messages")
     parser.add_argument("--version", action="version", version=f"mi20 {__version__}")
     commands = parser.add_subparsers(dest="command", metavar="COMMAND", required=True)
-    demo = commands.add_parser(
+    demo_parser = commands.add_parser(
         "demo",
         parents=[common],
         help="show the estimator keeping IDs through a head-on collision",
@@ -51,18 +43,18 @@ def build_parser() -> argparse.ArgumentParser:
             "swapped."
         ),
     )
-    demo.add_argument("--config", type=Path, help="estimator TOML file (default: built-in)")
-    demo.add_argument("--seed", type=argtypes.seed, default=0,
+    demo_parser.add_argument("--config", type=Path, help="estimator TOML file (default: built-in)")
+    demo_parser.add_argument("--seed", type=argtypes.seed, default=0,
                       help="seed of the vision noise (default 0)")
-    demo.add_argument("--speed", type=argtypes.speed, default=2.0,
+    demo_parser.add_argument("--speed", type=argtypes.speed, default=2.0,
                       help="speed of each robot before contact, 0 to 3 m/s (default 2)")
-    demo.set_defaults(handler=demo_view.run)
-    eval_view.add_parser(commands, common)
-    bench_view.add_parser(commands, common)
-    fuzz_view.add_parser(commands, common)
-    run_view.add_parser(commands, common)
-    launch_view.add_parser(commands, common)
-    node.add_parsers(commands, common)
+    demo_parser.set_defaults(handler=demo.run)
+    evaluate.add_parser(commands, common)
+    bench.add_parser(commands, common)
+    fuzz.add_parser(commands, common)
+    run.add_parser(commands, common)
+    launch.add_parser(commands, common)
+    modules.add_parsers(commands, common)
     return parser
 
 
@@ -84,6 +76,3 @@ def main(argv: Sequence[str] | None = None) -> int:
         return 2
     return args.handler(args, config)
 
-
-if __name__ == "__main__":
-    sys.exit(main())

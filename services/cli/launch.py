@@ -1,0 +1,97 @@
+"""``mi20 launch``: every module as its own process on this PC, linked over TCP, with the
+same live status and summary as ``mi20 run``; stops them all at the end."""
+
+from __future__ import annotations
+
+import argparse
+import asyncio
+from pathlib import Path
+
+from rich.console import Console
+from rich.live import Live
+from rich.table import Table
+
+from mi20.config import ConfigError, EstimatorConfig
+from mi20.services.cli import argtypes
+from mi20.services.cli.run import world_table
+from mi20.services.latency import in_ms
+from mi20.services.system.config import MODULES, load_system
+from mi20.services.system.supervisor import Watch, busy_addresses, launch
+
+
+def add_parser(commands: argparse._SubParsersAction, common: argparse.ArgumentParser) -> None:
+    p = commands.add_parser(
+        "launch", parents=[common],
+        help="run every module as its own process over TCP, with a live status",
+        description=(
+            "Starts sim, vision, estimator, decision and rf as separate processes, linked "
+            "over TCP as the system file says, shows the same status as 'mi20 run' (from the "
+            "world state and the simulator's truth links), and stops them all after "
+            "--duration seconds or on Ctrl-C."
+        ),
+    )
+    p.add_argument("--config", type=Path, default=Path("configs/system.toml"),
+                   help="system TOML file (configs/system.toml)")
+    p.add_argument("--duration", type=argtypes.positive_float, default=10.0,
+                   help="seconds to run, from the first world state (10)")
+    p.set_defaults(handler=run, config_kind="system")
+
+
+def run(args: argparse.Namespace, _config: EstimatorConfig) -> int:
+    console = Console()
+    try:
+        system, _ = load_system(args.config)
+    except ConfigError as exc:
+        console.print(f"mi20 launch: {exc}")
+        return 2
+    busy = busy_addresses(system)
+    if busy:
+        for address, owner in busy:
+            console.print(f"mi20 launch: {address} ({owner}) is in use: is another mi20 "
+                          "running on this PC?")
+        return 2
+    live = Live(console=console, refresh_per_second=4)
+    with live:
+        result = asyncio.run(launch(args.config, system, args.duration,
+                                    lambda watch: live.update(_status(watch))))
+    table = Table(title="Summary")
+    for column in ("seconds", "world states", "frames with a corrected collision",
+                   "ID swaps against the truth", "modules that exited cleanly"):
+        table.add_column(column, justify="right")
+    table.add_row(f"{result['seconds']:.1f}", str(result["frames"]), str(result["corrected"]),
+                  str(result["swaps"]) if system.links.truth else "-",
+                  f"{result['clean']}/{len(MODULES)}")
+    console.print()
+    console.print(table)
+    console.print(_latency_caption(result["world_latency"]))
+    if result["failed"]:
+        console.print(f"[red]mi20 launch: {', '.join(result['failed'])} stopped before the "
+                      "end (its message is above)[/]")
+    early = result["frames"] == 0 and result["interrupted"]  # stopped while starting up
+    if result["unclean"]:
+        console.print(f"[{'yellow' if early else 'red'}]mi20 launch: "
+                      f"{', '.join(result['unclean'])} ended badly (its message is above)"
+                      f"{': stopped before the system ran' if early else ''}[/]")
+    if early:
+        console.print("mi20 launch: stopped before the first world state")
+    elif result["frames"] == 0:
+        console.print("[red]mi20 launch: no world state came; the modules never linked up[/]")
+    # stopped by the user before the first world state, a module may still have been
+    # waiting for its peers (rf for the simulator's dongle): only a module that died counts
+    ok = not result["failed"] and (early or (result["clean"] == len(MODULES)
+                                             and result["frames"] > 0))
+    return 0 if ok else 1
+
+
+def _status(watch: Watch) -> Table:
+    """The live status: every own robot against the truth (if linked), and the latency."""
+    table = world_table(watch.world, watch.truth_now(), watch.swaps.swapped,
+                        f"mi20 launch: {watch.elapsed:5.1f} s, {watch.rate:4.1f} frames/s, "
+                        f"{watch.corrected} frames with a corrected collision, "
+                        f"{watch.swaps.swaps} ID swaps")
+    table.caption = _latency_caption(watch.latency.percentiles())
+    return table
+
+
+def _latency_caption(figures: tuple[float, float] | None) -> str:
+    return f"world state here {in_ms(figures)} ms (p50/p99) after vision receipt"

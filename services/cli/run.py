@@ -1,0 +1,108 @@
+"""``mi20 run``: every module in one process on in-process links, the simulated field as
+hardware, with a live status and a summary at the end."""
+
+from __future__ import annotations
+
+import argparse
+import asyncio
+from pathlib import Path
+
+import zmq
+from rich.console import Console
+from rich.live import Live
+from rich.table import Table
+
+from mi20.config import ConfigError, EstimatorConfig
+from mi20.geometry import Pose
+from mi20.services.cli import argtypes
+from mi20.services.latency import describe
+from mi20.services.nodes.radio_port import PortUrlError
+from mi20.services.system.all_in_one import AllInOne, run_all_in_one
+from mi20.services.system.config import SystemConfig, load_system
+
+
+def add_parser(commands: argparse._SubParsersAction, common: argparse.ArgumentParser) -> None:
+    p = commands.add_parser(
+        "run", parents=[common],
+        help="run every module in one process on the simulated field, with a live status",
+        description=(
+            "Starts the simulated field (the mock hardware: pymunk robots, camera, mock radio "
+            "dongle), the vision receiver, the state estimator, the decision stub and the RF "
+            "broadcaster in one process, linked in-process; the broadcaster writes real radio "
+            "frames to the mock dongle through pyserial's socket://. By default four robots "
+            "are driven at each other in pairs and keep pushing; the status shows each "
+            "robot's ID against the simulator's truth and each stage's latency. Ends after "
+            "--duration seconds or on Ctrl-C."
+        ),
+    )
+    p.add_argument("--duration", type=argtypes.positive_float, default=10.0,
+                   help="seconds to run (10)")
+    p.add_argument("--config", type=Path,
+                   help="system TOML file, as for 'mi20 launch': its [decision], [sim], "
+                        "estimator file and [radio] period and stale_after apply; the links "
+                        "are in-process and the radio port is the mock dongle's (default: "
+                        "built-in settings)")
+    p.set_defaults(handler=run, config_kind="system")
+
+
+def run(args: argparse.Namespace, _config: EstimatorConfig) -> int:
+    console = Console()
+    try:
+        system, estimator = (load_system(args.config) if args.config
+                             else (SystemConfig(), EstimatorConfig()))
+    except ConfigError as exc:
+        console.print(f"mi20 run: {exc}")
+        return 2
+    live = Live(console=console, refresh_per_second=4, transient=False)
+    try:
+        with live:
+            summary = asyncio.run(run_all_in_one(estimator, args.duration,
+                                                 lambda state: live.update(_status(state)),
+                                                 system))
+    except (zmq.ZMQError, OSError, PortUrlError) as exc:  # a node could not open or died
+        console.print(f"[red]mi20 run: {exc}[/]")
+        return 1
+    table = Table(title="Summary")
+    for column in ("seconds", "vision frames", "frames with a corrected collision",
+                   "ID swaps against the truth", "radio frames sent"):
+        table.add_column(column, justify="right")
+    table.add_row(f"{summary.seconds:.1f}", str(summary.frames), str(summary.corrected_frames),
+                  str(summary.swaps), str(summary.rf_frames))
+    console.print()
+    console.print(table)
+    console.print(describe(summary.stages))
+    console.print(summary.radio)
+    if summary.radio_failure:
+        console.print(f"[red]mi20 run: {summary.radio_failure}[/]")
+        return 1
+    if not summary.robots_stopped:
+        console.print("[red]the robots were not stopped at the end[/]")
+        return 1
+    return 0
+
+
+def world_table(world, truth: dict[int, Pose], swapped: set[int], title: str) -> Table:
+    """Every own robot: estimate against truth, visibility, collision, whether its ID holds."""
+    table = Table(title=title)
+    for column in ("id", "estimate (cm)", "truth (cm)", "visibility", "collided", "ID"):
+        table.add_column(column, justify="right")
+    for robot in world.own:
+        true = truth.get(robot.id)
+        table.add_row(str(robot.id), f"{100 * robot.pose.x:6.1f} {100 * robot.pose.y:6.1f}",
+                      f"{100 * true.x:6.1f} {100 * true.y:6.1f}" if true else "-",
+                      str(robot.visibility), "yes" if robot.collided else "",
+                      "[red]SWAP[/]" if robot.id in swapped else "[green]ok[/]")
+    return table
+
+
+def _status(state: AllInOne) -> Table:
+    """The live status: every own robot against the truth, the radio, errors and latency."""
+    rate = state.estimator.counters.frames / state.elapsed if state.elapsed > 0 else 0.0
+    table = world_table(state.estimator.last, state.sim.truth, state.swaps.swapped,
+                        f"mi20 all-in-one: {state.elapsed:5.1f} s, {rate:4.1f} frames/s, "
+                        f"{state.corrected} frames with a corrected collision, "
+                        f"{state.swaps.swaps} ID swaps")
+    table.caption = (f"{state.radio.rf.state().describe()}; vision errors "
+                     f"{state.vision.counters.errors}, estimator errors "
+                     f"{state.estimator.counters.errors}\n" + describe(state.stages))
+    return table

@@ -1,0 +1,130 @@
+"""Every node in one process on in-process links, the simulated field as hardware: the
+supervisor behind ``mi20 run`` and the all-in-one pipeline bench."""
+
+from __future__ import annotations
+
+import asyncio
+import contextlib
+import dataclasses
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import zmq.asyncio
+
+from mi20.config import EstimatorConfig
+from mi20.geometry import Pose
+from mi20.services.latency import StageLatency
+from mi20.services.nodes import (
+    DecisionService,
+    EstimatorService,
+    RadioService,
+    SimService,
+    VisionService,
+)
+from mi20.services.system.assembly import build
+from mi20.services.system.config import Links, SystemConfig
+from mi20.services.system.single import stop_on_signals
+from mi20.swaps import SwapCounter
+
+#: The all-in-one process's links: the same nodes as the networked mode, in-process.
+#: No truth link: the status reads the simulator's truth directly.
+INPROC = Links(camera="inproc://camera", vision="inproc://vision", world="inproc://world",
+               wheels="inproc://wheels", truth="")
+
+
+@dataclass(slots=True)
+class AllInOne:
+    """The running system, as the status shows it after each new world state."""
+
+    sim: SimService
+    vision: VisionService
+    estimator: EstimatorService
+    decision: DecisionService
+    radio: RadioService
+    elapsed: float = 0.0
+    corrected: int = 0  # world states with a corrected collision
+    swaps: SwapCounter = dataclasses.field(default_factory=SwapCounter)
+
+    @property
+    def stages(self) -> dict[str, StageLatency]:
+        return {"vision": self.vision.latency, "estimator": self.estimator.latency,
+                "decision": self.decision.latency, "rf": self.radio.latency}
+
+
+@dataclass(slots=True)
+class Summary:
+    seconds: float
+    frames: int
+    corrected_frames: int
+    swaps: int
+    rf_frames: int
+    radio: str  # the radio's state at the end (RadioState.describe)
+    radio_failure: str | None  # why the radio never worked, if it did not
+    robots_stopped: bool  # the last radio frame the dongle heard stopped every robot
+    latencies: list[float]  # camera frame sent -> first radio frame answering it (s)
+    stages: dict[str, StageLatency]  # per stage, since the vision receiver took a frame in
+    truth: dict[int, Pose]  # where the simulator's own robots ended
+
+
+async def run_all_in_one(config: EstimatorConfig, duration: float,
+                         show: Callable[[AllInOne], None] | None = None,
+                         system: SystemConfig | None = None) -> Summary:
+    """Run the whole system for ``duration`` seconds (or until SIGINT or SIGTERM), calling
+    ``show`` after each new world state.
+
+    ``system`` places the robots and sets the decision policy, camera and radio as in the
+    networked mode; its links are replaced by in-process ones, and the mock dongle listens
+    on any free port."""
+    system = dataclasses.replace(system or SystemConfig(), links=INPROC)
+    system.check_layout(config)
+    own = system.sim.own_start()
+    context = zmq.asyncio.Context()
+    stop = asyncio.Event()
+    stop_on_signals(stop)
+    loop = asyncio.get_running_loop()
+    async with contextlib.AsyncExitStack() as nodes:  # closed in reverse: the dongle last
+        sim = await nodes.enter_async_context(build("sim", context, system, config, 0))
+        system = dataclasses.replace(system, radio=dataclasses.replace(
+            system.radio, port=f"socket://127.0.0.1:{sim.dongle.port}"))
+        state = AllInOne(sim, *[await nodes.enter_async_context(build(name, context, system,
+                                                                      config))
+                                for name in ("vision", "estimator", "decision", "rf")])
+        running = [asyncio.create_task(node.run(stop))
+                   for node in (sim, state.vision, state.estimator, state.decision,
+                                state.radio)]
+        start = loop.time()
+        seen_frames = -1
+        while not stop.is_set() and loop.time() - start < duration:
+            with contextlib.suppress(TimeoutError):
+                await asyncio.wait_for(stop.wait(), 0.1)
+            world = state.estimator.last
+            if world is None or world.frame_number == seen_frames:
+                continue
+            seen_frames = world.frame_number
+            state.elapsed = loop.time() - start
+            state.corrected += any(r.collided for r in world.own)
+            state.swaps.update(sim.truth, {r.id: r.pose for r in world.own})
+            if show is not None:
+                show(state)
+        stop.set()
+        outcomes = await asyncio.gather(*running, return_exceptions=True)
+        await _until_heard(sim.dongle, state.radio.rf.frames_written)
+    context.destroy(linger=0)
+    for outcome in outcomes:
+        if isinstance(outcome, BaseException):
+            raise outcome  # a node died: say why
+    radio = state.radio
+    stopped = all(left == 0.0 and right == 0.0 for robot, (left, right)
+                  in sim.dongle.commands.items() if robot in own)
+    return Summary(loop.time() - start, state.estimator.counters.frames, state.corrected,
+                   state.swaps.swaps, radio.rf.frames_written, radio.rf.state().describe(),
+                   radio.failure(), stopped, sim.dongle.latencies, state.stages,
+                   dict(sim.truth))
+
+
+async def _until_heard(dongle, frames: int, timeout: float = 2.0) -> None:
+    """Give the dongle's connection the time to read the last frames written to it."""
+    loop = asyncio.get_running_loop()
+    deadline = loop.time() + timeout
+    while dongle.frames_heard < frames and loop.time() < deadline:
+        await asyncio.sleep(0)  # yield to the dongle's reader; bounded by the deadline
