@@ -1,9 +1,13 @@
 """Shared test settings: hypothesis profiles and the reference collision cases (a copy of
 shared/design/collision-cases.json in tests/data, so that a clone tests on its own)."""
 
+import contextlib
+import gc
 import json
 import os
+import signal
 import socket
+import time
 from pathlib import Path
 
 import pytest
@@ -41,6 +45,12 @@ def _free_ports(n):
 
 
 @pytest.fixture
+def free_ports():
+    """``free_ports(n)``: n TCP ports free on loopback now."""
+    return _free_ports
+
+
+@pytest.fixture
 def system_file(tmp_path):
     """A system file for the networked modules, every link and the dongle on free ports."""
     camera, vision, world, wheels, truth, dongle = _free_ports(6)
@@ -58,3 +68,85 @@ port = "socket://127.0.0.1:{dongle}"
 dongle_port = {dongle}
 """)
     return path
+
+
+def pytest_collection_modifyitems(items):
+    """The tests under tests/integration/ start real processes: marked ``integration`` so
+    that ``-m "not integration"`` runs the fast layers alone."""
+    for item in items:
+        if "integration" in Path(str(item.path)).parts:
+            item.add_marker(pytest.mark.integration)
+
+
+def _live_descendants() -> dict[int, str]:
+    """This process's live (not zombie) descendants: pid -> command line."""
+    children: dict[int, list[int]] = {}
+    states: dict[int, str] = {}
+    for entry in Path("/proc").iterdir():
+        if not entry.name.isdigit():
+            continue
+        try:
+            stat = (entry / "stat").read_text()
+        except OSError:
+            continue  # gone meanwhile
+        state, ppid = stat.rpartition(")")[2].split()[:2]
+        children.setdefault(int(ppid), []).append(int(entry.name))
+        states[int(entry.name)] = state
+    found, todo = {}, list(children.get(os.getpid(), []))
+    while todo:
+        pid = todo.pop()
+        todo += children.get(pid, [])
+        if states.get(pid) != "Z":
+            try:
+                found[pid] = (Path(f"/proc/{pid}/cmdline").read_bytes()
+                              .replace(b"\0", b" ").decode(errors="replace").strip())
+            except OSError:
+                continue
+    return found
+
+
+def _open_sockets() -> set[str]:
+    """This process's open sockets, as /proc names them (socket:[inode])."""
+    names = set()
+    for fd in Path("/proc/self/fd").iterdir():
+        try:
+            target = os.readlink(fd)
+        except OSError:
+            continue
+        if target.startswith("socket:"):
+            names.add(target)
+    return names
+
+
+def _settled(probe, before, timeout: float = 5.0):
+    """What ``probe()`` finds beyond ``before``, once it is empty or ``timeout`` passed: a
+    process or socket on its way out gets the time to go."""
+    deadline = time.monotonic() + timeout
+    while True:
+        extra = {k: v for k, v in _as_dict(probe()).items() if k not in before}
+        if not extra or time.monotonic() > deadline:
+            return extra
+        time.sleep(0.05)  # polling what the kernel shows, bounded by the deadline
+
+
+def _as_dict(found) -> dict:
+    return found if isinstance(found, dict) else dict.fromkeys(found, "")
+
+
+@pytest.fixture(autouse=True)
+def no_leaks():
+    """Fail a test that leaves a child process running or a socket open (after killing the
+    processes, so that the next test starts clean)."""
+    processes, sockets = _live_descendants(), _open_sockets()
+    yield
+    left = _settled(_live_descendants, processes)
+    for pid in left:
+        with contextlib.suppress(ProcessLookupError):
+            os.kill(pid, signal.SIGKILL)
+    gc.collect()  # a socket only unreferenced is closed by the collector, not leaked
+    open_now = _settled(_open_sockets, _as_dict(sockets))
+    problems = [f"process {pid} still running: {command}" for pid, command in left.items()]
+    if open_now:
+        problems.append(f"{len(open_now)} socket(s) left open")
+    if problems:
+        pytest.fail("the test leaked: " + "; ".join(problems), pytrace=False)

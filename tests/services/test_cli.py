@@ -68,5 +68,5 @@ def test_version_is_the_package_s(capsys):
     with pytest.raises(SystemExit) as exit_:
         main(["--version"])
     assert exit_.value.code == 0
-    project = tomllib.loads((Path(__file__).parent.parent / "pyproject.toml").read_text())
+    project = tomllib.loads((Path(__file__).resolve().parents[2] / "pyproject.toml").read_text())
     assert capsys.readouterr().out.strip() == f"mi20 {project['project']['version']}"

@@ -37,17 +37,31 @@ def test_bench_refuses_too_few_frames(capsys):
     assert main(["bench", "--frames", "10"]) == 2
 
 
-def test_bench_pipeline_measures_both_modes(tmp_path, capsys):
+def test_bench_pipeline_measures_both_modes_beside_their_floor(tmp_path, capsys):
     path = tmp_path / "pipeline.json"
-    assert main(["bench", "--pipeline", "--frames", "120", "--json", str(path)]) == 0
-    rows = json.loads(path.read_text())["rows"]
+    assert main(["bench", "--pipeline", "--seconds", "2", "--json", str(path)]) == 0
+    figures = json.loads(path.read_text())
+    rows = figures["rows"]
     assert [r["mode"] for r in rows] == ["all-in-one", "networked"]
     for row in rows:
-        assert set(row) == {"mode", "frames", "p50_ms", "p99_ms"}
-        assert row["frames"] > 50  # most camera frames were answered by a radio frame
+        assert {"frames", "p50_ms", "p99_ms", "floor_p50_ms", "floor_p99_ms",
+                "p50_x_floor"} <= set(row)
+        assert row["frames"] > 50  # most of the 120 camera frames were answered
         assert 0 < row["p50_ms"] <= row["p99_ms"]
-    floors = json.loads(path.read_text())["floor"]  # the same hops, no work
-    assert [f["mode"] for f in floors] == ["all-in-one", "networked"]
-    for floor in floors:
-        assert floor["frames"] > 50 and 0 < floor["p50_ms"] <= floor["p99_ms"]
-    assert "x floor" in capsys.readouterr().out
+        assert 0 < row["floor_p50_ms"] <= row["floor_p99_ms"]
+        assert row["p50_x_floor"] == round(row["p50_ms"] / row["floor_p50_ms"], 2)
+    assert figures["goal_p50_x_floor"] == 1.3
+    out = capsys.readouterr().out
+    assert "x floor" in out and "of the floor:" in out.splitlines()[-1]
+
+
+def test_bench_pipeline_says_why_a_mode_gave_no_figures(monkeypatch, capsys):
+    from mi20.services.cli import bench
+    from mi20.services.system.pipeline import PipelineError
+
+    async def broken(*_args):
+        raise PipelineError("no world state came: the modules never linked up")
+
+    monkeypatch.setattr(bench, "measure_all_in_one", broken)
+    assert main(["bench", "--pipeline", "--seconds", "1"]) == 1
+    assert "all-in-one: no world state came" in capsys.readouterr().out

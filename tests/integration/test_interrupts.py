@@ -102,6 +102,8 @@ def test_ctrl_c_during_mi20_launch_stops_every_module_cleanly(system_file):
         stdout, stderr = launched.communicate(timeout=60.0)
     assert launched.returncode == 0, stdout + stderr
     assert "5/5" in stdout and "Traceback" not in stdout + stderr
+    # each module's last line of activity, rf's with the radio's state
+    assert "rf: " in stdout and f"radio {system.radio.port}:" in stdout
     assert _wait_until(lambda: _links_free(system), 10.0)  # no module left holding a port
 
 
@@ -192,14 +194,14 @@ def test_mi20_launch_whose_radio_never_opened_ends_non_zero_naming_it(system_fil
     assert "mi20 rf: the radio port /dev/ttyDOESNOTEXIST never opened" in stderr
 
 
-def test_a_module_started_by_hand_reports_a_line_a_second_with_v(system_file):
+def test_a_module_started_by_hand_reports_a_line_a_second_with_v(system_file, free_ports):
     import zmq
 
     from mi20.protocol.messages import encode
     from mi20.services.system.config import load_system
     from mi20.world import VisionFrame
 
-    other = _other_links(system_file)
+    other = _other_links(system_file, free_ports)
     quiet = _mi20("vision", "--config", str(system_file))
     # -v logs debug messages too: they go where nobody has to read them
     vision = _mi20("vision", "-v", "--config", str(other), stderr=subprocess.DEVNULL)
@@ -227,17 +229,15 @@ def test_a_module_started_by_hand_reports_a_line_a_second_with_v(system_file):
     assert (quiet.returncode, vision.returncode) == (0, 0)
 
 
-def _other_links(system_file):
+def _other_links(system_file, free_ports):
     """The same system on ports of its own, for a second module beside the first."""
-    from conftest import _free_ports
-
     from mi20.services.system.config import load_system
 
     other = system_file.with_name("other.toml")
     text = system_file.read_text()
     links = load_system(system_file)[0].links
     for url, port in zip((links.camera, links.vision, links.world, links.wheels, links.truth),
-                         _free_ports(5), strict=True):
+                         free_ports(5), strict=True):
         text = text.replace(url, f"tcp://127.0.0.1:{port}")
     other.write_text(text)
     return other

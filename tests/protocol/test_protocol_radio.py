@@ -18,7 +18,7 @@ from mi20.protocol.radio import (
     stop_all,
 )
 
-GOLDEN = Path(__file__).resolve().parent.parent / "protocol" / "golden" / "radio.bin"
+GOLDEN = Path(__file__).resolve().parents[2] / "protocol" / "golden" / "radio.bin"
 
 
 def test_crc16_ccitt_false_check_value():

@@ -8,7 +8,7 @@ from mi20.config import ConfigError, EstimatorConfig, load_config
 from mi20.correction import CollisionMode
 from mi20.gating import GatingMethod
 
-CONFIGS = Path(__file__).resolve().parent.parent / "configs"
+CONFIGS = Path(__file__).resolve().parents[2] / "configs"
 
 
 def _write(tmp_path, text):

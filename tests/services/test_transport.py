@@ -98,3 +98,4 @@ async def test_inproc_and_tcp_give_the_states_the_estimator_gives():
          "world": "tcp://127.0.0.1:*"}, steps, recording.own_start)
     assert inproc == expected
     assert tcp == expected
+

@@ -15,12 +15,12 @@ def _contact(a_last, a_pred, b_last, b_pred):
     return first_contact(CUBE, Pose(*a_last), Pose(*a_pred), CUBE, Pose(*b_last), Pose(*b_pred))
 
 
-SHARED_CASES = Path(__file__).resolve().parents[2] / "shared" / "design" / "collision-cases.json"
+SHARED_CASES = Path(__file__).resolve().parents[3] / "shared" / "design" / "collision-cases.json"
 
 
 @pytest.mark.skipif(not SHARED_CASES.exists(), reason="no shared/ beside this clone")
 def test_the_copied_reference_cases_are_the_design_s():
-    copy = Path(__file__).resolve().parent / "data" / "collision-cases.json"
+    copy = Path(__file__).resolve().parents[1] / "data" / "collision-cases.json"
     assert copy.read_bytes() == SHARED_CASES.read_bytes()
 
 

@@ -7,22 +7,30 @@ import sys
 import zipfile
 from pathlib import Path
 
+import pytest
 import yaml
 
+from mi20.config import ConfigError
+from mi20.services.security import create_keys
 from mi20.services.system.config import MODULES, load_system
 
-ROOT = Path(__file__).resolve().parent.parent
+ROOT = Path(__file__).resolve().parents[2]
 DOCKER = ROOT / "docker"
 
 
-def test_compose_runs_one_container_per_module_on_one_network():
+def test_compose_runs_one_container_per_module_and_one_for_the_status_on_one_network():
     compose = yaml.safe_load((DOCKER / "compose.yaml").read_text())
     services = compose["services"]
-    assert set(services) == set(MODULES)
+    assert set(services) == {*MODULES, "status"}
     for name, service in services.items():
         assert service["image"] == "mi20"
-        assert service["command"][:2] == [name, "--config"]
+        assert service["command"][:3] == [name, "--config", "configs/compose.toml"]
         assert service["networks"] == ["mi20"]
+        if name != "status":  # each module logs its activity, for docker compose logs
+            assert service["command"][3:] == ["--report-every", "5"]
+    assert services["status"]["tty"] is True
+    for service in services.values():  # the links' keys, made with mi20 keys docker/keys
+        assert "./keys:/opt/mi20/configs/keys:ro" in service["volumes"]
     assert not any("devices" in service for service in services.values())  # no dongle needed
     assert "mi20" in compose["networks"]
 
@@ -36,8 +44,10 @@ def test_the_hardware_override_gives_rf_the_dongle_and_leaves_the_simulator_out(
     for name in set(base) - {"sim"}:  # every module reads the hardware system file
         assert "./compose.hardware.toml:/opt/mi20/configs/compose.toml:ro" in \
             override[name]["volumes"]
+        assert "./keys:/opt/mi20/configs/keys:ro" in override[name]["volumes"]
     shutil.copy(DOCKER / "compose.hardware.toml", tmp_path / "compose.toml")
     shutil.copy(ROOT / "configs" / "estimator.toml", tmp_path / "estimator.toml")
+    create_keys(tmp_path / "keys")
     system, _ = load_system(tmp_path / "compose.toml")
     assert system.radio.port == "/dev/ttyUSB0" and system.links.truth == ""
     assert system.decision.policy == "hold"
@@ -74,6 +84,7 @@ def test_the_image_s_default_config_path_works_from_its_working_folder(tmp_path)
     folder = tmp_path / workdir.lstrip("/")
     shutil.copytree(ROOT / "configs", folder / "configs")
     shutil.copy(DOCKER / "compose.toml", folder / "configs" / "compose.toml")
+    create_keys(folder / "configs" / "keys")  # where compose.yaml mounts docker/keys
     for command in (["-c", "from mi20.services.system.config import load_system as load; "
                      "load('configs/system.toml'); load('configs/compose.toml')"],
                     ["-m", "mi20.services.cli", "rf", "--help"]):
@@ -82,10 +93,31 @@ def test_the_image_s_default_config_path_works_from_its_working_folder(tmp_path)
         assert done.returncode == 0, done.stderr
 
 
-def test_the_compose_system_file_names_the_containers(tmp_path):
+def test_the_status_container_s_command_runs_here_with_the_same_files(tmp_path):
+    """Outside compose's network nothing answers on tcp://estimator:5603: the status command
+    must say so in one line and exit 1 (the container then restarts and waits again)."""
+    status = yaml.safe_load((DOCKER / "compose.yaml").read_text())["services"]["status"]
+    (tmp_path / "configs").mkdir()
+    shutil.copy(DOCKER / "compose.toml", tmp_path / "configs" / "compose.toml")
+    shutil.copy(ROOT / "configs" / "estimator.toml", tmp_path / "configs" / "estimator.toml")
+    create_keys(tmp_path / "configs" / "keys")
+    command = [*status["command"][:-1], "1"]  # --wait 1, not 60
+    assert status["command"][-2] == "--wait"
+    done = subprocess.run([sys.executable, "-m", "mi20.services.cli", *command], cwd=tmp_path,
+                          capture_output=True, text=True, timeout=120)
+    assert done.returncode == 1, done.stdout + done.stderr
+    assert "no world state on tcp://estimator:5603" in done.stdout
+    assert "Traceback" not in done.stdout + done.stderr
+
+
+def test_the_compose_system_file_names_the_containers_and_needs_their_keys(tmp_path):
     shutil.copy(DOCKER / "compose.toml", tmp_path / "compose.toml")
     shutil.copy(ROOT / "configs" / "estimator.toml", tmp_path / "estimator.toml")
+    with pytest.raises(ConfigError, match=r"compose.toml: security.keys: .*mi20 keys"):
+        load_system(tmp_path / "compose.toml")  # its links leave the host: keys first
+    create_keys(tmp_path / "keys")
     system, _ = load_system(tmp_path / "compose.toml")
+    assert system.security.keys == str((tmp_path / "keys").resolve())
     assert system.links.world == "tcp://estimator:5603"
     assert system.links.camera == "tcp://vision:5601"
     assert system.radio.port == "socket://sim:5610"
@@ -109,5 +141,7 @@ def test_the_wheel_holds_only_the_mi20_package(tmp_path):
     names = zipfile.ZipFile(wheel).namelist()
     packages = {n.split("/")[0] for n in names if not n.startswith("mi20-")}
     assert packages == {"mi20"}
-    assert "mi20/services/cli.py" in names and "mi20/protocol/radio.py" in names
+    assert "mi20/services/cli/__init__.py" in names and "mi20/protocol/radio.py" in names
+    for package in ("cli", "nodes", "system"):
+        assert f"mi20/services/{package}/__init__.py" in names
     assert "mi20/sim/physics.py" in names

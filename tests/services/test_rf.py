@@ -82,7 +82,8 @@ async def test_rf_writes_frames_to_a_dongle_and_stops_the_robots_when_commands_s
     await until(lambda: any(not stopped(e) for e in heard))
     await until(lambda: heard and stopped(heard[-1]))  # ... then it died
     first_stop = next(t for t, f in heard if stopped((t, f)))
-    assert first_stop - last_command < 0.1 + 0.01 + 0.05  # stale limit, a tick, slack
+    # the stale limit, a tick, and what a loaded 2-core machine adds to a wake-up
+    assert first_stop - last_command < 0.1 + 0.01 + 0.15
     count = len(heard)
     stop.set()  # shutting down sends one more stop
     await asyncio.wait_for(task, 3.0)

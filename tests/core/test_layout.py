@@ -8,7 +8,7 @@ from pathlib import Path
 
 import pytest
 
-ROOT = Path(__file__).resolve().parent.parent
+ROOT = Path(__file__).resolve().parents[2]
 CORE_MODULES = sorted(
     ".".join(p.relative_to(ROOT / "mi20").with_suffix("").parts)
     for p in (ROOT / "mi20").rglob("*.py") if p.stem != "__init__"

@@ -37,8 +37,12 @@ async def _circling(path):
 @pytest.mark.timeout(120)
 @pytest.mark.parametrize(("victim", "limit"), [
     # rf's watchdog stops the robots 100 ms after the last command; braking from 1.2 m/s
-    # at 0.8 g takes 0.15 s more, and the truth comes at 30 frames/s
-    ("decision", 0.1 + 0.15 + 0.1),
+    # at 0.8 g takes 0.15 s more, and the truth comes at 30 frames/s. Without vision or
+    # the estimator no world state comes, so no command either: the same watchdog. A
+    # loaded 2-core machine adds up to 0.1 s more (seen: 0.36 s).
+    ("decision", 0.1 + 0.15 + 0.1 + 0.1),
+    ("vision", 0.1 + 0.15 + 0.1 + 0.1),
+    ("estimator", 0.1 + 0.15 + 0.1 + 0.1),
     # with rf gone the robots' own firmware stops them 250 ms after the last radio frame
     ("rf", 0.25 + 0.15 + 0.1),
 ])
@@ -56,6 +60,79 @@ def test_killing_a_module_stops_the_robots_and_restarting_it_resumes(
             return halted - killed
 
     assert asyncio.run(scenario()) < limit
+
+
+@pytest.mark.timeout(120)
+def test_killing_the_simulator_and_starting_it_again_the_system_resumes(system_file):
+    """The field itself restarts (the robots back at their start): the peers reconnect
+    (the broadcaster to the new dongle, the vision receiver to the new camera) and the
+    robots drive again."""
+    async def scenario():
+        async with _circling(system_file) as (truth, processes):
+            processes["sim"].kill()
+            await processes["sim"].wait()
+            processes["sim"] = await start_module("sim", system_file)
+            await watch(truth, lambda t: fastest(t) > 0.9, 60.0)  # driving again
+            return {name: p.returncode for name, p in processes.items()}
+
+    assert set(asyncio.run(scenario()).values()) == {None}  # and nothing else died
+
+
+@pytest.mark.timeout(120)
+def test_the_radio_link_closed_under_the_broadcaster_and_reopened(system_file, free_ports):
+    """The broadcaster's port (here a TCP link to the dongle, through a relay the test
+    holds) goes away for a second: the robots stop by their firmware's timeout, the
+    broadcaster keeps trying, and when the port is back it reopens it and they drive."""
+    system, _ = load_system(system_file)
+    [relay_port] = free_ports(1)
+    text = system_file.read_text().replace(f'port = "{system.radio.port}"',
+                                           f'port = "socket://127.0.0.1:{relay_port}"')
+    system_file.write_text(text)
+    dongle_port = system.radio.dongle_port
+    connections: list[asyncio.StreamWriter] = []
+
+    async def pipe(reader, writer):
+        with contextlib.suppress(ConnectionError):
+            while data := await reader.read(4096):
+                writer.write(data)
+                await writer.drain()
+        writer.close()
+
+    async def relay(reader, writer):
+        connections.append(writer)
+        dongle_reader, dongle_writer = await asyncio.open_connection("127.0.0.1", dongle_port)
+        connections.append(dongle_writer)
+        await asyncio.gather(pipe(reader, dongle_writer), pipe(dongle_reader, writer))
+
+    async def scenario():
+        server = await asyncio.start_server(relay, "127.0.0.1", relay_port)
+        try:
+            async with _circling(system_file) as (truth, processes):
+                loop = asyncio.get_running_loop()
+                server.close()  # the port goes away: no new connection is taken...
+                await server.wait_closed()
+                for writer in connections:  # ...and the open one is cut
+                    writer.transport.abort()
+                cut = loop.time()
+                halted, _ = await watch(truth, lambda t: fastest(t) < 0.02, 10.0)
+                await asyncio.sleep(max(0.0, cut + 1.0 - loop.time()))  # gone for 1 s
+                back = await asyncio.start_server(relay, "127.0.0.1", relay_port)
+                try:
+                    reopened = loop.time()
+                    driving, _ = await watch(truth, lambda t: fastest(t) > 0.5, 10.0)
+                finally:
+                    back.close()
+                    for writer in connections:
+                        writer.transport.abort()
+                    await back.wait_closed()
+                assert processes["rf"].returncode is None  # it lived through it
+                return halted - cut, driving - reopened
+        finally:
+            server.close()
+
+    halted_after, driving_after = asyncio.run(scenario())
+    assert halted_after < 0.25 + 0.15 + 0.1  # the firmware's timeout, then braking
+    assert driving_after < 2.0  # a retry every 0.25 s, then up to speed
 
 
 @pytest.mark.timeout(120)

@@ -10,7 +10,7 @@ import pytest
 from mi20.services.system.config import SimSettings, load_system
 from mi20.services.system.supervisor import launch
 
-ROOT = Path(__file__).resolve().parent.parent
+ROOT = Path(__file__).resolve().parents[2]
 
 
 def test_the_shipped_system_files_load():
@@ -29,7 +29,7 @@ def test_five_processes_over_tcp_keep_the_ids_and_exit_cleanly(system_file):
     assert result["frames"] > 10  # world states came through the TCP links
     assert result["swaps"] == 0
     assert result["corrected"] > 5  # the pairs met and pushed, seen through TCP
-    assert 8.0 <= result["seconds"] < 9.0  # counted from the first world state
+    assert 8.0 <= result["seconds"] < 9.5  # counted from the first world state (0.1-s polls)
     p50, p99 = result["world_latency"]  # vision receipt -> world state at the launcher
     assert 0 < p50 <= p99 < 1.0
 

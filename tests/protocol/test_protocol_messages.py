@@ -16,7 +16,7 @@ from mi20.protocol import messages
 from mi20.protocol.messages import MAX_MESSAGE, ProtocolError, decode, encode
 from mi20.world import VisionFrame
 
-GOLDEN = Path(__file__).resolve().parent.parent / "protocol" / "golden"
+GOLDEN = Path(__file__).resolve().parents[2] / "protocol" / "golden"
 
 
 @pytest.mark.parametrize("name", sorted(MESSAGES))
