@@ -3,7 +3,8 @@
 A link is chosen by URL: ``tcp://host:port`` between processes, ``inproc://name`` inside
 the all-in-one process; the code is the same. ZeroMQ does the framing, reconnection (with
 backoff), heartbeats (a dead peer is noticed within half a second), high-water marks and
-the size limit; a subscriber keeps only the latest message (``ZMQ_CONFLATE``), so a slow one
+the size limit, and across a LAN encryption and authentication (CURVE, ``secure``); a
+subscriber keeps only the latest message (``ZMQ_CONFLATE``), so a slow one
 never builds a queue. A well-framed message whose content fails the checks is dropped,
 logged and counted, and the link goes on.
 """
@@ -11,12 +12,14 @@ logged and counted, and the link goes on.
 from __future__ import annotations
 
 import logging
+import weakref
 from dataclasses import dataclass
 
 import zmq
 import zmq.asyncio
 
 from mi20.protocol.messages import MAX_MESSAGE, Message, ProtocolError, decode, encode
+from mi20.services.security import Keyring
 
 log = logging.getLogger(__name__)
 
@@ -36,15 +39,51 @@ class LinkOptions:
     conflate: bool = True
 
 
-def _common(sock: zmq.Socket, options: LinkOptions) -> None:
+#: A link that carries every message: a deep queue (1,000 messages, seconds of frames), so
+#: that a stall of the receiver is caught up. It must not fill: libzmq 4.3.5 can abort
+#: when a TCP subscriber's full queue meets a heartbeat or its timeout (``_common``).
+QUEUED = LinkOptions(conflate=False, high_water_mark=1000)
+
+
+def _common(sock: zmq.Socket, options: LinkOptions, heartbeats: bool) -> None:
+    """Settings of both ends. Heartbeats (a ping every interval, a peer silent past the
+    timeout dropped) on every publisher and on every subscriber that keeps only the latest
+    message. A subscriber that queues every message pings no one: libzmq 4.3.5 aborts when
+    a pinging subscriber's queue fills (``Assertion failed: _input_stopped``,
+    stream_engine_base.cpp:396, found by mi20 soak and reproduced with two plain sockets),
+    and a full queue whose publisher's TTL runs out aborts it too (``!_io_error``, line
+    310). Such links use ``QUEUED``, a queue deep enough not to fill, and the estimator's
+    vision link over TCP keeps only the latest frame."""
     sock.setsockopt(zmq.LINGER, 0)
-    sock.setsockopt(zmq.HEARTBEAT_IVL, options.heartbeat_interval)
-    sock.setsockopt(zmq.HEARTBEAT_TIMEOUT, options.heartbeat_timeout)
-    # how long the peer may go without hearing from us (ZeroMQ counts it in tenths of a
-    # second; a ping goes out every interval, so one late ping is no reason to drop us)
-    sock.setsockopt(zmq.HEARTBEAT_TTL, options.heartbeat_interval + options.heartbeat_timeout)
+    if heartbeats:
+        sock.setsockopt(zmq.HEARTBEAT_IVL, options.heartbeat_interval)
+        sock.setsockopt(zmq.HEARTBEAT_TIMEOUT, options.heartbeat_timeout)
+        # how long the peer may go without hearing from us (ZeroMQ counts it in tenths of
+        # a second; a ping goes out every interval, so one late ping is no reason to drop us)
+        sock.setsockopt(zmq.HEARTBEAT_TTL,
+                        options.heartbeat_interval + options.heartbeat_timeout)
     sock.setsockopt(zmq.RECONNECT_IVL, options.reconnect_interval)
     sock.setsockopt(zmq.RECONNECT_IVL_MAX, options.reconnect_interval_max)
+
+
+#: The keys of each secured context (``secure``): every tcp:// link made with it uses CURVE.
+_KEYRINGS: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
+
+
+def secure(context: zmq.Context, keyring: Keyring) -> None:
+    """Every tcp:// link made with ``context`` from now on is encrypted and authenticated
+    with ``keyring`` (the context also needs an authenticator if it binds any)."""
+    _KEYRINGS[context] = keyring
+
+
+def _attach(sock: zmq.Socket, context: zmq.Context, url: str, bind: bool) -> None:
+    keyring = _KEYRINGS.get(context)
+    if keyring is not None:
+        keyring.apply(sock, url, bind)
+    if bind:
+        sock.bind(url)
+    else:
+        sock.connect(url)
 
 
 class Publisher:
@@ -54,14 +93,11 @@ class Publisher:
                  options: LinkOptions | None = None) -> None:
         self.options = options or LinkOptions()
         self.socket = context.socket(zmq.PUB)
-        _common(self.socket, self.options)
+        _common(self.socket, self.options, heartbeats=True)
         self.socket.setsockopt(zmq.SNDHWM, self.options.high_water_mark)
         if self.options.conflate:  # the newest message replaces one not yet sent
             self.socket.setsockopt(zmq.CONFLATE, 1)
-        if bind:
-            self.socket.bind(url)
-        else:
-            self.socket.connect(url)
+        _attach(self.socket, context, url, bind)
         self.sent = 0
 
     @property
@@ -99,16 +135,13 @@ class Subscriber:
                  options: LinkOptions | None = None) -> None:
         self.options = options or LinkOptions()
         self.socket = context.socket(zmq.SUB)
-        _common(self.socket, self.options)
+        _common(self.socket, self.options, heartbeats=self.options.conflate)
         self.socket.setsockopt(zmq.MAXMSGSIZE, self.options.max_message)
         self.socket.setsockopt(zmq.RCVHWM, self.options.high_water_mark)
         if self.options.conflate:
             self.socket.setsockopt(zmq.CONFLATE, 1)
         self.socket.setsockopt(zmq.SUBSCRIBE, b"")
-        if bind:
-            self.socket.bind(url)
-        else:
-            self.socket.connect(url)
+        _attach(self.socket, context, url, bind)
         self.received = 0
         self.rejected = 0
         self.last_error: str | None = None

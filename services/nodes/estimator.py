@@ -8,17 +8,21 @@ import logging
 
 import zmq.asyncio
 
+from mi20.command_history import CommandHistory
 from mi20.config import EstimatorConfig
 from mi20.estimator import Estimator
 from mi20.geometry import Pose
 from mi20.motion import Control
 from mi20.protocol.messages import WheelsMessage
 from mi20.services.latency import StageLatency
-from mi20.services.links import Publisher, Subscriber
+from mi20.services.links import QUEUED, LinkOptions, Publisher, Subscriber
 from mi20.services.nodes.base import Counters, Node, activity
 from mi20.world import VisionFrame, WorldState
 
 log = logging.getLogger(__name__)
+
+#: Commands kept for frames tracked late: more than the vision link's queue can hold.
+COMMAND_HISTORY = 64
 
 
 class EstimatorService(Node):
@@ -29,12 +33,22 @@ class EstimatorService(Node):
     def __init__(self, context: zmq.asyncio.Context, vision_url: str, wheels_url: str,
                  world_url: str, config: EstimatorConfig, own: dict[int, Pose]) -> None:
         super().__init__()
-        self.vision = Subscriber(context, vision_url)
+        # in one process every frame is tracked, in order: a stall is caught up, not
+        # skipped (the decision module's link keeps only the latest world state, so it
+        # never acts on a backlog). Over TCP the link keeps the latest frame: a queue that
+        # fills there can abort libzmq 4.3.5 (links.QUEUED), and kernels loading on the
+        # first frame stall the estimator for a second or more.
+        queued = vision_url.startswith("inproc://")
+        self.vision = Subscriber(context, vision_url,
+                                 options=QUEUED if queued else LinkOptions())
         self.wheels = Subscriber(context, wheels_url)
         self.out = Publisher(context, world_url)
         self.links = [self.vision, self.wheels, self.out]
         self.estimator = Estimator(config, own)
-        self.controls: dict[int, Control] = {}
+        self.controls: dict[int, Control] = {}  # the latest commands
+        # recent commands by the time of the frame they answered: a frame tracked late (a
+        # backlog after a stall) is predicted with the commands in force then, not now
+        self.history = CommandHistory(COMMAND_HISTORY)
         self.commands_applied = asyncio.Event()  # set whenever new commands take effect
         self.wheel_base = config.robot.wheel_base
         self.counters = Counters()
@@ -47,6 +61,7 @@ class EstimatorService(Node):
             if isinstance(message, WheelsMessage):
                 self.controls = {i: Control.from_wheels(left, right, self.wheel_base)
                                  for i, left, right in message.commands}
+                self.history.record(message.timestamp, self.controls)
                 self.commands_applied.set()
 
     async def _estimate(self) -> None:
@@ -55,7 +70,7 @@ class EstimatorService(Node):
             if not isinstance(frame, VisionFrame):
                 continue
             try:
-                world = self.estimator.step(frame, self.controls)
+                world = self.estimator.step(frame, self.history.at(frame.timestamp))
             except ValueError as exc:  # a frame out of order: counted, not fatal
                 self.counters.errors += 1
                 log.warning("frame %d dropped: %s", frame.frame_number, exc)

@@ -15,7 +15,7 @@ from mi20.decision import PROBE_ID, PROBE_MODULUS
 from mi20.field import Field
 from mi20.geometry import Pose
 from mi20.protocol.radio import RadioReceiver
-from mi20.services.links import Publisher
+from mi20.services.links import QUEUED, Publisher
 from mi20.services.nodes.base import Counters, Node, activity
 from mi20.sim.camera import Camera, CameraConfig
 from mi20.sim.physics import SimField, Team
@@ -97,7 +97,8 @@ class SimService(Node):
         super().__init__()
         self.sim = SimField(field_, own, opponents or {})
         self.camera = Camera(camera or CameraConfig(), np.random.default_rng(seed))
-        self.out = Publisher(context, camera_url, bind=False)  # a camera connects to vision
+        # a camera connects to vision, and sends every frame (none replaced while in flight)
+        self.out = Publisher(context, camera_url, bind=False, options=QUEUED)
         self.truth_out = Publisher(context, truth_url) if truth_url else None
         self.links = [self.out] + ([self.truth_out] if self.truth_out else [])
         self.dongle = MockDongle()
@@ -120,15 +121,16 @@ class SimService(Node):
                     else (0.0, 0.0)
                 self.sim.command(Team.OWN, robot_id, left, right)
             self.sim.advance(self.camera.period)
-            shot = self.camera.capture(self.sim)
-            self.truth = {r.id: r.pose for r in self.sim.robots() if r.team is Team.OWN}
+            robots = self.sim.robots()  # once a frame: the camera and the truth share it
+            shot = self.camera.capture(self.sim, robots)
+            self.truth = {r.id: r.pose for r in robots if r.team is Team.OWN}
             if shot is not None:
                 number = shot.frame.frame_number % PROBE_MODULUS
                 self.dongle.sent_at[number] = loop.time()
                 await self.out.send(shot.frame)
                 self.counters.frames += 1
                 if self.truth_out is not None:
-                    await self.truth_out.send(self._truth_state(shot.frame))
+                    await self.truth_out.send(self._truth_state(shot.frame, robots))
             await asyncio.sleep(max(0.0, start + self.sim.time - loop.time()))  # real time
 
     async def close(self) -> None:
@@ -144,9 +146,9 @@ class SimService(Node):
         return activity(self.dongle.frames_heard, self.counters.frames,
                         self.dongle.receiver.errors)
 
-    def _truth_state(self, frame: VisionFrame) -> WorldState:
+    def _truth_state(self, frame: VisionFrame, robots) -> WorldState:
         """The simulator's truth as a world state, for status and evaluation tools."""
         own = tuple(RobotState(r.id, r.pose, r.velocity, Visibility.SEEN, False, r.pose, r.pose)
-                    for r in self.sim.robots() if r.team is Team.OWN)
+                    for r in robots if r.team is Team.OWN)
         return WorldState(frame.timestamp, frame.frame_number, own, (), None, 0)
 

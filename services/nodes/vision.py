@@ -9,22 +9,22 @@ import time
 import zmq.asyncio
 
 from mi20.services.latency import StageLatency
-from mi20.services.links import LinkOptions, Publisher, Subscriber
+from mi20.services.links import QUEUED, Publisher, Subscriber
 from mi20.services.nodes.base import Counters, Node, activity
 from mi20.world import VisionFrame
 
 
 class VisionService(Node):
-    """Cameras connect to its camera link; every frame is checked and counted, so none is
-    conflated away (the queue is still bounded by the high-water mark)."""
+    """Cameras connect to its camera link; every frame is checked, counted and passed on,
+    none conflated away (``QUEUED``: a deep queue, still bounded)."""
 
     name = "vision"
 
     def __init__(self, context: zmq.asyncio.Context, camera_url: str, vision_url: str):
         super().__init__()
         self.source = Subscriber(context, camera_url, bind=True,
-                                 options=LinkOptions(conflate=False))
-        self.out = Publisher(context, vision_url)
+                                 options=QUEUED)
+        self.out = Publisher(context, vision_url, options=QUEUED)
         self.links = [self.source, self.out]
         self.counters = Counters()
         self.latency = StageLatency()
