@@ -153,6 +153,8 @@ def decode(data: bytes) -> Message:
 
 
 def _fields(raw: dict, where: str, required: set[str], optional: set[str] = frozenset()):
+    if raw.keys() == required:  # the usual case, decided without building sets
+        return
     present = set(raw)
     for key in sorted(required - present):
         raise ProtocolError(_path(where, key), "missing")
@@ -173,47 +175,48 @@ def _get(raw: dict, key: str, where: str):
 
 
 def _number(raw, key, where, low=-math.inf, high=math.inf) -> float:
+    # the paths of the errors are built only for an error: a world state checks ~200 numbers
     value = _get(raw, key, where) if isinstance(key, str) else raw[key]
-    path = _path(where, key)
-    if isinstance(value, bool) or not isinstance(value, int | float):
-        raise ProtocolError(path, f"expected a number, got {type(value).__name__}")
+    kind = type(value)
+    if kind is not float and (kind is bool or not isinstance(value, int | float)):
+        raise ProtocolError(_path(where, key), f"expected a number, got {kind.__name__}")
     value = float(value)
-    if not math.isfinite(value):
-        raise ProtocolError(path, "not a finite number")
-    if not low <= value <= high:
-        raise ProtocolError(path, f"{value} is outside [{low}, {high}]")
+    if not low <= value <= high:  # also false for nan; inf is outside unless a bound is
+        if not math.isfinite(value):
+            raise ProtocolError(_path(where, key), "not a finite number")
+        raise ProtocolError(_path(where, key), f"{value} is outside [{low}, {high}]")
+    if not math.isfinite(value):  # within infinite bounds
+        raise ProtocolError(_path(where, key), "not a finite number")
     return value
 
 
 def _integer(raw, key, where, low, high) -> int:
     value = _get(raw, key, where)
-    path = _path(where, key)
     if isinstance(value, bool) or not isinstance(value, int):
-        raise ProtocolError(path, f"expected an integer, got {type(value).__name__}")
+        raise ProtocolError(_path(where, key),
+                            f"expected an integer, got {type(value).__name__}")
     if not low <= value <= high:
-        raise ProtocolError(path, f"{value} is outside [{low}, {high}]")
+        raise ProtocolError(_path(where, key), f"{value} is outside [{low}, {high}]")
     return value
 
 
 def _text(raw, key, where, choices: tuple[str, ...] | None = None, limit: int = 200) -> str:
     value = _get(raw, key, where)
-    path = _path(where, key)
     if not isinstance(value, str):
-        raise ProtocolError(path, f"expected a string, got {type(value).__name__}")
+        raise ProtocolError(_path(where, key), f"expected a string, got {type(value).__name__}")
     if len(value) > limit:
-        raise ProtocolError(path, f"longer than {limit} characters")
+        raise ProtocolError(_path(where, key), f"longer than {limit} characters")
     if choices is not None and value not in choices:
-        raise ProtocolError(path, f"{value!r} is not one of {', '.join(choices)}")
+        raise ProtocolError(_path(where, key), f"{value!r} is not one of {', '.join(choices)}")
     return value
 
 
 def _list(raw, key, where, limit: int) -> list:
     value = _get(raw, key, where)
-    path = _path(where, key)
     if not isinstance(value, list):
-        raise ProtocolError(path, f"expected a list, got {type(value).__name__}")
+        raise ProtocolError(_path(where, key), f"expected a list, got {type(value).__name__}")
     if len(value) > limit:
-        raise ProtocolError(path, f"{len(value)} entries: at most {limit}")
+        raise ProtocolError(_path(where, key), f"{len(value)} entries: at most {limit}")
     return value
 
 
@@ -224,6 +227,12 @@ def _map(value, path) -> dict:
 
 
 def _pair(raw, key, where, limit) -> tuple[float, float]:
+    values = raw.get(key)
+    if type(values) is list and len(values) == 2:  # the usual case: two floats in range
+        x, y = values  # (nan and inf fail the range test and take the checked path)
+        if type(x) is float and type(y) is float and -limit <= x <= limit \
+                and -limit <= y <= limit:
+            return x, y
     values = _list(raw, key, where, 2)
     path = _path(where, key)
     if len(values) != 2:
@@ -231,11 +240,21 @@ def _pair(raw, key, where, limit) -> tuple[float, float]:
     return (_number(values, 0, path, -limit, limit), _number(values, 1, path, -limit, limit))
 
 
+_DETECTION = frozenset({"pos", "orientation"})
+_ROBOT_FIELDS = frozenset({"id", "team", "pos", "orientation", "vel", "vel_angular",
+                           "visibility", "collided"})
+_VISIBILITY = {v.value: v for v in Visibility}
+_HEADING = 4 * math.pi
+
+
 def _detection(value, path) -> Pose:
     raw = _map(value, path)
-    _fields(raw, path, {"pos", "orientation"})
+    _fields(raw, path, _DETECTION)
     x, y = _pair(raw, "pos", path, MAX_COORDINATE)
-    return Pose(x, y, _number(raw, "orientation", path, -4 * math.pi, 4 * math.pi))
+    theta = raw["orientation"]
+    if type(theta) is not float or not -_HEADING <= theta <= _HEADING:
+        theta = _number(raw, "orientation", path, -_HEADING, _HEADING)  # says what is wrong
+    return Pose(x, y, theta)
 
 
 def _timestamp(raw) -> float:
@@ -302,18 +321,19 @@ def _parse_world(raw) -> WorldState:
     for k, value in enumerate(_list(raw, "robots", "", 2 * MAX_ROBOTS)):
         path = f"robots[{k}]"
         r = _map(value, path)
-        _fields(r, path, {"id", "team", "pos", "orientation", "vel", "vel_angular",
-                          "visibility", "collided"})
+        _fields(r, path, _ROBOT_FIELDS)
         robot_id = _integer(r, "id", path, 0, 1 << 31)
         team = _text(r, "team", path, ("own", "opponent"))
         if (team, robot_id) in seen:
             raise ProtocolError(_path(path, "id"), f"{team} robot {robot_id} listed twice")
         seen.add((team, robot_id))
         x, y = _pair(r, "pos", path, MAX_COORDINATE)
-        pose = Pose(x, y, _number(r, "orientation", path, -4 * math.pi, 4 * math.pi))
+        pose = Pose(x, y, _number(r, "orientation", path, -_HEADING, _HEADING))
         vx, vy = _pair(r, "vel", path, MAX_SPEED)
         omega = _number(r, "vel_angular", path, -1000.0, 1000.0)
-        visibility = Visibility(_text(r, "visibility", path, tuple(v.value for v in Visibility)))
+        visibility = _VISIBILITY.get(r["visibility"]) if type(r["visibility"]) is str else None
+        if visibility is None:  # say what is wrong with it
+            visibility = Visibility(_text(r, "visibility", path, tuple(_VISIBILITY)))
         collided = _get(r, "collided", path)
         if not isinstance(collided, bool):
             raise ProtocolError(_path(path, "collided"), "expected true or false")

@@ -134,6 +134,7 @@ class _Robot:
     left: float = 0.0  # wheel speeds now (m/s)
     right: float = 0.0
     command: tuple[float, float] = (0.0, 0.0)  # the one the wheels act on
+    resting: bool = False  # wheels and ground body at exactly zero: nothing to drive
     pending: deque[tuple[float, tuple[float, float]]] = field(default_factory=deque)
 
 
@@ -252,6 +253,8 @@ class SimField:
             pending = robot.pending
             while pending and pending[0][0] <= now:
                 robot.command = pending.popleft()[1]
+            if robot.resting and robot.command == (0.0, 0.0):
+                continue  # standing still (an idle opponent): setting zeros again is a no-op
             top = robot.top_speed
             left, right = robot.command
             left = top if left > top else -top if left < -top else left
@@ -262,6 +265,7 @@ class SimField:
             angle = _ANGLE(robot.body)
             _SET_VELOCITY(robot.ground, (cos(angle) * forward, sin(angle) * forward))
             _SET_ANGULAR_VELOCITY(robot.ground, (wheel_r - wheel_l) * robot.turn)
+            robot.resting = wheel_l == 0.0 and wheel_r == 0.0
 
     # -- what is true -------------------------------------------------------------------
     def robots(self) -> list[RobotTruth]:
