@@ -9,18 +9,27 @@ services:
     volumes:
       - ./compose.hardware.toml:/opt/mi20/configs/compose.toml:ro
       - ../configs/estimator.toml:/opt/mi20/configs/estimator.toml:ro
+      - ./keys:/opt/mi20/configs/keys:ro
   estimator:
     volumes:
       - ./compose.hardware.toml:/opt/mi20/configs/compose.toml:ro
       - ../configs/estimator.toml:/opt/mi20/configs/estimator.toml:ro
+      - ./keys:/opt/mi20/configs/keys:ro
   decision:
     volumes:
       - ./compose.hardware.toml:/opt/mi20/configs/compose.toml:ro
       - ../configs/estimator.toml:/opt/mi20/configs/estimator.toml:ro
+      - ./keys:/opt/mi20/configs/keys:ro
+  status:
+    volumes:
+      - ./compose.hardware.toml:/opt/mi20/configs/compose.toml:ro
+      - ../configs/estimator.toml:/opt/mi20/configs/estimator.toml:ro
+      - ./keys:/opt/mi20/configs/keys:ro
   rf:
     volumes:
       - ./compose.hardware.toml:/opt/mi20/configs/compose.toml:ro
       - ../configs/estimator.toml:/opt/mi20/configs/estimator.toml:ro
+      - ./keys:/opt/mi20/configs/keys:ro
     devices:
       - "/dev/ttyUSB0:/dev/ttyUSB0"   # the serial radio dongle
     group_add: [dialout]

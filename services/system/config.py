@@ -15,8 +15,10 @@ from mi20.decision import POLICIES, DecisionConfig
 from mi20.field import Field
 from mi20.geometry import Pose
 from mi20.services.nodes.radio_port import port_url_problem
+from mi20.services.security import is_loopback, missing_keys
 
 MODULES = ("sim", "vision", "estimator", "decision", "rf")
+LINK_KEYS = ("camera", "vision", "world", "wheels", "truth")
 
 
 @dataclass(frozen=True, slots=True)
@@ -32,12 +34,25 @@ class Links:
     truth: str = "tcp://127.0.0.1:5605"
 
     def __post_init__(self) -> None:
-        for name in ("camera", "vision", "world", "wheels", "truth"):
+        for name in LINK_KEYS:
             url = getattr(self, name)
             if name == "truth" and url == "":
                 continue  # no truth link: nothing outside the simulator needs it
             require(url.startswith(("tcp://", "inproc://", "ipc://")), name,
                     f"{url!r} is not a tcp://, ipc:// or inproc:// URL")
+
+
+    def by_key(self) -> dict[str, str]:
+        """The links that exist, by their ``[links]`` key."""
+        return {name: getattr(self, name) for name in LINK_KEYS if getattr(self, name)}
+
+
+@dataclass(frozen=True, slots=True)
+class Security:
+    """``keys``: the folder of the modules' CURVE key pairs (``mi20 keys``), relative to the
+    system file; '' for none, which is allowed only while every link stays on this host."""
+
+    keys: str = ""
 
 
 @dataclass(frozen=True, slots=True)
@@ -144,6 +159,7 @@ class SystemConfig:
     radio: Radio = dataclasses.field(default_factory=Radio)
     decision: DecisionSettings = dataclasses.field(default_factory=DecisionSettings)
     sim: SimSettings = dataclasses.field(default_factory=SimSettings)
+    security: Security = dataclasses.field(default_factory=Security)
     estimator: str = ""
 
     def __post_init__(self) -> None:
@@ -187,6 +203,26 @@ def load_system(path: str | Path) -> tuple[SystemConfig, EstimatorConfig]:
         raise ConfigError(f"{path}: estimator: {exc}") from None
     try:
         system.check_layout(estimator)
+        system = _with_keys(system, path.parent)
     except InvalidSetting as exc:
         raise ConfigError(f"{path}: {exc.key}: {exc.message}") from None
     return system, estimator
+
+
+def _with_keys(system: SystemConfig, folder: Path) -> SystemConfig:
+    """The system with its keys folder made absolute, after checking it has every key; or,
+    without keys, after checking that no link leaves this host (InvalidSetting)."""
+    if not system.security.keys:
+        for name, url in system.links.by_key().items():
+            require(is_loopback(url), f"links.{name}",
+                    f"{url} is not on this host, and links across a LAN must be "
+                    "authenticated: make keys with 'mi20 keys FOLDER' and set [security] "
+                    'keys = "FOLDER"')
+        return system
+    keys = (folder / system.security.keys).resolve()
+    require(keys.is_dir(), "security.keys",
+            f"{keys} is not a folder (make it with 'mi20 keys {system.security.keys}')")
+    missing = missing_keys(keys)
+    require(not missing, "security.keys",
+            f"{keys} lacks {', '.join(missing)} (make them with 'mi20 keys')")
+    return dataclasses.replace(system, security=Security(str(keys)))

@@ -12,6 +12,7 @@ import zmq.asyncio
 
 from mi20.config import EstimatorConfig
 from mi20.services.nodes import Node
+from mi20.services.security import secure_links
 from mi20.services.system.assembly import build
 from mi20.services.system.config import SystemConfig
 
@@ -41,6 +42,7 @@ async def serve(module: str, system: SystemConfig, estimator: EstimatorConfig,
     stop = asyncio.Event()
     stop_on_signals(stop)
     watchers = [asyncio.create_task(_until_orphaned(stop))]
+    authenticator = secure_links(context, system.security.keys, module, system.links.by_key())
     try:
         node = build(module, context, system, estimator)
         async with node:
@@ -52,6 +54,8 @@ async def serve(module: str, system: SystemConfig, estimator: EstimatorConfig,
         for task in watchers:
             task.cancel()
         await asyncio.gather(*watchers, return_exceptions=True)
+        if authenticator is not None:
+            authenticator.stop()
         context.destroy(linger=0)
     return node.failure()
 

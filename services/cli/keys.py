@@ -1,0 +1,50 @@
+"""``mi20 keys FOLDER``: a CURVE key pair per module (and one for the observers), for links
+across a LAN."""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+from rich.console import Console
+
+from mi20.config import EstimatorConfig
+from mi20.services.security import KEY_OWNERS, create_keys
+
+
+def add_parser(commands: argparse._SubParsersAction, common: argparse.ArgumentParser) -> None:
+    p = commands.add_parser(
+        "keys", parents=[common],
+        help="make the CURVE key pairs that links across a LAN need",
+        description=(
+            "Writes a ZeroMQ CURVE key pair for each module (sim, vision, estimator, "
+            "decision, rf) and one for the observers (mi20 launch's and mi20 status's watch) "
+            "into FOLDER: NAME.key (public) and NAME.key_secret (owner-readable only). Point "
+            "the system file at it with [security] keys = \"FOLDER\" (relative to the system "
+            "file) and copy it to every PC of the system: a module then accepts only peers "
+            "whose public key is in the folder, and all traffic is encrypted. Links on "
+            "non-loopback addresses are refused without keys."
+        ),
+    )
+    p.add_argument("folder", type=Path, help="where to write the keys (made if missing)")
+    p.add_argument("--force", action="store_true",
+                   help="replace keys already there (every PC then needs the new folder)")
+    p.set_defaults(handler=run, config_kind="system")
+
+
+def run(args: argparse.Namespace, _config: EstimatorConfig) -> int:
+    console = Console()
+    there = [name for name in KEY_OWNERS if (args.folder / f"{name}.key_secret").exists()]
+    if there and not args.force:
+        console.print(f"mi20 keys: {args.folder} already holds keys for {', '.join(there)}; "
+                      "--force replaces them")
+        return 2
+    try:
+        written = create_keys(args.folder)
+    except OSError as exc:
+        console.print(f"mi20 keys: cannot write {args.folder}: {exc}")
+        return 2
+    console.print(f"Wrote {len(written)} files to {args.folder}: a pair for each of "
+                  f"{', '.join(KEY_OWNERS)}. Set [security] keys = \"{args.folder}\" in the "
+                  "system file (relative to it).", markup=False)
+    return 0

@@ -1,0 +1,107 @@
+"""CURVE security for links across a LAN: ZeroMQ's own encryption and authentication
+(``zmq.auth``), with one key pair per module made by ``mi20 keys``.
+
+The module that binds a link is its CURVE server; whoever connects must know that module's
+public key and hold a key pair whose public half is in the keys folder, or ZeroMQ refuses
+it. Links inside one process (``inproc://``) need no keys.
+"""
+
+from __future__ import annotations
+
+import os
+from dataclasses import dataclass
+from pathlib import Path
+
+import zmq
+import zmq.auth
+from zmq.auth.asyncio import AsyncioAuthenticator
+
+#: Whoever holds a key pair: the five modules, and the observers (``mi20 launch``'s and
+#: ``mi20 status``'s watch of the world and truth links).
+OBSERVER = "observer"
+KEY_OWNERS = ("sim", "vision", "estimator", "decision", "rf", OBSERVER)
+#: The module that binds each link (``[links]`` key): its public key is the link's server key.
+BINDERS = {"camera": "vision", "vision": "vision", "world": "estimator",
+           "wheels": "decision", "truth": "sim"}
+
+
+def create_keys(folder: Path) -> list[Path]:
+    """A key pair per owner in ``folder`` (``NAME.key`` public, ``NAME.key_secret`` readable
+    by its owner only); the files written."""
+    folder.mkdir(parents=True, exist_ok=True)
+    written = []
+    for name in KEY_OWNERS:
+        public, secret = zmq.auth.create_certificates(folder, name)
+        os.chmod(secret, 0o600)
+        written += [Path(public), Path(secret)]
+    return written
+
+
+def missing_keys(folder: Path) -> list[str]:
+    """The key files a system needs that ``folder`` lacks."""
+    return [f"{name}{suffix}" for name in KEY_OWNERS for suffix in (".key", ".key_secret")
+            if not (folder / f"{name}{suffix}").is_file()]
+
+
+@dataclass(frozen=True, slots=True)
+class Keyring:
+    """One process's keys: its own pair, and the server key of every link by URL."""
+
+    public: bytes
+    secret: bytes
+    servers: dict[str, bytes]  # link URL -> the public key of the module that binds it
+    folder: Path
+
+    @classmethod
+    def load(cls, folder: Path, identity: str, links: dict[str, str]) -> Keyring:
+        """``identity``'s keys, and the server keys of ``links`` (``[links]`` key -> URL)."""
+        public, secret = zmq.auth.load_certificate(folder / f"{identity}.key_secret")
+        servers = {url: zmq.auth.load_certificate(folder / f"{BINDERS[name]}.key")[0]
+                   for name, url in links.items() if url.startswith("tcp://")}
+        return cls(public, secret, servers, folder)
+
+    def apply(self, socket: zmq.Socket, url: str, bind: bool) -> None:
+        """Make ``socket`` a CURVE server (binding) or a client of the link's server."""
+        if not url.startswith("tcp://"):
+            return
+        socket.curve_publickey = self.public
+        socket.curve_secretkey = self.secret
+        if bind:
+            socket.curve_server = True
+        else:
+            try:
+                socket.curve_serverkey = self.servers[url]
+            except KeyError:
+                raise ValueError(f"no server key for {url}: it is not one of the system's "
+                                 "links") from None
+
+
+def start_authenticator(context: zmq.Context, folder: Path) -> AsyncioAuthenticator:
+    """ZeroMQ's authenticator for ``context``: a connection is let in only if its public
+    key is in ``folder``. Stop it when done."""
+    authenticator = AsyncioAuthenticator(context)
+    authenticator.start()
+    authenticator.configure_curve(domain="*", location=str(folder))
+    return authenticator
+
+
+def is_loopback(url: str) -> bool:
+    """Whether a link stays on this host: ``inproc://``, ``ipc://``, or TCP on a loopback
+    address."""
+    if not url.startswith("tcp://"):
+        return True
+    host = url.removeprefix("tcp://").rpartition(":")[0].strip("[]")
+    return host in ("localhost", "::1") or host.startswith("127.")
+
+
+def secure_links(context: zmq.Context, keys: str, identity: str,
+                 links: dict[str, str]) -> AsyncioAuthenticator | None:
+    """With a keys folder, make every tcp:// link of ``context`` CURVE-secured as
+    ``identity`` and start the authenticator (returned, to stop at the end); without, None."""
+    if not keys:
+        return None
+    from mi20.services.links import secure  # (links imports this module)
+
+    folder = Path(keys)
+    secure(context, Keyring.load(folder, identity, links))
+    return start_authenticator(context, folder)

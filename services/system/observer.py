@@ -1,0 +1,118 @@
+"""Watching a running system from outside: the world-state and truth links followed
+message by message, for ``mi20 launch``'s status and ``mi20 status``."""
+
+from __future__ import annotations
+
+import asyncio
+import contextlib
+import dataclasses
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import zmq.asyncio
+
+from mi20.services.latency import StageLatency
+from mi20.services.links import QUEUED, Subscriber
+from mi20.services.security import OBSERVER, secure_links
+from mi20.services.system.config import SystemConfig
+from mi20.swaps import SwapCounter
+from mi20.world import WorldState
+
+
+@dataclass
+class Watch:
+    """What the supervisor learns from the world-state and truth links, message by
+    message: each world state is compared with the truth of its own frame."""
+
+    frames: int = 0  # world states received
+    corrected: int = 0  # of them, with a collision corrected
+    swaps: SwapCounter = dataclasses.field(default_factory=SwapCounter)
+    world: WorldState | None = None
+    truths: dict[int, WorldState] = dataclasses.field(default_factory=dict)  # by frame
+    latency: StageLatency = dataclasses.field(default_factory=StageLatency)
+    reports: dict[str, str] = dataclasses.field(default_factory=dict)  # module's last line
+    elapsed: float = 0.0  # seconds since the first world state
+    rate: float = 0.0  # world states a second since then
+
+    def take_truth(self, truth: WorldState) -> None:
+        self.truths[truth.frame_number] = truth
+        while len(self.truths) > 64:  # the few frames a world state may lag behind
+            del self.truths[next(iter(self.truths))]
+
+    def take_world(self, world: WorldState) -> None:
+        self.world = world
+        self.frames += 1
+        self.corrected += any(r.collided for r in world.own)
+        self.latency.mark(world.t_received)
+        truth = self.truths.get(world.frame_number)
+        if truth is not None:
+            self.swaps.update(self.true_poses(truth), {r.id: r.pose for r in world.own})
+
+    def truth_now(self) -> dict:
+        """The true poses of the latest world state's frame, if the truth link gave them."""
+        truth = self.truths.get(self.world.frame_number) if self.world else None
+        return {r.id: r.pose for r in truth.own} if truth else {}
+
+    @staticmethod
+    def true_poses(truth: WorldState | None) -> dict:
+        return {r.id: r.pose for r in truth.own} if truth else {}
+
+
+async def observe(system: SystemConfig, watch: Watch, stop: asyncio.Event, duration: float,
+                  startup_timeout: float, show: Callable[[Watch], None] | None = None,
+                  died: Callable[[], list[str]] = list) -> tuple[float, list[str]]:
+    """Follow the system's links into ``watch`` for ``duration`` seconds from the first
+    world state (waiting at most ``startup_timeout`` for it), until ``stop`` is set or
+    ``died()`` names a module; ``show`` after every look. The seconds watched (0 if no
+    world state came) and the modules that died."""
+    context = zmq.asyncio.Context()
+    authenticator = secure_links(context, system.security.keys, OBSERVER,
+                                 system.links.by_key())
+    # every message counts, so neither link conflates (a deep queue, still bounded)
+    every = QUEUED
+    links = {"world": Subscriber(context, system.links.world, options=every)}
+    if system.links.truth:  # without it there is nothing to count swaps against
+        links["truth"] = Subscriber(context, system.links.truth, options=every)
+
+    async def follow(name: str, link: Subscriber) -> None:
+        take = watch.take_world if name == "world" else watch.take_truth
+        while True:
+            message = await link.receive()
+            if isinstance(message, WorldState):
+                take(message)
+
+    followers = [asyncio.create_task(follow(name, link)) for name, link in links.items()]
+    loop = asyncio.get_running_loop()
+    began = loop.time()
+    start: float | None = None  # the duration counts from the first world state
+    failed: list[str] = []
+    try:
+        while not stop.is_set():
+            now = loop.time()
+            if start is None and now - began > startup_timeout:
+                break  # the modules never came up: the summary says so
+            if start is not None and now - start >= duration:
+                break
+            failed = died()
+            if failed:
+                break  # a module died (its own message says why)
+            with contextlib.suppress(TimeoutError):
+                await asyncio.wait_for(stop.wait(), 0.1)
+            if watch.world is None:
+                continue
+            if start is None:
+                start, first = loop.time(), watch.frames
+            watch.elapsed = loop.time() - start
+            watch.rate = (watch.frames - first) / watch.elapsed if watch.elapsed > 0 else 0.0
+            if show is not None:
+                show(watch)
+    finally:
+        for task in followers:
+            task.cancel()
+        await asyncio.gather(*followers, return_exceptions=True)
+        for link in links.values():
+            link.close()
+        if authenticator is not None:
+            authenticator.stop()
+        context.destroy(linger=0)
+    return (0.0 if start is None else loop.time() - start), failed
