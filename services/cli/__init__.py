@@ -11,7 +11,19 @@ from pathlib import Path
 
 from mi20 import __version__
 from mi20.config import ConfigError, EstimatorConfig, load_config
-from mi20.services.cli import argtypes, bench, demo, evaluate, fuzz, launch, modules, run
+from mi20.services.cli import (
+    argtypes,
+    bench,
+    demo,
+    evaluate,
+    fuzz,
+    keys,
+    launch,
+    modules,
+    run,
+    soak,
+    status,
+)
 
 log = logging.getLogger(__name__)
 
@@ -54,6 +66,9 @@ def build_parser() -> argparse.ArgumentParser:
     fuzz.add_parser(commands, common)
     run.add_parser(commands, common)
     launch.add_parser(commands, common)
+    soak.add_parser(commands, common)
+    status.add_parser(commands, common)
+    keys.add_parser(commands, common)
     modules.add_parsers(commands, common)
     return parser
 

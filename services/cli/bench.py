@@ -17,7 +17,7 @@ from mi20.benchmark import reference, time_estimator
 from mi20.config import EstimatorConfig
 from mi20.field import Field
 from mi20.services.cli import argtypes
-from mi20.services.system.pipeline import measure_all_in_one, measure_networked
+from mi20.services.system.pipeline import PipelineError, measure_all_in_one, measure_networked
 from mi20.services.system.pipeline_floor import measure_floor
 from mi20.sim.game import record_game
 
@@ -46,7 +46,10 @@ def add_parser(commands: argparse._SubParsersAction, common: argparse.ArgumentPa
     p.add_argument("--pipeline", action="store_true",
                    help="instead: end-to-end latency from a camera frame leaving the simulated "
                         "field to its radio frame reaching the mock dongle, 5v5 at 60 "
-                        "frames/s, all-in-one and networked")
+                        "frames/s, all-in-one and networked, each beside the no-work floor")
+    p.add_argument("--seconds", type=argtypes.positive_float, default=10.0,
+                   help="with --pipeline: seconds measured per mode and per floor (10; the "
+                        "whole run takes about 5 times this, start-ups included)")
     p.add_argument("--config", type=Path, help="estimator TOML file (default: built-in)")
     p.set_defaults(handler=run)
 
@@ -94,45 +97,65 @@ def bench_table(rows: list[dict]) -> Table:
     return table
 
 
+#: The pipeline's goal: its p50 within this multiple of the no-work floor's.
+FLOOR_GOAL = 1.3
+
+
 def run_pipeline(args: argparse.Namespace, config: EstimatorConfig, console: Console) -> int:
     """Camera frame out of the simulator -> radio frame into the mock dongle, both stamped
     in the simulator's process: all-in-one (inproc links) and networked (five processes);
-    and the same shape with no work at all, the floor this machine sets."""
-    seconds = args.frames / 60.0
+    each beside the same shape with no work at all, the floor this machine sets."""
+    seconds = args.seconds
+    measures = {"all-in-one": lambda: measure_all_in_one(config, seconds),
+                "networked": lambda: measure_networked(config, seconds, args.config)}
     rows = []
-    for mode, measure in (("all-in-one", measure_all_in_one),
-                          ("networked", measure_networked)):
-        with console.status(f"{mode}: {seconds:.0f} s of 5v5 at 60 frames/s"):
-            latencies = np.array(asyncio.run(measure(config, seconds))) * 1000.0
-        if latencies.size == 0:
-            console.print(f"[red]{mode}: no radio frame answered a camera frame[/]")
-            return 1
-        rows.append(_percentiles(latencies, mode=mode))
-    floors = {}
     for mode, networked in (("all-in-one", False), ("networked", True)):
-        with console.status(f"floor, {mode}: {seconds:.0f} s of the same hops doing nothing"):
-            floors[mode] = _percentiles(
-                np.array(asyncio.run(measure_floor(seconds, networked))) * 1000.0, mode=mode)
-    table = Table(title="Camera frame to radio frame, 5v5 at 60 frames/s (ms)",
+        with console.status(f"{mode}: {seconds:g} s of 5v5 at 60 frames/s"):
+            try:
+                latencies = np.array(asyncio.run(measures[mode]())) * 1000.0
+            except PipelineError as exc:
+                console.print(f"[red]mi20 bench: {mode}: {exc}[/]")
+                return 1
+        with console.status(f"{mode}: {seconds:g} s of the same hops doing nothing (floor)"):
+            floor = np.array(asyncio.run(measure_floor(seconds, networked))) * 1000.0
+        row = _percentiles(latencies, mode=mode)
+        floor_row = _percentiles(floor)
+        row |= {"floor_frames": floor_row["frames"], "floor_p50_ms": floor_row["p50_ms"],
+                "floor_p99_ms": floor_row["p99_ms"],
+                "p50_x_floor": round(row["p50_ms"] / floor_row["p50_ms"], 2),
+                "p99_x_floor": round(row["p99_ms"] / floor_row["p99_ms"], 2)}
+        rows.append(row)
+    console.print(pipeline_table(rows, seconds))
+    if args.json:
+        args.json.write_text(json.dumps({"rows": rows, "goal_p50_x_floor": FLOOR_GOAL},
+                                        indent=1))
+        console.print(f"Wrote {args.json}")
+    met = [row["mode"] for row in rows if row["p50_x_floor"] <= FLOOR_GOAL]
+    missed = [f"{row['mode']} {row['p50_x_floor']:.2f}x" for row in rows
+              if row["p50_x_floor"] > FLOOR_GOAL]
+    console.print(f"p50 within {FLOOR_GOAL}x of the floor: "
+                  f"{', '.join(met) or 'neither mode'}"
+                  + (f"; missed: {', '.join(missed)}" if missed else ""), soft_wrap=True)
+    return 0
+
+
+def pipeline_table(rows: list[dict], seconds: float) -> Table:
+    table = Table(title=f"Camera frame to radio frame, 5v5 at 60 frames/s, {seconds:g} s a "
+                        "mode (ms)",
                   caption="floor: the same four ZeroMQ hops and TCP write doing no work "
-                          "(in one process, or four over TCP): what this machine's "
-                          "scheduling and the links alone cost. x floor: p50 / p99 as "
-                          "multiples of the floor's")
+                          "(in one process, or four over TCP), measured right after: what "
+                          "this machine's scheduling and the links alone cost. x floor: "
+                          f"p50 / p99 as multiples of the floor's (goal: p50 within "
+                          f"{FLOOR_GOAL}x)")
     table.add_column("mode", no_wrap=True)
     for column in ("frames", "p50", "p99", "floor p50", "floor p99", "x floor"):
         table.add_column(column, justify="right", no_wrap=True)
     for row in rows:
-        floor = floors[row["mode"]]
         table.add_row(row["mode"], str(row["frames"]), f"{row['p50_ms']:.2f}",
-                      f"{row['p99_ms']:.2f}", f"{floor['p50_ms']:.2f}", f"{floor['p99_ms']:.2f}",
-                      f"{row['p50_ms'] / floor['p50_ms']:.1f} / "
-                      f"{row['p99_ms'] / floor['p99_ms']:.1f}")
-    console.print(table)
-    if args.json:
-        args.json.write_text(json.dumps({"rows": rows, "floor": list(floors.values())},
-                                        indent=1))
-        console.print(f"Wrote {args.json}")
-    return 0
+                      f"{row['p99_ms']:.2f}", f"{row['floor_p50_ms']:.2f}",
+                      f"{row['floor_p99_ms']:.2f}",
+                      f"{row['p50_x_floor']:.1f} / {row['p99_x_floor']:.1f}")
+    return table
 
 
 def _percentiles(latencies_ms: np.ndarray, **extra) -> dict:

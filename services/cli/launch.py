@@ -42,7 +42,7 @@ def run(args: argparse.Namespace, _config: EstimatorConfig) -> int:
     try:
         system, _ = load_system(args.config)
     except ConfigError as exc:
-        console.print(f"mi20 launch: {exc}")
+        console.print(f"mi20 launch: {exc}", markup=False)
         return 2
     busy = busy_addresses(system)
     if busy:
@@ -53,7 +53,7 @@ def run(args: argparse.Namespace, _config: EstimatorConfig) -> int:
     live = Live(console=console, refresh_per_second=4)
     with live:
         result = asyncio.run(launch(args.config, system, args.duration,
-                                    lambda watch: live.update(_status(watch))))
+                                    lambda watch: live.update(status_table(watch))))
     table = Table(title="Summary")
     for column in ("seconds", "world states", "frames with a corrected collision",
                    "ID swaps against the truth", "modules that exited cleanly"):
@@ -63,7 +63,9 @@ def run(args: argparse.Namespace, _config: EstimatorConfig) -> int:
                   f"{result['clean']}/{len(MODULES)}")
     console.print()
     console.print(table)
-    console.print(_latency_caption(result["world_latency"]))
+    console.print(latency_caption(result["world_latency"]))
+    for line in _report_lines(result["reports"]):
+        console.print(line, markup=False, soft_wrap=True)  # one line each, as a module said it
     if result["failed"]:
         console.print(f"[red]mi20 launch: {', '.join(result['failed'])} stopped before the "
                       "end (its message is above)[/]")
@@ -83,15 +85,22 @@ def run(args: argparse.Namespace, _config: EstimatorConfig) -> int:
     return 0 if ok else 1
 
 
-def _status(watch: Watch) -> Table:
+def status_table(watch: Watch) -> Table:
     """The live status: every own robot against the truth (if linked), and the latency."""
     table = world_table(watch.world, watch.truth_now(), watch.swaps.swapped,
                         f"mi20 launch: {watch.elapsed:5.1f} s, {watch.rate:4.1f} frames/s, "
                         f"{watch.corrected} frames with a corrected collision, "
                         f"{watch.swaps.swaps} ID swaps")
-    table.caption = _latency_caption(watch.latency.percentiles())
+    table.caption = "\n".join([latency_caption(watch.latency.percentiles()),
+                               *_report_lines(watch.reports)])
     return table
 
 
-def _latency_caption(figures: tuple[float, float] | None) -> str:
+def _report_lines(reports: dict[str, str]) -> list[str]:
+    """Each module's latest line of activity, in the system's order (the radio's state is
+    in rf's)."""
+    return [f"{name}: {reports[name]}" for name in MODULES if name in reports]
+
+
+def latency_caption(figures: tuple[float, float] | None) -> str:
     return f"world state here {in_ms(figures)} ms (p50/p99) after vision receipt"

@@ -14,6 +14,7 @@ from pathlib import Path
 import zmq
 
 from mi20.config import ConfigError, EstimatorConfig
+from mi20.services.cli import argtypes
 from mi20.services.nodes.radio_port import PortUrlError
 from mi20.services.system.config import MODULES, load_system
 from mi20.services.system.single import serve
@@ -33,6 +34,9 @@ def add_parsers(commands: argparse._SubParsersAction, common: argparse.ArgumentP
                                 description=f"Runs {HELP[name]}, until SIGINT or SIGTERM.")
         p.add_argument("--config", type=Path, default=Path("configs/system.toml"),
                        help="system TOML file (configs/system.toml)")
+        p.add_argument("--report-every", type=argtypes.positive_float, metavar="SECONDS",
+                       help="print a line of what it did this often: messages in and out, "
+                            "errors, latency (-v: every second)")
         p.set_defaults(handler=run, module=name, config_kind="system")
 
 
@@ -40,12 +44,11 @@ def run(args: argparse.Namespace, _config: EstimatorConfig) -> int:
     try:
         system, estimator = load_system(args.config)
     except ConfigError as exc:
-        print(f"mi20 {args.module}: {exc}")
+        print(f"mi20 {args.module}: {exc}", file=sys.stderr)
         return 2
     try:
-        failure = asyncio.run(serve(args.module, system, estimator,
-                                    report_every=1.0 if getattr(args, "verbose", False)
-                                    else None))
+        every = args.report_every or (1.0 if getattr(args, "verbose", False) else None)
+        failure = asyncio.run(serve(args.module, system, estimator, report_every=every))
     except (zmq.ZMQError, OSError) as exc:  # a link or the dongle's port is taken
         print(f"mi20 {args.module}: cannot open its links or port: {exc} (is another mi20 "
               f"{args.module} running, or another program on that port?)", file=sys.stderr)

@@ -51,7 +51,7 @@ def run(args: argparse.Namespace, _config: EstimatorConfig) -> int:
         system, estimator = (load_system(args.config) if args.config
                              else (SystemConfig(), EstimatorConfig()))
     except ConfigError as exc:
-        console.print(f"mi20 run: {exc}")
+        console.print(f"mi20 run: {exc}", markup=False)
         return 2
     live = Live(console=console, refresh_per_second=4, transient=False)
     try:
@@ -60,7 +60,7 @@ def run(args: argparse.Namespace, _config: EstimatorConfig) -> int:
                                                  lambda state: live.update(_status(state)),
                                                  system))
     except (zmq.ZMQError, OSError, PortUrlError) as exc:  # a node could not open or died
-        console.print(f"[red]mi20 run: {exc}[/]")
+        console.print(f"mi20 run: {exc}", markup=False, style="red")
         return 1
     table = Table(title="Summary")
     for column in ("seconds", "vision frames", "frames with a corrected collision",

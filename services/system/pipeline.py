@@ -15,14 +15,26 @@ from mi20.services.system.config import DecisionSettings, SimSettings, SystemCon
 from mi20.services.system.supervisor import launch
 
 
+class PipelineError(RuntimeError):
+    """A measurement that produced no figures, with the reason."""
+
+
 async def measure_all_in_one(config: EstimatorConfig, seconds: float) -> list[float]:
+    """Latencies (s) of ``seconds`` of 5v5 at 60 frames/s with every node in this process."""
     system = SystemConfig(decision=DecisionSettings("hold", probe=True),
                           sim=SimSettings(camera_rate=60.0, own=5, opponents=5))
     summary = await run_all_in_one(config, seconds, None, system)
+    if not summary.latencies:
+        raise PipelineError(f"no radio frame answered a camera frame in {summary.frames} "
+                            f"world states; {summary.radio}")
     return summary.latencies
 
 
-async def measure_networked(config: EstimatorConfig, seconds: float) -> list[float]:
+async def measure_networked(config: EstimatorConfig, seconds: float,
+                            estimator_file: Path | None = None) -> list[float]:
+    """Latencies (s) of ``seconds`` of 5v5 at 60 frames/s, the five modules as processes
+    over loopback TCP, with the estimator configured by ``estimator_file`` (default: the
+    built-in settings on ``config``'s field)."""
     with tempfile.TemporaryDirectory() as folder:
         ports = []
         for _ in range(6):
@@ -30,10 +42,11 @@ async def measure_networked(config: EstimatorConfig, seconds: float) -> list[flo
                 probe.bind(("127.0.0.1", 0))
                 ports.append(probe.getsockname()[1])
         log = Path(folder) / "latencies.json"
-        estimator_file = Path(folder) / "estimator.toml"
-        estimator_file.write_text(f'[field]\nsize = "{config.field.size}"\n')
+        if estimator_file is None:
+            estimator_file = Path(folder) / "estimator.toml"
+            estimator_file.write_text(f'[field]\nsize = "{config.field.size}"\n')
         path = Path(folder) / "system.toml"
-        path.write_text(f"""estimator = "estimator.toml"
+        path.write_text(f"""estimator = "{estimator_file.resolve()}"
 [links]
 camera = "tcp://127.0.0.1:{ports[0]}"
 vision = "tcp://127.0.0.1:{ports[1]}"
@@ -53,5 +66,22 @@ opponents = 5
 latency_log = "{log}"
 """)
         system, _ = load_system(path)
-        await launch(path, system, seconds)  # counted from the first world state
-        return json.loads(log.read_text()) if log.exists() else []
+        # counted from the first world state; a first start compiles the estimator's
+        # kernels (tens of seconds on a loaded machine), hence the long wait for it
+        result = await launch(path, system, seconds, startup_timeout=90.0)
+        latencies = json.loads(log.read_text()) if log.exists() else []
+        if not latencies:
+            raise PipelineError(_why_empty(result, log.exists()))
+        return latencies
+
+
+def _why_empty(result: dict, logged: bool) -> str:
+    """Why a networked run gave no latencies, from the supervisor's result."""
+    if result["failed"]:
+        return f"{', '.join(result['failed'])} stopped before the end (its message is above)"
+    if result["frames"] == 0:
+        return "no world state came within 90 s: the modules never linked up"
+    if not logged:
+        return (f"the simulator wrote no latency log ({', '.join(result['unclean']) or 'it'} "
+                "ended badly)")
+    return f"no radio frame answered a camera frame in {result['frames']} world states"

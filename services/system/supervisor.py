@@ -5,25 +5,20 @@ in order at the end."""
 from __future__ import annotations
 
 import asyncio
-import contextlib
-import dataclasses
 import errno
 import os
 import signal
 import socket
 import sys
 from collections.abc import Callable
-from dataclasses import dataclass
 from pathlib import Path
 
-import zmq.asyncio
-
-from mi20.services.latency import StageLatency
-from mi20.services.links import LinkOptions, Subscriber
 from mi20.services.system.config import MODULES, SystemConfig
+from mi20.services.system.observer import Watch, observe
 from mi20.services.system.single import SUPERVISOR_ENV, stop_on_signals
-from mi20.swaps import SwapCounter
-from mi20.world import WorldState
+
+#: How often (s) each module reports its activity to the supervisor, on its standard output.
+REPORT_EVERY = 1.0
 
 #: Stop order: the decision module first, so the broadcaster's watchdog and its own
 #: shutdown stop the robots, then the rest.
@@ -65,44 +60,6 @@ def _in_use(host: str, port: int) -> bool:
     return False
 
 
-@dataclass
-class Watch:
-    """What the supervisor learns from the world-state and truth links, message by
-    message: each world state is compared with the truth of its own frame."""
-
-    frames: int = 0  # world states received
-    corrected: int = 0  # of them, with a collision corrected
-    swaps: SwapCounter = dataclasses.field(default_factory=SwapCounter)
-    world: WorldState | None = None
-    truths: dict[int, WorldState] = dataclasses.field(default_factory=dict)  # by frame
-    latency: StageLatency = dataclasses.field(default_factory=StageLatency)
-    elapsed: float = 0.0  # seconds since the first world state
-    rate: float = 0.0  # world states a second since then
-
-    def take_truth(self, truth: WorldState) -> None:
-        self.truths[truth.frame_number] = truth
-        while len(self.truths) > 64:  # the few frames a world state may lag behind
-            del self.truths[next(iter(self.truths))]
-
-    def take_world(self, world: WorldState) -> None:
-        self.world = world
-        self.frames += 1
-        self.corrected += any(r.collided for r in world.own)
-        self.latency.mark(world.t_received)
-        truth = self.truths.get(world.frame_number)
-        if truth is not None:
-            self.swaps.update(self.true_poses(truth), {r.id: r.pose for r in world.own})
-
-    def truth_now(self) -> dict:
-        """The true poses of the latest world state's frame, if the truth link gave them."""
-        truth = self.truths.get(self.world.frame_number) if self.world else None
-        return {r.id: r.pose for r in truth.own} if truth else {}
-
-    @staticmethod
-    def true_poses(truth: WorldState | None) -> dict:
-        return {r.id: r.pose for r in truth.own} if truth else {}
-
-
 async def launch(config_path: Path, system: SystemConfig, duration: float,
                  show: Callable[[Watch], None] | None = None,
                  startup_timeout: float = 30.0) -> dict:
@@ -112,61 +69,24 @@ async def launch(config_path: Path, system: SystemConfig, duration: float,
     # which stops the modules in STOP_ORDER (the robots first); a module whose launcher
     # is gone stops by itself (SUPERVISOR_ENV)
     environment = {**os.environ, SUPERVISOR_ENV: str(os.getpid())}
+    watch = Watch()
     processes = {
         name: await asyncio.create_subprocess_exec(
             sys.executable, "-m", "mi20.services.cli", name, "--config", str(config_path),
-            start_new_session=True, env=environment)
+            "--report-every", str(REPORT_EVERY), start_new_session=True, env=environment,
+            stdout=asyncio.subprocess.PIPE)
         for name in MODULES
     }
-    context = zmq.asyncio.Context()
-    # every message counts, so neither link conflates (the high-water mark still bounds it)
-    every = LinkOptions(conflate=False)
-    links = {"world": Subscriber(context, system.links.world, options=every)}
-    if system.links.truth:  # without it there is nothing to count swaps against
-        links["truth"] = Subscriber(context, system.links.truth, options=every)
-    watch = Watch()
+    readers = [asyncio.create_task(_read_reports(name, process.stdout, watch))
+               for name, process in processes.items()]
     stop = asyncio.Event()
     stop_on_signals(stop)
-    loop = asyncio.get_running_loop()
 
-    async def follow(name: str, link: Subscriber) -> None:
-        take = watch.take_world if name == "world" else watch.take_truth
-        while True:
-            message = await link.receive()
-            if isinstance(message, WorldState):
-                take(message)
+    def died() -> list[str]:
+        return [name for name, p in processes.items() if p.returncode is not None]
 
-    followers = [asyncio.create_task(follow(name, link)) for name, link in links.items()]
-    launched = loop.time()
-    start: float | None = None  # the duration counts from the first world state
-    failed: list[str] = []
-    while not stop.is_set():
-        now = loop.time()
-        if start is None and now - launched > startup_timeout:
-            break  # the modules never came up: the summary says so
-        if start is not None and now - start >= duration:
-            break
-        failed = [name for name, p in processes.items() if p.returncode is not None]
-        if failed:
-            break  # a module died (its own message says why): stop the rest
-        with contextlib.suppress(TimeoutError):
-            await asyncio.wait_for(stop.wait(), 0.1)
-        if watch.world is None:
-            continue
-        if start is None:
-            start, first = loop.time(), watch.frames
-        watch.elapsed = loop.time() - start
-        watch.rate = (watch.frames - first) / watch.elapsed if watch.elapsed > 0 else 0.0
-        if show is not None:
-            show(watch)
+    seconds, failed = await observe(system, watch, stop, duration, startup_timeout, show, died)
     interrupted = stop.is_set()
-    seconds = 0.0 if start is None else loop.time() - start
-    for task in followers:
-        task.cancel()
-    await asyncio.gather(*followers, return_exceptions=True)
-    for link in links.values():
-        link.close()
-    context.destroy(linger=0)
     clean, unclean = 0, []
     for name in STOP_ORDER:
         process = processes[name]
@@ -185,7 +105,24 @@ async def launch(config_path: Path, system: SystemConfig, duration: float,
             clean += 1
         elif name not in failed:
             unclean.append(f"{name} (exit code {code})")
-    return {"seconds": seconds,
+    # each reader ends at its module's exit (bounded, in case anything else holds the pipe)
+    _, late = await asyncio.wait(readers, timeout=2.0)
+    for task in late:
+        task.cancel()
+    await asyncio.gather(*readers, return_exceptions=True)
+    return {"seconds": seconds, "reports": dict(watch.reports),
             "frames": watch.frames, "corrected": watch.corrected, "swaps": watch.swaps.swaps,
             "clean": clean, "failed": failed, "unclean": unclean, "interrupted": interrupted,
             "world_latency": watch.latency.percentiles()}
+
+
+async def _read_reports(name: str, stream: asyncio.StreamReader, watch: Watch) -> None:
+    """Keep a module's latest activity line (``mi20 NAME: ...``) for the status; anything
+    else it prints goes on to this process's output, so nothing it says is lost."""
+    prefix = f"mi20 {name}: "
+    while line := await stream.readline():
+        text = line.decode(errors="replace").rstrip("\n")
+        if text.startswith(prefix):
+            watch.reports[name] = text.removeprefix(prefix)
+        else:
+            print(text, flush=True)

@@ -1,0 +1,71 @@
+"""``mi20 status``: watch a running networked system from outside, by its world-state (and
+truth) links: the same live table as ``mi20 launch``, starting nothing."""
+
+from __future__ import annotations
+
+import argparse
+import asyncio
+from pathlib import Path
+
+from rich.console import Console
+from rich.live import Live
+
+from mi20.config import ConfigError, EstimatorConfig
+from mi20.services.cli import argtypes
+from mi20.services.cli.launch import latency_caption, status_table
+from mi20.services.system.config import load_system
+from mi20.services.system.observer import Watch, observe
+from mi20.services.system.single import stop_on_signals
+
+
+def add_parser(commands: argparse._SubParsersAction, common: argparse.ArgumentParser) -> None:
+    p = commands.add_parser(
+        "status", parents=[common],
+        help="watch a running system's world state (and truth) from outside, live",
+        description=(
+            "Subscribes to the world-state link (and the simulator's truth link, if the "
+            "system file has one) of a system already running, on this PC or across the "
+            "LAN, and shows each own robot's estimate, visibility, collisions and ID swaps "
+            "against the truth, with the frame rate and the latency. Starts nothing. Ends "
+            "after --duration seconds or on Ctrl-C; exits 1 if no world state came within "
+            "--wait seconds."
+        ),
+    )
+    p.add_argument("--config", type=Path, default=Path("configs/system.toml"),
+                   help="system TOML file of the running system (configs/system.toml)")
+    p.add_argument("--duration", type=argtypes.positive_float, default=float("inf"),
+                   help="seconds to watch, from the first world state (default: until "
+                        "Ctrl-C)")
+    p.add_argument("--wait", type=argtypes.positive_float, default=10.0,
+                   help="seconds to wait for the first world state (10)")
+    p.set_defaults(handler=run, config_kind="system")
+
+
+def run(args: argparse.Namespace, _config: EstimatorConfig) -> int:
+    console = Console()
+    try:
+        system, _ = load_system(args.config)
+    except ConfigError as exc:
+        console.print(f"mi20 status: {exc}", markup=False)
+        return 2
+    watch = Watch()
+    with Live(console=console, refresh_per_second=4) as live:
+        seconds = asyncio.run(_watch(system, watch, args.duration, args.wait,
+                                     lambda w: live.update(status_table(w))))
+    if watch.world is None:
+        console.print(f"[red]mi20 status: no world state on {system.links.world} in "
+                      f"{args.wait:g} s: is the system running?[/]")
+        return 1
+    console.print(f"mi20 status: {watch.frames} world states in {seconds:.1f} s, "
+                  f"{watch.corrected} with a corrected collision, "
+                  + (f"{watch.swaps.swaps} ID swaps against the truth"
+                     if system.links.truth else "no truth link") + "; "
+                  + latency_caption(watch.latency.percentiles()))
+    return 0
+
+
+async def _watch(system, watch: Watch, duration: float, wait: float, show) -> float:
+    stop = asyncio.Event()
+    stop_on_signals(stop)
+    seconds, _ = await observe(system, watch, stop, duration, wait, show)
+    return seconds

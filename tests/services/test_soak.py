@@ -1,0 +1,93 @@
+"""mi20 soak: the window bookkeeping on hand-made frames, and a short real run."""
+
+import math
+from types import SimpleNamespace
+
+import pytest
+
+from mi20.services.cli import main
+from mi20.services.system import soak
+from mi20.services.system.soak import SoakReport, Window, _Watcher
+
+
+def _state(elapsed, frame_number, answered, latencies=()):
+    """What the watcher reads of the running system after a world state."""
+    return SimpleNamespace(
+        elapsed=elapsed, sim=SimpleNamespace(dongle=SimpleNamespace(latencies=list(latencies))),
+        estimator=SimpleNamespace(last=SimpleNamespace(frame_number=frame_number, contacts=0),
+                                  counters=SimpleNamespace(frames=answered)))
+
+
+def test_frames_lost_are_the_numbers_up_to_the_last_answered_that_never_came_through():
+    watcher = _Watcher(window=10.0, on_window=None)
+    watcher(_state(0.1, frame_number=5, answered=1))  # the first world state: frame 5
+    assert watcher.first_number == 5 and watcher.lost == 0
+    watcher(_state(0.2, frame_number=9, answered=4))  # frames 5..9 are 5; 4 answered
+    assert watcher.lost == 1
+
+
+def test_a_window_closes_with_its_own_latencies_frames_and_losses():
+    closed = []
+    watcher = _Watcher(window=1.0, on_window=closed.append)
+    watcher(_state(0.5, 1, 1, latencies=[0.001, 0.003]))
+    watcher(_state(1.0, 3, 2, latencies=[0.002]))  # frame 2 lost; the window ends
+    [window] = closed
+    assert (window.frames, window.lost) == (2, 1)
+    assert window.p50_ms == pytest.approx(2.0)
+    assert window.p99_ms == pytest.approx(1.0 + 2.0 * 0.99)  # between 1 and 3 ms
+    watcher(_state(2.0, 4, 3, latencies=[0.010]))
+    assert (closed[1].frames, closed[1].lost, closed[1].p50_ms) == (1, 0, pytest.approx(10.0))
+
+
+def test_memory_growth_is_the_slope_after_the_warm_up_in_mb_an_hour():
+    watcher = _Watcher(window=60.0, on_window=None)
+    # 100 MB during the warm-up (not counted), then 1 MB a minute: 60 MB/h
+    watcher.memory = [(0.0, 10.0), (10.0, 110.0)] + [(60.0 * k, 200.0 + k) for k in range(1, 6)]
+    assert watcher.growth(300.0) == pytest.approx(60.0)
+
+
+def _report(**changes):
+    windows = [Window(0, 300, 30000, 0, 2.0, 4.0, 100.0, 5.0, 1.0),
+               Window(300, 600, 30000, 0, 2.0, 5.0, 100.0, 5.0, 1.0)]
+    summary = SimpleNamespace(radio_failure=None, robots_stopped=True)
+    fields = {"seconds": 600.0, "windows": windows, "growth_mb_per_h": 1.0, "lost": 0,
+              "camera_frames": 60000, "summary": summary} | changes
+    return SoakReport(**fields)
+
+
+def test_the_verdict_names_every_goal_missed():
+    assert _report().misses() == []
+    assert _report().steadiness == pytest.approx(1.25)
+    misses = _report(growth_mb_per_h=12.0, lost=3).misses()
+    assert misses == ["memory grew 12.0 MB/h (goal < 10)", "3 of 60000 frames lost (goal 0)"]
+    unsteady = [Window(0, 300, 1, 0, 1.0, 2.0, 1.0, 5.0, 1.0),
+                Window(300, 600, 1, 0, 1.0, 4.5, 1.0, 5.0, 1.0)]
+    assert _report(windows=unsteady).misses() == [
+        "p99 rose to 2.2x the first window's (goal <= 2x)"]
+    assert _report(growth_mb_per_h=math.nan).misses()[0].startswith("memory grew nan")
+
+
+def test_a_short_soak_runs_11v11_at_100_frames_a_second_and_says_its_verdict_last(capsys):
+    code = main(["soak", "--minutes", "0.5", "--window", "10"])
+    lines = capsys.readouterr().out.strip().splitlines()
+    verdict = lines[-1]
+    assert verdict.startswith(("mi20 soak: PASS", "mi20 soak: FAIL")), lines[-5:]
+    assert code == (0 if "PASS" in verdict else 1)  # the exit code says what the line says
+    assert sum("min:" in line and "frames" in line for line in lines) >= 3  # the windows
+    assert "Soak, 11v11 at 100 frames/s" in "\n".join(lines)
+    system, config = soak.soak_system()
+    assert config.field.size == "7x7"
+    assert (system.sim.own, system.sim.opponents, system.sim.camera_rate) == (11, 11, 100.0)
+
+
+def test_the_camera_to_estimator_chain_loses_no_frame():
+    """Every camera frame is tracked: the camera's and the vision receiver's links queue
+    (bounded) instead of replacing a frame still in flight, so a stall is caught up. At 50
+    frames/s, 22 robots, there is room on a loaded machine; frames lost are counted by
+    number, so one skipped shows."""
+    import asyncio
+
+    report = asyncio.run(soak.soak(minutes=0.15, window=3.0, rate=50.0))
+    assert report.camera_frames > 300
+    assert report.lost == 0
+    assert sum(w.frames for w in report.windows) == report.summary.frames
