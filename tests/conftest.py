@@ -143,8 +143,10 @@ def no_leaks():
     for pid in left:
         with contextlib.suppress(ProcessLookupError):
             os.kill(pid, signal.SIGKILL)
-    gc.collect()  # a socket only unreferenced is closed by the collector, not leaked
-    open_now = _settled(_open_sockets, _as_dict(sockets))
+    open_now = set(_open_sockets()) - sockets
+    if open_now:  # a socket only unreferenced is closed by the collector, not leaked
+        gc.collect()  # (90 ms with this heap: only when needed)
+        open_now = _settled(_open_sockets, _as_dict(sockets))
     problems = [f"process {pid} still running: {command}" for pid, command in left.items()]
     if open_now:
         problems.append(f"{len(open_now)} socket(s) left open")

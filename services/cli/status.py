@@ -52,15 +52,16 @@ def run(args: argparse.Namespace, _config: EstimatorConfig) -> int:
     with Live(console=console, refresh_per_second=4) as live:
         seconds = asyncio.run(_watch(system, watch, args.duration, args.wait,
                                      lambda w: live.update(status_table(w))))
+    console.print()  # the live table's last frame stays above
     if watch.world is None:
         console.print(f"[red]mi20 status: no world state on {system.links.world} in "
-                      f"{args.wait:g} s: is the system running?[/]")
+                      f"{args.wait:g} s: is the system running?[/]", soft_wrap=True)
         return 1
     console.print(f"mi20 status: {watch.frames} world states in {seconds:.1f} s, "
                   f"{watch.corrected} with a corrected collision, "
                   + (f"{watch.swaps.swaps} ID swaps against the truth"
                      if system.links.truth else "no truth link") + "; "
-                  + latency_caption(watch.latency.percentiles()))
+                  + latency_caption(watch.latency.percentiles()), soft_wrap=True)
     return 0
 
 

@@ -29,6 +29,10 @@ log = logging.getLogger(__name__)
 PORT_SCHEMES = ("socket://", "rfc2217://", "spy://", "hwgrep://")
 
 
+#: Failed opens of a port never opened before the first warning: a second of retries.
+STILL_CLOSED = 4
+
+
 class PortUrlError(ValueError):
     """A radio port URL the broadcaster cannot drive."""
 
@@ -231,10 +235,12 @@ class RfService:
 
     def _failed(self, exc: Exception) -> None:
         """Count an error of the port, keep it for the status, log the first and every
-        100th."""
+        100th; a port not open yet is logged once it stays closed for a second (at start-up
+        the mock dongle's simulator may still be starting: no warning for that)."""
         self.write_errors += 1
         self.last_error = str(exc) or type(exc).__name__
-        if self.write_errors == 1 or self.write_errors % 100 == 0:
+        first = STILL_CLOSED if not self.ever_opened else 1
+        if self.write_errors == first or self.write_errors % 100 == 0:
             log.warning("radio port %s: %s (%d failures)", self.port_url, self.last_error,
                         self.write_errors)
 

@@ -23,8 +23,26 @@ def test_the_shipped_system_files_load():
 
 @pytest.mark.timeout(120)
 def test_five_processes_over_tcp_keep_the_ids_and_exit_cleanly(system_file):
+    """Five processes launched; beside them, once they run, mi20 status watches the same
+    system from outside (starting nothing) and sums up in one line, exit 0."""
     system, _ = load_system(system_file)
-    result = asyncio.run(launch(system_file, system, duration=8.0))
+
+    async def scenario():
+        running = asyncio.Event()
+        launched = asyncio.create_task(launch(system_file, system, duration=8.0,
+                                              show=lambda _: running.set()))
+        await asyncio.wait_for(running.wait(), 90.0)
+        status = await asyncio.create_subprocess_exec(
+            sys.executable, "-m", "mi20.services.cli", "status", "--config",
+            str(system_file), "--duration", "2", stdout=asyncio.subprocess.PIPE,
+            stderr=asyncio.subprocess.STDOUT)
+        out, _ = await asyncio.wait_for(status.communicate(), 60.0)
+        return await launched, status.returncode, out.decode()
+
+    result, status_code, status_out = asyncio.run(scenario())
+    assert status_code == 0, status_out
+    assert status_out.strip().splitlines()[-1].startswith("mi20 status: ")
+    assert "world states in" in status_out and "ID swaps against the truth" in status_out
     assert result["clean"] == 5  # every module stopped on SIGTERM with exit code 0
     assert result["frames"] > 10  # world states came through the TCP links
     assert result["swaps"] == 0
@@ -76,3 +94,4 @@ def test_the_busy_check_names_a_held_port_and_passes_over_wildcards(system_file)
     system_file.write_text(system_file.read_text().replace(system.links.world,
                                                            "tcp://127.0.0.1:*"))
     assert busy_addresses(load_system(system_file)[0]) == []  # any port: nothing to check
+

@@ -34,48 +34,43 @@ async def _circling(path):
         await stop_all(processes)
 
 
-@pytest.mark.timeout(120)
-@pytest.mark.parametrize(("victim", "limit"), [
-    # rf's watchdog stops the robots 100 ms after the last command; braking from 1.2 m/s
-    # at 0.8 g takes 0.15 s more, and the truth comes at 30 frames/s. Without vision or
-    # the estimator no world state comes, so no command either: the same watchdog. A
-    # loaded 2-core machine adds up to 0.1 s more (seen: 0.36 s).
-    ("decision", 0.1 + 0.15 + 0.1 + 0.1),
-    ("vision", 0.1 + 0.15 + 0.1 + 0.1),
-    ("estimator", 0.1 + 0.15 + 0.1 + 0.1),
-    # with rf gone the robots' own firmware stops them 250 ms after the last radio frame
-    ("rf", 0.25 + 0.15 + 0.1),
-])
-def test_killing_a_module_stops_the_robots_and_restarting_it_resumes(
-        system_file, victim, limit):
+#: How soon (s) the robots must stop once each module is killed. rf's watchdog stops them
+#: 100 ms after the last command; braking from 1.2 m/s at 0.8 g takes 0.15 s more, and the
+#: truth comes at 30 frames/s. Without vision or the estimator no world state comes, so no
+#: command either: the same watchdog. With rf gone the robots' own firmware stops them 250
+#: ms after the last radio frame. A loaded 2-core machine adds up to 0.1 s (seen: 0.36 s).
+STOPPED_WITHIN = {"decision": 0.1 + 0.15 + 0.1 + 0.1, "vision": 0.1 + 0.15 + 0.1 + 0.1,
+                  "estimator": 0.1 + 0.15 + 0.1 + 0.1, "rf": 0.25 + 0.15 + 0.1}
+
+
+@pytest.mark.timeout(240)
+def test_each_module_killed_and_started_again_in_turn_the_system_resumes(system_file):
+    """One system, each module killed in turn (SIGKILL: no chance to say goodbye): the
+    robots stop in time, and once it is started again they drive again. Last the simulator
+    itself: the field restarts, the peers reconnect (the broadcaster to the new dongle, the
+    vision receiver to the new camera) and the robots drive."""
     async def scenario():
+        halted_after = {}
         async with _circling(system_file) as (truth, processes):
             loop = asyncio.get_running_loop()
-            processes[victim].kill()
-            killed = loop.time()
-            halted, _ = await watch(truth, lambda t: fastest(t) < 0.02, 10.0)
-            await processes[victim].wait()
-            processes[victim] = await start_module(victim, system_file)
-            await watch(truth, lambda t: fastest(t) > 0.9, 60.0)  # driving again
-            return halted - killed
+            for victim in (*STOPPED_WITHIN, "sim"):
+                processes[victim].kill()
+                killed = loop.time()
+                if victim != "sim":  # (with the simulator gone there is no truth to watch)
+                    halted, _ = await watch(truth, lambda t: fastest(t) < 0.02, 10.0)
+                    halted_after[victim] = halted - killed
+                await processes[victim].wait()
+                processes[victim] = await start_module(victim, system_file)
+                await watch(truth, lambda t: fastest(t) > 0.9, 60.0)  # driving again
+            alive = {name: p.returncode for name, p in processes.items()}
+        return halted_after, alive
 
-    assert asyncio.run(scenario()) < limit
-
-
-@pytest.mark.timeout(120)
-def test_killing_the_simulator_and_starting_it_again_the_system_resumes(system_file):
-    """The field itself restarts (the robots back at their start): the peers reconnect
-    (the broadcaster to the new dongle, the vision receiver to the new camera) and the
-    robots drive again."""
-    async def scenario():
-        async with _circling(system_file) as (truth, processes):
-            processes["sim"].kill()
-            await processes["sim"].wait()
-            processes["sim"] = await start_module("sim", system_file)
-            await watch(truth, lambda t: fastest(t) > 0.9, 60.0)  # driving again
-            return {name: p.returncode for name, p in processes.items()}
-
-    assert set(asyncio.run(scenario()).values()) == {None}  # and nothing else died
+    halted_after, alive = asyncio.run(scenario())
+    assert set(alive.values()) == {None}  # none of the others died meanwhile
+    late = {name: round(seconds, 3) for name, seconds in halted_after.items()
+            if seconds >= STOPPED_WITHIN[name]}
+    assert not late, f"robots stopped too late after killing: {late}"
+    assert set(halted_after) == set(STOPPED_WITHIN)
 
 
 @pytest.mark.timeout(120)

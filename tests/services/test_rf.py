@@ -310,3 +310,20 @@ async def test_the_radio_s_state_says_whether_its_port_opened_and_why_not():
         await asyncio.wait_for(task, 5.0)
         os.close(dongle)
         os.close(device)
+
+
+def test_a_port_not_open_yet_is_warned_about_only_once_it_stays_closed(caplog):
+    """At start-up the simulator's dongle may still be starting: the first failed opens are
+    not worth a warning; a port still closed after a second of tries is."""
+    import logging
+
+    from mi20.services.nodes.radio_port import STILL_CLOSED
+
+    missing = RfService("/dev/ttyDOESNOTEXIST")
+    with caplog.at_level(logging.WARNING):
+        for _ in range(STILL_CLOSED - 1):
+            missing._failed(OSError("No such file or directory"))
+        assert not caplog.records
+        missing._failed(OSError("No such file or directory"))
+    [record] = caplog.records
+    assert "/dev/ttyDOESNOTEXIST" in record.getMessage() and "(4 failures)" in record.getMessage()

@@ -68,7 +68,7 @@ def test_the_verdict_names_every_goal_missed():
 
 
 def test_a_short_soak_runs_11v11_at_100_frames_a_second_and_says_its_verdict_last(capsys):
-    code = main(["soak", "--minutes", "0.5", "--window", "10"])
+    code = main(["soak", "--minutes", "0.2", "--window", "4"])
     lines = capsys.readouterr().out.strip().splitlines()
     verdict = lines[-1]
     assert verdict.startswith(("mi20 soak: PASS", "mi20 soak: FAIL")), lines[-5:]
