@@ -44,3 +44,16 @@ def positive_float(text: str) -> float:
     if not (value > 0 and value < float("inf")):
         raise argparse.ArgumentTypeError(f"must be a number above 0, not {text}")
     return value
+
+
+def system_file(command: str, path, console):
+    """The system and estimator configurations of ``path``, or None after printing the
+    error (naming the file and key) as ``mi20 COMMAND: ...``."""
+    from mi20.config import ConfigError
+    from mi20.services.system.config import load_system
+
+    try:
+        return load_system(path)
+    except ConfigError as exc:
+        console.print(f"mi20 {command}: {exc}", markup=False)
+        return None

@@ -11,11 +11,11 @@ from rich.console import Console
 from rich.live import Live
 from rich.table import Table
 
-from mi20.config import ConfigError, EstimatorConfig
+from mi20.config import EstimatorConfig
 from mi20.services.cli import argtypes
 from mi20.services.cli.run import world_table
 from mi20.services.latency import in_ms
-from mi20.services.system.config import MODULES, load_system
+from mi20.services.system.config import MODULES
 from mi20.services.system.supervisor import Watch, busy_addresses, launch
 
 
@@ -39,11 +39,10 @@ def add_parser(commands: argparse._SubParsersAction, common: argparse.ArgumentPa
 
 def run(args: argparse.Namespace, _config: EstimatorConfig) -> int:
     console = Console()
-    try:
-        system, _ = load_system(args.config)
-    except ConfigError as exc:
-        console.print(f"mi20 launch: {exc}", markup=False)
+    loaded = argtypes.system_file("launch", args.config, console)
+    if loaded is None:
         return 2
+    system, _ = loaded
     busy = busy_addresses(system)
     if busy:
         for address, owner in busy:

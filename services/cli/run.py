@@ -12,13 +12,13 @@ from rich.console import Console
 from rich.live import Live
 from rich.table import Table
 
-from mi20.config import ConfigError, EstimatorConfig
+from mi20.config import EstimatorConfig
 from mi20.geometry import Pose
 from mi20.services.cli import argtypes
 from mi20.services.latency import describe
 from mi20.services.nodes.radio_port import PortUrlError
 from mi20.services.system.all_in_one import AllInOne, run_all_in_one
-from mi20.services.system.config import SystemConfig, load_system
+from mi20.services.system.config import SystemConfig
 
 
 def add_parser(commands: argparse._SubParsersAction, common: argparse.ArgumentParser) -> None:
@@ -47,12 +47,11 @@ def add_parser(commands: argparse._SubParsersAction, common: argparse.ArgumentPa
 
 def run(args: argparse.Namespace, _config: EstimatorConfig) -> int:
     console = Console()
-    try:
-        system, estimator = (load_system(args.config) if args.config
-                             else (SystemConfig(), EstimatorConfig()))
-    except ConfigError as exc:
-        console.print(f"mi20 run: {exc}", markup=False)
+    loaded = (argtypes.system_file("run", args.config, console) if args.config
+              else (SystemConfig(), EstimatorConfig()))
+    if loaded is None:
         return 2
+    system, estimator = loaded
     live = Live(console=console, refresh_per_second=4, transient=False)
     try:
         with live:

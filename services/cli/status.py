@@ -10,10 +10,9 @@ from pathlib import Path
 from rich.console import Console
 from rich.live import Live
 
-from mi20.config import ConfigError, EstimatorConfig
+from mi20.config import EstimatorConfig
 from mi20.services.cli import argtypes
 from mi20.services.cli.launch import latency_caption, status_table
-from mi20.services.system.config import load_system
 from mi20.services.system.observer import Watch, observe
 from mi20.services.system.single import stop_on_signals
 
@@ -43,11 +42,10 @@ def add_parser(commands: argparse._SubParsersAction, common: argparse.ArgumentPa
 
 def run(args: argparse.Namespace, _config: EstimatorConfig) -> int:
     console = Console()
-    try:
-        system, _ = load_system(args.config)
-    except ConfigError as exc:
-        console.print(f"mi20 status: {exc}", markup=False)
+    loaded = argtypes.system_file("status", args.config, console)
+    if loaded is None:
         return 2
+    system, _ = loaded
     watch = Watch()
     with Live(console=console, refresh_per_second=4) as live:
         seconds = asyncio.run(_watch(system, watch, args.duration, args.wait,
