@@ -86,10 +86,32 @@ def _attach(sock: zmq.Socket, context: zmq.Context, url: str, bind: bool) -> Non
         sock.connect(url)
 
 
-class Publisher:
-    """Sends messages to whoever subscribes; binds (or connects) to ``url``."""
+class _Link:
+    """What both ends share: the socket, where it is attached, and closing it."""
 
-    def __init__(self, context: zmq.asyncio.Context, url: str, bind: bool = True,
+    socket: zmq.Socket
+    context: zmq.Context
+
+    def connect(self, url: str) -> None:
+        """Connect to a peer at ``url``: a link made with no URL is attached here, once its
+        peer's address is known (a peer bound to port 0 says which port it got)."""
+        _attach(self.socket, self.context, url, bind=False)
+
+    @property
+    def endpoint(self) -> str:
+        """The address last bound or connected (``tcp://127.0.0.1:0`` bound becomes a real
+        port)."""
+        return self.socket.getsockopt_string(zmq.LAST_ENDPOINT)
+
+    def close(self) -> None:
+        self.socket.close(linger=0)
+
+
+class Publisher(_Link):
+    """Sends messages to whoever subscribes; binds (or connects) to ``url``, or, with
+    ``url`` None, is connected later (``connect``)."""
+
+    def __init__(self, context: zmq.asyncio.Context, url: str | None, bind: bool = True,
                  options: LinkOptions | None = None) -> None:
         self.options = options or LinkOptions()
         self.socket = context.socket(zmq.PUB)
@@ -97,13 +119,10 @@ class Publisher:
         self.socket.setsockopt(zmq.SNDHWM, self.options.high_water_mark)
         if self.options.conflate:  # the newest message replaces one not yet sent
             self.socket.setsockopt(zmq.CONFLATE, 1)
-        _attach(self.socket, context, url, bind)
+        self.context = context
+        if url is not None:
+            _attach(self.socket, context, url, bind)
         self.sent = 0
-
-    @property
-    def endpoint(self) -> str:
-        """The address actually bound (``tcp://127.0.0.1:*`` becomes a real port)."""
-        return self.socket.getsockopt_string(zmq.LAST_ENDPOINT)
 
     async def send(self, message: Message) -> None:
         await self.socket.send(encode(message), copy=False)
@@ -113,9 +132,6 @@ class Publisher:
         """Send bytes as they are (for tests of a misbehaving peer)."""
         await self.socket.send(data, copy=False)
 
-    def close(self) -> None:
-        self.socket.close(linger=0)
-
 
 def _worth_logging(count: int) -> bool:
     """Log the first nine bad messages, then every 10th up to 100, every 100th up to 1000
@@ -124,14 +140,15 @@ def _worth_logging(count: int) -> bool:
     return count % step == 0
 
 
-class Subscriber:
+class Subscriber(_Link):
     """Receives messages from a publisher; keeps only the latest unless told otherwise.
+    Connects (or binds) to ``url``, or, with ``url`` None, is connected later.
 
     ``received`` counts messages handed out, ``rejected`` those that failed the checks,
     ``last_error`` says why the latest one failed.
     """
 
-    def __init__(self, context: zmq.asyncio.Context, url: str, bind: bool = False,
+    def __init__(self, context: zmq.asyncio.Context, url: str | None, bind: bool = False,
                  options: LinkOptions | None = None) -> None:
         self.options = options or LinkOptions()
         self.socket = context.socket(zmq.SUB)
@@ -141,7 +158,9 @@ class Subscriber:
         if self.options.conflate:
             self.socket.setsockopt(zmq.CONFLATE, 1)
         self.socket.setsockopt(zmq.SUBSCRIBE, b"")
-        _attach(self.socket, context, url, bind)
+        self.context = context
+        if url is not None:
+            _attach(self.socket, context, url, bind)
         self.received = 0
         self.rejected = 0
         self.last_error: str | None = None
@@ -160,6 +179,3 @@ class Subscriber:
                 continue
             self.received += 1
             return message
-
-    def close(self) -> None:
-        self.socket.close(linger=0)

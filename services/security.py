@@ -76,6 +76,15 @@ class Keyring:
                                  "links") from None
 
 
+def readdress(context: zmq.Context, keys: str, identity: str, links: dict[str, str]) -> None:
+    """Learn the links' server keys again, at the addresses the peers really bound (a
+    link bound to port 0 is found at its real port)."""
+    from mi20.services.links import secure  # (links imports this module)
+
+    secure(context, Keyring.load(Path(keys), identity,
+                                 {key: url for key, url in links.items() if key in BINDERS}))
+
+
 def start_authenticator(context: zmq.Context, folder: Path) -> AsyncioAuthenticator:
     """ZeroMQ's authenticator for ``context``: a connection is let in only if its public
     key is in ``folder``. Stop it when done."""

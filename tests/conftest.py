@@ -6,7 +6,6 @@ import gc
 import json
 import os
 import signal
-import socket
 import time
 from pathlib import Path
 
@@ -33,39 +32,24 @@ def collision_cases() -> list[dict]:
 ROOT = Path(__file__).resolve().parent.parent
 
 
-def _free_ports(n):
-    """n TCP ports free on loopback now (the modules bind them by number)."""
-    sockets = [socket.socket() for _ in range(n)]
-    for s in sockets:
-        s.bind(("127.0.0.1", 0))
-    ports = [s.getsockname()[1] for s in sockets]
-    for s in sockets:
-        s.close()
-    return ports
-
-
-@pytest.fixture
-def free_ports():
-    """``free_ports(n)``: n TCP ports free on loopback now."""
-    return _free_ports
-
-
 @pytest.fixture
 def system_file(tmp_path):
-    """A system file for the networked modules, every link and the dongle on free ports."""
-    camera, vision, world, wheels, truth, dongle = _free_ports(6)
+    """A system file for the networked modules, every link and the dongle on port 0 (any
+    free port): each module binds and says which port it got, and ``mi20 launch`` (or the
+    tests' ``processes.start_all``) tells its peers, so no port is picked by binding and
+    closing a socket first."""
     path = tmp_path / "system.toml"
     path.write_text(f"""
 estimator = "{ROOT / 'configs' / 'estimator.toml'}"
 [links]
-camera = "tcp://127.0.0.1:{camera}"
-vision = "tcp://127.0.0.1:{vision}"
-world = "tcp://127.0.0.1:{world}"
-wheels = "tcp://127.0.0.1:{wheels}"
-truth = "tcp://127.0.0.1:{truth}"
+camera = "tcp://127.0.0.1:0"
+vision = "tcp://127.0.0.1:0"
+world = "tcp://127.0.0.1:0"
+wheels = "tcp://127.0.0.1:0"
+truth = "tcp://127.0.0.1:0"
 [radio]
-port = "socket://127.0.0.1:{dongle}"
-dongle_port = {dongle}
+port = "socket://127.0.0.1:0"
+dongle_port = 0
 """)
     return path
 

@@ -25,7 +25,9 @@ def add_parser(commands: argparse._SubParsersAction, common: argparse.ArgumentPa
         help="run every module as its own process over TCP, with a live status",
         description=(
             "Starts sim, vision, estimator, decision and rf as separate processes, linked "
-            "over TCP as the system file says, shows the same status as 'mi20 run' (from the "
+            "over TCP as the system file says (a link or the dongle on port 0 gets any free "
+            "port: each module says which it bound, and launch tells the others and prints "
+            "them on a 'linked' line), shows the same status as 'mi20 run' (from the "
             "world state and the simulator's truth links), and stops them all after "
             "--duration seconds or on Ctrl-C."
         ),
@@ -52,7 +54,9 @@ def run(args: argparse.Namespace, _config: EstimatorConfig) -> int:
     live = Live(console=console, refresh_per_second=4)
     with live:
         result = asyncio.run(launch(args.config, system, args.duration,
-                                    lambda watch: live.update(status_table(watch))))
+                                    lambda watch: live.update(status_table(watch)),
+                                    linked=lambda links: live.console.print(
+                                        linked_line(links), markup=False, soft_wrap=True)))
     table = Table(title="Summary")
     for column in ("seconds", "world states", "frames with a corrected collision",
                    "ID swaps against the truth", "modules that exited cleanly"):
@@ -82,6 +86,12 @@ def run(args: argparse.Namespace, _config: EstimatorConfig) -> int:
     ok = not result["failed"] and (early or (result["clean"] == len(MODULES)
                                              and result["frames"] > 0))
     return 0 if ok else 1
+
+
+def linked_line(links: dict[str, str]) -> str:
+    """Where the modules bound, once every one has said (a link bound to port 0 gets a real
+    port, and this is where a watcher finds it)."""
+    return "mi20 launch: linked " + " ".join(f"{key}={url}" for key, url in links.items())
 
 
 def status_table(watch: Watch) -> Table:

@@ -17,6 +17,7 @@ from mi20.config import ConfigError, EstimatorConfig
 from mi20.services.cli import argtypes
 from mi20.services.nodes.radio_port import PortUrlError
 from mi20.services.system.config import MODULES, load_system
+from mi20.services.system.handshake import HandshakeError
 from mi20.services.system.single import serve
 
 HELP = {
@@ -37,6 +38,11 @@ def add_parsers(commands: argparse._SubParsersAction, common: argparse.ArgumentP
         p.add_argument("--report-every", type=argtypes.positive_float, metavar="SECONDS",
                        help="print a line of what it did this often: messages in and out, "
                             "errors, latency (-v: every second)")
+        p.add_argument("--handshake", action="store_true",
+                       help="print the addresses it bound as one line (mi20 NAME bound: "
+                            "{...}), then read its peers' addresses as one JSON line on "
+                            "standard input before connecting: how mi20 launch links "
+                            "modules bound to port 0 (any free port)")
         p.set_defaults(handler=run, module=name, config_kind="system")
 
 
@@ -48,10 +54,14 @@ def run(args: argparse.Namespace, _config: EstimatorConfig) -> int:
         return 2
     try:
         every = args.report_every or (1.0 if getattr(args, "verbose", False) else None)
-        failure = asyncio.run(serve(args.module, system, estimator, report_every=every))
+        failure = asyncio.run(serve(args.module, system, estimator, report_every=every,
+                                    handshake=args.handshake))
     except (zmq.ZMQError, OSError) as exc:  # a link or the dongle's port is taken
         print(f"mi20 {args.module}: cannot open its links or port: {exc} (is another mi20 "
               f"{args.module} running, or another program on that port?)", file=sys.stderr)
+        return 2
+    except HandshakeError as exc:  # a peer it cannot find
+        print(f"mi20 {args.module}: {args.config}: {exc}", file=sys.stderr)
         return 2
     except PortUrlError as exc:  # a radio port it cannot drive
         print(f"mi20 {args.module}: {exc}", file=sys.stderr)

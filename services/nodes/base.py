@@ -1,14 +1,20 @@
 """What every node of the system shares: one lifecycle, counters and a one-line report.
 
-A node is opened with ``async with node:`` (``start()``: the servers and ports its peers
-need; ``close()``: its links), and ``await node.run(stop)`` serves until ``stop`` is set,
+A node binds what its peers reach when it is made, and is opened with ``async with
+node:`` (``start()``: the servers and ports its peers need; ``connect()``: its links to the
+peers; ``close()``: its links), and ``await node.run(stop)`` serves until ``stop`` is set,
 then winds down and returns. ``mi20 run``, ``mi20 launch``'s modules, the single-module
 commands and the tests all drive nodes this way, whatever the node.
+
+Between ``start()`` and ``connect()``, ``bound()`` tells the addresses it got: a node bound
+to port 0 (any free port) reports its real port, and ``connect(addresses)`` is given its
+peers' (``mi20 launch`` collects them from every module first).
 """
 
 from __future__ import annotations
 
 import asyncio
+from collections.abc import Mapping
 from dataclasses import dataclass
 
 from mi20.services.latency import StageLatency, in_ms
@@ -34,17 +40,34 @@ def activity(inputs: int, outputs: int, errors: int, latency: StageLatency | Non
 
 class Node:
     """One module of the system. Subclasses write ``serve()`` (their work, forever) and
-    ``report()``; those that hold a server or a port also ``start()``, and ``links`` lists
-    what ``close()`` closes."""
+    ``report()``; those that hold a server or a port also ``start()``. ``links`` lists what
+    ``close()`` closes, ``binds`` the links it binds and ``peers`` those it connects, by
+    their ``[links]`` key."""
 
     #: the module's name in the system file and on the command line
     name = "node"
 
     def __init__(self) -> None:
         self.links: list = []  # Publishers and Subscribers, closed by close()
+        self.binds: dict[str, object] = {}  # [links] key -> a bound link
+        self.peers: dict[str, tuple[object, str]] = {}  # [links] key -> (link, its URL)
+        self.connected = False
 
     async def start(self) -> None:
         """Open what peers need before the system runs (a server, a port). Nothing here."""
+
+    def bound(self) -> dict[str, str]:
+        """What this node bound, by ``[links]`` key, with the real port of one bound to
+        port 0."""
+        return {key: link.endpoint for key, link in self.binds.items()}
+
+    def connect(self, addresses: Mapping[str, str] | None = None) -> None:
+        """Connect to the peers: at ``addresses`` (``[links]`` key -> URL) where given, else
+        at the URLs the node was made with."""
+        addresses = addresses or {}
+        for key, (link, url) in self.peers.items():
+            link.connect(addresses.get(key, url))
+        self.connected = True
 
     async def serve(self) -> None:
         """The node's work, until cancelled."""
@@ -79,7 +102,10 @@ class Node:
         return None
 
     async def __aenter__(self) -> Node:
+        """Start, and connect at the URLs it was made with unless already connected."""
         await self.start()
+        if not self.connected:
+            self.connect()
         return self
 
     async def __aexit__(self, *_exc) -> None:

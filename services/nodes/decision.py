@@ -20,9 +20,11 @@ class DecisionService(Node):
     def __init__(self, context: zmq.asyncio.Context, world_url: str, wheels_url: str,
                  config: DecisionConfig) -> None:
         super().__init__()
-        self.world = Subscriber(context, world_url)
+        self.world = Subscriber(context, None)
         self.out = Publisher(context, wheels_url)
         self.links = [self.world, self.out]
+        self.binds = {"wheels": self.out}
+        self.peers = {"world": (self.world, world_url)}
         self.decision = Decision(config)
         self.counters = Counters()
         self.latency = StageLatency()

@@ -39,11 +39,12 @@ class EstimatorService(Node):
         # fills there can abort libzmq 4.3.5 (links.QUEUED), and kernels loading on the
         # first frame stall the estimator for a second or more.
         queued = vision_url.startswith("inproc://")
-        self.vision = Subscriber(context, vision_url,
-                                 options=QUEUED if queued else LinkOptions())
-        self.wheels = Subscriber(context, wheels_url)
+        self.vision = Subscriber(context, None, options=QUEUED if queued else LinkOptions())
+        self.wheels = Subscriber(context, None)
         self.out = Publisher(context, world_url)
         self.links = [self.vision, self.wheels, self.out]
+        self.binds = {"world": self.out}
+        self.peers = {"vision": (self.vision, vision_url), "wheels": (self.wheels, wheels_url)}
         self.estimator = Estimator(config, own)
         self.controls: dict[int, Control] = {}  # the latest commands
         # recent commands by the time of the frame they answered: a frame tracked late (a

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import asyncio
 import logging
+from collections.abc import Mapping
 
 import zmq.asyncio
 
@@ -28,10 +29,18 @@ class RadioService(Node):
         super().__init__()
         self.rf = RfService(port_url, period=period, stale_after=stale_after,
                             baudrate=baudrate)
-        self.wheels = Subscriber(context, wheels_url)
+        self.wheels = Subscriber(context, None)
         self.links = [self.wheels]
+        self.peers = {"wheels": (self.wheels, wheels_url)}
         self.latency = StageLatency()  # until the radio frame is written to the port
         self.rejected = 0  # wheels messages that could not be broadcast
+
+    def connect(self, addresses: Mapping[str, str] | None = None) -> None:
+        """Connect the wheels link; ``addresses["radio"]``, where given, is the port to open
+        instead (the simulator's dongle, listening on a port it chose)."""
+        super().connect(addresses)
+        if addresses and "radio" in addresses:
+            self.rf.port_url = addresses["radio"]
 
     def report(self) -> str:
         """Wheel commands in, radio frames out, and the port's state."""

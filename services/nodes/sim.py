@@ -98,9 +98,11 @@ class SimService(Node):
         self.sim = SimField(field_, own, opponents or {})
         self.camera = Camera(camera or CameraConfig(), np.random.default_rng(seed))
         # a camera connects to vision, and sends every frame (none replaced while in flight)
-        self.out = Publisher(context, camera_url, bind=False, options=QUEUED)
+        self.out = Publisher(context, None, options=QUEUED)
         self.truth_out = Publisher(context, truth_url) if truth_url else None
         self.links = [self.out] + ([self.truth_out] if self.truth_out else [])
+        self.binds = {"truth": self.truth_out} if self.truth_out else {}
+        self.peers = {"camera": (self.out, camera_url)}
         self.dongle = MockDongle()
         self.dongle_address = dongle  # (host, port); port 0: any free one
         self.latency_log = latency_log  # where close() writes the probes' latencies
@@ -110,6 +112,11 @@ class SimService(Node):
     async def start(self) -> None:
         """Listen for the broadcaster: it must find the dongle when it starts."""
         await self.dongle.start(*self.dongle_address)
+
+    def bound(self) -> dict[str, str]:
+        """The truth link, and the mock dongle as the URL a broadcaster opens (``dongle``)."""
+        return {**super().bound(),
+                "dongle": f"socket://{self.dongle_address[0]}:{self.dongle.port}"}
 
     async def serve(self) -> None:
         loop = asyncio.get_running_loop()

@@ -26,6 +26,7 @@ class VisionService(Node):
                                  options=QUEUED)
         self.out = Publisher(context, vision_url, options=QUEUED)
         self.links = [self.source, self.out]
+        self.binds = {"camera": self.source, "vision": self.out}
         self.counters = Counters()
         self.latency = StageLatency()
 

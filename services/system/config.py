@@ -72,7 +72,8 @@ class Radio:
         problem = port_url_problem(self.port)
         require(problem is None, "port", problem or "")
         require(self.baudrate > 0, "baudrate", "must be positive")
-        require(0 < self.dongle_port < 65536, "dongle_port", "must be a TCP port")
+        require(0 <= self.dongle_port < 65536, "dongle_port",
+                "must be a TCP port (0: any free one, under mi20 launch)")
         require(self.period > 0, "period", "must be positive")
         require(self.stale_after > 0, "stale_after", "must be positive")
 

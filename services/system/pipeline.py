@@ -5,7 +5,6 @@ networked (five processes). Behind ``mi20 bench --pipeline``."""
 from __future__ import annotations
 
 import json
-import socket
 import tempfile
 from pathlib import Path
 
@@ -36,11 +35,6 @@ async def measure_networked(config: EstimatorConfig, seconds: float,
     over loopback TCP, with the estimator configured by ``estimator_file`` (default: the
     built-in settings on ``config``'s field)."""
     with tempfile.TemporaryDirectory() as folder:
-        ports = []
-        for _ in range(6):
-            with socket.socket() as probe:
-                probe.bind(("127.0.0.1", 0))
-                ports.append(probe.getsockname()[1])
         log = Path(folder) / "latencies.json"
         if estimator_file is None:
             estimator_file = Path(folder) / "estimator.toml"
@@ -48,14 +42,14 @@ async def measure_networked(config: EstimatorConfig, seconds: float,
         path = Path(folder) / "system.toml"
         path.write_text(f"""estimator = "{estimator_file.resolve()}"
 [links]
-camera = "tcp://127.0.0.1:{ports[0]}"
-vision = "tcp://127.0.0.1:{ports[1]}"
-world = "tcp://127.0.0.1:{ports[2]}"
-wheels = "tcp://127.0.0.1:{ports[3]}"
-truth = "tcp://127.0.0.1:{ports[4]}"
+camera = "tcp://127.0.0.1:0"
+vision = "tcp://127.0.0.1:0"
+world = "tcp://127.0.0.1:0"
+wheels = "tcp://127.0.0.1:0"
+truth = "tcp://127.0.0.1:0"
 [radio]
-port = "socket://127.0.0.1:{ports[5]}"
-dongle_port = {ports[5]}
+port = "socket://127.0.0.1:0"
+dongle_port = 0
 [decision]
 policy = "hold"
 probe = true

@@ -14,6 +14,13 @@ from collections.abc import Callable
 from pathlib import Path
 
 from mi20.services.system.config import MODULES, SystemConfig
+from mi20.services.system.handshake import (
+    HandshakeError,
+    addresses_line,
+    parse_bound,
+    resolve,
+    resolved_system,
+)
 from mi20.services.system.observer import Watch, observe
 from mi20.services.system.single import SUPERVISOR_ENV, stop_on_signals
 
@@ -62,9 +69,11 @@ def _in_use(host: str, port: int) -> bool:
 
 async def launch(config_path: Path, system: SystemConfig, duration: float,
                  show: Callable[[Watch], None] | None = None,
-                 startup_timeout: float = 30.0) -> dict:
-    """Start the five processes, watch them for ``duration`` seconds from the first world
-    state (waiting at most ``startup_timeout`` for it), stop them."""
+                 startup_timeout: float = 30.0,
+                 linked: Callable[[dict[str, str]], None] | None = None) -> dict:
+    """Start the five processes, tell each its peers' addresses once all have bound (then
+    ``linked`` with every address), watch them for ``duration`` seconds from the first
+    world state (waiting at most ``startup_timeout`` in all for it), stop them."""
     # each module in its own session: the terminal's Ctrl-C reaches the launcher alone,
     # which stops the modules in STOP_ORDER (the robots first); a module whose launcher
     # is gone stops by itself (SUPERVISOR_ENV)
@@ -73,11 +82,13 @@ async def launch(config_path: Path, system: SystemConfig, duration: float,
     processes = {
         name: await asyncio.create_subprocess_exec(
             sys.executable, "-m", "mi20.services.cli", name, "--config", str(config_path),
-            "--report-every", str(REPORT_EVERY), start_new_session=True, env=environment,
-            stdout=asyncio.subprocess.PIPE)
+            "--report-every", str(REPORT_EVERY), "--handshake", start_new_session=True,
+            env=environment, stdin=asyncio.subprocess.PIPE, stdout=asyncio.subprocess.PIPE)
         for name in MODULES
     }
-    readers = [asyncio.create_task(_read_reports(name, process.stdout, watch))
+    bound: dict[str, asyncio.Future] = {
+        name: asyncio.get_running_loop().create_future() for name in MODULES}
+    readers = [asyncio.create_task(_read_reports(name, process.stdout, watch, bound[name]))
                for name, process in processes.items()]
     stop = asyncio.Event()
     stop_on_signals(stop)
@@ -85,7 +96,16 @@ async def launch(config_path: Path, system: SystemConfig, duration: float,
     def died() -> list[str]:
         return [name for name, p in processes.items() if p.returncode is not None]
 
-    seconds, failed = await observe(system, watch, stop, duration, startup_timeout, show, died)
+    loop = asyncio.get_running_loop()
+    began = loop.time()
+    addresses = await _handshake(system, processes, bound, stop, startup_timeout, died)
+    seconds, failed = 0.0, died()
+    if addresses is not None:
+        system = resolved_system(system, addresses)
+        if linked is not None:
+            linked({**system.links.by_key(), "radio": system.radio.port})
+        left = max(0.0, startup_timeout - (loop.time() - began))
+        seconds, failed = await observe(system, watch, stop, duration, left, show, died)
     interrupted = stop.is_set()
     clean, unclean = 0, []
     for name in STOP_ORDER:
@@ -113,16 +133,47 @@ async def launch(config_path: Path, system: SystemConfig, duration: float,
     return {"seconds": seconds, "reports": dict(watch.reports),
             "frames": watch.frames, "corrected": watch.corrected, "swaps": watch.swaps.swaps,
             "clean": clean, "failed": failed, "unclean": unclean, "interrupted": interrupted,
-            "world_latency": watch.latency.percentiles()}
+            "world_latency": watch.latency.percentiles(), "links": system.links.by_key()}
 
 
-async def _read_reports(name: str, stream: asyncio.StreamReader, watch: Watch) -> None:
-    """Keep a module's latest activity line (``mi20 NAME: ...``) for the status; anything
-    else it prints goes on to this process's output, so nothing it says is lost."""
+async def _handshake(system: SystemConfig, processes: dict, bound: dict[str, asyncio.Future],
+                     stop: asyncio.Event, timeout: float,
+                     died: Callable[[], list[str]]) -> dict[str, str] | None:
+    """Wait for every module's bound addresses and send each the whole set; None if one
+    died, the wait timed out or ``stop`` was set first (the modules are then stopped)."""
+    loop = asyncio.get_running_loop()
+    deadline = loop.time() + timeout
+    while not all(future.done() for future in bound.values()):
+        if stop.is_set() or died() or loop.time() > deadline:
+            return None
+        pending = [future for future in bound.values() if not future.done()]
+        await asyncio.wait(pending, timeout=0.1)
+    addresses = resolve(system, {name: future.result() for name, future in bound.items()})
+    line = addresses_line(addresses)
+    for process in processes.values():
+        try:
+            process.stdin.write(line)
+            await process.stdin.drain()
+        except ConnectionError:  # it died meanwhile: the watch names it
+            continue
+    return addresses
+
+
+async def _read_reports(name: str, stream: asyncio.StreamReader, watch: Watch,
+                        bound: asyncio.Future) -> None:
+    """Keep a module's latest activity line (``mi20 NAME: ...``) for the status, and hand
+    on the addresses it bound (``handshake``); anything else it prints goes on to this
+    process's output, so nothing it says is lost."""
     prefix = f"mi20 {name}: "
     while line := await stream.readline():
         text = line.decode(errors="replace").rstrip("\n")
-        if text.startswith(prefix):
+        try:
+            endpoints = None if bound.done() else parse_bound(name, text)
+        except (HandshakeError, ValueError):
+            endpoints = None  # printed as it came: the module's own words
+        if endpoints is not None:
+            bound.set_result(endpoints)
+        elif text.startswith(prefix):
             watch.reports[name] = text.removeprefix(prefix)
         else:
             print(text, flush=True)

@@ -11,7 +11,6 @@ from processes import fastest, start_all, stop_all, watch
 
 from mi20.services.links import Subscriber, secure
 from mi20.services.security import OBSERVER, Keyring, create_keys
-from mi20.services.system.config import load_system
 from mi20.world import WorldState
 
 
@@ -32,10 +31,10 @@ def test_only_peers_holding_the_system_s_keys_are_let_in(system_file, tmp_path):
     create_keys(tmp_path / "keys")
     system_file.write_text(system_file.read_text() + '\n[security]\nkeys = "keys"\n'
                            + '[decision]\npolicy = "circle"\nspeed = 1.0\n')
-    system, _ = load_system(system_file)
     estimator_key = zmq.auth.load_certificate(tmp_path / "keys" / "estimator.key")[0]
 
     async def scenario():
+        processes, system = await start_all(system_file)  # each told where its peers bound
         trusted_context, stranger_context = zmq.asyncio.Context(), zmq.asyncio.Context()
         secure(trusted_context, Keyring.load(tmp_path / "keys", OBSERVER,
                                              system.links.by_key()))
@@ -44,7 +43,6 @@ def test_only_peers_holding_the_system_s_keys_are_let_in(system_file, tmp_path):
         strangers = [_stranger(stranger_context, system.links.world),
                      _stranger(stranger_context, system.links.world, zmq.curve_keypair(),
                                estimator_key)]
-        processes = await start_all(system_file)
         try:
             await watch(truth, lambda t: fastest(t) > 0.9, 60.0)  # the modules linked up
             state = await asyncio.wait_for(world.receive(), 5.0)

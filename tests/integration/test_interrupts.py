@@ -91,15 +91,30 @@ def _launch(system_file, seconds: str = "300") -> subprocess.Popen:
     return _mi20("launch", "--config", str(system_file), "--duration", seconds)
 
 
-def test_ctrl_c_during_mi20_launch_stops_every_module_cleanly(system_file):
+def _linked(launched: subprocess.Popen, system_file):
+    """The system as ``mi20 launch`` says its modules bound it (its 'linked' line)."""
     from mi20.services.system.config import load_system
+    from mi20.services.system.handshake import resolved_system
 
-    system, _ = load_system(system_file)
+    line = _line_with(launched.stdout, "mi20 launch: linked ", 120.0)
+    assert line is not None, "mi20 launch never said where its modules bound"
+    addresses = dict(item.split("=", 1) for item in line.split("linked ", 1)[1].split())
+    return resolved_system(load_system(system_file)[0], addresses)
+
+
+def _rest(stream, communicated: str) -> str:
+    """What a pipe said after the lines ``_line_with`` took from it."""
+    return _pending.pop(id(stream), [b""])[0].decode(errors="replace") + communicated
+
+
+def test_ctrl_c_during_mi20_launch_stops_every_module_cleanly(system_file):
     launched = _launch(system_file)
     with _reaped(launched):
+        system = _linked(launched, system_file)
         assert _first_message(system.links.world, 120.0)  # the system is up and running
         os.killpg(launched.pid, signal.SIGINT)  # Ctrl-C in its terminal
         stdout, stderr = launched.communicate(timeout=60.0)
+        stdout = _rest(launched.stdout, stdout)
     assert launched.returncode == 0, stdout + stderr
     assert "5/5" in stdout and "Traceback" not in stdout + stderr
     # each module's last line of activity, rf's with the radio's state
@@ -108,11 +123,9 @@ def test_ctrl_c_during_mi20_launch_stops_every_module_cleanly(system_file):
 
 
 def test_modules_stop_by_themselves_when_their_launcher_is_killed(system_file):
-    from mi20.services.system.config import load_system
-
-    system, _ = load_system(system_file)
     launched = _launch(system_file)
     try:
+        system = _linked(launched, system_file)
         assert _first_message(system.links.world, 120.0)
     finally:
         os.killpg(launched.pid, signal.SIGKILL)  # no chance to stop its modules
@@ -125,12 +138,14 @@ def test_a_second_mi20_launch_fails_at_once_naming_the_busy_address(system_file)
 
     from mi20.services.system.config import load_system
 
-    system, _ = load_system(system_file)
-    host, port = system.links.world.removeprefix("tcp://").rsplit(":", 1)
     with socket.socket() as first:  # the world link of a system already running
         first.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
-        first.bind((host, int(port)))
+        first.bind(("127.0.0.1", 0))
         first.listen()
+        world = f"tcp://127.0.0.1:{first.getsockname()[1]}"
+        system_file.write_text(system_file.read_text().replace(
+            'world = "tcp://127.0.0.1:0"', f'world = "{world}"'))
+        system, _ = load_system(system_file)
         second = _launch(system_file, "5")
         stdout, _ = second.communicate(timeout=60.0)
     assert second.returncode == 2
@@ -139,10 +154,14 @@ def test_a_second_mi20_launch_fails_at_once_naming_the_busy_address(system_file)
 
 
 def _missing_radio(system_file):
+    """The system with a radio device that is not there, and a wheels link rf can connect
+    to by hand (no port 0 to ask its binder about)."""
     text = system_file.read_text()
     port = text.split('port = "socket://', 1)[1].split('"', 1)[0]
+    wheels = f"ipc://{system_file.parent / 'wheels'}"
     system_file.write_text(text.replace(f'port = "socket://{port}"',
-                                        'port = "/dev/ttyDOESNOTEXIST"'))
+                                        'port = "/dev/ttyDOESNOTEXIST"')
+                           .replace('wheels = "tcp://127.0.0.1:0"', f'wheels = "{wheels}"'))
     return system_file
 
 
@@ -194,24 +213,26 @@ def test_mi20_launch_whose_radio_never_opened_ends_non_zero_naming_it(system_fil
     assert "mi20 rf: the radio port /dev/ttyDOESNOTEXIST never opened" in stderr
 
 
-def test_a_module_started_by_hand_reports_a_line_a_second_with_v(system_file, free_ports):
+def test_a_module_started_by_hand_reports_a_line_a_second_with_v(system_file):
     import zmq
 
     from mi20.protocol.messages import encode
-    from mi20.services.system.config import load_system
+    from mi20.services.system.handshake import parse_bound
     from mi20.world import VisionFrame
 
-    other = _other_links(system_file, free_ports)
+    # two of them side by side: bound to port 0, each gets ports of its own and says which
     quiet = _mi20("vision", "--config", str(system_file))
     # -v logs debug messages too: they go where nobody has to read them
-    vision = _mi20("vision", "-v", "--config", str(other), stderr=subprocess.DEVNULL)
+    vision = _mi20("vision", "-v", "--config", str(system_file), stderr=subprocess.DEVNULL)
     context = zmq.Context()
     camera = context.socket(zmq.PUB)
     camera.setsockopt(zmq.LINGER, 0)
     with _reaped(quiet, vision):
         try:
+            bound = _line_with(vision.stdout, "mi20 vision bound: ", 60.0)
+            assert bound is not None
             assert _line_with(vision.stdout, "mi20 vision: 0 in, 0 out, 0 errors", 60.0)
-            camera.connect(load_system(other)[0].links.camera)
+            camera.connect(parse_bound("vision", bound)["camera"])
             frame, line = 0, None
             while line is None and frame < 600:  # until a frame got through the subscription
                 frame += 1
@@ -225,19 +246,7 @@ def test_a_module_started_by_hand_reports_a_line_a_second_with_v(system_file, fr
             vision.communicate(timeout=30.0)
         finally:
             context.destroy(linger=0)
-    assert quiet_out == ""  # without -v a module prints nothing while it runs
+    # without -v a module prints nothing while it runs, but where it bound port 0
+    [only] = quiet_out.splitlines()
+    assert parse_bound("vision", only).keys() == {"camera", "vision"}
     assert (quiet.returncode, vision.returncode) == (0, 0)
-
-
-def _other_links(system_file, free_ports):
-    """The same system on ports of its own, for a second module beside the first."""
-    from mi20.services.system.config import load_system
-
-    other = system_file.with_name("other.toml")
-    text = system_file.read_text()
-    links = load_system(system_file)[0].links
-    for url, port in zip((links.camera, links.vision, links.world, links.wheels, links.truth),
-                         free_ports(5), strict=True):
-        text = text.replace(url, f"tcp://127.0.0.1:{port}")
-    other.write_text(text)
-    return other

@@ -1,4 +1,5 @@
-"""Networked mode: every module its own process, linked over loopback TCP on free ports."""
+"""Networked mode: every module its own process, linked over loopback TCP, each bound to
+port 0 (any free port) and told its peers' ports by the launcher."""
 
 import asyncio
 import socket
@@ -6,8 +7,10 @@ import sys
 from pathlib import Path
 
 import pytest
+from processes import write_bound
 
 from mi20.services.system.config import SimSettings, load_system
+from mi20.services.system.handshake import resolved_system
 from mi20.services.system.supervisor import launch
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -28,13 +31,16 @@ def test_five_processes_over_tcp_keep_the_ids_and_exit_cleanly(system_file):
     system, _ = load_system(system_file)
 
     async def scenario():
-        running = asyncio.Event()
+        running, linked = asyncio.Event(), {}
         launched = asyncio.create_task(launch(system_file, system, duration=8.0,
-                                              show=lambda _: running.set()))
+                                              show=lambda _: running.set(),
+                                              linked=linked.update))
         await asyncio.wait_for(running.wait(), 90.0)
+        # the modules bound port 0: status finds them where launch said they are
+        bound = write_bound(system_file, resolved_system(system, linked))
         status = await asyncio.create_subprocess_exec(
             sys.executable, "-m", "mi20.services.cli", "status", "--config",
-            str(system_file), "--duration", "2", stdout=asyncio.subprocess.PIPE,
+            str(bound), "--duration", "2", stdout=asyncio.subprocess.PIPE,
             stderr=asyncio.subprocess.STDOUT)
         out, _ = await asyncio.wait_for(status.communicate(), 60.0)
         return await launched, status.returncode, out.decode()
@@ -67,11 +73,13 @@ def test_a_module_with_a_bad_config_says_which_key(tmp_path):
 def test_a_module_that_cannot_start_is_named_and_the_rest_are_stopped(system_file, capfd):
     """Another program holds the vision receiver's port: vision says so and exits 2, and
     launch stops the others instead of running on without it."""
-    system, _ = load_system(system_file)
-    port = int(system.links.vision.rsplit(":", 1)[1])
     with socket.socket() as squatter:
-        squatter.bind(("127.0.0.1", port))
+        squatter.bind(("127.0.0.1", 0))
         squatter.listen()
+        system_file.write_text(system_file.read_text().replace(
+            'vision = "tcp://127.0.0.1:0"',
+            f'vision = "tcp://127.0.0.1:{squatter.getsockname()[1]}"'))
+        system, _ = load_system(system_file)
         result = asyncio.run(launch(system_file, system, duration=30.0))
     assert result["failed"] == ["vision"]
     assert result["frames"] == 0 and result["clean"] == 4
@@ -82,15 +90,16 @@ def test_a_module_that_cannot_start_is_named_and_the_rest_are_stopped(system_fil
 def test_the_busy_check_names_a_held_port_and_passes_over_wildcards(system_file):
     from mi20.services.system.supervisor import busy_addresses
 
-    system, _ = load_system(system_file)
-    assert busy_addresses(system) == []
-    port = int(system.links.wheels.rsplit(":", 1)[1])
+    assert busy_addresses(load_system(system_file)[0]) == []  # port 0: nothing to check
     with socket.socket() as holder:
         holder.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
-        holder.bind(("127.0.0.1", port))
+        holder.bind(("127.0.0.1", 0))
         holder.listen()
-        assert busy_addresses(system) == [(system.links.wheels,
-                                           "the decision module's wheels link")]
+        wheels = f"tcp://127.0.0.1:{holder.getsockname()[1]}"
+        system_file.write_text(system_file.read_text().replace(
+            'wheels = "tcp://127.0.0.1:0"', f'wheels = "{wheels}"'))
+        system, _ = load_system(system_file)
+        assert busy_addresses(system) == [(wheels, "the decision module's wheels link")]
     system_file.write_text(system_file.read_text().replace(system.links.world,
                                                            "tcp://127.0.0.1:*"))
     assert busy_addresses(load_system(system_file)[0]) == []  # any port: nothing to check

@@ -12,7 +12,7 @@ import zmq.asyncio
 from mi20.geometry import Pose
 from mi20.protocol.messages import MAX_MESSAGE, encode
 from mi20.services.links import LinkOptions, Publisher, Subscriber
-from mi20.services.system.config import load_system
+from mi20.services.system.handshake import parse_bound
 from mi20.world import VisionFrame
 
 GOOD = VisionFrame(1.0, own=(Pose(0.1, 0.2, 0.3),), frame_number=0)
@@ -27,17 +27,19 @@ BAD = [  # in the order sent; the oversized one last, as it costs the rogue its 
 
 @pytest.mark.timeout(120)
 def test_garbage_from_one_client_costs_the_others_nothing(system_file):
-    system, _ = load_system(system_file)
-
     async def scenario():
         process = await asyncio.create_subprocess_exec(
             sys.executable, "-m", "mi20.services.cli", "vision", "--config", str(system_file),
-            stderr=asyncio.subprocess.PIPE)
+            stdout=asyncio.subprocess.PIPE, stderr=asyncio.subprocess.PIPE)
+        # bound to port 0, started by hand: its first line says which ports it got
+        line = await asyncio.wait_for(process.stdout.readline(), 60.0)
+        links = parse_bound("vision", line.decode().strip())
+        assert links is not None, line
         context = zmq.asyncio.Context()
         queued = LinkOptions(conflate=False)
-        camera = Publisher(context, system.links.camera, bind=False, options=queued)
-        rogue = Publisher(context, system.links.camera, bind=False, options=queued)
-        out = Subscriber(context, system.links.vision, options=queued)
+        camera = Publisher(context, links["camera"], bind=False, options=queued)
+        rogue = Publisher(context, links["camera"], bind=False, options=queued)
+        out = Subscriber(context, links["vision"], options=queued)
         try:
             async def seen(number):
                 while True:

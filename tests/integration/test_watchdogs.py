@@ -21,10 +21,9 @@ async def _circling(path):
     """The five modules driving the robots in circles, and the truth link to watch them,
     once every robot is up to speed; everything stopped at the end."""
     path.write_text(path.read_text() + CIRCLE)
-    system, _ = load_system(path)
+    processes, system = await start_all(path)
     context = zmq.asyncio.Context()
     truth = Subscriber(context, system.links.truth)
-    processes = await start_all(path)
     try:
         await watch(truth, lambda t: fastest(t) > 0.9, 60.0)  # all up and driving
         yield truth, processes
@@ -60,7 +59,9 @@ def test_each_module_killed_and_started_again_in_turn_the_system_resumes(system_
                     halted, _ = await watch(truth, lambda t: fastest(t) < 0.02, 10.0)
                     halted_after[victim] = halted - killed
                 await processes[victim].wait()
-                processes[victim] = await start_module(victim, system_file)
+                # at the address it had (bound.toml): its peers keep reconnecting there
+                processes[victim] = await start_module(victim,
+                                                       system_file.with_name("bound.toml"))
                 await watch(truth, lambda t: fastest(t) > 0.9, 60.0)  # driving again
             alive = {name: p.returncode for name, p in processes.items()}
         return halted_after, alive
@@ -74,16 +75,11 @@ def test_each_module_killed_and_started_again_in_turn_the_system_resumes(system_
 
 
 @pytest.mark.timeout(120)
-def test_the_radio_link_closed_under_the_broadcaster_and_reopened(system_file, free_ports):
+def test_the_radio_link_closed_under_the_broadcaster_and_reopened(system_file):
     """The broadcaster's port (here a TCP link to the dongle, through a relay the test
     holds) goes away for a second: the robots stop by their firmware's timeout, the
     broadcaster keeps trying, and when the port is back it reopens it and they drive."""
     system, _ = load_system(system_file)
-    [relay_port] = free_ports(1)
-    text = system_file.read_text().replace(f'port = "{system.radio.port}"',
-                                           f'port = "socket://127.0.0.1:{relay_port}"')
-    system_file.write_text(text)
-    dongle_port = system.radio.dongle_port
     connections: list[asyncio.StreamWriter] = []
 
     async def pipe(reader, writer):
@@ -95,12 +91,17 @@ def test_the_radio_link_closed_under_the_broadcaster_and_reopened(system_file, f
 
     async def relay(reader, writer):
         connections.append(writer)
+        # the dongle's port, once the simulator has bound it (before any module links up)
+        dongle_port = load_system(system_file.with_name("bound.toml"))[0].radio.dongle_port
         dongle_reader, dongle_writer = await asyncio.open_connection("127.0.0.1", dongle_port)
         connections.append(dongle_writer)
         await asyncio.gather(pipe(reader, dongle_writer), pipe(dongle_reader, writer))
 
     async def scenario():
-        server = await asyncio.start_server(relay, "127.0.0.1", relay_port)
+        server = await asyncio.start_server(relay, "127.0.0.1", 0)  # the relay's port: any
+        relay_port = server.sockets[0].getsockname()[1]
+        system_file.write_text(system_file.read_text().replace(
+            f'port = "{system.radio.port}"', f'port = "socket://127.0.0.1:{relay_port}"'))
         try:
             async with _circling(system_file) as (truth, processes):
                 loop = asyncio.get_running_loop()
@@ -163,8 +164,6 @@ def test_robots_reach_the_targets_of_the_config_over_tcp(system_file):
     points = {t.id: (t.x, t.y) for t in TARGETS}
     path.write_text(path.read_text() + '\n[decision]\npolicy = "goto"\nspeed = 1.0\n'
                     + targets)
-    system, _ = load_system(path)
-
     last = []
 
     def arrived(truth):
@@ -174,9 +173,9 @@ def test_robots_reach_the_targets_of_the_config_over_tcp(system_file):
                    and math.hypot(r.velocity.vx, r.velocity.vy) < 0.01 for r in truth.own)
 
     async def scenario():
+        processes, system = await start_all(path)
         context = zmq.asyncio.Context()
         truth = Subscriber(context, system.links.truth)
-        processes = await start_all(path)
         try:
             try:  # the processes' start-up included: each robot starts 0.35 m or more away
                 _, there = await watch(truth, arrived, 60.0)

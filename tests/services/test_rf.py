@@ -213,6 +213,7 @@ async def test_the_rf_service_counts_commands_it_cannot_broadcast_and_goes_on():
     context = zmq.asyncio.Context()
     link = Publisher(context, "inproc://wheels-rf-test")
     service = RadioService(context, "inproc://wheels-rf-test", os.ttyname(device))
+    service.connect()  # (no server to start: start() does nothing)
     stop = asyncio.Event()
     task = asyncio.create_task(service.run(stop))
     too_many = WheelsMessage(0.0, tuple((i, 0.5, 0.5) for i in range(1, MAX_ROBOTS + 2)))

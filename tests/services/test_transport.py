@@ -39,6 +39,7 @@ async def _through_service(urls, steps, own):
     wheels = Publisher(context, urls["wheels"])
     service = EstimatorService(context, feed.endpoint, wheels.endpoint, urls["world"],
                                EstimatorConfig(), own)
+    service.connect()  # (no server to start: start() does nothing)
     world = Subscriber(context, service.out.endpoint, options=queued)
     stop = asyncio.Event()
     task = asyncio.create_task(service.run(stop))
