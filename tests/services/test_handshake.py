@@ -98,6 +98,16 @@ def test_a_module_started_by_hand_cannot_connect_to_any_port_and_says_so(tmp_pat
         "give the peer's real port")
 
 
+def test_mi20_status_cannot_watch_any_port_and_says_where_to_look(tmp_path):
+    path = _port_0_file(tmp_path)
+    done = subprocess.run([sys.executable, "-m", "mi20.services.cli", "status", "--config",
+                           str(path), "--wait", "1"], capture_output=True, text=True,
+                          timeout=60)
+    assert done.returncode == 2
+    assert f"mi20 status: {path}: links.world: tcp://127.0.0.1:0 is any free port" in \
+        done.stdout and "'linked' line" in done.stdout
+
+
 def test_a_module_told_nothing_by_its_supervisor_ends_with_one_line(tmp_path):
     """Standard input closed before the addresses came: one line, exit 2, no traceback."""
     path = _port_0_file(tmp_path)
