@@ -16,7 +16,7 @@ from dataclasses import dataclass, field
 import msgpack
 
 from mi20.geometry import Pose, Velocity
-from mi20.protocol import messages, radio
+from mi20.protocol import messages, radio, ssl_vision
 from mi20.world import BallDetection, BallState, RobotState, Visibility, VisionFrame, WorldState
 
 #: Crashes kept per run (the count goes on).
@@ -64,6 +64,17 @@ def seed_radio_frames() -> list[bytes]:
               radio.RadioFrame(255, tuple(radio.WheelCommand(i, 1.0, -1.0)
                                           for i in range(1, radio.MAX_ROBOTS + 1)))]
     return [radio.encode(f) for f in frames]
+
+
+def seed_ssl_vision_packets() -> list[bytes]:
+    """SSL-Vision packets: two cameras' frames (robots of both teams, a ball, one robot
+    without an id) and a geometry packet."""
+    frame = VisionFrame(1.7e9, (Pose(0.1, -0.2, 0.3), Pose(-0.3, 0.2, -1.0)),
+                        (Pose(0.4, 0.4, 3.0),), (BallDetection(0.0, 0.1),), 7)
+    cameras = ssl_vision.split_into_cameras(frame, "blue", 2, 0.2, 2.2, 1.7e9 + 0.01,
+                                            ids=(1, None))
+    return [*(ssl_vision.encode(c) for c in cameras),
+            ssl_vision.encode_geometry(ssl_vision.FieldSize(2.2, 1.8, 0.4, 0.15, 0.05))]
 
 
 def mutations(corpus: list[bytes], rng: random.Random,
@@ -187,6 +198,33 @@ def fuzz_radio(inputs: int, seed: int = 0,
         if progress and (k + 1) % 10_000 == 0:
             progress(10_000)
     report.accepted, report.rejected = _counted(report, receiver)
+    return report
+
+
+def fuzz_ssl_vision(inputs: int, seed: int = 0,
+                    progress: Callable[[int], None] | None = None) -> FuzzReport:
+    """``inputs`` mutated and random inputs through the SSL-Vision decoder, each frame it
+    accepts merged as the vision receiver merges them: each input is a packet or a
+    ``ProtocolError``, and the merger never raises."""
+    report = FuzzReport("SSL-Vision packets")
+    stream = mutations(seed_ssl_vision_packets(), random.Random(seed), msgpack_corpus=False)
+    merger = ssl_vision.CameraMerger()
+    for k in range(inputs):
+        data = next(stream)
+        report.inputs += 1
+        try:
+            frame, _ = ssl_vision.decode(data)
+            if frame is not None:
+                merger.add(frame)
+        except messages.ProtocolError:
+            report.rejected += 1
+        except Exception:  # any other error is what fuzzing looks for
+            report.crashed(data)
+            merger = ssl_vision.CameraMerger()
+        else:
+            report.accepted += 1
+        if progress and (k + 1) % 10_000 == 0:
+            progress(10_000)
     return report
 
 

@@ -133,7 +133,7 @@ class Publisher(_Link):
         await self.socket.send(data, copy=False)
 
 
-def _worth_logging(count: int) -> bool:
+def worth_logging(count: int) -> bool:
     """Log the first nine bad messages, then every 10th up to 100, every 100th up to 1000
     and so on: a stream of garbage is seen at once and counted, without flooding the log."""
     step = 10 ** (len(str(count)) - 1)
@@ -174,7 +174,7 @@ class Subscriber(_Link):
             except ProtocolError as exc:
                 self.rejected += 1
                 self.last_error = str(exc)
-                if _worth_logging(self.rejected):
+                if worth_logging(self.rejected):
                     log.warning("dropped a bad message (%d so far): %s", self.rejected, exc)
                 continue
             self.received += 1

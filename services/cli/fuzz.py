@@ -46,6 +46,7 @@ def run(args: argparse.Namespace, _config: EstimatorConfig) -> int:
     with Progress(*columns, console=console, transient=True) as progress:
         for name, target in (("wire messages", fuzzing.fuzz_messages),
                              ("radio frames", fuzzing.fuzz_radio),
+                             ("SSL-Vision packets", fuzzing.fuzz_ssl_vision),
                              ("vision receiver", fuzz_vision_receiver)):
             task = progress.add_task(name, total=args.inputs)
             started = time.perf_counter()

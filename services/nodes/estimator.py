@@ -13,9 +13,12 @@ from mi20.config import EstimatorConfig
 from mi20.estimator import Estimator
 from mi20.geometry import Pose
 from mi20.motion import Control
+from mi20.protocol import ssl_tracker
 from mi20.protocol.messages import WheelsMessage
+from mi20.protocol.ssl_tracker import TrackerSource
 from mi20.services.latency import StageLatency
 from mi20.services.links import QUEUED, LinkOptions, Publisher, Subscriber
+from mi20.services.multicast import Group, Sender
 from mi20.services.nodes.base import Counters, Node, activity
 from mi20.world import VisionFrame, WorldState
 
@@ -31,7 +34,8 @@ class EstimatorService(Node):
     name = "estimator"
 
     def __init__(self, context: zmq.asyncio.Context, vision_url: str, wheels_url: str,
-                 world_url: str, config: EstimatorConfig, own: dict[int, Pose]) -> None:
+                 world_url: str, config: EstimatorConfig, own: dict[int, Pose],
+                 tracker: tuple[Group, TrackerSource] | None = None) -> None:
         super().__init__()
         # in one process every frame is tracked, in order: a stall is caught up, not
         # skipped (the decision module's link keeps only the latest world state, so it
@@ -43,6 +47,9 @@ class EstimatorService(Node):
         self.wheels = Subscriber(context, None)
         self.out = Publisher(context, world_url)
         self.links = [self.vision, self.wheels, self.out]
+        # the estimate as the SSL tracker protocol too, for AIs and tools written for it
+        self.tracker = Sender(tracker[0]) if tracker else None
+        self.tracker_source = tracker[1] if tracker else None
         self.binds = {"world": self.out}
         self.peers = {"vision": (self.vision, vision_url), "wheels": (self.wheels, wheels_url)}
         self.estimator = Estimator(config, own)
@@ -78,14 +85,25 @@ class EstimatorService(Node):
                 continue
             self.last = dataclasses.replace(world, t_received=frame.t_received)
             await self.out.send(self.last)
+            if self.tracker is not None:
+                self.tracker.send(ssl_tracker.encode(self.last, self.tracker_source))
             self.latency.mark(frame.t_received)
             self.counters.frames += 1
 
     async def serve(self) -> None:
         await asyncio.gather(self._follow_wheels(), self._estimate())
 
+    async def close(self) -> None:
+        await super().close()
+        if self.tracker is not None:
+            self.tracker.close()
+
     def report(self) -> str:
-        """Vision frames and wheel commands in, world states out."""
+        """Vision frames and wheel commands in, world states out (and tracker packets)."""
+        extra = ""
+        if self.tracker is not None:
+            extra = (f"tracker {self.tracker.group.url}: {self.tracker.sent} sent, "
+                     f"{self.tracker.errors} refused")
         return activity(self.vision.received + self.wheels.received, self.counters.frames,
                         self.counters.errors + self.vision.rejected + self.wheels.rejected,
-                        self.latency)
+                        self.latency, extra)

@@ -4,8 +4,10 @@ radio dongle on TCP that a broadcaster reaches through pyserial's ``socket://``.
 from __future__ import annotations
 
 import asyncio
+import dataclasses
 import json
 import math
+import time
 from pathlib import Path
 
 import numpy as np
@@ -14,8 +16,10 @@ import zmq.asyncio
 from mi20.decision import PROBE_ID, PROBE_MODULUS
 from mi20.field import Field
 from mi20.geometry import Pose
+from mi20.protocol import ssl_vision
 from mi20.protocol.radio import RadioReceiver
 from mi20.services.links import QUEUED, Publisher
+from mi20.services.multicast import Group, Sender
 from mi20.services.nodes.base import Counters, Node, activity
 from mi20.sim.camera import Camera, CameraConfig
 from mi20.sim.physics import SimField, Team
@@ -83,6 +87,33 @@ class MockDongle:
             await self.server.wait_closed()
 
 
+class SslVisionCamera:
+    """The simulated field's camera as SSL-Vision: each frame as ``cameras`` packets (one
+    per camera, strips along x that overlap by ``overlap`` m), and the field's geometry
+    once a second, sent to a multicast group. Times are Unix time, as SSL-Vision's: the
+    field's clock plus ``epoch``, the Unix time its clock started."""
+
+    GEOMETRY_EVERY = 1.0  # s of field time between geometry packets
+
+    def __init__(self, group: Group, cameras: int = 1, overlap: float = 0.2,
+                 own: str = "blue", epoch: float | None = None) -> None:
+        self.sender = Sender(group)
+        self.cameras, self.overlap, self.own = cameras, overlap, own
+        self.epoch = time.time() if epoch is None else epoch
+        self._geometry_at = -math.inf
+
+    def send(self, frame: VisionFrame, field_: Field) -> None:
+        """One capture's packets."""
+        if frame.timestamp - self._geometry_at >= self.GEOMETRY_EVERY:
+            self._geometry_at = frame.timestamp
+            self.sender.send(ssl_vision.encode_geometry(ssl_vision.FieldSize(
+                field_.length, field_.width, field_.goal_width, field_.goal_depth, 0.0)))
+        captured = dataclasses.replace(frame, timestamp=self.epoch + frame.timestamp)
+        for camera in ssl_vision.split_into_cameras(captured, self.own, self.cameras,
+                                                    self.overlap, field_.length, time.time()):
+            self.sender.send(ssl_vision.encode(camera))
+
+
 class SimService(Node):
     """The simulated field in real time: steps the physics, publishes camera frames, and
     drives the robots with what the mock dongle hears (stopping them when it hears nothing)."""
@@ -93,16 +124,23 @@ class SimService(Node):
                  own: dict[int, Pose], opponents: dict[int, Pose] | None = None,
                  camera: CameraConfig | None = None, seed: int = 0,
                  truth_url: str | None = None, dongle: tuple[str, int] = ("127.0.0.1", 0),
-                 latency_log: str | None = None) -> None:
+                 latency_log: str | None = None,
+                 ssl_vision_camera: SslVisionCamera | None = None) -> None:
         super().__init__()
         self.sim = SimField(field_, own, opponents or {})
         self.camera = Camera(camera or CameraConfig(), np.random.default_rng(seed))
         # a camera connects to vision, and sends every frame (none replaced while in flight)
-        self.out = Publisher(context, None, options=QUEUED)
+        self.field = field_
         self.truth_out = Publisher(context, truth_url) if truth_url else None
-        self.links = [self.out] + ([self.truth_out] if self.truth_out else [])
         self.binds = {"truth": self.truth_out} if self.truth_out else {}
-        self.peers = {"camera": (self.out, camera_url)}
+        self.links = [self.truth_out] if self.truth_out else []
+        # the camera speaks SSL-Vision on a multicast group, or mi20's frames on its link
+        self.ssl_vision = ssl_vision_camera
+        self.out: Publisher | None = None
+        if ssl_vision_camera is None:
+            self.out = Publisher(context, None, options=QUEUED)
+            self.links.append(self.out)
+            self.peers = {"camera": (self.out, camera_url)}
         self.dongle = MockDongle()
         self.dongle_address = dongle  # (host, port); port 0: any free one
         self.latency_log = latency_log  # where close() writes the probes' latencies
@@ -134,16 +172,28 @@ class SimService(Node):
             if shot is not None:
                 number = shot.frame.frame_number % PROBE_MODULUS
                 self.dongle.sent_at[number] = loop.time()
-                await self.out.send(shot.frame)
+                if self.ssl_vision is not None:
+                    self.ssl_vision.send(shot.frame, self.field)
+                else:
+                    await self.out.send(shot.frame)
                 self.counters.frames += 1
                 if self.truth_out is not None:
                     await self.truth_out.send(self._truth_state(shot.frame, robots))
             await asyncio.sleep(max(0.0, start + self.sim.time - loop.time()))  # real time
 
+    def connect(self, addresses=None) -> None:
+        """Connect the camera link, or send SSL-Vision's packets to the port the vision
+        receiver listens on (``ssl_vision``, when it bound port 0)."""
+        super().connect(addresses)
+        if self.ssl_vision is not None and addresses and "ssl_vision" in addresses:
+            self.ssl_vision.sender.retarget(int(addresses["ssl_vision"].rpartition(":")[2]))
+
     async def close(self) -> None:
         """Close the links, then the dongle (after the broadcaster's last frames), and write
         the latency log if one is asked for."""
         await super().close()
+        if self.ssl_vision is not None:
+            self.ssl_vision.sender.close()
         await self.dongle.close()
         if self.latency_log:
             Path(self.latency_log).write_text(json.dumps(self.dongle.latencies))

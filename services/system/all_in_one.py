@@ -89,6 +89,8 @@ async def run_all_in_one(config: EstimatorConfig, duration: float,
         state = AllInOne(sim, *[await nodes.enter_async_context(build(name, context, system,
                                                                       config))
                                 for name in ("vision", "estimator", "decision", "rf")])
+        if sim.ssl_vision is not None:  # to the port the vision receiver joined on (0: any)
+            sim.ssl_vision.sender.retarget(state.vision.receiver.port)
         running = [asyncio.create_task(node.run(stop))
                    for node in (sim, state.vision, state.estimator, state.decision,
                                 state.radio)]

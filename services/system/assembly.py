@@ -6,6 +6,9 @@ from __future__ import annotations
 import zmq.asyncio
 
 from mi20.config import EstimatorConfig
+from mi20.protocol.ssl_tracker import TrackerSource
+from mi20.protocol.ssl_vision import MergeSettings
+from mi20.services.multicast import Group
 from mi20.services.nodes import (
     DecisionService,
     EstimatorService,
@@ -14,6 +17,8 @@ from mi20.services.nodes import (
     SimService,
     VisionService,
 )
+from mi20.services.nodes.sim import SslVisionCamera
+from mi20.services.nodes.ssl_vision import SslVisionService
 from mi20.services.system.config import SystemConfig
 from mi20.sim.camera import CameraConfig
 
@@ -22,20 +27,29 @@ def build(module: str, context: zmq.asyncio.Context, system: SystemConfig,
           estimator: EstimatorConfig, dongle_port: int | None = None) -> Node:
     """The node of one module. ``dongle_port`` overrides the simulator's mock dongle port
     (0: any free one, for a system in one process)."""
-    links, radio, sim = system.links, system.radio, system.sim
+    links, radio, sim, vision = system.links, system.radio, system.sim, system.vision
     own = sim.own_start()
+    ssl_group = Group(vision.group, vision.port, vision.interface)
     if module == "sim":
         field_ = estimator.field.build()
+        camera = (SslVisionCamera(ssl_group, sim.cameras, sim.overlap, vision.own)
+                  if vision.source == "ssl-vision" else None)
         return SimService(context, links.camera, field_, own, sim.opponents_start(field_),
                           CameraConfig(rate=sim.camera_rate), truth_url=links.truth or None,
                           dongle=(radio.dongle_host,
                                   radio.dongle_port if dongle_port is None else dongle_port),
-                          latency_log=sim.latency_log or None)
+                          latency_log=sim.latency_log or None, ssl_vision_camera=camera)
     if module == "vision":
+        if vision.source == "ssl-vision":
+            return SslVisionService(context, ssl_group, links.vision, MergeSettings(
+                vision.own, vision.merge_window, vision.fuse_radius))
         return VisionService(context, links.camera, links.vision)
     if module == "estimator":
+        tracker = system.tracker
+        publish = ((Group(tracker.group, tracker.port, tracker.interface),
+                    TrackerSource.new(vision.own)) if tracker.publish else None)
         return EstimatorService(context, links.vision, links.wheels, links.world, estimator,
-                                own)
+                                own, publish)
     if module == "decision":
         return DecisionService(context, links.world, links.wheels,
                                system.decision.build(estimator.robot.wheel_base))

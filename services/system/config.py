@@ -14,6 +14,7 @@ from mi20.config import ConfigError, EstimatorConfig, from_mapping, load_config,
 from mi20.decision import POLICIES, DecisionConfig
 from mi20.field import Field
 from mi20.geometry import Pose
+from mi20.services.multicast import is_ipv4, is_multicast
 from mi20.services.nodes.radio_port import port_url_problem
 from mi20.services.security import is_loopback, missing_keys
 
@@ -120,16 +121,21 @@ class DecisionSettings:
 @dataclass(frozen=True, slots=True)
 class SimSettings:
     """The simulated field as hardware: camera rate (frames/s), own robots (2, 4 or more,
-    started in facing pairs), opponents standing on the other half, and a file to write
-    the pipeline latencies to on shutdown ('' for none)."""
+    started in facing pairs), opponents standing on the other half, a file to write the
+    pipeline latencies to on shutdown ('' for none), and, when the vision source is
+    SSL-Vision, how many cameras it has and how far (m) each sees into its neighbours'."""
 
     camera_rate: float = 30.0
     own: int = 4
     opponents: int = 0
     latency_log: str = ""
+    cameras: int = 1  # speaking SSL-Vision: cameras side by side along the field
+    overlap: float = 0.2  # m each camera sees into its neighbour's strip
 
     def __post_init__(self) -> None:
         require(0 < self.camera_rate <= 200, "camera_rate", "must lie in (0, 200] frames/s")
+        require(1 <= self.cameras <= 8, "cameras", "must be 1 to 8 cameras")
+        require(self.overlap >= 0, "overlap", "must be 0 m or more")
         require(1 <= self.own <= 11, "own", "must be 1 to 11 robots")
         require(0 <= self.opponents <= 11, "opponents", "must be 0 to 11 robots")
 
@@ -152,6 +158,65 @@ class SimSettings:
                             -field_.width / 2 + 0.1, math.pi / 2) for k in range(n)}
 
 
+def _multicast(address: str, port: int, interface: str) -> None:
+    """InvalidSetting naming the key if these make no multicast group on an interface."""
+    require(is_multicast(address), "group", f"{address!r} is not an IPv4 multicast group "
+            "(224.0.0.0 to 239.255.255.255)")
+    require(0 <= port < 65536, "port", "must be a UDP port (0: any free one)")
+    require(is_ipv4(interface), "interface", f"{interface!r} is not the IPv4 address of an "
+            "interface of this host (127.0.0.1: this host only)")
+
+
+#: Where the vision receiver's camera frames come from.
+VISION_SOURCES = ("mi20", "ssl-vision")
+TEAM_COLOURS = ("blue", "yellow")
+
+
+@dataclass(frozen=True, slots=True)
+class VisionSettings:
+    """The vision receiver's source: ``mi20`` (msgpack frames on the camera link) or
+    ``ssl-vision`` (SSL-Vision's packets on a multicast ``group``/``port``, joined on
+    ``interface``). ``own`` is our team's colour; ``identity`` how robots are told apart:
+    ``anonymous`` (by place alone: identical robots, the paper's case). Cameras' frames
+    captured within ``merge_window`` (s) are one frame; two cameras' detections within
+    ``fuse_radius`` (m) one robot."""
+
+    source: str = "mi20"
+    group: str = "224.5.23.2"
+    port: int = 10006
+    interface: str = "127.0.0.1"
+    own: str = "blue"
+    identity: str = "anonymous"
+    merge_window: float = 0.008
+    fuse_radius: float = 0.05
+
+    def __post_init__(self) -> None:
+        require(self.source in VISION_SOURCES, "source",
+                f"{self.source!r} is not one of " + ", ".join(VISION_SOURCES))
+        _multicast(self.group, self.port, self.interface)
+        require(self.own in TEAM_COLOURS, "own", f"{self.own!r} is not blue or yellow")
+        require(self.identity == "anonymous", "identity",
+                f"{self.identity!r} is not supported: 'anonymous' (the ids in the packets are "
+                "not used yet)")
+        require(self.merge_window > 0, "merge_window", "must be positive")
+        require(self.fuse_radius > 0, "fuse_radius", "must be positive")
+
+
+@dataclass(frozen=True, slots=True)
+class TrackerSettings:
+    """The estimate published as the SSL tracker protocol (``publish``), on a multicast
+    ``group``/``port``, sent on ``interface`` (127.0.0.1: this host only, TTL 0)."""
+
+    publish: bool = False
+    group: str = "224.5.23.2"
+    port: int = 10010
+    interface: str = "127.0.0.1"
+
+    def __post_init__(self) -> None:
+        _multicast(self.group, self.port, self.interface)
+        require(self.port > 0, "port", "must be the port the tracker's clients listen on")
+
+
 @dataclass(frozen=True, slots=True)
 class SystemConfig:
     """``estimator`` is the estimator's TOML file, relative to this one ('' for defaults)."""
@@ -161,6 +226,8 @@ class SystemConfig:
     decision: DecisionSettings = dataclasses.field(default_factory=DecisionSettings)
     sim: SimSettings = dataclasses.field(default_factory=SimSettings)
     security: Security = dataclasses.field(default_factory=Security)
+    vision: VisionSettings = dataclasses.field(default_factory=VisionSettings)
+    tracker: TrackerSettings = dataclasses.field(default_factory=TrackerSettings)
     estimator: str = ""
 
     def __post_init__(self) -> None:

@@ -45,9 +45,9 @@ def test_mi20_fuzz_feeds_every_decoder_and_a_running_vision_receiver(tmp_path, c
 
 
 def test_a_stream_of_bad_messages_is_logged_sparsely_but_counted_whole():
-    from mi20.services.links import _worth_logging
+    from mi20.services.links import worth_logging
 
-    logged = [count for count in range(1, 3001) if _worth_logging(count)]
+    logged = [count for count in range(1, 3001) if worth_logging(count)]
     assert logged[:10] == [1, 2, 3, 4, 5, 6, 7, 8, 9, 10]
     assert logged[9:19] == [10, 20, 30, 40, 50, 60, 70, 80, 90, 100]
     assert logged[-3:] == [1000, 2000, 3000] and len(logged) == 30

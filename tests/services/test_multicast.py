@@ -1,0 +1,89 @@
+"""UDP multicast as the league's tools use it, kept on this host: the loopback interface,
+TTL 0, loopback on; and the vision receiver on SSL-Vision's packets."""
+
+import asyncio
+import socket
+
+import pytest
+import zmq.asyncio
+
+from mi20.geometry import Pose
+from mi20.protocol import ssl_vision
+from mi20.services.links import QUEUED, Subscriber
+from mi20.services.multicast import Group, Receiver, Sender, sender_socket
+from mi20.services.nodes.ssl_vision import SslVisionService
+from mi20.world import VisionFrame
+
+
+def test_the_default_stays_on_this_host():
+    group = Group("224.5.23.2", 10006)
+    assert group.interface == "127.0.0.1" and group.hops == 0
+    with sender_socket(group) as sock:
+        assert sock.getsockopt(socket.IPPROTO_IP, socket.IP_MULTICAST_TTL) == 0
+        assert sock.getsockopt(socket.IPPROTO_IP, socket.IP_MULTICAST_LOOP) == 1
+        interface = sock.getsockopt(socket.IPPROTO_IP, socket.IP_MULTICAST_IF, 4)
+        assert socket.inet_ntoa(interface) == "127.0.0.1"
+    # a LAN interface named in the configuration: one hop, unless told otherwise
+    assert Group("224.5.23.2", 10006, "192.168.1.20").hops == 1
+    assert Group("224.5.23.2", 10006, "192.168.1.20", ttl=3).hops == 3
+
+
+@pytest.mark.parametrize(("arguments", "problem"), [
+    (("10.0.0.1", 10006), "not a multicast group"),
+    (("224.5.23.2", 70000), "not a UDP port"),
+    (("224.5.23.2", 10006, "eth0"), "not an IPv4 address"),
+])
+def test_a_bad_group_is_refused_saying_why(arguments, problem):
+    with pytest.raises(ValueError, match=problem):
+        Group(*arguments)
+
+
+@pytest.mark.asyncio
+async def test_a_receiver_on_port_0_hears_a_sender_on_loopback():
+    receiver = await Receiver.open(Group("224.5.23.2", 0))
+    sender = Sender(Group("224.5.23.2", 1))
+    try:
+        assert receiver.port > 0
+        sender.retarget(receiver.port)
+        assert sender.send(b"hello")
+        assert await asyncio.wait_for(receiver.receive(), 5.0) == b"hello"
+    finally:
+        receiver.close()
+        sender.close()
+
+
+@pytest.mark.asyncio
+async def test_the_vision_receiver_merges_cameras_and_counts_bad_packets():
+    context = zmq.asyncio.Context()
+    service = SslVisionService(context, Group("224.5.23.2", 0), "inproc://ssl-vision-test",
+                               ssl_vision.MergeSettings(own="yellow"))
+    out = Subscriber(context, "inproc://ssl-vision-test", options=QUEUED)
+    stop = asyncio.Event()
+    async with service:
+        task = asyncio.create_task(service.run(stop))
+        sender = Sender(Group("224.5.23.2", service.receiver.port))
+        try:
+            assert service.bound()["ssl_vision"] == \
+                f"udp://224.5.23.2:{service.receiver.port}"
+            frames = []
+            for number in range(1, 4):  # the first capture makes both cameras known
+                frame = VisionFrame(100.0 + number / 60, (Pose(0.02, 0.0, 0.0),),
+                                    (Pose(-0.8, 0.3, 1.0),), (), number)
+                sender.send(b"\x0a\x03garbage")
+                for camera in ssl_vision.split_into_cameras(frame, "yellow", 2, 0.1, 2.2,
+                                                            frame.timestamp):
+                    sender.send(ssl_vision.encode(camera))
+                frames.append(await asyncio.wait_for(out.receive(), 5.0))
+            # 0.02 m: seen by both cameras, one robot; the opponent by camera 0 alone
+            assert [(len(f.own), len(f.opponents)) for f in frames] == [(1, 1)] * 3
+            assert [f.frame_number for f in frames] == [1, 2, 3]
+            assert all(f.t_received is not None for f in frames)
+            assert frames[1].own[0].x == pytest.approx(0.02)
+            assert service.rejected == 3 and "not an SSL_WrapperPacket" in service.last_error
+            assert "3 errors" in service.report() and "2 cameras" in service.report()
+        finally:
+            stop.set()
+            await asyncio.wait_for(task, 5.0)
+            sender.close()
+            out.close()
+    context.destroy(linger=0)
