@@ -163,6 +163,18 @@ class Estimator:
             self.own.state[k] = SEEN
             self.own.last_seen[k] = self.time if self.time is not None else math.nan
 
+    def swap(self, first: int, second: int) -> None:
+        """Exchange two own robots' ids (an ID swap repaired: each track keeps its filter,
+        the label moves to the robot it belongs to). KeyError for an id not tracked."""
+        for robot_id in (first, second):
+            if robot_id not in self.own.ids:
+                raise KeyError(robot_id)
+        a, b = self.own.row_of(first), self.own.row_of(second)
+        self.own.ids[a], self.own.ids[b] = second, first
+        order = np.array(sorted(range(len(self.own)), key=lambda k: self.own.ids[k]))
+        self.own_bank.keep(order)  # rows stay sorted by id, as world states list them
+        self.own.keep(order)
+
     # -- the loop -----------------------------------------------------------------------
     def step(self, frame: VisionFrame, controls: Mapping[int, Control] | None = None) -> WorldState:
         """Process one vision frame with the controls last sent to the own robots."""

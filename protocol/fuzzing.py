@@ -54,6 +54,9 @@ def seed_messages() -> list[bytes]:
                     (BallDetection(0.0, 0.1),), 7, 1.5),
         WorldState(2.0, 7, (robot,), (robot,), BallState(0.0, 0.1, 0.2, 0.0, True), 3, 1,
                    1.5, True),
+        messages.Reidentify(swap=(2, 3)),
+        messages.Reidentify(poses=((2, pose), (3, Pose(0.5, 0.5, 0.0)))),
+        messages.Reidentified(7, "swapped robots 2 and 3"),
     ]
     return [messages.encode(m) for m in corpus]
 

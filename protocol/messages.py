@@ -63,7 +63,30 @@ class WheelsMessage:
     t_received: float | None = None  # of the vision frame the commands answer
 
 
-Message = Hello | Heartbeat | Error | VisionFrame | WorldState | WheelsMessage
+@dataclass(frozen=True, slots=True)
+class Reidentify:
+    """Asks the estimator to fix its ids: swap two (``swap``), or start the given ids
+    afresh at these poses (``poses``); exactly one of the two. The next world state shows
+    the change."""
+
+    swap: tuple[int, int] | None = None
+    poses: tuple[tuple[int, Pose], ...] = ()
+
+    def __post_init__(self) -> None:
+        if (self.swap is None) == (not self.poses):
+            raise ValueError("a re-identification either swaps two ids or sets poses")
+
+
+@dataclass(frozen=True, slots=True)
+class Reidentified:
+    """The estimator's answer to ``Reidentify``: what it did, as of which frame."""
+
+    frame_number: int
+    detail: str
+
+
+Message = (Hello | Heartbeat | Error | VisionFrame | WorldState | WheelsMessage | Reidentify
+           | Reidentified)
 
 
 # -- encoding ----------------------------------------------------------------------------
@@ -92,6 +115,14 @@ def _to_wire(message: Message) -> dict:
         return {"type": "wheels", **head, "timestamp": message.timestamp,
                 "commands": [{"id": i, "left": left, "right": right}
                              for i, left, right in message.commands]}
+    if isinstance(message, Reidentify):
+        if message.swap is not None:
+            return {"type": "reidentify", **head, "swap": list(message.swap)}
+        return {"type": "reidentify", **head,
+                "set": [{"id": i, **_pose(p)} for i, p in message.poses]}
+    if isinstance(message, Reidentified):
+        return {"type": "reidentified", **head, "frame_number": message.frame_number,
+                "detail": message.detail}
     if isinstance(message, VisionFrame):
         return {"type": "vision", **head, "frame_number": message.frame_number,
                 "timestamp": message.timestamp,
@@ -168,7 +199,12 @@ def _path(where: str, key: str | int) -> str:
     return f"{where}.{key}" if where else key
 
 
-def _get(raw: dict, key: str, where: str):
+def _get(raw: dict | list, key: str | int, where: str):
+    """A map's field, or a list's item (``key`` an index)."""
+    if isinstance(raw, list):
+        if not isinstance(key, int) or not 0 <= key < len(raw):
+            raise ProtocolError(_path(where, key), "missing")
+        return raw[key]
     if key not in raw:
         raise ProtocolError(_path(where, key), "missing")
     return raw[key]
@@ -359,6 +395,43 @@ def _parse_world(raw) -> WorldState:
                       budget_hit=budget_hit)
 
 
+def _robot_id(raw, key, path) -> int:
+    return _integer(raw, key, path, 0, 255)
+
+
+def _parse_reidentify(raw) -> Reidentify:
+    if "swap" in raw:
+        _fields(raw, "", {"type", "version", "swap"})
+        values = _list(raw, "swap", "", 2)
+        if len(values) != 2:
+            raise ProtocolError("swap", "expected two robot ids [a, b]")
+        a, b = _robot_id(values, 0, "swap"), _robot_id(values, 1, "swap")
+        if a == b:
+            raise ProtocolError("swap", f"robot {a} cannot swap with itself")
+        return Reidentify(swap=(a, b))
+    _fields(raw, "", {"type", "version", "set"})
+    poses, ids = [], set()
+    for k, value in enumerate(_list(raw, "set", "", MAX_ROBOTS)):
+        path = f"set[{k}]"
+        entry = _map(value, path)
+        _fields(entry, path, {"id", "pos", "orientation"})
+        robot_id = _robot_id(entry, "id", path)
+        if robot_id in ids:
+            raise ProtocolError(_path(path, "id"), f"robot {robot_id} set twice")
+        ids.add(robot_id)
+        poses.append((robot_id, _detection({"pos": entry["pos"],
+                                            "orientation": entry["orientation"]}, path)))
+    if not poses:
+        raise ProtocolError("set", "no robot to set")
+    return Reidentify(poses=tuple(poses))
+
+
+def _parse_reidentified(raw) -> Reidentified:
+    _fields(raw, "", {"type", "version", "frame_number", "detail"})
+    return Reidentified(_integer(raw, "frame_number", "", 0, 1 << 62),
+                        _text(raw, "detail", "", limit=2000))
+
+
 _PARSERS = {
     "hello": _parse_hello,
     "heartbeat": _parse_heartbeat,
@@ -366,4 +439,6 @@ _PARSERS = {
     "wheels": _parse_wheels,
     "vision": _parse_vision,
     "world": _parse_world,
+    "reidentify": _parse_reidentify,
+    "reidentified": _parse_reidentified,
 }

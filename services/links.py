@@ -13,12 +13,13 @@ from __future__ import annotations
 
 import logging
 import weakref
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import zmq
 import zmq.asyncio
 
-from mi20.protocol.messages import MAX_MESSAGE, Message, ProtocolError, decode, encode
+from mi20.protocol.messages import MAX_MESSAGE, Error, Message, ProtocolError, decode, encode
 from mi20.services.security import Keyring
 
 log = logging.getLogger(__name__)
@@ -179,3 +180,49 @@ class Subscriber(_Link):
                 continue
             self.received += 1
             return message
+
+
+class Responder(_Link):
+    """Answers requests one by one (ZeroMQ REP), bound at ``url``: the estimator's control
+    link. A request that fails the checks is answered with an ``error`` message naming
+    the field, and counted."""
+
+    def __init__(self, context: zmq.asyncio.Context, url: str | None,
+                 options: LinkOptions | None = None) -> None:
+        self.options = options or LinkOptions()
+        self.socket = context.socket(zmq.REP)
+        self.socket.setsockopt(zmq.LINGER, 0)
+        self.socket.setsockopt(zmq.MAXMSGSIZE, self.options.max_message)
+        self.context = context
+        if url is not None:
+            _attach(self.socket, context, url, bind=True)
+        self.answered = 0
+        self.rejected = 0
+
+    async def serve(self, answer: Callable[[Message], Message]) -> None:
+        """Answer every request with ``answer(request)``, forever."""
+        while True:
+            data = await self.socket.recv(copy=True)
+            try:
+                reply = answer(decode(data))
+            except ProtocolError as exc:
+                self.rejected += 1
+                reply = Error("bad-request", str(exc))
+            await self.socket.send(encode(reply), copy=False)
+            self.answered += 1
+
+
+async def request(context: zmq.asyncio.Context, url: str, message: Message,
+                  timeout: float) -> Message:
+    """Send one request to a ``Responder`` at ``url`` and return its answer (TimeoutError
+    if none comes within ``timeout`` seconds; ProtocolError if the answer is not one)."""
+    sock = context.socket(zmq.REQ)
+    try:
+        sock.setsockopt(zmq.LINGER, 0)
+        _attach(sock, context, url, bind=False)
+        await sock.send(encode(message))
+        if not await sock.poll(int(timeout * 1000)):
+            raise TimeoutError(f"no answer from {url} within {timeout:g} s")
+        return decode(await sock.recv(copy=True))
+    finally:
+        sock.close(linger=0)

@@ -22,7 +22,7 @@ OBSERVER = "observer"
 KEY_OWNERS = ("sim", "vision", "estimator", "decision", "rf", OBSERVER)
 #: The module that binds each link (``[links]`` key): its public key is the link's server key.
 BINDERS = {"camera": "vision", "vision": "vision", "world": "estimator",
-           "wheels": "decision", "truth": "sim"}
+           "wheels": "decision", "truth": "sim", "control": "estimator"}
 
 
 def create_keys(folder: Path) -> list[Path]:

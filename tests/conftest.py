@@ -47,6 +47,7 @@ vision = "tcp://127.0.0.1:0"
 world = "tcp://127.0.0.1:0"
 wheels = "tcp://127.0.0.1:0"
 truth = "tcp://127.0.0.1:0"
+control = "tcp://127.0.0.1:0"
 [radio]
 port = "socket://127.0.0.1:0"
 dongle_port = 0

@@ -1,13 +1,24 @@
 """The messages behind protocol/golden/*: what each golden file must decode to."""
 
 from mi20.geometry import Pose, Velocity
-from mi20.protocol.messages import Error, Heartbeat, Hello, WheelsMessage
+from mi20.protocol.messages import (
+    Error,
+    Heartbeat,
+    Hello,
+    Reidentified,
+    Reidentify,
+    WheelsMessage,
+)
 from mi20.protocol.radio import RadioFrame, WheelCommand
 from mi20.world import BallDetection, BallState, RobotState, Visibility, VisionFrame, WorldState
 
 _own = Pose(0.25, -0.5, 1.5)
 
 MESSAGES = {
+    # ``mi20 assign --swap 2 3`` and ``--set 2 0.25 -0.5 1.5``, and the estimator's answer
+    "reidentify_swap": Reidentify(swap=(2, 3)),
+    "reidentify_set": Reidentify(poses=((2, _own),)),
+    "reidentified": Reidentified(frame_number=376, detail="swapped robots 2 and 3"),
     "hello": Hello(role="estimator", name="estimator-1"),
     "heartbeat": Heartbeat(timestamp=12.5),
     "error": Error(code="bad-field", detail="own[1].pos[0]: not a finite number"),

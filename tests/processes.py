@@ -60,7 +60,7 @@ async def start_all(path, timeout: float = 120.0):
 def write_bound(path: Path, system) -> Path:
     """``path`` with its links and radio port where ``system`` has them: ``bound.toml``."""
     values = {**system.links.by_key(), "port": system.radio.port}
-    text = re.sub(r'^(camera|vision|world|wheels|truth|port) = "[^"]*"$',
+    text = re.sub(r'^(camera|vision|world|wheels|truth|control|port) = "[^"]*"$',
                   lambda m: f'{m[1]} = "{values[m[1]]}"', path.read_text(), flags=re.M)
     text = re.sub(r"^dongle_port = \d+$", f"dongle_port = {system.radio.dongle_port}", text,
                   flags=re.M)

@@ -13,6 +13,7 @@ from mi20 import __version__
 from mi20.config import ConfigError, EstimatorConfig, load_config
 from mi20.services.cli import (
     argtypes,
+    assign,
     bench,
     demo,
     evaluate,
@@ -68,6 +69,7 @@ def build_parser() -> argparse.ArgumentParser:
     launch.add_parser(commands, common)
     soak.add_parser(commands, common)
     status.add_parser(commands, common)
+    assign.add_parser(commands, common)
     keys.add_parser(commands, common)
     modules.add_parsers(commands, common)
     return parser

@@ -19,6 +19,7 @@ from mi20.services.latency import describe
 from mi20.services.nodes.radio_port import PortUrlError
 from mi20.services.system.all_in_one import AllInOne, run_all_in_one
 from mi20.services.system.config import SystemConfig
+from mi20.services.system.supervisor import busy_addresses
 
 
 def add_parser(commands: argparse._SubParsersAction, common: argparse.ArgumentParser) -> None:
@@ -40,7 +41,8 @@ def add_parser(commands: argparse._SubParsersAction, common: argparse.ArgumentPa
     p.add_argument("--config", type=Path,
                    help="system TOML file, as for 'mi20 launch': its [decision], [sim], "
                         "estimator file and [radio] period and stale_after apply; the links "
-                        "are in-process and the radio port is the mock dongle's (default: "
+                        "are in-process (but for links.control, where 'mi20 assign' reaches "
+                        "the estimator) and the radio port is the mock dongle's (default: "
                         "built-in settings)")
     p.set_defaults(handler=run, config_kind="system")
 
@@ -52,12 +54,18 @@ def run(args: argparse.Namespace, _config: EstimatorConfig) -> int:
     if loaded is None:
         return 2
     system, estimator = loaded
+    control = system.links.control or None
+    if control and busy_addresses(system, only=("control",)):
+        console.print(f"mi20 run: {control} (the estimator's control link) is in use, by "
+                      "another mi20?: running without it, so mi20 assign cannot reach this "
+                      "one", markup=False, soft_wrap=True)
+        control = None
     live = Live(console=console, refresh_per_second=4, transient=False)
     try:
         with live:
             summary = asyncio.run(run_all_in_one(estimator, args.duration,
                                                  lambda state: live.update(_status(state)),
-                                                 system))
+                                                 system, control))
     except (zmq.ZMQError, OSError, PortUrlError) as exc:  # a node could not open or died
         console.print(f"mi20 run: {exc}", markup=False, style="red")
         return 1

@@ -14,12 +14,13 @@ from mi20.estimator import Estimator
 from mi20.geometry import Pose
 from mi20.motion import Control
 from mi20.protocol import ssl_tracker
-from mi20.protocol.messages import WheelsMessage
+from mi20.protocol.messages import Error, Reidentified, Reidentify, WheelsMessage
 from mi20.protocol.ssl_tracker import TrackerSource
 from mi20.services.latency import StageLatency
-from mi20.services.links import QUEUED, LinkOptions, Publisher, Subscriber
+from mi20.services.links import QUEUED, LinkOptions, Publisher, Responder, Subscriber
 from mi20.services.multicast import Group, Sender
 from mi20.services.nodes.base import Counters, Node, activity
+from mi20.start import line_up
 from mi20.world import VisionFrame, WorldState
 
 log = logging.getLogger(__name__)
@@ -34,8 +35,11 @@ class EstimatorService(Node):
     name = "estimator"
 
     def __init__(self, context: zmq.asyncio.Context, vision_url: str, wheels_url: str,
-                 world_url: str, config: EstimatorConfig, own: dict[int, Pose],
-                 tracker: tuple[Group, TrackerSource] | None = None) -> None:
+                 world_url: str, config: EstimatorConfig, own: dict[int, Pose] | None,
+                 tracker: tuple[Group, TrackerSource] | None = None,
+                 control_url: str | None = None, line_up: int = 0) -> None:
+        """``own``: the own robots' ids and start poses, or None to take them from the
+        first frame that shows ``line_up`` own robots (ids by x, left to right)."""
         super().__init__()
         # in one process every frame is tracked, in order: a stall is caught up, not
         # skipped (the decision module's link keeps only the latest world state, so it
@@ -51,8 +55,16 @@ class EstimatorService(Node):
         self.tracker = Sender(tracker[0]) if tracker else None
         self.tracker_source = tracker[1] if tracker else None
         self.binds = {"world": self.out}
+        # where re-identification requests are answered (mi20 assign)
+        self.control = Responder(context, control_url) if control_url else None
+        if self.control is not None:
+            self.links.append(self.control)
+            self.binds["control"] = self.control
         self.peers = {"vision": (self.vision, vision_url), "wheels": (self.wheels, wheels_url)}
-        self.estimator = Estimator(config, own)
+        self.config = config
+        self.estimator = Estimator(config, own) if own is not None else None
+        self.line_up = line_up
+        self.waited = 0  # frames that did not show the line-up the start rule waits for
         self.controls: dict[int, Control] = {}  # the latest commands
         # recent commands by the time of the frame they answered: a frame tracked late (a
         # backlog after a stall) is predicted with the commands in force then, not now
@@ -77,6 +89,8 @@ class EstimatorService(Node):
             frame = await self.vision.receive()
             if not isinstance(frame, VisionFrame):
                 continue
+            if self.estimator is None and not self._start_from(frame):
+                continue
             try:
                 world = self.estimator.step(frame, self.history.at(frame.timestamp))
             except ValueError as exc:  # a frame out of order: counted, not fatal
@@ -90,8 +104,47 @@ class EstimatorService(Node):
             self.latency.mark(frame.t_received)
             self.counters.frames += 1
 
+    def _start_from(self, frame: VisionFrame) -> bool:
+        """Start tracking from this frame if it shows the line-up (ids by x)."""
+        poses = line_up(frame.own, self.line_up)
+        if poses is None:
+            self.waited += 1
+            return False
+        self.estimator = Estimator(self.config, poses)
+        log.info("robots 1 to %d identified left to right in frame %d", self.line_up,
+                 frame.frame_number)
+        return True
+
+    def answer(self, message) -> Reidentified | Error:
+        """Carry out a re-identification request between two frames; what was done, or
+        why not."""
+        if not isinstance(message, Reidentify):
+            return Error("bad-request", f"the control link takes reidentify messages, not "
+                                        f"{type(message).__name__}")
+        if self.estimator is None:
+            return Error("not-started", f"no robot is tracked yet: waiting for a frame with "
+                                        f"{self.line_up} own robots in a row")
+        tracked = self.estimator.own.ids
+        asked = message.swap if message.swap is not None else [i for i, _ in message.poses]
+        unknown = [i for i in asked if i not in tracked]
+        if unknown:
+            return Error("unknown-robot", f"robot {unknown[0]} is not tracked (tracked: "
+                                          f"{', '.join(map(str, sorted(tracked)))})")
+        if message.swap is not None:
+            self.estimator.swap(*message.swap)
+            detail = f"swapped robots {message.swap[0]} and {message.swap[1]}"
+        else:
+            self.estimator.reidentify(dict(message.poses))
+            detail = "set " + ", ".join(f"robot {i} to ({p.x:.3f}, {p.y:.3f}, {p.theta:.3f})"
+                                        for i, p in message.poses)
+        log.warning("re-identified: %s", detail)
+        return Reidentified(self.last.frame_number if self.last else 0, detail)
+
     async def serve(self) -> None:
-        await asyncio.gather(self._follow_wheels(), self._estimate())
+        work = [self._follow_wheels(), self._estimate()]
+        if self.control is not None:
+            work.append(self.control.serve(self.answer))
+        await asyncio.gather(*work)
 
     async def close(self) -> None:
         await super().close()
@@ -100,10 +153,16 @@ class EstimatorService(Node):
 
     def report(self) -> str:
         """Vision frames and wheel commands in, world states out (and tracker packets)."""
-        extra = ""
+        notes = []
+        if self.estimator is None:
+            notes.append(f"waiting for {self.line_up} own robots in a row "
+                         f"({self.waited} frames so far)")
         if self.tracker is not None:
-            extra = (f"tracker {self.tracker.group.url}: {self.tracker.sent} sent, "
-                     f"{self.tracker.errors} refused")
+            notes.append(f"tracker {self.tracker.group.url}: {self.tracker.sent} sent, "
+                         f"{self.tracker.errors} refused")
+        if self.control is not None and self.control.answered:
+            notes.append(f"{self.control.answered} control requests")
+        extra = "; ".join(notes)
         return activity(self.vision.received + self.wheels.received, self.counters.frames,
                         self.counters.errors + self.vision.rejected + self.wheels.rejected,
                         self.latency, extra)

@@ -29,7 +29,7 @@ from mi20.swaps import SwapCounter
 #: The all-in-one process's links: the same nodes as the networked mode, in-process.
 #: No truth link: the status reads the simulator's truth directly.
 INPROC = Links(camera="inproc://camera", vision="inproc://vision", world="inproc://world",
-               wheels="inproc://wheels", truth="")
+               wheels="inproc://wheels", truth="", control="inproc://control")
 
 
 @dataclass(slots=True)
@@ -68,14 +68,17 @@ class Summary:
 
 async def run_all_in_one(config: EstimatorConfig, duration: float,
                          show: Callable[[AllInOne], None] | None = None,
-                         system: SystemConfig | None = None) -> Summary:
+                         system: SystemConfig | None = None,
+                         control: str | None = None) -> Summary:
     """Run the whole system for ``duration`` seconds (or until SIGINT or SIGTERM), calling
     ``show`` after each new world state.
 
     ``system`` places the robots and sets the decision policy, camera and radio as in the
     networked mode; its links are replaced by in-process ones, and the mock dongle listens
-    on any free port."""
-    system = dataclasses.replace(system or SystemConfig(), links=INPROC)
+    on any free port. ``control``, a TCP address, is where the estimator answers
+    ``mi20 assign`` (None: only inside this process)."""
+    links = INPROC if control is None else dataclasses.replace(INPROC, control=control)
+    system = dataclasses.replace(system or SystemConfig(), links=links)
     system.check_layout(config)
     own = system.sim.own_start()
     context = zmq.asyncio.Context()

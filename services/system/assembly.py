@@ -49,7 +49,8 @@ def build(module: str, context: zmq.asyncio.Context, system: SystemConfig,
         publish = ((Group(tracker.group, tracker.port, tracker.interface),
                     TrackerSource.new(vision.own)) if tracker.publish else None)
         return EstimatorService(context, links.vision, links.wheels, links.world, estimator,
-                                own, publish)
+                                system.start_poses(), publish, links.control or None,
+                                system.start_robots)
     if module == "decision":
         return DecisionService(context, links.world, links.wheels,
                                system.decision.build(estimator.robot.wheel_base))

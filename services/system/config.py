@@ -17,22 +17,25 @@ from mi20.geometry import Pose
 from mi20.services.multicast import is_ipv4, is_multicast
 from mi20.services.nodes.radio_port import port_url_problem
 from mi20.services.security import is_loopback, missing_keys
+from mi20.start import RULES
 
 MODULES = ("sim", "vision", "estimator", "decision", "rf")
-LINK_KEYS = ("camera", "vision", "world", "wheels", "truth")
+LINK_KEYS = ("camera", "vision", "world", "wheels", "truth", "control")
 
 
 @dataclass(frozen=True, slots=True)
 class Links:
     """ZeroMQ URLs of the links. Publishers bind, except cameras, which connect to the
     vision receiver's ``camera`` address. ``truth`` may be '' (the simulator publishes no
-    truth; status tools then have none to compare with)."""
+    truth; status tools then have none to compare with). ``control`` is where the
+    estimator answers re-identification requests (``mi20 assign``)."""
 
     camera: str = "tcp://127.0.0.1:5601"
     vision: str = "tcp://127.0.0.1:5602"
     world: str = "tcp://127.0.0.1:5603"
     wheels: str = "tcp://127.0.0.1:5604"
     truth: str = "tcp://127.0.0.1:5605"
+    control: str = "tcp://127.0.0.1:5606"
 
     def __post_init__(self) -> None:
         for name in LINK_KEYS:
@@ -218,6 +221,39 @@ class TrackerSettings:
 
 
 @dataclass(frozen=True, slots=True)
+class StartPose:
+    """One own robot's id and where it stands at the start (m, rad)."""
+
+    id: int
+    x: float
+    y: float
+    theta: float = 0.0
+
+
+@dataclass(frozen=True, slots=True)
+class StartSettings:
+    """Who is who at the start. ``rule``: ``layout`` (the simulated field's facing pairs,
+    as the operator places them), ``poses`` (each ``[[start.own]]`` entry: id, x, y,
+    theta), or ``left-to-right`` (a kick-off line-up: ids 1 to ``robots`` from left to
+    right in the first frame that shows ``robots`` own robots; 0: as many as ``sim.own``)."""
+
+    rule: str = "layout"
+    own: tuple[StartPose, ...] = ()
+    robots: int = 0
+
+    def __post_init__(self) -> None:
+        require(self.rule in RULES, "rule", f"{self.rule!r} is not one of " + ", ".join(RULES))
+        require(0 <= self.robots <= 11, "robots", "must be 1 to 11 robots (0: sim.own)")
+        if self.rule == "poses":
+            require(bool(self.own), "own", "rule 'poses' needs [[start.own]] entries")
+        seen: set[int] = set()
+        for k, pose in enumerate(self.own):
+            require(1 <= pose.id <= 255, f"own[{k}].id", "must be a radio id, 1 to 255")
+            require(pose.id not in seen, f"own[{k}].id", f"robot {pose.id} is listed twice")
+            seen.add(pose.id)
+
+
+@dataclass(frozen=True, slots=True)
 class SystemConfig:
     """``estimator`` is the estimator's TOML file, relative to this one ('' for defaults)."""
 
@@ -228,7 +264,22 @@ class SystemConfig:
     security: Security = dataclasses.field(default_factory=Security)
     vision: VisionSettings = dataclasses.field(default_factory=VisionSettings)
     tracker: TrackerSettings = dataclasses.field(default_factory=TrackerSettings)
+    start: StartSettings = dataclasses.field(default_factory=StartSettings)
     estimator: str = ""
+
+    def start_poses(self) -> dict[int, Pose] | None:
+        """The own robots' ids and start poses by the start rule; None when the first
+        frame decides (``left-to-right``)."""
+        if self.start.rule == "poses":
+            return {p.id: Pose(p.x, p.y, p.theta) for p in self.start.own}
+        if self.start.rule == "left-to-right":
+            return None
+        return self.sim.own_start()
+
+    @property
+    def start_robots(self) -> int:
+        """How many own robots the ``left-to-right`` rule waits for."""
+        return self.start.robots or self.sim.own
 
     def __post_init__(self) -> None:
         for k, target in enumerate(self.decision.targets):
@@ -247,6 +298,15 @@ class SystemConfig:
                 require(abs(value) <= limit, f"decision.targets[{k}].{axis}",
                         f"{value} m is off the field (a robot's centre stays within "
                         f"±{limit:.3f} m)")
+        for k, start in enumerate(self.start.own):  # the same robots as the field's own
+            for axis, limit in limits:
+                require(abs(getattr(start, axis)) <= limit, f"start.own[{k}].{axis}",
+                        f"{getattr(start, axis)} m is off the field (a robot's centre stays "
+                        f"within ±{limit:.3f} m)")
+            for other in self.start.own[k + 1:]:
+                require(math.dist((start.x, start.y), (other.x, other.y)) > 2 * margin,
+                        f"start.own[{k}]", f"robots {start.id} and {other.id} would stand on "
+                        "top of each other")
         starts = [("sim.own", p) for p in self.sim.own_start().values()]
         starts += [("sim.opponents", p) for p in self.sim.opponents_start(field_).values()]
         for key, pose in starts:

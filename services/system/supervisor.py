@@ -32,19 +32,23 @@ REPORT_EVERY = 1.0
 STOP_ORDER = ("decision", "rf", "estimator", "vision", "sim")
 
 
-def busy_addresses(system) -> list[tuple[str, str]]:
+def busy_addresses(system, only: tuple[str, ...] | None = None) -> list[tuple[str, str]]:
     """The TCP addresses this PC's modules would bind that something already holds, each
     with the module that binds it: found before starting anything, since a second system's
-    status would otherwise read the first one's links."""
+    status would otherwise read the first one's links. ``only``: these links alone."""
     links, radio = system.links, system.radio
-    bound = [(links.camera, "the vision receiver's camera link"),
-             (links.vision, "the vision receiver's vision link"),
-             (links.world, "the estimator's world link"),
-             (links.wheels, "the decision module's wheels link"),
-             (links.truth, "the simulator's truth link"),
-             (f"tcp://{radio.dongle_host}:{radio.dongle_port}", "the simulator's mock dongle")]
+    bound = [("camera", links.camera, "the vision receiver's camera link"),
+             ("vision", links.vision, "the vision receiver's vision link"),
+             ("world", links.world, "the estimator's world link"),
+             ("wheels", links.wheels, "the decision module's wheels link"),
+             ("truth", links.truth, "the simulator's truth link"),
+             ("control", links.control, "the estimator's control link"),
+             ("dongle", f"tcp://{radio.dongle_host}:{radio.dongle_port}",
+              "the simulator's mock dongle")]
     busy = []
-    for url, owner in bound:
+    for key, url, owner in bound:
+        if only is not None and key not in only:
+            continue
         if not url.startswith("tcp://"):
             continue
         host, _, port = url.removeprefix("tcp://").rpartition(":")

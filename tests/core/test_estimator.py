@@ -331,3 +331,22 @@ def test_a_lost_robot_never_takes_a_shoved_live_robots_detection():
     t += 1 / FPS  # with its gate grown, robot 1 takes it back
     state = estimator.step(VisionFrame(t, own=(Pose(0.06, 0, 0),)))
     assert state.robot(1).visibility is Visibility.SEEN
+
+
+def test_swap_moves_the_labels_and_each_track_keeps_its_filter():
+    estimator = Estimator(_config(), {1: Pose(-0.5, 0, 0), 2: Pose(0, 0, 0), 3: Pose(0.5, 0, 0)})
+    frame = (Pose(-0.5, 0, 0), Pose(0, 0, 0), Pose(0.5, 0, 0))
+    estimator.step(VisionFrame(0.0, own=frame))
+    before = estimator.own_bank.get(np.arange(3))[1].copy()  # covariances by row
+    estimator.swap(2, 3)  # the robots labelled 2 and 3 were each other
+    assert estimator.own.ids == [1, 2, 3]  # rows stay sorted by id
+    after = estimator.own_bank.get(np.arange(3))[1]
+    assert np.array_equal(after[1], before[2]) and np.array_equal(after[2], before[1])
+    state = estimator.step(VisionFrame(1 / FPS, own=frame))
+    assert [r.id for r in state.own] == [1, 2, 3]
+    assert state.robot(2).pose.x == pytest.approx(0.5, abs=1e-3)  # 2 is the one at 0.5
+    assert state.robot(3).pose.x == pytest.approx(0.0, abs=1e-3)
+    assert state.robot(1).pose.x == pytest.approx(-0.5, abs=1e-3)
+    with pytest.raises(KeyError):
+        estimator.swap(1, 9)
+    assert estimator.own.ids == [1, 2, 3]  # nothing changed by the refused swap

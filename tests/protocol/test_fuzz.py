@@ -36,7 +36,8 @@ def test_mi20_fuzz_feeds_every_decoder_and_a_running_vision_receiver(tmp_path, c
     out = tmp_path / "fuzz.json"
     assert main(["fuzz", "--inputs", "3000", "--json", str(out)]) == 0
     rows = {r["target"]: r for r in json.loads(out.read_text())["rows"]}
-    assert set(rows) == {"wire messages", "radio frames", "vision receiver"}
+    assert set(rows) == {"wire messages", "radio frames", "SSL-Vision packets",
+                         "vision receiver"}
     for row in rows.values():
         assert row["inputs"] == 3000 and row["crashes"] == 0
     receiver = rows["vision receiver"]
@@ -51,3 +52,10 @@ def test_a_stream_of_bad_messages_is_logged_sparsely_but_counted_whole():
     assert logged[:10] == [1, 2, 3, 4, 5, 6, 7, 8, 9, 10]
     assert logged[9:19] == [10, 20, 30, 40, 50, 60, 70, 80, 90, 100]
     assert logged[-3:] == [1000, 2000, 3000] and len(logged) == 30
+
+
+def test_ssl_vision_packets_are_taken_or_refused_never_crashing():
+    report = fuzzing.fuzz_ssl_vision(20_000, seed=1)
+    assert report.crashes == 0, report.examples[:1]
+    assert report.accepted > 100 and report.rejected > 10_000
+    assert report.accepted + report.rejected == report.inputs

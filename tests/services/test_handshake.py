@@ -82,7 +82,8 @@ def _port_0_file(tmp_path):
     path = tmp_path / "system.toml"
     path.write_text('[links]\ncamera = "tcp://127.0.0.1:0"\nvision = "tcp://127.0.0.1:0"\n'
                     'world = "tcp://127.0.0.1:0"\nwheels = "tcp://127.0.0.1:0"\n'
-                    'truth = "tcp://127.0.0.1:0"\n[radio]\nport = "socket://127.0.0.1:0"\n'
+                    'truth = "tcp://127.0.0.1:0"\ncontrol = "tcp://127.0.0.1:0"\n'
+                    '[radio]\nport = "socket://127.0.0.1:0"\n'
                     "dongle_port = 0\n")
     return path
 

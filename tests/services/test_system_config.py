@@ -118,3 +118,47 @@ def test_the_radio_s_baud_rate_is_read(tmp_path):
     path.write_text('[radio]\nport = "/dev/ttyUSB0"\nbaudrate = 57600\n')
     system, _ = load_system(path)
     assert (system.radio.port, system.radio.baudrate) == ("/dev/ttyUSB0", 57600)
+
+
+def _load(tmp_path, text):
+    path = tmp_path / "system.toml"
+    path.write_text(text)
+    return load_system(path)[0]
+
+
+def test_start_poses_come_from_the_file_and_the_rule_decides(tmp_path):
+    from mi20.geometry import Pose
+
+    system = _load(tmp_path, '[start]\nrule = "poses"\n[[start.own]]\nid = 7\nx = 0.5\n'
+                             'y = -0.25\ntheta = 1.5\n')
+    assert system.start_poses() == {7: Pose(0.5, -0.25, 1.5)}
+    line = _load(tmp_path, '[start]\nrule = "left-to-right"\nrobots = 3\n')
+    assert line.start_poses() is None and line.start_robots == 3
+    assert _load(tmp_path, '[start]\nrule = "left-to-right"\n').start_robots == 4  # sim.own
+    assert _load(tmp_path, "").start_poses() == _load(tmp_path, "").sim.own_start()
+
+
+@pytest.mark.parametrize(("text", "problem"), [
+    ('[start]\nrule = "random"\n', "start.rule: 'random' is not one of layout, poses"),
+    ('[start]\nrule = "poses"\n', "start.own: rule 'poses' needs [[start.own]] entries"),
+    ('[start]\nrule = "poses"\n[[start.own]]\nid = 1\nx = 0.0\ny = 0.0\n'
+     '[[start.own]]\nid = 1\nx = 0.5\ny = 0.0\n', "start.own[1].id: robot 1 is listed twice"),
+    ('[start]\nrule = "poses"\n[[start.own]]\nid = 1\nx = 9.0\ny = 0.0\n',
+     "start.own[0].x: 9.0 m is off the field"),
+    ('[start]\nrule = "poses"\n[[start.own]]\nid = 1\nx = 0.0\ny = 0.0\n'
+     '[[start.own]]\nid = 2\nx = 0.01\ny = 0.0\n', "robots 1 and 2 would stand on top"),
+    ('[vision]\nsource = "webcam"\n', "vision.source: 'webcam' is not one of mi20, ssl-vision"),
+    ('[vision]\ngroup = "10.0.0.1"\n', "vision.group: '10.0.0.1' is not an IPv4 multicast"),
+    ('[vision]\ninterface = "eth0"\n', "vision.interface: 'eth0' is not the IPv4 address"),
+    ('[vision]\nown = "red"\n', "vision.own: 'red' is not blue or yellow"),
+    ('[vision]\nidentity = "vision"\n', "vision.identity: 'vision' is not supported"),
+    ('[tracker]\nport = 0\n', "tracker.port: must be the port the tracker's clients"),
+    ('[sim]\ncameras = 9\n', "sim.cameras: must be 1 to 8 cameras"),
+])
+def test_start_vision_and_tracker_errors_name_the_file_and_key(tmp_path, text, problem):
+    path = tmp_path / "system.toml"
+    path.write_text(text)
+    with pytest.raises(ConfigError) as caught:
+        load_system(path)
+    assert str(caught.value).startswith(f"{path}: ")
+    assert problem in str(caught.value)
