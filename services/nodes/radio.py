@@ -8,11 +8,13 @@ from collections.abc import Mapping
 
 import zmq.asyncio
 
+from mi20.protocol import firasim
 from mi20.protocol.messages import WheelsMessage
 from mi20.protocol.radio import RadioError
 from mi20.services.latency import StageLatency
 from mi20.services.links import Subscriber
 from mi20.services.nodes.base import Node, activity
+from mi20.services.nodes.firasim_radio import SCHEME, FiraSimRadio
 from mi20.services.nodes.radio_port import RfService
 
 log = logging.getLogger(__name__)
@@ -25,10 +27,15 @@ class RadioService(Node):
     name = "rf"
 
     def __init__(self, context: zmq.asyncio.Context, wheels_url: str, port_url: str,
-                 period: float = 1 / 60, stale_after: float = 0.1, baudrate: int = 115200):
+                 period: float = 1 / 60, stale_after: float = 0.1, baudrate: int = 115200,
+                 yellow: bool = False, wheel_radius: float = firasim.WHEEL_RADIUS):
+        """``port_url``: a serial port (device path or pyserial URL), or
+        ``firasim://HOST:PORT`` to drive FIRASim's team (``yellow`` or blue)."""
         super().__init__()
-        self.rf = RfService(port_url, period=period, stale_after=stale_after,
-                            baudrate=baudrate)
+        self.rf = (FiraSimRadio(port_url, yellow, period, stale_after, wheel_radius)
+                   if port_url.startswith(SCHEME)
+                   else RfService(port_url, period=period, stale_after=stale_after,
+                                  baudrate=baudrate))
         self.wheels = Subscriber(context, None)
         self.links = [self.wheels]
         self.peers = {"wheels": (self.wheels, wheels_url)}

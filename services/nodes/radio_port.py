@@ -24,9 +24,11 @@ from mi20.protocol.messages import WheelsMessage
 
 log = logging.getLogger(__name__)
 
-#: The pyserial URLs the broadcaster writes to, beside a plain device path. ``loop://`` is
-#: not one: nothing reads it, so it fills up; ``alt://``, ``cp2110://`` need what is not here.
-PORT_SCHEMES = ("socket://", "rfc2217://", "spy://", "hwgrep://")
+#: The pyserial URLs the broadcaster writes to, beside a plain device path, and
+#: ``firasim://HOST:PORT``, FIRASim's command port (not a serial port: UDP packets).
+#: ``loop://`` is not one: nothing reads it, so it fills up; ``alt://``, ``cp2110://`` need
+#: what is not here.
+PORT_SCHEMES = ("socket://", "rfc2217://", "spy://", "hwgrep://", "firasim://")
 
 
 #: Failed opens of a port never opened before the first warning: a second of retries.
@@ -79,18 +81,29 @@ class Broadcaster:
 
     def tick(self, now: float) -> bytes | None:
         """The frame to send now, or None before any robot was ever commanded."""
-        if not self._commands:
-            return None
-        if self.stale(now):
-            return self.stop()
-        return self._frame(self._commands)
+        commands = self.tick_commands(now)
+        return None if commands is None else self._frame(commands)
 
     def stop(self) -> bytes | None:
         """A frame that stops every robot ever commanded."""
+        commands = self.stop_commands()
+        return None if commands is None else self._frame(commands)
+
+    def tick_commands(self, now: float) -> dict[int, tuple[float, float]] | None:
+        """The commands to send now (stop, if stale), or None before any robot was ever
+        commanded: for a backend with frames of its own."""
+        if not self._commands:
+            return None
+        if self.stale(now):
+            return self.stop_commands()
+        return dict(self._commands)
+
+    def stop_commands(self) -> dict[int, tuple[float, float]] | None:
+        """Stop for every robot ever commanded (None if none was)."""
         if not self._commands:
             return None
         self.stops_sent += 1
-        return self._frame({robot_id: (0.0, 0.0) for robot_id in self._commands})
+        return {robot_id: (0.0, 0.0) for robot_id in self._commands}
 
     def _frame(self, commands: dict[int, tuple[float, float]]) -> bytes:
         frame = radio.RadioFrame(self._sequence, tuple(

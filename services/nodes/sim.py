@@ -16,7 +16,8 @@ import zmq.asyncio
 from mi20.decision import PROBE_ID, PROBE_MODULUS
 from mi20.field import Field
 from mi20.geometry import Pose
-from mi20.protocol import ssl_vision
+from mi20.protocol import firasim, ssl_vision
+from mi20.protocol.messages import ProtocolError
 from mi20.protocol.radio import RadioReceiver
 from mi20.services.links import QUEUED, Publisher
 from mi20.services.multicast import Group, Sender
@@ -68,6 +69,11 @@ class MockDongle:
             self.receiver.errors += receiver.errors
             writer.close()
 
+    @property
+    def errors(self) -> int:
+        """Radio bytes that made no frame."""
+        return self.receiver.errors
+
     def _time_probe(self, frame) -> None:
         for command in frame.commands:
             if command.id == PROBE_ID:
@@ -85,6 +91,71 @@ class MockDongle:
             if readers:  # (Python 3.11 logs an error for a reader still running at exit)
                 await asyncio.wait(readers, timeout=1.0)
             await self.server.wait_closed()
+
+
+class FiraSimPort:
+    """The simulated field's radio end when it plays FIRASim: FIRASim command packets on
+    UDP (``firasim://HOST:PORT``), our team's wheel speeds taken as the mock dongle takes
+    radio frames. A packet that is not one is counted."""
+
+    scheme = "firasim"
+
+    def __init__(self, yellow: bool, wheel_radius: float = firasim.WHEEL_RADIUS) -> None:
+        self.yellow, self.wheel_radius = yellow, wheel_radius
+        self.commands: dict[int, tuple[float, float]] = {}
+        self.heard_at = -math.inf
+        self.frames_heard = 0
+        self.errors = 0
+        self.sent_at: dict[int, float] = {}  # (probes are timed by the mock dongle only)
+        self.latencies: list[float] = []
+        self.port: int | None = None
+        self._transport: asyncio.DatagramTransport | None = None
+
+    async def start(self, host: str = "127.0.0.1", port: int = 0) -> int:
+        loop = asyncio.get_running_loop()
+        port_end = self
+
+        class Listener(asyncio.DatagramProtocol):
+            def datagram_received(self, data: bytes, _address) -> None:
+                port_end.take(data, loop.time())
+
+        self._transport, _ = await loop.create_datagram_endpoint(
+            Listener, local_addr=(host, port))
+        self.port = self._transport.get_extra_info("sockname")[1]
+        return self.port
+
+    def take(self, data: bytes, now: float) -> None:
+        try:
+            commands = firasim.decode_commands(data, self.yellow, self.wheel_radius)
+        except ProtocolError:
+            self.errors += 1
+            return
+        self.commands.update(commands)
+        self.heard_at = now
+        self.frames_heard += 1
+
+    async def close(self) -> None:
+        if self._transport is not None:
+            self._transport.close()
+
+
+class FiraSimCamera:
+    """The simulated field's camera as FIRASim: each frame as an ``Environment`` packet to
+    FIRASim's group, every robot with its id and true pose (FIRASim's frames are exact;
+    the vision receiver adds noise if asked, and drops our robots' ids)."""
+
+    def __init__(self, group: Group, own: str = "blue") -> None:
+        self.sender = Sender(group)
+        self.own = own
+
+    def send(self, frame: VisionFrame, robots) -> None:
+        other = "yellow" if self.own == "blue" else "blue"
+        teams = {self.own: [], other: []}
+        for robot in robots:
+            teams[self.own if robot.team is Team.OWN else other].append((robot.id, robot.pose))
+        ball = (frame.balls[0].x, frame.balls[0].y) if frame.balls else None
+        self.sender.send(firasim.encode_environment(firasim.FiraFrame(
+            frame.frame_number, tuple(teams["blue"]), tuple(teams["yellow"]), ball)))
 
 
 class SslVisionCamera:
@@ -125,7 +196,11 @@ class SimService(Node):
                  camera: CameraConfig | None = None, seed: int = 0,
                  truth_url: str | None = None, dongle: tuple[str, int] = ("127.0.0.1", 0),
                  latency_log: str | None = None,
-                 ssl_vision_camera: SslVisionCamera | None = None) -> None:
+                 ssl_vision_camera: SslVisionCamera | None = None,
+                 firasim_ends: tuple[FiraSimCamera, FiraSimPort] | None = None) -> None:
+        """The camera speaks mi20's frames on ``camera_url``, or SSL-Vision
+        (``ssl_vision_camera``), or FIRASim (``firasim_ends``: its camera, and its command port
+        in place of the mock dongle)."""
         super().__init__()
         self.sim = SimField(field_, own, opponents or {})
         self.camera = Camera(camera or CameraConfig(), np.random.default_rng(seed))
@@ -136,12 +211,13 @@ class SimService(Node):
         self.links = [self.truth_out] if self.truth_out else []
         # the camera speaks SSL-Vision on a multicast group, or mi20's frames on its link
         self.ssl_vision = ssl_vision_camera
+        self.firasim_camera = firasim_ends[0] if firasim_ends else None
         self.out: Publisher | None = None
-        if ssl_vision_camera is None:
+        if ssl_vision_camera is None and firasim_ends is None:
             self.out = Publisher(context, None, options=QUEUED)
             self.links.append(self.out)
             self.peers = {"camera": (self.out, camera_url)}
-        self.dongle = MockDongle()
+        self.dongle = firasim_ends[1] if firasim_ends else MockDongle()  # the radio's end
         self.dongle_address = dongle  # (host, port); port 0: any free one
         self.latency_log = latency_log  # where close() writes the probes' latencies
         self.counters = Counters()
@@ -152,9 +228,11 @@ class SimService(Node):
         await self.dongle.start(*self.dongle_address)
 
     def bound(self) -> dict[str, str]:
-        """The truth link, and the mock dongle as the URL a broadcaster opens (``dongle``)."""
+        """The truth link, and the radio's far end as the URL a broadcaster opens
+        (``dongle``: the mock dongle's socket://, or FIRASim's command port)."""
+        scheme = getattr(self.dongle, "scheme", "socket")
         return {**super().bound(),
-                "dongle": f"socket://{self.dongle_address[0]}:{self.dongle.port}"}
+                "dongle": f"{scheme}://{self.dongle_address[0]}:{self.dongle.port}"}
 
     async def serve(self) -> None:
         loop = asyncio.get_running_loop()
@@ -174,6 +252,8 @@ class SimService(Node):
                 self.dongle.sent_at[number] = loop.time()
                 if self.ssl_vision is not None:
                     self.ssl_vision.send(shot.frame, self.field)
+                elif self.firasim_camera is not None:
+                    self.firasim_camera.send(shot.frame, robots)
                 else:
                     await self.out.send(shot.frame)
                 self.counters.frames += 1
@@ -185,23 +265,25 @@ class SimService(Node):
         """Connect the camera link, or send SSL-Vision's packets to the port the vision
         receiver listens on (``ssl_vision``, when it bound port 0)."""
         super().connect(addresses)
-        if self.ssl_vision is not None and addresses and "ssl_vision" in addresses:
-            self.ssl_vision.sender.retarget(int(addresses["ssl_vision"].rpartition(":")[2]))
+        addresses = addresses or {}
+        for camera, key in ((self.ssl_vision, "ssl_vision"), (self.firasim_camera, "firasim")):
+            if camera is not None and key in addresses:
+                camera.sender.retarget(int(addresses[key].rpartition(":")[2]))
 
     async def close(self) -> None:
         """Close the links, then the dongle (after the broadcaster's last frames), and write
         the latency log if one is asked for."""
         await super().close()
-        if self.ssl_vision is not None:
-            self.ssl_vision.sender.close()
+        for camera in (self.ssl_vision, self.firasim_camera):
+            if camera is not None:
+                camera.sender.close()
         await self.dongle.close()
         if self.latency_log:
             Path(self.latency_log).write_text(json.dumps(self.dongle.latencies))
 
     def report(self) -> str:
         """Radio frames heard in, camera frames out, radio bytes that made no frame."""
-        return activity(self.dongle.frames_heard, self.counters.frames,
-                        self.dongle.receiver.errors)
+        return activity(self.dongle.frames_heard, self.counters.frames, self.dongle.errors)
 
     def _truth_state(self, frame: VisionFrame, robots) -> WorldState:
         """The simulator's truth as a world state, for status and evaluation tools."""

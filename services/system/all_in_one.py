@@ -88,12 +88,13 @@ async def run_all_in_one(config: EstimatorConfig, duration: float,
     async with contextlib.AsyncExitStack() as nodes:  # closed in reverse: the dongle last
         sim = await nodes.enter_async_context(build("sim", context, system, config, 0))
         system = dataclasses.replace(system, radio=dataclasses.replace(
-            system.radio, port=f"socket://127.0.0.1:{sim.dongle.port}"))
+            system.radio, port=sim.bound()["dongle"]))  # the mock dongle or FIRASim's port
         state = AllInOne(sim, *[await nodes.enter_async_context(build(name, context, system,
                                                                       config))
                                 for name in ("vision", "estimator", "decision", "rf")])
-        if sim.ssl_vision is not None:  # to the port the vision receiver joined on (0: any)
-            sim.ssl_vision.sender.retarget(state.vision.receiver.port)
+        camera = sim.ssl_vision or sim.firasim_camera
+        if camera is not None:  # to the port the vision receiver joined on (0: any)
+            camera.sender.retarget(state.vision.receiver.port)
         running = [asyncio.create_task(node.run(stop))
                    for node in (sim, state.vision, state.estimator, state.decision,
                                 state.radio)]

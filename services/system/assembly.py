@@ -17,8 +17,8 @@ from mi20.services.nodes import (
     SimService,
     VisionService,
 )
-from mi20.services.nodes.sim import SslVisionCamera
-from mi20.services.nodes.ssl_vision import SslVisionService
+from mi20.services.nodes.league_vision import FiraSimVisionService, SslVisionService
+from mi20.services.nodes.sim import FiraSimCamera, FiraSimPort, SslVisionCamera
 from mi20.services.system.config import SystemConfig
 from mi20.sim.camera import CameraConfig
 
@@ -30,19 +30,28 @@ def build(module: str, context: zmq.asyncio.Context, system: SystemConfig,
     links, radio, sim, vision = system.links, system.radio, system.sim, system.vision
     own = sim.own_start()
     ssl_group = Group(vision.group, vision.port, vision.interface)
+    fira_group = Group(vision.firasim_group, vision.firasim_port, vision.interface)
+    yellow = vision.own == "yellow"
     if module == "sim":
         field_ = estimator.field.build()
         camera = (SslVisionCamera(ssl_group, sim.cameras, sim.overlap, vision.own)
                   if vision.source == "ssl-vision" else None)
+        fira = ((FiraSimCamera(fira_group, vision.own),
+                 FiraSimPort(yellow, radio.firasim_wheel_radius))
+                if vision.source == "firasim" else None)
         return SimService(context, links.camera, field_, own, sim.opponents_start(field_),
                           CameraConfig(rate=sim.camera_rate), truth_url=links.truth or None,
                           dongle=(radio.dongle_host,
                                   radio.dongle_port if dongle_port is None else dongle_port),
-                          latency_log=sim.latency_log or None, ssl_vision_camera=camera)
+                          latency_log=sim.latency_log or None, ssl_vision_camera=camera,
+                          firasim_ends=fira)
     if module == "vision":
         if vision.source == "ssl-vision":
             return SslVisionService(context, ssl_group, links.vision, MergeSettings(
                 vision.own, vision.merge_window, vision.fuse_radius))
+        if vision.source == "firasim":
+            return FiraSimVisionService(context, fira_group, links.vision, vision.own,
+                                        vision.noise, vision.noise_theta)
         return VisionService(context, links.camera, links.vision)
     if module == "estimator":
         tracker = system.tracker
@@ -56,5 +65,5 @@ def build(module: str, context: zmq.asyncio.Context, system: SystemConfig,
                                system.decision.build(estimator.robot.wheel_base))
     if module == "rf":
         return RadioService(context, links.wheels, radio.port, radio.period, radio.stale_after,
-                            radio.baudrate)
+                            radio.baudrate, yellow, radio.firasim_wheel_radius)
     raise ValueError(f"unknown module {module!r}")

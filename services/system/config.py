@@ -63,7 +63,8 @@ class Security:
 class Radio:
     """The serial port the broadcaster opens (a device path, or ``socket://`` to the mock
     dongle, which listens on ``dongle_host:dongle_port``) at ``baudrate``, its tick and its
-    watchdog."""
+    watchdog; or ``firasim://HOST:PORT``, FIRASim's command port (the simulated field
+    playing FIRASim listens there on ``dongle_host:dongle_port``)."""
 
     port: str = "socket://127.0.0.1:5610"
     baudrate: int = 115200
@@ -71,8 +72,10 @@ class Radio:
     dongle_port: int = 5610
     period: float = 1 / 60
     stale_after: float = 0.1
+    firasim_wheel_radius: float = 0.026  # m: wheel speeds to FIRASim's rad/s (firasim://)
 
     def __post_init__(self) -> None:
+        require(self.firasim_wheel_radius > 0, "firasim_wheel_radius", "must be positive")
         problem = port_url_problem(self.port)
         require(problem is None, "port", problem or "")
         require(self.baudrate > 0, "baudrate", "must be positive")
@@ -171,18 +174,19 @@ def _multicast(address: str, port: int, interface: str) -> None:
 
 
 #: Where the vision receiver's camera frames come from.
-VISION_SOURCES = ("mi20", "ssl-vision")
+VISION_SOURCES = ("mi20", "ssl-vision", "firasim")
 TEAM_COLOURS = ("blue", "yellow")
 
 
 @dataclass(frozen=True, slots=True)
 class VisionSettings:
-    """The vision receiver's source: ``mi20`` (msgpack frames on the camera link) or
+    """The vision receiver's source: ``mi20`` (msgpack frames on the camera link),
     ``ssl-vision`` (SSL-Vision's packets on a multicast ``group``/``port``, joined on
-    ``interface``). ``own`` is our team's colour; ``identity`` how robots are told apart:
-    ``anonymous`` (by place alone: identical robots, the paper's case). Cameras' frames
-    captured within ``merge_window`` (s) are one frame; two cameras' detections within
-    ``fuse_radius`` (m) one robot."""
+    ``interface``) or ``firasim`` (FIRASim's frames on ``firasim_group``/``firasim_port``,
+    with Gaussian ``noise`` (m) and ``noise_theta`` (rad) added if asked). ``own`` is our
+    team's colour; ``identity`` how robots are told apart: ``anonymous`` (by place alone:
+    identical robots, the paper's case). Cameras' frames captured within ``merge_window``
+    (s) are one frame; two cameras' detections within ``fuse_radius`` (m) one robot."""
 
     source: str = "mi20"
     group: str = "224.5.23.2"
@@ -192,11 +196,22 @@ class VisionSettings:
     identity: str = "anonymous"
     merge_window: float = 0.008
     fuse_radius: float = 0.05
+    firasim_group: str = "224.0.0.1"
+    firasim_port: int = 10002
+    noise: float = 0.0
+    noise_theta: float = 0.0
 
     def __post_init__(self) -> None:
         require(self.source in VISION_SOURCES, "source",
                 f"{self.source!r} is not one of " + ", ".join(VISION_SOURCES))
         _multicast(self.group, self.port, self.interface)
+        try:
+            _multicast(self.firasim_group, self.firasim_port, self.interface)
+        except InvalidSetting as exc:
+            raise InvalidSetting(f"firasim_{exc.key}" if exc.key != "interface" else exc.key,
+                                 exc.message) from None
+        require(self.noise >= 0, "noise", "must be 0 m or more")
+        require(self.noise_theta >= 0, "noise_theta", "must be 0 rad or more")
         require(self.own in TEAM_COLOURS, "own", f"{self.own!r} is not blue or yellow")
         require(self.identity == "anonymous", "identity",
                 f"{self.identity!r} is not supported: 'anonymous' (the ids in the packets are "

@@ -56,8 +56,9 @@ def resolve(system: SystemConfig, bound: dict[str, dict[str, str]]) -> dict[str,
     for endpoints in bound.values():
         addresses.update(endpoints)
     radio = system.radio
-    if "dongle" in addresses and \
-            radio.port == f"socket://{radio.dongle_host}:{radio.dongle_port}":
+    far_end = f"{radio.dongle_host}:{radio.dongle_port}"
+    if "dongle" in addresses and radio.port in (f"socket://{far_end}",
+                                                f"firasim://{far_end}"):
         addresses["radio"] = addresses["dongle"]
     return addresses
 

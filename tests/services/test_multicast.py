@@ -11,7 +11,7 @@ from mi20.geometry import Pose
 from mi20.protocol import ssl_vision
 from mi20.services.links import QUEUED, Subscriber
 from mi20.services.multicast import Group, Receiver, Sender, sender_socket
-from mi20.services.nodes.ssl_vision import SslVisionService
+from mi20.services.nodes.league_vision import SslVisionService
 from mi20.world import VisionFrame
 
 
