@@ -96,3 +96,21 @@ port = {client.port}
         compared += 1
     assert compared > 100
     assert worst < 0.03  # the camera's noise and the filter's lag
+
+
+@pytest.mark.timeout(180)
+def test_the_whole_loop_drives_a_team_in_firasim(system_file):
+    """The simulated field plays FIRASim (its frames on a multicast group, its command port
+    on UDP): the vision receiver takes the frames, the broadcaster's FIRASim backend sends
+    the commands, and the yellow pairs drive into each other, ids kept."""
+    text = system_file.read_text().replace('port = "socket://127.0.0.1:0"',
+                                           'port = "firasim://127.0.0.1:0"')
+    system_file.write_text(text + '[vision]\nsource = "firasim"\nfirasim_port = 0\n'
+                                  'own = "yellow"\nnoise = 0.001\n')
+    system, _ = load_system(system_file)
+    result = asyncio.run(launch(system_file, system, duration=5.0, startup_timeout=120.0))
+    assert result["clean"] == 5 and result["frames"] > 100, result
+    assert result["corrected"] > 5  # the commands reached the robots: they met and pushed
+    assert result["swaps"] == 0
+    assert "radio firasim://127.0.0.1:" in result["reports"]["rf"]
+    assert "FIRASim udp://224.0.0.1:" in result["reports"]["vision"]
