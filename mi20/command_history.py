@@ -26,3 +26,11 @@ class CommandHistory:
             if decided <= timestamp:
                 return controls
         return self._held[0][1] if self._held else {}
+
+    def between(self, start: float, end: float) -> list[tuple[float, dict[int, Control]]]:
+        """The commands in force from ``start`` to ``end``: (from when, commands), the
+        first from ``start`` itself (as ``at`` gives it), then each later change before
+        ``end``, oldest first."""
+        out = [(start, self.at(start))]
+        out += [(t, controls) for t, controls in self._held if start < t < end]
+        return out

@@ -46,9 +46,12 @@ class Decision:
         self.controller = controller or DriveController(wheel_base=config.wheel_base)
 
     def wheels(self, world: WorldState) -> dict[int, Wheels]:
-        """Wheel commands for every own robot; lost robots are told to stop."""
+        """Wheel commands for every own robot; lost robots are told to stop. With latency
+        compensation (``world.ahead``) the robots are taken where they will be when these
+        commands act."""
         out = {}
-        robots = sorted(world.own, key=lambda r: r.id)
+        robots = sorted(world.ahead.own if world.ahead is not None else world.own,
+                        key=lambda r: r.id)
         for k, robot in enumerate(robots):
             if robot.visibility is Visibility.LOST:
                 out[robot.id] = Wheels.stop()

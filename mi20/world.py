@@ -76,6 +76,15 @@ class BallState:
 
 
 @dataclass(frozen=True, slots=True)
+class Ahead:
+    """The own robots predicted to when the next command will act, ``horizon`` seconds
+    after the frame's capture (latency compensation, ``mi20.compensation``)."""
+
+    horizon: float
+    own: tuple[RobotState, ...]
+
+
+@dataclass(frozen=True, slots=True)
 class WorldState:
     """The estimator's answer for one frame; own robots sorted by id."""
 
@@ -88,6 +97,7 @@ class WorldState:
     unmatched_own: int = 0
     t_received: float | None = None  # of the vision frame it answers
     budget_hit: bool = False  # the contact solver ran out of its budget this frame
+    ahead: Ahead | None = None  # the own robots when the next command acts, if compensated
 
     def robot(self, robot_id: int) -> RobotState:
         """The own robot with this id."""

@@ -17,7 +17,15 @@ from dataclasses import dataclass
 import msgpack
 
 from mi20.geometry import Pose, Velocity
-from mi20.world import BallDetection, BallState, RobotState, Visibility, VisionFrame, WorldState
+from mi20.world import (
+    Ahead,
+    BallDetection,
+    BallState,
+    RobotState,
+    Visibility,
+    VisionFrame,
+    WorldState,
+)
 
 VERSION = 1
 #: Hard limit on one encoded message (bytes); the transport enforces it as well.
@@ -148,6 +156,9 @@ def _to_wire(message: Message) -> dict:
             wire["contacts"] = message.contacts
         if message.budget_hit:
             wire["budget_hit"] = True
+        if message.ahead is not None:  # latency compensation's prediction, when asked for
+            wire["ahead"] = {"horizon": message.ahead.horizon,
+                             "robots": [robot(r, "own") for r in message.ahead.own]}
         return wire
     raise TypeError(f"not a protocol message: {type(message).__name__}")
 
@@ -350,31 +361,53 @@ def _parse_vision(raw) -> VisionFrame:
                        _integer(raw, "frame_number", "", 0, 1 << 62), _received(raw))
 
 
+def _robot_state(value, path: str) -> tuple[str, RobotState]:
+    """One robot of a world state: its team and its state."""
+    r = _map(value, path)
+    _fields(r, path, _ROBOT_FIELDS)
+    robot_id = _integer(r, "id", path, 0, 1 << 31)
+    team = _text(r, "team", path, ("own", "opponent"))
+    x, y = _pair(r, "pos", path, MAX_COORDINATE)
+    pose = Pose(x, y, _number(r, "orientation", path, -_HEADING, _HEADING))
+    vx, vy = _pair(r, "vel", path, MAX_SPEED)
+    omega = _number(r, "vel_angular", path, -1000.0, 1000.0)
+    visibility = _VISIBILITY.get(r["visibility"]) if type(r["visibility"]) is str else None
+    if visibility is None:  # say what is wrong with it
+        visibility = Visibility(_text(r, "visibility", path, tuple(_VISIBILITY)))
+    collided = _get(r, "collided", path)
+    if not isinstance(collided, bool):
+        raise ProtocolError(_path(path, "collided"), "expected true or false")
+    return team, RobotState(robot_id, pose, Velocity(vx, vy, omega), visibility, collided,
+                            pose, pose)
+
+
+def _parse_ahead(raw) -> Ahead:
+    """The own robots predicted to when the next command acts (``ahead``)."""
+    a = _map(raw["ahead"], "ahead")
+    _fields(a, "ahead", {"horizon", "robots"})
+    robots, seen = [], set()
+    for k, value in enumerate(_list(a, "robots", "ahead", MAX_ROBOTS)):
+        path = f"ahead.robots[{k}]"
+        team, state = _robot_state(value, path)
+        if team != "own":
+            raise ProtocolError(_path(path, "team"), "only own robots are predicted ahead")
+        if state.id in seen:
+            raise ProtocolError(_path(path, "id"), f"own robot {state.id} listed twice")
+        seen.add(state.id)
+        robots.append(state)
+    return Ahead(_number(a, "horizon", "ahead", 0.0, 10.0), tuple(robots))
+
+
 def _parse_world(raw) -> WorldState:
     _fields(raw, "", {"type", "version", "frame_number", "timestamp", "robots", "ball"},
-            {"t_received", "contacts", "budget_hit"})
+            {"t_received", "contacts", "budget_hit", "ahead"})
     own, opponents, seen = [], [], set()
     for k, value in enumerate(_list(raw, "robots", "", 2 * MAX_ROBOTS)):
         path = f"robots[{k}]"
-        r = _map(value, path)
-        _fields(r, path, _ROBOT_FIELDS)
-        robot_id = _integer(r, "id", path, 0, 1 << 31)
-        team = _text(r, "team", path, ("own", "opponent"))
-        if (team, robot_id) in seen:
-            raise ProtocolError(_path(path, "id"), f"{team} robot {robot_id} listed twice")
-        seen.add((team, robot_id))
-        x, y = _pair(r, "pos", path, MAX_COORDINATE)
-        pose = Pose(x, y, _number(r, "orientation", path, -_HEADING, _HEADING))
-        vx, vy = _pair(r, "vel", path, MAX_SPEED)
-        omega = _number(r, "vel_angular", path, -1000.0, 1000.0)
-        visibility = _VISIBILITY.get(r["visibility"]) if type(r["visibility"]) is str else None
-        if visibility is None:  # say what is wrong with it
-            visibility = Visibility(_text(r, "visibility", path, tuple(_VISIBILITY)))
-        collided = _get(r, "collided", path)
-        if not isinstance(collided, bool):
-            raise ProtocolError(_path(path, "collided"), "expected true or false")
-        state = RobotState(robot_id, pose, Velocity(vx, vy, omega), visibility, collided,
-                           pose, pose)
+        team, state = _robot_state(value, path)
+        if (team, state.id) in seen:
+            raise ProtocolError(_path(path, "id"), f"{team} robot {state.id} listed twice")
+        seen.add((team, state.id))
         (own if team == "own" else opponents).append(state)
     ball = raw["ball"]
     if ball is not None:
@@ -390,9 +423,10 @@ def _parse_world(raw) -> WorldState:
         if raw["budget_hit"] is not True:
             raise ProtocolError("budget_hit", "only true is sent; leave it out for false")
         budget_hit = True
+    ahead = _parse_ahead(raw) if "ahead" in raw else None
     return WorldState(_timestamp(raw), _integer(raw, "frame_number", "", 0, 1 << 62),
                       tuple(own), tuple(opponents), ball, contacts, t_received=_received(raw),
-                      budget_hit=budget_hit)
+                      budget_hit=budget_hit, ahead=ahead)
 
 
 def _robot_id(raw, key, path) -> int:

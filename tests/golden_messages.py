@@ -10,7 +10,15 @@ from mi20.protocol.messages import (
     WheelsMessage,
 )
 from mi20.protocol.radio import RadioFrame, WheelCommand
-from mi20.world import BallDetection, BallState, RobotState, Visibility, VisionFrame, WorldState
+from mi20.world import (
+    Ahead,
+    BallDetection,
+    BallState,
+    RobotState,
+    Visibility,
+    VisionFrame,
+    WorldState,
+)
 
 _own = Pose(0.25, -0.5, 1.5)
 
@@ -38,6 +46,15 @@ MESSAGES = {
                               Visibility.COASTING, False, Pose(-0.75, 0.125, 3.0),
                               Pose(-0.75, 0.125, 3.0)),),
         ball=BallState(0.0, 0.5, -1.0, 0.25, True), contacts=0),
+    # with latency compensation: robot 1 predicted 62.5 ms ahead, to when the next command acts
+    "world_ahead": WorldState(
+        timestamp=12.5, frame_number=377,
+        own=(RobotState(1, _own, Velocity(0.5, 0.0, -1.0), Visibility.SEEN, False, _own, _own),),
+        opponents=(), ball=None, contacts=0,
+        ahead=Ahead(0.0625, (RobotState(1, Pose(0.28125, -0.5, 1.4375),
+                                        Velocity(0.5, 0.0, -1.0), Visibility.SEEN, False,
+                                        Pose(0.28125, -0.5, 1.4375),
+                                        Pose(0.28125, -0.5, 1.4375)),))),
     # a frame in a pile-up: the correction resolved 37 contacts and ran out of its budget
     "world_contacts": WorldState(
         timestamp=12.5, frame_number=376,

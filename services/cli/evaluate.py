@@ -15,7 +15,7 @@ from rich.console import Console
 from rich.progress import BarColumn, MofNCompleteColumn, Progress, TimeElapsedColumn
 from rich.table import Table
 
-from mi20 import paper
+from mi20 import latency_eval, paper
 from mi20.config import EstimatorConfig
 from mi20.correction import CollisionMode
 from mi20.criterion import judge
@@ -56,11 +56,20 @@ def add_parser(commands: argparse._SubParsersAction, common: argparse.ArgumentPa
     p.add_argument("--workers", type=argtypes.positive_int, default=os.cpu_count() or 1,
                    help="processes to run in parallel (all cores)")
     p.add_argument("--config", type=Path, help="estimator TOML file (default: built-in)")
+    p.add_argument("--latency", action="store_true",
+                   help="instead: measure latency compensation (40 ms camera latency, 20 ms "
+                        "command delay): the error of the state the decision acts on against "
+                        "the truth when its command acts, with and without compensation, at "
+                        "0.5, 1 and 1.5 m/s; writes DIR/latency.json")
+    p.add_argument("--seconds", type=argtypes.positive_float, default=20.0,
+                   help="with --latency: seconds of driving per run (20)")
     p.set_defaults(handler=run)
 
 
 def run(args: argparse.Namespace, config: EstimatorConfig) -> int:
     console = Console()
+    if args.latency:
+        return run_latency(args, config, console)
     scenarios = list(dict.fromkeys(
         [*SUITES.get(args.suite or ("" if args.scenario else "paper"), ()),
          *(args.scenario or ())]))
@@ -98,6 +107,61 @@ def _runs(results: list[RunResult]) -> list[dict]:
             "scenario": r.scenario, "seed": r.seed, "world": r.world, "swaps": {}})
         entry["swaps"][f"{r.variant.mode}/{r.variant.gating}"] = r.swaps
     return list(runs.values())
+
+
+#: Latency compensation's goal: at 1.5 m/s, the error at least this many times smaller.
+LATENCY_GOAL = 3.0
+
+
+def run_latency(args: argparse.Namespace, config: EstimatorConfig, console: Console) -> int:
+    """``--latency``: the table, the JSON, and whether the goal is met at 1.5 m/s."""
+    speeds = (0.5, 1.0, 1.5)
+    latencies = latency_eval.DEFAULT_LATENCIES
+    pairs = []
+    columns = ("[progress.description]{task.description}", BarColumn(), MofNCompleteColumn(),
+               TimeElapsedColumn())
+    try:
+        with Progress(*columns, console=console, transient=True) as progress:
+            task = progress.add_task("latency runs", total=2 * len(speeds))
+            for speed in speeds:
+                pair = []
+                for compensated in (False, True):
+                    pair.append(latency_eval.run(speed, compensated, latencies, args.seconds,
+                                                 args.seed, config))
+                    progress.advance(task)
+                pairs.append(tuple(pair))
+    except KeyboardInterrupt:
+        console.print("mi20 eval: interrupted; nothing written")
+        return 130
+    table = Table(title=f"Latency compensation: camera {latencies.camera * 1000:g} ms, "
+                        f"command {latencies.command * 1000:g} ms; error of the acted-on "
+                        "state against the truth when the command acts (mm)")
+    for column in ("speed (m/s)", "without: mean", "p95", "with: mean", "p95",
+                   "smaller by (mean)"):
+        table.add_column(column, justify="right")
+    rows = []
+    for plain, compensated in pairs:
+        ratio = plain.mean / compensated.mean if compensated.mean > 0 else math.inf
+        table.add_row(f"{plain.speed:g}", f"{plain.mean * 1000:.1f}",
+                      f"{plain.p95 * 1000:.1f}", f"{compensated.mean * 1000:.1f}",
+                      f"{compensated.p95 * 1000:.1f}", f"{ratio:.1f}x")
+        rows.append({"speed": plain.speed, "samples": len(plain.errors),
+                     "without_mean_m": plain.mean, "without_p95_m": plain.p95,
+                     "with_mean_m": compensated.mean, "with_p95_m": compensated.p95,
+                     "ratio": ratio})
+    console.print(table)
+    args.out.mkdir(parents=True, exist_ok=True)
+    path = args.out / "latency.json"
+    path.write_text(json.dumps({"camera_latency_s": latencies.camera,
+                                "command_delay_s": latencies.command,
+                                "seconds": args.seconds, "rows": rows}, indent=1))
+    fastest = rows[-1]
+    met = fastest["ratio"] >= LATENCY_GOAL
+    console.print(f"Wrote {path}")
+    console.print(f"{'Goal met' if met else 'Goal missed'}: at {fastest['speed']:g} m/s the "
+                  f"error is {fastest['ratio']:.1f}x smaller with compensation (goal: "
+                  f"{LATENCY_GOAL:g}x)")
+    return 0 if met or not args.strict else 1
 
 
 def verdict(breaches) -> str:

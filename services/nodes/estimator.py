@@ -5,10 +5,13 @@ from __future__ import annotations
 import asyncio
 import dataclasses
 import logging
+import time
+from dataclasses import dataclass
 
 import zmq.asyncio
 
 from mi20.command_history import CommandHistory
+from mi20.compensation import MAX_HORIZON, ahead
 from mi20.config import EstimatorConfig
 from mi20.estimator import Estimator
 from mi20.geometry import Pose
@@ -17,16 +20,34 @@ from mi20.protocol import ssl_tracker
 from mi20.protocol.messages import Error, Reidentified, Reidentify, WheelsMessage
 from mi20.protocol.ssl_tracker import TrackerSource
 from mi20.services.latency import StageLatency
-from mi20.services.links import QUEUED, LinkOptions, Publisher, Responder, Subscriber
+from mi20.services.links import (
+    QUEUED,
+    LinkOptions,
+    Publisher,
+    Responder,
+    Subscriber,
+    worth_logging,
+)
 from mi20.services.multicast import Group, Sender
 from mi20.services.nodes.base import Counters, Node, activity
 from mi20.start import line_up
-from mi20.world import VisionFrame, WorldState
+from mi20.world import Ahead, VisionFrame, WorldState
 
 log = logging.getLogger(__name__)
 
 #: Commands kept for frames tracked late: more than the vision link's queue can hold.
 COMMAND_HISTORY = 64
+
+
+@dataclass(frozen=True, slots=True)
+class Compensation:
+    """Latency compensation's delays (s): ``camera``, capture to the vision receiver (or,
+    ``camera_from_clock``, receipt minus capture, measured per frame); ``command``, a
+    command sent to it acting on the robot."""
+
+    camera: float = 0.0
+    command: float = 0.0
+    camera_from_clock: bool = False
 
 
 class EstimatorService(Node):
@@ -37,9 +58,11 @@ class EstimatorService(Node):
     def __init__(self, context: zmq.asyncio.Context, vision_url: str, wheels_url: str,
                  world_url: str, config: EstimatorConfig, own: dict[int, Pose] | None,
                  tracker: tuple[Group, TrackerSource] | None = None,
-                 control_url: str | None = None, line_up: int = 0) -> None:
+                 control_url: str | None = None, line_up: int = 0,
+                 compensation: Compensation | None = None) -> None:
         """``own``: the own robots' ids and start poses, or None to take them from the
-        first frame that shows ``line_up`` own robots (ids by x, left to right)."""
+        first frame that shows ``line_up`` own robots (ids by x, left to right).
+        ``compensation``: publish the own robots predicted to when the next command acts."""
         super().__init__()
         # in one process every frame is tracked, in order: a stall is caught up, not
         # skipped (the decision module's link keeps only the latest world state, so it
@@ -74,6 +97,11 @@ class EstimatorService(Node):
         self.counters = Counters()
         self.latency = StageLatency()
         self.last: WorldState | None = None
+        self.compensation = compensation
+        # commands by the time they act on the robots (the frame clock), for compensation
+        self.acting = CommandHistory(COMMAND_HISTORY)
+        self.clock_offset: float | None = None  # this PC's clock minus the frame clock
+        self.horizons_clamped = 0  # predictions that would have gone too far (or back)
 
     async def _follow_wheels(self) -> None:
         while True:
@@ -82,6 +110,9 @@ class EstimatorService(Node):
                 self.controls = {i: Control.from_wheels(left, right, self.wheel_base)
                                  for i, left, right in message.commands}
                 self.history.record(message.timestamp, self.controls)
+                if self.compensation is not None and self.clock_offset is not None:
+                    acts = time.time() + self.compensation.command - self.clock_offset
+                    self.acting.record(acts, self.controls)
                 self.commands_applied.set()
 
     async def _estimate(self) -> None:
@@ -97,12 +128,35 @@ class EstimatorService(Node):
                 self.counters.errors += 1
                 log.warning("frame %d dropped: %s", frame.frame_number, exc)
                 continue
+            if self.compensation is not None:
+                world = self._ahead(world, frame)
             self.last = dataclasses.replace(world, t_received=frame.t_received)
             await self.out.send(self.last)
             if self.tracker is not None:
                 self.tracker.send(ssl_tracker.encode(self.last, self.tracker_source))
             self.latency.mark(frame.t_received)
             self.counters.frames += 1
+
+    def _ahead(self, world: WorldState, frame: VisionFrame) -> WorldState:
+        """The world state with its own robots predicted from the frame's capture to when
+        the next command will act: now, plus the command's delay, in the frame's clock."""
+        settings = self.compensation
+        received = frame.t_received if frame.t_received is not None else time.time()
+        camera = (received - frame.timestamp if settings.camera_from_clock
+                  else settings.camera)
+        self.clock_offset = received - camera - frame.timestamp
+        horizon = time.time() + settings.command - self.clock_offset - frame.timestamp
+        if not 0.0 <= horizon <= MAX_HORIZON:  # a clock or a latency set wrong: said, and
+            self.horizons_clamped += 1  # the estimate is passed on as it is (no prediction)
+            if worth_logging(self.horizons_clamped):
+                log.warning("latency compensation: %.3f s ahead is outside [0, %g] s (a "
+                            "clock not synchronised, or a latency set wrong?): not predicted "
+                            "(%d times so far)", horizon, MAX_HORIZON, self.horizons_clamped)
+            horizon = 0.0
+        acts = frame.timestamp + horizon
+        own = tuple(ahead(r, self.acting, frame.timestamp, acts, self.config.drive)
+                    for r in world.own)
+        return dataclasses.replace(world, ahead=Ahead(horizon, own))
 
     def _start_from(self, frame: VisionFrame) -> bool:
         """Start tracking from this frame if it shows the line-up (ids by x)."""
@@ -160,6 +214,10 @@ class EstimatorService(Node):
         if self.tracker is not None:
             notes.append(f"tracker {self.tracker.group.url}: {self.tracker.sent} sent, "
                          f"{self.tracker.errors} refused")
+        if self.compensation is not None and self.last is not None and self.last.ahead:
+            notes.append(f"predicting {self.last.ahead.horizon * 1000:.0f} ms ahead"
+                         + (f" ({self.horizons_clamped} out of range)"
+                            if self.horizons_clamped else ""))
         if self.control is not None and self.control.answered:
             notes.append(f"{self.control.answered} control requests")
         extra = "; ".join(notes)

@@ -17,6 +17,7 @@ from mi20.services.nodes import (
     SimService,
     VisionService,
 )
+from mi20.services.nodes.estimator import Compensation
 from mi20.services.nodes.league_vision import FiraSimVisionService, SslVisionService
 from mi20.services.nodes.sim import FiraSimCamera, FiraSimPort, SslVisionCamera
 from mi20.services.system.config import SystemConfig
@@ -57,9 +58,13 @@ def build(module: str, context: zmq.asyncio.Context, system: SystemConfig,
         tracker = system.tracker
         publish = ((Group(tracker.group, tracker.port, tracker.interface),
                     TrackerSource.new(vision.own)) if tracker.publish else None)
+        latency = system.latency
+        compensation = (Compensation(latency.camera, latency.command,
+                                     latency.camera_from_clock)
+                        if latency.compensate else None)
         return EstimatorService(context, links.vision, links.wheels, links.world, estimator,
                                 system.start_poses(), publish, links.control or None,
-                                system.start_robots)
+                                system.start_robots, compensation)
     if module == "decision":
         return DecisionService(context, links.world, links.wheels,
                                system.decision.build(estimator.robot.wheel_base))

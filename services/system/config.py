@@ -236,6 +236,24 @@ class TrackerSettings:
 
 
 @dataclass(frozen=True, slots=True)
+class LatencySettings:
+    """Latency compensation: with ``compensate``, every world state also carries the own
+    robots predicted to when the next command will act. ``camera`` (s): capture to the
+    vision receiver; or, with ``camera_from_clock``, measured per frame as receipt minus
+    capture (the source stamps Unix time on a clock synchronised with this PC's, as
+    SSL-Vision does). ``command`` (s): a command sent to it acting on the robot."""
+
+    compensate: bool = False
+    camera: float = 0.0
+    camera_from_clock: bool = False
+    command: float = 0.0
+
+    def __post_init__(self) -> None:
+        require(0 <= self.camera <= 1.0, "camera", "must lie in [0, 1] s")
+        require(0 <= self.command <= 1.0, "command", "must lie in [0, 1] s")
+
+
+@dataclass(frozen=True, slots=True)
 class StartPose:
     """One own robot's id and where it stands at the start (m, rad)."""
 
@@ -280,6 +298,7 @@ class SystemConfig:
     vision: VisionSettings = dataclasses.field(default_factory=VisionSettings)
     tracker: TrackerSettings = dataclasses.field(default_factory=TrackerSettings)
     start: StartSettings = dataclasses.field(default_factory=StartSettings)
+    latency: LatencySettings = dataclasses.field(default_factory=LatencySettings)
     estimator: str = ""
 
     def start_poses(self) -> dict[int, Pose] | None:

@@ -83,3 +83,14 @@ def test_the_turn_is_made_with_the_configured_wheel_base():
     assert (wide_wheels.right - wide_wheels.left) == pytest.approx(
         2 * (narrow_wheels.right - narrow_wheels.left))
     assert DriveController().wheel_base == narrow.controller.wheel_base
+
+
+def test_with_compensation_the_robots_are_taken_where_they_will_be():
+    from mi20.world import Ahead
+
+    decision = Decision(DecisionConfig("goto", 1.0, {1: (1.0, 0.0)}))
+    now = world(robot(1, 0.0, 0.0))
+    # the prediction says the robot will stand 5 cm from its point: slowing to arrive
+    later = WorldState(0.1, 7, now.own, (), None, 0, ahead=Ahead(0.06, (robot(1, 0.95, 0),)))
+    assert decision.wheels(now)[1] == Wheels(1.0, 1.0)
+    assert decision.wheels(later)[1].left == pytest.approx(0.2)

@@ -1,5 +1,6 @@
 """``mi20 assign`` against a launched system: the swap is answered, and the next world
-states carry it (the robot that was 2 is now 3), while the truth says it was a swap."""
+states carry it (the robot that was 2 is now 3); with latency compensation on, every world
+state carries the robots predicted ahead."""
 
 import asyncio
 import math
@@ -19,7 +20,8 @@ from mi20.world import WorldState
 
 @pytest.mark.timeout(180)
 def test_mi20_assign_swaps_two_ids_in_a_running_estimator(system_file):
-    system_file.write_text(system_file.read_text() + '[decision]\npolicy = "hold"\n')
+    system_file.write_text(system_file.read_text() + '[decision]\npolicy = "hold"\n'
+                           '[latency]\ncompensate = true\ncamera = 0.03\ncommand = 0.02\n')
     system, _ = load_system(system_file)
 
     async def scenario():
@@ -61,6 +63,9 @@ def test_mi20_assign_swaps_two_ids_in_a_running_estimator(system_file):
     two, three = before.robot(2).pose, before.robot(3).pose
     assert math.dist((after.robot(2).pose.x, after.robot(2).pose.y), (three.x, three.y)) < 0.02
     assert math.dist((after.robot(3).pose.x, after.robot(3).pose.y), (two.x, two.y)) < 0.02
+    # latency compensation on: each world state carries the robots when the command acts
+    assert before.ahead is not None and 0.05 <= before.ahead.horizon < 1.0
+    assert [r.id for r in before.ahead.own] == [1, 2, 3, 4]
     assert refused_code == 1
     assert "the estimator refused: robot 9 is not tracked (tracked: 1, 2, 3, 4)" in refusal
 

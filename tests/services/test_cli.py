@@ -70,3 +70,16 @@ def test_version_is_the_package_s(capsys):
     assert exit_.value.code == 0
     project = tomllib.loads((Path(__file__).resolve().parents[2] / "pyproject.toml").read_text())
     assert capsys.readouterr().out.strip() == f"mi20 {project['project']['version']}"
+
+
+def test_mi20_eval_latency_prints_the_table_and_writes_the_figures(tmp_path, capsys):
+    import json
+
+    assert main(["eval", "--latency", "--seconds", "3", "--out", str(tmp_path),
+                 "--strict"]) == 0
+    out = capsys.readouterr().out
+    assert "Latency compensation: camera 40 ms, command 20 ms" in out
+    assert "Goal met: at 1.5 m/s the error is" in out
+    rows = json.loads((tmp_path / "latency.json").read_text())["rows"]
+    assert [r["speed"] for r in rows] == [0.5, 1.0, 1.5]
+    assert all(r["with_mean_m"] < r["without_mean_m"] for r in rows)

@@ -2,6 +2,7 @@
 and answered; refusals that say why."""
 
 import asyncio
+import time
 
 import msgpack
 import pytest
@@ -90,5 +91,31 @@ def test_a_line_up_starts_tracking_from_the_first_frame_that_shows_it():
         world = service.estimator.step(VisionFrame(0.1, own=row))
         assert [(r.id, round(r.pose.x, 3)) for r in world.own] == [(1, -0.4), (2, 0.0),
                                                                     (3, 0.4)]
+    finally:
+        context.destroy(linger=0)
+
+
+def test_with_compensation_each_world_state_carries_the_robots_ahead():
+    from mi20.motion import Control
+    from mi20.services.nodes.estimator import Compensation
+
+    context = zmq.asyncio.Context()
+    service = EstimatorService(context, "inproc://v", "inproc://w", "inproc://world",
+                               EstimatorConfig(), {1: Pose(0.0, 0.0, 0.0)},
+                               compensation=Compensation(camera=0.04, command=0.02))
+    try:
+        received = time.time()
+        frame = VisionFrame(10.0, own=(Pose(0.0, 0.0, 0.0),), t_received=received)
+        world = service._ahead(service.estimator.step(frame), frame)
+        assert service.clock_offset == pytest.approx(received - 0.04 - 10.0)
+        # 'now' is later than the receipt, so the horizon is at least camera + command
+        assert 0.06 <= world.ahead.horizon < 1.0 and [r.id for r in world.ahead.own] == [1]
+        service.acting.record(10.0, {1: Control(1.0, 0.0)})
+        moved = service._ahead(world, frame).ahead.own[0]
+        assert moved.pose.x > 0.0  # driven forward by the command in force
+        # a frame stamped by a clock far from ours: the prediction is clamped, and said
+        stale = VisionFrame(10.1, own=(Pose(0.0, 0.0, 0.0),), t_received=received - 3600)
+        far = service._ahead(service.estimator.step(stale), stale)
+        assert far.ahead.horizon == 0.0 and service.horizons_clamped == 1
     finally:
         context.destroy(linger=0)
