@@ -162,3 +162,35 @@ def test_start_vision_and_tracker_errors_name_the_file_and_key(tmp_path, text, p
         load_system(path)
     assert str(caught.value).startswith(f"{path}: ")
     assert problem in str(caught.value)
+
+
+def test_the_shipped_system_file_writes_out_every_key():
+    """Every section and key of the system file appears in configs/system.toml (optional
+    ones as comments), so that a user reading it sees every setting there is."""
+    import dataclasses
+    import re
+    from pathlib import Path
+
+    from mi20.services.system.config import SystemConfig
+
+    text = (Path(__file__).resolve().parents[2] / "configs" / "system.toml").read_text()
+    sections = {m.group(1): m.start() for m in re.finditer(r"^#?\s*\[(\w+)\]", text, re.M)}
+    order = [*sorted(sections.values()), len(text)]
+    missing = []
+    for section in dataclasses.fields(SystemConfig):
+        if not dataclasses.is_dataclass(section.type) and section.name not in (
+                "links", "radio", "decision", "sim", "security", "vision", "tracker",
+                "start", "latency"):
+            if not re.search(rf"^{section.name}\s*=", text, re.M):
+                missing.append(section.name)
+            continue
+        if section.name not in sections:
+            missing.append(f"[{section.name}]")
+            continue
+        start = sections[section.name]
+        body = text[start:order[order.index(start) + 1]]
+        for key in dataclasses.fields(section.default_factory()):
+            if not re.search(rf"^#?\s*{key.name}\s*=", body, re.M) and not re.search(
+                    rf"^#?\s*\[\[{section.name}\.{key.name}\]\]", body, re.M):
+                missing.append(f"{section.name}.{key.name}")
+    assert not missing, f"not in configs/system.toml: {missing}"
