@@ -301,24 +301,20 @@ class Estimator:
             np.concatenate((self.own_bank.x[own_rows, 3:], self.opponent_bank.x[:, 3:])))
 
     def associate(self, frame: VisionFrame, corrected: Corrected | None = None) -> Association:
-        """Gate the anonymous detections against the (corrected) predictions."""
+        """Gate the anonymous detections against the (corrected) predictions. Detections a
+        vision system labelled with a tracked id (``frame.own_ids``) go to that robot; the
+        rest are matched as anonymous ones, with the robots left."""
         own, opponents = _detections(frame.own), _detections(frame.opponents)
         result = Association(own_detections=own, opponent_detections=opponents)
-        if self.own.never_seen:
-            result.own = self._closest_overall(self.own_bank, range(len(self.own)), own,
-                                               range(len(own)))
-        else:
-            active = self.own.active
-            live = np.nonzero(active)[0]
-            lost = np.nonzero(~active)[0]
-            moved = corrected.own_moved if corrected is not None else None
-            pairs = self._gate(self.own_bank, self.own, live, own, moved)
-            result.own = pairs
-            if len(lost) and len(pairs) < len(own):
-                taken = {k for _, k in pairs}
-                leftovers = self._unclaimed(own, taken, live)
-                if leftovers:
-                    result.own += self._closest_overall(self.own_bank, lost, own, leftovers)
+        if frame.own_ids:
+            labelled = self._labelled(frame.own_ids)
+            claimed = dict(labelled)
+            taken = {k for _, k in labelled}
+            rows = np.array([r for r in range(len(self.own)) if r not in claimed], dtype=int)
+            free = [k for k in range(len(own)) if k not in taken]
+            result.own = labelled + self._anonymous(own, free, rows, corrected)
+        else:  # anonymous, the usual case: every detection against every track
+            result.own = self._anonymous(own, None, np.arange(len(self.own)), corrected)
         result.unmatched_own = len(own) - len(result.own)
         result.opponents = self._gate(self.opponent_bank, self.opponents,
                                       np.arange(len(self.opponents)), opponents,
@@ -334,6 +330,44 @@ class Estimator:
                 result.ball = min(range(len(frame.balls)), key=lambda k: math.hypot(
                     frame.balls[k].x - bx, frame.balls[k].y - by))
         return result
+
+    def _labelled(self, ids: tuple[int | None, ...]) -> Pairs:
+        """(track row, detection) for each detection labelled with a tracked id (the first
+        one, if two carry the same)."""
+        pairs, rows = [], set()
+        for k, robot_id in enumerate(ids):
+            if robot_id is None or robot_id not in self.own.ids:
+                continue
+            row = self.own.row_of(robot_id)
+            if row not in rows:
+                rows.add(row)
+                pairs.append((row, k))
+        return pairs
+
+    def _anonymous(self, own: np.ndarray, free: list[int] | None, rows: np.ndarray,
+                   corrected: Corrected | None) -> Pairs:
+        """Match the detections ``free`` (indices into ``own``; None: all) with the tracks
+        ``rows`` by place: the closest overall on the first frame, else gated against the
+        (corrected) predictions, lost robots taking only what no live one could claim."""
+        if free is None:
+            free, subset = range(len(own)), own
+        else:
+            subset = own[free]
+        if not len(free) or not len(rows):
+            return []
+        if self.own.never_seen:
+            return [(r, free[k]) for r, k in
+                    self._closest_overall(self.own_bank, rows, subset, range(len(free)))]
+        active = self.own.active[rows]
+        live, lost = rows[active], rows[~active]
+        moved = corrected.own_moved if corrected is not None else None
+        pairs = self._gate(self.own_bank, self.own, live, subset, moved)
+        if len(lost) and len(pairs) < len(free):
+            taken = {k for _, k in pairs}
+            leftovers = self._unclaimed(subset, taken, live)
+            if leftovers:
+                pairs += self._closest_overall(self.own_bank, lost, subset, leftovers)
+        return [(r, free[k]) for r, k in pairs]
 
     def _unclaimed(self, detections: np.ndarray, taken: set[int], live: np.ndarray) -> list[int]:
         """Detections no live robot took and none could still claim: a live robot shoved

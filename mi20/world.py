@@ -19,7 +19,9 @@ class BallDetection:
 
 @dataclass(frozen=True, slots=True)
 class VisionFrame:
-    """One camera frame: anonymous own-colour robots, opponents and balls, in any order."""
+    """One camera frame: anonymous own-colour robots, opponents and balls, in any order;
+    ``own_ids`` the ids a vision system gave the own robots (one per entry of ``own``,
+    None where it gave none), or empty: anonymous, the paper's case."""
 
     timestamp: float
     own: tuple[Pose, ...] = ()
@@ -29,9 +31,13 @@ class VisionFrame:
     #: when the vision receiver took the frame in (Unix time, s; None before it did): the
     #: reference the pipeline's per-stage latencies are measured from
     t_received: float | None = None
+    own_ids: tuple[int | None, ...] = ()
 
     def __post_init__(self) -> None:
         """Refuse non-finite numbers here, naming the field, before they reach a filter."""
+        if self.own_ids and len(self.own_ids) != len(self.own):
+            raise ValueError(f"own_ids has {len(self.own_ids)} entries for {len(self.own)} "
+                             "own robots")
         if not math.isfinite(self.timestamp):
             raise ValueError(f"timestamp is not a finite number: {self.timestamp!r}")
         for name in ("own", "opponents", "balls"):

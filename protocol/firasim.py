@@ -73,13 +73,17 @@ def decode_environment(data: bytes) -> FiraFrame:
     return FiraFrame(env.step, teams["blue"], teams["yellow"], ball)
 
 
-def to_vision(frame: FiraFrame, own: str, timestamp: float) -> VisionFrame:
+def to_vision(frame: FiraFrame, own: str, timestamp: float,
+              with_ids: bool = False) -> VisionFrame:
     """The frame as mi20's camera frame: our colour's robots anonymous (their ids dropped:
-    identical robots), the other team's as opponents, at ``timestamp`` (s)."""
+    identical robots) unless ``with_ids``, the other team's as opponents, at ``timestamp``
+    (s)."""
     other = "yellow" if own == "blue" else "blue"
     balls = (BallDetection(*frame.ball),) if frame.ball is not None else ()
-    return VisionFrame(timestamp, tuple(p for _, p in getattr(frame, own)),
-                       tuple(p for _, p in getattr(frame, other)), balls, frame.step)
+    ours = getattr(frame, own)
+    return VisionFrame(timestamp, tuple(p for _, p in ours),
+                       tuple(p for _, p in getattr(frame, other)), balls, frame.step,
+                       own_ids=tuple(i for i, _ in ours) if with_ids else ())
 
 
 def encode_environment(frame: FiraFrame) -> bytes:

@@ -134,7 +134,9 @@ def _to_wire(message: Message) -> dict:
     if isinstance(message, VisionFrame):
         return {"type": "vision", **head, "frame_number": message.frame_number,
                 "timestamp": message.timestamp,
-                "own": [_pose(p) for p in message.own],
+                "own": ([_pose(p) for p in message.own] if not message.own_ids else
+                        [_pose(p) if i is None else {"id": i, **_pose(p)}
+                         for p, i in zip(message.own, message.own_ids, strict=True)]),
                 "opponents": [_pose(p) for p in message.opponents],
                 "balls": [{"pos": [b.x, b.y]} for b in message.balls]}
     if isinstance(message, WorldState):
@@ -347,8 +349,16 @@ def _parse_wheels(raw) -> WheelsMessage:
 def _parse_vision(raw) -> VisionFrame:
     _fields(raw, "", {"type", "version", "frame_number", "timestamp", "own", "opponents",
                       "balls"}, {"t_received"})
-    own = tuple(_detection(v, f"own[{k}]")
-                for k, v in enumerate(_list(raw, "own", "", MAX_ROBOTS)))
+    own, ids = [], []
+    for k, value in enumerate(_list(raw, "own", "", MAX_ROBOTS)):
+        path = f"own[{k}]"
+        if isinstance(value, dict) and "id" in value:  # labelled by the vision system
+            ids.append(_integer(value, "id", path, 0, 255))
+            value = {key: item for key, item in value.items() if key != "id"}
+        else:
+            ids.append(None)
+        own.append(_detection(value, path))
+    own_ids = tuple(ids) if any(i is not None for i in ids) else ()
     opponents = tuple(_detection(v, f"opponents[{k}]")
                       for k, v in enumerate(_list(raw, "opponents", "", MAX_ROBOTS)))
     balls = []
@@ -357,8 +367,8 @@ def _parse_vision(raw) -> VisionFrame:
         b = _map(value, path)
         _fields(b, path, {"pos"})
         balls.append(BallDetection(*_pair(b, "pos", path, MAX_COORDINATE)))
-    return VisionFrame(_timestamp(raw), own, opponents, tuple(balls),
-                       _integer(raw, "frame_number", "", 0, 1 << 62), _received(raw))
+    return VisionFrame(_timestamp(raw), tuple(own), opponents, tuple(balls),
+                       _integer(raw, "frame_number", "", 0, 1 << 62), _received(raw), own_ids)
 
 
 def _robot_state(value, path: str) -> tuple[str, RobotState]:

@@ -272,18 +272,22 @@ class CameraMerger:
         s = self.settings
         other = "yellow" if s.own == "blue" else "blue"
 
-        def team(name: str) -> tuple[Pose, ...]:
+        def team(name: str) -> list[Detection]:
             seen = [d for f in frames for d in getattr(f, name)
                     if d.confidence >= s.min_confidence]
-            return tuple(Pose(d.x, d.y, d.theta) for d in fuse(seen, s.fuse_radius, s.by_id))
+            return fuse(seen, s.fuse_radius, s.by_id)
 
         balls = [Detection(x, y, 0.0, c) for f in frames for x, y, c in f.balls
                  if c >= s.min_confidence]
         fused_balls = fuse(balls, s.fuse_radius, by_id=False)
         # the cameras' own number where they agree (the simulated field's do), kept rising
         self._number = max(self._number + 1, max(f.frame_number for f in frames))
-        return VisionFrame(t_capture, team(s.own), team(other),
-                           tuple(BallDetection(b.x, b.y) for b in fused_balls), self._number)
+        ours = team(s.own)
+        ids = tuple(d.robot_id for d in ours) if s.by_id else ()
+        return VisionFrame(t_capture, tuple(Pose(d.x, d.y, d.theta) for d in ours),
+                           tuple(Pose(d.x, d.y, d.theta) for d in team(other)),
+                           tuple(BallDetection(b.x, b.y) for b in fused_balls), self._number,
+                           own_ids=ids if any(i is not None for i in ids) else ())
 
 
 def split_into_cameras(frame: VisionFrame, own: str, cameras: int, overlap: float,

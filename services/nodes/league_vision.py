@@ -124,14 +124,16 @@ class FiraSimVisionService(MulticastVisionService):
 
     def __init__(self, context: zmq.asyncio.Context, group: Group, vision_url: str,
                  own: str = "blue", noise: float = 0.0, noise_theta: float = 0.0,
-                 seed: int = 0) -> None:
+                 seed: int = 0, with_ids: bool = False) -> None:
         super().__init__(context, group, vision_url)
         self.own, self.noise, self.noise_theta = own, noise, noise_theta
+        self.with_ids = with_ids  # identity "vision": FIRASim's robot ids are used
         self.rng = np.random.default_rng(seed)
         self.last_step: int | None = None
 
     def frames(self, data: bytes) -> list[VisionFrame]:
-        frame = firasim.to_vision(firasim.decode_environment(data), self.own, time.time())
+        frame = firasim.to_vision(firasim.decode_environment(data), self.own, time.time(),
+                                  self.with_ids)
         self.last_step = frame.frame_number
         if self.noise or self.noise_theta:
             frame = dataclasses.replace(frame, own=self._noisy(frame.own),

@@ -173,15 +173,17 @@ class SslVisionCamera:
         self.epoch = time.time() if epoch is None else epoch
         self._geometry_at = -math.inf
 
-    def send(self, frame: VisionFrame, field_: Field) -> None:
-        """One capture's packets."""
+    def send(self, frame: VisionFrame, field_: Field, ids: tuple[int, ...] = ()) -> None:
+        """One capture's packets; ``ids``, the own robots' true ids, go in the packets as a
+        vision system's pattern ids would (the receiver uses them only if told to)."""
         if frame.timestamp - self._geometry_at >= self.GEOMETRY_EVERY:
             self._geometry_at = frame.timestamp
             self.sender.send(ssl_vision.encode_geometry(ssl_vision.FieldSize(
                 field_.length, field_.width, field_.goal_width, field_.goal_depth, 0.0)))
         captured = dataclasses.replace(frame, timestamp=self.epoch + frame.timestamp)
         for camera in ssl_vision.split_into_cameras(captured, self.own, self.cameras,
-                                                    self.overlap, field_.length, time.time()):
+                                                    self.overlap, field_.length, time.time(),
+                                                    ids=ids or None):
             self.sender.send(ssl_vision.encode(camera))
 
 
@@ -251,7 +253,7 @@ class SimService(Node):
                 number = shot.frame.frame_number % PROBE_MODULUS
                 self.dongle.sent_at[number] = loop.time()
                 if self.ssl_vision is not None:
-                    self.ssl_vision.send(shot.frame, self.field)
+                    self.ssl_vision.send(shot.frame, self.field, shot.own_ids)
                 elif self.firasim_camera is not None:
                     self.firasim_camera.send(shot.frame, robots)
                 else:

@@ -49,10 +49,12 @@ def build(module: str, context: zmq.asyncio.Context, system: SystemConfig,
     if module == "vision":
         if vision.source == "ssl-vision":
             return SslVisionService(context, ssl_group, links.vision, MergeSettings(
-                vision.own, vision.merge_window, vision.fuse_radius))
+                vision.own, vision.merge_window, vision.fuse_radius,
+                by_id=vision.identity == "vision"))
         if vision.source == "firasim":
             return FiraSimVisionService(context, fira_group, links.vision, vision.own,
-                                        vision.noise, vision.noise_theta)
+                                        vision.noise, vision.noise_theta,
+                                        with_ids=vision.identity == "vision")
         return VisionService(context, links.camera, links.vision)
     if module == "estimator":
         tracker = system.tracker

@@ -176,6 +176,8 @@ def _multicast(address: str, port: int, interface: str) -> None:
 #: Where the vision receiver's camera frames come from.
 VISION_SOURCES = ("mi20", "ssl-vision", "firasim")
 TEAM_COLOURS = ("blue", "yellow")
+#: How own robots are told apart: by place alone, or by the ids the vision system gives.
+IDENTITIES = ("anonymous", "vision")
 
 
 @dataclass(frozen=True, slots=True)
@@ -185,7 +187,9 @@ class VisionSettings:
     ``interface``) or ``firasim`` (FIRASim's frames on ``firasim_group``/``firasim_port``,
     with Gaussian ``noise`` (m) and ``noise_theta`` (rad) added if asked). ``own`` is our
     team's colour; ``identity`` how robots are told apart: ``anonymous`` (by place alone:
-    identical robots, the paper's case). Cameras' frames captured within ``merge_window``
+    identical robots, the paper's case) or ``vision`` (the ids in the packets, where they
+    name a tracked robot; the estimator still tracks and corrects collisions). Cameras'
+    frames captured within ``merge_window``
     (s) are one frame; two cameras' detections within ``fuse_radius`` (m) one robot."""
 
     source: str = "mi20"
@@ -213,9 +217,8 @@ class VisionSettings:
         require(self.noise >= 0, "noise", "must be 0 m or more")
         require(self.noise_theta >= 0, "noise_theta", "must be 0 rad or more")
         require(self.own in TEAM_COLOURS, "own", f"{self.own!r} is not blue or yellow")
-        require(self.identity == "anonymous", "identity",
-                f"{self.identity!r} is not supported: 'anonymous' (the ids in the packets are "
-                "not used yet)")
+        require(self.identity in IDENTITIES, "identity", f"{self.identity!r} is not one of "
+                + ", ".join(IDENTITIES))
         require(self.merge_window > 0, "merge_window", "must be positive")
         require(self.fuse_radius > 0, "fuse_radius", "must be positive")
 

@@ -76,3 +76,9 @@ def test_an_absurd_wheel_speed_is_refused():
     data = firasim.encode_commands({1: (25.0, 0.0)}, yellow=False)
     with pytest.raises(ProtocolError, match="a wheel speed over"):
         firasim.decode_commands(data, yellow=False)
+
+
+def test_with_ids_our_robots_keep_the_ids_firasim_gives():
+    frame = firasim.decode_environment(ENVIRONMENT)
+    assert firasim.to_vision(frame, "yellow", 1.0, with_ids=True).own_ids == (3,)
+    assert firasim.to_vision(frame, "yellow", 1.0).own_ids == ()

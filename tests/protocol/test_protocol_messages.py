@@ -79,8 +79,12 @@ def _vision(**changes):
      "not a finite number"),
     (_vision(own=[{"pos": [0.1], "orientation": 0.0}]), "own[0].pos", "two numbers"),
     (_vision(own=[{"pos": [0.1, 0.2]}]), "own[0].orientation", "missing"),
-    (_vision(own=[{"pos": [0.1, 0.2], "orientation": 0.0, "id": 3}]), "own[0].id",
+    (_vision(own=[{"pos": [0.1, 0.2], "orientation": 0.0, "name": 3}]), "own[0].name",
      "unknown field"),
+    (_vision(own=[{"pos": [0.1, 0.2], "orientation": 0.0, "id": 300}]), "own[0].id",
+     "outside"),
+    (_vision(opponents=[{"pos": [0.1, 0.2], "orientation": 0.0, "id": 3}]),
+     "opponents[0].id", "unknown field"),  # only our own robots carry vision's ids
     (_vision(opponents=[{"pos": [50.0, 0.0], "orientation": 0.0}]), "opponents[0].pos[0]",
      "outside"),
     (_vision(balls="none"), "balls", "expected a list"),
@@ -143,3 +147,16 @@ def test_a_bad_receipt_stamp_is_named(stamp, text):
     with pytest.raises(ProtocolError) as refused:
         decode(_vision(t_received=stamp))
     assert refused.value.field == "t_received" and text in str(refused.value)
+
+
+def test_own_robots_may_carry_the_ids_a_vision_system_gave_them():
+    from mi20.geometry import Pose
+
+    frame = VisionFrame(1.0, own=(Pose(0.1, 0.2, 0.0), Pose(0.3, 0.4, 0.5)),
+                        frame_number=3, own_ids=(7, None))
+    wire = msgpack.unpackb(encode(frame))
+    assert wire["own"][0]["id"] == 7 and "id" not in wire["own"][1]
+    assert decode(encode(frame)) == frame
+    anonymous = VisionFrame(1.0, own=(Pose(0.1, 0.2, 0.0),))
+    assert "id" not in msgpack.unpackb(encode(anonymous))["own"][0]
+    assert decode(encode(anonymous)).own_ids == ()

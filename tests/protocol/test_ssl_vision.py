@@ -177,3 +177,18 @@ def test_the_simulated_cameras_see_their_strips_and_the_overlap_twice():
     assert merger.add(left) == []
     [merged] = merger.add(right)
     assert len(merged.own) == 2 and len(merged.opponents) == 1 and len(merged.balls) == 1
+
+
+def test_with_vision_s_ids_the_merged_frame_carries_them_and_fuses_by_id():
+    merger = CameraMerger(MergeSettings(own="blue", by_id=True))
+    merger.add(_camera(0, 0.0))
+    merger.add(_camera(1, 0.0))
+    # robot 4 seen by both cameras 8 cm apart (a calibration error): one robot by its id
+    merger.add(_camera(0, 0.1, blue=[Detection(1.0, 0.0, 0.0, 0.5, 4),
+                                     Detection(-1.0, 0.0, 0.0, 0.9, None)]))
+    [frame] = merger.add(_camera(1, 0.1, blue=[Detection(1.08, 0.0, 0.0, 0.5, 4)]))
+    assert sorted(frame.own_ids, key=str) == [4, None]
+    four = frame.own[frame.own_ids.index(4)]
+    assert four.x == pytest.approx(1.04)
+    [plain] = CameraMerger().add(_camera(0, 0.2, blue=[Detection(1.0, 0.0, 0.0, 0.5, 4)]))
+    assert plain.own_ids == ()  # anonymous: the packets' ids are not passed on

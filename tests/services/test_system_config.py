@@ -151,7 +151,8 @@ def test_start_poses_come_from_the_file_and_the_rule_decides(tmp_path):
     ('[vision]\ngroup = "10.0.0.1"\n', "vision.group: '10.0.0.1' is not an IPv4 multicast"),
     ('[vision]\ninterface = "eth0"\n', "vision.interface: 'eth0' is not the IPv4 address"),
     ('[vision]\nown = "red"\n', "vision.own: 'red' is not blue or yellow"),
-    ('[vision]\nidentity = "vision"\n', "vision.identity: 'vision' is not supported"),
+    ('[vision]\nidentity = "pattern"\n',
+     "vision.identity: 'pattern' is not one of anonymous, vision"),
     ('[tracker]\nport = 0\n', "tracker.port: must be the port the tracker's clients"),
     ('[sim]\ncameras = 9\n', "sim.cameras: must be 1 to 8 cameras"),
 ])
