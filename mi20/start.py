@@ -8,7 +8,7 @@ from collections.abc import Sequence
 from mi20.geometry import Pose
 
 #: The start rules a system file may name (``[start] rule``).
-RULES = ("layout", "poses", "left-to-right")
+RULES = ("layout", "poses", "left-to-right", "vision")
 
 
 def line_up(own: Sequence[Pose], count: int) -> dict[int, Pose] | None:
@@ -19,3 +19,12 @@ def line_up(own: Sequence[Pose], count: int) -> dict[int, Pose] | None:
         return None
     ordered = sorted(own, key=lambda pose: (pose.x, pose.y))
     return {k + 1: pose for k, pose in enumerate(ordered)}
+
+
+def labelled(own: Sequence[Pose], ids: Sequence[int | None], count: int) -> dict[int, Pose] | None:
+    """The ids a vision system gave: each labelled robot at its pose; None unless exactly
+    ``count`` robots carry distinct ids (one unlabelled would start untracked)."""
+    poses = {i: pose for pose, i in zip(own, ids, strict=True) if i is not None}
+    if len(poses) != count or len(own) != count:
+        return None
+    return poses

@@ -30,7 +30,7 @@ from mi20.services.links import (
 )
 from mi20.services.multicast import Group, Sender
 from mi20.services.nodes.base import Counters, Node, activity
-from mi20.start import line_up
+from mi20.start import labelled, line_up
 from mi20.world import Ahead, VisionFrame, WorldState
 
 log = logging.getLogger(__name__)
@@ -59,9 +59,10 @@ class EstimatorService(Node):
                  world_url: str, config: EstimatorConfig, own: dict[int, Pose] | None,
                  tracker: tuple[Group, TrackerSource] | None = None,
                  control_url: str | None = None, line_up: int = 0,
-                 compensation: Compensation | None = None) -> None:
+                 compensation: Compensation | None = None, from_ids: bool = False) -> None:
         """``own``: the own robots' ids and start poses, or None to take them from the
-        first frame that shows ``line_up`` own robots (ids by x, left to right).
+        first frame that shows ``line_up`` own robots (ids by x, left to right; or, with
+        ``from_ids``, the ids the vision system labelled them with).
         ``compensation``: publish the own robots predicted to when the next command acts."""
         super().__init__()
         # in one process every frame is tracked, in order: a stall is caught up, not
@@ -87,6 +88,7 @@ class EstimatorService(Node):
         self.config = config
         self.estimator = Estimator(config, own) if own is not None else None
         self.line_up = line_up
+        self.from_ids = from_ids
         self.waited = 0  # frames that did not show the line-up the start rule waits for
         self.controls: dict[int, Control] = {}  # the latest commands
         # recent commands by the time of the frame they answered: a frame tracked late (a
@@ -159,14 +161,19 @@ class EstimatorService(Node):
         return dataclasses.replace(world, ahead=Ahead(horizon, own))
 
     def _start_from(self, frame: VisionFrame) -> bool:
-        """Start tracking from this frame if it shows the line-up (ids by x)."""
-        poses = line_up(frame.own, self.line_up)
+        """Start tracking from this frame if it shows the line-up (ids by x), or, from
+        vision's ids, labels every robot."""
+        if self.from_ids:
+            poses = (labelled(frame.own, frame.own_ids, self.line_up) if frame.own_ids
+                     else None)
+        else:
+            poses = line_up(frame.own, self.line_up)
         if poses is None:
             self.waited += 1
             return False
         self.estimator = Estimator(self.config, poses)
-        log.info("robots 1 to %d identified left to right in frame %d", self.line_up,
-                 frame.frame_number)
+        log.info("robots %s identified %s in frame %d", ", ".join(map(str, sorted(poses))),
+                 "by vision's ids" if self.from_ids else "left to right", frame.frame_number)
         return True
 
     def answer(self, message) -> Reidentified | Error:
@@ -177,7 +184,8 @@ class EstimatorService(Node):
                                         f"{type(message).__name__}")
         if self.estimator is None:
             return Error("not-started", f"no robot is tracked yet: waiting for a frame with "
-                                        f"{self.line_up} own robots in a row")
+                                        f"{self.line_up} own robots "
+                                        f"{'labelled by vision' if self.from_ids else 'in a row'}")
         tracked = self.estimator.own.ids
         asked = message.swap if message.swap is not None else [i for i, _ in message.poses]
         unknown = [i for i in asked if i not in tracked]
@@ -209,7 +217,8 @@ class EstimatorService(Node):
         """Vision frames and wheel commands in, world states out (and tracker packets)."""
         notes = []
         if self.estimator is None:
-            notes.append(f"waiting for {self.line_up} own robots in a row "
+            notes.append(f"waiting for {self.line_up} own robots "
+                         f"{'labelled by vision' if self.from_ids else 'in a row'} "
                          f"({self.waited} frames so far)")
         if self.tracker is not None:
             notes.append(f"tracker {self.tracker.group.url}: {self.tracker.sent} sent, "

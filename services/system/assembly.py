@@ -66,7 +66,8 @@ def build(module: str, context: zmq.asyncio.Context, system: SystemConfig,
                         if latency.compensate else None)
         return EstimatorService(context, links.vision, links.wheels, links.world, estimator,
                                 system.start_poses(), publish, links.control or None,
-                                system.start_robots, compensation)
+                                system.start_robots, compensation,
+                                from_ids=system.start.rule == "vision")
     if module == "decision":
         return DecisionService(context, links.world, links.wheels,
                                system.decision.build(estimator.robot.wheel_base))

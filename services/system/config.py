@@ -270,8 +270,10 @@ class StartPose:
 class StartSettings:
     """Who is who at the start. ``rule``: ``layout`` (the simulated field's facing pairs,
     as the operator places them), ``poses`` (each ``[[start.own]]`` entry: id, x, y,
-    theta), or ``left-to-right`` (a kick-off line-up: ids 1 to ``robots`` from left to
-    right in the first frame that shows ``robots`` own robots; 0: as many as ``sim.own``)."""
+    theta), ``left-to-right`` (a kick-off line-up: ids 1 to ``robots`` from left to right
+    in the first frame that shows ``robots`` own robots; 0: as many as ``sim.own``), or
+    ``vision`` (the ids the vision system gives, from the first frame that labels
+    ``robots`` own robots; needs ``[vision] identity = "vision"``)."""
 
     rule: str = "layout"
     own: tuple[StartPose, ...] = ()
@@ -309,7 +311,7 @@ class SystemConfig:
         frame decides (``left-to-right``)."""
         if self.start.rule == "poses":
             return {p.id: Pose(p.x, p.y, p.theta) for p in self.start.own}
-        if self.start.rule == "left-to-right":
+        if self.start.rule in ("left-to-right", "vision"):
             return None
         return self.sim.own_start()
 
@@ -319,6 +321,9 @@ class SystemConfig:
         return self.start.robots or self.sim.own
 
     def __post_init__(self) -> None:
+        require(self.start.rule != "vision" or self.vision.identity == "vision", "start.rule",
+                "'vision' takes the ids the vision system gives: set [vision] identity = "
+                '"vision"')
         for k, target in enumerate(self.decision.targets):
             require(1 <= target.id <= self.sim.own, f"decision.targets[{k}].id",
                     f"robot {target.id} is not one of the {self.sim.own} own robots (sim.own)")

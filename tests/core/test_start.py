@@ -17,3 +17,13 @@ def test_a_tie_in_x_is_broken_by_y():
 def test_a_line_up_with_a_robot_missing_or_extra_is_no_line_up():
     row = [Pose(0.3, 0.0, 0.0), Pose(-0.6, 0.1, 1.0)]
     assert line_up(row, 3) is None and line_up(row, 1) is None
+
+
+def test_vision_s_labels_start_the_robots_only_when_every_one_is_labelled():
+    from mi20.start import labelled
+
+    row = [Pose(0.3, 0.0, 0.0), Pose(-0.6, 0.1, 1.0)]
+    assert labelled(row, (4, 2), 2) == {4: row[0], 2: row[1]}
+    assert labelled(row, (4, None), 2) is None  # one robot unlabelled
+    assert labelled(row, (4, 4), 2) is None  # two robots, one id
+    assert labelled(row, (4, 2), 3) is None  # a robot missing

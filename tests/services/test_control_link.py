@@ -119,3 +119,19 @@ def test_with_compensation_each_world_state_carries_the_robots_ahead():
         assert far.ahead.horizon == 0.0 and service.horizons_clamped == 1
     finally:
         context.destroy(linger=0)
+
+
+def test_vision_s_ids_start_tracking_when_every_robot_is_labelled():
+    context = zmq.asyncio.Context()
+    service = EstimatorService(context, "inproc://v", "inproc://w", "inproc://world",
+                               EstimatorConfig(), None, line_up=2, from_ids=True)
+    try:
+        row = (Pose(0.4, 0.0, 0.0), Pose(-0.4, 0.0, 0.0))
+        assert not service._start_from(VisionFrame(0.0, own=row))  # anonymous: wait
+        assert not service._start_from(VisionFrame(0.0, own=row, own_ids=(5, None)))
+        assert "waiting for 2 own robots labelled by vision" in service.report()
+        assert service._start_from(VisionFrame(0.1, own=row, own_ids=(5, 3)))
+        world = service.estimator.step(VisionFrame(0.1, own=row, own_ids=(5, 3)))
+        assert [(r.id, round(r.pose.x, 3)) for r in world.own] == [(3, -0.4), (5, 0.4)]
+    finally:
+        context.destroy(linger=0)

@@ -53,16 +53,19 @@ def test_mi20_run_takes_a_system_file(tmp_path, capsys):
     assert "decision.policy: 'sprint' is not one of" in capsys.readouterr().out
 
 
-@pytest.mark.parametrize("identity", ["anonymous", "vision"])
+@pytest.mark.parametrize(("identity", "rule"), [("anonymous", "layout"),
+                                              ("vision", "layout"), ("vision", "vision")])
 @pytest.mark.asyncio
-async def test_on_two_ssl_vision_cameras_the_pairs_push_and_keep_their_ids(identity):
+async def test_on_two_ssl_vision_cameras_the_pairs_push_and_keep_their_ids(identity, rule):
     """The simulated field's two cameras send SSL-Vision packets over multicast on
-    loopback; the pairs meet on the cameras' seam, where both see them."""
-    from mi20.services.system.config import SimSettings, VisionSettings
+    loopback; the pairs meet on the cameras' seam, where both see them. With the start
+    rule ``vision``, the ids come from the first frame's labels."""
+    from mi20.services.system.config import SimSettings, StartSettings, VisionSettings
 
     system = SystemConfig(vision=VisionSettings(source="ssl-vision", port=0,
                                                 identity=identity),
-                          sim=SimSettings(cameras=2, overlap=0.2))
+                          sim=SimSettings(cameras=2, overlap=0.2),
+                          start=StartSettings(rule=rule))
     summary = await run_all_in_one(EstimatorConfig(), duration=3.0, system=system)
     assert summary.frames > 60 and summary.corrected_frames > 5
     assert summary.swaps == 0 and summary.robots_stopped

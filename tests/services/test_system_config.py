@@ -147,6 +147,7 @@ def test_start_poses_come_from_the_file_and_the_rule_decides(tmp_path):
      "start.own[0].x: 9.0 m is off the field"),
     ('[start]\nrule = "poses"\n[[start.own]]\nid = 1\nx = 0.0\ny = 0.0\n'
      '[[start.own]]\nid = 2\nx = 0.01\ny = 0.0\n', "robots 1 and 2 would stand on top"),
+    ('[start]\nrule = "vision"\n', "start.rule: 'vision' takes the ids the vision system"),
     ('[vision]\nsource = "webcam"\n', "vision.source: 'webcam' is not one of mi20, ssl-vision"),
     ('[vision]\ngroup = "10.0.0.1"\n', "vision.group: '10.0.0.1' is not an IPv4 multicast"),
     ('[vision]\ninterface = "eth0"\n', "vision.interface: 'eth0' is not the IPv4 address"),
