@@ -307,7 +307,7 @@ class Estimator:
         own, opponents = _detections(frame.own), _detections(frame.opponents)
         result = Association(own_detections=own, opponent_detections=opponents)
         if frame.own_ids:
-            labelled = self._labelled(frame.own_ids)
+            labelled = self._labelled(frame.own_ids, own)
             claimed = dict(labelled)
             taken = {k for _, k in labelled}
             rows = np.array([r for r in range(len(self.own)) if r not in claimed], dtype=int)
@@ -331,17 +331,24 @@ class Estimator:
                     frame.balls[k].x - bx, frame.balls[k].y - by))
         return result
 
-    def _labelled(self, ids: tuple[int | None, ...]) -> Pairs:
+    def _labelled(self, ids: tuple[int | None, ...], detections: np.ndarray) -> Pairs:
         """(track row, detection) for each detection labelled with a tracked id (the first
-        one, if two carry the same)."""
+        one, if two carry the same). A live robot's label is believed only within the
+        largest gate of its prediction: a vision system's patterns can be mixed up too, and
+        such a detection is matched by place instead."""
         pairs, rows = [], set()
+        reach = self.config.gating.max_threshold
         for k, robot_id in enumerate(ids):
             if robot_id is None or robot_id not in self.own.ids:
                 continue
             row = self.own.row_of(robot_id)
-            if row not in rows:
-                rows.add(row)
-                pairs.append((row, k))
+            if row in rows:
+                continue
+            if not self.own.never_seen and self.own.active[row] and math.dist(
+                    self.own_bank.x[row, :2], detections[k, :2]) > reach:
+                continue
+            rows.add(row)
+            pairs.append((row, k))
         return pairs
 
     def _anonymous(self, own: np.ndarray, free: list[int] | None, rows: np.ndarray,

@@ -42,14 +42,16 @@ class TrackerSource:
         return cls(str(uuid_module.uuid4()), own, clock_offset)
 
 
-def encode(world: WorldState, source: TrackerSource) -> bytes:
-    """The world state as one tracker packet."""
+def encode(world: WorldState, source: TrackerSource, captured: float | None = None) -> bytes:
+    """The world state as one tracker packet, stamped ``captured`` (Unix time of the
+    frame's capture, s) if given, else its timestamp plus the source's clock offset."""
     packet = TrackerWrapperPacket()
     packet.uuid = source.uuid
     packet.source_name = SOURCE_NAME
     frame = packet.tracked_frame
     frame.frame_number = world.frame_number
-    frame.timestamp = world.timestamp + source.clock_offset
+    frame.timestamp = (captured if captured is not None
+                       else world.timestamp + source.clock_offset)
     other = "yellow" if source.own == "blue" else "blue"
     for robots, colour in ((world.own, source.own), (world.opponents, other)):
         for robot in robots:

@@ -16,7 +16,8 @@ from dataclasses import dataclass, field
 from google.protobuf.message import DecodeError
 
 from mi20.geometry import Pose
-from mi20.protocol.messages import ProtocolError
+from mi20.protocol.messages import MAX_COORDINATE, MAX_ROBOTS, ProtocolError
+from mi20.protocol.pb.ssl_vision_detection_pb2 import SSL_DetectionFrame
 from mi20.protocol.pb.ssl_vision_wrapper_pb2 import SSL_WrapperPacket
 from mi20.world import BallDetection, VisionFrame
 
@@ -26,6 +27,8 @@ DEFAULT_GROUP, DEFAULT_PORT = "224.5.23.2", 10006
 TEAMS = ("blue", "yellow")
 #: The largest packet taken: a UDP datagram's payload.
 MAX_PACKET = 65507
+#: Balls kept per camera frame (the likeliest): what a vision message carries.
+MAX_BALLS = 4
 
 
 @dataclass(frozen=True, slots=True)
@@ -89,20 +92,35 @@ def decode(data: bytes) -> tuple[CameraFrame | None, FieldSize | None]:
 
 
 def _finite(name: str, *values: float) -> None:
+    """ProtocolError naming ``name`` unless every value is a finite number."""
     for value in values:
         if not math.isfinite(value):
             raise ProtocolError(name, f"not a finite number: {value!r}")
 
 
-def _camera_frame(detection) -> CameraFrame:
+def _on_a_field(name: str, x: float, y: float) -> None:
+    """ProtocolError unless (x, y) (m) lies within any field mi20's messages carry."""
+    if not (abs(x) <= MAX_COORDINATE and abs(y) <= MAX_COORDINATE):
+        raise ProtocolError(name, f"({x:.3g}, {y:.3g}) m is outside ±{MAX_COORDINATE:g} m")
+
+
+def _camera_frame(detection: SSL_DetectionFrame) -> CameraFrame:
+    """A detection frame checked and converted (mm to m); ProtocolError naming the field."""
     _finite("t_capture", detection.t_capture)
     _finite("t_sent", detection.t_sent)
     missing = 0
     teams = {}
     for team in TEAMS:
         robots = []
-        for k, robot in enumerate(getattr(detection, f"robots_{team}")):
+        listed = getattr(detection, f"robots_{team}")
+        if len(listed) > MAX_ROBOTS:
+            raise ProtocolError(f"robots_{team}", f"{len(listed)} robots: at most {MAX_ROBOTS}")
+        for k, robot in enumerate(listed):
             _finite(f"robots_{team}[{k}]", robot.x, robot.y, robot.confidence)
+            _on_a_field(f"robots_{team}[{k}]", robot.x / MM, robot.y / MM)
+            if robot.HasField("robot_id") and robot.robot_id > 255:
+                raise ProtocolError(f"robots_{team}[{k}].robot_id",
+                                    f"{robot.robot_id} is not a radio id (0 to 255)")
             if not robot.HasField("orientation"):
                 missing += 1  # a pose needs its heading: counted, not guessed
                 continue
@@ -114,7 +132,10 @@ def _camera_frame(detection) -> CameraFrame:
     balls = []
     for k, ball in enumerate(detection.balls):
         _finite(f"balls[{k}]", ball.x, ball.y, ball.confidence)
+        _on_a_field(f"balls[{k}]", ball.x / MM, ball.y / MM)
         balls.append((ball.x / MM, ball.y / MM, ball.confidence))
+    balls = sorted(balls, key=lambda b: -b[2])[:MAX_BALLS]  # the likeliest, as many as a
+    # vision message carries
     return CameraFrame(detection.camera_id, detection.frame_number, detection.t_capture,
                        detection.t_sent, teams["blue"], teams["yellow"], tuple(balls), missing)
 
@@ -158,25 +179,31 @@ def encode_geometry(size: FieldSize) -> bytes:
 # --- several cameras, one frame -------------------------------------------------------------
 
 
-def fuse(detections: Sequence[Detection], radius: float, by_id: bool) -> list[Detection]:
-    """One detection per robot: detections from different cameras within ``radius`` (m)
-    of each other (or, ``by_id``, with the same robot id) are the same robot, averaged
-    with their confidences as weights (the heading as a mean of unit vectors)."""
-    groups: list[list[Detection]] = []
-    for detection in sorted(detections, key=lambda d: -d.confidence):
-        for group in groups:
+def fuse(detections: Sequence[tuple[int, Detection]], radius: float,
+         by_id: bool) -> list[Detection]:
+    """One detection per robot from (camera, detection) pairs: detections from different
+    cameras within ``radius`` (m) of each other (or, ``by_id``, with the same robot id) are
+    the same robot, averaged with their confidences as weights (the heading as a mean of
+    unit vectors). Two detections of one camera are two robots."""
+    groups: list[tuple[set[int], list[Detection]]] = []
+    for camera, detection in sorted(detections, key=lambda cd: -cd[1].confidence):
+        for cameras, group in groups:
             head = group[0]
+            if camera in cameras:
+                continue
             same = (detection.robot_id == head.robot_id if by_id and head.robot_id is not None
                     else math.dist((detection.x, detection.y), (head.x, head.y)) <= radius)
             if same:
                 group.append(detection)
+                cameras.add(camera)
                 break
         else:
-            groups.append([detection])
-    return [_average(group) for group in groups]
+            groups.append(({camera}, [detection]))
+    return [_average(group) for _, group in groups]
 
 
 def _average(group: list[Detection]) -> Detection:
+    """One detection for a robot several cameras saw: confidence-weighted."""
     if len(group) == 1:
         return group[0]
     weights = [max(d.confidence, 1e-6) for d in group]
@@ -232,9 +259,17 @@ class CameraMerger:
         self._number = -1  # the last merged frame's number
         self.late = 0  # camera frames that came after their capture was emitted
         self.without_orientation = 0
+        self.restarts = 0  # times the cameras' clock went back (or a bogus time came)
 
     def add(self, frame: CameraFrame) -> list[VisionFrame]:
-        """Take one camera's frame; the captures it completes, oldest first."""
+        """Take one camera's frame; the captures it completes, oldest first. A frame more
+        than ``forget_after`` older than the last capture emitted means the cameras' clock
+        went back (SSL-Vision restarted, or a packet carried a bogus time before): the
+        merger starts afresh, rather than calling every later frame late."""
+        if frame.t_capture < self._last_emitted - self.settings.forget_after:
+            self._open, self._last_emitted, self._heard = None, -math.inf, {}
+            self.latest = -math.inf
+            self.restarts += 1
         self._heard[frame.camera_id] = max(frame.t_capture,
                                            self._heard.get(frame.camera_id, -math.inf))
         self.latest = max(self.latest, frame.t_capture)
@@ -273,11 +308,11 @@ class CameraMerger:
         other = "yellow" if s.own == "blue" else "blue"
 
         def team(name: str) -> list[Detection]:
-            seen = [d for f in frames for d in getattr(f, name)
+            seen = [(f.camera_id, d) for f in frames for d in getattr(f, name)
                     if d.confidence >= s.min_confidence]
             return fuse(seen, s.fuse_radius, s.by_id)
 
-        balls = [Detection(x, y, 0.0, c) for f in frames for x, y, c in f.balls
+        balls = [(f.camera_id, Detection(x, y, 0.0, c)) for f in frames for x, y, c in f.balls
                  if c >= s.min_confidence]
         fused_balls = fuse(balls, s.fuse_radius, by_id=False)
         # the cameras' own number where they agree (the simulated field's do), kept rising

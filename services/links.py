@@ -200,14 +200,23 @@ class Responder(_Link):
         self.rejected = 0
 
     async def serve(self, answer: Callable[[Message], Message]) -> None:
-        """Answer every request with ``answer(request)``, forever."""
+        """Answer every request with ``answer(request)``, forever. A request of several
+        frames, one that fails the checks, or one ``answer`` fails on, is answered with an
+        ``error`` and counted: REP must answer every request, and the link goes on."""
         while True:
-            data = await self.socket.recv(copy=True)
+            parts = await self.socket.recv_multipart(copy=True)
             try:
-                reply = answer(decode(data))
+                if len(parts) != 1:
+                    raise ProtocolError("", f"a request is one message, not {len(parts)} "
+                                            "frames")
+                reply = answer(decode(parts[0]))
             except ProtocolError as exc:
                 self.rejected += 1
                 reply = Error("bad-request", str(exc))
+            except Exception as exc:  # a bug answering must not close the link
+                self.rejected += 1
+                log.exception("a control request failed")
+                reply = Error("failed", f"{type(exc).__name__}: {exc}")
             await self.socket.send(encode(reply), copy=False)
             self.answered += 1
 

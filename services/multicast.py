@@ -9,6 +9,7 @@ does a packet leave the host (TTL 1 unless told otherwise).
 from __future__ import annotations
 
 import asyncio
+import contextlib
 import ipaddress
 import socket
 from dataclasses import dataclass
@@ -23,6 +24,17 @@ def is_ipv4(address: str) -> bool:
         ipaddress.IPv4Address(address)
     except ValueError:
         return False
+    return True
+
+
+def is_local_interface(address: str) -> bool:
+    """Whether ``address`` is the address of an interface of this host (a socket can be
+    bound to it)."""
+    with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as probe:
+        try:
+            probe.bind((address, 0))
+        except OSError:
+            return False
     return True
 
 
@@ -48,6 +60,9 @@ class Group:
             raise ValueError(f"not an IPv4 address: {exc}") from None
         if not group.is_multicast:
             raise ValueError(f"{self.address} is not a multicast group (224.0.0.0/4)")
+        if ipaddress.IPv4Address(self.interface).is_unspecified:
+            raise ValueError("0.0.0.0 is no interface: name the address of one (127.0.0.1: "
+                             "this host only)")
         if not 0 <= self.port < 65536:
             raise ValueError(f"{self.port} is not a UDP port")
 
@@ -62,12 +77,20 @@ class Group:
         return f"udp://{self.address}:{self.port}"
 
 
+#: Linux's IP_MULTICAST_ALL (not in every Python's socket module): off, a socket hears
+#: only the groups it joined, on the interface it joined them on.
+IP_MULTICAST_ALL = getattr(socket, "IP_MULTICAST_ALL", 49)
+
+
 def receiver_socket(group: Group) -> socket.socket:
     """A socket bound to the group's port (0: any free one) that has joined the group on
-    its interface; others on this host may join the same group and port too."""
+    its interface, and hears that membership alone (not the same group joined elsewhere:
+    224.0.0.1 is joined on every interface); others on this host may join it too."""
     sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM, socket.IPPROTO_UDP)
     try:
         sock.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
+        with contextlib.suppress(OSError):  # Linux only; elsewhere the source check holds
+            sock.setsockopt(socket.IPPROTO_IP, IP_MULTICAST_ALL, 0)
         sock.bind((group.address, group.port))
         sock.setsockopt(socket.IPPROTO_IP, socket.IP_ADD_MEMBERSHIP,
                         socket.inet_aton(group.address) + socket.inet_aton(group.interface))
@@ -95,11 +118,19 @@ def sender_socket(group: Group) -> socket.socket:
 
 
 class _Queue(asyncio.DatagramProtocol):
-    def __init__(self, limit: int) -> None:
-        self.queue: asyncio.Queue[bytes] = asyncio.Queue(limit)
-        self.dropped = 0  # datagrams that found the queue full
+    """Datagrams queued for ``Receiver.receive``; on loopback, only those sent from this
+    host (a datagram from elsewhere is counted and dropped)."""
 
-    def datagram_received(self, data: bytes, _address) -> None:
+    def __init__(self, limit: int, local_only: bool) -> None:
+        self.queue: asyncio.Queue[bytes] = asyncio.Queue(limit)
+        self.local_only = local_only
+        self.dropped = 0  # datagrams that found the queue full
+        self.foreign = 0  # datagrams from another host, on a loopback-only receiver
+
+    def datagram_received(self, data: bytes, address: tuple[str, int]) -> None:
+        if self.local_only and not ipaddress.IPv4Address(address[0]).is_loopback:
+            self.foreign += 1
+            return
         try:
             self.queue.put_nowait(data)
         except asyncio.QueueFull:
@@ -115,9 +146,16 @@ class Receiver:
 
     @classmethod
     async def open(cls, group: Group, limit: int = 1000) -> Receiver:
+        """Join ``group``; at most ``limit`` datagrams wait (more are counted, dropped)."""
         loop = asyncio.get_running_loop()
-        transport, protocol = await loop.create_datagram_endpoint(
-            lambda: _Queue(limit), sock=receiver_socket(group))
+        sock = receiver_socket(group)
+        local_only = ipaddress.IPv4Address(group.interface).is_loopback
+        try:
+            transport, protocol = await loop.create_datagram_endpoint(
+                lambda: _Queue(limit, local_only), sock=sock)
+        except BaseException:
+            sock.close()
+            raise
         return cls(transport, protocol, group)
 
     @property
@@ -127,7 +165,13 @@ class Receiver:
 
     @property
     def dropped(self) -> int:
+        """Datagrams that found the queue full."""
         return self._protocol.dropped
+
+    @property
+    def foreign(self) -> int:
+        """Datagrams from another host that a loopback-only receiver dropped."""
+        return self._protocol.foreign
 
     async def receive(self) -> bytes:
         return await self._protocol.queue.get()

@@ -36,13 +36,24 @@ def add_parser(commands: argparse._SubParsersAction, common: argparse.ArgumentPa
         ),
     )
     what = p.add_mutually_exclusive_group(required=True)
-    what.add_argument("--swap", nargs=2, type=argtypes.positive_int, metavar=("A", "B"),
-                      help="exchange the ids of robots A and B")
+    what.add_argument("--swap", nargs=2, type=robot_id, metavar=("A", "B"),
+                      help="exchange the ids of robots A and B (0 to 255)")
     what.add_argument("--set", nargs=4, action="append", metavar=("ID", "X", "Y", "THETA"),
                       help="robot ID stands at X, Y (m) facing THETA (rad); repeatable")
     p.add_argument("--config", type=Path, default=Path("configs/system.toml"),
                    help="system TOML file of the running system (configs/system.toml)")
     p.set_defaults(handler=run, config_kind="system")
+
+
+def robot_id(text: str) -> int:
+    """A radio id, 0 to 255 (argparse type)."""
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a robot id") from None
+    if not 0 <= value <= 255:
+        raise argparse.ArgumentTypeError(f"{value} is not a robot id (0 to 255)")
+    return value
 
 
 def _poses(entries: list[list[str]]) -> tuple[tuple[int, Pose], ...]:

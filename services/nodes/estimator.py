@@ -37,6 +37,11 @@ log = logging.getLogger(__name__)
 
 #: Commands kept for frames tracked late: more than the vision link's queue can hold.
 COMMAND_HISTORY = 64
+#: A frame this much older (s) than the last tracked one: the source's clock went back (a
+#: camera system restarted): tracking starts again from the robots' last poses.
+RESTART_AFTER = 1.0
+#: A timestamp later than this (s) is Unix time (2001 on): the source's clock is a wall one.
+UNIX_2001 = 978307200.0
 
 
 @dataclass(frozen=True, slots=True)
@@ -90,6 +95,7 @@ class EstimatorService(Node):
         self.line_up = line_up
         self.from_ids = from_ids
         self.waited = 0  # frames that did not show the line-up the start rule waits for
+        self.restarts = 0  # times the source's clock went back and tracking began again
         self.controls: dict[int, Control] = {}  # the latest commands
         # recent commands by the time of the frame they answered: a frame tracked late (a
         # backlog after a stall) is predicted with the commands in force then, not now
@@ -120,24 +126,42 @@ class EstimatorService(Node):
     async def _estimate(self) -> None:
         while True:
             frame = await self.vision.receive()
-            if not isinstance(frame, VisionFrame):
+            if not isinstance(frame, VisionFrame) or self.track(frame) is None:
                 continue
-            if self.estimator is None and not self._start_from(frame):
-                continue
-            try:
-                world = self.estimator.step(frame, self.history.at(frame.timestamp))
-            except ValueError as exc:  # a frame out of order: counted, not fatal
-                self.counters.errors += 1
-                log.warning("frame %d dropped: %s", frame.frame_number, exc)
-                continue
-            if self.compensation is not None:
-                world = self._ahead(world, frame)
-            self.last = dataclasses.replace(world, t_received=frame.t_received)
             await self.out.send(self.last)
             if self.tracker is not None:
-                self.tracker.send(ssl_tracker.encode(self.last, self.tracker_source))
+                self.tracker.send(ssl_tracker.encode(self.last, self.tracker_source,
+                                                     self._captured(frame)))
             self.latency.mark(frame.t_received)
             self.counters.frames += 1
+
+    def _captured(self, frame: VisionFrame) -> float:
+        """The frame's capture in Unix time, as the tracker protocol stamps it: its own
+        timestamp where the source stamps Unix time (SSL-Vision), else the time it came in
+        less the camera's latency (the simulated field's clock starts at 0)."""
+        if frame.timestamp > UNIX_2001:
+            return frame.timestamp
+        received = frame.t_received if frame.t_received is not None else time.time()
+        return received - (self.compensation.camera if self.compensation else 0.0)
+
+    def track(self, frame: VisionFrame) -> WorldState | None:
+        """Track one frame (``last`` becomes its world state); None if it starts nothing
+        yet (the start rule waits) or is refused (out of order: counted and logged)."""
+        if self.estimator is None and not self._start_from(frame):
+            return None
+        if self.estimator.time is not None and \
+                frame.timestamp < self.estimator.time - RESTART_AFTER:
+            self._restart(frame)
+        try:
+            world = self.estimator.step(frame, self.history.at(frame.timestamp))
+        except ValueError as exc:  # a frame out of order: counted, not fatal
+            self.counters.errors += 1
+            log.warning("frame %d dropped: %s", frame.frame_number, exc)
+            return None
+        if self.compensation is not None:
+            world = self._ahead(world, frame)
+        self.last = dataclasses.replace(world, t_received=frame.t_received)
+        return self.last
 
     def _ahead(self, world: WorldState, frame: VisionFrame) -> WorldState:
         """The world state with its own robots predicted from the frame's capture to when
@@ -159,6 +183,22 @@ class EstimatorService(Node):
         own = tuple(ahead(r, self.acting, frame.timestamp, acts, self.config.drive)
                     for r in world.own)
         return dataclasses.replace(world, ahead=Ahead(horizon, own))
+
+    def _restart(self, frame: VisionFrame) -> None:
+        """Track afresh from this frame, every own robot from its last pose: the source's
+        clock went back, so the filters' time would refuse every frame from now on."""
+        last = self.last.own if self.last is not None else ()
+        poses = ({r.id: r.pose for r in last} if last
+                 else {i: p for i, p in zip(self.estimator.own.ids,
+                                           (Pose(*x[:3]) for x in self.estimator.own_bank.x),
+                                           strict=True)})
+        self.restarts += 1
+        log.warning("frame %d is %.3f s older than the last one tracked: the source's clock "
+                    "went back; tracking again from the robots' last poses (%d restarts)",
+                    frame.frame_number, self.estimator.time - frame.timestamp, self.restarts)
+        self.estimator = Estimator(self.config, poses)
+        self.acting = CommandHistory(COMMAND_HISTORY)
+        self.history = CommandHistory(COMMAND_HISTORY)
 
     def _start_from(self, frame: VisionFrame) -> bool:
         """Start tracking from this frame if it shows the line-up (ids by x), or, from
@@ -227,6 +267,8 @@ class EstimatorService(Node):
             notes.append(f"predicting {self.last.ahead.horizon * 1000:.0f} ms ahead"
                          + (f" ({self.horizons_clamped} out of range)"
                             if self.horizons_clamped else ""))
+        if self.restarts:
+            notes.append(f"{self.restarts} restarts (the source's clock went back)")
         if self.control is not None and self.control.answered:
             notes.append(f"{self.control.answered} control requests")
         extra = "; ".join(notes)

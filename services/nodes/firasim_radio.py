@@ -70,13 +70,17 @@ class FiraSimRadio:
             self._send(self.broadcaster.stop_commands())
             self.socket.close()
 
+    def close(self) -> None:
+        """Close the socket (also when ``run`` never ran)."""
+        self.socket.close()
+
     def _send(self, commands: dict[int, tuple[float, float]] | None) -> bool:
         if commands is None:
             return False
-        data = firasim.encode_commands(commands, self.yellow, self.wheel_radius)
         try:
+            data = firasim.encode_commands(commands, self.yellow, self.wheel_radius)
             self.socket.sendto(data, firasim_address(self.port_url))
-        except OSError as exc:  # no route, a name that does not resolve: counted
+        except (OSError, ValueError) as exc:  # no route, a name unknown, robot 0: counted
             self.write_errors += 1
             self.last_error = str(exc)
             if self.write_errors in (1, 10) or self.write_errors % 100 == 0:

@@ -112,7 +112,8 @@ class SslVisionService(MulticastVisionService):
         cameras = len(self.merger.cameras(self.merger.latest))
         return (f"SSL-Vision udp://{self.group.address}:{self.receiver.port}: {cameras} "
                 f"cameras, {self.merger.late} late, {self.merger.without_orientation} "
-                "without orientation")
+                "without orientation"
+                + (f", {self.merger.restarts} clock restarts" if self.merger.restarts else ""))
 
 
 class FiraSimVisionService(MulticastVisionService):

@@ -78,6 +78,14 @@ class RadioService(Node):
             if await self.rf.send_now():
                 self.latency.mark(message.t_received)
 
+    async def close(self) -> None:
+        """Close the links, and a FIRASim backend's socket (a serial port closes itself
+        at the end of ``run``)."""
+        await super().close()
+        closing = getattr(self.rf, "close", None)
+        if closing is not None:
+            closing()
+
     async def run(self, stop: asyncio.Event) -> None:
         """Follow the commands and broadcast on the tick until stopped; then the
         broadcaster's last frame stops every robot."""

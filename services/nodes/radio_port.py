@@ -43,6 +43,11 @@ def port_url_problem(url: str) -> str | None:
     """Why the broadcaster cannot use this port URL, or None if it can."""
     if not url:
         return "is empty"
+    if url.startswith("firasim://"):
+        host, _, port = url.removeprefix("firasim://").rpartition(":")
+        if host and port.isdigit() and int(port) < 65536:
+            return None
+        return f"{url!r} is not firasim://HOST:PORT (FIRASim's command port, e.g. 20011)"
     if "://" not in url or url.startswith(PORT_SCHEMES):
         return None
     return (f"{url!r} is not supported: use a device path (/dev/ttyUSB0) or "

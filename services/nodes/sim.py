@@ -152,7 +152,9 @@ class FiraSimCamera:
         other = "yellow" if self.own == "blue" else "blue"
         teams = {self.own: [], other: []}
         for robot in robots:
-            teams[self.own if robot.team is Team.OWN else other].append((robot.id, robot.pose))
+            # FIRASim numbers from 0: own robot n is FIRASim's n - 1; opponents likewise
+            teams[self.own if robot.team is Team.OWN else other].append(
+                (robot.id - firasim.ID_OFFSET, robot.pose))
         ball = (frame.balls[0].x, frame.balls[0].y) if frame.balls else None
         self.sender.send(firasim.encode_environment(firasim.FiraFrame(
             frame.frame_number, tuple(teams["blue"]), tuple(teams["yellow"]), ball)))

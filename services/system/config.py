@@ -14,7 +14,7 @@ from mi20.config import ConfigError, EstimatorConfig, from_mapping, load_config,
 from mi20.decision import POLICIES, DecisionConfig
 from mi20.field import Field
 from mi20.geometry import Pose
-from mi20.services.multicast import is_ipv4, is_multicast
+from mi20.services.multicast import is_ipv4, is_local_interface, is_multicast
 from mi20.services.nodes.radio_port import port_url_problem
 from mi20.services.security import is_loopback, missing_keys
 from mi20.start import RULES
@@ -72,7 +72,7 @@ class Radio:
     dongle_port: int = 5610
     period: float = 1 / 60
     stale_after: float = 0.1
-    firasim_wheel_radius: float = 0.026  # m: wheel speeds to FIRASim's rad/s (firasim://)
+    firasim_wheel_radius: float = 0.02  # m: wheel speeds to FIRASim's rad/s (firasim://)
 
     def __post_init__(self) -> None:
         require(self.firasim_wheel_radius > 0, "firasim_wheel_radius", "must be positive")
@@ -169,8 +169,11 @@ def _multicast(address: str, port: int, interface: str) -> None:
     require(is_multicast(address), "group", f"{address!r} is not an IPv4 multicast group "
             "(224.0.0.0 to 239.255.255.255)")
     require(0 <= port < 65536, "port", "must be a UDP port (0: any free one)")
-    require(is_ipv4(interface), "interface", f"{interface!r} is not the IPv4 address of an "
-            "interface of this host (127.0.0.1: this host only)")
+    require(is_ipv4(interface) and interface != "0.0.0.0", "interface",
+            f"{interface!r} is not the IPv4 address of an interface of this host "
+            "(127.0.0.1: this host only)")
+    require(is_local_interface(interface), "interface",
+            f"{interface} is not the address of an interface of this host")
 
 
 #: Where the vision receiver's camera frames come from.

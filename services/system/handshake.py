@@ -23,10 +23,12 @@ class HandshakeError(RuntimeError):
 
 def any_port(url: str) -> bool:
     """Whether ``url`` asks for any free port (``:0`` or ZeroMQ's ``:*``)."""
-    return url.startswith(("tcp://", "socket://")) and url.rpartition(":")[2] in ("0", "*")
+    return (url.startswith(("tcp://", "socket://", "firasim://", "udp://"))
+            and url.rpartition(":")[2] in ("0", "*"))
 
 
 def bound_line(module: str, endpoints: dict[str, str]) -> str:
+    """The line a module prints with what it bound (``parse_bound`` reads it back)."""
     return f"mi20 {module} {BOUND}{json.dumps(endpoints, sort_keys=True)}"
 
 

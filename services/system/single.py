@@ -114,6 +114,12 @@ def _check_peers_known(node: Node, system: SystemConfig) -> None:
     unknown = [(f"links.{key}", url) for key, (_, url) in node.peers.items() if any_port(url)]
     if node.name == "rf" and any_port(system.radio.port):
         unknown.append(("radio.port", system.radio.port))
+    vision = system.vision
+    if node.name == "sim" and vision.source != "mi20":  # its camera sends to the receiver
+        key, port = (("vision.port", vision.port) if vision.source == "ssl-vision"
+                     else ("vision.firasim_port", vision.firasim_port))
+        if port == 0:
+            unknown.append((key, "0"))
     if unknown:
         key, url = unknown[0]
         raise HandshakeError(f"{key}: {url} is any free port, which only mi20 launch can "

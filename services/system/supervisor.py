@@ -148,7 +148,13 @@ async def _handshake(system: SystemConfig, processes: dict, bound: dict[str, asy
     loop = asyncio.get_running_loop()
     deadline = loop.time() + timeout
     while not all(future.done() for future in bound.values()):
-        if stop.is_set() or died() or loop.time() > deadline:
+        if stop.is_set() or died():
+            return None
+        if loop.time() > deadline:
+            silent = [name for name, future in bound.items() if not future.done()]
+            pronoun = "it" if len(silent) == 1 else "they"
+            print(f"mi20 launch: {', '.join(silent)} never said where {pronoun} bound, "
+                  f"within {timeout:g} s", file=sys.stderr, flush=True)
             return None
         pending = [future for future in bound.values() if not future.done()]
         await asyncio.wait(pending, timeout=0.1)

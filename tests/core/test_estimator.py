@@ -353,13 +353,23 @@ def test_swap_moves_the_labels_and_each_track_keeps_its_filter():
 
 
 def test_detections_labelled_by_vision_go_to_their_robots_and_the_rest_by_place():
-    estimator = Estimator(_config(), {1: Pose(-0.5, 0, 0), 2: Pose(0, 0, 0), 3: Pose(0.5, 0, 0)})
-    frame = (Pose(-0.5, 0, 0), Pose(0, 0, 0), Pose(0.5, 0, 0))
+    estimator = Estimator(_config(), {1: Pose(-0.1, 0, 0), 2: Pose(0.1, 0, 0), 3: Pose(0.5, 0, 0)})
+    frame = (Pose(-0.1, 0, 0), Pose(0.1, 0, 0), Pose(0.5, 0, 0))
     estimator.step(VisionFrame(0.0, own=frame))
-    # vision says the robot at -0.5 is 2 and the one at 0 is 1 (it knows: patterns); the
-    # third carries no id (or one nobody has) and is matched by place
+    # vision says the robot at -0.1 is 2 and the one at 0.1 is 1 (its patterns know); the
+    # third carries an id nobody has and is matched by place
     state = estimator.step(VisionFrame(1 / FPS, own=frame, own_ids=(2, 1, 9)))
-    assert state.robot(2).pose.x == pytest.approx(-0.5, abs=0.02)
-    assert state.robot(1).pose.x == pytest.approx(0.0, abs=0.02)
+    assert state.robot(2).pose.x == pytest.approx(-0.1, abs=0.02)
+    assert state.robot(1).pose.x == pytest.approx(0.1, abs=0.02)
     assert state.robot(3).pose.x == pytest.approx(0.5, abs=1e-3)
     assert [r.visibility for r in state.own] == [Visibility.SEEN] * 3
+
+
+def test_a_label_far_beyond_its_robot_s_gate_is_matched_by_place_instead():
+    estimator = Estimator(_config(), {1: Pose(-0.5, 0, 0), 2: Pose(0.5, 0, 0)})
+    frame = (Pose(-0.5, 0, 0), Pose(0.5, 0, 0))
+    estimator.step(VisionFrame(0.0, own=frame))
+    # labels swapped across a metre: a pattern mix-up, not a robot that jumped
+    state = estimator.step(VisionFrame(1 / FPS, own=frame, own_ids=(2, 1)))
+    assert state.robot(1).pose.x == pytest.approx(-0.5, abs=1e-3)
+    assert state.robot(2).pose.x == pytest.approx(0.5, abs=1e-3)

@@ -1,5 +1,6 @@
 """FIRASim's packets: the public wire format (bytes put together by hand), wheel speeds in
-rad/s on the wire and m/s in mi20, one team's commands picked out, bad packets refused."""
+rad/s on the wire and m/s in mi20, robots from 0 there and from 1 in mi20, one team's
+commands picked out, bad packets refused."""
 
 import math
 import struct
@@ -50,7 +51,7 @@ def test_commands_go_out_as_wheel_angular_speeds_with_the_public_field_numbers()
     data = firasim.encode_commands({2: (0.52, -0.26)}, yellow=True, wheel_radius=0.026)
     commands = fields(fields(data)[1][0])  # Packet.cmd (1) -> Commands.robot_commands (1)
     command = fields(commands[1][0])
-    assert command[1] == [2] and command[2] == [1]  # id, yellowteam
+    assert command[1] == [1] and command[2] == [1]  # id (mi20's 2 is FIRASim's 1), yellow
     assert command[6][0] == pytest.approx(20.0) and command[7][0] == pytest.approx(-10.0)
 
 
@@ -72,13 +73,22 @@ def test_a_bad_environment_is_refused_saying_why(data, problem):
         firasim.decode_environment(data)
 
 
+def test_firasim_s_robot_0_is_mi20_s_robot_1():
+    packet = fields(fields(fields(firasim.encode_commands({1: (0.1, 0.1)}, False))[1][0])[1][0])
+    assert 1 not in packet  # id 0: proto3 leaves a zero out
+    assert firasim.decode_commands(firasim.encode_commands({1: (0.1, 0.1)}, False),
+                                   False) == {1: pytest.approx((0.1, 0.1))}
+    with pytest.raises(ValueError, match="robot 0 has no FIRASim robot"):
+        firasim.encode_commands({0: (0.1, 0.1)}, False)
+
+
 def test_an_absurd_wheel_speed_is_refused():
     data = firasim.encode_commands({1: (25.0, 0.0)}, yellow=False)
     with pytest.raises(ProtocolError, match="a wheel speed over"):
         firasim.decode_commands(data, yellow=False)
 
 
-def test_with_ids_our_robots_keep_the_ids_firasim_gives():
+def test_with_ids_our_robots_keep_the_ids_firasim_gives_counted_from_1():
     frame = firasim.decode_environment(ENVIRONMENT)
-    assert firasim.to_vision(frame, "yellow", 1.0, with_ids=True).own_ids == (3,)
+    assert firasim.to_vision(frame, "yellow", 1.0, with_ids=True).own_ids == (4,)
     assert firasim.to_vision(frame, "yellow", 1.0).own_ids == ()

@@ -56,3 +56,8 @@ def test_bytes_that_are_not_a_tracker_packet_are_refused():
         ssl_tracker.decode(b"\xff\xff\xff")
     with pytest.raises(ProtocolError, match="uuid missing"):
         ssl_tracker.decode(b"\x12\x04mi20")  # a source name, no uuid
+
+
+def test_a_capture_time_given_stamps_the_frame():
+    packet = fields(ssl_tracker.encode(WORLD, TrackerSource("u", clock_offset=5.0), 1.7e9))
+    assert fields(packet[3][0])[2] == [1.7e9]

@@ -192,3 +192,30 @@ def test_with_vision_s_ids_the_merged_frame_carries_them_and_fuses_by_id():
     assert four.x == pytest.approx(1.04)
     [plain] = CameraMerger().add(_camera(0, 0.2, blue=[Detection(1.0, 0.0, 0.0, 0.5, 4)]))
     assert plain.own_ids == ()  # anonymous: the packets' ids are not passed on
+
+
+def test_a_bogus_time_or_a_clock_gone_back_restarts_the_merger_not_every_frame_late():
+    merger = CameraMerger()
+    assert len(merger.add(_camera(0, 100.0))) == 1
+    assert len(merger.add(_camera(0, 1e12))) == 1  # a packet with a bogus time
+    frames = [merger.add(_camera(0, 100.0 + k / 60)) for k in range(1, 4)]
+    assert [len(f) for f in frames] == [1, 1, 1] and merger.restarts == 1
+    assert merger.late == 0
+
+
+@pytest.mark.parametrize(("robot", "problem"), [
+    (ROBOT.replace(_float(0x1D, 1500.0), _float(0x1D, 3e35)), "is outside ±10 m"),
+    (ROBOT + b"\x10\xac\x02", "300 is not a radio id"),  # robot_id (2) = 300
+])
+def test_what_no_field_or_radio_has_is_refused_at_the_edge(robot, problem):
+    frame = FRAME.replace(b"\x3a" + bytes([len(ROBOT)]) + ROBOT,
+                          b"\x3a" + bytes([len(robot)]) + robot)
+    with pytest.raises(ProtocolError, match=problem):
+        ssl_vision.decode(b"\x0a" + bytes([len(frame)]) + frame)
+
+
+def test_only_the_four_likeliest_balls_are_kept():
+    camera = CameraFrame(0, 1, 1.0, 1.0, balls=tuple((0.1 * k, 0.0, 0.1 * k)
+                                                     for k in range(1, 7)))
+    frame, _ = ssl_vision.decode(ssl_vision.encode(camera))
+    assert [round(c, 3) for _, _, c in frame.balls] == [0.6, 0.5, 0.4, 0.3]

@@ -135,3 +135,56 @@ def test_vision_s_ids_start_tracking_when_every_robot_is_labelled():
         assert [(r.id, round(r.pose.x, 3)) for r in world.own] == [(3, -0.4), (5, 0.4)]
     finally:
         context.destroy(linger=0)
+
+
+@pytest.mark.asyncio
+async def test_a_request_of_several_frames_or_one_that_fails_is_answered_and_counted():
+    context = zmq.asyncio.Context()
+    responder = Responder(context, "inproc://control-frames")
+
+    def answer(message):
+        raise RuntimeError("a bug")
+
+    serving = asyncio.create_task(responder.serve(answer))
+    try:
+        sock = context.socket(zmq.REQ)
+        sock.connect("inproc://control-frames")
+        await sock.send_multipart([b"one", b"two"])
+        first = msgpack.unpackb(await asyncio.wait_for(sock.recv(), 5.0))
+        assert first["detail"] == "a request is one message, not 2 frames"
+        failed = await request(context, "inproc://control-frames", Reidentify(swap=(1, 2)),
+                               5.0)
+        assert failed == Error("failed", "RuntimeError: a bug")
+        assert not serving.done() and responder.rejected == 2
+        sock.close(linger=0)
+    finally:
+        serving.cancel()
+        await asyncio.gather(serving, return_exceptions=True)
+        responder.close()
+        context.destroy(linger=0)
+
+
+def test_a_source_whose_clock_goes_back_restarts_tracking_from_the_last_poses():
+    context, service = _service()
+    try:
+        frame = (Pose(-0.5, 0, 0), Pose(0, 0, 0), Pose(0.5, 0, 0))
+        assert service.track(VisionFrame(100.0, own=frame)) is not None
+        assert service.track(VisionFrame(99.99, own=frame)) is None  # a late one: dropped
+        assert service.counters.errors == 1
+        again = service.track(VisionFrame(5.0, own=frame))  # camera system restarted
+        assert again is not None and service.restarts == 1
+        assert [round(r.pose.x, 3) for r in again.own] == [-0.5, 0.0, 0.5]
+        assert "1 restarts (the source's clock went back)" in service.report()
+    finally:
+        context.destroy(linger=0)
+
+
+def test_tracker_packets_are_stamped_in_unix_time_whatever_the_source_s_clock():
+    context, service = _service()
+    try:
+        simulated = VisionFrame(5.0, t_received=1.8e9)  # the simulated field's clock
+        assert service._captured(simulated) == 1.8e9
+        ssl_vision = VisionFrame(1.8e9 - 0.03, t_received=1.8e9)  # SSL-Vision: Unix time
+        assert service._captured(ssl_vision) == 1.8e9 - 0.03
+    finally:
+        context.destroy(linger=0)

@@ -28,10 +28,22 @@ def test_the_default_stays_on_this_host():
     assert Group("224.5.23.2", 10006, "192.168.1.20", ttl=3).hops == 3
 
 
+def test_a_loopback_receiver_hears_its_own_membership_and_this_host_only():
+    from mi20.services.multicast import IP_MULTICAST_ALL, _Queue, receiver_socket
+
+    with receiver_socket(Group("224.0.0.1", 0)) as sock:  # a group every host joins
+        assert sock.getsockopt(socket.IPPROTO_IP, IP_MULTICAST_ALL) == 0
+    queue = _Queue(10, local_only=True)
+    queue.datagram_received(b"from afar", ("192.0.2.2", 10002))
+    queue.datagram_received(b"from here", ("127.0.0.1", 40000))
+    assert queue.foreign == 1 and queue.queue.get_nowait() == b"from here"
+
+
 @pytest.mark.parametrize(("arguments", "problem"), [
     (("10.0.0.1", 10006), "not a multicast group"),
     (("224.5.23.2", 70000), "not a UDP port"),
     (("224.5.23.2", 10006, "eth0"), "not an IPv4 address"),
+    (("224.5.23.2", 10006, "0.0.0.0"), "0.0.0.0 is no interface"),
 ])
 def test_a_bad_group_is_refused_saying_why(arguments, problem):
     with pytest.raises(ValueError, match=problem):
