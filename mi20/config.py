@@ -205,3 +205,17 @@ def _convert(kind: Any, raw: Any, source: str, where: str) -> Any:
             return raw
     names = " or ".join(getattr(o, "__name__", str(o)) for o in options if o is not type(None))
     raise ConfigError(f"{source}: {where}: expected {names}, got {type(raw).__name__} {raw!r}")
+
+
+def to_mapping(settings: Any) -> Any:
+    """A settings dataclass as plain data (maps, lists, numbers, strings), which
+    ``from_mapping`` reads back to an equal object: for recording the configuration a game
+    was played with."""
+    if dataclasses.is_dataclass(settings):
+        return {f.name: to_mapping(getattr(settings, f.name))
+                for f in dataclasses.fields(settings)}
+    if isinstance(settings, enum.Enum):
+        return settings.value
+    if isinstance(settings, tuple | list):
+        return [to_mapping(item) for item in settings]
+    return settings

@@ -17,10 +17,10 @@ from mi20.services.nodes import (
     SimService,
     VisionService,
 )
-from mi20.services.nodes.estimator import Compensation
 from mi20.services.nodes.league_vision import FiraSimVisionService, SslVisionService
 from mi20.services.nodes.sim import FiraSimCamera, FiraSimPort, SslVisionCamera
 from mi20.services.system.config import SystemConfig
+from mi20.session import Compensation
 from mi20.sim.camera import CameraConfig
 
 

@@ -58,7 +58,7 @@ async def _through_service(urls, steps, own):
                 await asyncio.wait_for(service.commands_applied.wait(), 0.2)
             except TimeoutError:
                 continue
-        service.estimator = Estimator(EstimatorConfig(), own)  # start the estimator afresh
+        service.session.estimator = Estimator(EstimatorConfig(), own)  # start afresh
         states = []
         for commands, frame in steps:
             service.commands_applied.clear()
