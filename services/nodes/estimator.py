@@ -10,13 +10,14 @@ import zmq.asyncio
 
 from mi20.config import EstimatorConfig
 from mi20.geometry import Pose
-from mi20.protocol import ssl_tracker
-from mi20.protocol.messages import Error, Reidentified, Reidentify, WheelsMessage
+from mi20.protocol import ssl_log, ssl_tracker
+from mi20.protocol.messages import Error, Reidentified, Reidentify, WheelsMessage, encode
 from mi20.protocol.ssl_tracker import TrackerSource
 from mi20.services.latency import StageLatency
 from mi20.services.links import QUEUED, LinkOptions, Publisher, Responder, Subscriber
 from mi20.services.multicast import Group, Sender
 from mi20.services.nodes.base import Counters, Node, activity
+from mi20.services.recorder import Recorder, meta
 from mi20.session import Compensation, NotTracking, Session, UnknownRobot
 from mi20.world import VisionFrame, WorldState
 
@@ -32,11 +33,14 @@ class EstimatorService(Node):
                  world_url: str, config: EstimatorConfig, own: dict[int, Pose] | None,
                  tracker: tuple[Group, TrackerSource] | None = None,
                  control_url: str | None = None, line_up: int = 0,
-                 compensation: Compensation | None = None, from_ids: bool = False) -> None:
+                 compensation: Compensation | None = None, from_ids: bool = False,
+                 recorder: Recorder | None = None) -> None:
         """``own``: the own robots' ids and start poses, or None to take them from the
         first frame that shows ``line_up`` own robots (ids by x, left to right; or, with
         ``from_ids``, the ids the vision system labelled them with).
-        ``compensation``: publish the own robots predicted to when the next command acts."""
+        ``compensation``: publish the own robots predicted to when the next command acts.
+        ``recorder``: log every frame and command taken in, every world state and control
+        request, with the times they came, so that ``mi20 replay`` runs it again."""
         super().__init__()
         # in one process every frame is tracked, in order: a stall is caught up, not
         # skipped (the decision module's link keeps only the latest world state, so it
@@ -60,6 +64,9 @@ class EstimatorService(Node):
         self.peers = {"vision": (self.vision, vision_url), "wheels": (self.wheels, wheels_url)}
         # the estimator's run: start rule, commands, clock, compensation (mi20.session)
         self.session = Session(config, own, line_up, from_ids, compensation)
+        self.recorder = recorder
+        if recorder is not None:
+            recorder.write(ssl_log.MI20_META, meta(self.session, own))
         self.commands_applied = asyncio.Event()  # set whenever new commands take effect
         self.counters = Counters()
         self.latency = StageLatency()
@@ -78,7 +85,9 @@ class EstimatorService(Node):
         while True:
             message = await self.wheels.receive()
             if isinstance(message, WheelsMessage):
-                self.session.command(message.timestamp, message.commands, time.time())
+                now = time.time_ns()
+                self.session.command(message.timestamp, message.commands, now / 1e9)
+                self._record(ssl_log.MI20_WHEELS, message, now)
                 self.commands_applied.set()
 
     async def _estimate(self) -> None:
@@ -86,13 +95,18 @@ class EstimatorService(Node):
             frame = await self.vision.receive()
             if not isinstance(frame, VisionFrame):
                 continue
-            now = time.time()
-            if self.session.track(frame, now) is None:
+            now = time.time_ns()
+            self._record(ssl_log.MI20_VISION, frame, now)
+            if self.session.track(frame, now / 1e9) is None:
                 continue
             await self.out.send(self.last)
+            self._record(ssl_log.MI20_WORLD, self.last, now)
             if self.tracker is not None:
-                self.tracker.send(ssl_tracker.encode(self.last, self.tracker_source,
-                                                     self.session.captured(frame, now)))
+                packet = ssl_tracker.encode(self.last, self.tracker_source,
+                                            self.session.captured(frame, now / 1e9))
+                self.tracker.send(packet)
+                if self.recorder is not None:
+                    self.recorder.write(ssl_log.SSL_VISION_TRACKER_2020, packet, now)
             self.latency.mark(frame.t_received)
             self.counters.frames += 1
 
@@ -103,11 +117,17 @@ class EstimatorService(Node):
                                         f"{type(message).__name__}")
         try:
             detail = self.session.reidentify(message.swap, message.poses)
+            self._record(ssl_log.MI20_CONTROL, message, time.time_ns())
         except NotTracking as exc:
             return Error("not-started", str(exc))
         except UnknownRobot as exc:
             return Error("unknown-robot", str(exc))
         return Reidentified(self.last.frame_number if self.last else 0, detail)
+
+    def _record(self, kind: int, message, received_ns: int) -> None:
+        """Log a message if recording."""
+        if self.recorder is not None:
+            self.recorder.write(kind, encode(message), received_ns)
 
     async def serve(self) -> None:
         work = [self._follow_wheels(), self._estimate()]
@@ -119,6 +139,8 @@ class EstimatorService(Node):
         await super().close()
         if self.tracker is not None:
             self.tracker.close()
+        if self.recorder is not None:
+            self.recorder.close()
 
     def report(self) -> str:
         """Vision frames and wheel commands in, world states out (and tracker packets)."""

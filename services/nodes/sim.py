@@ -16,8 +16,8 @@ import zmq.asyncio
 from mi20.decision import PROBE_ID, PROBE_MODULUS
 from mi20.field import Field
 from mi20.geometry import Pose
-from mi20.protocol import firasim, ssl_vision
-from mi20.protocol.messages import ProtocolError
+from mi20.protocol import firasim, ssl_log, ssl_vision
+from mi20.protocol.messages import ProtocolError, encode
 from mi20.protocol.radio import RadioReceiver
 from mi20.services.links import QUEUED, Publisher
 from mi20.services.multicast import Group, Sender
@@ -226,6 +226,7 @@ class SimService(Node):
         self.latency_log = latency_log  # where close() writes the probes' latencies
         self.counters = Counters()
         self.truth: dict[int, Pose] = dict(own)
+        self.recorder = None  # a Recorder the truth is logged to, in one process
 
     async def start(self) -> None:
         """Listen for the broadcaster: it must find the dongle when it starts."""
@@ -263,6 +264,9 @@ class SimService(Node):
                 self.counters.frames += 1
                 if self.truth_out is not None:
                     await self.truth_out.send(self._truth_state(shot.frame, robots))
+                if self.recorder is not None:  # the truth beside the recorded run
+                    self.recorder.write(ssl_log.MI20_TRUTH,
+                                        encode(self._truth_state(shot.frame, robots)))
             await asyncio.sleep(max(0.0, start + self.sim.time - loop.time()))  # real time
 
     def connect(self, addresses=None) -> None:

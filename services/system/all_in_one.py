@@ -8,6 +8,7 @@ import contextlib
 import dataclasses
 from collections.abc import Callable
 from dataclasses import dataclass
+from pathlib import Path
 
 import zmq.asyncio
 
@@ -21,6 +22,7 @@ from mi20.services.nodes import (
     SimService,
     VisionService,
 )
+from mi20.services.recorder import Recorder
 from mi20.services.system.assembly import build
 from mi20.services.system.config import Links, SystemConfig
 from mi20.services.system.single import stop_on_signals
@@ -69,14 +71,15 @@ class Summary:
 async def run_all_in_one(config: EstimatorConfig, duration: float,
                          show: Callable[[AllInOne], None] | None = None,
                          system: SystemConfig | None = None,
-                         control: str | None = None) -> Summary:
+                         control: str | None = None, record: Path | None = None) -> Summary:
     """Run the whole system for ``duration`` seconds (or until SIGINT or SIGTERM), calling
     ``show`` after each new world state.
 
     ``system`` places the robots and sets the decision policy, camera and radio as in the
     networked mode; its links are replaced by in-process ones, and the mock dongle listens
     on any free port. ``control``, a TCP address, is where the estimator answers
-    ``mi20 assign`` (None: only inside this process)."""
+    ``mi20 assign`` (None: only inside this process). ``record``: a log file of the run
+    (the estimator's inputs and world states, and the truth) for ``mi20 replay``."""
     links = INPROC if control is None else dataclasses.replace(INPROC, control=control)
     system = dataclasses.replace(system or SystemConfig(), links=links)
     system.check_layout(config)
@@ -86,12 +89,22 @@ async def run_all_in_one(config: EstimatorConfig, duration: float,
     stop_on_signals(stop)
     loop = asyncio.get_running_loop()
     async with contextlib.AsyncExitStack() as nodes:  # closed in reverse: the dongle last
-        sim = await nodes.enter_async_context(build("sim", context, system, config, 0))
+        sim = build("sim", context, system, config, 0)
+        nodes.push_async_callback(sim.close)
+        await sim.start()
         system = dataclasses.replace(system, radio=dataclasses.replace(
             system.radio, port=sim.bound()["dongle"]))  # the mock dongle or FIRASim's port
-        state = AllInOne(sim, *[await nodes.enter_async_context(build(name, context, system,
-                                                                      config))
-                                for name in ("vision", "estimator", "decision", "rf")])
+        recorder = Recorder(record) if record is not None else None
+        sim.recorder = recorder
+        # every node binds when made, and only then does any connect: a subscriber that
+        # keeps the latest message and connects to an inproc:// address not yet bound
+        # never hears a thing (libzmq 4.3.5; the estimator's wheels link lost every
+        # command that way, since the decision module binds it and is made after)
+        others = [build(name, context, system, config,
+                        recorder=recorder if name == "estimator" else None)
+                  for name in ("vision", "estimator", "decision", "rf")]
+        sim.connect()
+        state = AllInOne(sim, *[await nodes.enter_async_context(node) for node in others])
         camera = sim.ssl_vision or sim.firasim_camera
         if camera is not None:  # to the port the vision receiver joined on (0: any)
             camera.sender.retarget(state.vision.receiver.port)

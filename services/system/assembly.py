@@ -19,15 +19,18 @@ from mi20.services.nodes import (
 )
 from mi20.services.nodes.league_vision import FiraSimVisionService, SslVisionService
 from mi20.services.nodes.sim import FiraSimCamera, FiraSimPort, SslVisionCamera
+from mi20.services.recorder import Recorder
 from mi20.services.system.config import SystemConfig
 from mi20.session import Compensation
 from mi20.sim.camera import CameraConfig
 
 
 def build(module: str, context: zmq.asyncio.Context, system: SystemConfig,
-          estimator: EstimatorConfig, dongle_port: int | None = None) -> Node:
+          estimator: EstimatorConfig, dongle_port: int | None = None,
+          recorder: Recorder | None = None) -> Node:
     """The node of one module. ``dongle_port`` overrides the simulator's mock dongle port
-    (0: any free one, for a system in one process)."""
+    (0: any free one, for a system in one process); the estimator logs its run to
+    ``recorder``."""
     links, radio, sim, vision = system.links, system.radio, system.sim, system.vision
     own = sim.own_start()
     ssl_group = Group(vision.group, vision.port, vision.interface)
@@ -67,7 +70,7 @@ def build(module: str, context: zmq.asyncio.Context, system: SystemConfig,
         return EstimatorService(context, links.vision, links.wheels, links.world, estimator,
                                 system.start_poses(), publish, links.control or None,
                                 system.start_robots, compensation,
-                                from_ids=system.start.rule == "vision")
+                                from_ids=system.start.rule == "vision", recorder=recorder)
     if module == "decision":
         return DecisionService(context, links.world, links.wheels,
                                system.decision.build(estimator.robot.wheel_base))

@@ -15,7 +15,13 @@ from mi20.services.system.config import DecisionSettings, SystemConfig
 
 @pytest.mark.asyncio
 async def test_the_robots_collide_keep_their_ids_and_are_stopped_at_the_end():
-    summary = await run_all_in_one(EstimatorConfig(), duration=3.0)
+    seen = []
+    summary = await run_all_in_one(EstimatorConfig(), duration=3.0, show=seen.append)
+    # the estimator predicts with the commands: it hears every one the broadcaster does
+    # (an inproc subscriber that connected before its publisher bound once heard none)
+    estimator, radio = seen[-1].estimator, seen[-1].radio
+    assert estimator.wheels.received > 30
+    assert estimator.wheels.received >= radio.wheels.received - 2
     assert summary.frames > 60  # about 30 frames/s reached the estimator
     assert summary.corrected_frames > 5  # the pairs met and pushed
     assert summary.swaps == 0
