@@ -21,6 +21,7 @@ from mi20.services.cli import (
     keys,
     launch,
     modules,
+    replay,
     run,
     soak,
     status,
@@ -70,6 +71,7 @@ def build_parser() -> argparse.ArgumentParser:
     soak.add_parser(commands, common)
     status.add_parser(commands, common)
     assign.add_parser(commands, common)
+    replay.add_parser(commands, common)
     keys.add_parser(commands, common)
     modules.add_parsers(commands, common)
     return parser

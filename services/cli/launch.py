@@ -36,6 +36,9 @@ def add_parser(commands: argparse._SubParsersAction, common: argparse.ArgumentPa
                    help="system TOML file (configs/system.toml)")
     p.add_argument("--duration", type=argtypes.positive_float, default=10.0,
                    help="seconds to run, from the first world state (10)")
+    p.add_argument("--record", type=Path, metavar="FILE",
+                   help="the estimator records the run as an SSL log file (.gz: "
+                        "compressed) for 'mi20 replay'")
     p.set_defaults(handler=run, config_kind="system")
 
 
@@ -56,7 +59,8 @@ def run(args: argparse.Namespace, _config: EstimatorConfig) -> int:
         result = asyncio.run(launch(args.config, system, args.duration,
                                     lambda watch: live.update(status_table(watch)),
                                     linked=lambda links: live.console.print(
-                                        linked_line(links), markup=False, soft_wrap=True)))
+                                        linked_line(links), markup=False, soft_wrap=True),
+                                    record=args.record.resolve() if args.record else None))
     table = Table(title="Summary")
     for column in ("seconds", "world states", "frames with a corrected collision",
                    "ID swaps against the truth", "modules that exited cleanly"):

@@ -43,6 +43,10 @@ def add_parsers(commands: argparse._SubParsersAction, common: argparse.ArgumentP
                             "{...}), then read its peers' addresses as one JSON line on "
                             "standard input before connecting: how mi20 launch links "
                             "modules bound to port 0 (any free port)")
+        if name == "estimator":
+            p.add_argument("--record", type=Path, metavar="FILE",
+                           help="record the run as an SSL log file (.gz: compressed) for "
+                                "'mi20 replay'")
         p.set_defaults(handler=run, module=name, config_kind="system")
 
 
@@ -55,7 +59,8 @@ def run(args: argparse.Namespace, _config: EstimatorConfig) -> int:
     try:
         every = args.report_every or (1.0 if getattr(args, "verbose", False) else None)
         failure = asyncio.run(serve(args.module, system, estimator, report_every=every,
-                                    handshake=args.handshake))
+                                    handshake=args.handshake,
+                                    record=getattr(args, "record", None)))
     except (zmq.ZMQError, OSError) as exc:  # a link or the dongle's port is taken
         print(f"mi20 {args.module}: cannot open its links or port: {exc} (is another mi20 "
               f"{args.module} running, or another program on that port?)", file=sys.stderr)

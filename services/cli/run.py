@@ -44,6 +44,10 @@ def add_parser(commands: argparse._SubParsersAction, common: argparse.ArgumentPa
                         "are in-process (but for links.control, where 'mi20 assign' reaches "
                         "the estimator) and the radio port is the mock dongle's (default: "
                         "built-in settings)")
+    p.add_argument("--record", type=Path, metavar="FILE",
+                   help="record the run as an SSL log file (.gz: compressed) for 'mi20 "
+                        "replay': every frame and command the estimator took in, every world "
+                        "state, the truth, the estimator's settings")
     p.set_defaults(handler=run, config_kind="system")
 
 
@@ -65,7 +69,7 @@ def run(args: argparse.Namespace, _config: EstimatorConfig) -> int:
         with live:
             summary = asyncio.run(run_all_in_one(estimator, args.duration,
                                                  lambda state: live.update(_status(state)),
-                                                 system, control))
+                                                 system, control, args.record))
     except (zmq.ZMQError, OSError, PortUrlError) as exc:  # a node could not open or died
         console.print(f"mi20 run: {exc}", markup=False, style="red")
         return 1

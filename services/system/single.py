@@ -7,11 +7,13 @@ import contextlib
 import logging
 import os
 import signal
+from pathlib import Path
 
 import zmq.asyncio
 
 from mi20.config import EstimatorConfig
 from mi20.services.nodes import Node
+from mi20.services.recorder import Recorder
 from mi20.services.security import BINDERS, readdress, secure_links
 from mi20.services.system.assembly import build
 from mi20.services.system.config import SystemConfig
@@ -39,19 +41,22 @@ def stop_on_signals(stop: asyncio.Event) -> None:
 
 
 async def serve(module: str, system: SystemConfig, estimator: EstimatorConfig,
-                report_every: float | None = None, handshake: bool = False) -> str | None:
+                report_every: float | None = None, handshake: bool = False,
+                record: Path | None = None) -> str | None:
     """Run one module until a signal asks it to stop; what went wrong for the whole run, if
     anything (a radio port that never opened), or None. With ``report_every`` (s; ``-v``)
     it prints a line of what it did that often, so a module started by hand or in a
     container can be watched. With ``handshake`` it prints what it bound and reads its
-    peers' addresses from standard input before connecting (``handshake``)."""
+    peers' addresses from standard input before connecting (``handshake``). The
+    estimator logs its run to ``record`` if given."""
     context = zmq.asyncio.Context()
     stop = asyncio.Event()
     stop_on_signals(stop)
     watchers = [asyncio.create_task(_until_orphaned(stop))]
     authenticator = secure_links(context, system.security.keys, module, system.links.by_key())
     try:
-        node = build(module, context, system, estimator)
+        node = build(module, context, system, estimator,
+                     recorder=Recorder(record) if record is not None else None)
         try:
             await node.start()
             if handshake:

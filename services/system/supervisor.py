@@ -74,10 +74,12 @@ def _in_use(host: str, port: int) -> bool:
 async def launch(config_path: Path, system: SystemConfig, duration: float,
                  show: Callable[[Watch], None] | None = None,
                  startup_timeout: float = 30.0,
-                 linked: Callable[[dict[str, str]], None] | None = None) -> dict:
+                 linked: Callable[[dict[str, str]], None] | None = None,
+                 record: Path | None = None) -> dict:
     """Start the five processes, tell each its peers' addresses once all have bound (then
     ``linked`` with every address), watch them for ``duration`` seconds from the first
-    world state (waiting at most ``startup_timeout`` in all for it), stop them."""
+    world state (waiting at most ``startup_timeout`` in all for it), stop them. The
+    estimator records its run to ``record`` if given."""
     # each module in its own session: the terminal's Ctrl-C reaches the launcher alone,
     # which stops the modules in STOP_ORDER (the robots first); a module whose launcher
     # is gone stops by itself (SUPERVISOR_ENV)
@@ -86,8 +88,11 @@ async def launch(config_path: Path, system: SystemConfig, duration: float,
     processes = {
         name: await asyncio.create_subprocess_exec(
             sys.executable, "-m", "mi20.services.cli", name, "--config", str(config_path),
-            "--report-every", str(REPORT_EVERY), "--handshake", start_new_session=True,
-            env=environment, stdin=asyncio.subprocess.PIPE, stdout=asyncio.subprocess.PIPE)
+            "--report-every", str(REPORT_EVERY), "--handshake",
+            *(["--record", str(record)] if record is not None and name == "estimator"
+              else []),
+            start_new_session=True, env=environment, stdin=asyncio.subprocess.PIPE,
+            stdout=asyncio.subprocess.PIPE)
         for name in MODULES
     }
     bound: dict[str, asyncio.Future] = {

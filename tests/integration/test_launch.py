@@ -11,6 +11,7 @@ from processes import write_bound
 
 from mi20.services.system.config import SimSettings, load_system
 from mi20.services.system.handshake import resolved_system
+from mi20.services.system.replay import read_log, replay
 from mi20.services.system.supervisor import launch
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -27,14 +28,16 @@ def test_the_shipped_system_files_load():
 @pytest.mark.timeout(120)
 def test_five_processes_over_tcp_keep_the_ids_and_exit_cleanly(system_file):
     """Five processes launched; beside them, once they run, mi20 status watches the same
-    system from outside (starting nothing) and sums up in one line, exit 0."""
+    system from outside (starting nothing) and sums up in one line, exit 0. The estimator
+    records the run, and its replay is the run again, bit for bit."""
     system, _ = load_system(system_file)
+    log = system_file.with_name("game.log")
 
     async def scenario():
         running, linked = asyncio.Event(), {}
         launched = asyncio.create_task(launch(system_file, system, duration=8.0,
                                               show=lambda _: running.set(),
-                                              linked=linked.update))
+                                              linked=linked.update, record=log))
         await asyncio.wait_for(running.wait(), 90.0)
         # the modules bound port 0: status finds them where launch said they are
         bound = write_bound(system_file, resolved_system(system, linked))
@@ -56,6 +59,8 @@ def test_five_processes_over_tcp_keep_the_ids_and_exit_cleanly(system_file):
     assert 8.0 <= result["seconds"] < 9.5  # counted from the first world state (0.1-s polls)
     p50, p99 = result["world_latency"]  # vision receipt -> world state at the launcher
     assert 0 < p50 <= p99 < 1.0
+    replayed = replay(read_log(log))
+    assert replayed.error is None and replayed.states > 100 and replayed.all_identical
 
 
 def test_a_module_with_a_bad_config_says_which_key(tmp_path):

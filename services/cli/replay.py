@@ -1,0 +1,110 @@
+"""``mi20 replay``: a recorded run's estimator again, on its recorded inputs: bit for bit
+with the recorded configuration, or with another one, and how the two differ."""
+
+from __future__ import annotations
+
+import argparse
+import gzip
+import statistics
+import time
+from pathlib import Path
+
+from rich.console import Console
+from rich.table import Table
+
+from mi20.config import ConfigError, EstimatorConfig, load_config
+from mi20.services.system.replay import ReplayResult, read_log, replay
+
+
+def add_parser(commands: argparse._SubParsersAction, common: argparse.ArgumentParser) -> None:
+    p = commands.add_parser(
+        "replay", parents=[common],
+        help="run a recorded game's estimator again, bit for bit or with other settings",
+        description=(
+            "Reads an SSL log file written with --record (mi20 run, mi20 launch, mi20 "
+            "estimator), starts the estimator as it was started, and feeds it the recorded "
+            "frames, commands and control requests with their receive times. With the "
+            "recorded configuration every world state must equal the recorded one byte for "
+            "byte (exit 1 if not); with --config another estimator file, it prints how the "
+            "two differ: positions, ids, and swaps against the truth where the log has it. "
+            "A bad or truncated log is read up to the fault, named by its byte offset."
+        ),
+    )
+    p.add_argument("log", type=Path, metavar="FILE", help="the log (.log, or .log.gz)")
+    p.add_argument("--config", dest="replay_config", type=Path, metavar="TOML",
+                   help="an estimator file to replay with instead of the recorded settings")
+    p.add_argument("--speed", choices=("1", "max"), default="max",
+                   help="1: at the recorded pace; max: as fast as it goes (max)")
+    p.set_defaults(handler=run, config_kind="system")
+
+
+def run(args: argparse.Namespace, _config: EstimatorConfig) -> int:
+    console = Console()
+    try:
+        other = load_config(args.replay_config) if args.replay_config else None
+    except ConfigError as exc:
+        console.print(f"mi20 replay: {exc}", markup=False)
+        return 2
+    try:
+        data = read_log(args.log)
+    except (OSError, gzip.BadGzipFile) as exc:
+        console.print(f"mi20 replay: {args.log}: cannot read: {exc}", markup=False)
+        return 2
+    pace = _pacer() if args.speed == "1" else None
+    try:
+        result = replay(data, other, pace)
+    except KeyboardInterrupt:
+        console.print("mi20 replay: interrupted")
+        return 130
+    if result.recorded_config is None:  # nothing of mi20's was read: say only why
+        why = result.error or "no mi20 meta message: this log holds no run mi20 can replay"
+        console.print(f"mi20 replay: {args.log}: {why}", markup=False, soft_wrap=True)
+        return 1
+    console.print(summary_table(result, args.log, other is not None))
+    if result.error:
+        console.print(f"mi20 replay: {args.log}: {result.error}; everything before it was "
+                      "replayed", markup=False, soft_wrap=True)
+    if other is None:
+        if result.all_identical:
+            console.print(f"mi20 replay: all {result.states} world states identical to the "
+                          "recorded ones, bit for bit")
+        else:
+            console.print(f"[red]mi20 replay: {result.states - result.identical} of "
+                          f"{result.states} world states differ from the recorded ones "
+                          f"(the first in frame {result.first_difference})[/]")
+    return 0 if not result.error and (other is not None or result.all_identical) else 1
+
+
+def _pacer():
+    """A pace function: sleeps until the recorded time since the first message is due."""
+    start = time.monotonic()
+
+    def pace(since_first: float) -> None:
+        wait = start + since_first - time.monotonic()
+        if wait > 0:
+            time.sleep(wait)
+    return pace
+
+
+def summary_table(result: ReplayResult, path: Path, other: bool) -> Table:
+    table = Table(title=f"Replay of {path} (recorded by mi20 {result.version or '?'}, "
+                        f"{result.duration:.1f} s)")
+    table.add_column("what")
+    table.add_column("recorded" if other else "count", justify="right")
+    if other:
+        table.add_column("replayed", justify="right")
+    rows = [("vision frames", result.frames), ("wheel commands", result.commands),
+            ("control requests", result.controls), ("world states", result.states),
+            ("identical, bit for bit", result.identical)]
+    for name, value in rows:
+        table.add_row(name, str(value), *([""] if other else []))
+    if other:
+        diffs = result.position_differences
+        table.add_row("position difference, mean / max (mm)", "",
+                      f"{statistics.mean(diffs) * 1000:.1f} / {max(diffs) * 1000:.1f}"
+                      if diffs else "-")
+        table.add_row("frames where an id is on another robot", "", str(result.id_differences))
+        if result.truths:
+            table.add_row("ID swaps against the truth", str(result.swaps_recorded.swaps),
+                          str(result.swaps_replayed.swaps))
+    return table

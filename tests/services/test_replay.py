@@ -1,0 +1,86 @@
+"""Recording a run and replaying it: bit for bit with the recorded settings, the
+differences with others, and a cut or bad log replayed up to its fault."""
+
+import asyncio
+import dataclasses
+import gzip
+
+import pytest
+
+from mi20.config import EstimatorConfig
+from mi20.correction import CollisionMode
+from mi20.protocol import ssl_log
+from mi20.services.cli import main
+from mi20.services.system.all_in_one import run_all_in_one
+from mi20.services.system.replay import read_log, replay
+
+
+@pytest.fixture(scope="module")
+def recorded(tmp_path_factory):
+    """Three seconds of the pairs pushing, all in one process, recorded compressed."""
+    path = tmp_path_factory.mktemp("log") / "game.log.gz"
+    summary = asyncio.run(run_all_in_one(EstimatorConfig(), duration=3.0, record=path))
+    assert summary.corrected_frames > 5  # the pairs met
+    return path
+
+
+def test_the_log_holds_the_run_in_the_league_s_container(recorded):
+    data = gzip.decompress(recorded.read_bytes())
+    kinds = [r.type for r in ssl_log.read(data)]
+    assert data.startswith(ssl_log.HEADER) and kinds[0] == ssl_log.MI20_META
+    for kind in (ssl_log.MI20_VISION, ssl_log.MI20_WHEELS, ssl_log.MI20_WORLD,
+                 ssl_log.MI20_TRUTH):
+        assert kinds.count(kind) > 30, ssl_log.NAMES[kind]
+
+
+def test_with_the_recorded_settings_every_world_state_is_identical_bit_for_bit(recorded):
+    result = replay(read_log(recorded))
+    assert result.error is None and result.recorded_config == EstimatorConfig()
+    assert result.states > 60 and result.commands > 30 and result.all_identical
+    assert result.swaps_recorded.swaps == result.swaps_replayed.swaps == 0
+
+
+def test_with_other_settings_the_differences_are_counted(recorded):
+    base = EstimatorConfig()
+    off = dataclasses.replace(base, collision=dataclasses.replace(base.collision,
+                                                                  mode=CollisionMode.OFF))
+    result = replay(read_log(recorded), off)
+    assert result.identical < result.states
+    assert max(result.position_differences) > 0.01  # the uncorrected pushes go wrong
+    assert result.truths > 60
+
+
+def test_a_cut_log_replays_up_to_the_cut_and_names_its_offset(recorded, tmp_path):
+    data = gzip.decompress(recorded.read_bytes())
+    cut = tmp_path / "cut.log"
+    cut.write_bytes(data[:len(data) // 2])
+    result = replay(read_log(cut))
+    assert result.error.startswith("at byte ") and "cut short" in result.error
+    assert result.states > 20 and result.all_identical  # what came before replays
+
+
+def test_a_tampered_world_state_is_found(recorded, tmp_path):
+    records = list(ssl_log.read(gzip.decompress(recorded.read_bytes())))
+    k = [r.type for r in records].index(ssl_log.MI20_WORLD, 40)
+    world = records[k]
+    records[k] = dataclasses.replace(world, data=world.data.replace(b"seen", b"lost", 1))
+    changed = tmp_path / "changed.log"
+    changed.write_bytes(ssl_log.HEADER + b"".join(ssl_log.encode(r) for r in records))
+    result = replay(read_log(changed))
+    assert result.identical == result.states - 1 and result.first_difference is not None
+
+
+def test_mi20_replay_says_so_and_exits_by_what_it_found(recorded, tmp_path, capsys):
+    assert main(["replay", str(recorded)]) == 0
+    assert "world states identical to the recorded ones, bit for bit" in \
+        capsys.readouterr().out
+    bad = tmp_path / "bad.log"
+    bad.write_bytes(b"not a log")
+    assert main(["replay", str(bad)]) == 1
+    assert capsys.readouterr().out.strip() == (
+        f"mi20 replay: {bad}: at byte 0: 9 bytes is too short for the SSL log header")
+    assert main(["replay", str(tmp_path / "missing.log")]) == 2
+    other = tmp_path / "off.toml"
+    other.write_text('[collision]\nmode = "off"\n')
+    assert main(["replay", str(recorded), "--config", str(other)]) == 0
+    assert "position difference" in capsys.readouterr().out
