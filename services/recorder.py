@@ -11,10 +11,10 @@ from pathlib import Path
 import msgpack
 
 from mi20 import __version__
-from mi20.config import to_mapping
+from mi20.config import EstimatorConfig, to_mapping
 from mi20.geometry import Pose
 from mi20.protocol import ssl_log
-from mi20.session import Session
+from mi20.session import Compensation, Session
 
 
 class Recorder:
@@ -44,12 +44,21 @@ def meta(session: Session, own: dict[int, Pose] | None) -> bytes:
     """The run's settings as the log's first message (msgpack): mi20's version, the
     estimator's configuration, and how it starts and compensates, so that a replay can
     start the same estimator."""
-    compensation = session.compensation
+    return meta_of(session.config, own, session.line_up, session.from_ids,
+                   session.compensation)
+
+
+def meta_of(config: EstimatorConfig, own: dict[int, Pose] | None, line_up: int = 0,
+            from_ids: bool = False, compensation: Compensation | None = None,
+            recorded_by: str = "estimator") -> bytes:
+    """``meta`` from the settings themselves; ``recorded_by``: ``estimator`` (its own
+    inputs, in its order: a replay is bit for bit) or ``links`` (``mi20 record``)."""
     return msgpack.packb({
         "mi20": __version__,
-        "estimator": to_mapping(session.config),
+        "recorded_by": recorded_by,
+        "estimator": to_mapping(config),
         "own": None if own is None else [[i, p.x, p.y, p.theta] for i, p in sorted(own.items())],
-        "line_up": session.line_up,
-        "from_ids": session.from_ids,
+        "line_up": line_up,
+        "from_ids": from_ids,
         "compensation": None if compensation is None else to_mapping(compensation),
     }, use_bin_type=True, use_single_float=False)

@@ -21,6 +21,7 @@ from mi20.services.cli import (
     keys,
     launch,
     modules,
+    record,
     replay,
     run,
     soak,
@@ -72,6 +73,7 @@ def build_parser() -> argparse.ArgumentParser:
     status.add_parser(commands, common)
     assign.add_parser(commands, common)
     replay.add_parser(commands, common)
+    record.add_parser(commands, common)
     keys.add_parser(commands, common)
     modules.add_parsers(commands, common)
     return parser

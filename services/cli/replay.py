@@ -64,6 +64,15 @@ def run(args: argparse.Namespace, _config: EstimatorConfig) -> int:
     if result.error:
         console.print(f"mi20 replay: {args.log}: {result.error}; everything before it was "
                       "replayed", markup=False, soft_wrap=True)
+    if result.states == 0:
+        console.print(f"mi20 replay: {args.log}: no world states to compare with "
+                      f"({result.frames} frames replayed)", markup=False)
+        return 1 if result.error or other is None else 0
+    if result.recorded_by == "links":  # heard on the links, maybe mid-game: compared only
+        console.print(f"mi20 replay: {result.identical} of {result.states} world states "
+                      "identical; recorded from the links (mi20 record), in the order they "
+                      "were heard there, so not expected bit for bit")
+        return 1 if result.error else 0
     if other is None:
         if result.all_identical:
             console.print(f"mi20 replay: all {result.states} world states identical to the "

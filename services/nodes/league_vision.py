@@ -14,7 +14,7 @@ import numpy as np
 import zmq.asyncio
 
 from mi20.geometry import Pose
-from mi20.protocol import firasim, ssl_vision
+from mi20.protocol import firasim, ssl_log, ssl_vision
 from mi20.protocol.messages import ProtocolError
 from mi20.services.latency import StageLatency
 from mi20.services.links import QUEUED, Publisher, worth_logging
@@ -44,6 +44,8 @@ class MulticastVisionService(Node):
         self.last_error: str | None = None
         self.counters = Counters()
         self.latency = StageLatency()
+        self.recorder = None  # a Recorder the packets are logged to as they came
+        self.record_as = ssl_log.UNKNOWN  # their type in the log
 
     def frames(self, data: bytes) -> list[VisionFrame]:
         """The vision frames one datagram completes (ProtocolError if it is not one)."""
@@ -62,6 +64,8 @@ class MulticastVisionService(Node):
         while True:
             data = await self.receiver.receive()
             self.packets += 1
+            if self.recorder is not None:
+                self.recorder.write(self.record_as, data)
             try:
                 frames = self.frames(data)
             except ProtocolError as exc:
@@ -99,6 +103,7 @@ class SslVisionService(MulticastVisionService):
     def __init__(self, context: zmq.asyncio.Context, group: Group, vision_url: str,
                  merge: ssl_vision.MergeSettings) -> None:
         super().__init__(context, group, vision_url)
+        self.record_as = ssl_log.SSL_VISION_2014
         self.merger = ssl_vision.CameraMerger(merge)
         self.field_size: ssl_vision.FieldSize | None = None  # from the latest geometry
 

@@ -103,6 +103,8 @@ async def run_all_in_one(config: EstimatorConfig, duration: float,
         others = [build(name, context, system, config,
                         recorder=recorder if name == "estimator" else None)
                   for name in ("vision", "estimator", "decision", "rf")]
+        if hasattr(others[0], "record_as"):  # a league camera's packets, as they came
+            others[0].recorder = recorder
         sim.connect()
         state = AllInOne(sim, *[await nodes.enter_async_context(node) for node in others])
         camera = sim.ssl_vision or sim.firasim_camera

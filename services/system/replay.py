@@ -49,6 +49,7 @@ class ReplayResult:
     swaps_replayed: SwapCounter = field(default_factory=SwapCounter)
     truths: int = 0
     duration: float = 0.0  # s between the first and the last message
+    recorded_by: str = "estimator"  # or "links" (mi20 record): not bit for bit
     error: str | None = None  # why the log could not be read to its end
 
     @property
@@ -117,6 +118,7 @@ def replay(data: bytes, config: EstimatorConfig | None = None,
             now = record.timestamp / 1e9
             if record.type == ssl_log.MI20_META:
                 recorded, raw, result.version = _meta(record)
+                result.recorded_by = str(raw.get("recorded_by", "estimator"))
                 result.recorded_config = recorded
                 session = _session(config or recorded, raw)
                 continue

@@ -14,6 +14,7 @@ from processes import write_bound
 from mi20.services.links import Subscriber
 from mi20.services.system.config import load_system
 from mi20.services.system.handshake import resolved_system
+from mi20.services.system.replay import read_log, replay
 from mi20.services.system.supervisor import launch
 from mi20.world import WorldState
 
@@ -47,6 +48,13 @@ def test_mi20_assign_swaps_two_ids_in_a_running_estimator(system_file):
                 "--swap", "2", "9", stdout=asyncio.subprocess.PIPE,
                 stderr=asyncio.subprocess.PIPE)
             _, refusal = await asyncio.wait_for(refused.communicate(), 60.0)
+            # mi20 record beside it, on the links, for two seconds
+            log = system_file.with_name("links.log.gz")
+            recording = await asyncio.create_subprocess_exec(
+                sys.executable, "-m", "mi20.services.cli", "record", str(log), "--config",
+                str(bound), "--duration", "2", stdout=asyncio.subprocess.PIPE,
+                stderr=asyncio.subprocess.PIPE)
+            recorded, _ = await asyncio.wait_for(recording.communicate(), 60.0)
         finally:
             world.close()
             context.destroy(linger=0)
@@ -54,9 +62,11 @@ def test_mi20_assign_swaps_two_ids_in_a_running_estimator(system_file):
             result = await asyncio.wait_for(launched, 60.0)
         assert result["clean"] == 5 and result["interrupted"]
         return (assign.returncode, out.decode(), err.decode(), before, after,
-                refused.returncode, refusal.decode())
+                refused.returncode, refusal.decode(), recording.returncode, recorded.decode(),
+                log)
 
-    code, out, err, before, after, refused_code, refusal = asyncio.run(scenario())
+    (code, out, err, before, after, refused_code, refusal, record_code, recorded,
+     log) = asyncio.run(scenario())
     assert code == 0, err
     assert out.startswith("mi20 assign: swapped robots 2 and 3 (as of frame ")
     # the robots hold still: robot 2 of the new states stands where 3 stood, and back
@@ -68,6 +78,12 @@ def test_mi20_assign_swaps_two_ids_in_a_running_estimator(system_file):
     assert [r.id for r in before.ahead.own] == [1, 2, 3, 4]
     assert refused_code == 1
     assert "the estimator refused: robot 9 is not tracked (tracked: 1, 2, 3, 4)" in refusal
+    assert record_code == 0 and recorded.startswith(f"mi20 record: wrote {log}: ")
+    counts = dict(item.split()[::-1] for item in recorded.split(": ", 2)[2].split(", "))
+    assert all(int(counts[k]) > 20 for k in ("vision", "wheels", "world", "truth")), counts
+    replayed = replay(read_log(log))
+    assert replayed.error is None and replayed.recorded_by == "links"
+    assert replayed.states > 20
 
 
 async def _next_world(link, after: int = -1) -> WorldState:
