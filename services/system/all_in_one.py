@@ -89,12 +89,15 @@ async def run_all_in_one(config: EstimatorConfig, duration: float,
     stop_on_signals(stop)
     loop = asyncio.get_running_loop()
     async with contextlib.AsyncExitStack() as nodes:  # closed in reverse: the dongle last
+        nodes.callback(context.destroy, linger=0)  # last of all, whatever happened
         sim = build("sim", context, system, config, 0)
         nodes.push_async_callback(sim.close)
         await sim.start()
         system = dataclasses.replace(system, radio=dataclasses.replace(
             system.radio, port=sim.bound()["dongle"]))  # the mock dongle or FIRASim's port
         recorder = Recorder(record) if record is not None else None
+        if recorder is not None:  # closed by the estimator, or here if it never started
+            nodes.callback(recorder.close)
         sim.recorder = recorder
         # every node binds when made, and only then does any connect: a subscriber that
         # keeps the latest message and connects to an inproc:// address not yet bound
@@ -130,7 +133,6 @@ async def run_all_in_one(config: EstimatorConfig, duration: float,
         stop.set()
         outcomes = await asyncio.gather(*running, return_exceptions=True)
         await _until_heard(sim.dongle, state.radio.rf.frames_written)
-    context.destroy(linger=0)
     for outcome in outcomes:
         if isinstance(outcome, BaseException):
             raise outcome  # a node died: say why
