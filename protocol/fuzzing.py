@@ -163,8 +163,16 @@ def fuzz_messages(inputs: int, seed: int = 0,
                   progress: Callable[[int], None] | None = None) -> FuzzReport:
     """``inputs`` mutated and random inputs through the wire-message decoder: each is a
     message or a ``ProtocolError``."""
-    report = FuzzReport("wire messages")
     stream = mutations(seed_messages(), random.Random(seed))
+    return _through("wire messages", stream, inputs, decode, progress)
+
+
+def _through(target: str, stream: Iterator[bytes], inputs: int,
+             decode: Callable[[bytes], object],
+             progress: Callable[[int], None] | None) -> FuzzReport:
+    """``inputs`` of ``stream`` through ``decode``: each must return or raise a
+    ``ProtocolError`` (rejected); anything else is a crash, kept with its input."""
+    report = FuzzReport(target)
     for k in range(inputs):
         data = next(stream)
         report.inputs += 1
@@ -208,27 +216,20 @@ def fuzz_ssl_vision(inputs: int, seed: int = 0,
                     progress: Callable[[int], None] | None = None) -> FuzzReport:
     """``inputs`` mutated and random inputs through the SSL-Vision decoder, each frame it
     accepts merged as the vision receiver merges them: each input is a packet or a
-    ``ProtocolError``, and the merger never raises."""
-    report = FuzzReport("SSL-Vision packets")
+    ``ProtocolError``, and the merger never raises (a crashed one starts afresh)."""
     stream = mutations(seed_ssl_vision_packets(), random.Random(seed), msgpack_corpus=False)
-    merger = ssl_vision.CameraMerger()
-    for k in range(inputs):
-        data = next(stream)
-        report.inputs += 1
-        try:
-            frame, _ = ssl_vision.decode(data)
-            if frame is not None:
-                merger.add(frame)
-        except messages.ProtocolError:
-            report.rejected += 1
-        except Exception:  # any other error is what fuzzing looks for
-            report.crashed(data)
-            merger = ssl_vision.CameraMerger()
-        else:
-            report.accepted += 1
-        if progress and (k + 1) % 10_000 == 0:
-            progress(10_000)
-    return report
+    mergers = [ssl_vision.CameraMerger()]
+
+    def decode(data: bytes) -> None:
+        frame, _ = ssl_vision.decode(data)
+        if frame is not None:
+            try:
+                mergers[0].add(frame)
+            except Exception:
+                mergers[0] = ssl_vision.CameraMerger()  # it may hold a broken capture
+                raise
+
+    return _through("SSL-Vision packets", stream, inputs, decode, progress)
 
 
 def _counted(report: FuzzReport, receiver: radio.RadioReceiver) -> tuple[int, int]:
