@@ -10,6 +10,7 @@ import dataclasses
 import logging
 from dataclasses import dataclass
 
+from mi20.autoreid import AutoReidSettings, SwapDetector
 from mi20.command_history import CommandHistory
 from mi20.compensation import MAX_HORIZON, ahead
 from mi20.config import EstimatorConfig
@@ -53,8 +54,12 @@ class Session:
 
     def __init__(self, config: EstimatorConfig, own: dict[int, Pose] | None,
                  line_up: int = 0, from_ids: bool = False,
-                 compensation: Compensation | None = None) -> None:
+                 compensation: Compensation | None = None,
+                 autoreid: AutoReidSettings | None = None) -> None:
         self.config = config
+        # repairs swapped ids by commanded motion, if asked (mi20.autoreid)
+        self.detector = SwapDetector(autoreid) if autoreid is not None else None
+        self.auto_swaps = 0
         self.estimator = Estimator(config, own) if own is not None else None
         self.line_up = line_up
         self.from_ids = from_ids
@@ -107,7 +112,23 @@ class Session:
         if self.compensation is not None:
             world = self._ahead(world, frame, now)
         self.last = dataclasses.replace(world, t_received=frame.t_received)
+        if self.detector is not None:
+            self._check_labels(world)
         return self.last
+
+    def _check_labels(self, world: WorldState) -> None:
+        """Swap two ids whose tracks move as each other's robot was told to (the next
+        world state shows it)."""
+        lagged = self.history.at(world.timestamp - self.detector.settings.lag)
+        found = self.detector.observe(world, lagged)
+        if found is None:
+            return
+        self.estimator.swap(found.first, found.second)
+        self.detector.forget()
+        self.auto_swaps += 1
+        log.warning("automatic re-identification: robots %d and %d move as each other was "
+                    "told: swapped (confidence %.2f, frame %d)", found.first, found.second,
+                    found.confidence, world.frame_number)
 
     def captured(self, frame: VisionFrame, now: float) -> float:
         """The frame's capture in Unix time, as the tracker protocol stamps it: its own
@@ -194,6 +215,8 @@ class Session:
             detail = "set " + ", ".join(f"robot {i} to ({p.x:.3f}, {p.y:.3f}, {p.theta:.3f})"
                                         for i, p in poses)
         log.warning("re-identified: %s", detail)
+        if self.detector is not None:
+            self.detector.forget()
         return detail
 
 

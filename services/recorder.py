@@ -11,6 +11,7 @@ from pathlib import Path
 import msgpack
 
 from mi20 import __version__
+from mi20.autoreid import AutoReidSettings
 from mi20.config import EstimatorConfig, to_mapping
 from mi20.geometry import Pose
 from mi20.protocol import ssl_log
@@ -44,13 +45,15 @@ def meta(session: Session, own: dict[int, Pose] | None) -> bytes:
     """The run's settings as the log's first message (msgpack): mi20's version, the
     estimator's configuration, and how it starts and compensates, so that a replay can
     start the same estimator."""
+    detector = session.detector
     return meta_of(session.config, own, session.line_up, session.from_ids,
-                   session.compensation)
+                   session.compensation,
+                   autoreid=detector.settings if detector is not None else None)
 
 
 def meta_of(config: EstimatorConfig, own: dict[int, Pose] | None, line_up: int = 0,
             from_ids: bool = False, compensation: Compensation | None = None,
-            recorded_by: str = "estimator") -> bytes:
+            recorded_by: str = "estimator", autoreid: AutoReidSettings | None = None) -> bytes:
     """``meta`` from the settings themselves; ``recorded_by``: ``estimator`` (its own
     inputs, in its order: a replay is bit for bit) or ``links`` (``mi20 record``)."""
     return msgpack.packb({
@@ -61,4 +64,5 @@ def meta_of(config: EstimatorConfig, own: dict[int, Pose] | None, line_up: int =
         "line_up": line_up,
         "from_ids": from_ids,
         "compensation": None if compensation is None else to_mapping(compensation),
+        "autoreid": None if autoreid is None else to_mapping(autoreid),
     }, use_bin_type=True, use_single_float=False)

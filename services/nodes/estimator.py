@@ -8,6 +8,7 @@ import time
 
 import zmq.asyncio
 
+from mi20.autoreid import AutoReidSettings
 from mi20.config import EstimatorConfig
 from mi20.geometry import Pose
 from mi20.protocol import ssl_log, ssl_tracker
@@ -34,7 +35,8 @@ class EstimatorService(Node):
                  tracker: tuple[Group, TrackerSource] | None = None,
                  control_url: str | None = None, line_up: int = 0,
                  compensation: Compensation | None = None, from_ids: bool = False,
-                 recorder: Recorder | None = None) -> None:
+                 recorder: Recorder | None = None,
+                 autoreid: AutoReidSettings | None = None) -> None:
         """``own``: the own robots' ids and start poses, or None to take them from the
         first frame that shows ``line_up`` own robots (ids by x, left to right; or, with
         ``from_ids``, the ids the vision system labelled them with).
@@ -63,7 +65,7 @@ class EstimatorService(Node):
             self.binds["control"] = self.control
         self.peers = {"vision": (self.vision, vision_url), "wheels": (self.wheels, wheels_url)}
         # the estimator's run: start rule, commands, clock, compensation (mi20.session)
-        self.session = Session(config, own, line_up, from_ids, compensation)
+        self.session = Session(config, own, line_up, from_ids, compensation, autoreid)
         self.recorder = recorder
         if recorder is not None:
             recorder.write(ssl_log.MI20_META, meta(self.session, own))
@@ -154,6 +156,8 @@ class EstimatorService(Node):
             notes.append(f"predicting {self.last.ahead.horizon * 1000:.0f} ms ahead"
                          + (f" ({session.horizons_clamped} out of range)"
                             if session.horizons_clamped else ""))
+        if session.auto_swaps:
+            notes.append(f"{session.auto_swaps} swaps repaired by commanded motion")
         if session.restarts:
             notes.append(f"{session.restarts} restarts (the source's clock went back)")
         if self.control is not None and self.control.answered:

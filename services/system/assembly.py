@@ -70,7 +70,9 @@ def build(module: str, context: zmq.asyncio.Context, system: SystemConfig,
         return EstimatorService(context, links.vision, links.wheels, links.world, estimator,
                                 system.start_poses(), publish, links.control or None,
                                 system.start_robots, compensation,
-                                from_ids=system.start.rule == "vision", recorder=recorder)
+                                from_ids=system.start.rule == "vision", recorder=recorder,
+                                autoreid=(system.autoreid.settings()
+                                          if system.autoreid.enabled else None))
     if module == "decision":
         return DecisionService(context, links.world, links.wheels,
                                system.decision.build(estimator.robot.wheel_base))

@@ -9,6 +9,7 @@ import math
 from dataclasses import dataclass
 from pathlib import Path
 
+from mi20.autoreid import AutoReidSettings
 from mi20.checks import InvalidSetting, require
 from mi20.config import ConfigError, EstimatorConfig, from_mapping, load_config, read_toml
 from mi20.decision import POLICIES, DecisionConfig
@@ -260,6 +261,25 @@ class LatencySettings:
 
 
 @dataclass(frozen=True, slots=True)
+class AutoReidConfig:
+    """Automatic re-identification by commanded motion (``enabled``): two ids are swapped
+    when their tracks move, over ``window`` seconds, as each other's robot was told to
+    (``lag`` s after the command), the crossed labels explaining it ``1 / ratio`` times
+    better (``mi20.autoreid``)."""
+
+    enabled: bool = False
+    window: float = 1.0
+    lag: float = 0.06
+    ratio: float = 0.2
+
+    def __post_init__(self) -> None:
+        self.settings()  # InvalidSetting, naming the key, for a bad value
+
+    def settings(self) -> AutoReidSettings:
+        return AutoReidSettings(window=self.window, lag=self.lag, ratio=self.ratio)
+
+
+@dataclass(frozen=True, slots=True)
 class StartPose:
     """One own robot's id and where it stands at the start (m, rad)."""
 
@@ -307,6 +327,7 @@ class SystemConfig:
     tracker: TrackerSettings = dataclasses.field(default_factory=TrackerSettings)
     start: StartSettings = dataclasses.field(default_factory=StartSettings)
     latency: LatencySettings = dataclasses.field(default_factory=LatencySettings)
+    autoreid: AutoReidConfig = dataclasses.field(default_factory=AutoReidConfig)
     estimator: str = ""
 
     def start_poses(self) -> dict[int, Pose] | None:

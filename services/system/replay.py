@@ -14,6 +14,7 @@ from pathlib import Path
 
 import msgpack
 
+from mi20.autoreid import AutoReidSettings
 from mi20.config import EstimatorConfig, from_mapping
 from mi20.geometry import Pose
 from mi20.protocol import ssl_log
@@ -94,8 +95,10 @@ def _session(config: EstimatorConfig, raw: dict) -> Session:
     poses = None if own is None else {int(i): Pose(x, y, t) for i, x, y, t in own}
     comp = raw.get("compensation")
     compensation = None if comp is None else Compensation(**comp)
+    reid = raw.get("autoreid")
+    autoreid = None if reid is None else AutoReidSettings(**reid)
     return Session(config, poses, int(raw.get("line_up", 0)), bool(raw.get("from_ids")),
-                   compensation)
+                   compensation, autoreid)
 
 
 def replay(data: bytes, config: EstimatorConfig | None = None,

@@ -75,3 +75,30 @@ async def test_on_two_ssl_vision_cameras_the_pairs_push_and_keep_their_ids(ident
     summary = await run_all_in_one(EstimatorConfig(), duration=3.0, system=system)
     assert summary.frames > 60 and summary.corrected_frames > 5
     assert summary.swaps == 0 and summary.robots_stopped
+
+
+@pytest.mark.parametrize("enabled", [False, True])
+@pytest.mark.asyncio
+async def test_ids_swapped_at_the_start_are_repaired_by_commanded_motion(enabled):
+    """Robots 1 and 2 start with each other's ids; driven to their own targets, each goes
+    the other's way until the detector sees the tracks move as the other was told, and
+    swaps them back: then every robot reaches its own target."""
+    from mi20.services.system.config import AutoReidConfig, StartPose, StartSettings
+
+    layout = SystemConfig().sim.own_start()
+    crossed = {1: 2, 2: 1}
+    poses = tuple(StartPose(i, layout[crossed.get(i, i)].x, layout[crossed.get(i, i)].y,
+                            layout[crossed.get(i, i)].theta) for i in layout)
+    system = SystemConfig(decision=DecisionSettings("goto", speed=1.0, targets=TARGETS),
+                          start=StartSettings(rule="poses", own=poses),
+                          autoreid=AutoReidConfig(enabled=enabled))
+    seen = []
+    summary = await run_all_in_one(EstimatorConfig(), duration=5.0, show=seen.append,
+                                   system=system)
+    missed = [t.id for t in TARGETS
+              if math.dist((summary.truth[t.id].x, summary.truth[t.id].y), (t.x, t.y)) > 0.02]
+    repairs = seen[-1].estimator.session.auto_swaps
+    if enabled:
+        assert repairs == 1 and missed == []
+    else:
+        assert repairs == 0 and missed == [1, 2]  # the detector is what repaired it

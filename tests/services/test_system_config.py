@@ -159,6 +159,7 @@ def test_start_poses_come_from_the_file_and_the_rule_decides(tmp_path):
      "vision.identity: 'pattern' is not one of anonymous, vision"),
     ('[tracker]\nport = 0\n', "tracker.port: must be the port the tracker's clients"),
     ('[sim]\ncameras = 9\n', "sim.cameras: must be 1 to 8 cameras"),
+    ('[autoreid]\nratio = 2.0\n', "autoreid.ratio: must lie in (0, 1)"),
 ])
 def test_start_vision_and_tracker_errors_name_the_file_and_key(tmp_path, text, problem):
     path = tmp_path / "system.toml"
@@ -185,7 +186,7 @@ def test_the_shipped_system_file_writes_out_every_key():
     for section in dataclasses.fields(SystemConfig):
         if not dataclasses.is_dataclass(section.type) and section.name not in (
                 "links", "radio", "decision", "sim", "security", "vision", "tracker",
-                "start", "latency"):
+                "start", "latency", "autoreid"):
             if not re.search(rf"^{section.name}\s*=", text, re.M):
                 missing.append(section.name)
             continue
