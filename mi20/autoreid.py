@@ -14,6 +14,7 @@ from collections import deque
 from dataclasses import dataclass
 
 from mi20.checks import require
+from mi20.geometry import Pose
 from mi20.motion import Control
 from mi20.world import Visibility, WorldState
 
@@ -53,11 +54,15 @@ class Suspicion:
     confidence: float
 
 
-def _motion(world_robot) -> tuple[float, float]:
-    """A robot's speed along its heading (m/s) and turn rate (rad/s)."""
-    v = world_robot.velocity
-    theta = world_robot.pose.theta
-    return v.vx * math.cos(theta) + v.vy * math.sin(theta), v.omega
+def _motion(before: Pose, after: Pose, dt: float) -> tuple[float, float]:
+    """The speed along the heading (m/s) and the turn rate (rad/s) that took a robot from
+    one pose to the next: from the poses, which the measurements pin down, not from the
+    filter's velocity, which leans towards the command of the label it carries."""
+    heading = (before.theta + after.theta) / 2 if abs(after.theta - before.theta) < math.pi \
+        else after.theta
+    dx, dy = after.x - before.x, after.y - before.y
+    turn = math.remainder(after.theta - before.theta, math.tau)
+    return (dx * math.cos(heading) + dy * math.sin(heading)) / dt, turn / dt
 
 
 class SwapDetector:
@@ -68,6 +73,7 @@ class SwapDetector:
         # (time, observed motion by label, commanded motion by id)
         self._samples: deque[tuple[float, dict[int, tuple[float, float]],
                                    dict[int, tuple[float, float]]]] = deque()
+        self._last: tuple[float, dict[int, Pose]] | None = None  # the previous frame's poses
 
     def _distance(self, a: tuple[float, float], b: tuple[float, float]) -> float:
         s = self.settings
@@ -76,8 +82,14 @@ class SwapDetector:
     def observe(self, world: WorldState, commands: dict[int, Control]) -> Suspicion | None:
         """Take one frame's world state and the commands in force ``lag`` before it; the
         pair of labels most clearly crossed, if any is."""
-        seen = {r.id: _motion(r) for r in world.own
-                if r.visibility is Visibility.SEEN and not r.collided}
+        poses = {r.id: r.pose for r in world.own
+                 if r.visibility is Visibility.SEEN and not r.collided}
+        previous, self._last = self._last, (world.timestamp, poses)
+        if previous is None or not world.timestamp > previous[0]:
+            return None
+        dt = world.timestamp - previous[0]
+        seen = {i: _motion(previous[1][i], pose, dt) for i, pose in poses.items()
+                if i in previous[1]}
         told = {i: (c.v, c.omega) for i, c in commands.items()}
         self._samples.append((world.timestamp, seen, told))
         while self._samples and world.timestamp - self._samples[0][0] > self.settings.window:
@@ -90,6 +102,11 @@ class SwapDetector:
                 if found is not None and (best is None or found.confidence > best.confidence):
                     best = found
         return best
+
+    def distinct(self, first: Control, second: Control) -> bool:
+        """Whether two commands differ enough for the motion to tell their robots apart."""
+        return self._distance((first.v, first.omega),
+                              (second.v, second.omega)) >= self.settings.min_difference
 
     def _crossed(self, a: int, b: int) -> Suspicion | None:
         s = self.settings
@@ -110,3 +127,4 @@ class SwapDetector:
     def forget(self) -> None:
         """Start afresh (after a re-identification: the old labels' motion misleads)."""
         self._samples.clear()
+        self._last = None

@@ -8,6 +8,7 @@ import math
 import multiprocessing
 import os
 import signal
+import statistics
 import time
 from pathlib import Path
 
@@ -15,7 +16,7 @@ from rich.console import Console
 from rich.progress import BarColumn, MofNCompleteColumn, Progress, TimeElapsedColumn
 from rich.table import Table
 
-from mi20 import latency_eval, paper
+from mi20 import autoreid_eval, latency_eval, paper
 from mi20.config import EstimatorConfig
 from mi20.correction import CollisionMode
 from mi20.criterion import judge
@@ -61,6 +62,12 @@ def add_parser(commands: argparse._SubParsersAction, common: argparse.ArgumentPa
                         "command delay): the error of the state the decision acts on against "
                         "the truth when its command acts, with and without compensation, at "
                         "0.5, 1 and 1.5 m/s; writes DIR/latency.json")
+    p.add_argument("--autoreid", action="store_true",
+                   help="instead: measure automatic re-identification by commanded motion: "
+                        "each run gets a swap injected (robots 1 and 2, a second in), the "
+                        "detector replaces the re-identification from the truth; prints per "
+                        "scenario the repairs, the time to them and the false ones, and "
+                        "writes DIR/autoreid.json")
     p.add_argument("--seconds", type=argtypes.positive_float, default=20.0,
                    help="with --latency: seconds of driving per run (20)")
     p.set_defaults(handler=run)
@@ -70,6 +77,8 @@ def run(args: argparse.Namespace, config: EstimatorConfig) -> int:
     console = Console()
     if args.latency:
         return run_latency(args, config, console)
+    if args.autoreid:
+        return run_autoreid(args, config, console)
     scenarios = list(dict.fromkeys(
         [*SUITES.get(args.suite or ("" if args.scenario else "paper"), ()),
          *(args.scenario or ())]))
@@ -162,6 +171,62 @@ def run_latency(args: argparse.Namespace, config: EstimatorConfig, console: Cons
                   f"error is {fastest['ratio']:.1f}x smaller with compensation (goal: "
                   f"{LATENCY_GOAL:g}x)")
     return 0 if met or not args.strict else 1
+
+
+def run_autoreid(args: argparse.Namespace, config: EstimatorConfig, console: Console) -> int:
+    """``--autoreid``: the repairs of an injected swap per scenario, and the false ones."""
+    scenarios = list(dict.fromkeys(
+        [*SUITES.get(args.suite or ("" if args.scenario else "paper"), ()),
+         *(args.scenario or ())]))
+    results: dict[str, list] = {name: [] for name in scenarios}
+    columns = ("[progress.description]{task.description}", BarColumn(), MofNCompleteColumn(),
+               TimeElapsedColumn())
+    try:
+        with Progress(*columns, console=console, transient=True) as progress:
+            task = progress.add_task("autoreid runs", total=len(scenarios) * args.runs)
+            for name in scenarios:
+                for k in range(args.runs):
+                    results[name].append(autoreid_eval.run(name, args.seed + k, config))
+                    progress.advance(task)
+    except KeyboardInterrupt:
+        console.print("mi20 eval: interrupted; nothing written")
+        return 130
+    table = Table(title="Automatic re-identification: a swap injected a second in (robots 1 "
+                        "and 2), repaired by commanded motion alone")
+    for column in ("scenario", "runs", "repaired", "within 1 s of motion",
+                   "repair (s, median)", "free distinctive motion (s, median)", "false"):
+        table.add_column(column, justify="left" if column == "scenario" else "right")
+    rows = []
+    for name, runs in results.items():
+        repairs = [r for r in runs if r.repaired_after is not None]
+        quick = [r for r in repairs if r.motion_before_repair <= 1.0]
+        false = sum(r.false_reidentifications for r in runs)
+        row = {"scenario": name, "runs": len(runs), "repaired": len(repairs),
+               "within_1s_of_motion": len(quick),
+               "repair_median_s": _median([r.repaired_after for r in repairs]),
+               "distinctive_median_s": _median([r.distinctive for r in runs]),
+               "false": false}
+        rows.append(row)
+        table.add_row(name, str(len(runs)), str(len(repairs)), str(len(quick)),
+                      f"{row['repair_median_s']:.2f}", f"{row['distinctive_median_s']:.2f}",
+                      str(false))
+    console.print(table)
+    args.out.mkdir(parents=True, exist_ok=True)
+    path = args.out / "autoreid.json"
+    path.write_text(json.dumps({"rows": rows}, indent=1))
+    console.print(f"Wrote {path}")
+    total = sum(r["runs"] for r in rows)
+    quick = sum(r["within_1s_of_motion"] for r in rows)
+    false = sum(r["false"] for r in rows)
+    met = quick == total and false == 0
+    console.print(f"{'Goal met' if met else 'Goal missed'}: repaired within 1 s of motion in "
+                  f"{quick} of {total} runs; {false} false re-identifications")
+    return 0 if met or not args.strict else 1
+
+
+def _median(values: list[float]) -> float:
+    """The median, or nan for none."""
+    return float(statistics.median(values)) if values else math.nan
 
 
 def verdict(breaches) -> str:

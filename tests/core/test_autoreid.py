@@ -15,22 +15,28 @@ FPS = 30.0
 TURNING, STRAIGHT = Control(0.3, 2.0), Control(0.5, 0.0)  # robot 2 turns, robot 3 runs
 
 
-def _robot(robot_id, control, theta=0.0, collided=False):
-    pose = Pose(0.0, 0.1 * robot_id, theta)
-    velocity = Velocity(control.v * math.cos(theta), control.v * math.sin(theta), control.omega)
+def _robot(robot_id, pose, control, collided=False):
+    velocity = Velocity(control.v * math.cos(pose.theta), control.v * math.sin(pose.theta),
+                        control.omega)
     return RobotState(robot_id, pose, velocity, Visibility.SEEN, collided, pose, pose)
 
 
 def _frames(detector, motion_of, commands, seconds=1.0, collided=False):
-    """Feed frames where the robot labelled i moves as ``motion_of[i]``; the first
-    suspicion, and the frame it came in."""
+    """Feed frames where the robot labelled i moves as ``motion_of[i]`` (its pose driven
+    on at that speed and turn rate); the first suspicion, and the frame it came in."""
+    poses = {i: Pose(0.0, 0.2 * i, 0.0) for i in motion_of}
     for k in range(int(seconds * FPS)):
-        world = WorldState(k / FPS, k, tuple(_robot(i, c, 0.3 * k / FPS, collided)
+        world = WorldState(k / FPS, k, tuple(_robot(i, poses[i], c, collided)
                                              for i, c in sorted(motion_of.items())), (),
                            None, 0)
         found = detector.observe(world, commands)
         if found is not None:
             return found, k
+        for i, c in motion_of.items():  # on to the next frame's poses
+            p, dt = poses[i], 1 / FPS
+            heading = p.theta + c.omega * dt / 2
+            poses[i] = Pose(p.x + c.v * dt * math.cos(heading),
+                            p.y + c.v * dt * math.sin(heading), p.theta + c.omega * dt)
     return None, None
 
 
@@ -39,7 +45,7 @@ def test_labels_that_move_as_each_other_was_told_are_found_crossed():
     # robot 2 was told to turn, robot 3 to run straight: the track labelled 2 runs straight
     found, frame = _frames(detector, {2: STRAIGHT, 3: TURNING}, {2: TURNING, 3: STRAIGHT})
     assert (found.first, found.second) == (2, 3) and found.confidence > 0.9
-    assert frame == AutoReidSettings().min_samples - 1  # as soon as the window allows
+    assert frame == AutoReidSettings().min_samples  # as soon as the window allows
 
 
 def test_labels_that_move_as_told_are_left_alone():

@@ -83,3 +83,14 @@ def test_mi20_eval_latency_prints_the_table_and_writes_the_figures(tmp_path, cap
     rows = json.loads((tmp_path / "latency.json").read_text())["rows"]
     assert [r["speed"] for r in rows] == [0.5, 1.0, 1.5]
     assert all(r["with_mean_m"] < r["without_mean_m"] for r in rows)
+
+
+def test_mi20_eval_autoreid_prints_the_repairs_and_writes_the_figures(tmp_path, capsys):
+    import json
+
+    assert main(["eval", "--autoreid", "--scenario", "center-5x5", "--runs", "1",
+                 "--out", str(tmp_path)]) == 0
+    out = capsys.readouterr().out
+    assert "Automatic re-identification" in out and "0 false" in out
+    [row] = json.loads((tmp_path / "autoreid.json").read_text())["rows"]
+    assert row["scenario"] == "center-5x5" and row["runs"] == 1 and row["false"] == 0
