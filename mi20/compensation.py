@@ -28,12 +28,14 @@ MAX_HORIZON = 1.0
 
 
 @dataclass(frozen=True, slots=True)
-class Latencies:
-    """``camera``: capture to the vision receiver (s); ``command``: a command sent to it
-    acting on the robot (s)."""
+class Compensation:
+    """Latency compensation's delays (s): ``camera``, capture to the vision receiver (or,
+    ``camera_from_clock``, receipt minus capture, measured per frame); ``command``, a
+    command sent to it acting on the robot."""
 
     camera: float = 0.0
     command: float = 0.0
+    camera_from_clock: bool = False
 
     def __post_init__(self) -> None:
         if self.camera < 0 or self.command < 0:

@@ -1,6 +1,6 @@
 """Measuring latency compensation on the simulated field: one robot driven round a
-rectangle at a given speed, its camera ``Latencies.camera`` late and its commands acting
-``Latencies.command`` after they are sent, with the decision made on the plain estimate
+rectangle at a given speed, its camera ``Compensation.camera`` late and its commands acting
+``Compensation.command`` after they are sent, with the decision made on the plain estimate
 (the frame's capture time) or on the compensated one (``compensation.ahead``). The error
 is the distance between the state the decision acted on and the robot's true position at
 the time its command acted. The field is pymunk's, not the estimator's drive model.
@@ -15,7 +15,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from mi20.command_history import CommandHistory
-from mi20.compensation import Latencies, ahead
+from mi20.compensation import Compensation, ahead
 from mi20.config import EstimatorConfig
 from mi20.control import DriveController
 from mi20.estimator import Estimator
@@ -27,7 +27,7 @@ from mi20.sim.physics import SimField, Team
 #: The tour's corners (m): straights and quarter turns, inside a 5x5 field.
 TOUR = ((0.6, -0.4), (0.6, 0.4), (-0.6, 0.4), (-0.6, -0.4))
 #: The paper-sized delays the issue asks about: 40 ms camera, 20 ms command.
-DEFAULT_LATENCIES = Latencies(camera=0.04, command=0.02)
+DEFAULT_LATENCIES = Compensation(camera=0.04, command=0.02)
 CAMERA_RATE = 60.0
 STEP = 1 / 600  # s between looks at the queues: the camera's and the delays' common grid
 SETTLE = 2.0  # s before errors count: the robot is up to speed on its tour
@@ -50,7 +50,7 @@ class LatencyRun:
         return float(np.percentile(self.errors, 95)) if self.errors else math.nan
 
 
-def run(speed: float, compensated: bool, latencies: Latencies = DEFAULT_LATENCIES,
+def run(speed: float, compensated: bool, latencies: Compensation = DEFAULT_LATENCIES,
         seconds: float = 20.0, seed: int = 0,
         config: EstimatorConfig | None = None) -> LatencyRun:
     """Drive the tour for ``seconds`` of field time; the errors after the first two."""
@@ -104,7 +104,7 @@ def run(speed: float, compensated: bool, latencies: Latencies = DEFAULT_LATENCIE
 
 
 def measure(speeds: tuple[float, ...] = (0.5, 1.0, 1.5),
-            latencies: Latencies = DEFAULT_LATENCIES, seconds: float = 20.0,
+            latencies: Compensation = DEFAULT_LATENCIES, seconds: float = 20.0,
             seed: int = 0) -> list[tuple[LatencyRun, LatencyRun]]:
     """For each speed, the run without compensation and the run with it."""
     return [(run(v, False, latencies, seconds, seed), run(v, True, latencies, seconds, seed))

@@ -8,14 +8,14 @@ from __future__ import annotations
 
 import dataclasses
 import logging
-from dataclasses import dataclass
 
 from mi20.autoreid import AutoReidSettings, SwapDetector
 from mi20.command_history import CommandHistory
-from mi20.compensation import MAX_HORIZON, ahead
+from mi20.compensation import MAX_HORIZON, Compensation, ahead
 from mi20.config import EstimatorConfig
 from mi20.estimator import Estimator
 from mi20.geometry import Pose
+from mi20.log_rate import worth_logging
 from mi20.motion import Control
 from mi20.start import labelled, line_up
 from mi20.world import Ahead, VisionFrame, WorldState
@@ -29,22 +29,6 @@ COMMAND_HISTORY = 64
 RESTART_AFTER = 1.0
 #: A timestamp later than this (s) is Unix time (2001 on): the source's clock is a wall one.
 UNIX_2001 = 978307200.0
-
-
-def _worth_logging(count: int) -> bool:
-    """The first nine, then every 10th up to 100, every 100th up to 1000, and so on."""
-    return count % 10 ** (len(str(count)) - 1) == 0
-
-
-@dataclass(frozen=True, slots=True)
-class Compensation:
-    """Latency compensation's delays (s): ``camera``, capture to the vision receiver (or,
-    ``camera_from_clock``, receipt minus capture, measured per frame); ``command``, a
-    command sent to it acting on the robot."""
-
-    camera: float = 0.0
-    command: float = 0.0
-    camera_from_clock: bool = False
 
 
 class Session:
@@ -151,7 +135,7 @@ class Session:
         horizon = now + settings.command - self.clock_offset - frame.timestamp
         if not 0.0 <= horizon <= MAX_HORIZON:  # a clock or a latency set wrong: said, and
             self.horizons_clamped += 1  # the estimate is passed on as it is (no prediction)
-            if _worth_logging(self.horizons_clamped):
+            if worth_logging(self.horizons_clamped):
                 log.warning("latency compensation: %.3f s ahead is outside [0, %g] s (a "
                             "clock not synchronised, or a latency set wrong?): not predicted "
                             "(%d times so far)", horizon, MAX_HORIZON, self.horizons_clamped)

@@ -19,6 +19,7 @@ from dataclasses import dataclass
 import zmq
 import zmq.asyncio
 
+from mi20.log_rate import worth_logging
 from mi20.protocol.messages import MAX_MESSAGE, Error, Message, ProtocolError, decode, encode
 from mi20.services.security import Keyring
 
@@ -132,13 +133,6 @@ class Publisher(_Link):
     async def send_raw(self, data: bytes) -> None:
         """Send bytes as they are (for tests of a misbehaving peer)."""
         await self.socket.send(data, copy=False)
-
-
-def worth_logging(count: int) -> bool:
-    """Log the first nine bad messages, then every 10th up to 100, every 100th up to 1000
-    and so on: a stream of garbage is seen at once and counted, without flooding the log."""
-    step = 10 ** (len(str(count)) - 1)
-    return count % step == 0
 
 
 class Subscriber(_Link):
