@@ -79,6 +79,7 @@ class Corrected:
     budget_hit: bool = False
     own_moved: np.ndarray | None = None  # per bank row: how far the correction moved it
     opponents_moved: np.ndarray | None = None
+    points: tuple[tuple[float, float], ...] = ()  # where the contacts touched (m)
 
 
 @dataclass(slots=True)
@@ -279,8 +280,9 @@ class Estimator:
             moved[changed] = poses[changed] - before
             moved[changed, 2] = np.arctan2(np.sin(moved[changed, 2]), np.cos(moved[changed, 2]))
             collided[changed] = True
+        points = tuple(map(tuple, result.records[:, 3:5].tolist()))
         return Corrected(own, own_collided, opponents, opponents_collided, result.resolved,
-                         result.budget_hit, own_moved, opponents_moved)
+                         result.budget_hit, own_moved, opponents_moved, points)
 
     def _bodies(self, prediction: Prediction, own_rows: np.ndarray) -> FrameBodies:
         """The robots taking part in the correction: active own robots, then opponents."""
@@ -497,6 +499,7 @@ class Estimator:
             contacts=corrected.contacts,
             unmatched_own=association.unmatched_own,
             budget_hit=corrected.budget_hit,
+            contact_points=corrected.points,
         )
 
 

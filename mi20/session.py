@@ -17,7 +17,7 @@ from mi20.estimator import Estimator
 from mi20.geometry import Pose
 from mi20.log_rate import worth_logging
 from mi20.motion import Control
-from mi20.start import labelled, line_up
+from mi20.start import labelled, line_up, on_spots
 from mi20.world import Ahead, VisionFrame, WorldState
 
 log = logging.getLogger(__name__)
@@ -45,6 +45,8 @@ class Session:
         self.detector = SwapDetector(autoreid) if autoreid is not None else None
         self.auto_swaps = 0
         self.estimator = Estimator(config, own) if own is not None else None
+        self.start_poses = dict(own) if own is not None else None  # the layout, if given
+        self.frame: VisionFrame | None = None  # the latest frame tracked
         self.line_up = line_up
         self.from_ids = from_ids
         self.compensation = compensation
@@ -96,6 +98,7 @@ class Session:
         if self.compensation is not None:
             world = self._ahead(world, frame, now)
         self.last = dataclasses.replace(world, t_received=frame.t_received)
+        self.frame = frame
         if self.detector is not None:
             self._check_labels(world)
         return self.last
@@ -178,13 +181,17 @@ class Session:
         return True
 
     def reidentify(self, swap: tuple[int, int] | None = None,
-                   poses: tuple[tuple[int, Pose], ...] = ()) -> str:
-        """Swap two ids, or start the given robots afresh at these poses, between two
-        frames; what was done. NotTracking if no robot is tracked yet, UnknownRobot if an
-        id is not one of the tracked."""
+                   poses: tuple[tuple[int, Pose], ...] = (), by_rule: bool = False) -> str:
+        """Swap two ids, start the given robots afresh at these poses, or (``by_rule``)
+        every robot afresh from the latest frame by the start rule, between two frames;
+        what was done. NotTracking if no robot is tracked yet, UnknownRobot if an id is not
+        one of the tracked, RuleNotMet if the latest frame does not show what the rule
+        needs."""
         if self.estimator is None:
             raise NotTracking(f"no robot is tracked yet: waiting for a frame with "
                               f"{self.waiting}")
+        if by_rule:
+            poses = tuple(sorted(self._by_rule().items()))
         tracked = self.estimator.own.ids
         asked = swap if swap is not None else [i for i, _ in poses]
         unknown = [i for i in asked if i not in tracked]
@@ -196,12 +203,43 @@ class Session:
             detail = f"swapped robots {swap[0]} and {swap[1]}"
         else:
             self.estimator.reidentify(dict(poses))
-            detail = "set " + ", ".join(f"robot {i} to ({p.x:.3f}, {p.y:.3f}, {p.theta:.3f})"
-                                        for i, p in poses)
+            detail = ("by the start rule, " if by_rule else "") + "set " + ", ".join(
+                f"robot {i} to ({p.x:.3f}, {p.y:.3f}, {p.theta:.3f})" for i, p in poses)
         log.warning("re-identified: %s", detail)
         if self.detector is not None:
             self.detector.forget()
         return detail
+
+
+    def _by_rule(self) -> dict[int, Pose]:
+        """The tracked robots' ids given to the latest frame's detections as at the start:
+        by vision's labels, left to right, or to the detections nearest the layout's
+        spots (the robots put back on them)."""
+        frame, tracked = self.frame, self.estimator.own.ids
+        if frame is None:
+            raise RuleNotMet("no frame tracked yet to re-identify from")
+        if self.from_ids:
+            poses = labelled(frame.own, frame.own_ids, len(tracked)) if frame.own_ids \
+                else None
+            wanted = f"{len(tracked)} own robots labelled by vision"
+        elif self.start_poses is None:
+            poses = line_up(frame.own, len(tracked))
+            wanted = f"{len(tracked)} own robots"
+        else:
+            poses = on_spots(frame.own, self.start_poses)
+            wanted = f"{len(self.start_poses)} own robots (one at each start spot)"
+        if poses is None:
+            raise RuleNotMet(f"frame {frame.frame_number} shows {len(frame.own)} own robots"
+                             f"{' labelled' if self.from_ids else ''}; the start rule needs "
+                             f"{wanted}")
+        unknown = sorted(set(poses) - set(tracked))
+        if unknown:
+            raise UnknownRobot(f"robot {unknown[0]} is not tracked")
+        return poses
+
+
+class RuleNotMet(ValueError):
+    """A re-identification by the start rule from a frame that does not show its robots."""
 
 
 class NotTracking(ValueError):

@@ -3,7 +3,10 @@ begins (the MI20 team's operator did it in the user interface)."""
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
+
+import numpy as np
+from scipy.optimize import linear_sum_assignment
 
 from mi20.geometry import Pose
 
@@ -28,3 +31,16 @@ def labelled(own: Sequence[Pose], ids: Sequence[int | None], count: int) -> dict
     if len(poses) != count or len(own) != count:
         return None
     return poses
+
+
+def on_spots(own: Sequence[Pose], spots: Mapping[int, Pose]) -> dict[int, Pose] | None:
+    """Robots put back on their start spots: each id to the detection that makes the
+    total distance to the spots least (an assignment); None unless exactly one robot is
+    seen per spot."""
+    if len(own) != len(spots) or not spots:
+        return None
+    ids = list(spots)
+    cost = np.array([[np.hypot(p.x - spots[i].x, p.y - spots[i].y) for p in own]
+                     for i in ids])
+    rows, cols = linear_sum_assignment(cost)
+    return {ids[r]: own[c] for r, c in zip(rows.tolist(), cols.tolist(), strict=True)}

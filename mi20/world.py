@@ -104,6 +104,8 @@ class WorldState:
     t_received: float | None = None  # of the vision frame it answers
     budget_hit: bool = False  # the contact solver ran out of its budget this frame
     ahead: Ahead | None = None  # the own robots when the next command acts, if compensated
+    #: where the correction's contacts touched this frame (m; at most 256 are kept)
+    contact_points: tuple[tuple[float, float], ...] = ()
 
     def robot(self, robot_id: int) -> RobotState:
         """The own robot with this id."""

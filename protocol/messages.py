@@ -35,6 +35,8 @@ ROLES = ("camera", "vision", "estimator", "decision", "rf", "sim")
 MAX_COORDINATE = 10.0
 MAX_SPEED = 20.0
 MAX_ROBOTS = 32
+#: Contact points a world state may carry (the estimator keeps at most 256 a frame).
+MAX_CONTACT_POINTS = 256
 
 
 class ProtocolError(ValueError):
@@ -79,10 +81,13 @@ class Reidentify:
 
     swap: tuple[int, int] | None = None
     poses: tuple[tuple[int, Pose], ...] = ()
+    #: every tracked robot afresh from the latest frame's detections by the start rule
+    by_rule: bool = False
 
     def __post_init__(self) -> None:
-        if (self.swap is None) == (not self.poses):
-            raise ValueError("a re-identification either swaps two ids or sets poses")
+        if (self.swap is not None) + bool(self.poses) + self.by_rule != 1:
+            raise ValueError("a re-identification swaps two ids, sets poses, or applies the "
+                             "start rule: exactly one of the three")
 
 
 @dataclass(frozen=True, slots=True)
@@ -126,6 +131,8 @@ def _to_wire(message: Message) -> dict:
     if isinstance(message, Reidentify):
         if message.swap is not None:
             return {"type": "reidentify", **head, "swap": list(message.swap)}
+        if message.by_rule:
+            return {"type": "reidentify", **head, "by_rule": True}
         return {"type": "reidentify", **head,
                 "set": [{"id": i, **_pose(p)} for i, p in message.poses]}
     if isinstance(message, Reidentified):
@@ -141,9 +148,13 @@ def _to_wire(message: Message) -> dict:
                 "balls": [{"pos": [b.x, b.y]} for b in message.balls]}
     if isinstance(message, WorldState):
         def robot(r, team):
-            return {"id": r.id, "team": team, **_pose(r.pose),
+            wire = {"id": r.id, "team": team, **_pose(r.pose),
                     "vel": [r.velocity.vx, r.velocity.vy], "vel_angular": r.velocity.omega,
                     "visibility": str(r.visibility), "collided": r.collided}
+            if r.collided:  # the paper's MP and MC: the prediction before and after
+                wire["predicted"] = _pose(r.predicted)
+                wire["corrected"] = _pose(r.corrected)
+            return wire
         ball = None
         if message.ball is not None:
             b = message.ball
@@ -156,6 +167,8 @@ def _to_wire(message: Message) -> dict:
                 "ball": ball}
         if message.contacts:  # what the correction did this frame, when it did anything
             wire["contacts"] = message.contacts
+        if message.contact_points:
+            wire["contact_points"] = [list(p) for p in message.contact_points]
         if message.budget_hit:
             wire["budget_hit"] = True
         if message.ahead is not None:  # latency compensation's prediction, when asked for
@@ -292,6 +305,7 @@ def _pair(raw, key, where, limit) -> tuple[float, float]:
 _DETECTION = frozenset({"pos", "orientation"})
 _ROBOT_FIELDS = frozenset({"id", "team", "pos", "orientation", "vel", "vel_angular",
                            "visibility", "collided"})
+_CONTACT_POSES = frozenset({"predicted", "corrected"})  # sent with a robot that collided
 _VISIBILITY = {v.value: v for v in Visibility}
 _HEADING = 4 * math.pi
 
@@ -374,7 +388,7 @@ def _parse_vision(raw) -> VisionFrame:
 def _robot_state(value, path: str) -> tuple[str, RobotState]:
     """One robot of a world state: its team and its state."""
     r = _map(value, path)
-    _fields(r, path, _ROBOT_FIELDS)
+    _fields(r, path, _ROBOT_FIELDS, _CONTACT_POSES)
     robot_id = _integer(r, "id", path, 0, 1 << 31)
     team = _text(r, "team", path, ("own", "opponent"))
     x, y = _pair(r, "pos", path, MAX_COORDINATE)
@@ -387,8 +401,15 @@ def _robot_state(value, path: str) -> tuple[str, RobotState]:
     collided = _get(r, "collided", path)
     if not isinstance(collided, bool):
         raise ProtocolError(_path(path, "collided"), "expected true or false")
+    predicted = corrected = pose
+    if "predicted" in r or "corrected" in r:
+        if not collided:
+            raise ProtocolError(_path(path, "predicted"), "only a robot that collided "
+                                                          "carries its predictions")
+        predicted = _detection(_get(r, "predicted", path), _path(path, "predicted"))
+        corrected = _detection(_get(r, "corrected", path), _path(path, "corrected"))
     return team, RobotState(robot_id, pose, Velocity(vx, vy, omega), visibility, collided,
-                            pose, pose)
+                            predicted, corrected)
 
 
 def _parse_ahead(raw) -> Ahead:
@@ -410,7 +431,7 @@ def _parse_ahead(raw) -> Ahead:
 
 def _parse_world(raw) -> WorldState:
     _fields(raw, "", {"type", "version", "frame_number", "timestamp", "robots", "ball"},
-            {"t_received", "contacts", "budget_hit", "ahead"})
+            {"t_received", "contacts", "budget_hit", "ahead", "contact_points"})
     own, opponents, seen = [], [], set()
     for k, value in enumerate(_list(raw, "robots", "", 2 * MAX_ROBOTS)):
         path = f"robots[{k}]"
@@ -434,9 +455,24 @@ def _parse_world(raw) -> WorldState:
             raise ProtocolError("budget_hit", "only true is sent; leave it out for false")
         budget_hit = True
     ahead = _parse_ahead(raw) if "ahead" in raw else None
+    points = ()
+    if "contact_points" in raw:
+        listed = _list(raw, "contact_points", "", MAX_CONTACT_POINTS)
+        if not listed:
+            raise ProtocolError("contact_points", "leave it out when there are none")
+        points = tuple(_point(value, f"contact_points[{k}]")
+                       for k, value in enumerate(listed))
     return WorldState(_timestamp(raw), _integer(raw, "frame_number", "", 0, 1 << 62),
                       tuple(own), tuple(opponents), ball, contacts, t_received=_received(raw),
-                      budget_hit=budget_hit, ahead=ahead)
+                      budget_hit=budget_hit, ahead=ahead, contact_points=points)
+
+
+def _point(value, path: str) -> tuple[float, float]:
+    """A point [x, y] on the field (m)."""
+    if not isinstance(value, list) or len(value) != 2:
+        raise ProtocolError(path, "expected two numbers [x, y]")
+    return (_number(value, 0, path, -MAX_COORDINATE, MAX_COORDINATE),
+            _number(value, 1, path, -MAX_COORDINATE, MAX_COORDINATE))
 
 
 def _robot_id(raw, key, path) -> int:
@@ -444,6 +480,11 @@ def _robot_id(raw, key, path) -> int:
 
 
 def _parse_reidentify(raw) -> Reidentify:
+    if "by_rule" in raw:
+        _fields(raw, "", {"type", "version", "by_rule"})
+        if raw["by_rule"] is not True:
+            raise ProtocolError("by_rule", "only true is sent")
+        return Reidentify(by_rule=True)
     if "swap" in raw:
         _fields(raw, "", {"type", "version", "swap"})
         values = _list(raw, "swap", "", 2)

@@ -26,6 +26,8 @@ MESSAGES = {
     # ``mi20 assign --swap 2 3`` and ``--set 2 0.25 -0.5 1.5``, and the estimator's answer
     "reidentify_swap": Reidentify(swap=(2, 3)),
     "reidentify_set": Reidentify(poses=((2, _own),)),
+    # ``mi20 assign --by-rule`` and the field view's re-identify button
+    "reidentify_by_rule": Reidentify(by_rule=True),
     "reidentified": Reidentified(frame_number=376, detail="swapped robots 2 and 3"),
     "hello": Hello(role="estimator", name="estimator-1"),
     "heartbeat": Heartbeat(timestamp=12.5),
@@ -41,7 +43,7 @@ MESSAGES = {
                                    t_received=1797170400.125),
     "world": WorldState(
         timestamp=12.5, frame_number=375,
-        own=(RobotState(1, _own, Velocity(0.5, 0.0, -1.0), Visibility.SEEN, True, _own, _own),),
+        own=(RobotState(1, _own, Velocity(0.5, 0.0, -1.0), Visibility.SEEN, False, _own, _own),),
         opponents=(RobotState(0, Pose(-0.75, 0.125, 3.0), Velocity(0.0, 0.0, 0.0),
                               Visibility.COASTING, False, Pose(-0.75, 0.125, 3.0),
                               Pose(-0.75, 0.125, 3.0)),),
@@ -55,11 +57,14 @@ MESSAGES = {
                                         Velocity(0.5, 0.0, -1.0), Visibility.SEEN, False,
                                         Pose(0.28125, -0.5, 1.4375),
                                         Pose(0.28125, -0.5, 1.4375)),))),
-    # a frame in a pile-up: the correction resolved 37 contacts and ran out of its budget
+    # a frame in a pile-up: the correction resolved 37 contacts and ran out of its budget;
+    # robot 1's prediction (MP) and its corrected prediction (MC), and where it touched
     "world_contacts": WorldState(
         timestamp=12.5, frame_number=376,
-        own=(RobotState(1, _own, Velocity(0.5, 0.0, -1.0), Visibility.SEEN, True, _own, _own),),
-        opponents=(), ball=None, contacts=37, budget_hit=True),
+        own=(RobotState(1, _own, Velocity(0.5, 0.0, -1.0), Visibility.SEEN, True,
+                        Pose(0.3125, -0.5, 1.5), Pose(0.25, -0.5, 1.25)),),
+        opponents=(), ball=None, contacts=37, budget_hit=True,
+        contact_points=((0.3125, -0.4375),)),
 }
 
 RADIO = RadioFrame(sequence=200, commands=(WheelCommand(1, 1.25, 0.75),

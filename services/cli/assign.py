@@ -32,7 +32,8 @@ def add_parser(commands: argparse._SubParsersAction, common: argparse.ArgumentPa
             "(the system file's links.control) and prints its answer; the next world state "
             "shows the change. --swap 2 3 exchanges two ids (the robots were swapped); "
             "--set 2 X Y THETA (metres, radians; repeatable) starts robot 2 afresh where it "
-            "stands. Exits 1 if the estimator refuses or does not answer within 5 s."
+            "stands; --by-rule gives every id again by the start rule. Exits 1 if the "
+            "estimator refuses or does not answer within 5 s."
         ),
     )
     what = p.add_mutually_exclusive_group(required=True)
@@ -40,6 +41,10 @@ def add_parser(commands: argparse._SubParsersAction, common: argparse.ArgumentPa
                       help="exchange the ids of robots A and B (0 to 255)")
     what.add_argument("--set", nargs=4, action="append", metavar=("ID", "X", "Y", "THETA"),
                       help="robot ID stands at X, Y (m) facing THETA (rad); repeatable")
+    what.add_argument("--by-rule", action="store_true",
+                      help="every robot afresh from the latest frame by the start rule "
+                           "(left to right, vision's labels, or the robots put back on the "
+                           "layout's spots)")
     p.add_argument("--config", type=Path, default=Path("configs/system.toml"),
                    help="system TOML file of the running system (configs/system.toml)")
     p.set_defaults(handler=run, config_kind="system")
@@ -87,6 +92,7 @@ def run(args: argparse.Namespace, _config: EstimatorConfig) -> int:
         return 2
     try:
         message = (Reidentify(swap=tuple(args.swap)) if args.swap
+                   else Reidentify(by_rule=True) if args.by_rule
                    else Reidentify(poses=_poses(args.set)))
     except ValueError as exc:
         print(f"mi20 assign: {exc}", file=sys.stderr)

@@ -19,7 +19,7 @@ from mi20.services.links import QUEUED, LinkOptions, Publisher, Responder, Subsc
 from mi20.services.multicast import Group, Sender
 from mi20.services.nodes.base import Counters, Node, activity
 from mi20.services.recorder import Recorder, meta
-from mi20.session import Compensation, NotTracking, Session, UnknownRobot
+from mi20.session import Compensation, NotTracking, RuleNotMet, Session, UnknownRobot
 from mi20.world import VisionFrame, WorldState
 
 log = logging.getLogger(__name__)
@@ -118,12 +118,14 @@ class EstimatorService(Node):
             return Error("bad-request", f"the control link takes reidentify messages, not "
                                         f"{type(message).__name__}")
         try:
-            detail = self.session.reidentify(message.swap, message.poses)
+            detail = self.session.reidentify(message.swap, message.poses, message.by_rule)
             self._record(ssl_log.MI20_CONTROL, message, time.time_ns())
         except NotTracking as exc:
             return Error("not-started", str(exc))
         except UnknownRobot as exc:
             return Error("unknown-robot", str(exc))
+        except RuleNotMet as exc:
+            return Error("rule-not-met", str(exc))
         return Reidentified(self.last.frame_number if self.last else 0, detail)
 
     def _record(self, kind: int, message, received_ns: int) -> None:

@@ -25,7 +25,7 @@ from mi20.protocol.messages import (
     decode,
     encode,
 )
-from mi20.session import Compensation, NotTracking, Session, UnknownRobot
+from mi20.session import Compensation, NotTracking, RuleNotMet, Session, UnknownRobot
 from mi20.swaps import SwapCounter
 from mi20.world import VisionFrame, WorldState
 
@@ -145,8 +145,8 @@ def replay(data: bytes, config: EstimatorConfig | None = None,
                 result.frames += 1
             elif record.type == ssl_log.MI20_CONTROL and isinstance(message, Reidentify):
                 # refused now as it was then, or because this estimator differs
-                with contextlib.suppress(NotTracking, UnknownRobot):
-                    session.reidentify(message.swap, message.poses)
+                with contextlib.suppress(NotTracking, UnknownRobot, RuleNotMet):
+                    session.reidentify(message.swap, message.poses, message.by_rule)
                 result.controls += 1
             elif record.type == ssl_log.MI20_TRUTH and isinstance(message, WorldState):
                 truths[message.frame_number] = message

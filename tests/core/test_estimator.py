@@ -192,7 +192,14 @@ def test_a_robot_pushed_against_the_wall_is_kept_inside():
         state = estimator.step(VisionFrame(t, own=(Pose(x, 0.5, 0.0),)), {1: Control(2.0, 0.0)})
         r = state.robot(1)
         assert r.corrected.x <= 1.1 - 0.0375 + 1e-9
+        if r.collided:  # where it touched: on the wall's face, beside the robot
+            assert state.contact_points
+            for px, py in state.contact_points:
+                assert px == pytest.approx(1.1, abs=1e-6) and abs(py - 0.5) <= 0.0375 + 1e-6
+        else:
+            assert not state.contact_points
     assert r.collided
+    assert r.predicted.x > r.corrected.x  # the paper's MP went into the wall, MC did not
 
 
 def test_a_robot_driven_deep_into_the_goal_is_tracked_there():

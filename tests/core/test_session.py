@@ -6,7 +6,7 @@ import pytest
 from mi20.config import EstimatorConfig
 from mi20.geometry import Pose
 from mi20.motion import Control
-from mi20.session import Compensation, NotTracking, Session, UnknownRobot
+from mi20.session import Compensation, NotTracking, RuleNotMet, Session, UnknownRobot
 from mi20.world import VisionFrame
 
 START = {1: Pose(-0.5, 0.0, 0.0), 2: Pose(0.0, 0.0, 0.0), 3: Pose(0.5, 0.0, 0.0)}
@@ -79,3 +79,53 @@ def test_tracker_packets_are_stamped_in_unix_time_whatever_the_source_s_clock():
     assert session.captured(simulated, 0.0) == pytest.approx(1.8e9 - 0.03)
     ssl_vision = VisionFrame(1.8e9 - 0.03, t_received=1.8e9)  # SSL-Vision: Unix time
     assert session.captured(ssl_vision, 0.0) == 1.8e9 - 0.03
+
+
+def test_by_the_start_rule_a_line_up_gives_the_ids_again_left_to_right():
+    session = Session(EstimatorConfig(), None, line_up=3)
+    row = (Pose(-0.4, 0.0, 0.0), Pose(0.0, 0.0, 0.0), Pose(0.4, 0.0, 0.0))
+    session.track(VisionFrame(0.0, own=row), 0.0)
+    session.reidentify(swap=(1, 3))  # the operator got it wrong
+    moved = (Pose(0.45, 0.2, 0.0), Pose(-0.35, 0.1, 0.0), Pose(0.05, -0.1, 0.0))
+    session.track(VisionFrame(0.1, own=moved), 0.1)
+    detail = session.reidentify(by_rule=True)
+    assert detail.startswith("by the start rule, set robot 1 to (-0.350, 0.100")
+    world = session.track(VisionFrame(0.2, own=moved), 0.2)
+    assert [(r.id, round(r.pose.x, 2)) for r in world.own] == [(1, -0.35), (2, 0.05),
+                                                                (3, 0.45)]
+
+
+def test_by_the_start_rule_a_layout_takes_the_robots_put_back_on_their_spots():
+    session = Session(EstimatorConfig(), START)
+    back = (Pose(0.52, 0.03, 0.1), Pose(-0.47, -0.02, 0.0), Pose(0.01, 0.04, 0.0))
+    session.track(VisionFrame(0.0, own=back), 0.0)
+    session.reidentify(by_rule=True)
+    rows = session.estimator.own_bank.x[:, :2].round(2).tolist()
+    assert dict(zip(session.estimator.own.ids, rows, strict=True)) == {
+        1: [-0.47, -0.02], 2: [0.01, 0.04], 3: [0.52, 0.03]}
+
+
+def test_by_the_start_rule_a_frame_without_every_robot_is_refused_and_changes_nothing():
+    session = Session(EstimatorConfig(), START)
+    with pytest.raises(RuleNotMet, match="no frame tracked yet"):
+        session.reidentify(by_rule=True)
+    session.track(VisionFrame(0.0, own=(Pose(-0.5, 0, 0), Pose(0.5, 0, 0))), 0.0)
+    before = session.estimator.own_bank.x.copy()
+    with pytest.raises(RuleNotMet, match="shows 2 own robots; the start rule needs 3 own "
+                                         "robots \\(one at each start spot\\)"):
+        session.reidentify(by_rule=True)
+    assert (session.estimator.own_bank.x == before).all()
+
+
+def test_by_vision_s_labels_every_robot_must_carry_one():
+    session = Session(EstimatorConfig(), None, line_up=2, from_ids=True)
+    row = (Pose(0.4, 0.0, 0.0), Pose(-0.4, 0.0, 0.0))
+    session.track(VisionFrame(0.0, own=row, own_ids=(1, 2)), 0.0)
+    session.track(VisionFrame(0.1, own=row, own_ids=(None, 2)), 0.1)
+    with pytest.raises(RuleNotMet, match="labelled; the start rule needs 2 own robots "
+                                         "labelled by vision"):
+        session.reidentify(by_rule=True)
+    session.track(VisionFrame(0.2, own=row, own_ids=(2, 1)), 0.2)
+    session.reidentify(by_rule=True)
+    world = session.track(VisionFrame(0.3, own=row, own_ids=(2, 1)), 0.3)
+    assert [(r.id, round(r.pose.x, 2)) for r in world.own] == [(1, -0.4), (2, 0.4)]

@@ -160,3 +160,45 @@ def test_own_robots_may_carry_the_ids_a_vision_system_gave_them():
     anonymous = VisionFrame(1.0, own=(Pose(0.1, 0.2, 0.0),))
     assert "id" not in msgpack.unpackb(encode(anonymous))["own"][0]
     assert decode(encode(anonymous)).own_ids == ()
+
+
+def test_a_robot_in_contact_carries_its_prediction_before_and_after_the_correction():
+    world = decode((GOLDEN / "world_contacts.msgpack").read_bytes())
+    robot = world.own[0]
+    assert robot.collided and robot.pose == Pose(0.25, -0.5, 1.5)
+    assert (robot.predicted, robot.corrected) == (Pose(0.3125, -0.5, 1.5),
+                                                  Pose(0.25, -0.5, 1.25))
+    assert world.contact_points == ((0.3125, -0.4375),)
+
+
+def _robot(**changes):
+    wire = messages.to_wire(MESSAGES["world_contacts"])
+    wire["robots"][0].update(changes)
+    return msgpack.packb(wire)
+
+
+@pytest.mark.parametrize(("data", "field", "text"), [
+    (_robot(collided=False), "robots[0].predicted", "only a robot that collided"),
+    (_robot(corrected={"pos": [0.0, 0.0]}), "robots[0].corrected.orientation", "missing"),
+    (_robot(predicted={"pos": [0.0, math.nan], "orientation": 0.0}),
+     "robots[0].predicted.pos[1]", "not a finite number"),
+    (_world(contact_points=[]), "contact_points", "leave it out"),
+    (_world(contact_points=[[0.1]]), "contact_points[0]", "two numbers"),
+    (_world(contact_points=[[0.1, 11.0]]), "contact_points[0][1]", "outside"),
+    (_world(contact_points=[[0.0, 0.0]] * 257), "contact_points", "at most 256"),
+    (msgpack.packb({"type": "reidentify", "version": 1, "by_rule": False}), "by_rule",
+     "only true"),
+    (msgpack.packb({"type": "reidentify", "version": 1, "by_rule": True, "swap": [1, 2]}),
+     "swap", "unknown field"),
+])
+def test_contact_poses_points_and_the_rule_request_are_checked_by_name(data, field, text):
+    with pytest.raises(ProtocolError, match=text) as caught:
+        decode(data)
+    assert caught.value.field == field
+
+
+def test_a_re_identification_is_exactly_one_of_swap_set_and_rule():
+    with pytest.raises(ValueError, match="exactly one"):
+        messages.Reidentify(swap=(1, 2), by_rule=True)
+    with pytest.raises(ValueError, match="exactly one"):
+        messages.Reidentify()
