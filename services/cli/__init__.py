@@ -26,6 +26,7 @@ from mi20.services.cli import (
     run,
     soak,
     status,
+    ui,
 )
 
 log = logging.getLogger(__name__)
@@ -71,6 +72,7 @@ def build_parser() -> argparse.ArgumentParser:
     launch.add_parser(commands, common)
     soak.add_parser(commands, common)
     status.add_parser(commands, common)
+    ui.add_parser(commands, common)
     assign.add_parser(commands, common)
     replay.add_parser(commands, common)
     record.add_parser(commands, common)

@@ -57,3 +57,31 @@ def system_file(command: str, path, console):
     except ConfigError as exc:
         console.print(f"mi20 {command}: {exc}", markup=False)
         return None
+
+
+def listen_address(text: str) -> tuple[str, int]:
+    """``[HOST:]PORT`` where a server listens (``--ui``): a host ('' when only the port is
+    given: the system file's [ui] host) and a TCP port, 0 for any free one."""
+    host, _, port = text.rpartition(":")
+    value = _number(port, int)
+    if not 0 <= value <= 65535:
+        raise argparse.ArgumentTypeError(f"{port} is not a TCP port (0 to 65535)")
+    return host.strip("[]"), value
+
+
+def add_ui_option(parser: argparse.ArgumentParser, what: str) -> None:
+    """The ``--ui [[HOST:]PORT]`` option: serve the field view of ``what``."""
+    parser.add_argument("--ui", nargs="?", const=("", -1), type=listen_address,
+                        metavar="[HOST:]PORT",
+                        help=f"serve the field view of {what} in a browser at "
+                             "http://HOST:PORT/ (default: the system file's [ui], "
+                             "127.0.0.1:8020; port 0: any free one, printed)")
+
+
+def ui_address(option: tuple[str, int] | None, system) -> tuple[str, int] | None:
+    """Where ``--ui`` asks the field view to listen, the system file's [ui] filling in what
+    it leaves out; None without ``--ui``."""
+    if option is None:
+        return None
+    host, port = option
+    return host or system.ui.host, system.ui.port if port < 0 else port

@@ -16,7 +16,7 @@ from mi20.services.cli import argtypes
 from mi20.services.cli.run import world_table
 from mi20.services.latency import in_ms
 from mi20.services.system.config import MODULES
-from mi20.services.system.supervisor import Watch, busy_addresses, launch
+from mi20.services.system.supervisor import Watch, busy_addresses, in_use, launch
 
 
 def add_parser(commands: argparse._SubParsersAction, common: argparse.ArgumentParser) -> None:
@@ -39,6 +39,7 @@ def add_parser(commands: argparse._SubParsersAction, common: argparse.ArgumentPa
     p.add_argument("--record", type=Path, metavar="FILE",
                    help="the estimator records the run as an SSL log file (.gz: "
                         "compressed) for 'mi20 replay'")
+    argtypes.add_ui_option(p, "the system")
     p.set_defaults(handler=run, config_kind="system")
 
 
@@ -47,8 +48,11 @@ def run(args: argparse.Namespace, _config: EstimatorConfig) -> int:
     loaded = argtypes.system_file("launch", args.config, console)
     if loaded is None:
         return 2
-    system, _ = loaded
+    system, estimator = loaded
     busy = busy_addresses(system)
+    ui = argtypes.ui_address(args.ui, system)
+    if ui is not None and ui[1] and in_use(*ui):
+        busy.append((f"{ui[0]}:{ui[1]}", "the field view"))
     if busy:
         for address, owner in busy:
             console.print(f"mi20 launch: {address} ({owner}) is in use: is another mi20 "
@@ -60,7 +64,11 @@ def run(args: argparse.Namespace, _config: EstimatorConfig) -> int:
                                     lambda watch: live.update(status_table(watch)),
                                     linked=lambda links: live.console.print(
                                         linked_line(links), markup=False, soft_wrap=True),
-                                    record=args.record.resolve() if args.record else None))
+                                    record=args.record.resolve() if args.record else None,
+                                    ui=ui, estimator=estimator,
+                                    announce=lambda url: live.console.print(
+                                        f"mi20 launch: the field view is at {url}",
+                                        markup=False, soft_wrap=True)))
     table = Table(title="Summary")
     for column in ("seconds", "world states", "frames with a corrected collision",
                    "ID swaps against the truth", "modules that exited cleanly"):
@@ -73,6 +81,8 @@ def run(args: argparse.Namespace, _config: EstimatorConfig) -> int:
     console.print(latency_caption(result["world_latency"]))
     for line in _report_lines(result["reports"]):
         console.print(line, markup=False, soft_wrap=True)  # one line each, as a module said it
+    if result["view_error"]:
+        console.print(f"[red]mi20 launch: {result['view_error']}: stopped[/]")
     if result["failed"]:
         console.print(f"[red]mi20 launch: {', '.join(result['failed'])} stopped before the "
                       "end (its message is above)[/]")
@@ -87,8 +97,8 @@ def run(args: argparse.Namespace, _config: EstimatorConfig) -> int:
         console.print("[red]mi20 launch: no world state came; the modules never linked up[/]")
     # stopped by the user before the first world state, a module may still have been
     # waiting for its peers (rf for the simulator's dongle): only a module that died counts
-    ok = not result["failed"] and (early or (result["clean"] == len(MODULES)
-                                             and result["frames"] > 0))
+    ran = early or (result["clean"] == len(MODULES) and result["frames"] > 0)
+    ok = not result["failed"] and not result["view_error"] and ran
     return 0 if ok else 1
 
 

@@ -4,6 +4,7 @@ with the recorded configuration, or with another one, and how the two differ."""
 from __future__ import annotations
 
 import argparse
+import asyncio
 import gzip
 import statistics
 import time
@@ -13,7 +14,10 @@ from rich.console import Console
 from rich.table import Table
 
 from mi20.config import ConfigError, EstimatorConfig, load_config
+from mi20.services.cli import argtypes
 from mi20.services.system.replay import ReplayResult, read_log, replay
+from mi20.services.system.single import stop_on_signals
+from mi20.services.web.address import ViewAddressError
 
 
 def add_parser(commands: argparse._SubParsersAction, common: argparse.ArgumentParser) -> None:
@@ -35,6 +39,11 @@ def add_parser(commands: argparse._SubParsersAction, common: argparse.ArgumentPa
                    help="an estimator file to replay with instead of the recorded settings")
     p.add_argument("--speed", choices=("1", "max"), default="max",
                    help="1: at the recorded pace; max: as fast as it goes (max)")
+    p.add_argument("--ui", nargs="?", const=("127.0.0.1", 8020), type=argtypes.listen_address,
+                   metavar="[HOST:]PORT",
+                   help="then show the replayed game in a browser at http://HOST:PORT/, "
+                        "with play, pause and a time slider, until Ctrl-C (127.0.0.1:8020; "
+                        "port 0: any free one, printed)")
     p.set_defaults(handler=run, config_kind="system")
 
 
@@ -52,10 +61,48 @@ def run(args: argparse.Namespace, _config: EstimatorConfig) -> int:
         return 2
     pace = _pacer() if args.speed == "1" else None
     try:
-        result = replay(data, other, pace)
+        result = replay(data, other, pace, keep=args.ui is not None)
     except KeyboardInterrupt:
         console.print("mi20 replay: interrupted")
         return 130
+    code = _report(result, args, other, console)
+    if args.ui is None or not result.replayed:
+        if args.ui is not None:
+            console.print("mi20 replay: no world state to show in the field view",
+                          markup=False)
+        return code
+    host, port = args.ui
+    try:
+        asyncio.run(_show(result, other or result.recorded_config, host or "127.0.0.1", port,
+                          console))
+    except ViewAddressError as exc:
+        console.print(f"mi20 replay: {exc}", markup=False, soft_wrap=True)
+        return 2
+    return code
+
+
+async def _show(result: ReplayResult, config: EstimatorConfig, host: str, port: int,
+                console: Console) -> None:
+    """Serve the replayed world states (with the truth of their frames) until Ctrl-C."""
+    from mi20.services.web.feeds import LogFeed
+    from mi20.services.web.server import FieldViewServer
+
+    stop = asyncio.Event()
+    stop_on_signals(stop)
+    frames = [(world, result.truth.get(world.frame_number)) for world in result.replayed]
+    server = FieldViewServer(LogFeed(frames), config, host, port)
+    await server.start()
+    try:
+        console.print(f"mi20 replay: the field view is at {server.url}: {len(frames)} "
+                      "frames to play, pause and seek (Ctrl-C to stop)", markup=False,
+                      soft_wrap=True)
+        await stop.wait()
+    finally:
+        await server.close()
+
+
+def _report(result: ReplayResult, args: argparse.Namespace, other, console: Console) -> int:
+    """The replay's summary; its exit code (1: not bit for bit, or a bad log)."""
     if result.recorded_config is None:  # nothing of mi20's was read: say only why
         why = result.error or "no mi20 meta message: this log holds no run mi20 can replay"
         console.print(f"mi20 replay: {args.log}: {why}", markup=False, soft_wrap=True)

@@ -19,7 +19,8 @@ from mi20.services.latency import describe
 from mi20.services.nodes.radio_port import PortUrlError
 from mi20.services.system.all_in_one import AllInOne, run_all_in_one
 from mi20.services.system.config import SystemConfig
-from mi20.services.system.supervisor import busy_addresses
+from mi20.services.system.supervisor import busy_addresses, in_use
+from mi20.services.web.address import ViewAddressError
 
 
 def add_parser(commands: argparse._SubParsersAction, common: argparse.ArgumentParser) -> None:
@@ -48,6 +49,7 @@ def add_parser(commands: argparse._SubParsersAction, common: argparse.ArgumentPa
                    help="record the run as an SSL log file (.gz: compressed) for 'mi20 "
                         "replay': every frame and command the estimator took in, every world "
                         "state, the truth, the estimator's settings")
+    argtypes.add_ui_option(p, "the running system")
     p.set_defaults(handler=run, config_kind="system")
 
 
@@ -64,12 +66,22 @@ def run(args: argparse.Namespace, _config: EstimatorConfig) -> int:
                       "another mi20?: running without it, so mi20 assign cannot reach this "
                       "one", markup=False, soft_wrap=True)
         control = None
+    ui = argtypes.ui_address(args.ui, system)
+    if ui is not None and ui[1] and in_use(*ui):
+        console.print(f"mi20 run: {ui[0]}:{ui[1]} (the field view) is in use: is another "
+                      "mi20 running on this PC?", markup=False, soft_wrap=True)
+        return 2
     live = Live(console=console, refresh_per_second=4, transient=False)
     try:
         with live:
-            summary = asyncio.run(run_all_in_one(estimator, args.duration,
-                                                 lambda state: live.update(_status(state)),
-                                                 system, control, args.record))
+            summary = asyncio.run(run_all_in_one(
+                estimator, args.duration, lambda state: live.update(_status(state)), system,
+                control, args.record, ui,
+                lambda url: live.console.print(f"mi20 run: the field view is at {url}",
+                                               markup=False, soft_wrap=True)))
+    except ViewAddressError as exc:
+        console.print(f"mi20 run: {exc}", markup=False, style="red")
+        return 2
     except (zmq.ZMQError, OSError, PortUrlError) as exc:  # a node could not open or died
         console.print(f"mi20 run: {exc}", markup=False, style="red")
         return 1

@@ -71,7 +71,9 @@ class Summary:
 async def run_all_in_one(config: EstimatorConfig, duration: float,
                          show: Callable[[AllInOne], None] | None = None,
                          system: SystemConfig | None = None,
-                         control: str | None = None, record: Path | None = None) -> Summary:
+                         control: str | None = None, record: Path | None = None,
+                         ui: tuple[str, int] | None = None,
+                         announce: Callable[[str], None] | None = None) -> Summary:
     """Run the whole system for ``duration`` seconds (or until SIGINT or SIGTERM), calling
     ``show`` after each new world state.
 
@@ -79,8 +81,12 @@ async def run_all_in_one(config: EstimatorConfig, duration: float,
     networked mode; its links are replaced by in-process ones, and the mock dongle listens
     on any free port. ``control``, a TCP address, is where the estimator answers
     ``mi20 assign`` (None: only inside this process). ``record``: a log file of the run
-    (the estimator's inputs and world states, and the truth) for ``mi20 replay``."""
+    (the estimator's inputs and world states, and the truth) for ``mi20 replay``. ``ui``:
+    serve the field view there (host, port), ``announce`` told its URL (ViewAddressError
+    if it cannot listen there)."""
     links = INPROC if control is None else dataclasses.replace(INPROC, control=control)
+    if ui is not None:  # the field view draws the truth: the simulator publishes it
+        links = dataclasses.replace(links, truth="inproc://truth")
     system = dataclasses.replace(system or SystemConfig(), links=links)
     system.check_layout(config)
     own = system.sim.own_start()
@@ -110,6 +116,13 @@ async def run_all_in_one(config: EstimatorConfig, duration: float,
             others[0].recorder = recorder
         sim.connect()
         state = AllInOne(sim, *[await nodes.enter_async_context(node) for node in others])
+        if ui is not None:
+            from mi20.services.web.live import field_view
+
+            view = await nodes.enter_async_context(field_view(
+                system, config, *ui, context=context, stages=lambda: state.stages))
+            if announce is not None:
+                announce(view.url)
         camera = sim.ssl_vision or sim.firasim_camera
         if camera is not None:  # to the port the vision receiver joined on (0: any)
             camera.sender.retarget(state.vision.receiver.port)

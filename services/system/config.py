@@ -280,6 +280,20 @@ class AutoReidConfig:
 
 
 @dataclass(frozen=True, slots=True)
+class UiSettings:
+    """Where the field view (``mi20 ui``, ``--ui``) serves its page: ``host`` (127.0.0.1:
+    this PC only; an address of a LAN interface, or 0.0.0.0, to show it to the team) and
+    ``port`` (0: any free one, printed at start)."""
+
+    host: str = "127.0.0.1"
+    port: int = 8020
+
+    def __post_init__(self) -> None:
+        require(0 <= self.port <= 65535, "port", "must be a TCP port (0 to 65535)")
+        require(bool(self.host.strip()), "host", "must name an address to listen on")
+
+
+@dataclass(frozen=True, slots=True)
 class StartPose:
     """One own robot's id and where it stands at the start (m, rad)."""
 
@@ -328,6 +342,7 @@ class SystemConfig:
     start: StartSettings = dataclasses.field(default_factory=StartSettings)
     latency: LatencySettings = dataclasses.field(default_factory=LatencySettings)
     autoreid: AutoReidConfig = dataclasses.field(default_factory=AutoReidConfig)
+    ui: UiSettings = dataclasses.field(default_factory=UiSettings)
     estimator: str = ""
 
     def start_poses(self) -> dict[int, Pose] | None:

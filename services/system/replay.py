@@ -52,6 +52,8 @@ class ReplayResult:
     duration: float = 0.0  # s between the first and the last message
     recorded_by: str = "estimator"  # or "links" (mi20 record): not bit for bit
     error: str | None = None  # why the log could not be read to its end
+    replayed: list[WorldState] = field(default_factory=list)  # with keep: every one
+    truth: dict[int, WorldState] = field(default_factory=dict)  # by frame, with keep
 
     @property
     def all_identical(self) -> bool:
@@ -102,10 +104,11 @@ def _session(config: EstimatorConfig, raw: dict) -> Session:
 
 
 def replay(data: bytes, config: EstimatorConfig | None = None,
-           pace: Callable[[float], None] | None = None) -> ReplayResult:
+           pace: Callable[[float], None] | None = None, keep: bool = False) -> ReplayResult:
     """Replay a whole log (``data``, uncompressed); ``config`` instead of the recorded
     estimator configuration; ``pace(seconds)`` called with each message's time since the
-    first (to play it at its speed). A log that cannot be read on ends the replay with
+    first (to play it at its speed); ``keep``: every replayed world state and the truth
+    kept in the result (to show them). A log that cannot be read on ends the replay with
     ``error`` set, everything before it replayed."""
     result = ReplayResult()
     session: Session | None = None
@@ -143,6 +146,8 @@ def replay(data: bytes, config: EstimatorConfig | None = None,
             elif record.type == ssl_log.MI20_VISION and isinstance(message, VisionFrame):
                 replayed = session.track(message, now)
                 result.frames += 1
+                if keep and replayed is not None:
+                    result.replayed.append(replayed)
             elif record.type == ssl_log.MI20_CONTROL and isinstance(message, Reidentify):
                 # refused now as it was then, or because this estimator differs
                 with contextlib.suppress(NotTracking, UnknownRobot, RuleNotMet):
@@ -155,6 +160,8 @@ def replay(data: bytes, config: EstimatorConfig | None = None,
                 _compare(result, message, replayed, truths.get(message.frame_number))
     except ssl_log.LogError as exc:
         result.error = str(exc)
+    if keep:
+        result.truth = truths
     return result
 
 

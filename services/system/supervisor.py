@@ -5,6 +5,7 @@ in order at the end."""
 from __future__ import annotations
 
 import asyncio
+import contextlib
 import errno
 import os
 import signal
@@ -13,6 +14,7 @@ import sys
 from collections.abc import Callable
 from pathlib import Path
 
+from mi20.config import EstimatorConfig
 from mi20.services.system.config import MODULES, SystemConfig
 from mi20.services.system.handshake import (
     HandshakeError,
@@ -52,12 +54,12 @@ def busy_addresses(system, only: tuple[str, ...] | None = None) -> list[tuple[st
         if not url.startswith("tcp://"):
             continue
         host, _, port = url.removeprefix("tcp://").rpartition(":")
-        if port.isdigit() and _in_use(host.strip("[]"), int(port)):  # not "*": any port
+        if port.isdigit() and in_use(host.strip("[]"), int(port)):  # not "*": any port
             busy.append((url, owner))
     return busy
 
 
-def _in_use(host: str, port: int) -> bool:
+def in_use(host: str, port: int) -> bool:
     """Whether a listening socket holds host:port (as ZeroMQ binds: SO_REUSEADDR, so a
     port left in TIME_WAIT is free). Other errors (a host not on this PC) are left to the
     module, which names them."""
@@ -75,11 +77,15 @@ async def launch(config_path: Path, system: SystemConfig, duration: float,
                  show: Callable[[Watch], None] | None = None,
                  startup_timeout: float = 30.0,
                  linked: Callable[[dict[str, str]], None] | None = None,
-                 record: Path | None = None) -> dict:
+                 record: Path | None = None, ui: tuple[str, int] | None = None,
+                 estimator: EstimatorConfig | None = None,
+                 announce: Callable[[str], None] | None = None) -> dict:
     """Start the five processes, tell each its peers' addresses once all have bound (then
     ``linked`` with every address), watch them for ``duration`` seconds from the first
     world state (waiting at most ``startup_timeout`` in all for it), stop them. The
-    estimator records its run to ``record`` if given."""
+    estimator records its run to ``record`` if given. ``ui``: serve the field view there
+    (host, port) once the modules are linked, ``announce`` told its URL (``estimator``: the
+    estimator file's field and robots, to draw them)."""
     # each module in its own session: the terminal's Ctrl-C reaches the launcher alone,
     # which stops the modules in STOP_ORDER (the robots first); a module whose launcher
     # is gone stops by itself (SUPERVISOR_ENV)
@@ -107,6 +113,7 @@ async def launch(config_path: Path, system: SystemConfig, duration: float,
 
     loop = asyncio.get_running_loop()
     began = loop.time()
+    view_error: str | None = None  # why the field view could not listen, if it could not
     addresses = await _handshake(system, processes, bound, stop, startup_timeout, died)
     seconds, failed = 0.0, died()
     if addresses is not None:
@@ -114,7 +121,20 @@ async def launch(config_path: Path, system: SystemConfig, duration: float,
         if linked is not None:
             linked({**system.links.by_key(), "radio": system.radio.port})
         left = max(0.0, startup_timeout - (loop.time() - began))
-        seconds, failed = await observe(system, watch, stop, duration, left, show, died)
+        async with contextlib.AsyncExitStack() as view:
+            if ui is not None:
+                from mi20.services.web.live import field_view
+
+                try:
+                    server = await view.enter_async_context(
+                        field_view(system, estimator or EstimatorConfig(), *ui))
+                except OSError as exc:  # the modules are stopped below, as after Ctrl-C
+                    view_error = str(exc)
+                    stop.set()
+                else:
+                    if announce is not None:
+                        announce(server.url)
+            seconds, failed = await observe(system, watch, stop, duration, left, show, died)
     interrupted = stop.is_set()
     clean, unclean = 0, []
     for name in STOP_ORDER:
@@ -139,7 +159,7 @@ async def launch(config_path: Path, system: SystemConfig, duration: float,
     for task in late:
         task.cancel()
     await asyncio.gather(*readers, return_exceptions=True)
-    return {"seconds": seconds, "reports": dict(watch.reports),
+    return {"seconds": seconds, "reports": dict(watch.reports), "view_error": view_error,
             "frames": watch.frames, "corrected": watch.corrected, "swaps": watch.swaps.swaps,
             "clean": clean, "failed": failed, "unclean": unclean, "interrupted": interrupted,
             "world_latency": watch.latency.percentiles(), "links": system.links.by_key()}

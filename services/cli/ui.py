@@ -1,0 +1,77 @@
+"""``mi20 ui``: the field of a running system in a browser, from its world-state, truth and
+command links; the page swaps ids, sets poses and re-identifies through the control link."""
+
+from __future__ import annotations
+
+import argparse
+import asyncio
+from pathlib import Path
+
+from rich.console import Console
+
+from mi20.config import EstimatorConfig
+from mi20.services.cli import argtypes
+from mi20.services.system.handshake import any_port
+from mi20.services.system.single import stop_on_signals
+from mi20.services.web.address import ViewAddressError
+
+
+def add_parser(commands: argparse._SubParsersAction, common: argparse.ArgumentParser) -> None:
+    p = commands.add_parser(
+        "ui", parents=[common],
+        help="watch and steer a running system's field in a browser",
+        description=(
+            "Serves a web page that draws the field of a system already running (mi20 "
+            "launch, or modules started by hand) live from its world-state link: own robots "
+            "with their ids and state, opponents, the ball, contacts, the truth when the "
+            "source is the simulated field, the frame rate, latencies and ID swaps. On the "
+            "page, click one robot and then another to swap their ids, drag a robot to set "
+            "its pose, or re-identify all by the start rule: the requests go to the "
+            "estimator's control link. Listens on the system file's [ui] address "
+            "(127.0.0.1:8020) unless --listen says otherwise; runs until Ctrl-C."
+        ),
+    )
+    p.add_argument("--config", type=Path, default=Path("configs/system.toml"),
+                   help="system TOML file of the running system (configs/system.toml)")
+    p.add_argument("--listen", type=argtypes.listen_address, metavar="[HOST:]PORT",
+                   help="where the page is served (default: the system file's [ui]; port "
+                        "0: any free one, printed)")
+    p.set_defaults(handler=run, config_kind="system")
+
+
+def run(args: argparse.Namespace, _config: EstimatorConfig) -> int:
+    console = Console()
+    loaded = argtypes.system_file("ui", args.config, console)
+    if loaded is None:
+        return 2
+    system, estimator = loaded
+    unknown = [(key, url) for key, url in system.links.by_key().items()
+               if key in ("world", "truth", "wheels", "control") and url and any_port(url)]
+    if unknown:
+        key, url = unknown[0]
+        console.print(f"mi20 ui: {args.config}: links.{key}: {url} is any free port: give "
+                      "the port the running system bound (mi20 launch prints it on its "
+                      "'linked' line)", soft_wrap=True, markup=False)
+        return 2
+    host, port = argtypes.ui_address(args.listen or ("", -1), system)
+    try:
+        return asyncio.run(_serve(system, estimator, host, port, console))
+    except ViewAddressError as exc:
+        console.print(f"mi20 ui: {exc}", markup=False, soft_wrap=True)
+        return 2
+
+
+async def _serve(system, estimator, host: str, port: int, console: Console) -> int:
+    from mi20.services.web.live import field_view
+
+    stop = asyncio.Event()
+    stop_on_signals(stop)
+    async with field_view(system, estimator, host, port) as server:
+        console.print(f"mi20 ui: the field view is at {server.url} (world states from "
+                      f"{system.links.world}; Ctrl-C to stop)", markup=False, soft_wrap=True)
+        await stop.wait()
+        frames = server.feed.watch.frames
+    console.print(f"mi20 ui: stopped; {frames} world states shown"
+                  + ("" if frames else f": none came from {system.links.world} (is the "
+                     "system running?)"), markup=False, soft_wrap=True)
+    return 0

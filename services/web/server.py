@@ -1,0 +1,144 @@
+"""The field view's web server (aiohttp): the page and its script, and one WebSocket per
+page that is sent the field once, then the latest frame at up to 60 a second, and that
+carries the page's requests to the feed. A bad request is answered, counted and logged; it
+never closes the page's socket."""
+
+from __future__ import annotations
+
+import asyncio
+import contextlib
+import errno
+import json
+import logging
+from pathlib import Path
+
+from aiohttp import WSMsgType, web
+
+from mi20.config import EstimatorConfig
+from mi20.log_rate import worth_logging
+from mi20.services.web.address import ViewAddressError
+from mi20.services.web.commands import MAX_REQUEST, BadCommand, parse
+from mi20.services.web.feeds import LiveFeed, LogFeed, answer
+from mi20.services.web.view import field_message
+
+log = logging.getLogger(__name__)
+
+STATIC = Path(__file__).parent / "static"
+#: The most frames a page is sent a second (the camera's rate is at most this).
+MAX_RATE = 60.0
+
+
+class FieldViewServer:
+    """Serves the page for ``feed`` on ``host``:``port`` (0: any free port)."""
+
+    def __init__(self, feed: LiveFeed | LogFeed, config: EstimatorConfig,
+                 host: str = "127.0.0.1", port: int = 8020, control: bool = True) -> None:
+        self.feed = feed
+        self.host, self.port = host, port
+        self.field = field_message(config, feed.mode, control and feed.mode == "live",
+                                   len(getattr(feed, "frames", ())))
+        self.pages = 0  # pages connected now
+        self.refused = 0  # requests that were not commands
+        self.runner: web.AppRunner | None = None
+        self._feeding: asyncio.Task | None = None
+        self._sockets: set[web.WebSocketResponse] = set()
+
+    def app(self) -> web.Application:
+        app = web.Application()
+        app.router.add_get("/", self._index)
+        app.router.add_get("/ws", self._socket)
+        app.router.add_static("/static/", STATIC)
+        return app
+
+    async def start(self) -> str:
+        """Listen, and start following the feed; the page's URL (ViewAddressError if the
+        address cannot be had)."""
+        self.runner = web.AppRunner(self.app(), access_log=None, handle_signals=False)
+        await self.runner.setup()
+        site = web.TCPSite(self.runner, self.host, self.port)
+        try:
+            await site.start()
+        except OSError as exc:
+            await self.runner.cleanup()
+            self.runner = None
+            why = ("is in use: is another mi20 ui or field view running?"
+                   if exc.errno == errno.EADDRINUSE else f"cannot be listened on: {exc}")
+            raise ViewAddressError(f"the field view's address {self.host}:{self.port} "
+                                   f"{why}") from None
+        port = site._server.sockets[0].getsockname()[1]  # the real one, for port 0
+        self.port = port
+        self._feeding = asyncio.create_task(self.feed.run())
+        return self.url
+
+    @property
+    def url(self) -> str:
+        host = f"[{self.host}]" if ":" in self.host else self.host
+        return f"http://{host}:{self.port}/"
+
+    async def close(self) -> None:
+        if self._feeding is not None:
+            self._feeding.cancel()
+            with contextlib.suppress(asyncio.CancelledError):
+                await self._feeding
+            if not self._feeding.cancelled() and self._feeding.exception() is not None:
+                log.error("the field view's feed failed: %s", self._feeding.exception())
+        for ws in list(self._sockets):
+            await ws.close()
+        if self.runner is not None:
+            await self.runner.cleanup()
+        self.feed.close()
+
+    async def _index(self, _request: web.Request) -> web.FileResponse:
+        return web.FileResponse(STATIC / "index.html")
+
+    async def _socket(self, request: web.Request) -> web.WebSocketResponse:
+        ws = web.WebSocketResponse(heartbeat=5.0, max_msg_size=MAX_REQUEST)
+        await ws.prepare(request)
+        self._sockets.add(ws)
+        self.pages += 1
+        await ws.send_str(json.dumps(self.field))
+        pushing = asyncio.create_task(self._push(ws))
+        try:
+            async for message in ws:
+                if message.type == WSMsgType.TEXT:
+                    await ws.send_str(json.dumps(await self._answer(message.data)))
+                elif message.type == WSMsgType.BINARY:
+                    await ws.send_str(json.dumps(self._refuse("a binary message: the page "
+                                                              "sends JSON text")))
+        finally:
+            pushing.cancel()
+            with contextlib.suppress(asyncio.CancelledError, ConnectionError):
+                await pushing
+            self._sockets.discard(ws)
+            self.pages -= 1
+        return ws
+
+    async def _answer(self, text: str) -> dict:
+        try:
+            command = parse(text)
+        except BadCommand as exc:
+            return self._refuse(str(exc))
+        return await self.feed.handle(command)
+
+    def _refuse(self, why: str) -> dict:
+        self.refused += 1
+        if worth_logging(self.refused):
+            log.warning("field view: a page's request refused: %s (%d so far)", why,
+                        self.refused)
+        return answer(False, f"refused: {why}")
+
+    async def _push(self, ws: web.WebSocketResponse) -> None:
+        """The latest frame whenever there is a new one, at most ``MAX_RATE`` a second."""
+        loop = asyncio.get_running_loop()
+        seen, changed = -1, self.feed.changed
+        while not ws.closed:
+            async with changed:
+                await changed.wait_for(lambda last=seen: self.feed.version != last)
+            seen = self.feed.version
+            message = self.feed.latest()
+            if message is None:
+                continue
+            sent = loop.time()
+            await ws.send_str(json.dumps(message))
+            # a frame rate cap, not a wait for an event: later frames replace this one
+            await asyncio.sleep(max(0.0, 1.0 / MAX_RATE - (loop.time() - sent)))

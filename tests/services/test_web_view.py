@@ -1,0 +1,115 @@
+"""What the field view's page is sent: the field's shape, each frame with its truth and
+figures, and a log's frames played, paused and sought."""
+
+import asyncio
+import math
+
+import pytest
+
+from mi20.config import EstimatorConfig, FieldConfig
+from mi20.geometry import Pose, Velocity
+from mi20.services.web.commands import Playback
+from mi20.services.web.feeds import LogFeed
+from mi20.services.web.view import Figures, field_message, frame_message
+from mi20.world import BallState, RobotState, Visibility, WorldState
+
+FIGURES = Figures(30.0, {"estimator": (0.002, 0.01)}, 1, frozenset({2}), 10, 3)
+
+
+def _robot(robot_id, x, y, collided=False):
+    pose = Pose(x, y, 0.0)
+    return RobotState(robot_id, pose, Velocity(0.5, 0.0, 0.0), Visibility.SEEN, collided,
+                      Pose(x + 0.01, y, 0.0) if collided else pose,
+                      Pose(x - 0.01, y, 0.1) if collided else pose)
+
+
+def test_the_field_is_sent_to_scale_with_its_goals_and_robots():
+    message = field_message(EstimatorConfig(field=FieldConfig(size="3x3")), "live", True)
+    assert (message["length"], message["width"]) == (1.5, 1.3)
+    assert message["goal_width"] == 0.4 and message["goal_depth"] == 0.1
+    xs = [x for x, _ in message["boundary"]]
+    assert min(xs) == pytest.approx(-0.85) and max(xs) == pytest.approx(0.85)  # goal backs
+    assert message["robot"] == {"half_length": 0.0375, "half_width": 0.0375}
+    assert message["centre_radius"] == 0.2 and message["goal_area"] == [0.15, 0.5]
+    assert (message["mode"], message["control"]) == ("live", True)
+
+
+def test_a_frame_carries_robots_contacts_ball_truth_and_figures():
+    world = WorldState(12.5, 7, (_robot(1, 0.1, 0.2, collided=True), _robot(2, -0.3, 0.0)),
+                       (_robot(0, 0.5, 0.5),), BallState(0.0, 0.1, 1.0, -1.0, True), 2,
+                       contact_points=((0.14, 0.2),))
+    truth = WorldState(12.5, 7, (_robot(1, 0.1, 0.21), _robot(2, -0.3, 0.01)), (), None, 0)
+    message = frame_message(world, truth, FIGURES)
+    one, two = message["own"]
+    assert one["predicted"] == pytest.approx([0.11, 0.2, 0.0])
+    assert one["corrected"] == pytest.approx([0.09, 0.2, 0.1])
+    assert "predicted" not in two and two["swapped"] and not one["swapped"]
+    assert message["opponents"][0]["id"] == 0 and "swapped" in message["opponents"][0]
+    assert message["contact_points"] == [[0.14, 0.2]] and message["contacts"] == 2
+    assert message["ball"] == {"x": 0.0, "y": 0.1, "vx": 1.0, "vy": -1.0, "seen": True}
+    assert message["truth"]["own"][0] == {"id": 1, "x": 0.1, "y": 0.21, "theta": 0.0}
+    assert message["figures"]["latency"] == {"estimator": [0.002, 0.01]}
+    assert "index" not in message
+    assert frame_message(world, None, FIGURES)["truth"] is None
+
+
+def _log(frames=5, swap_from=3):
+    """Frames 0.1 s apart; from ``swap_from`` the estimate's 1 and 2 are crossed."""
+    out = []
+    for k in range(frames):
+        truth = WorldState(k * 0.1, k, (_robot(1, -0.5, 0.0), _robot(2, 0.5, 0.0)), (), None,
+                           0)
+        a, b = ((0.5, -0.5) if k >= swap_from else (-0.5, 0.5))
+        out.append((WorldState(k * 0.1, k, (_robot(1, a, 0.0, collided=k == 1),
+                                            _robot(2, b, 0.0)), (), None, 0), truth))
+    return out
+
+
+def test_a_log_s_figures_count_swaps_collisions_and_the_rate_up_to_each_frame():
+    feed = LogFeed(_log())
+    assert [f.swaps for f in feed.figures] == [0, 0, 0, 2, 2]
+    assert feed.figures[3].swapped == {1, 2}
+    assert [f.corrected for f in feed.figures] == [0, 1, 1, 1, 1]
+    assert feed.figures[4].rate == pytest.approx(10.0)
+    assert feed.latest()["index"] == 0 and feed.latest()["playing"] is False
+
+
+def test_a_log_seeks_plays_to_its_end_and_pauses():
+    async def scenario():
+        feed = LogFeed(_log(), speed=1000.0)
+        playing = asyncio.create_task(feed.run())
+        try:
+            answer = await feed.handle(Playback("seek", 2))
+            assert answer["ok"] and feed.latest()["frame_number"] == 2
+            refused = await feed.handle(Playback("seek", 5))
+            assert not refused["ok"] and "past the log's last (4)" in refused["detail"]
+            await feed.handle(Playback("play"))
+            async with feed.changed:  # played to the last frame, then stopped there
+                await asyncio.wait_for(feed.changed.wait_for(
+                    lambda: feed.index == 4 and not feed.playing), 5.0)
+            await feed.handle(Playback("play"))  # at the end: from the start again
+            assert feed.index == 0 and feed.playing
+            await feed.handle(Playback("pause"))
+            stopped_at = feed.index
+            assert not feed.playing and feed.latest()["playing"] is False
+            for _ in range(20):  # paused: nothing moves, however long the loop runs
+                await asyncio.sleep(0)
+            assert feed.index == stopped_at
+        finally:
+            playing.cancel()
+    asyncio.run(scenario())
+
+
+def test_a_log_cannot_be_re_identified_and_an_empty_one_is_refused():
+    from mi20.protocol.messages import Reidentify
+
+    answer = asyncio.run(LogFeed(_log()).handle(Reidentify(swap=(1, 2))))
+    assert not answer["ok"] and "recorded game" in answer["detail"]
+    with pytest.raises(ValueError, match="no world state"):
+        LogFeed([])
+
+
+def test_frames_are_sent_in_si_units():
+    message = frame_message(WorldState(0.0, 0, (_robot(1, 1.0, 0.5),), (), None, 0), None,
+                            FIGURES)
+    assert message["own"][0]["x"] == 1.0 and math.isclose(message["own"][0]["vx"], 0.5)
