@@ -28,7 +28,8 @@ def add_parser(commands: argparse._SubParsersAction, common: argparse.ArgumentPa
             "page, click one robot and then another to swap their ids, drag a robot to set "
             "its pose, or re-identify all by the start rule: the requests go to the "
             "estimator's control link. Listens on the system file's [ui] address "
-            "(127.0.0.1:8020) unless --listen says otherwise; runs until Ctrl-C."
+            "(127.0.0.1:8020) unless --listen says otherwise; runs until Ctrl-C, then exits 0, "
+            "or 1 if no world state ever came."
         ),
     )
     p.add_argument("--config", type=Path, default=Path("configs/system.toml"),
@@ -74,4 +75,4 @@ async def _serve(system, estimator, host: str, port: int, console: Console) -> i
     console.print(f"mi20 ui: stopped; {frames} world states shown"
                   + ("" if frames else f": none came from {system.links.world} (is the "
                      "system running?)"), markup=False, soft_wrap=True)
-    return 0
+    return 0 if frames else 1

@@ -1,0 +1,96 @@
+"""The field view's commands at their edges: an address already taken, a bad --ui, a link
+on any free port, and mi20 ui stopped with nothing to show; each one line and an exit code
+that tells the truth."""
+
+import os
+import signal
+import socket
+import threading
+
+import pytest
+
+from mi20.services.cli import main
+from mi20.services.cli.argtypes import listen_address
+
+
+@pytest.fixture
+def taken():
+    """A port something on 127.0.0.1 listens on."""
+    holder = socket.socket()
+    holder.bind(("127.0.0.1", 0))
+    holder.listen()
+    yield holder.getsockname()[1]
+    holder.close()
+
+
+@pytest.mark.parametrize(("text", "address"), [
+    ("8020", ("", 8020)), ("127.0.0.1:0", ("127.0.0.1", 0)), ("[::1]:9000", ("::1", 9000)),
+    ("0.0.0.0:8020", ("0.0.0.0", 8020)),
+])
+def test_a_listen_address_is_host_and_port(text, address):
+    assert listen_address(text) == address
+
+
+@pytest.mark.parametrize(("args", "message"), [
+    (["run", "--ui", "80x"], "'80x' is not a whole number"),
+    (["run", "--ui", "127.0.0.1:70000"], "70000 is not a TCP port"),
+    (["ui", "--listen", "host:"], "'' is not a whole number"),
+])
+def test_a_bad_address_is_refused_by_argparse(capsys, args, message):
+    with pytest.raises(SystemExit) as done:
+        main(args)
+    assert done.value.code == 2 and message in capsys.readouterr().err
+
+
+def test_run_refuses_a_taken_field_view_address_before_starting_anything(taken, capsys):
+    assert main(["run", "--ui", f"127.0.0.1:{taken}", "--duration", "1"]) == 2
+    out = capsys.readouterr().out
+    assert f"mi20 run: 127.0.0.1:{taken} (the field view) is in use" in out
+    assert "Summary" not in out  # nothing ran
+
+
+def test_ui_refuses_a_taken_address_and_a_link_on_any_port(taken, system_file, tmp_path,
+                                                          capsys):
+    fixed = tmp_path / "fixed.toml"
+    fixed.write_text(system_file.read_text().replace("tcp://127.0.0.1:0", "tcp://127.0.0.1:1"))
+    assert main(["ui", "--config", str(fixed), "--listen", f"127.0.0.1:{taken}"]) == 2
+    assert f"127.0.0.1:{taken} is in use" in capsys.readouterr().out
+    assert main(["ui", "--config", str(system_file)]) == 2
+    assert "links.camera" not in (out := capsys.readouterr().out) and \
+        "is any free port: give the port the running system bound" in out
+
+
+def test_ui_with_no_system_running_says_so_and_exits_1(system_file, tmp_path, capsys,
+                                                       monkeypatch):
+    quiet = tmp_path / "quiet.toml"  # links where nothing runs (a port no one holds)
+    free = socket.socket()
+    free.bind(("127.0.0.1", 0))
+    port = free.getsockname()[1]
+    free.close()
+    quiet.write_text(system_file.read_text().replace("tcp://127.0.0.1:0",
+                                                     f"tcp://127.0.0.1:{port}"))
+    from mi20.services.cli import ui
+
+    served, printed = threading.Event(), ui.Console.print
+
+    def watched(self, *args, **kwargs):  # Ctrl-C once it says where it serves
+        printed(self, *args, **kwargs)
+        if args and "field view is at" in str(args[0]):
+            served.set()
+    monkeypatch.setattr(ui.Console, "print", watched)
+    finished = threading.Event()
+
+    def press_ctrl_c():
+        if served.wait(30) and not finished.is_set():
+            os.kill(os.getpid(), signal.SIGINT)
+    user = threading.Thread(target=press_ctrl_c)
+    user.start()
+    try:
+        code = main(["ui", "--config", str(quiet), "--listen", "127.0.0.1:0"])
+    finally:
+        finished.set()
+        served.set()
+        user.join()
+    assert code == 1
+    out = capsys.readouterr().out
+    assert f"none came from tcp://127.0.0.1:{port} (is the system running?)" in out
