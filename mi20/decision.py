@@ -1,4 +1,5 @@
-"""The decision stub: turns the world state into wheel commands (pure, no I/O).
+"""The decision stub: turns the world state into wheel commands (pure, no I/O); with a
+wiggle, robots whose ids are in doubt turn in place to show who they are (``mi20.wiggle``).
 
 Policies: ``hold`` (stand still), ``goto`` (each robot to its own point), ``chase`` (every
 robot at the ball), ``collide`` (robots in pairs drive at each other and push, the
@@ -13,6 +14,7 @@ from dataclasses import dataclass, field
 
 from mi20.control import DriveController, Wheels
 from mi20.geometry import MIROSOT_WHEEL_BASE
+from mi20.wiggle import Wiggle, WiggleSettings
 from mi20.world import Visibility, WorldState
 
 POLICIES = ("hold", "goto", "chase", "collide", "circle")
@@ -32,6 +34,7 @@ class DecisionConfig:
     points: dict[int, tuple[float, float]] = field(default_factory=dict)
     probe: bool = False  # add PROBE_ID's command carrying the frame number (for latency)
     wheel_base: float = MIROSOT_WHEEL_BASE
+    wiggle: WiggleSettings | None = None  # robots whose ids are in doubt turn in place
 
     def __post_init__(self) -> None:
         if self.policy not in POLICIES:
@@ -44,6 +47,8 @@ class Decision:
     def __init__(self, config: DecisionConfig, controller: DriveController | None = None):
         self.config = config
         self.controller = controller or DriveController(wheel_base=config.wheel_base)
+        self.wiggle = (Wiggle(config.wiggle, config.wheel_base) if config.wiggle is not None
+                       else None)
 
     def wheels(self, world: WorldState) -> dict[int, Wheels]:
         """Wheel commands for every own robot; lost robots are told to stop. With latency
@@ -62,6 +67,8 @@ class Decision:
             target = self._target(world, robots, k)
             out[robot.id] = (Wheels.stop() if target is None else self.controller.towards(
                 robot.pose, *target, self.config.speed, arrive=self.config.policy == "goto"))
+        if self.wiggle is not None:  # a robot showing who it is turns instead
+            out = self.wiggle.apply(world, out)
         if self.config.probe:
             out[PROBE_ID] = Wheels((world.frame_number % PROBE_MODULUS) / 1000.0, 0.0)
         return out

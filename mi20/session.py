@@ -44,6 +44,7 @@ class Session:
         # repairs swapped ids by commanded motion, if asked (mi20.autoreid)
         self.detector = SwapDetector(autoreid) if autoreid is not None else None
         self.auto_swaps = 0
+        self.last_auto_swap: tuple[int, int] | None = None  # the latest pair it swapped
         self.estimator = Estimator(config, own) if own is not None else None
         self.start_poses = dict(own) if own is not None else None  # the layout, if given
         self.frame: VisionFrame | None = None  # the latest frame tracked
@@ -113,6 +114,7 @@ class Session:
         self.estimator.swap(found.first, found.second)
         self.detector.forget()
         self.auto_swaps += 1
+        self.last_auto_swap = (found.first, found.second)
         log.warning("automatic re-identification: robots %d and %d move as each other was "
                     "told: swapped (confidence %.2f, frame %d)", found.first, found.second,
                     found.confidence, world.frame_number)

@@ -228,6 +228,19 @@ class SimField:
         """The physics of one robot."""
         return self._robots[(Team(team), robot_id)].config
 
+    def place(self, team: Team, robot_id: int, pose: Pose) -> None:
+        """Lift a robot and put it down at ``pose``, at rest (the referee's hand): its
+        wheels stop, and commands still on their way are dropped."""
+        robot = self._robots[(Team(team), robot_id)]
+        for body in (robot.body, robot.ground):
+            body.position, body.angle = (pose.x, pose.y), pose.theta
+            body.velocity, body.angular_velocity = (0.0, 0.0), 0.0
+        robot.left = robot.right = 0.0
+        robot.command = (0.0, 0.0)
+        robot.pending.clear()
+        robot.resting = False
+        self.space.reindex_shapes_for_body(robot.body)
+
     def kick_ball(self, vx: float, vy: float) -> None:
         """Give the ball a velocity (m/s), for scenarios."""
         if self._ball is not None:

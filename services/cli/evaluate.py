@@ -16,7 +16,7 @@ from rich.console import Console
 from rich.progress import BarColumn, MofNCompleteColumn, Progress, TimeElapsedColumn
 from rich.table import Table
 
-from mi20 import autoreid_eval, latency_eval, paper
+from mi20 import autoreid_eval, latency_eval, paper, wiggle_eval
 from mi20.config import EstimatorConfig
 from mi20.correction import CollisionMode
 from mi20.criterion import judge
@@ -68,6 +68,13 @@ def add_parser(commands: argparse._SubParsersAction, common: argparse.ArgumentPa
                         "detector replaces the re-identification from the truth; prints per "
                         "scenario the repairs, the time to them and the false ones, and "
                         "writes DIR/autoreid.json")
+    p.add_argument("--wiggle", action="store_true",
+                   help="instead: measure identification by wiggle, closed loop on the "
+                        "simulated field (mismatched robots standing still): robots 1 and 2 "
+                        "crossed at the start, or lifted and put back crossed, or nothing "
+                        "wrong; with the wiggle and without, --runs seeds each; prints the "
+                        "repairs, the time to them and the false ones, and writes "
+                        "DIR/wiggle.json")
     p.add_argument("--seconds", type=argtypes.positive_float, default=20.0,
                    help="with --latency: seconds of driving per run (20)")
     p.set_defaults(handler=run)
@@ -79,6 +86,8 @@ def run(args: argparse.Namespace, config: EstimatorConfig) -> int:
         return run_latency(args, config, console)
     if args.autoreid:
         return run_autoreid(args, config, console)
+    if args.wiggle:
+        return run_wiggle(args, config, console)
     scenarios = list(dict.fromkeys(
         [*SUITES.get(args.suite or ("" if args.scenario else "paper"), ()),
          *(args.scenario or ())]))
@@ -221,6 +230,60 @@ def run_autoreid(args: argparse.Namespace, config: EstimatorConfig, console: Con
     met = quick == total and false == 0
     console.print(f"{'Goal met' if met else 'Goal missed'}: repaired within 1 s of motion in "
                   f"{quick} of {total} runs; {false} false re-identifications")
+    return 0 if met or not args.strict else 1
+
+
+def run_wiggle(args: argparse.Namespace, config: EstimatorConfig, console: Console) -> int:
+    """``--wiggle``: crossed ids repaired by a turn in place, closed loop, and false ones."""
+    runs = [(case, wiggle, args.seed + k) for case in wiggle_eval.CASES
+            for wiggle in (True, False) for k in range(args.runs)]
+    results: dict[tuple[str, bool], list] = {}
+    columns = ("[progress.description]{task.description}", BarColumn(), MofNCompleteColumn(),
+               TimeElapsedColumn())
+    try:
+        with Progress(*columns, console=console, transient=True) as progress:
+            task = progress.add_task("wiggle runs", total=len(runs))
+            for case, wiggle, seed in runs:
+                results.setdefault((case, wiggle), []).append(
+                    wiggle_eval.run(case, seed, wiggle, config))
+                progress.advance(task)
+    except KeyboardInterrupt:
+        console.print("mi20 eval: interrupted; nothing written")
+        return 130
+    table = Table(title=f"Identification by wiggle: {wiggle_eval.ROBOTS} mismatched robots "
+                        "standing still on the 5x5 field, closed loop")
+    for column in ("case", "wiggle", "runs", "ids crossed", "repaired", "within 1 s",
+                   "repair (s, median / max)", "crossed at the end", "false"):
+        table.add_column(column, justify="left" if column == "case" else "right")
+    rows = []
+    for (case, wiggle), found in results.items():
+        crossed = [r for r in found if r.crossed]
+        repairs = [r.repaired_after for r in crossed if r.repaired_after is not None]
+        row = {"case": case, "wiggle": wiggle, "runs": len(found), "crossed": len(crossed),
+               "repaired": len(repairs),
+               "within_1s": sum(1 for t in repairs if t <= 1.0),
+               "repair_median_s": _median(repairs),
+               "repair_max_s": max(repairs) if repairs else math.nan,
+               "crossed_at_end": sum(r.crossed_at_end for r in found),
+               "false": sum(r.false for r in found)}
+        rows.append(row)
+        table.add_row(case, "yes" if wiggle else "no", str(row["runs"]), str(row["crossed"]),
+                      str(row["repaired"]), str(row["within_1s"]),
+                      f"{row['repair_median_s']:.2f} / {row['repair_max_s']:.2f}",
+                      str(row["crossed_at_end"]), str(row["false"]))
+    console.print(table)
+    args.out.mkdir(parents=True, exist_ok=True)
+    path = args.out / "wiggle.json"
+    path.write_text(json.dumps({"rows": rows}, indent=1))
+    console.print(f"Wrote {path}")
+    wiggled = [r for r in rows if r["wiggle"]]
+    crossed = sum(r["crossed"] for r in wiggled)
+    quick = sum(r["within_1s"] for r in wiggled)
+    false = sum(r["false"] for r in rows)
+    met = quick == crossed and false == 0
+    console.print(f"{'Goal met' if met else 'Goal missed'}: with the wiggle, crossed ids "
+                  f"repaired within 1 s in {quick} of {crossed} runs; {false} false "
+                  "re-identifications in all runs")
     return 0 if met or not args.strict else 1
 
 

@@ -19,6 +19,7 @@ from mi20.services.multicast import is_ipv4, is_local_interface, is_multicast
 from mi20.services.nodes.radio_port import port_url_problem
 from mi20.services.security import is_loopback, missing_keys
 from mi20.start import RULES
+from mi20.wiggle import WiggleSettings
 
 MODULES = ("sim", "vision", "estimator", "decision", "rf")
 LINK_KEYS = ("camera", "vision", "world", "wheels", "truth", "control")
@@ -98,12 +99,18 @@ class Target:
 @dataclass(frozen=True, slots=True)
 class DecisionSettings:
     """The decision stub's policy, speed (m/s), and ``goto``'s targets (one per robot;
-    a robot without one holds still)."""
+    a robot without one holds still). ``wiggle``: robots whose ids are in doubt (all at
+    the start, one found after it was lost) turn in place in turn, ``wiggle_turn`` s each
+    way at ``wiggle_rate`` rad/s, then rest ``wiggle_rest`` s (``mi20.wiggle``)."""
 
     policy: str = "collide"
     speed: float = 1.5
     probe: bool = False  # carry frame numbers to the dongle, for mi20 bench --pipeline
     targets: tuple[Target, ...] = ()
+    wiggle: bool = False
+    wiggle_rate: float = 4.0
+    wiggle_turn: float = 0.3
+    wiggle_rest: float = 0.2
 
     def __post_init__(self) -> None:
         require(self.policy in POLICIES, "policy", f"{self.policy!r} is not one of "
@@ -114,6 +121,13 @@ class DecisionSettings:
             require(target.id not in seen, f"targets[{k}].id",
                     f"robot {target.id} already has a target")
             seen.add(target.id)
+        self.wiggle_settings()  # InvalidSetting for a bad wiggle_ value
+
+    def wiggle_settings(self) -> WiggleSettings:
+        try:
+            return WiggleSettings(self.wiggle_rate, self.wiggle_turn, self.wiggle_rest)
+        except InvalidSetting as exc:
+            raise InvalidSetting(f"wiggle_{exc.key}", exc.message) from None
 
     @property
     def points(self) -> dict[int, tuple[float, float]]:
@@ -122,7 +136,8 @@ class DecisionSettings:
 
     def build(self, wheel_base: float) -> DecisionConfig:
         """The decision core's configuration, for robots with this wheel base (m)."""
-        return DecisionConfig(self.policy, self.speed, self.points, self.probe, wheel_base)
+        return DecisionConfig(self.policy, self.speed, self.points, self.probe, wheel_base,
+                              self.wiggle_settings() if self.wiggle else None)
 
 
 @dataclass(frozen=True, slots=True)

@@ -184,9 +184,7 @@ def test_the_shipped_system_file_writes_out_every_key():
     order = [*sorted(sections.values()), len(text)]
     missing = []
     for section in dataclasses.fields(SystemConfig):
-        if not dataclasses.is_dataclass(section.type) and section.name not in (
-                "links", "radio", "decision", "sim", "security", "vision", "tracker",
-                "start", "latency", "autoreid"):
+        if section.default_factory is dataclasses.MISSING:  # a plain key, not a section
             if not re.search(rf"^{section.name}\s*=", text, re.M):
                 missing.append(section.name)
             continue

@@ -1,0 +1,96 @@
+"""Asking robots to show who they are: a short turn in place, left then right, one robot at
+a time, for robots whose ids are in doubt: every robot when tracking starts (the operator
+may have put them on the wrong spots) and a robot seen again after it was lost (it may
+have come back where another was). While one robot turns and the others do not, its
+motion tells it apart, and the swap detector (``mi20.autoreid``) puts crossed ids right.
+Pure: the decision module passes each world state and its commands."""
+
+from __future__ import annotations
+
+from collections import deque
+from dataclasses import dataclass
+
+from mi20.checks import require
+from mi20.control import Wheels
+from mi20.world import Visibility, WorldState
+
+
+@dataclass(frozen=True, slots=True)
+class WiggleSettings:
+    """Each wiggle: ``turn`` s at ``rate`` rad/s to the left, as long to the right (the
+    robot ends facing as it began), then ``rest`` s still before the next robot's. When:
+    ``at_start`` every robot, in id order, from the first world state; ``when_found`` a
+    robot seen again after it was lost."""
+
+    rate: float = 4.0
+    turn: float = 0.3
+    rest: float = 0.2
+    at_start: bool = True
+    when_found: bool = True
+
+    def __post_init__(self) -> None:
+        require(0 < self.rate <= 20.0, "rate", "must be more than 0 and at most 20 rad/s")
+        require(0 < self.turn <= 2.0, "turn", "must be more than 0 and at most 2 s")
+        require(0 <= self.rest <= 2.0, "rest", "must lie in [0, 2] s")
+
+    @property
+    def duration(self) -> float:
+        """One robot's wiggle with its rest (s)."""
+        return 2 * self.turn + self.rest
+
+
+class Wiggle:
+    """The queue of robots to wiggle and the one wiggling now; ``apply`` puts its turn in
+    place of the policy's command, by the frame clock."""
+
+    def __init__(self, settings: WiggleSettings, wheel_base: float) -> None:
+        self.settings = settings
+        self.wheel_base = wheel_base
+        self.queue: deque[int] = deque()
+        self.current: tuple[int, float] | None = None  # (robot, when its wiggle began)
+        self.started = False
+        self.lost: set[int] = set()
+        self.done = 0  # wiggles finished
+
+    def ask(self, robot_id: int) -> None:
+        """Wiggle this robot when its turn comes (once, however often asked meanwhile)."""
+        if robot_id not in self.queue and (self.current is None
+                                           or self.current[0] != robot_id):
+            self.queue.append(robot_id)
+
+    def apply(self, world: WorldState, wheels: dict[int, Wheels]) -> dict[int, Wheels]:
+        """The commands with the wiggling robot's replaced by its turn (a new dict)."""
+        settings = self.settings
+        if not self.started:
+            self.started = True
+            if settings.at_start:
+                for robot in sorted(world.own, key=lambda r: r.id):
+                    self.ask(robot.id)
+        for robot in world.own:
+            if robot.visibility is Visibility.LOST:
+                self.lost.add(robot.id)
+            elif robot.id in self.lost and robot.visibility is Visibility.SEEN:
+                self.lost.discard(robot.id)
+                if settings.when_found:
+                    self.ask(robot.id)
+        now = world.timestamp
+        if self.current is not None and now - self.current[1] >= settings.duration:
+            self.current = None
+            self.done += 1
+        while self.current is None and self.queue:
+            robot_id = self.queue.popleft()
+            if any(r.id == robot_id and r.visibility is not Visibility.LOST
+                   for r in world.own):  # one lost meanwhile is asked again when found
+                self.current = (robot_id, now)
+        if self.current is None:
+            return wheels
+        robot_id, began = self.current
+        phase = now - began
+        if phase < settings.turn:
+            turn = settings.rate
+        elif phase < 2 * settings.turn:
+            turn = -settings.rate
+        else:
+            turn = 0.0
+        side = turn * self.wheel_base / 2  # a turn in place: the wheels at ± this (m/s)
+        return {**wheels, robot_id: Wheels(-side, side)}
