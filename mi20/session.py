@@ -107,7 +107,8 @@ class Session:
     def _check_labels(self, world: WorldState) -> None:
         """Swap two ids whose tracks move as each other's robot was told to (the next
         world state shows it)."""
-        lagged = self.history.at(world.timestamp - self.detector.settings.lag)
+        lagged = [self.history.at(world.timestamp - lag)
+                  for lag in self.detector.settings.lags]
         found = self.detector.observe(world, lagged)
         if found is None:
             return

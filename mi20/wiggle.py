@@ -1,5 +1,5 @@
-"""Asking robots to show who they are: a short turn in place, left then right, one robot at
-a time, for robots whose ids are in doubt: every robot when tracking starts (the operator
+"""Asking robots to show who they are: a short turn in place, left, a pause, then right, one
+robot at a time, for robots whose ids are in doubt: every robot when tracking starts (the operator
 may have put them on the wrong spots) and a robot seen again after it was lost (it may
 have come back where another was). While one robot turns and the others do not, its
 motion tells it apart, and the swap detector (``mi20.autoreid``) puts crossed ids right.
@@ -17,26 +17,32 @@ from mi20.world import Visibility, WorldState
 
 @dataclass(frozen=True, slots=True)
 class WiggleSettings:
-    """Each wiggle: ``turn`` s at ``rate`` rad/s to the left, as long to the right (the
-    robot ends facing as it began), then ``rest`` s still before the next robot's. When:
-    ``at_start`` every robot, in id order, from the first world state; ``when_found`` a
-    robot seen again after it was lost."""
+    """Each wiggle: ``turn`` s at ``rate`` rad/s to the left, ``rest`` s still, as long to
+    the right (the robot ends facing about as it began), then ``rest`` s still before the
+    next robot's. The pause between the two turns keeps the motors' lag out of the
+    comparison: a robot still turning after its command ended is told the same as the
+    others then, and such frames do not count (``mi20.autoreid``). When:
+    ``at_start`` every robot, in id order, ``settle`` s after the first world state (the
+    filters and the commands' history settle first: measured, a wiggle at once convinces
+    the detector later); ``when_found`` a robot seen again after it was lost."""
 
-    rate: float = 4.0
+    rate: float = 5.0
     turn: float = 0.3
-    rest: float = 0.2
+    rest: float = 0.15
     at_start: bool = True
     when_found: bool = True
+    settle: float = 0.3
 
     def __post_init__(self) -> None:
         require(0 < self.rate <= 20.0, "rate", "must be more than 0 and at most 20 rad/s")
         require(0 < self.turn <= 2.0, "turn", "must be more than 0 and at most 2 s")
         require(0 <= self.rest <= 2.0, "rest", "must lie in [0, 2] s")
+        require(0 <= self.settle <= 5.0, "settle", "must lie in [0, 5] s")
 
     @property
     def duration(self) -> float:
-        """One robot's wiggle with its rest (s)."""
-        return 2 * self.turn + self.rest
+        """One robot's wiggle with its pauses (s)."""
+        return 2 * (self.turn + self.rest)
 
 
 class Wiggle:
@@ -48,7 +54,8 @@ class Wiggle:
         self.wheel_base = wheel_base
         self.queue: deque[int] = deque()
         self.current: tuple[int, float] | None = None  # (robot, when its wiggle began)
-        self.started = False
+        self.started: float | None = None  # the first world state's time
+        self.began: list[tuple[int, float]] = []  # each wiggle: robot, when it began
         self.lost: set[int] = set()
         self.done = 0  # wiggles finished
 
@@ -61,8 +68,8 @@ class Wiggle:
     def apply(self, world: WorldState, wheels: dict[int, Wheels]) -> dict[int, Wheels]:
         """The commands with the wiggling robot's replaced by its turn (a new dict)."""
         settings = self.settings
-        if not self.started:
-            self.started = True
+        if self.started is None:
+            self.started = world.timestamp
             if settings.at_start:
                 for robot in sorted(world.own, key=lambda r: r.id):
                     self.ask(robot.id)
@@ -77,18 +84,20 @@ class Wiggle:
         if self.current is not None and now - self.current[1] >= settings.duration:
             self.current = None
             self.done += 1
-        while self.current is None and self.queue:
+        settling = now - self.started < settings.settle
+        while self.current is None and self.queue and not settling:
             robot_id = self.queue.popleft()
             if any(r.id == robot_id and r.visibility is not Visibility.LOST
                    for r in world.own):  # one lost meanwhile is asked again when found
                 self.current = (robot_id, now)
+                self.began.append(self.current)
         if self.current is None:
             return wheels
         robot_id, began = self.current
         phase = now - began
         if phase < settings.turn:
             turn = settings.rate
-        elif phase < 2 * settings.turn:
+        elif settings.turn + settings.rest <= phase < 2 * settings.turn + settings.rest:
             turn = -settings.rate
         else:
             turn = 0.0

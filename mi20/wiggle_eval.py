@@ -32,23 +32,25 @@ CASES = ("crossed-at-start", "swapped-while-lost", "no-swap")
 ROBOTS = 4
 SECONDS = 8.0
 #: The lifted robots: unseen from ``LIFTED[0]`` s to ``LIFTED[1]`` s, put back halfway.
-LIFTED = (1.5, 2.5)
+LIFTED = (4.5, 5.5)  # after the start's wiggles (4 robots, 1 s each)
 CROSSED = (1, 2)
 
 
 @dataclass(frozen=True, slots=True)
 class WiggleRun:
     """One run. ``crossed``: the ids were crossed when the doubt arose (the start, or the
-    lifted robots seen again); ``repaired_after`` (s from then, when the first robot began
-    to turn) the first frame every id was on its robot again, None if never;
-    ``crossed_at_end``: ids still crossed at the end; ``false``: re-identifications that
-    crossed ids that were right."""
+    lifted robots seen again); ``repaired_after`` (s from then) the first frame every id was
+    on its robot again, None if never; ``after_motion`` (s) the same from when the first
+    of the two crossed robots began its wiggle (None without one); ``crossed_at_end``: ids
+    still crossed at the end; ``false``: re-identifications that crossed ids that were
+    right."""
 
     case: str
     seed: int
     wiggle: bool
     crossed: bool
     repaired_after: float | None
+    after_motion: float | None
     crossed_at_end: bool
     false: int
 
@@ -79,7 +81,7 @@ def run(case: str, seed: int, wiggle: bool = True, base: EstimatorConfig | None 
                                        else None))
     pending: deque[CameraFrame] = deque()
     doubt_at = 0.0 if case == "crossed-at-start" else None
-    crossed = repaired_after = None
+    crossed = repaired_at = None
     false, lifted, wrong = 0, False, set()
     while sim.time < SECONDS:
         if case == "swapped-while-lost" and not lifted and sim.time >= sum(LIFTED) / 2:
@@ -106,8 +108,8 @@ def run(case: str, seed: int, wiggle: bool = True, base: EstimatorConfig | None 
                 doubt_at = shot.frame.timestamp
             if doubt_at is not None and crossed is None:
                 crossed = bool(wrong)
-            if crossed and repaired_after is None and not wrong:
-                repaired_after = shot.frame.timestamp - doubt_at
+            if crossed and repaired_at is None and not wrong:
+                repaired_at = shot.frame.timestamp
             if session.auto_swaps > swaps_before and \
                     not set(session.last_auto_swap) <= wrong:  # it crossed right ids
                 false += 1
@@ -118,4 +120,9 @@ def run(case: str, seed: int, wiggle: bool = True, base: EstimatorConfig | None 
             for robot_id, w in wheels.items():
                 sim.command(Team.OWN, robot_id, w.left, w.right)
         sim.advance(camera.period)
-    return WiggleRun(case, seed, wiggle, bool(crossed), repaired_after, bool(wrong), false)
+    motion_at = next((t for i, t in (decision.wiggle.began if decision.wiggle else ())
+                      if i in CROSSED and doubt_at is not None and t >= doubt_at), None)
+    return WiggleRun(case, seed, wiggle, bool(crossed),
+                     None if repaired_at is None else repaired_at - doubt_at,
+                     None if repaired_at is None or motion_at is None
+                     else repaired_at - motion_at, bool(wrong), false)

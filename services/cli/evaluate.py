@@ -203,21 +203,28 @@ def run_autoreid(args: argparse.Namespace, config: EstimatorConfig, console: Con
     table = Table(title="Automatic re-identification: a swap injected a second in (robots 1 "
                         "and 2), repaired by commanded motion alone")
     for column in ("scenario", "runs", "repaired", "within 1 s of motion",
-                   "repair (s, median)", "free distinctive motion (s, median)", "false"):
+                   "repair (s, median)", "free distinctive motion (s, median)",
+                   "runs with 1 s of it", "of them repaired in it", "false"):
         table.add_column(column, justify="left" if column == "scenario" else "right")
     rows = []
     for name, runs in results.items():
         repairs = [r for r in runs if r.repaired_after is not None]
         quick = [r for r in repairs if r.motion_before_repair <= 1.0]
         false = sum(r.false_reidentifications for r in runs)
+        moving = [r for r in runs if r.distinctive >= 1.0]  # a second to be repaired in
         row = {"scenario": name, "runs": len(runs), "repaired": len(repairs),
                "within_1s_of_motion": len(quick),
                "repair_median_s": _median([r.repaired_after for r in repairs]),
                "distinctive_median_s": _median([r.distinctive for r in runs]),
+               "with_1s_of_motion": len(moving),
+               "of_them_repaired_within_1s": sum(
+                   1 for r in moving if r.motion_before_repair is not None
+                   and r.motion_before_repair <= 1.0),
                "false": false}
         rows.append(row)
         table.add_row(name, str(len(runs)), str(len(repairs)), str(len(quick)),
                       f"{row['repair_median_s']:.2f}", f"{row['distinctive_median_s']:.2f}",
+                      str(row["with_1s_of_motion"]), str(row["of_them_repaired_within_1s"]),
                       str(false))
     console.print(table)
     args.out.mkdir(parents=True, exist_ok=True)
@@ -227,9 +234,13 @@ def run_autoreid(args: argparse.Namespace, config: EstimatorConfig, console: Con
     total = sum(r["runs"] for r in rows)
     quick = sum(r["within_1s_of_motion"] for r in rows)
     false = sum(r["false"] for r in rows)
+    moving = sum(r["with_1s_of_motion"] for r in rows)
+    moving_quick = sum(r["of_them_repaired_within_1s"] for r in rows)
     met = quick == total and false == 0
     console.print(f"{'Goal met' if met else 'Goal missed'}: repaired within 1 s of motion in "
-                  f"{quick} of {total} runs; {false} false re-identifications")
+                  f"{quick} of {total} runs; {false} false re-identifications. Of the "
+                  f"{moving} runs with at least 1 s of free distinctive motion, "
+                  f"{moving_quick} were repaired within it")
     return 0 if met or not args.strict else 1
 
 

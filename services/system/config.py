@@ -101,16 +101,16 @@ class DecisionSettings:
     """The decision stub's policy, speed (m/s), and ``goto``'s targets (one per robot;
     a robot without one holds still). ``wiggle``: robots whose ids are in doubt (all at
     the start, one found after it was lost) turn in place in turn, ``wiggle_turn`` s each
-    way at ``wiggle_rate`` rad/s, then rest ``wiggle_rest`` s (``mi20.wiggle``)."""
+    way at ``wiggle_rate`` rad/s, with ``wiggle_rest`` s still after each (``mi20.wiggle``)."""
 
     policy: str = "collide"
     speed: float = 1.5
     probe: bool = False  # carry frame numbers to the dongle, for mi20 bench --pipeline
     targets: tuple[Target, ...] = ()
     wiggle: bool = False
-    wiggle_rate: float = 4.0
+    wiggle_rate: float = 5.0
     wiggle_turn: float = 0.3
-    wiggle_rest: float = 0.2
+    wiggle_rest: float = 0.15
 
     def __post_init__(self) -> None:
         require(self.policy in POLICIES, "policy", f"{self.policy!r} is not one of "

@@ -11,7 +11,7 @@ from mi20.wiggle import Wiggle, WiggleSettings
 from mi20.world import RobotState, Visibility, WorldState
 
 BASE = 0.08  # wheel base (m): a 4 rad/s turn in place is the wheels at -0.16 and +0.16 m/s
-SETTINGS = WiggleSettings(rate=4.0, turn=0.3, rest=0.2)
+SETTINGS = WiggleSettings(rate=4.0, turn=0.3, rest=0.2, settle=0.0)
 
 
 def _world(t, visibility=None):
@@ -23,25 +23,33 @@ def _world(t, visibility=None):
 
 
 POLICY = {1: Wheels(0.5, 0.5), 2: Wheels(0.2, 0.3), 3: Wheels(0.0, 0.0)}
+LEFT, RIGHT, STILL = Wheels(-0.16, 0.16), Wheels(0.16, -0.16), Wheels(0.0, 0.0)
 
 
-def test_at_the_start_each_robot_turns_left_then_right_then_rests_in_id_order():
+def test_at_the_start_each_robot_turns_left_pauses_turns_right_and_rests_in_id_order():
     wiggle = Wiggle(SETTINGS, BASE)
-    left, right = Wheels(-0.16, 0.16), Wheels(0.16, -0.16)
-    expected = [(0.0, 1, left), (0.29, 1, left), (0.31, 1, right), (0.59, 1, right),
-                (0.61, 1, Wheels(0.0, 0.0)), (0.79, 1, Wheels(0.0, 0.0)),
-                (0.81, 2, left), (1.42, 2, Wheels(0.0, 0.0)), (1.62, 3, left)]
+    expected = [(0.0, 1, LEFT), (0.29, 1, LEFT), (0.31, 1, STILL), (0.49, 1, STILL),
+                (0.51, 1, RIGHT), (0.79, 1, RIGHT), (0.81, 1, STILL), (0.99, 1, STILL),
+                (1.01, 2, LEFT), (1.62, 2, RIGHT), (2.02, 3, LEFT)]
     for t, robot, wheels in expected:
         out = wiggle.apply(_world(t), POLICY)
         assert out[robot].left == pytest.approx(wheels.left), (t, robot)
         assert out[robot].right == pytest.approx(wheels.right), (t, robot)
         assert {i: w for i, w in out.items() if i != robot} == \
             {i: w for i, w in POLICY.items() if i != robot}  # the others as the policy said
-    assert wiggle.apply(_world(2.5), POLICY) == POLICY and wiggle.done == 3
+    assert wiggle.apply(_world(3.1), POLICY) == POLICY and wiggle.done == 3
+    assert [(i, round(t, 2)) for i, t in wiggle.began] == [(1, 0.0), (2, 1.01), (3, 2.02)]
+
+
+def test_at_the_start_the_first_wiggle_waits_for_the_estimate_to_settle():
+    wiggle = Wiggle(WiggleSettings(settle=0.3), BASE)
+    assert wiggle.apply(_world(1.0), POLICY) == POLICY
+    assert wiggle.apply(_world(1.29), POLICY) == POLICY
+    assert wiggle.apply(_world(1.31), POLICY)[1].right > 0  # robot 1 turns left
 
 
 def test_a_robot_found_after_it_was_lost_is_asked_again():
-    wiggle = Wiggle(WiggleSettings(at_start=False), BASE)
+    wiggle = Wiggle(WiggleSettings(at_start=False, rate=4.0), BASE)
     assert wiggle.apply(_world(0.0), POLICY) == POLICY  # nothing in doubt
     assert wiggle.apply(_world(0.1, {2: Visibility.LOST}), POLICY) == POLICY
     assert wiggle.apply(_world(0.2, {2: Visibility.COASTING}), POLICY) == POLICY
@@ -51,7 +59,7 @@ def test_a_robot_found_after_it_was_lost_is_asked_again():
 
 
 def test_without_when_found_a_lost_robot_is_left_alone_and_a_lost_one_is_not_wiggled():
-    wiggle = Wiggle(WiggleSettings(when_found=False), BASE)
+    wiggle = Wiggle(WiggleSettings(when_found=False, rate=4.0, settle=0.0), BASE)
     first = wiggle.apply(_world(0.0, {1: Visibility.LOST}), POLICY)  # 1 lost: 2 goes first
     assert first[2].left == pytest.approx(-0.16) and first[1] == POLICY[1]
     wiggle.apply(_world(0.1), POLICY)  # 1 found: not asked again
@@ -67,7 +75,8 @@ def test_the_decision_module_applies_it_over_its_policy():
 
 
 @pytest.mark.parametrize(("changes", "key"), [({"rate": 0.0}, "rate"), ({"turn": 3.0}, "turn"),
-                                              ({"rest": -1.0}, "rest")])
+                                              ({"rest": -1.0}, "rest"),
+                                              ({"settle": 9.0}, "settle")])
 def test_bad_settings_name_their_key(changes, key):
     with pytest.raises(InvalidSetting) as caught:
         WiggleSettings(**changes)

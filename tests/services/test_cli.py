@@ -94,3 +94,19 @@ def test_mi20_eval_autoreid_prints_the_repairs_and_writes_the_figures(tmp_path, 
     assert "Automatic re-identification" in out and "0 false" in out
     [row] = json.loads((tmp_path / "autoreid.json").read_text())["rows"]
     assert row["scenario"] == "center-5x5" and row["runs"] == 1 and row["false"] == 0
+    assert row["with_1s_of_motion"] <= row["runs"]
+
+
+def test_mi20_eval_wiggle_prints_the_cases_and_writes_the_figures(tmp_path, capsys):
+    import json
+
+    assert main(["eval", "--wiggle", "--runs", "1", "--seed", "3", "--strict",
+                 "--out", str(tmp_path)]) == 0
+    out = capsys.readouterr().out
+    assert "Identification by wiggle" in out and "Goal met" in out
+    rows = json.loads((tmp_path / "wiggle.json").read_text())["rows"]
+    by_case = {(r["case"], r["wiggle"]): r for r in rows}
+    assert len(rows) == 6
+    assert by_case[("crossed-at-start", True)]["within_1s"] == 1
+    assert by_case[("crossed-at-start", False)]["repaired"] == 0
+    assert by_case[("no-swap", True)]["false"] == 0

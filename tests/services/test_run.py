@@ -102,3 +102,30 @@ async def test_ids_swapped_at_the_start_are_repaired_by_commanded_motion(enabled
         assert repairs == 1 and missed == []
     else:
         assert repairs == 0 and missed == [1, 2]  # the detector is what repaired it
+
+
+@pytest.mark.parametrize("wiggle", [False, True])
+@pytest.mark.asyncio
+async def test_robots_standing_still_show_who_they_are_by_a_wiggle(wiggle):
+    """Robots 1 and 2 start with each other's ids and are told to hold still: no motion
+    tells them apart, unless the decision module asks each in turn for a turn in place;
+    then the detector swaps them back within the first robot's wiggle."""
+    from mi20.services.system.config import AutoReidConfig, StartPose, StartSettings
+
+    layout = SystemConfig().sim.own_start()
+    crossed = {1: 2, 2: 1}
+    poses = tuple(StartPose(i, layout[crossed.get(i, i)].x, layout[crossed.get(i, i)].y,
+                            layout[crossed.get(i, i)].theta) for i in layout)
+    system = SystemConfig(decision=DecisionSettings("hold", wiggle=wiggle),
+                          start=StartSettings(rule="poses", own=poses),
+                          autoreid=AutoReidConfig(enabled=True))
+    seen = []
+    summary = await run_all_in_one(EstimatorConfig(), duration=3.0, show=seen.append,
+                                   system=system)
+    state = seen[-1]
+    final = {r.id: r.pose for r in state.estimator.last.own}
+    right = all(math.dist((final[i].x, final[i].y), (p.x, p.y)) < 0.03
+                for i, p in summary.truth.items())
+    assert state.estimator.session.auto_swaps == (1 if wiggle else 0)
+    assert right is wiggle  # held still, the crossed ids stay crossed
+    assert summary.robots_stopped
