@@ -25,6 +25,11 @@ services:
       - ./compose.hardware.toml:/opt/mi20/configs/compose.toml:ro
       - ../configs/estimator.toml:/opt/mi20/configs/estimator.toml:ro
       - ./keys:/opt/mi20/configs/keys:ro
+  ui:
+    volumes:
+      - ./compose.hardware.toml:/opt/mi20/configs/compose.toml:ro
+      - ../configs/estimator.toml:/opt/mi20/configs/estimator.toml:ro
+      - ./keys:/opt/mi20/configs/keys:ro
   rf:
     volumes:
       - ./compose.hardware.toml:/opt/mi20/configs/compose.toml:ro

@@ -8,6 +8,7 @@
 # The status container shows the live field table; attach to it (its logs are a terminal's):
 #   docker compose -f docker/compose.yaml attach status
 # Every module logs a line of its activity every 5 s: docker compose logs rf shows the radio.
+# The field view is published on this host's loopback only: http://127.0.0.1:8020/
 x-module: &module
   image: mi20
   networks: [mi20]
@@ -37,6 +38,11 @@ services:
     <<: *module
     tty: true  # a live table, redrawn in place
     command: ["status", "--config", "configs/compose.toml", "--wait", "60"]
+  ui:
+    <<: *module
+    # all of the container's addresses inside it; on the host, its loopback alone
+    command: ["ui", "--config", "configs/compose.toml", "--listen", "0.0.0.0:8020"]
+    ports: ["127.0.0.1:8020:8020"]
 
 networks:
   mi20: {}

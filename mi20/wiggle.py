@@ -21,7 +21,9 @@ class WiggleSettings:
     the right (the robot ends facing about as it began), then ``rest`` s still before the
     next robot's. The pause between the two turns keeps the motors' lag out of the
     comparison: a robot still turning after its command ended is told the same as the
-    others then, and such frames do not count (``mi20.autoreid``). When:
+    others then, and such frames do not count (``mi20.autoreid``). Each turn lasts at least
+    ``frames`` of the world states' intervals (measured: dropped frames lengthen them), so
+    that a slow or lossy camera sees enough of it. When:
     ``at_start`` every robot, in id order, ``settle`` s after the first world state (the
     filters and the commands' history settle first: measured, a wiggle at once convinces
     the detector later); ``when_found`` a robot seen again after it was lost."""
@@ -32,17 +34,18 @@ class WiggleSettings:
     at_start: bool = True
     when_found: bool = True
     settle: float = 0.3
+    frames: int = 8
 
     def __post_init__(self) -> None:
         require(0 < self.rate <= 20.0, "rate", "must be more than 0 and at most 20 rad/s")
         require(0 < self.turn <= 2.0, "turn", "must be more than 0 and at most 2 s")
         require(0 <= self.rest <= 2.0, "rest", "must lie in [0, 2] s")
         require(0 <= self.settle <= 5.0, "settle", "must lie in [0, 5] s")
+        require(1 <= self.frames <= 100, "frames", "must lie in [1, 100]")
 
-    @property
-    def duration(self) -> float:
-        """One robot's wiggle with its pauses (s)."""
-        return 2 * (self.turn + self.rest)
+    def duration(self, turn: float) -> float:
+        """One robot's wiggle with its pauses (s), each turn lasting ``turn`` s."""
+        return 2 * (turn + self.rest)
 
 
 class Wiggle:
@@ -53,9 +56,12 @@ class Wiggle:
         self.settings = settings
         self.wheel_base = wheel_base
         self.queue: deque[int] = deque()
-        self.current: tuple[int, float] | None = None  # (robot, when its wiggle began)
+        # (robot, when its wiggle began, how long each of its turns lasts)
+        self.current: tuple[int, float, float] | None = None
         self.started: float | None = None  # the first world state's time
         self.began: list[tuple[int, float]] = []  # each wiggle: robot, when it began
+        self.intervals: deque[float] = deque(maxlen=16)  # between recent world states (s)
+        self._previous: float | None = None
         self.lost: set[int] = set()
         self.done = 0  # wiggles finished
 
@@ -64,6 +70,14 @@ class Wiggle:
         if robot_id not in self.queue and (self.current is None
                                            or self.current[0] != robot_id):
             self.queue.append(robot_id)
+
+    def _turn(self) -> float:
+        """How long a turn lasts now (s): ``turn``, or ``frames`` world-state intervals
+        (their mean, which dropped frames lengthen) if that is longer."""
+        if not self.intervals:
+            return self.settings.turn
+        interval = sum(self.intervals) / len(self.intervals)
+        return max(self.settings.turn, self.settings.frames * interval)
 
     def apply(self, world: WorldState, wheels: dict[int, Wheels]) -> dict[int, Wheels]:
         """The commands with the wiggling robot's replaced by its turn (a new dict)."""
@@ -81,7 +95,11 @@ class Wiggle:
                 if settings.when_found:
                     self.ask(robot.id)
         now = world.timestamp
-        if self.current is not None and now - self.current[1] >= settings.duration:
+        if self._previous is not None and now > self._previous:
+            self.intervals.append(now - self._previous)
+        self._previous = now
+        if self.current is not None and \
+                now - self.current[1] >= settings.duration(self.current[2]):
             self.current = None
             self.done += 1
         settling = now - self.started < settings.settle
@@ -89,15 +107,15 @@ class Wiggle:
             robot_id = self.queue.popleft()
             if any(r.id == robot_id and r.visibility is not Visibility.LOST
                    for r in world.own):  # one lost meanwhile is asked again when found
-                self.current = (robot_id, now)
-                self.began.append(self.current)
+                self.current = (robot_id, now, self._turn())
+                self.began.append((robot_id, now))
         if self.current is None:
             return wheels
-        robot_id, began = self.current
+        robot_id, began, length = self.current
         phase = now - began
-        if phase < settings.turn:
+        if phase < length:
             turn = settings.rate
-        elif settings.turn + settings.rest <= phase < 2 * settings.turn + settings.rest:
+        elif length + settings.rest <= phase < 2 * length + settings.rest:
             turn = -settings.rate
         else:
             turn = 0.0

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import logging
 import math
 import multiprocessing
 import os
@@ -251,6 +252,11 @@ def run_wiggle(args: argparse.Namespace, config: EstimatorConfig, console: Conso
     results: dict[tuple[str, bool], list] = {}
     columns = ("[progress.description]{task.description}", BarColumn(), MofNCompleteColumn(),
                TimeElapsedColumn())
+    # each repair logs a line: the table counts them instead (unless -v asked for them)
+    quiet = logging.getLogger("mi20.session")
+    level = quiet.level
+    if not getattr(args, "verbose", False):
+        quiet.setLevel(logging.ERROR)
     try:
         with Progress(*columns, console=console, transient=True) as progress:
             task = progress.add_task("wiggle runs", total=len(runs))
@@ -261,27 +267,34 @@ def run_wiggle(args: argparse.Namespace, config: EstimatorConfig, console: Conso
     except KeyboardInterrupt:
         console.print("mi20 eval: interrupted; nothing written")
         return 130
+    finally:
+        quiet.setLevel(level)
     table = Table(title=f"Identification by wiggle: {wiggle_eval.ROBOTS} mismatched robots "
                         "standing still on the 5x5 field, closed loop")
-    for column in ("case", "wiggle", "runs", "ids crossed", "repaired", "within 1 s",
-                   "repair (s, median / max)", "crossed at the end", "false"):
+    for column in ("case", "wiggle", "runs", "ids crossed", "repaired",
+                   "from the doubt (s, median / max)", "from the wiggle (s, median / max)",
+                   "within 1 s of the wiggle", "crossed at the end", "false"):
         table.add_column(column, justify="left" if column == "case" else "right")
     rows = []
     for (case, wiggle), found in results.items():
         crossed = [r for r in found if r.crossed]
         repairs = [r.repaired_after for r in crossed if r.repaired_after is not None]
+        moved = [r.after_motion for r in crossed if r.after_motion is not None]
         row = {"case": case, "wiggle": wiggle, "runs": len(found), "crossed": len(crossed),
                "repaired": len(repairs),
-               "within_1s": sum(1 for t in repairs if t <= 1.0),
                "repair_median_s": _median(repairs),
                "repair_max_s": max(repairs) if repairs else math.nan,
+               "after_wiggle_median_s": _median(moved),
+               "after_wiggle_max_s": max(moved) if moved else math.nan,
+               "within_1s": sum(1 for t in moved if t <= 1.0),
                "crossed_at_end": sum(r.crossed_at_end for r in found),
                "false": sum(r.false for r in found)}
         rows.append(row)
         table.add_row(case, "yes" if wiggle else "no", str(row["runs"]), str(row["crossed"]),
-                      str(row["repaired"]), str(row["within_1s"]),
+                      str(row["repaired"]),
                       f"{row['repair_median_s']:.2f} / {row['repair_max_s']:.2f}",
-                      str(row["crossed_at_end"]), str(row["false"]))
+                      f"{row['after_wiggle_median_s']:.2f} / {row['after_wiggle_max_s']:.2f}",
+                      str(row["within_1s"]), str(row["crossed_at_end"]), str(row["false"]))
     console.print(table)
     args.out.mkdir(parents=True, exist_ok=True)
     path = args.out / "wiggle.json"
@@ -293,8 +306,8 @@ def run_wiggle(args: argparse.Namespace, config: EstimatorConfig, console: Conso
     false = sum(r["false"] for r in rows)
     met = quick == crossed and false == 0
     console.print(f"{'Goal met' if met else 'Goal missed'}: with the wiggle, crossed ids "
-                  f"repaired within 1 s in {quick} of {crossed} runs; {false} false "
-                  "re-identifications in all runs")
+                  f"repaired within 1 s of the first crossed robot's wiggle in {quick} of "
+                  f"{crossed} runs; {false} false re-identifications in all runs")
     return 0 if met or not args.strict else 1
 
 

@@ -279,19 +279,21 @@ class LatencySettings:
 class AutoReidConfig:
     """Automatic re-identification by commanded motion (``enabled``): two ids are swapped
     when their tracks move, over ``window`` seconds, as each other's robot was told to
-    (``lag`` s after the command), the crossed labels explaining it ``1 / ratio`` times
-    better (``mi20.autoreid``)."""
+    (``lag`` to ``max_lag`` s after the command, each labelling at its best), the crossed
+    labels explaining it ``1 / ratio`` times better (``mi20.autoreid``)."""
 
     enabled: bool = False
     window: float = 1.0
     lag: float = 0.06
+    max_lag: float = 0.18
     ratio: float = 0.2
 
     def __post_init__(self) -> None:
         self.settings()  # InvalidSetting, naming the key, for a bad value
 
     def settings(self) -> AutoReidSettings:
-        return AutoReidSettings(window=self.window, lag=self.lag, ratio=self.ratio)
+        return AutoReidSettings(window=self.window, lag=self.lag, ratio=self.ratio,
+                                max_lag=self.max_lag)
 
 
 @dataclass(frozen=True, slots=True)

@@ -11,7 +11,7 @@ from mi20.wiggle import Wiggle, WiggleSettings
 from mi20.world import RobotState, Visibility, WorldState
 
 BASE = 0.08  # wheel base (m): a 4 rad/s turn in place is the wheels at -0.16 and +0.16 m/s
-SETTINGS = WiggleSettings(rate=4.0, turn=0.3, rest=0.2, settle=0.0)
+SETTINGS = WiggleSettings(rate=4.0, turn=0.3, rest=0.2, settle=0.0, frames=1)
 
 
 def _world(t, visibility=None):
@@ -46,6 +46,20 @@ def test_at_the_start_the_first_wiggle_waits_for_the_estimate_to_settle():
     assert wiggle.apply(_world(1.0), POLICY) == POLICY
     assert wiggle.apply(_world(1.29), POLICY) == POLICY
     assert wiggle.apply(_world(1.31), POLICY)[1].right > 0  # robot 1 turns left
+
+
+def test_a_slow_camera_s_wiggle_lasts_long_enough_for_its_frames():
+    # world states every 50 ms (a 20 frames/s camera): each turn lasts 8 of them, 0.4 s
+    wiggle = Wiggle(WiggleSettings(rate=4.0, turn=0.3, rest=0.2, settle=0.1, frames=8),
+                    BASE)
+    turns = {}
+    for k in range(40):
+        t = round(0.05 * k, 2)
+        turns[t] = wiggle.apply(_world(t), POLICY)[1].right
+    began = wiggle.began[0][1]
+    assert began == pytest.approx(0.1)
+    assert turns[round(began + 0.35, 2)] > 0 and turns[round(began + 0.45, 2)] == 0  # left
+    assert turns[round(began + 0.65, 2)] < 0 and turns[round(began + 1.0, 2)] == 0  # right
 
 
 def test_a_robot_found_after_it_was_lost_is_asked_again():

@@ -21,14 +21,17 @@ DOCKER = ROOT / "docker"
 def test_compose_runs_one_container_per_module_and_one_for_the_status_on_one_network():
     compose = yaml.safe_load((DOCKER / "compose.yaml").read_text())
     services = compose["services"]
-    assert set(services) == {*MODULES, "status"}
+    assert set(services) == {*MODULES, "status", "ui"}
     for name, service in services.items():
         assert service["image"] == "mi20"
         assert service["command"][:3] == [name, "--config", "configs/compose.toml"]
         assert service["networks"] == ["mi20"]
-        if name != "status":  # each module logs its activity, for docker compose logs
+        if name in MODULES:  # each module logs its activity, for docker compose logs
             assert service["command"][3:] == ["--report-every", "5"]
     assert services["status"]["tty"] is True
+    # the field view: published on the host's loopback only
+    assert services["ui"]["command"][3:] == ["--listen", "0.0.0.0:8020"]
+    assert services["ui"]["ports"] == ["127.0.0.1:8020:8020"]
     for service in services.values():  # the links' keys, made with mi20 keys docker/keys
         assert "./keys:/opt/mi20/configs/keys:ro" in service["volumes"]
     assert not any("devices" in service for service in services.values())  # no dongle needed
@@ -142,6 +145,8 @@ def test_the_wheel_holds_only_the_mi20_package(tmp_path):
     packages = {n.split("/")[0] for n in names if not n.startswith("mi20-")}
     assert packages == {"mi20"}
     assert "mi20/services/cli/__init__.py" in names and "mi20/protocol/radio.py" in names
-    for package in ("cli", "nodes", "system"):
+    for package in ("cli", "nodes", "system", "web"):
         assert f"mi20/services/{package}/__init__.py" in names
+    for page in ("index.html", "field.js", "field.css"):  # the field view's static files
+        assert f"mi20/services/web/static/{page}" in names
     assert "mi20/sim/physics.py" in names

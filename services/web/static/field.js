@@ -15,6 +15,7 @@ const view = {
   drawnContacts: [],  // contact markers drawn: {x, y, px, py}
   drawnPoses: [],   // MP and MC outlines drawn: {id, kind, x, y}
   answers: [],      // the server's answers, in order
+  received: 0,      // frames received since the page loaded
   selected: null,   // the own robot clicked first, waiting for the second
   drag: null,       // {id, theta, from: [px, py], at: [x, y] | null}
   scale: 1, ox: 0, oy: 0,
@@ -297,6 +298,7 @@ function connect() {
       $("slider").max = Math.max(0, message.frames - 1);
       draw();
     } else if (message.type === "frame") {
+      view.received += 1;
       view.frame = message;
       draw();
       showFigures(message);
