@@ -85,3 +85,17 @@ def ui_address(option: tuple[str, int] | None, system) -> tuple[str, int] | None
         return None
     host, port = option
     return host or system.ui.host, system.ui.port if port < 0 else port
+
+
+def links_known(command: str, path, system, keys: tuple[str, ...], console) -> bool:
+    """Whether the system file gives a real port for each of these links of a running
+    system; if not, False after one line naming the first that is 'any free port'."""
+    from mi20.services.system.handshake import any_port
+
+    for key, url in system.links.by_key().items():
+        if key in keys and any_port(url):
+            console.print(f"mi20 {command}: {path}: links.{key}: {url} is any free port: "
+                          "give the port the running system bound (mi20 launch prints it "
+                          "on its 'linked' line)", soft_wrap=True, markup=False)
+            return False
+    return True

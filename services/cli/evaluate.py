@@ -137,8 +137,7 @@ def run_latency(args: argparse.Namespace, config: EstimatorConfig, console: Cons
     speeds = (0.5, 1.0, 1.5)
     latencies = latency_eval.DEFAULT_LATENCIES
     pairs = []
-    columns = ("[progress.description]{task.description}", BarColumn(), MofNCompleteColumn(),
-               TimeElapsedColumn())
+    columns = _progress_columns()
     try:
         with Progress(*columns, console=console, transient=True) as progress:
             task = progress.add_task("latency runs", total=2 * len(speeds))
@@ -169,14 +168,11 @@ def run_latency(args: argparse.Namespace, config: EstimatorConfig, console: Cons
                      "with_mean_m": compensated.mean, "with_p95_m": compensated.p95,
                      "ratio": ratio})
     console.print(table)
-    args.out.mkdir(parents=True, exist_ok=True)
-    path = args.out / "latency.json"
-    path.write_text(json.dumps({"camera_latency_s": latencies.camera,
-                                "command_delay_s": latencies.command,
-                                "seconds": args.seconds, "rows": rows}, indent=1))
+    _write(args.out / "latency.json", {"camera_latency_s": latencies.camera,
+                                       "command_delay_s": latencies.command,
+                                       "seconds": args.seconds, "rows": rows}, console)
     fastest = rows[-1]
     met = fastest["ratio"] >= LATENCY_GOAL
-    console.print(f"Wrote {path}")
     console.print(f"{'Goal met' if met else 'Goal missed'}: at {fastest['speed']:g} m/s the "
                   f"error is {fastest['ratio']:.1f}x smaller with compensation (goal: "
                   f"{LATENCY_GOAL:g}x)")
@@ -189,8 +185,7 @@ def run_autoreid(args: argparse.Namespace, config: EstimatorConfig, console: Con
         [*SUITES.get(args.suite or ("" if args.scenario else "paper"), ()),
          *(args.scenario or ())]))
     results: dict[str, list] = {name: [] for name in scenarios}
-    columns = ("[progress.description]{task.description}", BarColumn(), MofNCompleteColumn(),
-               TimeElapsedColumn())
+    columns = _progress_columns()
     try:
         with Progress(*columns, console=console, transient=True) as progress:
             task = progress.add_task("autoreid runs", total=len(scenarios) * args.runs)
@@ -228,10 +223,7 @@ def run_autoreid(args: argparse.Namespace, config: EstimatorConfig, console: Con
                       str(row["with_1s_of_motion"]), str(row["of_them_repaired_within_1s"]),
                       str(false))
     console.print(table)
-    args.out.mkdir(parents=True, exist_ok=True)
-    path = args.out / "autoreid.json"
-    path.write_text(json.dumps({"rows": rows}, indent=1))
-    console.print(f"Wrote {path}")
+    _write(args.out / "autoreid.json", {"rows": rows}, console)
     total = sum(r["runs"] for r in rows)
     quick = sum(r["within_1s_of_motion"] for r in rows)
     false = sum(r["false"] for r in rows)
@@ -250,8 +242,7 @@ def run_wiggle(args: argparse.Namespace, config: EstimatorConfig, console: Conso
     runs = [(case, wiggle, args.seed + k) for case in wiggle_eval.CASES
             for wiggle in (True, False) for k in range(args.runs)]
     results: dict[tuple[str, bool], list] = {}
-    columns = ("[progress.description]{task.description}", BarColumn(), MofNCompleteColumn(),
-               TimeElapsedColumn())
+    columns = _progress_columns()
     # each repair logs a line: the table counts them instead (unless -v asked for them)
     quiet = logging.getLogger("mi20.session")
     level = quiet.level
@@ -296,10 +287,7 @@ def run_wiggle(args: argparse.Namespace, config: EstimatorConfig, console: Conso
                       f"{row['after_wiggle_median_s']:.2f} / {row['after_wiggle_max_s']:.2f}",
                       str(row["within_1s"]), str(row["crossed_at_end"]), str(row["false"]))
     console.print(table)
-    args.out.mkdir(parents=True, exist_ok=True)
-    path = args.out / "wiggle.json"
-    path.write_text(json.dumps({"rows": rows}, indent=1))
-    console.print(f"Wrote {path}")
+    _write(args.out / "wiggle.json", {"rows": rows}, console)
     wiggled = [r for r in rows if r["wiggle"]]
     crossed = sum(r["crossed"] for r in wiggled)
     quick = sum(r["within_1s"] for r in wiggled)
@@ -309,6 +297,19 @@ def run_wiggle(args: argparse.Namespace, config: EstimatorConfig, console: Conso
                   f"repaired within 1 s of the first crossed robot's wiggle in {quick} of "
                   f"{crossed} runs; {false} false re-identifications in all runs")
     return 0 if met or not args.strict else 1
+
+
+def _progress_columns() -> tuple:
+    """A progress bar's columns: what, the bar, done of all, time so far."""
+    return ("[progress.description]{task.description}", BarColumn(), MofNCompleteColumn(),
+            TimeElapsedColumn())
+
+
+def _write(path: Path, figures: dict, console: Console) -> None:
+    """The figures as JSON at ``path`` (its folder made), and a line saying so."""
+    path.parent.mkdir(parents=True, exist_ok=True)
+    path.write_text(json.dumps(figures, indent=1))
+    console.print(f"Wrote {path}")
 
 
 def _median(values: list[float]) -> float:
@@ -338,8 +339,7 @@ def _run_all(jobs, config, workers, console) -> list[RunResult]:
     Ctrl-C (or SIGTERM) stops the workers at once and raises ``Interrupted``: the terminal
     sends SIGINT to the whole process group, so the workers ignore it and are terminated."""
     results: list[RunResult] = []
-    columns = ("[progress.description]{task.description}", BarColumn(), MofNCompleteColumn(),
-               TimeElapsedColumn())
+    columns = _progress_columns()
     tasks = [(*job, config, k == 0) for k, job in enumerate(jobs)]
     pool = None
     stops = {signal.SIGINT, signal.SIGTERM}

@@ -13,7 +13,6 @@ from rich.live import Live
 from mi20.config import EstimatorConfig
 from mi20.services.cli import argtypes
 from mi20.services.cli.launch import latency_caption, status_table
-from mi20.services.system.handshake import any_port
 from mi20.services.system.observer import Watch, observe
 from mi20.services.system.single import stop_on_signals
 
@@ -47,13 +46,7 @@ def run(args: argparse.Namespace, _config: EstimatorConfig) -> int:
     if loaded is None:
         return 2
     system, _ = loaded
-    unknown = [(key, url) for key, url in system.links.by_key().items()
-               if key in ("world", "truth") and any_port(url)]
-    if unknown:
-        key, url = unknown[0]
-        console.print(f"mi20 status: {args.config}: links.{key}: {url} is any free port: give "
-                      "the port the running system bound (mi20 launch prints it on its "
-                      "'linked' line)", soft_wrap=True, markup=False)
+    if not argtypes.links_known("status", args.config, system, ("world", "truth"), console):
         return 2
     watch = Watch()
     with Live(console=console, refresh_per_second=4) as live:

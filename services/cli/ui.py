@@ -11,7 +11,6 @@ from rich.console import Console
 
 from mi20.config import EstimatorConfig
 from mi20.services.cli import argtypes
-from mi20.services.system.handshake import any_port
 from mi20.services.system.single import stop_on_signals
 from mi20.services.web.address import ViewAddressError
 
@@ -46,13 +45,8 @@ def run(args: argparse.Namespace, _config: EstimatorConfig) -> int:
     if loaded is None:
         return 2
     system, estimator = loaded
-    unknown = [(key, url) for key, url in system.links.by_key().items()
-               if key in ("world", "truth", "wheels", "control") and url and any_port(url)]
-    if unknown:
-        key, url = unknown[0]
-        console.print(f"mi20 ui: {args.config}: links.{key}: {url} is any free port: give "
-                      "the port the running system bound (mi20 launch prints it on its "
-                      "'linked' line)", soft_wrap=True, markup=False)
+    if not argtypes.links_known("ui", args.config, system,
+                                ("world", "truth", "wheels", "control"), console):
         return 2
     host, port = argtypes.ui_address(args.listen or ("", -1), system)
     try:

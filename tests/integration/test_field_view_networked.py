@@ -11,6 +11,7 @@ import sys
 
 import aiohttp
 import pytest
+from page_socket import next_message
 from processes import write_bound
 
 from mi20.services.system.config import load_system
@@ -18,22 +19,13 @@ from mi20.services.system.handshake import resolved_system
 from mi20.services.system.supervisor import launch
 
 
-async def _next(ws, kind, timeout=30.0):
-    async def read():
-        while True:
-            message = json.loads((await ws.receive()).data)
-            if message["type"] == kind:
-                return message
-    return await asyncio.wait_for(read(), timeout)
-
-
 async def _frame_with_truth(url: str) -> dict:
     async with aiohttp.ClientSession() as session, session.ws_connect(url + "ws") as ws:
-        field = await _next(ws, "field")
+        field = await next_message(ws, "field", 30.0)
         assert field["mode"] == "live" and field["control"]
-        frame = await _next(ws, "frame")
+        frame = await next_message(ws, "frame", 30.0)
         while frame["truth"] is None:
-            frame = await _next(ws, "frame")
+            frame = await next_message(ws, "frame", 30.0)
         return frame
 
 
@@ -64,13 +56,13 @@ def test_launch_serves_the_field_view_and_mi20_ui_steers_the_running_system(syst
             async with aiohttp.ClientSession() as session, \
                     session.ws_connect(url[1] + "ws") as ws:
                 await ws.send_str(json.dumps({"type": "swap", "ids": [2, 3]}))
-                swapped = await _next(ws, "answer")
+                swapped = await next_message(ws, "answer", 30.0)
                 await ws.send_str(json.dumps({"type": "swap", "ids": [2, 9]}))
-                refused = await _next(ws, "answer")
+                refused = await next_message(ws, "answer", 30.0)
                 before = {r["id"]: (r["x"], r["y"]) for r in frame["own"]}
-                after = await _next(ws, "frame")
+                after = await next_message(ws, "frame", 30.0)
                 while after["frame_number"] <= int(swapped["detail"].rsplit(" ", 1)[1][:-1]):
-                    after = await _next(ws, "frame")
+                    after = await next_message(ws, "frame", 30.0)
             ui.send_signal(signal.SIGINT)
             rest = (await asyncio.wait_for(ui.stdout.read(), 30.0)).decode()
             code = await asyncio.wait_for(ui.wait(), 30.0)

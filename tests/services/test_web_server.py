@@ -10,6 +10,7 @@ import socket
 import aiohttp
 import pytest
 import zmq.asyncio
+from page_socket import next_message
 
 from mi20.config import EstimatorConfig
 from mi20.geometry import Pose, Velocity
@@ -28,16 +29,6 @@ def _world(frame, poses):
         (), None, 0, t_received=None)
 
 
-async def _next(ws, kind, timeout=10.0):
-    """The next message of this type from the server."""
-    async def read():
-        while True:
-            message = json.loads((await ws.receive()).data)
-            if message["type"] == kind:
-                return message
-    return await asyncio.wait_for(read(), timeout)
-
-
 def test_a_log_is_served_and_bad_requests_are_answered_without_closing_the_page():
     frames = [(_world(k, {1: (0.1 * k, 0.0), 2: (-0.5, 0.0)}), None) for k in range(10)]
 
@@ -51,19 +42,19 @@ def test_a_log_is_served_and_bad_requests_are_answered_without_closing_the_page(
                 async with session.get(url + "static/field.js") as script:
                     assert script.status == 200
                 async with session.ws_connect(url + "ws") as ws:
-                    field = await _next(ws, "field")
+                    field = await next_message(ws, "field")
                     assert (field["mode"], field["control"], field["frames"]) == \
                         ("log", False, 10)
-                    assert (await _next(ws, "frame"))["index"] == 0
+                    assert (await next_message(ws, "frame"))["index"] == 0
                     await ws.send_str("{not json")
-                    assert "refused: not JSON" in (await _next(ws, "answer"))["detail"]
+                    assert "refused: not JSON" in (await next_message(ws, "answer"))["detail"]
                     await ws.send_bytes(b"\x00")
-                    assert "binary" in (await _next(ws, "answer"))["detail"]
+                    assert "binary" in (await next_message(ws, "answer"))["detail"]
                     await ws.send_str(json.dumps({"type": "swap", "ids": [1, 2]}))
-                    assert "recorded game" in (await _next(ws, "answer"))["detail"]
+                    assert "recorded game" in (await next_message(ws, "answer"))["detail"]
                     await ws.send_str(json.dumps({"type": "seek", "index": 7}))
-                    assert (await _next(ws, "answer"))["ok"]
-                    frame = await _next(ws, "frame")
+                    assert (await next_message(ws, "answer"))["ok"]
+                    frame = await next_message(ws, "frame")
                     assert frame["index"] == 7
                     assert frame["own"][0]["x"] == pytest.approx(0.7)
                     assert server.refused == 2 and server.pages == 1
@@ -109,7 +100,7 @@ def test_a_live_feed_shows_world_states_against_the_truth_and_carries_re_identif
         url = await server.start()
         try:
             async with aiohttp.ClientSession() as session, session.ws_connect(url + "ws") as ws:
-                assert (await _next(ws, "field"))["control"] is True
+                assert (await next_message(ws, "field"))["control"] is True
                 true = {1: (-0.5, 0.0), 2: (0.5, 0.0)}
                 for k in range(200):  # until the feed has judged a frame swapped
                     await truth.send(_world(k, true))
@@ -121,20 +112,20 @@ def test_a_live_feed_shows_world_states_against_the_truth_and_carries_re_identif
                                 lambda v=version: feed.version != v), 0.5)
                     if feed.watch.swaps.swaps:
                         break
-                frame = await _next(ws, "frame")
+                frame = await next_message(ws, "frame")
                 while frame["truth"] is None:
-                    frame = await _next(ws, "frame")
+                    frame = await next_message(ws, "frame")
                 assert frame["figures"]["swaps"] == 2
                 assert all(r["swapped"] for r in frame["own"])
                 await ws.send_str(json.dumps({"type": "swap", "ids": [1, 2]}))
-                reply = await _next(ws, "answer")
+                reply = await next_message(ws, "answer")
                 assert reply == {"type": "answer", "ok": True,
                                  "detail": "swapped robots 1 and 2 (as of frame 41)"}
                 await ws.send_str(json.dumps({"type": "swap", "ids": [1, 9]}))
-                reply = await _next(ws, "answer")
+                reply = await next_message(ws, "answer")
                 assert not reply["ok"] and "robot 9 is not tracked" in reply["detail"]
                 await ws.send_str(json.dumps({"type": "reidentify"}))
-                await _next(ws, "answer")
+                await next_message(ws, "answer")
                 assert asked == [Reidentify(swap=(1, 2)), Reidentify(swap=(1, 9)),
                                  Reidentify(by_rule=True)]
         finally:
