@@ -104,13 +104,16 @@ class SwapDetector:
         s = self.settings
         return ((a[0] - b[0]) / s.speed_scale) ** 2 + ((a[1] - b[1]) / s.turn_scale) ** 2
 
-    def _column(self, robot_id: int) -> int:
-        if robot_id not in self._columns:
-            if len(self._columns) == COLUMNS:  # more ids than a team has: start afresh
-                self.forget()
-                self._columns.clear()
+    def _make_columns(self, ids: list[int]) -> None:
+        """Give these ids columns; with more ids than a team has, start afresh with these
+        (the old samples' columns would mean other robots)."""
+        new = [i for i in ids if i not in self._columns]
+        if len(self._columns) + len(new) > COLUMNS:
+            self._samples.clear()
+            self._columns = {}
+            new = ids
+        for robot_id in new:
             self._columns[robot_id] = len(self._columns)
-        return self._columns[robot_id]
 
     def observe(self, world: WorldState,
                 commands: Mapping[int, Control] | Sequence[Mapping[int, Control]],
@@ -129,9 +132,8 @@ class SwapDetector:
         dt = world.timestamp - previous[0]
         seen = {i: _motion(previous[1][i], pose, dt) for i, pose in poses.items()
                 if i in previous[1]}
-        ids = sorted(set(seen) & set(commands[0]))
-        for robot_id in ids:
-            self._column(robot_id)
+        ids = sorted(set(seen) & set(commands[0]))[:COLUMNS]
+        self._make_columns(ids)
         observed = np.full((COLUMNS, 2), np.nan)
         for robot_id, motion in seen.items():
             if robot_id in self._columns:
@@ -184,30 +186,6 @@ class SwapDetector:
         """Whether two commands differ enough for the motion to tell their robots apart."""
         return self._distance((first.v, first.omega),
                               (second.v, second.omega)) >= self.settings.min_difference
-
-    def _crossed(self, a: int, b: int) -> Suspicion | None:
-        """Both labellings at the lag that fits each best (the mean residual per frame that
-        tells the two apart); a Suspicion if the crossed one fits ``1 / ratio`` better."""
-        s = self.settings
-        kept = crossed = math.inf
-        for j in range(len(s.lags)):
-            kept_j = crossed_j = 0.0
-            informative = 0
-            for _, seen, lagged in self._samples:
-                told = lagged[j]
-                if not (a in seen and b in seen and a in told and b in told):
-                    continue
-                if self._distance(told[a], told[b]) < s.min_difference:
-                    continue  # told the same: their motion cannot tell them apart
-                informative += 1
-                kept_j += self._distance(seen[a], told[a]) + self._distance(seen[b], told[b])
-                crossed_j += self._distance(seen[a], told[b]) + self._distance(seen[b], told[a])
-            if informative >= s.min_samples:
-                kept = min(kept, kept_j / informative)
-                crossed = min(crossed, crossed_j / informative)
-        if not math.isfinite(kept) or kept <= 0 or crossed >= s.ratio * kept:
-            return None
-        return Suspicion(a, b, 1.0 - crossed / kept)
 
     def forget(self) -> None:
         """Start afresh (after a re-identification: the old labels' motion misleads)."""

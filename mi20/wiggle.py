@@ -80,8 +80,15 @@ class Wiggle:
         return max(self.settings.turn, self.settings.frames * interval)
 
     def apply(self, world: WorldState, wheels: dict[int, Wheels]) -> dict[int, Wheels]:
-        """The commands with the wiggling robot's replaced by its turn (a new dict)."""
+        """The commands with the wiggling robot's replaced by its turn (a new dict). A
+        clock that goes back (the source restarted; tracking starts again) starts the
+        wiggles afresh too, instead of reading a phase from the old clock."""
         settings = self.settings
+        if self._previous is not None and world.timestamp < self._previous:
+            self.queue.clear()
+            self.current = self.started = self._previous = None
+            self.intervals.clear()
+            self.lost.clear()
         if self.started is None:
             self.started = world.timestamp
             if settings.at_start:

@@ -17,6 +17,7 @@ from mi20.config import ConfigError, EstimatorConfig, load_config
 from mi20.services.cli import argtypes
 from mi20.services.system.replay import ReplayResult, read_log, replay
 from mi20.services.system.single import stop_on_signals
+from mi20.services.system.supervisor import in_use
 from mi20.services.web.address import ViewAddressError
 
 
@@ -58,6 +59,11 @@ def run(args: argparse.Namespace, _config: EstimatorConfig) -> int:
         data = read_log(args.log)
     except (OSError, gzip.BadGzipFile) as exc:
         console.print(f"mi20 replay: {args.log}: cannot read: {exc}", markup=False)
+        return 2
+    if args.ui is not None and args.ui[1] and in_use(args.ui[0] or "127.0.0.1", args.ui[1]):
+        console.print(f"mi20 replay: {args.ui[0] or '127.0.0.1'}:{args.ui[1]} (the field "
+                      "view) is in use: is another mi20 running on this PC?", markup=False,
+                      soft_wrap=True)
         return 2
     pace = _pacer() if args.speed == "1" else None
     try:

@@ -33,6 +33,8 @@ def parse(text: str) -> Reidentify | Playback:
         raw = json.loads(text)
     except ValueError as exc:
         raise BadCommand(f"not JSON: {exc}") from None
+    except RecursionError:  # nested deeper than the parser goes, within the size limit
+        raise BadCommand("not JSON: nested too deep") from None
     if not isinstance(raw, dict) or not isinstance(raw.get("type"), str):
         raise BadCommand("expected a map with a 'type'")
     kind = raw["type"]

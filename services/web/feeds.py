@@ -166,6 +166,7 @@ class LogFeed(_Versioned):
         self.frames = list(frames)
         self.speed = speed
         self.index = 0
+        self.moves = 0  # seeks so far
         self.playing = False
         self.resumed = asyncio.Event()
         self.times = [world.timestamp for world, _ in self.frames]
@@ -203,10 +204,11 @@ class LogFeed(_Versioned):
                 self.playing = False  # the end: stays on the last frame
                 await self.bump()
                 continue
-            wait = (self.times[self.index + 1] - self.times[self.index]) / self.speed
+            shown, moves = self.index, self.moves
+            wait = (self.times[shown + 1] - self.times[shown]) / self.speed
             await asyncio.sleep(max(0.0, wait))  # the recorded pace between two frames
-            if self.playing:
-                self.index += 1
+            if self.playing and self.moves == moves:  # not sought meanwhile: on to the next
+                self.index = shown + 1
                 await self.bump()
 
     async def handle(self, command: Reidentify | Playback) -> dict:
@@ -225,6 +227,7 @@ class LogFeed(_Versioned):
                 return answer(False, f"frame {command.index} is past the log's last "
                                      f"({len(self.frames) - 1})")
             self.index = command.index
+            self.moves += 1  # a frame being waited for is not the next one any more
         await self.bump()
         return answer(True, f"{command.action} at frame {self.index}")
 

@@ -8,9 +8,11 @@ from __future__ import annotations
 import asyncio
 import contextlib
 import errno
+import ipaddress
 import json
 import logging
 from pathlib import Path
+from urllib.parse import urlsplit
 
 from aiohttp import WSMsgType, web
 
@@ -28,6 +30,34 @@ STATIC = Path(__file__).parent / "static"
 MAX_RATE = 60.0
 
 
+#: Host names a browser may use for the page besides IP literals (which no other site's
+#: name can be rebound to): this PC's own.
+LOCAL_NAMES = frozenset({"localhost", "localhost.localdomain"})
+
+
+def foreign(request: web.Request, listening: str) -> str | None:
+    """Why a WebSocket request must be refused, or None: a page of another site (its
+    ``Origin`` not this server), or a host name that is not this server's (another site's
+    name rebound to this address: DNS rebinding). Clients other than browsers send no
+    ``Origin`` and are let in."""
+    host = request.host or ""
+    name = urlsplit(f"//{host}").hostname or ""
+    if not (_literal(name) or name in LOCAL_NAMES or name == listening.strip("[]")):
+        return f"the page's host {host!r} is not this server's name"
+    origin = request.headers.get("Origin")
+    if origin is not None and urlsplit(origin).netloc != host:
+        return f"a page from {origin} may not steer this field"
+    return None
+
+
+def _literal(name: str) -> bool:
+    try:
+        ipaddress.ip_address(name)
+    except ValueError:
+        return False
+    return True
+
+
 class FieldViewServer:
     """Serves the page for ``feed`` on ``host``:``port`` (0: any free port)."""
 
@@ -38,7 +68,8 @@ class FieldViewServer:
         self.field = field_message(config, feed.mode, control and feed.mode == "live",
                                    len(getattr(feed, "frames", ())))
         self.pages = 0  # pages connected now
-        self.refused = 0  # requests that were not commands
+        self.refused = 0  # requests that were not commands, and sockets refused
+        self.failed = 0  # frames that could not be built
         self.runner: web.AppRunner | None = None
         self._feeding: asyncio.Task | None = None
         self._sockets: set[web.WebSocketResponse] = set()
@@ -91,24 +122,33 @@ class FieldViewServer:
     async def _index(self, _request: web.Request) -> web.FileResponse:
         return web.FileResponse(STATIC / "index.html")
 
-    async def _socket(self, request: web.Request) -> web.WebSocketResponse:
+    async def _socket(self, request: web.Request) -> web.StreamResponse:
+        refusal = foreign(request, self.host)
+        if refusal is not None:  # another site's page, or a name rebound to this host
+            self.refused += 1
+            log.warning("field view: a WebSocket refused: %s", refusal)
+            raise web.HTTPForbidden(text=f"mi20 field view: {refusal}\n")
         ws = web.WebSocketResponse(heartbeat=5.0, max_msg_size=MAX_REQUEST)
         await ws.prepare(request)
         self._sockets.add(ws)
         self.pages += 1
-        await ws.send_str(json.dumps(self.field))
-        pushing = asyncio.create_task(self._push(ws))
+        pushing: asyncio.Task | None = None
         try:
+            await ws.send_str(json.dumps(self.field))
+            pushing = asyncio.create_task(self._push(ws))
             async for message in ws:
                 if message.type == WSMsgType.TEXT:
                     await ws.send_str(json.dumps(await self._answer(message.data)))
                 elif message.type == WSMsgType.BINARY:
                     await ws.send_str(json.dumps(self._refuse("a binary message: the page "
                                                               "sends JSON text")))
+        except ConnectionError:
+            pass  # the page went away mid-send: nothing to tell it
         finally:
-            pushing.cancel()
-            with contextlib.suppress(asyncio.CancelledError, ConnectionError):
-                await pushing
+            if pushing is not None:
+                pushing.cancel()
+                with contextlib.suppress(asyncio.CancelledError, ConnectionError):
+                    await pushing
             self._sockets.discard(ws)
             self.pages -= 1
         return ws
@@ -135,7 +175,14 @@ class FieldViewServer:
             async with changed:
                 await changed.wait_for(lambda last=seen: self.feed.version != last)
             seen = self.feed.version
-            message = self.feed.latest()
+            try:
+                message = self.feed.latest()
+            except Exception:  # a frame that cannot be shown: said, and the next one tried
+                self.failed += 1
+                if worth_logging(self.failed):
+                    log.exception("field view: frame %d could not be built (%d so far)",
+                                  seen, self.failed)
+                continue
             if message is None:
                 continue
             sent = loop.time()

@@ -95,3 +95,12 @@ def test_bad_settings_name_their_key(changes, key):
     with pytest.raises(InvalidSetting) as caught:
         WiggleSettings(**changes)
     assert caught.value.key == key
+
+
+def test_a_clock_that_goes_back_starts_the_wiggles_afresh():
+    wiggle = Wiggle(SETTINGS, BASE)
+    wiggle.apply(_world(10.0), POLICY)  # robot 1 turning left since 10.0
+    restarted = wiggle.apply(_world(0.0), POLICY)  # the source restarted: robot 1 afresh
+    assert restarted[1].left == pytest.approx(-0.16)
+    assert wiggle.apply(_world(0.31), POLICY)[1] == STILL  # its pause, by the new clock
+    assert [i for i, _ in wiggle.began] == [1, 1]

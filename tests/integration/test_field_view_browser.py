@@ -181,7 +181,8 @@ def test_the_live_field_is_drawn_where_the_estimator_says_and_steers_its_ids(bro
                 && Math.hypot(two.px - arguments[2], two.py - arguments[3]) < 3""",
                "robot 1 drawn where robot 2 was", robots["2"]["px"], robots["2"]["py"],
                robots["1"]["px"], robots["1"]["py"])
-        assert browser.find_element("id", "swaps").text != "0"  # against the truth
+        _until(browser, "return Number(document.getElementById('swaps').textContent) >= 2",
+               "the panel counting both ids swapped against the truth")
 
         # drag robot 3 by 60 px to the right and 40 up: it is set there
         three = robots["3"]

@@ -84,3 +84,14 @@ def test_mi20_replay_says_so_and_exits_by_what_it_found(recorded, tmp_path, caps
     other.write_text('[collision]\nmode = "off"\n')
     assert main(["replay", str(recorded), "--config", str(other)]) == 0
     assert "position difference" in capsys.readouterr().out
+
+
+def test_a_log_from_before_the_lags_were_tried_replays_with_its_one_lag():
+    from mi20.config import EstimatorConfig
+    from mi20.services.system.replay import _session
+
+    raw = {"own": [[1, 0.0, 0.0, 0.0]],
+           "autoreid": {"window": 1.0, "lag": 0.06, "ratio": 0.2, "min_samples": 10,
+                        "min_difference": 1.0, "speed_scale": 0.1, "turn_scale": 1.0}}
+    session = _session(EstimatorConfig(), raw)
+    assert session.detector.settings.lags == (0.06,)

@@ -135,3 +135,48 @@ def test_a_live_feed_shows_world_states_against_the_truth_and_carries_re_identif
                 link.close()
             context.destroy(linger=0)
     asyncio.run(scenario())
+
+
+@pytest.mark.parametrize(("headers", "allowed"), [
+    ({}, True),  # not a browser: no Origin
+    ({"Origin": "http://{host}"}, True),  # the page itself
+    ({"Origin": "http://evil.example"}, False),  # another site's page
+    ({"Host": "evil.example:{port}", "Origin": "http://evil.example:{port}"}, False),  # rebound
+    ({"Host": "localhost:{port}", "Origin": "http://localhost:{port}"}, True),
+])
+def test_another_site_s_page_may_not_open_the_socket(headers, allowed):
+    async def scenario():
+        server = FieldViewServer(LogFeed([(_world(0, {1: (0, 0)}), None)]),
+                                 EstimatorConfig(), "127.0.0.1", 0)
+        url = await server.start()
+        host = url.removeprefix("http://").rstrip("/")
+        filled = {k: v.format(host=host, port=server.port) for k, v in headers.items()}
+        try:
+            async with aiohttp.ClientSession() as session:
+                if allowed:
+                    async with session.ws_connect(url + "ws", headers=filled) as ws:
+                        assert (await next_message(ws, "field"))["mode"] == "log"
+                else:
+                    with pytest.raises(aiohttp.WSServerHandshakeError) as refused:
+                        await session.ws_connect(url + "ws", headers=filled)
+                    assert refused.value.status == 403 and server.refused == 1
+        finally:
+            await server.close()
+    asyncio.run(scenario())
+
+
+def test_a_request_nested_too_deep_is_refused_and_the_page_stays():
+    async def scenario():
+        server = FieldViewServer(LogFeed([(_world(k, {1: (0, 0)}), None) for k in range(3)]),
+                                 EstimatorConfig(), "127.0.0.1", 0)
+        url = await server.start()
+        try:
+            async with aiohttp.ClientSession() as session, \
+                    session.ws_connect(url + "ws") as ws:
+                await ws.send_str("[" * 3000)
+                assert "nested too deep" in (await next_message(ws, "answer"))["detail"]
+                await ws.send_str(json.dumps({"type": "seek", "index": 2}))
+                assert (await next_message(ws, "answer"))["ok"]
+        finally:
+            await server.close()
+    asyncio.run(scenario())

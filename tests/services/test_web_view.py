@@ -92,8 +92,8 @@ def test_a_log_seeks_plays_to_its_end_and_pauses():
             await feed.handle(Playback("pause"))
             stopped_at = feed.index
             assert not feed.playing and feed.latest()["playing"] is False
-            for _ in range(20):  # paused: nothing moves, however long the loop runs
-                await asyncio.sleep(0)
+            # paused: nothing moves in 100 of the frames' intervals (0.1 ms each here)
+            await asyncio.sleep(100 * 0.1 / 1000)
             assert feed.index == stopped_at
         finally:
             playing.cancel()
@@ -113,3 +113,19 @@ def test_frames_are_sent_in_si_units():
     message = frame_message(WorldState(0.0, 0, (_robot(1, 1.0, 0.5),), (), None, 0), None,
                             FIGURES)
     assert message["own"][0]["x"] == 1.0 and math.isclose(message["own"][0]["vx"], 0.5)
+
+
+def test_a_seek_while_playing_is_shown_and_played_on_from():
+    async def scenario():
+        feed = LogFeed(_log(frames=50), speed=0.5)  # 0.2 s between frames
+        playing = asyncio.create_task(feed.run())
+        try:
+            await feed.handle(Playback("play"))
+            await asyncio.sleep(0)  # the player now waits for frame 1's time
+            await feed.handle(Playback("seek", 30))
+            async with feed.changed:  # the next frame shown is the one after the seek's
+                await asyncio.wait_for(feed.changed.wait_for(lambda: feed.index != 30), 5.0)
+            assert feed.index == 31
+        finally:
+            playing.cancel()
+    asyncio.run(scenario())

@@ -17,6 +17,7 @@ const view = {
   answers: [],      // the server's answers, in order
   received: 0,      // frames received since the page loaded
   selected: null,   // the own robot clicked first, waiting for the second
+  sliding: false,   // the operator holds the log's slider
   drag: null,       // {id, theta, from: [px, py], at: [x, y] | null}
   scale: 1, ox: 0, oy: 0,
   socket: null,
@@ -190,7 +191,7 @@ function showFigures(frame) {
     : "<tr><td>not measured (a recorded game)</td></tr>";
   if (view.field.mode === "log") {
     const slider = $("slider");
-    if (document.activeElement !== slider) slider.value = frame.index;
+    if (!view.sliding) slider.value = frame.index; // not while the operator holds it
     $("position").textContent = `${frame.index} / ${view.field.frames - 1}`;
     $("play").textContent = frame.playing ? "Pause" : "Play";
   }
@@ -274,6 +275,8 @@ $("show-truth").addEventListener("change", draw);
 $("play").addEventListener("click", () => {
   send({ type: view.frame && view.frame.playing ? "pause" : "play" });
 });
+$("slider").addEventListener("pointerdown", () => { view.sliding = true; });
+window.addEventListener("pointerup", () => { view.sliding = false; });
 $("slider").addEventListener("input", (event) => {
   send({ type: "seek", index: Number(event.target.value) });
 });
