@@ -1,16 +1,22 @@
 """The five modules with CURVE keys, as real processes on loopback: peers with the system's
-keys see the world state; a subscriber without keys, or with keys of its own, sees nothing."""
+keys see the world state; a subscriber without keys, or with keys of its own, sees nothing;
+the field view, with the observer's keys, sees the field and swaps ids."""
 
 import asyncio
+import json
 
+import aiohttp
 import pytest
 import zmq
 import zmq.asyncio
 import zmq.auth
+from page_socket import next_message
 from processes import fastest, start_all, stop_all, watch
 
+from mi20.config import EstimatorConfig
 from mi20.services.links import Subscriber, secure
 from mi20.services.security import OBSERVER, Keyring, create_keys
+from mi20.services.web.live import field_view
 from mi20.world import WorldState
 
 
@@ -48,7 +54,14 @@ def test_only_peers_holding_the_system_s_keys_are_let_in(system_file, tmp_path):
             state = await asyncio.wait_for(world.receive(), 5.0)
             # a second of world states went by; neither stranger got one of them
             heard = [await s.poll(1000) for s in strangers]
-            return state, heard
+            # the field view holds the observer's keys: it sees and steers
+            async with field_view(system, EstimatorConfig(), "127.0.0.1", 0) as view, \
+                    aiohttp.ClientSession() as session, \
+                    session.ws_connect(view.url + "ws") as ws:
+                frame = await next_message(ws, "frame", 30.0)
+                await ws.send_str(json.dumps({"type": "swap", "ids": [1, 2]}))
+                answer = await next_message(ws, "answer", 30.0)
+            return state, heard, frame, answer
         finally:
             for link in (truth, world):
                 link.close()
@@ -58,6 +71,8 @@ def test_only_peers_holding_the_system_s_keys_are_let_in(system_file, tmp_path):
             stranger_context.destroy(linger=0)
             await stop_all(processes)
 
-    state, heard = asyncio.run(scenario())
+    state, heard, frame, answer = asyncio.run(scenario())
     assert isinstance(state, WorldState) and len(state.own) == 4
     assert heard == [0, 0]
+    assert len(frame["own"]) == 4 and frame["truth"] is not None
+    assert answer["ok"] and answer["detail"].startswith("swapped robots 1 and 2"), answer
