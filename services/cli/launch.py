@@ -13,6 +13,7 @@ from rich.table import Table
 
 from mi20.config import EstimatorConfig
 from mi20.services.cli import argtypes
+from mi20.services.cli.prepare import prepared
 from mi20.services.cli.run import world_table
 from mi20.services.latency import in_ms
 from mi20.services.system.config import MODULES
@@ -58,6 +59,8 @@ def run(args: argparse.Namespace, _config: EstimatorConfig) -> int:
             console.print(f"mi20 launch: {address} ({owner}) is in use: is another mi20 "
                           "running on this PC?")
         return 2
+    if not prepared("launch", estimator, console):  # once here, then the estimator loads it
+        return 130
     live = Live(console=console, refresh_per_second=4)
     with live:
         result = asyncio.run(launch(args.config, system, args.duration,

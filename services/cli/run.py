@@ -15,6 +15,7 @@ from rich.table import Table
 from mi20.config import EstimatorConfig
 from mi20.geometry import Pose
 from mi20.services.cli import argtypes
+from mi20.services.cli.prepare import prepared
 from mi20.services.latency import describe
 from mi20.services.nodes.radio_port import PortUrlError
 from mi20.services.system.all_in_one import AllInOne, run_all_in_one
@@ -71,6 +72,8 @@ def run(args: argparse.Namespace, _config: EstimatorConfig) -> int:
         console.print(f"mi20 run: {ui[0]}:{ui[1]} (the field view) is in use: is another "
                       "mi20 running on this PC?", markup=False, soft_wrap=True)
         return 2
+    if not prepared("run", estimator, console):
+        return 130
     live = Live(console=console, refresh_per_second=4, transient=False)
     try:
         with live:

@@ -94,3 +94,14 @@ def test_ui_with_no_system_running_says_so_and_exits_1(system_file, tmp_path, ca
     assert code == 1
     out = capsys.readouterr().out
     assert f"none came from tcp://127.0.0.1:{port} (is the system running?)" in out
+
+
+def test_ctrl_c_while_compiling_the_kernels_stops_the_command_cleanly(monkeypatch, capsys):
+    from mi20.services.cli import prepare
+
+    def interrupted(_config):
+        raise KeyboardInterrupt
+    monkeypatch.setattr(prepare, "warm_up", interrupted)
+    assert main(["run", "--duration", "1"]) == 130
+    assert "mi20 run: interrupted while compiling the estimator's kernels; nothing was " \
+           "started" in capsys.readouterr().out
