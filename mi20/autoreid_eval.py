@@ -54,7 +54,9 @@ def run(scenario: str, seed: int, base: EstimatorConfig | None = None,
                           recording.own_start)
     frames = _prepare(recording, base.robot.wheel_base)
     period = (frames[-1].frame.timestamp - frames[0].frame.timestamp) / max(len(frames) - 1, 1)
-    recent: deque = deque(maxlen=max(0, round(settings.lag / period)) + 1)
+    # the commands of the last frames, enough for the longest lag; each lag's, by frames back
+    back = [max(0, round(lag / period)) for lag in settings.lags]
+    recent: deque = deque(maxlen=max(back) + 1)
     injected = all(i in recording.own_start for i in INJECTED)
     injected_at = repaired_after = motion_at_repair = None
     distinctive, false = 0.0, 0
@@ -67,14 +69,15 @@ def run(scenario: str, seed: int, base: EstimatorConfig | None = None,
             detector.forget()
             injected_at = now
             continue
-        lagged = recent[0]
+        at_lags = [recent[max(0, len(recent) - 1 - k)] for k in back]
+        lagged = at_lags[0]  # at the shortest lag: whether the two were told apart
         free = {r.id for r in world.own if not r.collided}  # driven, not pushed
         if injected_at is not None and all(i in lagged and i in free for i in INJECTED) \
                 and detector.distinct(lagged[INJECTED[0]], lagged[INJECTED[1]]):
             distinctive += period
         poses = {r.id: r.pose for r in world.own}
         crossed = bool(swapped_ids(f.truth, poses))
-        found = detector.observe(world, lagged)
+        found = detector.observe(world, at_lags)
         if found is None:
             continue
         estimator.swap(found.first, found.second)

@@ -170,11 +170,7 @@ class Session:
     def _start_from(self, frame: VisionFrame) -> bool:
         """Start tracking from this frame if it shows the line-up (ids by x), or, from
         vision's ids, labels every robot."""
-        if self.from_ids:
-            poses = (labelled(frame.own, frame.own_ids, self.line_up) if frame.own_ids
-                     else None)
-        else:
-            poses = line_up(frame.own, self.line_up)
+        poses = self._labelled_or_in_a_row(frame, self.line_up)
         if poses is None:
             self.waited += 1
             return False
@@ -182,6 +178,13 @@ class Session:
         log.info("robots %s identified %s in frame %d", ", ".join(map(str, sorted(poses))),
                  "by vision's ids" if self.from_ids else "left to right", frame.frame_number)
         return True
+
+    def _labelled_or_in_a_row(self, frame: VisionFrame, count: int) -> dict[int, Pose] | None:
+        """The ids of this frame's ``count`` own robots by vision's labels (``from_ids``),
+        else left to right; None unless the frame shows them so."""
+        if self.from_ids:
+            return labelled(frame.own, frame.own_ids, count) if frame.own_ids else None
+        return line_up(frame.own, count)
 
     def reidentify(self, swap: tuple[int, int] | None = None,
                    poses: tuple[tuple[int, Pose], ...] = (), by_rule: bool = False) -> str:
@@ -221,13 +224,10 @@ class Session:
         frame, tracked = self.frame, self.estimator.own.ids
         if frame is None:
             raise RuleNotMet("no frame tracked yet to re-identify from")
-        if self.from_ids:
-            poses = labelled(frame.own, frame.own_ids, len(tracked)) if frame.own_ids \
-                else None
-            wanted = f"{len(tracked)} own robots labelled by vision"
-        elif self.start_poses is None:
-            poses = line_up(frame.own, len(tracked))
-            wanted = f"{len(tracked)} own robots"
+        if self.from_ids or self.start_poses is None:
+            poses = self._labelled_or_in_a_row(frame, len(tracked))
+            wanted = f"{len(tracked)} own robots" + (" labelled by vision" if self.from_ids
+                                                      else "")
         else:
             poses = on_spots(frame.own, self.start_poses)
             wanted = f"{len(self.start_poses)} own robots (one at each start spot)"
