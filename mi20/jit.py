@@ -15,17 +15,22 @@ from pathlib import Path
 
 import numba
 
-#: The modules with compiled functions; each imports ``njit`` from here.
-COMPILED = ("kernels.py", "separation.py", "islands.py", "bank_kernels.py")
+#: The subpackages whose modules may hold compiled functions (each imports ``njit`` from here).
+COMPILED_IN = ("collision", "estimator")
+
+
+def compiled_sources(here: Path) -> list[Path]:
+    """Every module of the core that compiles with ``njit``, in a fixed order."""
+    return [path for folder in COMPILED_IN for path in sorted((here / folder).glob("*.py"))
+            if "from mi20.jit import njit" in path.read_text(encoding="utf-8")]
 
 
 def _cache_dir() -> Path | None:
     here = Path(__file__).parent
     digest = hashlib.sha256()
-    for name in COMPILED:
-        path = here / name
-        if path.exists():
-            digest.update(path.read_bytes())
+    for path in compiled_sources(here):
+        digest.update(path.relative_to(here).as_posix().encode())
+        digest.update(path.read_bytes())
     tag = f"numba-{digest.hexdigest()[:16]}"
     home = Path(os.environ.get("XDG_CACHE_HOME", Path.home() / ".cache"))
     for base in (here / "__pycache__", home / "mi20"):

@@ -84,7 +84,7 @@ class BallState:
 @dataclass(frozen=True, slots=True)
 class Ahead:
     """The own robots predicted to when the next command will act, ``horizon`` seconds
-    after the frame's capture (latency compensation, ``mi20.compensation``)."""
+    after the frame's capture (latency compensation, ``mi20.runtime.compensation``)."""
 
     horizon: float
     own: tuple[RobotState, ...]

@@ -11,11 +11,11 @@ from pathlib import Path
 import msgpack
 
 from mi20 import __version__
-from mi20.autoreid import AutoReidSettings
-from mi20.config import EstimatorConfig, to_mapping
+from mi20.estimator.settings import EstimatorConfig, to_mapping
 from mi20.geometry import Pose
 from mi20.protocol import ssl_log
-from mi20.session import Compensation, Session
+from mi20.runtime.autoreid import AutoReidSettings
+from mi20.runtime.session import Compensation, Session
 
 
 class Recorder:

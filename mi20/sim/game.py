@@ -13,11 +13,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from mi20.control import DriveController, Wheels
 from mi20.field import Field
 from mi20.geometry import Pose
 from mi20.sim.camera import Camera, CameraConfig
 from mi20.sim.physics import SimField, Team
+from mi20.team.control import DriveController, Wheels
 from mi20.world import VisionFrame
 
 

@@ -13,10 +13,10 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from mi20.control import DriveController, Wheels
 from mi20.field import Field
 from mi20.geometry import Pose
 from mi20.sim.physics import RobotTruth, Team
+from mi20.team.control import DriveController, Wheels
 
 RobotKey = tuple[Team, int]
 #: How far short of a wall a start pose keeps (m).

@@ -15,13 +15,13 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
-from mi20.control import DriveController, Wheels
 from mi20.field import Field
 from mi20.geometry import Pose
 from mi20.sim.camera import Camera, CameraFrame
 from mi20.sim.physics import SimConfig, SimField, Team
 from mi20.sim.scenarios import Scenario
 from mi20.sim.worlds import World
+from mi20.team.control import DriveController, Wheels
 
 RobotKey = tuple[Team, int]
 

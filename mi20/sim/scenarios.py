@@ -15,8 +15,9 @@ from dataclasses import dataclass, field, replace
 
 import numpy as np
 
+from mi20.collision.sat import penetration
 from mi20.field import Field
-from mi20.geometry import Box, penetration
+from mi20.geometry import Box
 from mi20.sim import scenes
 from mi20.sim.plans import Setup
 from mi20.sim.worlds import Span, WorldRanges

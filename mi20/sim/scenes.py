@@ -13,11 +13,11 @@ from dataclasses import replace
 
 import numpy as np
 
-from mi20.control import Wheels
 from mi20.field import Field
 from mi20.geometry import Pose
 from mi20.sim.physics import Team
 from mi20.sim.plans import Plan, Setup, along, converge, own, room
+from mi20.team.control import Wheels
 
 #: Robots of light and heavy builds (kg), for heavy-light.
 LIGHT, HEAVY = 0.3, 0.8

@@ -10,7 +10,7 @@ from collections.abc import Sequence
 from pathlib import Path
 
 from mi20 import __version__
-from mi20.config import ConfigError, EstimatorConfig, load_config
+from mi20.estimator.settings import ConfigError, EstimatorConfig, load_config
 from mi20.services.cli import (
     argtypes,
     assign,

@@ -49,7 +49,7 @@ def positive_float(text: str) -> float:
 def system_file(command: str, path, console):
     """The system and estimator configurations of ``path``, or None after printing the
     error (naming the file and key) as ``mi20 COMMAND: ...``."""
-    from mi20.config import ConfigError
+    from mi20.estimator.settings import ConfigError
     from mi20.services.system.config import load_system
 
     try:

@@ -12,7 +12,7 @@ from pathlib import Path
 import zmq
 import zmq.asyncio
 
-from mi20.config import EstimatorConfig
+from mi20.estimator.settings import EstimatorConfig
 from mi20.geometry import Pose
 from mi20.protocol.messages import Error, ProtocolError, Reidentified, Reidentify
 from mi20.services.cli import argtypes

@@ -13,8 +13,8 @@ from rich.console import Console
 from rich.progress import Progress
 from rich.table import Table
 
-from mi20.benchmark import reference, time_estimator
-from mi20.config import EstimatorConfig
+from mi20.estimator.settings import EstimatorConfig
+from mi20.evaluation.bench import reference, time_estimator
 from mi20.field import Field
 from mi20.services.cli import argtypes
 from mi20.services.system.pipeline import PipelineError, measure_all_in_one, measure_networked

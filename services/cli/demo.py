@@ -8,9 +8,9 @@ from rich import box
 from rich.console import Console
 from rich.table import Table
 
-from mi20.config import EstimatorConfig
-from mi20.correction import CollisionMode
-from mi20.demo import DemoRun, run_head_on
+from mi20.collision.correction import CollisionMode
+from mi20.estimator.settings import EstimatorConfig
+from mi20.evaluation.demo import DemoRun, run_head_on
 
 #: Frames shown before the first contact and after it.
 _BEFORE, _AFTER = 2, 5

@@ -17,12 +17,15 @@ from rich.console import Console
 from rich.progress import BarColumn, MofNCompleteColumn, Progress, TimeElapsedColumn
 from rich.table import Table
 
-from mi20 import autoreid_eval, latency_eval, paper, wiggle_eval
-from mi20.config import EstimatorConfig
-from mi20.correction import CollisionMode
-from mi20.criterion import judge
-from mi20.evaluation import ALL_VARIANTS, Row, RunResult, Spread, run_job, summarise
-from mi20.gating import GatingMethod
+from mi20.collision.correction import CollisionMode
+from mi20.estimator.gating import GatingMethod
+from mi20.estimator.settings import EstimatorConfig
+from mi20.evaluation import autoreid as autoreid_eval
+from mi20.evaluation import latency as latency_eval
+from mi20.evaluation import published as paper
+from mi20.evaluation import wiggle as wiggle_eval
+from mi20.evaluation.criterion import judge
+from mi20.evaluation.paper import ALL_VARIANTS, Row, RunResult, Spread, run_job, summarise
 from mi20.services.cli import argtypes
 from mi20.sim.scenarios import PAPER_SCENARIOS, SCENARIOS, SUITES
 
@@ -244,7 +247,7 @@ def run_wiggle(args: argparse.Namespace, config: EstimatorConfig, console: Conso
     results: dict[tuple[str, bool], list] = {}
     columns = _progress_columns()
     # each repair logs a line: the table counts them instead (unless -v asked for them)
-    quiet = logging.getLogger("mi20.session")
+    quiet = logging.getLogger("mi20.runtime.session")
     level = quiet.level
     if not getattr(args, "verbose", False):
         quiet.setLevel(logging.ERROR)

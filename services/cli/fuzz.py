@@ -12,7 +12,7 @@ from rich.console import Console
 from rich.progress import BarColumn, MofNCompleteColumn, Progress, TimeElapsedColumn
 from rich.table import Table
 
-from mi20.config import EstimatorConfig
+from mi20.estimator.settings import EstimatorConfig
 from mi20.protocol import fuzzing
 from mi20.services.cli import argtypes
 from mi20.services.system.receiver_fuzz import ReceiverReport, fuzz_vision_receiver

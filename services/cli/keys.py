@@ -8,7 +8,7 @@ from pathlib import Path
 
 from rich.console import Console
 
-from mi20.config import EstimatorConfig
+from mi20.estimator.settings import EstimatorConfig
 from mi20.services.security import KEY_OWNERS, create_keys
 
 

@@ -14,7 +14,7 @@ from pathlib import Path
 import zmq
 from rich.console import Console
 
-from mi20.config import ConfigError, EstimatorConfig
+from mi20.estimator.settings import ConfigError, EstimatorConfig
 from mi20.services.cli import argtypes
 from mi20.services.cli.prepare import prepared
 from mi20.services.nodes.radio_port import PortUrlError

@@ -1,4 +1,4 @@
-"""Compiling the estimator's kernels before a command starts its system (``mi20.warmup``),
+"""Compiling the estimator's kernels before a command starts its system (``mi20.runtime.warmup``),
 with a spinner saying why a fresh install waits about a minute; Ctrl-C meanwhile stops the
 command cleanly."""
 
@@ -6,8 +6,8 @@ from __future__ import annotations
 
 from rich.console import Console
 
-from mi20.config import EstimatorConfig
-from mi20.warmup import warm_up
+from mi20.estimator.settings import EstimatorConfig
+from mi20.runtime.warmup import warm_up
 
 
 def prepared(command: str, config: EstimatorConfig, console: Console) -> bool:

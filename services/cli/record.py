@@ -13,7 +13,7 @@ import zmq
 import zmq.asyncio
 from rich.console import Console
 
-from mi20.config import EstimatorConfig
+from mi20.estimator.settings import EstimatorConfig
 from mi20.services.cli import argtypes
 from mi20.services.nodes.record import RecordService
 from mi20.services.recorder import Recorder, meta_of

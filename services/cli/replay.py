@@ -13,7 +13,7 @@ from pathlib import Path
 from rich.console import Console
 from rich.table import Table
 
-from mi20.config import ConfigError, EstimatorConfig, load_config
+from mi20.estimator.settings import ConfigError, EstimatorConfig, load_config
 from mi20.services.cli import argtypes
 from mi20.services.system.replay import ReplayResult, read_log, replay
 from mi20.services.system.single import stop_on_signals

@@ -12,7 +12,7 @@ from rich.console import Console
 from rich.live import Live
 from rich.table import Table
 
-from mi20.config import EstimatorConfig
+from mi20.estimator.settings import EstimatorConfig
 from mi20.geometry import Pose
 from mi20.services.cli import argtypes
 from mi20.services.cli.prepare import prepared

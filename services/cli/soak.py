@@ -12,7 +12,7 @@ from rich.console import Console
 from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
 from rich.table import Table
 
-from mi20.config import EstimatorConfig
+from mi20.estimator.settings import EstimatorConfig
 from mi20.services.cli import argtypes
 from mi20.services.nodes.radio_port import PortUrlError
 from mi20.services.system.soak import GROWTH_GOAL, STEADY_GOAL, SoakReport, Window, soak

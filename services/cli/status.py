@@ -10,7 +10,7 @@ from pathlib import Path
 from rich.console import Console
 from rich.live import Live
 
-from mi20.config import EstimatorConfig
+from mi20.estimator.settings import EstimatorConfig
 from mi20.services.cli import argtypes
 from mi20.services.cli.launch import latency_caption, status_table
 from mi20.services.system.observer import Watch, observe

@@ -9,7 +9,7 @@ from pathlib import Path
 
 from rich.console import Console
 
-from mi20.config import EstimatorConfig
+from mi20.estimator.settings import EstimatorConfig
 from mi20.services.cli import argtypes
 from mi20.services.system.single import stop_on_signals
 from mi20.services.web.address import ViewAddressError

@@ -4,11 +4,11 @@ from __future__ import annotations
 
 import zmq.asyncio
 
-from mi20.decision import Decision, DecisionConfig
 from mi20.protocol.messages import WheelsMessage
 from mi20.services.latency import StageLatency
 from mi20.services.links import Publisher, Subscriber
 from mi20.services.nodes.base import Counters, Node, activity
+from mi20.team.decision import Decision, DecisionConfig
 from mi20.world import WorldState
 
 

@@ -8,18 +8,18 @@ import time
 
 import zmq.asyncio
 
-from mi20.autoreid import AutoReidSettings
-from mi20.config import EstimatorConfig
+from mi20.estimator.settings import EstimatorConfig
 from mi20.geometry import Pose
 from mi20.protocol import ssl_log, ssl_tracker
 from mi20.protocol.messages import Error, Reidentified, Reidentify, WheelsMessage, encode
 from mi20.protocol.ssl_tracker import TrackerSource
+from mi20.runtime.autoreid import AutoReidSettings
+from mi20.runtime.session import Compensation, NotTracking, RuleNotMet, Session, UnknownRobot
 from mi20.services.latency import StageLatency
 from mi20.services.links import QUEUED, LinkOptions, Publisher, Responder, Subscriber
 from mi20.services.multicast import Group, Sender
 from mi20.services.nodes.base import Counters, Node, activity
 from mi20.services.recorder import Recorder, meta
-from mi20.session import Compensation, NotTracking, RuleNotMet, Session, UnknownRobot
 from mi20.world import VisionFrame, WorldState
 
 log = logging.getLogger(__name__)
@@ -64,7 +64,7 @@ class EstimatorService(Node):
             self.links.append(self.control)
             self.binds["control"] = self.control
         self.peers = {"vision": (self.vision, vision_url), "wheels": (self.wheels, wheels_url)}
-        # the estimator's run: start rule, commands, clock, compensation (mi20.session)
+        # the estimator's run: start rule, commands, clock, compensation (mi20.runtime.session)
         self.session = Session(config, own, line_up, from_ids, compensation, autoreid)
         self.recorder = recorder
         if recorder is not None:

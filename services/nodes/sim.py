@@ -13,7 +13,6 @@ from pathlib import Path
 import numpy as np
 import zmq.asyncio
 
-from mi20.decision import PROBE_ID, PROBE_MODULUS
 from mi20.field import Field
 from mi20.geometry import Pose
 from mi20.protocol import firasim, ssl_log, ssl_vision
@@ -24,6 +23,7 @@ from mi20.services.multicast import Group, Sender
 from mi20.services.nodes.base import Counters, Node, activity
 from mi20.sim.camera import Camera, CameraConfig
 from mi20.sim.physics import SimField, Team
+from mi20.team.decision import PROBE_ID, PROBE_MODULUS
 from mi20.world import RobotState, Visibility, VisionFrame, WorldState
 
 #: Robots stop by themselves when no valid radio frame came for this long (s), as firmware does.

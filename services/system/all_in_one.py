@@ -12,7 +12,8 @@ from pathlib import Path
 
 import zmq.asyncio
 
-from mi20.config import EstimatorConfig
+from mi20.estimator.settings import EstimatorConfig
+from mi20.evaluation.swaps import SwapCounter
 from mi20.geometry import Pose
 from mi20.services.latency import StageLatency
 from mi20.services.nodes import (
@@ -26,7 +27,6 @@ from mi20.services.recorder import Recorder
 from mi20.services.system.assembly import build
 from mi20.services.system.config import Links, SystemConfig
 from mi20.services.system.single import stop_on_signals
-from mi20.swaps import SwapCounter
 
 #: The all-in-one process's links: the same nodes as the networked mode, in-process.
 #: No truth link: the status reads the simulator's truth directly.

@@ -5,9 +5,10 @@ from __future__ import annotations
 
 import zmq.asyncio
 
-from mi20.config import EstimatorConfig
+from mi20.estimator.settings import EstimatorConfig
 from mi20.protocol.ssl_tracker import TrackerSource
 from mi20.protocol.ssl_vision import MergeSettings
+from mi20.runtime.session import Compensation
 from mi20.services.multicast import Group
 from mi20.services.nodes import (
     DecisionService,
@@ -21,7 +22,6 @@ from mi20.services.nodes.league_vision import FiraSimVisionService, SslVisionSer
 from mi20.services.nodes.sim import FiraSimCamera, FiraSimPort, SslVisionCamera
 from mi20.services.recorder import Recorder
 from mi20.services.system.config import SystemConfig
-from mi20.session import Compensation
 from mi20.sim.camera import CameraConfig
 
 

@@ -9,17 +9,23 @@ import math
 from dataclasses import dataclass
 from pathlib import Path
 
-from mi20.autoreid import AutoReidSettings
 from mi20.checks import InvalidSetting, require
-from mi20.config import ConfigError, EstimatorConfig, from_mapping, load_config, read_toml
-from mi20.decision import POLICIES, DecisionConfig
+from mi20.estimator.settings import (
+    ConfigError,
+    EstimatorConfig,
+    from_mapping,
+    load_config,
+    read_toml,
+)
 from mi20.field import Field
 from mi20.geometry import Pose
+from mi20.runtime.autoreid import AutoReidSettings
+from mi20.runtime.start import RULES
 from mi20.services.multicast import is_ipv4, is_local_interface, is_multicast
 from mi20.services.nodes.radio_port import port_url_problem
 from mi20.services.security import is_loopback, missing_keys
-from mi20.start import RULES
-from mi20.wiggle import WiggleSettings
+from mi20.team.decision import POLICIES, DecisionConfig
+from mi20.team.wiggle import WiggleSettings
 
 MODULES = ("sim", "vision", "estimator", "decision", "rf")
 LINK_KEYS = ("camera", "vision", "world", "wheels", "truth", "control")
@@ -101,7 +107,7 @@ class DecisionSettings:
     """The decision stub's policy, speed (m/s), and ``goto``'s targets (one per robot;
     a robot without one holds still). ``wiggle``: robots whose ids are in doubt (all at
     the start, one found after it was lost) turn in place in turn, ``wiggle_turn`` s each
-    way at ``wiggle_rate`` rad/s, with ``wiggle_rest`` s still after each (``mi20.wiggle``)."""
+    way at ``wiggle_rate`` rad/s, with ``wiggle_rest`` s still after each (``mi20.team.wiggle``)."""
 
     policy: str = "collide"
     speed: float = 1.5
@@ -280,7 +286,7 @@ class AutoReidConfig:
     """Automatic re-identification by commanded motion (``enabled``): two ids are swapped
     when their tracks move, over ``window`` seconds, as each other's robot was told to
     (``lag`` to ``max_lag`` s after the command, each labelling at its best), the crossed
-    labels explaining it ``1 / ratio`` times better (``mi20.autoreid``)."""
+    labels explaining it ``1 / ratio`` times better (``mi20.runtime.autoreid``)."""
 
     enabled: bool = False
     window: float = 1.0

@@ -11,11 +11,11 @@ from dataclasses import dataclass
 
 import zmq.asyncio
 
+from mi20.evaluation.swaps import SwapCounter
 from mi20.services.latency import StageLatency
 from mi20.services.links import QUEUED, Subscriber
 from mi20.services.security import OBSERVER, secure_links
 from mi20.services.system.config import SystemConfig
-from mi20.swaps import SwapCounter
 from mi20.world import WorldState
 
 

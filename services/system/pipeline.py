@@ -8,7 +8,7 @@ import json
 import tempfile
 from pathlib import Path
 
-from mi20.config import EstimatorConfig
+from mi20.estimator.settings import EstimatorConfig
 from mi20.services.system.all_in_one import run_all_in_one
 from mi20.services.system.config import DecisionSettings, SimSettings, SystemConfig, load_system
 from mi20.services.system.supervisor import launch

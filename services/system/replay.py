@@ -14,8 +14,8 @@ from pathlib import Path
 
 import msgpack
 
-from mi20.autoreid import AutoReidSettings
-from mi20.config import EstimatorConfig, from_mapping
+from mi20.estimator.settings import EstimatorConfig, from_mapping
+from mi20.evaluation.swaps import SwapCounter
 from mi20.geometry import Pose
 from mi20.protocol import ssl_log
 from mi20.protocol.messages import (
@@ -25,8 +25,8 @@ from mi20.protocol.messages import (
     decode,
     encode,
 )
-from mi20.session import Compensation, NotTracking, RuleNotMet, Session, UnknownRobot
-from mi20.swaps import SwapCounter
+from mi20.runtime.autoreid import AutoReidSettings
+from mi20.runtime.session import Compensation, NotTracking, RuleNotMet, Session, UnknownRobot
 from mi20.world import VisionFrame, WorldState
 
 

@@ -11,7 +11,7 @@ from pathlib import Path
 
 import zmq.asyncio
 
-from mi20.config import EstimatorConfig
+from mi20.estimator.settings import EstimatorConfig
 from mi20.services.nodes import Node
 from mi20.services.recorder import Recorder
 from mi20.services.security import BINDERS, readdress, secure_links

@@ -12,7 +12,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from mi20.config import EstimatorConfig
+from mi20.estimator.settings import EstimatorConfig
 from mi20.services.system.all_in_one import AllInOne, Summary, run_all_in_one
 from mi20.services.system.config import DecisionSettings, SimSettings, SystemConfig
 

@@ -14,7 +14,7 @@ import sys
 from collections.abc import Callable
 from pathlib import Path
 
-from mi20.config import EstimatorConfig
+from mi20.estimator.settings import EstimatorConfig
 from mi20.services.system.config import MODULES, SystemConfig
 from mi20.services.system.handshake import (
     HandshakeError,

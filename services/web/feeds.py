@@ -14,6 +14,7 @@ from collections.abc import Callable, Sequence
 import zmq
 import zmq.asyncio
 
+from mi20.evaluation.swaps import SwapCounter
 from mi20.protocol.messages import (
     Error,
     ProtocolError,
@@ -26,7 +27,6 @@ from mi20.services.links import QUEUED, Subscriber, request
 from mi20.services.system.observer import Watch
 from mi20.services.web.commands import Playback
 from mi20.services.web.view import Figures, frame_message
-from mi20.swaps import SwapCounter
 from mi20.world import WorldState
 
 log = logging.getLogger(__name__)

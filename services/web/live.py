@@ -9,7 +9,7 @@ from collections.abc import AsyncIterator, Callable
 
 import zmq.asyncio
 
-from mi20.config import EstimatorConfig
+from mi20.estimator.settings import EstimatorConfig
 from mi20.services.latency import StageLatency
 from mi20.services.security import OBSERVER, secure_links
 from mi20.services.system.config import SystemConfig

@@ -16,7 +16,7 @@ from urllib.parse import urlsplit
 
 from aiohttp import WSMsgType, web
 
-from mi20.config import EstimatorConfig
+from mi20.estimator.settings import EstimatorConfig
 from mi20.log_rate import worth_logging
 from mi20.services.web.address import ViewAddressError
 from mi20.services.web.commands import MAX_REQUEST, BadCommand, parse

@@ -6,7 +6,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from mi20.config import EstimatorConfig
+from mi20.estimator.settings import EstimatorConfig
 from mi20.world import RobotState, WorldState
 
 #: The lines painted on a MiroSoT field (m), drawn only (the estimator knows walls and

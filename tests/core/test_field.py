@@ -4,9 +4,10 @@ import math
 
 import pytest
 
-from mi20.config import ConfigError, FieldConfig, from_mapping
+from mi20.collision.sat import penetration
+from mi20.estimator.settings import ConfigError, FieldConfig, from_mapping
 from mi20.field import FIELD_SIZES, WALL_THICKNESS, Field
-from mi20.geometry import Box, Pose, penetration
+from mi20.geometry import Box, Pose
 
 FIELD = Field.named("5x5")
 

@@ -4,7 +4,8 @@ import math
 
 import pytest
 
-from mi20.geometry import Box, Pose, circles_may_touch, interpolate, penetration, wrap_angle
+from mi20.collision.sat import penetration
+from mi20.geometry import Box, Pose, circles_may_touch, interpolate, wrap_angle
 
 CUBE = Box()  # 7.5 cm MiroSoT robot
 

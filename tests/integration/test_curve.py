@@ -13,7 +13,7 @@ import zmq.auth
 from page_socket import next_message
 from processes import fastest, start_all, stop_all, watch
 
-from mi20.config import EstimatorConfig
+from mi20.estimator.settings import EstimatorConfig
 from mi20.services.links import Subscriber, secure
 from mi20.services.security import OBSERVER, Keyring, create_keys
 from mi20.services.web.live import field_view

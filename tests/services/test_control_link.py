@@ -7,7 +7,7 @@ import msgpack
 import pytest
 import zmq.asyncio
 
-from mi20.config import EstimatorConfig
+from mi20.estimator.settings import EstimatorConfig
 from mi20.geometry import Pose
 from mi20.protocol.messages import Error, Reidentified, Reidentify, WheelsMessage
 from mi20.services.links import Responder, request

@@ -10,7 +10,7 @@ from pathlib import Path
 import pytest
 import yaml
 
-from mi20.config import ConfigError
+from mi20.estimator.settings import ConfigError
 from mi20.services.security import create_keys
 from mi20.services.system.config import MODULES, load_system
 

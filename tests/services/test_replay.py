@@ -7,8 +7,8 @@ import gzip
 
 import pytest
 
-from mi20.config import EstimatorConfig
-from mi20.correction import CollisionMode
+from mi20.collision.correction import CollisionMode
+from mi20.estimator.settings import EstimatorConfig
 from mi20.protocol import ssl_log
 from mi20.services.cli import main
 from mi20.services.system.all_in_one import run_all_in_one
@@ -87,7 +87,7 @@ def test_mi20_replay_says_so_and_exits_by_what_it_found(recorded, tmp_path, caps
 
 
 def test_a_log_from_before_the_lags_were_tried_replays_with_its_one_lag():
-    from mi20.config import EstimatorConfig
+    from mi20.estimator.settings import EstimatorConfig
     from mi20.services.system.replay import _session
 
     raw = {"own": [[1, 0.0, 0.0, 0.0]],

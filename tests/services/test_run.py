@@ -6,7 +6,7 @@ import math
 import pytest
 from processes import TARGETS
 
-from mi20.config import EstimatorConfig
+from mi20.estimator.settings import EstimatorConfig
 from mi20.services.cli import main
 from mi20.services.latency import STAGES
 from mi20.services.system.all_in_one import run_all_in_one

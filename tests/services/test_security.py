@@ -2,7 +2,7 @@
 
 import pytest
 
-from mi20.config import ConfigError
+from mi20.estimator.settings import ConfigError
 from mi20.services.cli import main
 from mi20.services.security import KEY_OWNERS, is_loopback, missing_keys
 from mi20.services.system.config import load_system

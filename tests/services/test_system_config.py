@@ -4,7 +4,7 @@ import math
 
 import pytest
 
-from mi20.config import ConfigError
+from mi20.estimator.settings import ConfigError
 from mi20.services.system.config import Target, load_system
 
 TARGETS = """

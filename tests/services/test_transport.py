@@ -7,9 +7,9 @@ import asyncio
 import pytest
 import zmq.asyncio
 
-from mi20.config import EstimatorConfig
-from mi20.estimator import Estimator
-from mi20.motion import Control
+from mi20.estimator.loop import Estimator
+from mi20.estimator.motion import Control
+from mi20.estimator.settings import EstimatorConfig
 from mi20.protocol.messages import WheelsMessage, decode, encode
 from mi20.services.links import LinkOptions, Publisher, Subscriber
 from mi20.services.nodes import EstimatorService

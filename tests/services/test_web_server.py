@@ -12,7 +12,7 @@ import pytest
 import zmq.asyncio
 from page_socket import next_message
 
-from mi20.config import EstimatorConfig
+from mi20.estimator.settings import EstimatorConfig
 from mi20.geometry import Pose, Velocity
 from mi20.protocol.messages import Error, Reidentified, Reidentify
 from mi20.services.links import Publisher, Responder

@@ -6,7 +6,7 @@ import math
 
 import pytest
 
-from mi20.config import EstimatorConfig, FieldConfig
+from mi20.estimator.settings import EstimatorConfig, FieldConfig
 from mi20.geometry import Pose, Velocity
 from mi20.services.web.commands import Playback
 from mi20.services.web.feeds import LogFeed

@@ -1,0 +1,55 @@
+"""Contact physics of one frame: first contact (SAT), impulse, broad phase, contact islands,
+the event-ordered reference solver, static separation, and the paper's literal octagon.
+"""
+
+from mi20.exports import lazy_exports
+
+__all__ = [
+    "CollisionMode",
+    "Contact",
+    "ContactEvent",
+    "CorrectedBody",
+    "Correction",
+    "CorrectionSettings",
+    "CrossingPaths",
+    "FrameBodies",
+    "FrameCorrection",
+    "MovingBody",
+    "Penetration",
+    "RigidBody",
+    "Solver",
+    "WallBodies",
+    "collide",
+    "correct",
+    "correct_frame",
+    "first_contact",
+    "fixed_body",
+    "octagon",
+    "overlap_interval",
+    "penetration",
+]
+
+__getattr__, __dir__ = lazy_exports(__name__, {
+    "CollisionMode": "correction",
+    "Solver": "correction",
+    "CorrectionSettings": "correction",
+    "MovingBody": "correction",
+    "ContactEvent": "correction",
+    "CorrectedBody": "correction",
+    "Correction": "correction",
+    "FrameBodies": "correction",
+    "FrameCorrection": "correction",
+    "WallBodies": "correction",
+    "correct_frame": "correction",
+    "correct": "correction",
+    "Penetration": "sat",
+    "penetration": "sat",
+    "Contact": "first_contact",
+    "first_contact": "first_contact",
+    "overlap_interval": "first_contact",
+    "RigidBody": "impulse",
+    "fixed_body": "impulse",
+    "collide": "impulse",
+    "octagon": "critical_area",
+    "CrossingPaths": "critical_area",
+})

@@ -1,0 +1,530 @@
+"""The MI20 state estimator: predict, correct for collisions, gate, update (the paper's fig. 3).
+
+Pure: it takes each vision frame and the latest controls and returns the world state; time
+comes only from the frames' timestamps. The estimator keeps the filters (one bank per kind of
+robot, and the ball's) and the tracks; everything about one frame travels from stage to stage
+as a value (``Prediction``, ``Corrected``, ``Association``), so each stage can be timed or
+inspected on its own and ``process`` is the one loop everything runs.
+"""
+
+from __future__ import annotations
+
+import itertools
+import math
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from mi20.collision.correction import CollisionMode, FrameBodies, WallBodies, correct_frame, inverse
+from mi20.estimator import _bank_kernels as bank_kernels
+from mi20.estimator.banks import FilterBank, Shape, make_bank, rows_of
+from mi20.estimator.gating import (
+    GatingMethod,
+    Pairs,
+    assign_gated,
+    distances,
+    global_assignment,
+    nearest,
+)
+from mi20.estimator.motion import Control, WallLines
+from mi20.estimator.settings import EstimatorConfig
+from mi20.estimator.tracks import LOST, SEEN, VISIBILITY, Tracks
+from mi20.geometry import Pose, Velocity, moment_of_inertia
+from mi20.world import BallState, RobotState, VisionFrame, WorldState
+
+Clock = Callable[[], int]
+STAGES = ("predict", "correct", "associate", "update")
+
+
+@dataclass(frozen=True, slots=True)
+class Models:
+    """The own robots driven by a command this frame (their rows), predicted twice: the
+    trust before the measurement, and each model's predicted measurement (k, 3) with the
+    covariance of its innovation (k, 3, 3), for the trust's update."""
+
+    rows: np.ndarray
+    prior: np.ndarray
+    drive: np.ndarray
+    drive_s: np.ndarray
+    constant: np.ndarray
+    constant_s: np.ndarray
+
+
+@dataclass(frozen=True, slots=True)
+class Prediction:
+    """The time update of one frame: its time and step (s), per kind the poses each robot
+    started from and was predicted to (rows of the banks, (n, 3)), and the own robots'
+    two models."""
+
+    time: float
+    dt: float
+    own_last: np.ndarray
+    own_predicted: np.ndarray
+    opponent_last: np.ndarray
+    opponent_predicted: np.ndarray
+    models: Models | None = None
+
+
+@dataclass(frozen=True, slots=True)
+class Corrected:
+    """The collision correction of one frame: corrected poses per kind (n, 3), which robots a
+    contact changed, the contacts resolved and whether the solver's budget ran out."""
+
+    own: np.ndarray
+    own_collided: np.ndarray
+    opponents: np.ndarray
+    opponents_collided: np.ndarray
+    contacts: int = 0
+    budget_hit: bool = False
+    own_moved: np.ndarray | None = None  # per bank row: how far the correction moved it
+    opponents_moved: np.ndarray | None = None
+    points: tuple[tuple[float, float], ...] = ()  # where the contacts touched (m)
+
+
+@dataclass(slots=True)
+class Association:
+    """Which detection went to which track: (track row, detection index) pairs, and the
+    frame's detections as rows (k, 3) of x, y, theta, built once for the frame."""
+
+    own: Pairs = field(default_factory=list)
+    opponents: Pairs = field(default_factory=list)
+    new_opponents: list[int] = field(default_factory=list)
+    ball: int | None = None
+    unmatched_own: int = 0
+    own_detections: np.ndarray = field(default_factory=lambda: np.zeros((0, 3)))
+    opponent_detections: np.ndarray = field(default_factory=lambda: np.zeros((0, 3)))
+
+
+@dataclass(frozen=True, slots=True)
+class Updated:
+    """What the measurement update did to the opponent tracks: the rows of this frame's
+    prediction that were kept (in their new order), and how many tracks were born after."""
+
+    kept_opponents: np.ndarray
+    born: int
+
+
+@dataclass(frozen=True, slots=True)
+class FrameResult:
+    """Everything one frame produced, and (given a clock) each stage's duration (ns)."""
+
+    world: WorldState
+    prediction: Prediction
+    corrected: Corrected
+    association: Association
+    stage_ns: tuple[int, ...] = ()
+
+
+class Estimator:
+    """Keeps every own robot's ID through collisions, tracks opponents and the ball."""
+
+    def __init__(self, config: EstimatorConfig, own: Mapping[int, Pose]) -> None:
+        """``own`` gives each own robot's ID and its initial pose (as the paper's user
+        interface did); the first frame assigns the detections to them."""
+        for robot_id in own:
+            if not isinstance(robot_id, int) or isinstance(robot_id, bool):
+                raise TypeError(f"own robot ids must be integers, got {robot_id!r}")
+        self.config = config
+        self.field = config.field.build()
+        self.walls = self.field.walls
+        self.time: float | None = None
+        self._chi2_gate = config.gating.gate(3)
+        backend, shape = config.filter.backend, Shape.robot(config.robot_noise)
+        self.own_bank: FilterBank = make_bank(backend, shape)
+        self.own = Tracks()
+        for robot_id, pose in sorted(own.items()):
+            self.own_bank.add(np.array([pose.x, pose.y, pose.theta]))
+            self.own.add(robot_id, config.gating.threshold, trust=config.trust.initial)
+        self.opponent_bank: FilterBank = make_bank(backend, shape)
+        self.opponents = Tracks()
+        self.ball_bank: FilterBank = make_bank(backend, Shape.ball(config.ball_noise))
+        self.ball_seen = False
+        self._next_opponent = 0
+        self._trusting = config.collision.mode is CollisionMode.FULL
+        box = config.robot.box
+        self._own_inverse = (inverse(config.robot.mass),
+                             inverse(moment_of_inertia(config.robot.mass, box)))
+        mass = config.tracking.opponent_mass
+        self._opponent_inverse = (inverse(mass), inverse(moment_of_inertia(mass, box)))
+        self._body_cache: dict[tuple[int, int], tuple[np.ndarray, ...]] = {}
+        self._wall_bodies = WallBodies.of(self.walls)
+        self._wall_lines = WallLines.of(self.walls)
+
+    def reidentify(self, own: Mapping[int, Pose]) -> None:
+        """Start the given own robots afresh at these poses (the user interface's
+        re-identification after an ID swap); the others keep their tracks."""
+        for robot_id, pose in own.items():
+            if robot_id not in self.own.ids:
+                continue
+            k = self.own.row_of(robot_id)
+            self.own_bank.reset(k, np.array([pose.x, pose.y, pose.theta]))
+            self.own.threshold[k] = self.config.gating.threshold
+            self.own.trust[k] = self.config.trust.initial
+            self.own.state[k] = SEEN
+            self.own.last_seen[k] = self.time if self.time is not None else math.nan
+
+    def swap(self, first: int, second: int) -> None:
+        """Exchange two own robots' ids (an ID swap repaired: each track keeps its filter,
+        the label moves to the robot it belongs to). KeyError for an id not tracked."""
+        for robot_id in (first, second):
+            if robot_id not in self.own.ids:
+                raise KeyError(robot_id)
+        a, b = self.own.row_of(first), self.own.row_of(second)
+        self.own.ids[a], self.own.ids[b] = second, first
+        order = np.array(sorted(range(len(self.own)), key=lambda k: self.own.ids[k]))
+        self.own_bank.keep(order)  # rows stay sorted by id, as world states list them
+        self.own.keep(order)
+
+    # -- the loop -----------------------------------------------------------------------
+    def step(self, frame: VisionFrame, controls: Mapping[int, Control] | None = None) -> WorldState:
+        """Process one vision frame with the controls last sent to the own robots."""
+        return self.process(frame, controls).world
+
+    def process(self, frame: VisionFrame, controls: Mapping[int, Control] | None = None,
+                clock: Clock | None = None) -> FrameResult:
+        """The four stages on one frame; with ``clock`` (ns, e.g. ``time.perf_counter_ns``,
+        given by the caller: the core reads no clock) each stage is timed."""
+        marks = [clock()] if clock else []
+        prediction = self.predict(frame.timestamp, controls or {})
+        marks += [clock()] if clock else []
+        corrected = self.correct(prediction)
+        marks += [clock()] if clock else []
+        association = self.associate(frame, corrected)
+        marks += [clock()] if clock else []
+        updated = self.update(frame, association, prediction.models)
+        world = self.world_state(frame, prediction, corrected, association, updated)
+        marks += [clock()] if clock else []
+        stages = tuple(b - a for a, b in itertools.pairwise(marks))
+        return FrameResult(world, prediction, corrected, association, stages)
+
+    def predict(self, now: float, controls: Mapping[int, Control]) -> Prediction:
+        """Time update of every filter to the frame's timestamp (s)."""
+        if self.time is not None and not now > self.time:
+            raise ValueError(f"frame timestamp {now!r} is not after the previous {self.time!r}")
+        for robot_id, control in controls.items():
+            if not isinstance(control, Control):
+                raise TypeError(f"control of robot {robot_id} must be a Control, "
+                                f"got {type(control).__name__}")
+        dt = 0.0 if self.time is None else now - self.time
+        self.time = now
+        own_last = self.own_bank.x[:, :3].copy()
+        opponent_last = self.opponent_bank.x[:, :3].copy()
+        models = None
+        if dt > 0.0:
+            state, driven, commands = self.own.state, [], []
+            for k, robot_id in enumerate(self.own.ids):
+                control = controls.get(robot_id)
+                if control is not None and state[k] != LOST:
+                    driven.append(k)
+                    commands.append((control.v, control.omega))
+            rows = rows_of(driven)
+            coasting = np.ones(len(self.own), dtype=bool)
+            coasting[rows] = False
+            if not len(rows):
+                pass
+            elif self._trusting:
+                models = self._predict_driven(rows, np.array(commands, dtype=float), dt)
+            else:  # the paper's ways: its estimator trusted every command
+                self.own_bank.predict_drive(rows, np.array(commands, dtype=float), dt,
+                                            self.config.drive)
+            self.own_bank.predict_constant(np.nonzero(coasting)[0], dt)
+            self.opponent_bank.predict_constant(np.arange(len(self.opponents)), dt)
+            if len(self.ball_bank):
+                self.ball_bank.predict_ball(dt, self.config.ball, self._wall_lines)
+        return Prediction(now, dt, own_last, self.own_bank.x[:, :3].copy(),
+                          opponent_last, self.opponent_bank.x[:, :3].copy(), models)
+
+    def _predict_driven(self, rows: np.ndarray, commands: np.ndarray, dt: float) -> Models:
+        """Robots with a command, predicted by the drive model and at constant velocity from
+        the same estimate, and mixed by their trust (``mi20.estimator.trust``). This is part of the
+        full correction: a correction built on a command the robot does not follow is
+        wrong, so in ``full`` mode it is a hypothesis weighed against the measured motion."""
+        prior = self.config.trust.drift(self.own.trust, rows, dt)
+        drive, drive_s, constant, constant_s = self.own_bank.predict_mixed(
+            rows, commands, prior, dt, self.config.drive)
+        return Models(rows, prior, drive, drive_s, constant, constant_s)
+
+    def correct(self, prediction: Prediction) -> Corrected:
+        """Collision correction of the predictions (robots against robots and walls)."""
+        settings = self.config.collision
+        own_collided = np.zeros(len(self.own), dtype=bool)
+        opponents_collided = np.zeros(len(self.opponents), dtype=bool)
+        unchanged = Corrected(prediction.own_predicted, own_collided,
+                              prediction.opponent_predicted, opponents_collided)
+        own_rows = np.nonzero(self.own.active)[0]
+        n_own, n_opp = len(own_rows), len(self.opponents)
+        if settings.mode is CollisionMode.OFF or prediction.dt <= 0.0 or n_own + n_opp == 0:
+            return unchanged
+        bodies = self._bodies(prediction, own_rows)
+        result = correct_frame(bodies, prediction.dt, settings, self._wall_bodies)
+        if not result.collided.any():
+            return Corrected(prediction.own_predicted, own_collided,
+                             prediction.opponent_predicted, opponents_collided,
+                             result.resolved, result.budget_hit)
+        own, opponents = prediction.own_predicted.copy(), prediction.opponent_predicted.copy()
+        own_moved, opponents_moved = np.zeros_like(own), np.zeros_like(opponents)
+        noise = self.config.robot_noise.collision
+        for bank, rows, offset, poses, collided, moved in (
+                (self.own_bank, own_rows, 0, own, own_collided, own_moved),
+                (self.opponent_bank, np.arange(n_opp), n_own, opponents, opponents_collided,
+                 opponents_moved)):
+            hit = np.nonzero(result.collided[offset:offset + len(rows)])[0]
+            if not len(hit):
+                continue
+            changed = rows[hit]
+            before = bank.x[changed, :3]
+            bank.apply_correction(changed, result.pose[offset + hit],
+                                  result.velocity[offset + hit], noise)
+            poses[changed] = bank.x[changed, :3]
+            moved[changed] = poses[changed] - before
+            moved[changed, 2] = np.arctan2(np.sin(moved[changed, 2]), np.cos(moved[changed, 2]))
+            collided[changed] = True
+        points = tuple(map(tuple, result.records[:, 3:5].tolist()))
+        return Corrected(own, own_collided, opponents, opponents_collided, result.resolved,
+                         result.budget_hit, own_moved, opponents_moved, points)
+
+    def _bodies(self, prediction: Prediction, own_rows: np.ndarray) -> FrameBodies:
+        """The robots taking part in the correction: active own robots, then opponents."""
+        n_own, n_opp = len(own_rows), len(self.opponents)
+        key = (n_own, n_opp)
+        if key not in self._body_cache:  # sizes and masses, by how many of each kind
+            box, rows = self.config.robot.box, [self._own_inverse] * n_own \
+                + [self._opponent_inverse] * n_opp
+            inverse_ = np.array(rows, dtype=float).reshape(-1, 2)
+            self._body_cache[key] = (np.full(n_own + n_opp, box.half_length),
+                                     np.full(n_own + n_opp, box.half_width),
+                                     inverse_[:, 0].copy(), inverse_[:, 1].copy())
+        half_l, half_w, inv_m, inv_i = self._body_cache[key]
+        return FrameBodies(
+            half_l, half_w, inv_m, inv_i,
+            np.concatenate((prediction.own_last[own_rows], prediction.opponent_last)),
+            np.concatenate((prediction.own_predicted[own_rows], prediction.opponent_predicted)),
+            np.concatenate((self.own_bank.x[own_rows, 3:], self.opponent_bank.x[:, 3:])))
+
+    def associate(self, frame: VisionFrame, corrected: Corrected | None = None) -> Association:
+        """Gate the anonymous detections against the (corrected) predictions. Detections a
+        vision system labelled with a tracked id (``frame.own_ids``) go to that robot; the
+        rest are matched as anonymous ones, with the robots left."""
+        own, opponents = _detections(frame.own), _detections(frame.opponents)
+        result = Association(own_detections=own, opponent_detections=opponents)
+        if frame.own_ids:
+            labelled = self._labelled(frame.own_ids, own)
+            claimed = dict(labelled)
+            taken = {k for _, k in labelled}
+            rows = np.array([r for r in range(len(self.own)) if r not in claimed], dtype=int)
+            free = [k for k in range(len(own)) if k not in taken]
+            result.own = labelled + self._anonymous(own, free, rows, corrected)
+        else:  # anonymous, the usual case: every detection against every track
+            result.own = self._anonymous(own, None, np.arange(len(self.own)), corrected)
+        result.unmatched_own = len(own) - len(result.own)
+        result.opponents = self._gate(self.opponent_bank, self.opponents,
+                                      np.arange(len(self.opponents)), opponents,
+                                      corrected.opponents_moved if corrected else None)
+        if len(result.opponents) < len(opponents):
+            taken = {k for _, k in result.opponents}
+            result.new_opponents = [k for k in range(len(opponents)) if k not in taken]
+        if frame.balls:
+            if not len(self.ball_bank):
+                result.ball = 0
+            else:
+                bx, by = self.ball_bank.x[0, :2]
+                result.ball = min(range(len(frame.balls)), key=lambda k: math.hypot(
+                    frame.balls[k].x - bx, frame.balls[k].y - by))
+        return result
+
+    def _labelled(self, ids: tuple[int | None, ...], detections: np.ndarray) -> Pairs:
+        """(track row, detection) for each detection labelled with a tracked id (the first
+        one, if two carry the same). A live robot's label is believed only within the
+        largest gate of its prediction: a vision system's patterns can be mixed up too, and
+        such a detection is matched by place instead."""
+        pairs, rows = [], set()
+        reach = self.config.gating.max_threshold
+        for k, robot_id in enumerate(ids):
+            if robot_id is None or robot_id not in self.own.ids:
+                continue
+            row = self.own.row_of(robot_id)
+            if row in rows:
+                continue
+            if not self.own.never_seen and self.own.active[row] and math.dist(
+                    self.own_bank.x[row, :2], detections[k, :2]) > reach:
+                continue
+            rows.add(row)
+            pairs.append((row, k))
+        return pairs
+
+    def _anonymous(self, own: np.ndarray, free: list[int] | None, rows: np.ndarray,
+                   corrected: Corrected | None) -> Pairs:
+        """Match the detections ``free`` (indices into ``own``; None: all) with the tracks
+        ``rows`` by place: the closest overall on the first frame, else gated against the
+        (corrected) predictions, lost robots taking only what no live one could claim."""
+        if free is None:
+            free, subset = range(len(own)), own
+        else:
+            subset = own[free]
+        if not len(free) or not len(rows):
+            return []
+        if self.own.never_seen:
+            return [(r, free[k]) for r, k in
+                    self._closest_overall(self.own_bank, rows, subset, range(len(free)))]
+        active = self.own.active[rows]
+        live, lost = rows[active], rows[~active]
+        moved = corrected.own_moved if corrected is not None else None
+        pairs = self._gate(self.own_bank, self.own, live, subset, moved)
+        if len(lost) and len(pairs) < len(free):
+            taken = {k for _, k in pairs}
+            leftovers = self._unclaimed(subset, taken, live)
+            if leftovers:
+                pairs += self._closest_overall(self.own_bank, lost, subset, leftovers)
+        return [(r, free[k]) for r, k in pairs]
+
+    def _unclaimed(self, detections: np.ndarray, taken: set[int], live: np.ndarray) -> list[int]:
+        """Detections no live robot took and none could still claim: a live robot shoved
+        beyond its gate this frame leaves its detection within ``max_threshold`` of its
+        prediction, and that one is kept from the lost robots."""
+        free = [k for k in range(len(detections)) if k not in taken]
+        if not free or not len(live):
+            return free
+        near = distances(self.own_bank.x[live, :2], detections[free, :2]) \
+            < self.config.gating.max_threshold
+        return [k for k, claimed in zip(free, near.any(axis=0), strict=True) if not claimed]
+
+    @staticmethod
+    def _closest_overall(bank: FilterBank, rows, detections: np.ndarray, usable) -> Pairs:
+        """The closest overall match, at any distance: for the first frame (the initial
+        poses may be rough) and for lost robots, which may reappear anywhere; they only
+        ever get detections that no live robot claimed."""
+        rows, usable = list(rows), list(usable)
+        if not rows or not usable:
+            return []
+        costs = distances(bank.x[rows, :2], detections[usable, :2])
+        pairs = global_assignment(costs, np.ones_like(costs, dtype=bool))
+        return [(rows[i], usable[k]) for i, k in pairs]
+
+    def _gate(self, bank: FilterBank, tracks: Tracks, rows: np.ndarray,
+              detections: np.ndarray, moved: np.ndarray | None = None) -> Pairs:
+        """Match the given tracks with the detections: (track row, detection index). With
+        global gating, a robot the correction moved (``moved``, per bank row) costs its
+        detection's likelihood under three hypotheses, the correction right, wrong or
+        partly right (``hypothesis_gate_costs``), with the covariance it had before the
+        correction grew it by the move."""
+        if not len(rows) or not len(detections):
+            return []
+        thresholds = tracks.threshold[rows]
+        if self.config.gating.method is GatingMethod.NEAREST:
+            pairs = nearest(bank.x[rows, :2], detections[:, :2], thresholds)
+        elif moved is None or not moved[rows].any():
+            pairs = assign_gated(*bank.gate(rows, detections, thresholds, self._chi2_gate))
+        else:
+            step = np.ascontiguousarray(moved[rows])
+            covariance = bank.P[rows, :3, :3] - step[:, :, None] * step[:, None, :] \
+                + bank.shape.measurement
+            pairs = assign_gated(*bank_kernels.hypothesis_gate_costs(
+                np.ascontiguousarray(bank.x[rows, :3]), step, np.linalg.inv(covariance),
+                np.ascontiguousarray(detections, dtype=float), thresholds, self._chi2_gate,
+                self.config.gating.partial))
+        return [(int(rows[i]), k) for i, k in pairs]
+
+    def update(self, frame: VisionFrame, association: Association,
+               models: Models | None = None) -> Updated:
+        """Measurement update of matched filters; the others coast, get lost or are dropped.
+        The trust of each robot with a command follows how well each model predicted it."""
+        now = frame.timestamp
+        gating, tracking = self.config.gating, self.config.tracking
+        matched = dict(association.own)
+        rows = rows_of(sorted(matched))
+        measured = association.own_detections[[matched[k] for k in rows]]
+        self.own_bank.update(rows, measured)
+        if models is not None:
+            settings = self.config.trust
+            bank_kernels.trust_posterior(
+                self.own.trust, models.rows, models.prior, models.drive, models.drive_s,
+                models.constant, models.constant_s, rows, measured, settings.floor,
+                settings.ceiling)
+        own = self.own
+        newly_lost, _ = bank_kernels.bookkeep(own.state, own.last_seen, own.threshold, rows, now,
+                                              gating.threshold, gating.growth,
+                                              gating.max_threshold, tracking.lost_after, False)
+        self.own_bank.halt(newly_lost)
+        updated = self._update_opponents(frame, association, now)
+        self.ball_seen = association.ball is not None
+        if association.ball is not None:
+            seen = frame.balls[association.ball]
+            if not len(self.ball_bank):
+                self.ball_bank.add(np.array([seen.x, seen.y]))
+            else:
+                self.ball_bank.update(rows_of([0]), np.array([[seen.x, seen.y]]))
+        return updated
+
+    def _update_opponents(self, frame: VisionFrame, association: Association,
+                          now: float) -> Updated:
+        gating, tracking = self.config.gating, self.config.tracking
+        tracks = self.opponents
+        matched = dict(association.opponents)
+        rows = rows_of(sorted(matched))
+        self.opponent_bank.update(rows, association.opponent_detections[[matched[k]
+                                                                          for k in rows]])
+        _, kept = bank_kernels.bookkeep(tracks.state, tracks.last_seen, tracks.threshold, rows,
+                                        now, gating.threshold, gating.growth,
+                                        gating.max_threshold, tracking.opponent_timeout, True)
+        if len(kept) < len(tracks):
+            self.opponent_bank.keep(kept)
+            tracks.keep(kept)
+        for k in association.new_opponents:
+            pose = frame.opponents[k]
+            self.opponent_bank.add(np.array([pose.x, pose.y, pose.theta]))
+            tracks.add(self._next_opponent, gating.threshold, now)
+            self._next_opponent += 1
+        return Updated(kept, len(association.new_opponents))
+
+    def world_state(self, frame: VisionFrame, prediction: Prediction, corrected: Corrected,
+                    association: Association, updated: Updated) -> WorldState:
+        """The estimate after this frame, for the decision module."""
+        ball = None
+        if len(self.ball_bank):
+            x, y, vx, vy = self.ball_bank.x[0].tolist()
+            ball = BallState(x, y, vx, vy, self.ball_seen)
+        own = _report(self.own, self.own_bank.x, prediction.own_predicted, corrected.own,
+                      corrected.own_collided)
+        kept = updated.kept_opponents
+        opponents = _report(self.opponents, self.opponent_bank.x,
+                            prediction.opponent_predicted[kept], corrected.opponents[kept],
+                            corrected.opponents_collided[kept], fresh_from=len(kept))
+        return WorldState(
+            timestamp=frame.timestamp,
+            frame_number=frame.frame_number,
+            own=own,
+            opponents=opponents,
+            ball=ball,
+            contacts=corrected.contacts,
+            unmatched_own=association.unmatched_own,
+            budget_hit=corrected.budget_hit,
+            contact_points=corrected.points,
+        )
+
+
+def _detections(poses) -> np.ndarray:
+    """Poses as rows (k, 3) of x, y, theta."""
+    return np.array([(p.x, p.y, p.theta) for p in poses], dtype=float).reshape(-1, 3)
+
+
+def _report(tracks: Tracks, states: np.ndarray, predicted: np.ndarray, corrected: np.ndarray,
+            collided: np.ndarray, fresh_from: int | None = None) -> tuple[RobotState, ...]:
+    """Every track's state for the world state; tracks from ``fresh_from`` on were born this
+    frame: they have no prediction, their detection stands for it."""
+    out = []
+    fresh_from = len(tracks) if fresh_from is None else fresh_from
+    rows, before, after = states.tolist(), predicted.tolist(), corrected.tolist()
+    hit = collided.tolist()
+    for k, (track_id, code) in enumerate(zip(tracks.ids, tracks.state.tolist(), strict=True)):
+        x, y, theta, vx, vy, omega = rows[k]
+        pose = Pose(x, y, theta)
+        if k >= fresh_from:
+            out.append(RobotState(track_id, pose, Velocity(vx, vy, omega), VISIBILITY[code],
+                                  False, pose, pose))
+            continue
+        predicted_pose = Pose(*before[k])
+        corrected_pose = Pose(*after[k]) if hit[k] else predicted_pose
+        out.append(RobotState(track_id, pose, Velocity(vx, vy, omega), VISIBILITY[code],
+                              hit[k], predicted_pose, corrected_pose))
+    return tuple(out)

@@ -1,0 +1,45 @@
+"""Measuring the system: the paper's evaluation and its criterion, the published figures, the
+bench, the latency, re-identification and wiggle evaluations, and the scripted demo.
+"""
+
+from mi20.exports import lazy_exports
+
+__all__ = [
+    "ALL_VARIANTS",
+    "Breach",
+    "DemoRun",
+    "Row",
+    "RunResult",
+    "SwapCounter",
+    "Variant",
+    "evaluate",
+    "head_on",
+    "judge",
+    "observe",
+    "run_head_on",
+    "run_job",
+    "summarise",
+    "swapped_ids",
+    "time_estimator",
+    "variant_config",
+]
+
+__getattr__, __dir__ = lazy_exports(__name__, {
+    "Variant": "paper",
+    "RunResult": "paper",
+    "Row": "paper",
+    "ALL_VARIANTS": "paper",
+    "evaluate": "paper",
+    "run_job": "paper",
+    "summarise": "paper",
+    "variant_config": "paper",
+    "Breach": "criterion",
+    "judge": "criterion",
+    "SwapCounter": "swaps",
+    "swapped_ids": "swaps",
+    "time_estimator": "bench",
+    "DemoRun": "demo",
+    "run_head_on": "demo",
+    "head_on": "scripted",
+    "observe": "scripted",
+})

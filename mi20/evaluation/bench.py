@@ -1,0 +1,73 @@
+"""Timing the estimator frame by frame on a recorded game, stage by stage: the work behind
+``mi20 bench`` (the clock is passed in, as everywhere in the core)."""
+
+from __future__ import annotations
+
+import dataclasses
+import gc
+from collections.abc import Callable
+
+import numpy as np
+
+from mi20.collision.correction import Solver
+from mi20.estimator.filters import Backend
+from mi20.estimator.loop import STAGES, Estimator
+from mi20.estimator.motion import Control
+from mi20.estimator.settings import EstimatorConfig
+from mi20.sim.game import Game
+
+
+def reference(config: EstimatorConfig) -> EstimatorConfig:
+    """What the estimator was before bounded islands and batched filters: filterpy's EKF per
+    robot and the event-ordered solver with its old budget, the same in everything else."""
+    return dataclasses.replace(
+        config, filter=dataclasses.replace(config.filter, backend=Backend.FILTERPY),
+        collision=dataclasses.replace(config.collision, solver=Solver.EVENTS,
+                                      separation_passes=100))
+
+
+def time_estimator(case: str, game: Game, config: EstimatorConfig, clock_ns: Callable[[], int],
+                   runs: int = 1) -> list[dict]:
+    """Stage timings (ms, by ``clock_ns``) of every frame of the game through
+    ``Estimator.process``, split by whether a collision was corrected: p50 and p99 of the
+    first run, and (``max_ms``) the worst frame that is slow in every run: a stall of the
+    machine hits one run, a frame that is slow by itself all of them."""
+    config = dataclasses.replace(config, field=dataclasses.replace(
+        config.field, length=game.field.length, width=game.field.width,
+        goal_width=game.field.goal_width, goal_depth=game.field.goal_depth,
+        corner=game.field.corner))
+    wheel_base = config.robot.wheel_base
+    controls = [{rid: Control.from_wheels(w.left, w.right, wheel_base)
+                 for rid, w in g.wheels.items()} for g in game.frames]
+    timings, collided, contacts = [], [], []
+    for _ in range(runs):
+        estimator = Estimator(config, game.own_start)
+        gc.collect()
+        run = []
+        collided, contacts = [], []
+        for g, control in zip(game.frames, controls, strict=True):
+            result = estimator.process(g.frame, control, clock_ns)
+            stages = result.stage_ns
+            run.append([*stages, sum(stages)])
+            collided.append(bool(result.corrected.own_collided.any()
+                                 or result.corrected.opponents_collided.any()))
+            contacts.append(result.world.contacts)
+        timings.append(np.array(run) / 1e6)
+    first, fast = timings[0], np.minimum.reduce(timings)
+    collided, contacts = np.array(collided), np.array(contacts)
+    rows = []
+    for with_collision in (False, True):
+        mask = collided == with_collision
+        if not mask.any():
+            continue
+        for k, stage in enumerate((*STAGES, "total")):
+            column = first[mask, k]
+            rows.append({
+                "case": case, "collisions": with_collision, "stage": stage,
+                "frames": int(mask.sum()),
+                "p50_ms": round(float(np.percentile(column, 50)), 4),
+                "p99_ms": round(float(np.percentile(column, 99)), 4),
+                "max_ms": round(float(fast[mask, k].max()), 4),
+                "contacts_p99": round(float(np.percentile(contacts[mask], 99)), 1),
+            })
+    return rows

@@ -1,0 +1,269 @@
+"""The paper's evaluation: ID swaps and positional errors of the estimator on recorded runs.
+
+Counting follows the paper. An own robot's ID whose estimate now lies nearer another true
+robot than its own has swapped; the swap is counted, the robots are re-identified (as the
+paper's operator did) and the run goes on. Positional errors are distances from the
+prediction (MP) and from the corrected prediction (MC) to the measurement that follows:
+"typical" for a moving robot away from any collision, "peak" and "average" over the frames
+of one collision (a robot touching another, from the simulator's truth).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from collections.abc import Iterable, Sequence
+from dataclasses import dataclass
+
+import numpy as np
+
+from mi20.collision.correction import CollisionMode
+from mi20.estimator.gating import GatingMethod
+from mi20.estimator.loop import Clock, Estimator
+from mi20.estimator.motion import Control
+from mi20.estimator.settings import EstimatorConfig, FieldConfig
+from mi20.evaluation.swaps import swapped_ids
+from mi20.geometry import Pose
+from mi20.sim.physics import Team
+from mi20.sim.recording import Recording, record
+from mi20.sim.scenarios import SCENARIOS
+from mi20.world import Visibility, VisionFrame
+
+#: A robot counts as moving (for "typical" errors) above this true speed (m/s) ...
+MOVING_SPEED = 0.3
+#: ... and as away from a collision this many frames before and after one.
+COLLISION_MARGIN = 5
+
+
+@dataclass(frozen=True, slots=True)
+class Variant:
+    """One way of running the estimator: collision correction mode and gating."""
+
+    mode: CollisionMode
+    gating: GatingMethod
+
+
+ALL_VARIANTS = tuple(Variant(m, g) for m in CollisionMode for g in GatingMethod)
+
+
+@dataclass(frozen=True, slots=True)
+class Collision:
+    """Positional errors (m) over the frames of one robot's collision."""
+
+    frames: int
+    peak_mp: float
+    peak_mc: float
+    avg_mp: float
+    avg_mc: float
+
+
+@dataclass(frozen=True, slots=True)
+class RunResult:
+    """One recorded run through one variant. ``trace`` holds, per own robot id, the frames'
+    (frame number, MP, MC, in contact) when asked for (for plots)."""
+
+    scenario: str
+    seed: int
+    variant: Variant
+    swaps: int
+    collisions: tuple[Collision, ...]
+    typical_mp: tuple[float, ...]
+    trace: dict[int, tuple[tuple[int, float, float, bool], ...]] | None = None
+    lost_while_seen: int = 0  # frames in which a robot the camera saw had a lost track
+    worst_correct_ms: float = math.nan  # the slowest frame's correction, when timed
+    world: dict | None = None  # the run's world as drawn (``World.as_dict``)
+
+
+def variant_config(base: EstimatorConfig, field_size: str, variant: Variant) -> EstimatorConfig:
+    """The base configuration on the scenario's field, in the variant's mode and gating:
+    whatever world a scenario draws, the estimator is told only the field and its robots."""
+    return dataclasses.replace(
+        base,
+        field=FieldConfig(size=field_size),
+        collision=dataclasses.replace(base.collision, mode=variant.mode),
+        gating=dataclasses.replace(base.gating, method=variant.gating),
+    )
+
+
+@dataclass(frozen=True, slots=True)
+class _Frame:
+    """What the evaluation needs of one recorded frame, the same in every variant: the
+    controls as the estimator's wheel base turns the commands into them, the true poses,
+    which own robots touch another, and each seen robot's detection and true speed."""
+
+    frame: VisionFrame
+    controls: dict[int, Control]
+    truth: dict[int, Pose]
+    touching: frozenset[int]
+    seen: dict[int, tuple[float, float, float]]  # id: (detected x, y, true speed)
+
+
+def _prepare(recording: Recording, wheel_base: float) -> list[_Frame]:
+    out = []
+    for recorded in recording.frames:
+        camera = recorded.camera
+        truth = {r.id: r for r in camera.robots if r.team is Team.OWN}
+        seen = {}
+        for rid, p in zip(camera.own_ids, camera.frame.own, strict=True):
+            v = truth[rid].velocity
+            seen[rid] = (p.x, p.y, math.hypot(v.vx, v.vy))
+        out.append(_Frame(
+            camera.frame,
+            {rid: Control.from_wheels(w.left, w.right, wheel_base)
+             for rid, w in recorded.wheels.items()},
+            {rid: r.pose for rid, r in truth.items()},
+            frozenset(key[1] for pair in recorded.contacts for key in pair
+                      if key[0] is Team.OWN),
+            seen))
+    return out
+
+
+def evaluate(recording: Recording, variant: Variant, base: EstimatorConfig,
+             keep_trace: bool = False, clock: Clock | None = None,
+             prepared: list[_Frame] | None = None) -> RunResult:
+    """Run the estimator over a recording; count swaps and collect positional errors. With
+    ``clock`` (ns) each frame's correction is timed and the slowest kept."""
+    field_size = SCENARIOS[recording.scenario].field_size
+    estimator = Estimator(variant_config(base, field_size, variant), recording.own_start)
+    swaps = lost_while_seen = 0
+    worst_correct = 0
+    errors: dict[int, list[tuple[int, float, float, bool, float]]] = {
+        rid: [] for rid in recording.own_start
+    }
+    frames = prepared if prepared is not None else _prepare(recording, base.robot.wheel_base)
+    lost = Visibility.LOST
+    for f in frames:
+        result = estimator.process(f.frame, f.controls, clock)
+        state = result.world
+        if clock is not None:
+            worst_correct = max(worst_correct, result.stage_ns[1])
+        number = f.frame.frame_number
+        for robot in state.own:
+            seen = f.seen.get(robot.id)
+            if seen is None:
+                continue  # missed by the camera: no measurement to compare with
+            if robot.visibility is lost:
+                lost_while_seen += 1
+            x, y, speed = seen
+            p, c = robot.predicted, robot.corrected
+            errors[robot.id].append((number, math.hypot(x - p.x, y - p.y),
+                                     math.hypot(x - c.x, y - c.y), robot.id in f.touching,
+                                     speed))
+        if swapped_ids(f.truth, {r.id: r.pose for r in state.own}):
+            swaps += 1
+            estimator.reidentify(f.truth)
+    collisions, typical = [], []
+    for series in errors.values():
+        collisions += _collisions(series)
+        typical += _typical(series)
+    trace = None
+    if keep_trace:
+        trace = {rid: tuple(s[:4] for s in series) for rid, series in errors.items()}
+    return RunResult(recording.scenario, recording.seed, variant, swaps, tuple(collisions),
+                     tuple(typical), trace, lost_while_seen,
+                     worst_correct / 1e6 if clock is not None else math.nan,
+                     recording.world.as_dict())
+
+
+def _collisions(series: list[tuple[int, float, float, bool, float]]) -> list[Collision]:
+    """Runs of consecutive frames in contact, each one collision."""
+    out, current = [], []
+    for sample in [*series, (-1, 0.0, 0.0, False, 0.0)]:
+        if sample[3]:
+            current.append(sample)
+        elif current:
+            mp = [s[1] for s in current]
+            mc = [s[2] for s in current]
+            out.append(Collision(len(current), max(mp), max(mc), float(np.mean(mp)),
+                                 float(np.mean(mc))))
+            current = []
+    return out
+
+
+def _typical(series: list[tuple[int, float, float, bool, float]]) -> list[float]:
+    """MP of frames where the robot moves and no collision is near."""
+    near = {s[0] + d for s in series if s[3]
+            for d in range(-COLLISION_MARGIN, COLLISION_MARGIN + 1)}
+    return [mp for number, mp, _, touching, speed in series
+            if speed > MOVING_SPEED and not touching and number not in near]
+
+
+def run_job(scenario: str, seed: int, variants: Sequence[Variant], base: EstimatorConfig,
+            keep_trace: bool = False, clock: Clock | None = None) -> list[RunResult]:
+    """Record one run of a scenario and evaluate it in every variant (one worker's job)."""
+    recording = record(SCENARIOS[scenario], seed)
+    prepared = _prepare(recording, base.robot.wheel_base)
+    return [evaluate(recording, v, base, keep_trace, clock, prepared) for v in variants]
+
+
+@dataclass(frozen=True, slots=True)
+class Spread:
+    """Mean and standard deviation, in cm."""
+
+    mean: float
+    std: float
+
+    @classmethod
+    def of(cls, values_m: Iterable[float]) -> Spread:
+        values = np.asarray(list(values_m), dtype=float) * 100.0
+        if values.size == 0:
+            return cls(math.nan, math.nan)
+        return cls(float(values.mean()), float(values.std()))
+
+    def as_dict(self) -> dict[str, float | None]:
+        return {k: (None if math.isnan(v) else round(v, 4))
+                for k, v in (("mean", self.mean), ("std", self.std))}
+
+
+@dataclass(frozen=True, slots=True)
+class Row:
+    """One line of the results: a scenario in one variant over all its runs."""
+
+    scenario: str
+    mode: CollisionMode
+    gating: GatingMethod
+    runs: int
+    swaps: int
+    runs_with_swap: int
+    collisions: int
+    runs_with_lost_track: int
+    typical_mp_cm: Spread
+    peak_mp_cm: Spread
+    peak_mc_cm: Spread
+    avg_mp_cm: Spread
+    avg_mc_cm: Spread
+    worst_correct_ms: float = math.nan  # the slowest frame's correction over all runs
+
+    def as_dict(self) -> dict:
+        """The row as results.json has it."""
+        out = {}
+        for f in dataclasses.fields(self):
+            value = getattr(self, f.name)
+            if isinstance(value, float):
+                out[f.name] = None if math.isnan(value) else round(value, 4)
+                continue
+            out[f.name] = value.as_dict() if isinstance(value, Spread) else (
+                str(value) if isinstance(value, CollisionMode | GatingMethod) else value)
+        return out
+
+
+def summarise(results: Iterable[RunResult]) -> list[Row]:
+    """Rows per (scenario, variant), in scenario then variant order."""
+    groups: dict[tuple[str, Variant], list[RunResult]] = {}
+    for r in results:
+        groups.setdefault((r.scenario, r.variant), []).append(r)
+    rows = []
+    order = {v: k for k, v in enumerate(ALL_VARIANTS)}
+    for (scenario, variant), runs in sorted(groups.items(),
+                                            key=lambda kv: (kv[0][0], order[kv[0][1]])):
+        collisions = [c for r in runs for c in r.collisions]
+        rows.append(Row(
+            scenario, variant.mode, variant.gating, len(runs),
+            sum(r.swaps for r in runs), sum(1 for r in runs if r.swaps), len(collisions),
+            sum(1 for r in runs if r.lost_while_seen),
+            Spread.of(v for r in runs for v in r.typical_mp),
+            Spread.of(c.peak_mp for c in collisions), Spread.of(c.peak_mc for c in collisions),
+            Spread.of(c.avg_mp for c in collisions), Spread.of(c.avg_mc for c in collisions),
+            max((r.worst_correct_ms for r in runs), default=math.nan),
+        ))
+    return rows

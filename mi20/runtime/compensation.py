@@ -1,0 +1,69 @@
+"""Latency compensation: the state to act on is where the robots will be when the next
+command takes effect, not where the camera saw them.
+
+A frame is already old when the estimate of it is ready (the camera's latency and the
+processing), and a command acts only after the radio's delay. ``ahead`` drives each own
+robot's estimate forward from the frame's capture time to the time the next command will
+act, through the commands already sent (each from the time it acts on the robot), with the
+estimator's drive model; a robot without a known command keeps its velocity. Times are the
+frame clock's (s). Pure: the caller passes the times in.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, replace
+
+import numpy as np
+
+from mi20.estimator.motion import DriveModel, constant_velocity, drive
+from mi20.geometry import Pose, Velocity
+from mi20.runtime.command_history import CommandHistory
+from mi20.world import RobotState
+
+#: The longest integration step (s): short next to the motors' lag (50 ms).
+MAX_STEP = 0.005
+#: The furthest ahead (s) a prediction goes: latencies are tens of milliseconds, and more
+#: than this says a clock or a setting is wrong.
+MAX_HORIZON = 1.0
+
+
+@dataclass(frozen=True, slots=True)
+class Compensation:
+    """Latency compensation's delays (s): ``camera``, capture to the vision receiver (or,
+    ``camera_from_clock``, receipt minus capture, measured per frame); ``command``, a
+    command sent to it acting on the robot."""
+
+    camera: float = 0.0
+    command: float = 0.0
+    camera_from_clock: bool = False
+
+    def __post_init__(self) -> None:
+        if self.camera < 0 or self.command < 0:
+            raise ValueError("latencies cannot be negative")
+
+
+def ahead(robot: RobotState, commands: CommandHistory, start: float, end: float,
+          model: DriveModel) -> RobotState:
+    """``robot``'s estimate at ``start`` driven to ``end`` through ``commands`` (kept by
+    the time each acts on the robots). Its pose and velocity move; what the filter said of
+    it (visibility, contact) stays. ValueError if ``end`` lies more than ``MAX_HORIZON``
+    ahead of ``start``."""
+    if end - start > MAX_HORIZON:
+        raise ValueError(f"{end - start:.3f} s ahead is more than {MAX_HORIZON:g} s")
+    x = np.array([robot.pose.x, robot.pose.y, robot.pose.theta,
+                  robot.velocity.vx, robot.velocity.vy, robot.velocity.omega],
+                 dtype=float).reshape(6, 1)
+    segments = commands.between(start, end)
+    for k, (t0, controls) in enumerate(segments):
+        t1 = segments[k + 1][0] if k + 1 < len(segments) else end
+        control = controls.get(robot.id)
+        span = t1 - t0
+        steps = max(1, int(np.ceil(span / MAX_STEP - 1e-9))) if span > 0 else 0
+        for _ in range(steps):
+            dt = span / steps
+            x = (drive(x, control, dt, model) if control is not None
+                 else constant_velocity(x, dt))[0]
+    v = x[:, 0].tolist()
+    pose = Pose(v[0], v[1], float(np.remainder(v[2] + np.pi, 2 * np.pi) - np.pi))
+    return replace(robot, pose=pose, velocity=Velocity(v[3], v[4], v[5]), predicted=pose,
+                   corrected=pose, collided=False)

@@ -1,0 +1,90 @@
+"""The decision stub: turns the world state into wheel commands (pure, no I/O); with a
+wiggle, robots whose ids are in doubt turn in place to show who they are (``mi20.team.wiggle``).
+
+Policies: ``hold`` (stand still), ``goto`` (each robot to its own point), ``chase`` (every
+robot at the ball), ``collide`` (robots in pairs drive at each other and push, the
+scripted collision scenario that shows the estimator keeping IDs) and ``circle`` (every robot
+drives a small circle where it is: always moving, never meeting, for watchdog tests).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+from mi20.geometry import MIROSOT_WHEEL_BASE
+from mi20.team.control import DriveController, Wheels
+from mi20.team.wiggle import Wiggle, WiggleSettings
+from mi20.world import Visibility, WorldState
+
+POLICIES = ("hold", "goto", "chase", "collide", "circle")
+#: A robot id no robot has: its "left wheel" carries the frame number, in thousandths, so the
+#: pipeline benchmark can tell which camera frame a radio frame answers.
+PROBE_ID = 250
+PROBE_MODULUS = 20000
+
+
+@dataclass(frozen=True, slots=True)
+class DecisionConfig:
+    """Which policy, how fast (m/s), ``goto``'s points by robot id, and the robots' wheel
+    base (m), which turns a turn rate into wheel speeds."""
+
+    policy: str = "collide"
+    speed: float = 1.5
+    points: dict[int, tuple[float, float]] = field(default_factory=dict)
+    probe: bool = False  # add PROBE_ID's command carrying the frame number (for latency)
+    wheel_base: float = MIROSOT_WHEEL_BASE
+    wiggle: WiggleSettings | None = None  # robots whose ids are in doubt turn in place
+
+    def __post_init__(self) -> None:
+        if self.policy not in POLICIES:
+            raise ValueError(f"policy {self.policy!r} is not one of {', '.join(POLICIES)}")
+
+
+class Decision:
+    """One policy applied to each world state."""
+
+    def __init__(self, config: DecisionConfig, controller: DriveController | None = None):
+        self.config = config
+        self.controller = controller or DriveController(wheel_base=config.wheel_base)
+        self.wiggle = (Wiggle(config.wiggle, config.wheel_base) if config.wiggle is not None
+                       else None)
+
+    def wheels(self, world: WorldState) -> dict[int, Wheels]:
+        """Wheel commands for every own robot; lost robots are told to stop. With latency
+        compensation (``world.ahead``) the robots are taken where they will be when these
+        commands act."""
+        out = {}
+        robots = sorted(world.ahead.own if world.ahead is not None else world.own,
+                        key=lambda r: r.id)
+        for k, robot in enumerate(robots):
+            if robot.visibility is Visibility.LOST:
+                out[robot.id] = Wheels.stop()
+                continue
+            if self.config.policy == "circle":  # wheels at 0.8 and 1.2 of the speed
+                out[robot.id] = Wheels(0.8 * self.config.speed, 1.2 * self.config.speed)
+                continue
+            target = self._target(world, robots, k)
+            out[robot.id] = (Wheels.stop() if target is None else self.controller.towards(
+                robot.pose, *target, self.config.speed, arrive=self.config.policy == "goto"))
+        if self.wiggle is not None:  # a robot showing who it is turns instead
+            out = self.wiggle.apply(world, out)
+        if self.config.probe:
+            out[PROBE_ID] = Wheels((world.frame_number % PROBE_MODULUS) / 1000.0, 0.0)
+        return out
+
+    def _target(self, world, robots, k) -> tuple[float, float] | None:
+        policy, robot = self.config.policy, robots[k]
+        if policy == "goto":
+            return self.config.points.get(robot.id)
+        if policy == "chase":
+            return None if world.ball is None else (world.ball.x, world.ball.y)
+        if policy == "collide":
+            partner = robots[k ^ 1] if (k ^ 1) < len(robots) else None
+            if partner is None:
+                return None
+            # drive through the partner: aim beyond it, so the pair meets and keeps pushing
+            dx, dy = partner.pose.x - robot.pose.x, partner.pose.y - robot.pose.y
+            gap = math.hypot(dx, dy) or 1.0
+            return partner.pose.x + 0.3 * dx / gap, partner.pose.y + 0.3 * dy / gap
+        return None

@@ -1,0 +1,131 @@
+"""The estimator's run without I/O: start rules, a clock that goes back, latency
+compensation's clock, tracker times; this PC's time passed in."""
+
+import pytest
+
+from mi20.estimator.motion import Control
+from mi20.estimator.settings import EstimatorConfig
+from mi20.geometry import Pose
+from mi20.runtime.session import Compensation, NotTracking, RuleNotMet, Session, UnknownRobot
+from mi20.world import VisionFrame
+
+START = {1: Pose(-0.5, 0.0, 0.0), 2: Pose(0.0, 0.0, 0.0), 3: Pose(0.5, 0.0, 0.0)}
+
+
+def test_swaps_sets_and_refuses_unknown_robots():
+    session = Session(EstimatorConfig(), START)
+    assert session.reidentify(swap=(2, 3)) == "swapped robots 2 and 3"
+    assert session.estimator.own.ids == [1, 2, 3]
+    assert session.reidentify(poses=((1, Pose(0.25, 0.5, 1.0)),)) == \
+        "set robot 1 to (0.250, 0.500, 1.000)"
+    assert session.estimator.own_bank.get([0])[0][0][:3].tolist() == [0.25, 0.5, 1.0]
+    with pytest.raises(UnknownRobot, match=r"robot 9 is not tracked \(tracked: 1, 2, 3\)"):
+        session.reidentify(swap=(2, 9))
+
+
+def test_a_line_up_starts_tracking_from_the_first_frame_that_shows_it():
+    session = Session(EstimatorConfig(), None, line_up=3)
+    with pytest.raises(NotTracking, match="3 own robots in a row"):
+        session.reidentify(swap=(1, 2))
+    assert session.track(VisionFrame(0.0, own=(Pose(0.1, 0, 0),)), 0.0) is None
+    row = (Pose(0.4, 0.0, 0.0), Pose(-0.4, 0.0, 0.0), Pose(0.0, 0.0, 0.0))
+    world = session.track(VisionFrame(0.1, own=row), 0.1)
+    assert [(r.id, round(r.pose.x, 3)) for r in world.own] == [(1, -0.4), (2, 0.0), (3, 0.4)]
+    assert session.waited == 1
+
+
+def test_vision_s_ids_start_tracking_when_every_robot_is_labelled():
+    session = Session(EstimatorConfig(), None, line_up=2, from_ids=True)
+    row = (Pose(0.4, 0.0, 0.0), Pose(-0.4, 0.0, 0.0))
+    assert session.track(VisionFrame(0.0, own=row), 0.0) is None  # anonymous: wait
+    assert session.track(VisionFrame(0.05, own=row, own_ids=(5, None)), 0.0) is None
+    world = session.track(VisionFrame(0.1, own=row, own_ids=(5, 3)), 0.0)
+    assert [(r.id, round(r.pose.x, 3)) for r in world.own] == [(3, -0.4), (5, 0.4)]
+
+
+def test_a_source_whose_clock_goes_back_restarts_tracking_from_the_last_poses():
+    session = Session(EstimatorConfig(), START)
+    frame = (Pose(-0.5, 0, 0), Pose(0, 0, 0), Pose(0.5, 0, 0))
+    assert session.track(VisionFrame(100.0, own=frame), 0.0) is not None
+    assert session.track(VisionFrame(99.99, own=frame), 0.0) is None  # a late one: dropped
+    assert session.dropped == 1
+    again = session.track(VisionFrame(5.0, own=frame), 0.0)  # the camera system restarted
+    assert again is not None and session.restarts == 1
+    assert [round(r.pose.x, 3) for r in again.own] == [-0.5, 0.0, 0.5]
+
+
+def test_with_compensation_each_world_state_carries_the_robots_ahead():
+    session = Session(EstimatorConfig(), {1: Pose(0.0, 0.0, 0.0)},
+                      compensation=Compensation(camera=0.04, command=0.02))
+    frame = VisionFrame(10.0, own=(Pose(0.0, 0.0, 0.0),), t_received=1000.04)
+    world = session.track(frame, now=1000.05)  # tracked 10 ms after it came in
+    assert session.clock_offset == pytest.approx(1000.04 - 0.04 - 10.0)
+    # camera 40 ms + 10 ms here + command 20 ms
+    assert world.ahead.horizon == pytest.approx(0.07)
+    session.command(10.0, ((1, 1.0, 1.0),), now=1000.05)  # acts at 10.07 on the frame clock
+    assert session.acting.at(10.07) == {1: Control(1.0, 0.0)}
+    later = session.track(VisionFrame(10.1, own=(Pose(0.0, 0.0, 0.0),), t_received=1000.14),
+                          now=1000.15)
+    assert later.ahead.own[0].pose.x > 0.0  # driven forward by the command in force
+    # a frame stamped by a clock far from ours: no prediction, and it is said
+    stale = VisionFrame(10.2, own=(Pose(0.0, 0.0, 0.0),), t_received=1000.2)
+    far = session.track(stale, now=5000.0)
+    assert far.ahead.horizon == 0.0 and session.horizons_clamped == 1
+
+
+def test_tracker_packets_are_stamped_in_unix_time_whatever_the_source_s_clock():
+    session = Session(EstimatorConfig(), START, compensation=Compensation(camera=0.03))
+    simulated = VisionFrame(5.0, t_received=1.8e9)  # the simulated field's clock
+    assert session.captured(simulated, 0.0) == pytest.approx(1.8e9 - 0.03)
+    ssl_vision = VisionFrame(1.8e9 - 0.03, t_received=1.8e9)  # SSL-Vision: Unix time
+    assert session.captured(ssl_vision, 0.0) == 1.8e9 - 0.03
+
+
+def test_by_the_start_rule_a_line_up_gives_the_ids_again_left_to_right():
+    session = Session(EstimatorConfig(), None, line_up=3)
+    row = (Pose(-0.4, 0.0, 0.0), Pose(0.0, 0.0, 0.0), Pose(0.4, 0.0, 0.0))
+    session.track(VisionFrame(0.0, own=row), 0.0)
+    session.reidentify(swap=(1, 3))  # the operator got it wrong
+    moved = (Pose(0.45, 0.2, 0.0), Pose(-0.35, 0.1, 0.0), Pose(0.05, -0.1, 0.0))
+    session.track(VisionFrame(0.1, own=moved), 0.1)
+    detail = session.reidentify(by_rule=True)
+    assert detail.startswith("by the start rule, set robot 1 to (-0.350, 0.100")
+    world = session.track(VisionFrame(0.2, own=moved), 0.2)
+    assert [(r.id, round(r.pose.x, 2)) for r in world.own] == [(1, -0.35), (2, 0.05),
+                                                                (3, 0.45)]
+
+
+def test_by_the_start_rule_a_layout_takes_the_robots_put_back_on_their_spots():
+    session = Session(EstimatorConfig(), START)
+    back = (Pose(0.52, 0.03, 0.1), Pose(-0.47, -0.02, 0.0), Pose(0.01, 0.04, 0.0))
+    session.track(VisionFrame(0.0, own=back), 0.0)
+    session.reidentify(by_rule=True)
+    rows = session.estimator.own_bank.x[:, :2].round(2).tolist()
+    assert dict(zip(session.estimator.own.ids, rows, strict=True)) == {
+        1: [-0.47, -0.02], 2: [0.01, 0.04], 3: [0.52, 0.03]}
+
+
+def test_by_the_start_rule_a_frame_without_every_robot_is_refused_and_changes_nothing():
+    session = Session(EstimatorConfig(), START)
+    with pytest.raises(RuleNotMet, match="no frame tracked yet"):
+        session.reidentify(by_rule=True)
+    session.track(VisionFrame(0.0, own=(Pose(-0.5, 0, 0), Pose(0.5, 0, 0))), 0.0)
+    before = session.estimator.own_bank.x.copy()
+    with pytest.raises(RuleNotMet, match="shows 2 own robots; the start rule needs 3 own "
+                                         "robots \\(one at each start spot\\)"):
+        session.reidentify(by_rule=True)
+    assert (session.estimator.own_bank.x == before).all()
+
+
+def test_by_vision_s_labels_every_robot_must_carry_one():
+    session = Session(EstimatorConfig(), None, line_up=2, from_ids=True)
+    row = (Pose(0.4, 0.0, 0.0), Pose(-0.4, 0.0, 0.0))
+    session.track(VisionFrame(0.0, own=row, own_ids=(1, 2)), 0.0)
+    session.track(VisionFrame(0.1, own=row, own_ids=(None, 2)), 0.1)
+    with pytest.raises(RuleNotMet, match="labelled; the start rule needs 2 own robots "
+                                         "labelled by vision"):
+        session.reidentify(by_rule=True)
+    session.track(VisionFrame(0.2, own=row, own_ids=(2, 1)), 0.2)
+    session.reidentify(by_rule=True)
+    world = session.track(VisionFrame(0.3, own=row, own_ids=(2, 1)), 0.3)
+    assert [(r.id, round(r.pose.x, 2)) for r in world.own] == [(1, -0.4), (2, 0.4)]

@@ -1,0 +1,13 @@
+"""The warm-up scene takes the estimator through a collision, the path that compiles the
+contact solver, whatever the configured solver."""
+
+import pytest
+
+from mi20.collision.correction import CorrectionSettings, Solver
+from mi20.estimator.settings import EstimatorConfig
+from mi20.runtime.warmup import warm_up
+
+
+@pytest.mark.parametrize("solver", ["islands", "events"])
+def test_the_scene_corrects_a_collision(solver):
+    assert warm_up(EstimatorConfig(collision=CorrectionSettings(solver=Solver(solver)))) > 0
