@@ -40,9 +40,15 @@ def pages() -> list[Path]:
 
 
 def inline_code(text: str) -> list[str]:
-    """The text of every inline code span, outside fenced code blocks."""
+    """The text of every inline code span (which may wrap within its paragraph), outside
+    fenced and indented code blocks."""
     prose = re.sub(r"^```.*?^```", "", text, flags=re.M | re.S)
-    return re.findall(r"`([^`\n]+)`", prose)
+    spans = []
+    for paragraph in re.split(r"\n\s*\n", prose):
+        if all(line.startswith("    ") for line in paragraph.splitlines()):
+            continue  # an indented code block
+        spans += [" ".join(span.split()) for span in re.findall(r"`([^`]+)`", paragraph)]
+    return spans
 
 
 def cited_paths(text: str) -> list[str]:
