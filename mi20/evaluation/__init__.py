@@ -1,21 +1,29 @@
 """Measuring the system: the paper's evaluation and its criterion, the published figures, the
-bench, the latency, re-identification and wiggle evaluations, and the scripted demo.
+bench, the latency, re-identification and wiggle evaluations, and the scripted demo. Each
+evaluation has the shape of ``Evaluation``: its jobs, a job's run, the summary, the verdict.
 """
 
 from mi20.exports import lazy_exports
 
 __all__ = [
     "ALL_VARIANTS",
+    "AutoReidEvaluation",
     "Breach",
     "DemoRun",
+    "Evaluation",
+    "LatencyEvaluation",
+    "PaperEvaluation",
     "Row",
     "RunResult",
     "SwapCounter",
     "Variant",
+    "Verdict",
+    "WiggleEvaluation",
     "evaluate",
     "head_on",
     "judge",
     "observe",
+    "run_all",
     "run_head_on",
     "run_job",
     "summarise",
@@ -25,6 +33,13 @@ __all__ = [
 ]
 
 __getattr__, __dir__ = lazy_exports(__name__, {
+    "Evaluation": "base",
+    "Verdict": "base",
+    "run_all": "base",
+    "PaperEvaluation": "paper",
+    "LatencyEvaluation": "latency",
+    "AutoReidEvaluation": "autoreid",
+    "WiggleEvaluation": "wiggle",
     "Variant": "paper",
     "RunResult": "paper",
     "Row": "paper",

@@ -16,6 +16,10 @@ from mi20.estimator.motion import Control
 from mi20.estimator.settings import EstimatorConfig
 from mi20.sim.game import Game
 
+#: The pipeline's goal (``mi20 bench --pipeline``): its p50 latency, camera frame to radio
+#: frame, within this multiple of the no-work floor's.
+FLOOR_GOAL = 1.3
+
 
 def reference(config: EstimatorConfig) -> EstimatorConfig:
     """What the estimator was before bounded islands and batched filters: filterpy's EKF per
@@ -28,10 +32,30 @@ def reference(config: EstimatorConfig) -> EstimatorConfig:
 
 def time_estimator(case: str, game: Game, config: EstimatorConfig, clock_ns: Callable[[], int],
                    runs: int = 1) -> list[dict]:
-    """Stage timings (ms, by ``clock_ns``) of every frame of the game through
-    ``Estimator.process``, split by whether a collision was corrected: p50 and p99 of the
-    first run, and (``max_ms``) the worst frame that is slow in every run: a stall of the
-    machine hits one run, a frame that is slow by itself all of them."""
+    """Stage timings (ms) of every frame of the game through ``Estimator.process``, split by
+    whether a collision was corrected.
+
+    Parameters
+    ----------
+    case : str
+        The name the rows carry.
+    game : Game
+        The recorded game; the estimator is told its field.
+    config : EstimatorConfig
+        The estimator's configuration (its field replaced by the game's).
+    clock_ns : callable
+        A clock in ns, read around each stage.
+    runs : int
+        How often the game is timed.
+
+    Returns
+    -------
+    list of dict
+        Per stage (and ``total``), without and with a corrected collision: the frames, p50
+        and p99 of the first run, ``max_ms`` the worst frame that is slow in every run (a
+        stall of the machine hits one run, a frame that is slow by itself all of them), and
+        the p99 of the contacts.
+    """
     config = dataclasses.replace(config, field=dataclasses.replace(
         config.field, length=game.field.length, width=game.field.width,
         goal_width=game.field.goal_width, goal_depth=game.field.goal_depth,

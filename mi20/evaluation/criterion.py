@@ -1,25 +1,20 @@
-"""The criterion the evaluation is held to: the correction never hurts.
-
-For every scenario: ``full`` correction with ``global`` gating swaps no ID at all; for each
-gating, ``full`` swaps in no more runs than no correction (``off``); and each scenario made
-to be hard (the new ones and every mismatched one) is: ``off`` with ``nearest`` gating swaps
-in some of its runs, or it proves nothing. The
-paper's three scenarios also keep the paper's results: no swap with ``full`` in either gating,
-Table I's shape for ``off`` (it swaps), and average and peak MC below the paper's. How
-``no-physics`` compares with ``off`` is reported in the table, not judged: the issue that
-set this criterion asks for ``off``'s shape only.
+"""The criterion the paper's evaluation is held to: the correction never hurts
+(docs/notes/evaluation.md, "The criterion").
 """
 
 from __future__ import annotations
 
-from collections.abc import Iterable
+from collections.abc import Callable, Iterable
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 from mi20.collision.correction import CollisionMode
 from mi20.estimator.gating import GatingMethod
 from mi20.evaluation import published as paper
-from mi20.evaluation.paper import Row
 from mi20.sim.scenarios import SCENARIOS
+
+if TYPE_CHECKING:  # paper.py judges by this module: Row is only a type here
+    from mi20.evaluation.paper import Row
 
 FULL, OFF = CollisionMode.FULL, CollisionMode.OFF
 NEAREST, GLOBAL = GatingMethod.NEAREST, GatingMethod.GLOBAL
@@ -38,7 +33,18 @@ class Breach:
 
 
 def judge(rows: Iterable[Row]) -> list[Breach]:
-    """Every breach of the criterion in these results (nothing if it holds)."""
+    """Every breach of the criterion in these results (nothing if it holds).
+
+    Parameters
+    ----------
+    rows : iterable of Row
+        The paper evaluation's rows: per scenario and variant, over all its runs.
+
+    Returns
+    -------
+    list of Breach
+        In scenario order, then rule by rule.
+    """
     by = {(r.scenario, r.mode, r.gating): r for r in rows}
     breaches = []
     for scenario in dict.fromkeys(s for s, _, _ in by):
@@ -65,7 +71,8 @@ def judge(rows: Iterable[Row]) -> list[Breach]:
     return breaches
 
 
-def _paper_results(scenario: str, row) -> list[Breach]:
+def _paper_results(scenario: str,
+                   row: Callable[[CollisionMode, GatingMethod], Row | None]) -> list[Breach]:
     """The paper's scenarios keep the paper's results: Table I's shape and its MC errors."""
     out = []
     full, off = row(FULL, NEAREST), row(OFF, NEAREST)

@@ -31,16 +31,34 @@ class DemoRun:
 
     @property
     def first_swap(self) -> int | None:
+        """The frame number of the first swapped frame, None if none swapped."""
         return next((f.state.frame_number for f in self.frames if f.swapped), None)
 
     @property
     def contact_frames(self) -> list[int]:
+        """The frame numbers of the frames with a contact."""
         return [f.state.frame_number for f in self.frames if f.state.contacts]
 
 
 def run_head_on(config: EstimatorConfig, mode: CollisionMode, seed: int = 0,
                 speed: float = 2.0) -> DemoRun:
-    """Two robots meeting head-on at ``speed`` each, through the estimator in ``mode``."""
+    """Two robots meeting head-on at ``speed`` each, through the estimator in ``mode``.
+
+    Parameters
+    ----------
+    config : EstimatorConfig
+        The estimator's configuration (its collision mode replaced by ``mode``).
+    mode : CollisionMode
+        How collisions are corrected.
+    seed : int
+        Seeds vision's noise and order (``scripted.head_on``).
+    speed : float
+        Each robot's top speed (m/s).
+
+    Returns
+    -------
+    DemoRun
+    """
     config = dataclasses.replace(config, collision=dataclasses.replace(config.collision, mode=mode))
     script = head_on(speed=speed, seed=seed, half_length=config.robot.half_length)
     estimator = Estimator(config, script[0].truth)

@@ -1,11 +1,5 @@
-"""The paper's evaluation: ID swaps and positional errors of the estimator on recorded runs.
-
-Counting follows the paper. An own robot's ID whose estimate now lies nearer another true
-robot than its own has swapped; the swap is counted, the robots are re-identified (as the
-paper's operator did) and the run goes on. Positional errors are distances from the
-prediction (MP) and from the corrected prediction (MC) to the measurement that follows:
-"typical" for a moving robot away from any collision, "peak" and "average" over the frames
-of one collision (a robot touching another, from the simulator's truth).
+"""The paper's evaluation: ID swaps and positional errors of the estimator on recorded runs,
+counted as the paper counted them (docs/notes/evaluation.md, "The paper's evaluation").
 """
 
 from __future__ import annotations
@@ -22,6 +16,8 @@ from mi20.estimator.gating import GatingMethod
 from mi20.estimator.loop import Clock, Estimator
 from mi20.estimator.motion import Control
 from mi20.estimator.settings import EstimatorConfig, FieldConfig
+from mi20.evaluation import criterion
+from mi20.evaluation.base import Verdict
 from mi20.evaluation.swaps import swapped_ids
 from mi20.geometry import Pose
 from mi20.sim.physics import Team
@@ -99,6 +95,7 @@ class _Frame:
 
 
 def _prepare(recording: Recording, wheel_base: float) -> list[_Frame]:
+    """Each recorded frame as every variant reads it (``wheel_base`` in m)."""
     out = []
     for recorded in recording.frames:
         camera = recorded.camera
@@ -121,8 +118,27 @@ def _prepare(recording: Recording, wheel_base: float) -> list[_Frame]:
 def evaluate(recording: Recording, variant: Variant, base: EstimatorConfig,
              keep_trace: bool = False, clock: Clock | None = None,
              prepared: list[_Frame] | None = None) -> RunResult:
-    """Run the estimator over a recording; count swaps and collect positional errors. With
-    ``clock`` (ns) each frame's correction is timed and the slowest kept."""
+    """Run the estimator over a recording; count swaps and collect positional errors.
+
+    Parameters
+    ----------
+    recording : Recording
+        One recorded run of a scenario.
+    variant : Variant
+        The collision mode and gating to run the estimator in.
+    base : EstimatorConfig
+        The configuration the variant changes (``variant_config``).
+    keep_trace : bool
+        Keep every frame's errors per robot in ``RunResult.trace`` (for plots).
+    clock : Clock, optional
+        A clock in ns: each frame's correction is timed and the slowest kept.
+    prepared : list of _Frame, optional
+        ``_prepare(recording, base.robot.wheel_base)``, when made once for all variants.
+
+    Returns
+    -------
+    RunResult
+    """
     field_size = SCENARIOS[recording.scenario].field_size
     estimator = Estimator(variant_config(base, field_size, variant), recording.own_start)
     swaps = lost_while_seen = 0
@@ -190,7 +206,26 @@ def _typical(series: list[tuple[int, float, float, bool, float]]) -> list[float]
 
 def run_job(scenario: str, seed: int, variants: Sequence[Variant], base: EstimatorConfig,
             keep_trace: bool = False, clock: Clock | None = None) -> list[RunResult]:
-    """Record one run of a scenario and evaluate it in every variant (one worker's job)."""
+    """Record one run of a scenario and evaluate it in every variant (one worker's job).
+
+    Parameters
+    ----------
+    scenario : str
+        A scenario's name (``mi20.sim.scenarios.SCENARIOS``).
+    seed : int
+        Seeds the recorded run.
+    variants : sequence of Variant
+        The ways to run the estimator over the same recording.
+    base : EstimatorConfig
+        The configuration each variant changes.
+    keep_trace, clock
+        As for ``evaluate``.
+
+    Returns
+    -------
+    list of RunResult
+        One per variant, in the order of ``variants``.
+    """
     recording = record(SCENARIOS[scenario], seed)
     prepared = _prepare(recording, base.robot.wheel_base)
     return [evaluate(recording, v, base, keep_trace, clock, prepared) for v in variants]
@@ -205,12 +240,14 @@ class Spread:
 
     @classmethod
     def of(cls, values_m: Iterable[float]) -> Spread:
+        """The spread of ``values_m`` (m) in cm; nan for none."""
         values = np.asarray(list(values_m), dtype=float) * 100.0
         if values.size == 0:
             return cls(math.nan, math.nan)
         return cls(float(values.mean()), float(values.std()))
 
     def as_dict(self) -> dict[str, float | None]:
+        """Mean and std rounded to 4 decimals, None for nan (as results.json has them)."""
         return {k: (None if math.isnan(v) else round(v, 4))
                 for k, v in (("mean", self.mean), ("std", self.std))}
 
@@ -267,3 +304,81 @@ def summarise(results: Iterable[RunResult]) -> list[Row]:
             max((r.worst_correct_ms for r in runs), default=math.nan),
         ))
     return rows
+
+
+def per_run(results: Iterable[RunResult]) -> list[dict]:
+    """Per run, by scenario and seed: its world as drawn, and the swaps in each variant."""
+    runs: dict[tuple[str, int], dict] = {}
+    for r in sorted(results, key=lambda r: (r.scenario, r.seed)):
+        entry = runs.setdefault((r.scenario, r.seed), {
+            "scenario": r.scenario, "seed": r.seed, "world": r.world, "swaps": {}})
+        entry["swaps"][f"{r.variant.mode}/{r.variant.gating}"] = r.swaps
+    return list(runs.values())
+
+
+@dataclass(frozen=True, slots=True)
+class PaperJob:
+    """One recorded run, evaluated in every variant; the first job keeps traces for plots."""
+
+    scenario: str
+    seed: int
+    keep_trace: bool = False
+
+
+@dataclass(frozen=True, slots=True)
+class PaperSummary:
+    """The rows, each run's world and swaps (``per_run``), and the traced run for plots."""
+
+    rows: tuple[Row, ...]
+    runs: list[dict]
+    traced: RunResult | None
+
+
+@dataclass(frozen=True, slots=True)
+class PaperEvaluation:
+    """``runs`` seeds of each scenario, from ``seed`` on, in every variant of ``ALL_VARIANTS``.
+
+    Attributes
+    ----------
+    config : EstimatorConfig
+        The configuration each variant changes.
+    scenarios : tuple of str
+        The scenarios' names.
+    runs : int
+        Runs per scenario.
+    seed : int
+        The first run's seed; the others follow it.
+    clock : Clock, optional
+        A clock in ns to time each frame's correction with (``evaluate``).
+    """
+
+    config: EstimatorConfig
+    scenarios: tuple[str, ...]
+    runs: int
+    seed: int = 0
+    clock: Clock | None = None
+
+    def jobs(self) -> list[PaperJob]:
+        """Every (scenario, seed), scenario by scenario; the first one keeps its traces."""
+        pairs = [(name, self.seed + k) for name in self.scenarios for k in range(self.runs)]
+        return [PaperJob(name, seed, k == 0) for k, (name, seed) in enumerate(pairs)]
+
+    def run(self, job: PaperJob) -> list[RunResult]:
+        """One job's run in every variant (``run_job``)."""
+        return run_job(job.scenario, job.seed, ALL_VARIANTS, self.config, job.keep_trace,
+                       self.clock)
+
+    def summarise(self, results: Sequence[list[RunResult]]) -> PaperSummary:
+        """The rows (``summarise``), the runs (``per_run``) and the first traced run."""
+        flat = [r for job in results for r in job]
+        traced = next((r for r in flat if r.trace is not None), None)
+        return PaperSummary(tuple(summarise(flat)), per_run(flat), traced)
+
+    def judge(self, summary: PaperSummary) -> Verdict:
+        """Met if the criterion holds (``criterion.judge``); each breach said in a line."""
+        breaches = criterion.judge(summary.rows)
+        if not breaches:
+            return Verdict(True, "full correction with global gating swaps in no run, and "
+                                 "full swaps in no more runs than off, in every scenario.")
+        scenarios = len({b.scenario for b in breaches})
+        return Verdict(False, f"in {scenarios} scenario(s):", tuple(str(b) for b in breaches))

@@ -1,4 +1,4 @@
-"""The paper's published figures (estimator.md section 6), to print beside ours."""
+"""The paper's published figures (docs/design/estimator.md, section 6), to print beside ours."""
 
 from __future__ import annotations
 

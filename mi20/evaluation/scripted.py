@@ -44,8 +44,36 @@ def head_on(
     seed: int = 0,
 ) -> list[ScriptedFrame]:
     """Robots 1 (from the left, heading 0) and 2 (from the right, heading pi) start at rest
-    far enough apart to speed up at ``acceleration`` to ``speed``, touch, and push against
-    each other standing still for 0.6 s more."""
+    far enough apart to speed up to ``speed``, touch, and push against each other standing
+    still for 0.6 s more.
+
+    Parameters
+    ----------
+    speed : float
+        Each robot's top speed (m/s).
+    fps : float
+        Vision's frame rate (frames/s).
+    acceleration : float
+        Each robot's acceleration up to ``speed`` (m/s^2).
+    half_length : float
+        Half a robot's side (m): they touch at twice this apart.
+    lateral_offset : float
+        How far (m) the robots' lines of travel lie apart (0: dead centre).
+    noise : VisionNoise, optional
+        Vision's errors (default: ``VisionNoise()``).
+    seed : int
+        Seeds vision's noise, its order and where in a frame the contact falls.
+
+    Returns
+    -------
+    list of ScriptedFrame
+        One per vision frame.
+
+    Raises
+    ------
+    ValueError
+        If ``speed``, ``acceleration`` or ``half_length`` is not positive.
+    """
     if not (speed > 0 and acceleration > 0 and half_length > 0):
         raise ValueError("speed, acceleration and half_length must be positive")
     noise = noise or VisionNoise()
@@ -78,7 +106,25 @@ def _run_up(t: float, speed: float, acceleration: float) -> float:
 def observe(
     t: float, number: int, truth: dict[int, Pose], noise: VisionNoise, rng: np.random.Generator
 ) -> VisionFrame:
-    """What vision reports of the truth: noisy, anonymous, shuffled."""
+    """What vision reports of the truth: noisy, anonymous, shuffled.
+
+    Parameters
+    ----------
+    t : float
+        The frame's timestamp (s).
+    number : int
+        The frame's number.
+    truth : dict of int to Pose
+        The true poses by robot id.
+    noise : VisionNoise
+        Vision's errors.
+    rng : numpy.random.Generator
+        Draws the noise, then the order.
+
+    Returns
+    -------
+    VisionFrame
+    """
     seen = [
         Pose(
             p.x + rng.normal(0.0, noise.position),

@@ -12,7 +12,18 @@ from mi20.geometry import Pose
 def swapped_ids(truth: Mapping[int, Pose], estimate: Mapping[int, Pose]) -> set[int]:
     """IDs whose estimate lies nearer another robot's true position than its own.
 
-    An id with no true robot (none known yet) is not judged; with no truth at all nothing is.
+    Parameters
+    ----------
+    truth : mapping of int to Pose
+        The true poses by robot id.
+    estimate : mapping of int to Pose
+        The estimated poses by robot id.
+
+    Returns
+    -------
+    set of int
+        The swapped ids. An id with no true robot counts as swapped (the nearest true robot
+        is always another's); with no truth at all nothing is judged.
     """
     if not truth:
         return set()
