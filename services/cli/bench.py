@@ -14,7 +14,7 @@ from rich.progress import Progress
 from rich.table import Table
 
 from mi20.estimator.settings import EstimatorConfig
-from mi20.evaluation.bench import reference, time_estimator
+from mi20.evaluation.bench import FLOOR_GOAL, reference, time_estimator
 from mi20.field import Field
 from mi20.services.cli import argtypes
 from mi20.services.system.pipeline import PipelineError, measure_all_in_one, measure_networked
@@ -95,10 +95,6 @@ def bench_table(rows: list[dict]) -> Table:
                       f"{row['max_ms']:.3f}", f"{row['contacts_p99']:g}", *shares,
                       end_section=row["stage"] == "total")
     return table
-
-
-#: The pipeline's goal: its p50 within this multiple of the no-work floor's.
-FLOOR_GOAL = 1.3
 
 
 def run_pipeline(args: argparse.Namespace, config: EstimatorConfig, console: Console) -> int:

@@ -1,17 +1,21 @@
-"""``mi20 eval``: the paper's evaluation on the simulated field, on all cores."""
+"""``mi20 eval``: one of the evaluations (the paper's, on all cores, or latency, autoreid,
+wiggle) run under a progress bar, its tables, plots and files."""
 
 from __future__ import annotations
 
 import argparse
+import contextlib
 import json
 import logging
 import math
 import multiprocessing
 import os
 import signal
-import statistics
 import time
+from collections.abc import Callable, Iterator
+from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 from rich.console import Console
 from rich.progress import BarColumn, MofNCompleteColumn, Progress, TimeElapsedColumn
@@ -20,12 +24,18 @@ from rich.table import Table
 from mi20.collision.correction import CollisionMode
 from mi20.estimator.gating import GatingMethod
 from mi20.estimator.settings import EstimatorConfig
-from mi20.evaluation import autoreid as autoreid_eval
-from mi20.evaluation import latency as latency_eval
 from mi20.evaluation import published as paper
-from mi20.evaluation import wiggle as wiggle_eval
-from mi20.evaluation.criterion import judge
-from mi20.evaluation.paper import ALL_VARIANTS, Row, RunResult, Spread, run_job, summarise
+from mi20.evaluation.autoreid import QUICK_MOTION, AutoReidEvaluation, AutoReidSummary
+from mi20.evaluation.base import Evaluation, Job, Result, Verdict
+from mi20.evaluation.latency import (
+    DEFAULT_LATENCIES,
+    SECONDS,
+    SPEEDS,
+    LatencyEvaluation,
+    LatencySummary,
+)
+from mi20.evaluation.paper import PaperEvaluation, PaperSummary, Row, RunResult, Spread
+from mi20.evaluation.wiggle import QUICK_REPAIR, ROBOTS, WiggleEvaluation, WiggleSummary
 from mi20.services.cli import argtypes
 from mi20.sim.scenarios import PAPER_SCENARIOS, SCENARIOS, SUITES
 
@@ -62,10 +72,13 @@ def add_parser(commands: argparse._SubParsersAction, common: argparse.ArgumentPa
                    help="processes to run in parallel (all cores)")
     p.add_argument("--config", type=Path, help="estimator TOML file (default: built-in)")
     p.add_argument("--latency", action="store_true",
-                   help="instead: measure latency compensation (40 ms camera latency, 20 ms "
-                        "command delay): the error of the state the decision acts on against "
-                        "the truth when its command acts, with and without compensation, at "
-                        "0.5, 1 and 1.5 m/s; writes DIR/latency.json")
+                   help="instead: measure latency compensation "
+                        f"({DEFAULT_LATENCIES.camera * 1000:g} ms camera latency, "
+                        f"{DEFAULT_LATENCIES.command * 1000:g} ms command delay): the error of "
+                        "the state the decision acts on against the truth when its command "
+                        "acts, with and without compensation, at "
+                        + ", ".join(f"{v:g}" for v in SPEEDS[:-1])
+                        + f" and {SPEEDS[-1]:g} m/s; writes DIR/latency.json")
     p.add_argument("--autoreid", action="store_true",
                    help="instead: measure automatic re-identification by commanded motion: "
                         "each run gets a swap injected (robots 1 and 2, a second in), the "
@@ -79,254 +92,75 @@ def add_parser(commands: argparse._SubParsersAction, common: argparse.ArgumentPa
                         "wrong; with the wiggle and without, --runs seeds each; prints the "
                         "repairs, the time to them and the false ones, and writes "
                         "DIR/wiggle.json")
-    p.add_argument("--seconds", type=argtypes.positive_float, default=20.0,
-                   help="with --latency: seconds of driving per run (20)")
+    p.add_argument("--seconds", type=argtypes.positive_float, default=SECONDS,
+                   help=f"with --latency: seconds of driving per run ({SECONDS:g})")
     p.set_defaults(handler=run)
 
 
 def run(args: argparse.Namespace, config: EstimatorConfig) -> int:
+    """Run the evaluation the arguments ask for, print its tables and verdict, write its files."""
     console = Console()
-    if args.latency:
-        return run_latency(args, config, console)
-    if args.autoreid:
-        return run_autoreid(args, config, console)
-    if args.wiggle:
-        return run_wiggle(args, config, console)
-    scenarios = list(dict.fromkeys(
-        [*SUITES.get(args.suite or ("" if args.scenario else "paper"), ()),
-         *(args.scenario or ())]))
-    jobs = [(name, args.seed + k) for name in scenarios for k in range(args.runs)]
+    chosen = _chosen(args, config)
+    evaluation = chosen.evaluation
     try:
-        results = _run_all(jobs, config, args.workers, console)
+        with _session_log_quiet(args.wiggle and not getattr(args, "verbose", False)):
+            results = run_with_progress(evaluation, console, chosen.label, chosen.workers,
+                                        chosen.keep_bar)
     except Interrupted as exc:
         console.print(f"mi20 eval: {exc}; nothing written")
         return 130
-    rows = summarise(results)
-    console.print(swaps_table(rows, scenarios))
-    for name in scenarios:
-        if name in PAPER_SCENARIOS:
-            console.print(errors_table(rows, name))
-    breaches = judge(rows)
-    console.print(verdict(breaches))
-    args.out.mkdir(parents=True, exist_ok=True)
-    path = args.out / "results.json"
-    path.write_text(json.dumps({
-        "seed": args.seed, "rows": [r.as_dict() for r in rows],
-        "criterion": [str(b) for b in breaches],
-        "runs": _runs(results),
-    }, indent=1))
-    traced = [r for r in results if r.trace is not None]
-    plots = write_plots(traced[0], args.out) if traced else []
-    console.print(f"Wrote {path}" + "".join(f", {p}" for p in plots))
-    return 1 if breaches and args.strict else 0
+    summary = evaluation.summarise(results)
+    verdict = evaluation.judge(summary)
+    chosen.report(evaluation, summary, verdict, args.out, console)
+    return 1 if args.strict and not verdict.met else 0
 
 
-def _runs(results: list[RunResult]) -> list[dict]:
-    """Per run: its world as drawn, and the swaps in each variant."""
-    runs: dict[tuple[str, int], dict] = {}
-    for r in sorted(results, key=lambda r: (r.scenario, r.seed)):
-        entry = runs.setdefault((r.scenario, r.seed), {
-            "scenario": r.scenario, "seed": r.seed, "world": r.world, "swaps": {}})
-        entry["swaps"][f"{r.variant.mode}/{r.variant.gating}"] = r.swaps
-    return list(runs.values())
+#: How an evaluation's summary and verdict are shown and written: (evaluation, summary,
+#: verdict, the folder to write in, the console).
+Report = Callable[[Any, Any, Verdict, Path, Console], None]
 
 
-#: Latency compensation's goal: at 1.5 m/s, the error at least this many times smaller.
-LATENCY_GOAL = 3.0
+@dataclass(frozen=True, slots=True)
+class _Chosen:
+    """The evaluation asked for, and how the shell runs and reports it."""
+
+    evaluation: Evaluation
+    label: str  # the progress bar's
+    report: Report
+    workers: int = 1
+    keep_bar: bool = False  # the paper's long runs keep it: it says how long they took
 
 
-def run_latency(args: argparse.Namespace, config: EstimatorConfig, console: Console) -> int:
-    """``--latency``: the table, the JSON, and whether the goal is met at 1.5 m/s."""
-    speeds = (0.5, 1.0, 1.5)
-    latencies = latency_eval.DEFAULT_LATENCIES
-    pairs = []
-    columns = _progress_columns()
-    try:
-        with Progress(*columns, console=console, transient=True) as progress:
-            task = progress.add_task("latency runs", total=2 * len(speeds))
-            for speed in speeds:
-                pair = []
-                for compensated in (False, True):
-                    pair.append(latency_eval.run(speed, compensated, latencies, args.seconds,
-                                                 args.seed, config))
-                    progress.advance(task)
-                pairs.append(tuple(pair))
-    except KeyboardInterrupt:
-        console.print("mi20 eval: interrupted; nothing written")
-        return 130
-    table = Table(title=f"Latency compensation: camera {latencies.camera * 1000:g} ms, "
-                        f"command {latencies.command * 1000:g} ms; error of the acted-on "
-                        "state against the truth when the command acts (mm)")
-    for column in ("speed (m/s)", "without: mean", "p95", "with: mean", "p95",
-                   "smaller by (mean)"):
-        table.add_column(column, justify="right")
-    rows = []
-    for plain, compensated in pairs:
-        ratio = plain.mean / compensated.mean if compensated.mean > 0 else math.inf
-        table.add_row(f"{plain.speed:g}", f"{plain.mean * 1000:.1f}",
-                      f"{plain.p95 * 1000:.1f}", f"{compensated.mean * 1000:.1f}",
-                      f"{compensated.p95 * 1000:.1f}", f"{ratio:.1f}x")
-        rows.append({"speed": plain.speed, "samples": len(plain.errors),
-                     "without_mean_m": plain.mean, "without_p95_m": plain.p95,
-                     "with_mean_m": compensated.mean, "with_p95_m": compensated.p95,
-                     "ratio": ratio})
-    console.print(table)
-    _write(args.out / "latency.json", {"camera_latency_s": latencies.camera,
-                                       "command_delay_s": latencies.command,
-                                       "seconds": args.seconds, "rows": rows}, console)
-    fastest = rows[-1]
-    met = fastest["ratio"] >= LATENCY_GOAL
-    console.print(f"{'Goal met' if met else 'Goal missed'}: at {fastest['speed']:g} m/s the "
-                  f"error is {fastest['ratio']:.1f}x smaller with compensation (goal: "
-                  f"{LATENCY_GOAL:g}x)")
-    return 0 if met or not args.strict else 1
-
-
-def run_autoreid(args: argparse.Namespace, config: EstimatorConfig, console: Console) -> int:
-    """``--autoreid``: the repairs of an injected swap per scenario, and the false ones."""
-    scenarios = list(dict.fromkeys(
+def _chosen(args: argparse.Namespace, config: EstimatorConfig) -> _Chosen:
+    """The evaluation the arguments ask for: latency, wiggle, autoreid or the paper's."""
+    if args.latency:
+        return _Chosen(LatencyEvaluation(config, args.seconds, args.seed), "latency runs",
+                       report_latency)
+    if args.wiggle:
+        return _Chosen(WiggleEvaluation(config, args.runs, args.seed), "wiggle runs",
+                       report_wiggle)
+    scenarios = tuple(dict.fromkeys(
         [*SUITES.get(args.suite or ("" if args.scenario else "paper"), ()),
          *(args.scenario or ())]))
-    results: dict[str, list] = {name: [] for name in scenarios}
-    columns = _progress_columns()
-    try:
-        with Progress(*columns, console=console, transient=True) as progress:
-            task = progress.add_task("autoreid runs", total=len(scenarios) * args.runs)
-            for name in scenarios:
-                for k in range(args.runs):
-                    results[name].append(autoreid_eval.run(name, args.seed + k, config))
-                    progress.advance(task)
-    except KeyboardInterrupt:
-        console.print("mi20 eval: interrupted; nothing written")
-        return 130
-    table = Table(title="Automatic re-identification: a swap injected a second in (robots 1 "
-                        "and 2), repaired by commanded motion alone")
-    for column in ("scenario", "runs", "repaired", "within 1 s of motion",
-                   "repair (s, median)", "free distinctive motion (s, median)",
-                   "runs with 1 s of it", "of them repaired in it", "false"):
-        table.add_column(column, justify="left" if column == "scenario" else "right")
-    rows = []
-    for name, runs in results.items():
-        repairs = [r for r in runs if r.repaired_after is not None]
-        quick = [r for r in repairs if r.motion_before_repair <= 1.0]
-        false = sum(r.false_reidentifications for r in runs)
-        moving = [r for r in runs if r.distinctive >= 1.0]  # a second to be repaired in
-        row = {"scenario": name, "runs": len(runs), "repaired": len(repairs),
-               "within_1s_of_motion": len(quick),
-               "repair_median_s": _median([r.repaired_after for r in repairs]),
-               "distinctive_median_s": _median([r.distinctive for r in runs]),
-               "with_1s_of_motion": len(moving),
-               "of_them_repaired_within_1s": sum(
-                   1 for r in moving if r.motion_before_repair is not None
-                   and r.motion_before_repair <= 1.0),
-               "false": false}
-        rows.append(row)
-        table.add_row(name, str(len(runs)), str(len(repairs)), str(len(quick)),
-                      f"{row['repair_median_s']:.2f}", f"{row['distinctive_median_s']:.2f}",
-                      str(row["with_1s_of_motion"]), str(row["of_them_repaired_within_1s"]),
-                      str(false))
-    console.print(table)
-    _write(args.out / "autoreid.json", {"rows": rows}, console)
-    total = sum(r["runs"] for r in rows)
-    quick = sum(r["within_1s_of_motion"] for r in rows)
-    false = sum(r["false"] for r in rows)
-    moving = sum(r["with_1s_of_motion"] for r in rows)
-    moving_quick = sum(r["of_them_repaired_within_1s"] for r in rows)
-    met = quick == total and false == 0
-    console.print(f"{'Goal met' if met else 'Goal missed'}: repaired within 1 s of motion in "
-                  f"{quick} of {total} runs; {false} false re-identifications. Of the "
-                  f"{moving} runs with at least 1 s of free distinctive motion, "
-                  f"{moving_quick} were repaired within it")
-    return 0 if met or not args.strict else 1
+    if args.autoreid:
+        return _Chosen(AutoReidEvaluation(config, scenarios, args.runs, args.seed),
+                       "autoreid runs", report_autoreid)
+    return _Chosen(PaperEvaluation(config, scenarios, args.runs, args.seed, time.perf_counter_ns),
+                   "runs", report_paper, args.workers, keep_bar=True)
 
 
-def run_wiggle(args: argparse.Namespace, config: EstimatorConfig, console: Console) -> int:
-    """``--wiggle``: crossed ids repaired by a turn in place, closed loop, and false ones."""
-    runs = [(case, wiggle, args.seed + k) for case in wiggle_eval.CASES
-            for wiggle in (True, False) for k in range(args.runs)]
-    results: dict[tuple[str, bool], list] = {}
-    columns = _progress_columns()
-    # each repair logs a line: the table counts them instead (unless -v asked for them)
-    quiet = logging.getLogger("mi20.runtime.session")
-    level = quiet.level
-    if not getattr(args, "verbose", False):
-        quiet.setLevel(logging.ERROR)
+@contextlib.contextmanager
+def _session_log_quiet(quiet: bool) -> Iterator[None]:
+    """With ``quiet``, the session's log holds back its line per repair (the wiggle's table
+    counts them) until the block ends."""
+    logger = logging.getLogger("mi20.runtime.session")
+    level = logger.level
+    if quiet:
+        logger.setLevel(logging.ERROR)
     try:
-        with Progress(*columns, console=console, transient=True) as progress:
-            task = progress.add_task("wiggle runs", total=len(runs))
-            for case, wiggle, seed in runs:
-                results.setdefault((case, wiggle), []).append(
-                    wiggle_eval.run(case, seed, wiggle, config))
-                progress.advance(task)
-    except KeyboardInterrupt:
-        console.print("mi20 eval: interrupted; nothing written")
-        return 130
+        yield
     finally:
-        quiet.setLevel(level)
-    table = Table(title=f"Identification by wiggle: {wiggle_eval.ROBOTS} mismatched robots "
-                        "standing still on the 5x5 field, closed loop")
-    for column in ("case", "wiggle", "runs", "ids crossed", "repaired",
-                   "from the doubt (s, median / max)", "from the wiggle (s, median / max)",
-                   "within 1 s of the wiggle", "crossed at the end", "false"):
-        table.add_column(column, justify="left" if column == "case" else "right")
-    rows = []
-    for (case, wiggle), found in results.items():
-        crossed = [r for r in found if r.crossed]
-        repairs = [r.repaired_after for r in crossed if r.repaired_after is not None]
-        moved = [r.after_motion for r in crossed if r.after_motion is not None]
-        row = {"case": case, "wiggle": wiggle, "runs": len(found), "crossed": len(crossed),
-               "repaired": len(repairs),
-               "repair_median_s": _median(repairs),
-               "repair_max_s": max(repairs) if repairs else math.nan,
-               "after_wiggle_median_s": _median(moved),
-               "after_wiggle_max_s": max(moved) if moved else math.nan,
-               "within_1s": sum(1 for t in moved if t <= 1.0),
-               "crossed_at_end": sum(r.crossed_at_end for r in found),
-               "false": sum(r.false for r in found)}
-        rows.append(row)
-        table.add_row(case, "yes" if wiggle else "no", str(row["runs"]), str(row["crossed"]),
-                      str(row["repaired"]),
-                      f"{row['repair_median_s']:.2f} / {row['repair_max_s']:.2f}",
-                      f"{row['after_wiggle_median_s']:.2f} / {row['after_wiggle_max_s']:.2f}",
-                      str(row["within_1s"]), str(row["crossed_at_end"]), str(row["false"]))
-    console.print(table)
-    _write(args.out / "wiggle.json", {"rows": rows}, console)
-    wiggled = [r for r in rows if r["wiggle"]]
-    crossed = sum(r["crossed"] for r in wiggled)
-    quick = sum(r["within_1s"] for r in wiggled)
-    false = sum(r["false"] for r in rows)
-    met = quick == crossed and false == 0
-    console.print(f"{'Goal met' if met else 'Goal missed'}: with the wiggle, crossed ids "
-                  f"repaired within 1 s of the first crossed robot's wiggle in {quick} of "
-                  f"{crossed} runs; {false} false re-identifications in all runs")
-    return 0 if met or not args.strict else 1
-
-
-def _progress_columns() -> tuple:
-    """A progress bar's columns: what, the bar, done of all, time so far."""
-    return ("[progress.description]{task.description}", BarColumn(), MofNCompleteColumn(),
-            TimeElapsedColumn())
-
-
-def _write(path: Path, figures: dict, console: Console) -> None:
-    """The figures as JSON at ``path`` (its folder made), and a line saying so."""
-    path.parent.mkdir(parents=True, exist_ok=True)
-    path.write_text(json.dumps(figures, indent=1))
-    console.print(f"Wrote {path}")
-
-
-def _median(values: list[float]) -> float:
-    """The median, or nan for none."""
-    return float(statistics.median(values)) if values else math.nan
-
-
-def verdict(breaches) -> str:
-    """One line if the criterion holds; otherwise every scenario that breaks it, and how."""
-    if not breaches:
-        return ("[green]Criterion holds[/]: full correction with global gating swaps in no "
-                "run, and full swaps in no more runs than off, in every scenario.")
-    lines = [f"[red]Criterion broken[/] in {len({b.scenario for b in breaches})} scenario(s):"]
-    return "\n".join(lines + [f"  {b}" for b in breaches])
+        logger.setLevel(level)
 
 
 class Interrupted(Exception):
@@ -337,13 +171,17 @@ class Interrupted(Exception):
         self.done, self.total = done, total
 
 
-def _run_all(jobs, config, workers, console) -> list[RunResult]:
-    """Every (scenario, seed) job on its own core; the first one keeps a trace for plots.
-    Ctrl-C (or SIGTERM) stops the workers at once and raises ``Interrupted``: the terminal
-    sends SIGINT to the whole process group, so the workers ignore it and are terminated."""
-    results: list[RunResult] = []
-    columns = _progress_columns()
-    tasks = [(*job, config, k == 0) for k, job in enumerate(jobs)]
+def run_with_progress(evaluation: Evaluation[Job, Result, Any], console: Console, label: str,
+                      workers: int = 1, keep_bar: bool = False) -> list[Result]:
+    """Every job of ``evaluation``, on ``workers`` processes, under one progress bar (left on
+    the console with ``keep_bar``).
+
+    The results come in the order the jobs finish (with one worker, their own). Ctrl-C (or
+    SIGTERM) stops the workers at once and raises ``Interrupted``: the terminal sends SIGINT
+    to the whole process group, so the workers ignore it and are terminated.
+    """
+    jobs = evaluation.jobs()
+    results: list[Result] = []
     pool = None
     stops = {signal.SIGINT, signal.SIGTERM}
     previous_term = signal.getsignal(signal.SIGTERM)
@@ -356,13 +194,16 @@ def _run_all(jobs, config, workers, console) -> list[RunResult]:
             pool = multiprocessing.Pool(workers, initializer=_worker_signals)
         signal.signal(signal.SIGTERM, signal.default_int_handler)
         signal.pthread_sigmask(signal.SIG_UNBLOCK, stops)
-        with Progress(*columns, console=console, transient=False) as progress:
-            task = progress.add_task("runs", total=len(jobs))
-            for k_results in (pool.imap_unordered(_job, tasks) if pool else map(_job, tasks)):
-                results += k_results
+        with Progress("[progress.description]{task.description}", BarColumn(),
+                      MofNCompleteColumn(), TimeElapsedColumn(), console=console,
+                      transient=not keep_bar) as progress:
+            task = progress.add_task(label, total=len(jobs))
+            run = evaluation.run
+            for result in (pool.imap_unordered(run, jobs) if pool else map(run, jobs)):
+                results.append(result)
                 progress.advance(task)
     except KeyboardInterrupt:
-        raise Interrupted(len({(r.scenario, r.seed) for r in results}), len(jobs)) from None
+        raise Interrupted(len(results), len(jobs)) from None
     finally:
         signal.pthread_sigmask(signal.SIG_UNBLOCK, stops)
         signal.signal(signal.SIGTERM, previous_term)
@@ -380,19 +221,127 @@ def _worker_signals() -> None:
     signal.pthread_sigmask(signal.SIG_UNBLOCK, {signal.SIGINT, signal.SIGTERM})
 
 
-def _job(job) -> list[RunResult]:
-    name, seed, config, keep_trace = job
-    return run_job(name, seed, ALL_VARIANTS, config, keep_trace, time.perf_counter_ns)
+def report_paper(evaluation: PaperEvaluation, summary: PaperSummary, verdict: Verdict,
+                 out: Path, console: Console) -> None:
+    """Tables I-IV, the criterion's verdict, results.json and the two plots."""
+    scenarios = list(evaluation.scenarios)
+    console.print(swaps_table(summary.rows, scenarios))
+    for name in scenarios:
+        if name in PAPER_SCENARIOS:
+            console.print(errors_table(summary.rows, name))
+    console.print(criterion_line(verdict))
+    out.mkdir(parents=True, exist_ok=True)
+    path = out / "results.json"
+    path.write_text(json.dumps({
+        "seed": evaluation.seed, "rows": [r.as_dict() for r in summary.rows],
+        "criterion": list(verdict.breaches), "runs": summary.runs,
+    }, indent=1))
+    plots = write_plots(summary.traced, out) if summary.traced is not None else []
+    console.print(f"Wrote {path}" + "".join(f", {p}" for p in plots))
 
+
+def report_latency(evaluation: LatencyEvaluation, summary: LatencySummary, verdict: Verdict,
+                   out: Path, console: Console) -> None:
+    """The latency table, latency.json and whether the goal is met."""
+    console.print(latency_table(summary))
+    _write(out / "latency.json", summary.as_dict(), console)
+    console.print(goal_line(verdict))
+
+
+def report_autoreid(evaluation: AutoReidEvaluation, summary: AutoReidSummary,
+                    verdict: Verdict, out: Path, console: Console) -> None:
+    """The repairs per scenario, autoreid.json and whether the goal is met."""
+    console.print(autoreid_table(summary))
+    _write(out / "autoreid.json", summary.as_dict(), console)
+    console.print(goal_line(verdict))
+
+
+def report_wiggle(evaluation: WiggleEvaluation, summary: WiggleSummary, verdict: Verdict,
+                  out: Path, console: Console) -> None:
+    """The repairs per case, wiggle.json and whether the goal is met."""
+    console.print(wiggle_table(summary))
+    _write(out / "wiggle.json", summary.as_dict(), console)
+    console.print(goal_line(verdict))
+
+
+def goal_line(verdict: Verdict) -> str:
+    """Whether the goal was met, and the finding."""
+    return f"{'Goal met' if verdict.met else 'Goal missed'}: {verdict.finding}"
+
+
+def criterion_line(verdict: Verdict) -> str:
+    """One line if the criterion holds; otherwise every scenario that breaks it, and how."""
+    if verdict.met:
+        return f"[green]Criterion holds[/]: {verdict.finding}"
+    return "\n".join([f"[red]Criterion broken[/] {verdict.finding}",
+                      *(f"  {b}" for b in verdict.breaches)])
+
+
+def _write(path: Path, figures: dict, console: Console) -> None:
+    """The figures as JSON at ``path`` (its folder made), and a line saying so."""
+    path.parent.mkdir(parents=True, exist_ok=True)
+    path.write_text(json.dumps(figures, indent=1))
+    console.print(f"Wrote {path}")
+
+
+def latency_table(summary: LatencySummary) -> Table:
+    """The errors per speed (mm), without compensation and with it."""
+    latencies = summary.latencies
+    table = Table(title=f"Latency compensation: camera {latencies.camera * 1000:g} ms, "
+                        f"command {latencies.command * 1000:g} ms; error of the acted-on "
+                        "state against the truth when the command acts (mm)")
+    for column in ("speed (m/s)", "without: mean", "p95", "with: mean", "p95",
+                   "smaller by (mean)"):
+        table.add_column(column, justify="right")
+    for row in summary.rows:
+        table.add_row(f"{row.speed:g}", f"{row.without_mean_m * 1000:.1f}",
+                      f"{row.without_p95_m * 1000:.1f}", f"{row.with_mean_m * 1000:.1f}",
+                      f"{row.with_p95_m * 1000:.1f}", f"{row.ratio:.1f}x")
+    return table
+
+
+def autoreid_table(summary: AutoReidSummary) -> Table:
+    """Per scenario: the injected swaps repaired, how quickly, and the false ones."""
+    quick = f"{QUICK_MOTION:g} s"
+    table = Table(title="Automatic re-identification: a swap injected a second in (robots 1 "
+                        "and 2), repaired by commanded motion alone")
+    for column in ("scenario", "runs", "repaired", f"within {quick} of motion",
+                   "repair (s, median)", "free distinctive motion (s, median)",
+                   f"runs with {quick} of it", "of them repaired in it", "false"):
+        table.add_column(column, justify="left" if column == "scenario" else "right")
+    for row in summary.rows:
+        table.add_row(row.scenario, str(row.runs), str(row.repaired),
+                      str(row.within_1s_of_motion), f"{row.repair_median_s:.2f}",
+                      f"{row.distinctive_median_s:.2f}", str(row.with_1s_of_motion),
+                      str(row.of_them_repaired_within_1s), str(row.false))
+    return table
+
+
+def wiggle_table(summary: WiggleSummary) -> Table:
+    """Per case, with the wiggle and without: the crossed ids repaired, how quickly, the
+    false ones."""
+    table = Table(title=f"Identification by wiggle: {ROBOTS} mismatched robots "
+                        "standing still on the 5x5 field, closed loop")
+    for column in ("case", "wiggle", "runs", "ids crossed", "repaired",
+                   "from the doubt (s, median / max)", "from the wiggle (s, median / max)",
+                   f"within {QUICK_REPAIR:g} s of the wiggle", "crossed at the end", "false"):
+        table.add_column(column, justify="left" if column == "case" else "right")
+    for row in summary.rows:
+        table.add_row(row.case, "yes" if row.wiggle else "no", str(row.runs), str(row.crossed),
+                      str(row.repaired), f"{row.repair_median_s:.2f} / {row.repair_max_s:.2f}",
+                      f"{row.after_wiggle_median_s:.2f} / {row.after_wiggle_max_s:.2f}",
+                      str(row.within_1s), str(row.crossed_at_end), str(row.false))
+    return table
 
 
 def _cell(spread: Spread) -> str:
+    """A spread as a table cell (cm), or - for none."""
     if math.isnan(spread.mean):
         return "-"
     return f"{spread.mean:.3f} ± {spread.std:.3f}"
 
 
-def swaps_table(rows: list[Row], scenarios: list[str]) -> Table:
+def swaps_table(rows: tuple[Row, ...], scenarios: list[str]) -> Table:
     """Table I: per scenario and variant, runs with an ID swap, runs with a lost robot and
     the slowest frame's correction; the paper's Table I beside ours for its scenarios."""
     table = Table(title="Table I: runs with an ID swap, of the runs [paper: swaps in 50]",
@@ -423,7 +372,7 @@ def swaps_table(rows: list[Row], scenarios: list[str]) -> Table:
     return table
 
 
-def errors_table(rows: list[Row], scenario: str) -> Table:
+def errors_table(rows: tuple[Row, ...], scenario: str) -> Table:
     """Tables II-IV: positional errors (cm) with correction on, ours beside the paper's."""
     table = Table(title=f"Positional errors (cm), {scenario}, correction 'full'")
     table.add_column("")

@@ -28,9 +28,9 @@ def add_parser(commands: argparse._SubParsersAction, common: argparse.ArgumentPa
             "pushing in facing pairs and 11 opponents, at 100 camera frames/s, for --minutes. "
             "Reports the memory growth (MB/h, fitted after the first fifth of the run), the "
             "camera-frame-to-radio-frame latency p50/p99 per --window, and the camera frames "
-            "the estimator never answered. Goals: growth < 10 MB/h, no frame lost, no "
-            "window's p99 above twice the first's. The verdict is the last line; the exit "
-            "code is 0 only if every goal is met (130 if interrupted)."
+            f"the estimator never answered. Goals: growth < {GROWTH_GOAL:g} MB/h, no frame "
+            f"lost, no window's p99 above {STEADY_GOAL:g}x the first's. The verdict is the "
+            "last line; the exit code is 0 only if every goal is met (130 if interrupted)."
         ),
     )
     p.add_argument("--minutes", type=argtypes.positive_float, default=30.0,
