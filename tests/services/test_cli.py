@@ -110,3 +110,51 @@ def test_mi20_eval_wiggle_prints_the_cases_and_writes_the_figures(tmp_path, caps
     assert by_case[("crossed-at-start", True)]["within_1s"] == 1
     assert by_case[("crossed-at-start", False)]["repaired"] == 0
     assert by_case[("no-swap", True)]["false"] == 0
+
+
+class _Squares:
+    """A made-up evaluation: each job's square; Ctrl-C at job ``stop``."""
+
+    def __init__(self, jobs, stop=None):
+        self._jobs, self.stop = jobs, stop
+
+    def jobs(self):
+        return self._jobs
+
+    def run(self, job):
+        if job == self.stop:
+            raise KeyboardInterrupt
+        return job * job
+
+    def summarise(self, results):
+        return sorted(results)
+
+    def judge(self, summary):
+        from mi20.evaluation.base import Verdict
+
+        return Verdict(sum(summary) < 100, f"{sum(summary)}")
+
+
+@pytest.mark.parametrize("workers", [1, 2])
+def test_every_evaluation_runs_under_the_one_progress_helper(workers):
+    from rich.console import Console
+
+    from mi20.services.cli.evaluate import run_with_progress
+
+    results = run_with_progress(_Squares([1, 2, 3, 4]), Console(quiet=True), "squares", workers)
+    assert sorted(results) == [1, 4, 9, 16]
+    if workers == 1:
+        assert results == [1, 4, 9, 16]  # in the order of the jobs
+
+
+def test_ctrl_c_during_the_runs_says_how_many_finished():
+    import signal
+
+    from rich.console import Console
+
+    from mi20.services.cli.evaluate import Interrupted, run_with_progress
+
+    term = signal.getsignal(signal.SIGTERM)
+    with pytest.raises(Interrupted, match="interrupted after 2 of 4 runs"):
+        run_with_progress(_Squares([1, 2, 3, 4], stop=3), Console(quiet=True), "squares")
+    assert signal.getsignal(signal.SIGTERM) is term  # put back
