@@ -158,3 +158,15 @@ def test_ctrl_c_during_the_runs_says_how_many_finished():
     with pytest.raises(Interrupted, match="interrupted after 2 of 4 runs"):
         run_with_progress(_Squares([1, 2, 3, 4], stop=3), Console(quiet=True), "squares")
     assert signal.getsignal(signal.SIGTERM) is term  # put back
+
+
+def test_mi20_eval_interrupted_writes_nothing_and_exits_130(tmp_path, capsys, monkeypatch):
+    from mi20.evaluation.latency import LatencyEvaluation
+
+    def interrupted(_self, _job):
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(LatencyEvaluation, "run", interrupted)
+    assert main(["eval", "--latency", "--out", str(tmp_path)]) == 130
+    assert "mi20 eval: interrupted after 0 of 6 runs; nothing written" in capsys.readouterr().out
+    assert not (tmp_path / "latency.json").exists()
