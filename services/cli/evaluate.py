@@ -103,7 +103,8 @@ def run(args: argparse.Namespace, config: EstimatorConfig) -> int:
     chosen = _chosen(args, config)
     evaluation = chosen.evaluation
     try:
-        with _session_log_quiet(args.wiggle and not getattr(args, "verbose", False)):
+        with _session_log_quiet(isinstance(evaluation, WiggleEvaluation)
+                                and not getattr(args, "verbose", False)):
             results = run_with_progress(evaluation, console, chosen.label, chosen.workers,
                                         chosen.keep_bar)
     except Interrupted as exc:
@@ -132,19 +133,20 @@ class _Chosen:
 
 
 def _chosen(args: argparse.Namespace, config: EstimatorConfig) -> _Chosen:
-    """The evaluation the arguments ask for: latency, wiggle, autoreid or the paper's."""
-    if args.latency:
-        return _Chosen(LatencyEvaluation(config, args.seconds, args.seed), "latency runs",
-                       report_latency)
-    if args.wiggle:
-        return _Chosen(WiggleEvaluation(config, args.runs, args.seed), "wiggle runs",
-                       report_wiggle)
+    """The evaluation the arguments ask for: latency, autoreid, wiggle (the first of them
+    asked for) or the paper's."""
     scenarios = tuple(dict.fromkeys(
         [*SUITES.get(args.suite or ("" if args.scenario else "paper"), ()),
          *(args.scenario or ())]))
+    if args.latency:
+        return _Chosen(LatencyEvaluation(config, args.seconds, args.seed), "latency runs",
+                       report_latency)
     if args.autoreid:
         return _Chosen(AutoReidEvaluation(config, scenarios, args.runs, args.seed),
                        "autoreid runs", report_autoreid)
+    if args.wiggle:
+        return _Chosen(WiggleEvaluation(config, args.runs, args.seed), "wiggle runs",
+                       report_wiggle)
     return _Chosen(PaperEvaluation(config, scenarios, args.runs, args.seed, time.perf_counter_ns),
                    "runs", report_paper, args.workers, keep_bar=True)
 

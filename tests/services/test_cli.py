@@ -170,3 +170,16 @@ def test_mi20_eval_interrupted_writes_nothing_and_exits_130(tmp_path, capsys, mo
     assert main(["eval", "--latency", "--out", str(tmp_path)]) == 130
     assert "mi20 eval: interrupted after 0 of 6 runs; nothing written" in capsys.readouterr().out
     assert not (tmp_path / "latency.json").exists()
+
+
+@pytest.mark.parametrize(("flags", "kind"), [
+    (["--latency", "--autoreid", "--wiggle"], "LatencyEvaluation"),
+    (["--autoreid", "--wiggle"], "AutoReidEvaluation"), (["--wiggle"], "WiggleEvaluation"),
+    ([], "PaperEvaluation")])
+def test_mi20_eval_runs_the_first_evaluation_asked_for(flags, kind):
+    from mi20.estimator.settings import EstimatorConfig
+    from mi20.services.cli import build_parser
+    from mi20.services.cli.evaluate import _chosen
+
+    chosen = _chosen(build_parser().parse_args(["eval", *flags]), EstimatorConfig())
+    assert type(chosen.evaluation).__name__ == kind
