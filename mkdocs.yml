@@ -87,11 +87,9 @@ nav:
       - The contact solver: design/contact-solver.md
       - Filtering and trust: design/filtering-and-trust.md
       - Decisions and what chose them: design/decisions.md
-  # Design notes: one line per docs/notes/<area>.md, as the notes are moved out of the
-  # docstrings, e.g. `- Contact physics: notes/collision.md`. A note left out of this list
-  # is still built and found by the search (MkDocs only logs it).
-  # - Design notes:
-  #     - Contact physics: notes/collision.md
+  # Design notes: one line per docs/notes/<area>.md, the notes moved out of the docstrings
+  - Design notes:
+      - The evaluations: notes/evaluation.md
   - Measurements:
       - The simulated field: simulated-field.md
       - The evaluation: evaluation.md
