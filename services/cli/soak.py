@@ -13,9 +13,10 @@ from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
 from rich.table import Table
 
 from mi20.estimator.settings import EstimatorConfig
+from mi20.evaluation.soak import GROWTH_GOAL, STEADY_GOAL
 from mi20.services.cli import argtypes
 from mi20.services.nodes.radio_port import PortUrlError
-from mi20.services.system.soak import GROWTH_GOAL, STEADY_GOAL, SoakReport, Window, soak
+from mi20.services.system.soak import SoakReport, Window, soak
 
 
 def add_parser(commands: argparse._SubParsersAction, common: argparse.ArgumentParser) -> None:

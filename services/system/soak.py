@@ -13,15 +13,10 @@ from dataclasses import dataclass
 import numpy as np
 
 from mi20.estimator.settings import EstimatorConfig
+from mi20.evaluation import soak as goals
+from mi20.evaluation.soak import WARM_UP
 from mi20.services.system.all_in_one import AllInOne, Summary, run_all_in_one
 from mi20.services.system.config import DecisionSettings, SimSettings, SystemConfig
-
-#: The goals of a 30-minute soak (issue 9): memory growth below this (MB/h), no frame
-#: lost, and the p99 steady: no window's above this multiple of the first window's.
-GROWTH_GOAL = 10.0
-STEADY_GOAL = 2.0
-#: Memory growth is fitted after this share of the run (allocators and caches warm up).
-WARM_UP = 0.2
 
 
 def soak_system(rate: float = 100.0) -> tuple[SystemConfig, EstimatorConfig]:
@@ -74,19 +69,12 @@ class SoakReport:
     @property
     def steadiness(self) -> float:
         """The worst window's p99 over the first window's (1: steady)."""
-        p99 = [w.p99_ms for w in self.windows if math.isfinite(w.p99_ms)]
-        return max(p99) / p99[0] if p99 and p99[0] > 0 else math.inf
+        return goals.steadiness([w.p99_ms for w in self.windows])
 
     def misses(self) -> list[str]:
-        """The goals this run missed, each said in a few words."""
-        out = []
-        if not self.growth_mb_per_h < GROWTH_GOAL:
-            out.append(f"memory grew {self.growth_mb_per_h:.1f} MB/h (goal < {GROWTH_GOAL:g})")
-        if self.lost:
-            out.append(f"{self.lost} of {self.camera_frames} frames lost (goal 0)")
-        if not self.steadiness <= STEADY_GOAL:
-            out.append(f"p99 rose to {self.steadiness:.1f}x the first window's "
-                       f"(goal <= {STEADY_GOAL:g}x)")
+        """The goals this run missed (``mi20.evaluation.soak``), each said in a few words."""
+        out = goals.misses(self.growth_mb_per_h, self.lost, self.camera_frames,
+                           self.steadiness)
         if self.summary.radio_failure:
             out.append(self.summary.radio_failure)
         if not self.summary.robots_stopped:
