@@ -5,20 +5,19 @@ from __future__ import annotations
 
 import asyncio
 import random
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import zmq
 import zmq.asyncio
 
 from mi20.protocol import fuzzing, messages
-from mi20.services.links import LinkOptions
 from mi20.services.nodes import VisionService
 from mi20.world import VisionFrame
 
-#: Inputs sent at a time, and how many may still be on their way when the next go: together
-#: fewer than the receiving link's high-water mark, beyond which a subscriber drops
-#: messages (ZeroMQ's rule for SUB sockets).
-BATCH = LinkOptions().high_water_mark // 2
+#: Inputs sent at a time: the next batch goes once all but the last are counted, so at most
+#: ``2 * BATCH`` are in flight, far fewer than the receiving link's queue (``QUEUED``) holds.
+BATCH = 5
 
 
 @dataclass
@@ -30,44 +29,55 @@ class ReceiverReport(fuzzing.FuzzReport):
     inputs_reported: int = 0  # to the progress bar
 
 
-def fuzz_vision_receiver(inputs: int, seed: int = 0, progress=None) -> ReceiverReport:
-    """``inputs`` mutated and random messages over loopback TCP into a vision receiver
-    running in this process; every one must be counted (received or rejected), the
-    receiver must live on, and a good frame must still come out at the end."""
+def fuzz_vision_receiver(inputs: int, seed: int = 0,
+                         progress: Callable[[int], None] | None = None) -> ReceiverReport:
+    """Mutated and random messages over loopback TCP into a vision receiver running here.
+
+    Every input must be counted (received or rejected), the receiver must live on, and a
+    good frame must still come out at the end.
+
+    Parameters
+    ----------
+    inputs : int
+        How many inputs to send.
+    seed : int
+        Seed of the inputs (the stream of ``fuzzing.fuzz_messages`` for the same seed).
+    progress : callable, optional
+        Called with the number of inputs sent since its last call.
+
+    Returns
+    -------
+    ReceiverReport
+        What the receiver counted, and ``problem`` if it died, lost inputs or stopped.
+    """
     return asyncio.run(_fuzz_vision_receiver(inputs, seed, progress))
 
 
-async def _fuzz_vision_receiver(inputs: int, seed: int, progress) -> ReceiverReport:
+async def _fuzz_vision_receiver(inputs: int, seed: int,
+                                progress: Callable[[int], None] | None) -> ReceiverReport:
     report = ReceiverReport("vision receiver")
     context = zmq.asyncio.Context()
     service = VisionService(context, "tcp://127.0.0.1:*", "tcp://127.0.0.1:*")
     await service.start()
-    camera = context.socket(zmq.PUB)
+    camera = context.socket(zmq.XPUB)  # a publisher that hears the receiver subscribe
     camera.setsockopt(zmq.LINGER, 0)
-    camera.setsockopt(zmq.SNDHWM, 10 * BATCH)  # never the limit: the sender waits first
+    # No high-water mark: BATCH bounds what is in flight. libzmq checks the mark against the
+    # peer's reads as last reported (every half mark, taken in at most once a millisecond
+    # while sending), so a mark of 50 silently dropped an input with 9 in flight.
+    camera.setsockopt(zmq.SNDHWM, 0)
     camera.connect(service.source.socket.getsockopt_string(zmq.LAST_ENDPOINT))
     stop = asyncio.Event()
     task = asyncio.create_task(service.run(stop))
-    source, loop = service.source, asyncio.get_running_loop()
+    source = service.source
 
     def counted() -> int:
         return source.received + source.rejected
 
     try:
-        # the subscription first: good frames until one is counted, then no more in flight
-        probe = messages.encode(VisionFrame(0.0, frame_number=0))
-        deadline = loop.time() + 10.0
-        while counted() == 0 and not task.done():
-            if loop.time() > deadline:
-                report.problem = "it took no frame in 10 s: the link never came up"
-                return report
-            await camera.send(probe)
-            await asyncio.sleep(0.05)
-        base, settled = counted(), loop.time()
-        while loop.time() - settled < 0.25:
-            await asyncio.sleep(0.05)
-            if counted() != base:
-                base, settled = counted(), loop.time()
+        if not await _subscribed(camera, task, 10.0):
+            report.problem = "it did not subscribe in 10 s: the link never came up"
+            return report
+        base = counted()  # 0: nothing was sent before
         received_before = source.received
         stream = fuzzing.mutations(fuzzing.seed_messages(), random.Random(seed))
         sent = 0
@@ -105,7 +115,19 @@ async def _fuzz_vision_receiver(inputs: int, seed: int, progress) -> ReceiverRep
     return report
 
 
-async def _until(condition, timeout: float) -> bool:
+async def _subscribed(camera: zmq.asyncio.Socket, task: asyncio.Task, timeout: float) -> bool:
+    """Wait until the receiver's subscription reaches ``camera``, from when on every input
+    sent reaches it (no slow joiner); False if the receiver died or ``timeout`` s passed."""
+    subscription = asyncio.ensure_future(camera.recv())
+    done, _ = await asyncio.wait({subscription, task}, timeout=timeout,
+                                 return_when=asyncio.FIRST_COMPLETED)
+    if subscription not in done:
+        subscription.cancel()
+        return False
+    return True
+
+
+async def _until(condition: Callable[[], bool], timeout: float) -> bool:
     """Wait (yielding to the receiver) until ``condition()`` holds; False on timeout."""
     loop = asyncio.get_running_loop()
     deadline = loop.time() + timeout

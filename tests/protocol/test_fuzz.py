@@ -42,6 +42,8 @@ def test_mi20_fuzz_feeds_every_decoder_and_a_running_vision_receiver(tmp_path, c
         assert row["inputs"] == 3000 and row["crashes"] == 0
     receiver = rows["vision receiver"]
     assert receiver["accepted"] + receiver["rejected"] == 3000  # every one counted
+    # the decoder's stream for the same seed: each input taken or refused as decode() did
+    assert receiver["accepted"] == rows["wire messages"]["accepted"]
     assert "Fuzzing" in capsys.readouterr().out
 
 
