@@ -10,8 +10,21 @@ from typing import Any
 
 def lazy_exports(package: str, exports: Mapping[str, str]
                  ) -> tuple[Callable[[str], Any], Callable[[], list[str]]]:
-    """``__getattr__`` and ``__dir__`` for ``package``: each public name, imported on first use
-    from the submodule ``exports`` names for it (PEP 562)."""
+    """``__getattr__`` and ``__dir__`` for ``package``: each public name imported on first use
+    (PEP 562).
+
+    Parameters
+    ----------
+    package : str
+        The package's dotted name, ``__name__`` in its ``__init__``.
+    exports : mapping of str to str
+        Each public name and the submodule (relative to ``package``) that defines it.
+
+    Returns
+    -------
+    tuple of callable
+        The package's ``__getattr__`` and ``__dir__``.
+    """
 
     def __getattr__(name: str) -> Any:
         module = exports.get(name)

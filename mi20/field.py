@@ -1,12 +1,6 @@
-"""The playing field: a polygon with goals and cut corners, its walls bodies of infinite mass.
-
-MiroSoT fields are not rectangles. Each end has a goal that robots and the ball can enter, and
-the four corners are cut by 45-degree walls. The boundary is one counter-clockwise polygon;
-each of its edges is a wall, modelled as a thick box lying outside the field with its inner
-face on the edge, so the correction treats a wall exactly like a robot that never moves (SAT,
-sweep, contact point and impulse all take it as it is). A goal post is a corner two wall boxes
-share.
-"""
+"""The playing field: a polygon with goals and cut corners, its walls boxes of infinite mass
+that the correction treats as robots that never move (``docs/notes/simulation.md``, "The
+field's walls")."""
 
 from __future__ import annotations
 
@@ -53,6 +47,7 @@ class Wall:
 
     @property
     def length(self) -> float:
+        """The wall's length (m)."""
         return math.dist(self.start, self.end)
 
     def clearance(self, x: float, y: float) -> float:
@@ -101,6 +96,7 @@ class Field:
 
     @property
     def has_goals(self) -> bool:
+        """Whether the ends have goals (a mouth and a depth above zero)."""
         return self.goal_depth > 0 and self.goal_width > 0
 
     @property
@@ -126,7 +122,8 @@ class Field:
 
     @property
     def walls(self) -> tuple[Wall, ...]:
-        """Every edge of the boundary as a wall, its box behind it."""
+        """Every edge of the boundary as a wall, its box (``WALL_THICKNESS`` deep) behind it,
+        in the order of ``boundary``."""
         points = self.boundary
         out = []
         for k, start in enumerate(points):

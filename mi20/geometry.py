@@ -1,4 +1,5 @@
-"""Robots as oriented rectangles: poses, corners, projections and the Separating Axis Theorem."""
+"""Robots as oriented rectangles: poses, corners, projections and the Separating Axis Theorem
+(``docs/design/estimator.md`` section 3)."""
 
 from __future__ import annotations
 
@@ -42,12 +43,27 @@ class Velocity:
 
 
 def moment_of_inertia(mass: float, box: Box) -> float:
-    """I = M (L^2 + W^2) / 12 with the full side lengths L = 2l and W = 2w."""
+    """A box's moment of inertia about its centre, ``I = M (L^2 + W^2) / 12`` with the full
+    side lengths ``L = 2l`` and ``W = 2w`` (``docs/design/estimator.md`` section 5).
+
+    Parameters
+    ----------
+    mass : float
+        The body's mass (kg).
+    box : Box
+        Its footprint.
+
+    Returns
+    -------
+    float
+        The moment of inertia (kg m^2).
+    """
     return mass * ((2 * box.half_length) ** 2 + (2 * box.half_width) ** 2) / 12.0
 
 
 def interpolate(start: Pose, end: Pose, t: float) -> Pose:
-    """Pose a fraction t of the way from start to end, turning the short way round."""
+    """The pose a fraction ``t`` of the way from ``start`` to ``end``, turning the short way
+    round (``t`` 0 gives ``start``, 1 gives ``end`` up to a whole turn)."""
     return Pose(
         start.x + t * (end.x - start.x),
         start.y + t * (end.y - start.y),
@@ -72,12 +88,26 @@ class Box:
         return math.hypot(self.half_length, self.half_width)
 
     def projection_radius(self, theta: float, ax: float, ay: float) -> float:
-        """R(a) = l |d.a| + w |n.a|: half the extent of the box along the unit axis a."""
+        """Half the extent of the box along a unit axis, ``R(a) = l |d.a| + w |n.a|``
+        (``docs/design/estimator.md`` section 3).
+
+        Parameters
+        ----------
+        theta : float
+            The box's heading (rad), which gives its unit heading ``d`` and normal ``n``.
+        ax, ay : float
+            The unit axis ``a``.
+
+        Returns
+        -------
+        float
+            ``R(a)`` (m).
+        """
         c, s = math.cos(theta), math.sin(theta)
         return self.half_length * abs(c * ax + s * ay) + self.half_width * abs(c * ay - s * ax)
 
     def corners(self, pose: Pose) -> list[Vector]:
-        """The four corners, counter-clockwise from front-left."""
+        """The four corners (m) of the box at ``pose``, counter-clockwise from front-left."""
         c, s = math.cos(pose.theta), math.sin(pose.theta)
         dx, dy = self.half_length * c, self.half_length * s
         nx, ny = -self.half_width * s, self.half_width * c
@@ -92,7 +122,20 @@ class Box:
 def circles_may_touch(
     centre_a: Vector, radius_a: float, centre_b: Vector, radius_b: float
 ) -> bool:
-    """Broad phase: True unless the two bounding circles are clearly apart."""
+    """Broad phase: True unless the two bounding circles are clearly apart.
+
+    Parameters
+    ----------
+    centre_a, centre_b : tuple of float
+        The circles' centres (m).
+    radius_a, radius_b : float
+        Their radii (m), usually ``Box.bounding_radius``.
+
+    Returns
+    -------
+    bool
+        Whether the circles overlap (touching counts as apart).
+    """
     reach = radius_a + radius_b
     dx, dy = centre_b[0] - centre_a[0], centre_b[1] - centre_a[1]
     return dx * dx + dy * dy < reach * reach

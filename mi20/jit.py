@@ -1,10 +1,6 @@
-"""numba's ``njit`` for mi20's compiled modules, with a cache that follows all their sources.
-
-numba checks a cached function against its own file only: a solver compiled with yesterday's
-kernels would keep them after the kernels changed. So the compiled modules share one cache
-folder named after a digest of all their sources; any change to any of them starts a new one.
-The folder is beside the package when it can be written, else in the user's cache.
-"""
+"""numba's ``njit`` for mi20's compiled modules, with one cache folder named after a digest of
+all their sources: numba checks a cached function against its own file only
+(``docs/notes/simulation.md``, "The compiled kernels' cache")."""
 
 from __future__ import annotations
 
@@ -20,12 +16,15 @@ COMPILED_IN = ("collision", "estimator")
 
 
 def compiled_sources(here: Path) -> list[Path]:
-    """Every module of the core that compiles with ``njit``, in a fixed order."""
+    """Every module under ``here`` (the ``mi20`` package's folder) that compiles with
+    ``njit``, in a fixed order: the sources the cache's digest follows."""
     return [path for folder in COMPILED_IN for path in sorted((here / folder).glob("*.py"))
             if "from mi20.jit import njit" in path.read_text(encoding="utf-8")]
 
 
 def _cache_dir() -> Path | None:
+    """The cache folder for these sources, beside the package if it can be written, else in
+    the user's cache; None if neither can."""
     here = Path(__file__).parent
     digest = hashlib.sha256()
     for path in compiled_sources(here):

@@ -1,4 +1,5 @@
-"""What goes into the estimator (a vision frame) and what comes out (the world state)."""
+"""What goes into the estimator (a vision frame) and what comes out (the world state), as
+``docs/design/estimator.md`` section 1 has them."""
 
 from __future__ import annotations
 
@@ -19,17 +20,31 @@ class BallDetection:
 
 @dataclass(frozen=True, slots=True)
 class VisionFrame:
-    """One camera frame: anonymous own-colour robots, opponents and balls, in any order;
-    ``own_ids`` the ids a vision system gave the own robots (one per entry of ``own``,
-    None where it gave none), or empty: anonymous, the paper's case."""
+    """One camera frame: anonymous own-colour robots, opponents and balls, in any order.
+
+    Attributes
+    ----------
+    timestamp : float
+        When the picture was taken (s).
+    own, opponents : tuple of Pose
+        The robots seen of each colour.
+    balls : tuple of BallDetection
+        The balls seen.
+    frame_number : int
+        The camera's count of its frames.
+    t_received : float or None
+        When the vision receiver took the frame in (Unix time, s; None before it did): the
+        reference the pipeline's per-stage latencies are measured from.
+    own_ids : tuple of int or None
+        The ids a vision system gave the own robots (one per entry of ``own``, None where it
+        gave none), or empty: anonymous, the paper's case.
+    """
 
     timestamp: float
     own: tuple[Pose, ...] = ()
     opponents: tuple[Pose, ...] = ()
     balls: tuple[BallDetection, ...] = ()
     frame_number: int = 0
-    #: when the vision receiver took the frame in (Unix time, s; None before it did): the
-    #: reference the pipeline's per-stage latencies are measured from
     t_received: float | None = None
     own_ids: tuple[int | None, ...] = ()
 
@@ -57,9 +72,13 @@ class Visibility(StrEnum):
 
 @dataclass(frozen=True, slots=True)
 class RobotState:
-    """A robot's estimate. ``predicted`` is the prediction for this frame as the filter made
-    it, ``corrected`` the same after collision correction (the paper's MP and MC refer to
-    them); ``collided`` says a collision was corrected this frame."""
+    """A robot's estimate for one frame.
+
+    ``predicted`` is the prediction for this frame as the filter made it, ``corrected`` the
+    same after collision correction (the paper's MP and MC refer to them; the loop of
+    ``docs/design/estimator.md`` section 2); ``collided`` says a collision was corrected
+    this frame.
+    """
 
     id: int
     pose: Pose
@@ -92,19 +111,44 @@ class Ahead:
 
 @dataclass(frozen=True, slots=True)
 class WorldState:
-    """The estimator's answer for one frame; own robots sorted by id."""
+    """The estimator's answer for one frame.
+
+    Attributes
+    ----------
+    timestamp : float
+        The vision frame's (s).
+    frame_number : int
+        The vision frame's.
+    own : tuple of RobotState
+        The own robots, sorted by id.
+    opponents : tuple of RobotState
+        The opponents' tracks.
+    ball : BallState or None
+        The ball, None before it was ever seen.
+    contacts : int
+        Contacts the correction resolved this frame.
+    unmatched_own : int
+        Own-colour detections no own robot took.
+    t_received : float or None
+        When the vision frame it answers was received (Unix time, s).
+    budget_hit : bool
+        Whether the contact solver ran out of its budget this frame.
+    ahead : Ahead or None
+        The own robots when the next command acts, if latency is compensated.
+    contact_points : tuple of (float, float)
+        Where the correction's contacts touched this frame (m; at most 256 are kept).
+    """
 
     timestamp: float
     frame_number: int
     own: tuple[RobotState, ...]
     opponents: tuple[RobotState, ...]
     ball: BallState | None
-    contacts: int  # contacts the correction resolved this frame
+    contacts: int
     unmatched_own: int = 0
-    t_received: float | None = None  # of the vision frame it answers
-    budget_hit: bool = False  # the contact solver ran out of its budget this frame
-    ahead: Ahead | None = None  # the own robots when the next command acts, if compensated
-    #: where the correction's contacts touched this frame (m; at most 256 are kept)
+    t_received: float | None = None
+    budget_hit: bool = False
+    ahead: Ahead | None = None
     contact_points: tuple[tuple[float, float], ...] = ()
 
     def robot(self, robot_id: int) -> RobotState:

@@ -1,10 +1,5 @@
-"""The simulated overhead camera: noisy, anonymous, shuffled detections, with the truth kept.
-
-Like MI20's vision, it reports own-colour robots and opponents without identities, in any
-order, plus the ball. Optional latency (the frame is delivered later than it was taken),
-dropped frames and missed detections. The ground truth travels beside every frame so an
-evaluation can tell which detection was which robot.
-"""
+"""The simulated overhead camera: noisy, anonymous, shuffled detections as MI20's vision gives
+them, the truth kept beside each frame (``docs/notes/simulation.md``, "The camera")."""
 
 from __future__ import annotations
 
@@ -20,8 +15,19 @@ from mi20.world import BallDetection, VisionFrame
 
 @dataclass(frozen=True, slots=True)
 class CameraConfig:
-    """Frame rate (frames/s), noise (standard deviations, m and rad), latency (s), and the
-    probabilities of dropping a whole frame or missing one detection."""
+    """How the camera sees.
+
+    Attributes
+    ----------
+    rate : float
+        Frames per second.
+    position_noise, heading_noise : float
+        Standard deviations of a detection's position (m) and heading (rad).
+    latency : float
+        How long after it is taken a frame is delivered (s).
+    drop_rate, miss_rate : float
+        Probabilities of dropping a whole frame and of missing one detection.
+    """
 
     rate: float = 30.0
     position_noise: float = 0.0015
@@ -65,11 +71,24 @@ class Camera:
 
     @property
     def period(self) -> float:
+        """Time between frames (s)."""
         return 1.0 / self.config.rate
 
     def capture(self, sim: SimField, robots: list[RobotTruth] | None = None) -> CameraFrame | None:
-        """One frame of the field as it is now (``robots``: its truth, if already at hand),
-        or None if this frame is dropped."""
+        """One frame of the field as it is now.
+
+        Parameters
+        ----------
+        sim : SimField
+            The field to take.
+        robots : list of RobotTruth, optional
+            Its robots' truth, if already at hand (``sim.robots()`` otherwise).
+
+        Returns
+        -------
+        CameraFrame or None
+            The frame and its truth, or None if this frame is dropped.
+        """
         number = self.frames_taken
         self.frames_taken += 1
         truth = tuple(sim.robots() if robots is None else robots)
@@ -102,6 +121,7 @@ class Camera:
                            tuple(i for i, _ in own), tuple(i for i, _ in opponents))
 
     def _noisy(self, pose: Pose) -> Pose:
+        """``pose`` as detected: position and heading noise added, the heading wrapped."""
         cfg = self.config
         dx, dy = self.rng.normal(0.0, cfg.position_noise, 2)
         return Pose(pose.x + dx, pose.y + dy,

@@ -39,7 +39,8 @@ class Game:
 
 
 def kick_off(per_team: int, field_: Field, side: float) -> dict[int, Pose]:
-    """A team in rows on its half (``side`` -1 left, +1 right), facing the other half."""
+    """A team of ``per_team`` robots in rows on its half (``side`` -1 left, +1 right), facing
+    the other half: their start poses by id, from 1."""
     hy = field_.width / 2 - 0.15
     rows = math.ceil(per_team / 2)
     return {k + 1: Pose(side * (0.25 + 0.3 * (k // rows)),
@@ -50,8 +51,28 @@ def kick_off(per_team: int, field_: Field, side: float) -> dict[int, Pose]:
 def record_game(per_team: int, field_: Field, n_frames: int,
                 tick: Callable[[], None] = lambda: None, rate: float = 60.0,
                 seed: int = 7) -> Game:
-    """``n_frames`` camera frames of a game of ``per_team`` against ``per_team`` plus the
-    ball; ``tick`` is called after every frame (a progress bar's)."""
+    """Camera frames of a game of ``per_team`` against ``per_team`` plus the ball.
+
+    Parameters
+    ----------
+    per_team : int
+        Robots per team.
+    field_ : Field
+        The field played on.
+    n_frames : int
+        How many frames to record (dropped ones not counted).
+    tick : callable
+        Called after every frame (a progress bar's).
+    rate : float
+        The camera's frames per second.
+    seed : int
+        Seed of the robots' targets and the camera's noise.
+
+    Returns
+    -------
+    Game
+        The field, the own robots' start poses and the frames.
+    """
     rng = np.random.default_rng(seed)
     hx, hy = field_.length / 2 - 0.15, field_.width / 2 - 0.15
 

@@ -1,12 +1,6 @@
-"""The simulated field: a pymunk world of walls, differential-drive robots and a golf ball.
-
-Top-down, no gravity. Each robot is pulled along by a kinematic "ground" body through a pivot
-joint and a gear joint whose maximum force and torque are what its tyres can deliver (the
-pymunk tank recipe): it drives along its heading at the speed of its wheels, resists sliding
-sideways, and can still be shoved by a robot that pushes harder. The wheels follow their
-commands with a motor time constant, up to a top speed. The ball rolls with friction the same
-way, against a still ground body. Time advances in fixed physics steps; no wall clock.
-"""
+"""The simulated field: a pymunk world of walls, differential-drive robots and a golf ball,
+top-down and stepped at a fixed rate, no wall clock (``docs/notes/simulation.md``, "The
+physics")."""
 
 from __future__ import annotations
 
@@ -33,6 +27,8 @@ _SET_ANGULAR_VELOCITY = pymunk.Body.angular_velocity.fset
 
 
 class Team(StrEnum):
+    """Which side a robot plays for: own (the estimator keeps their ids) or opponent."""
+
     OWN = "own"
     OPPONENT = "opponent"
 
@@ -41,11 +37,27 @@ class Team(StrEnum):
 class SimRobotConfig:
     """A MiroSoT robot: 7.5 cm cube, about 0.5 kg, two wheels, top speed about 2 m/s.
 
-    ``length`` along its heading and ``width`` across it (m: 7.5 x 8.0 cm when the wheels
-    stand proud of the sides); ``tyre_friction`` (coefficient) sets the largest force the
-    tyres transmit, forwards and sideways: it limits acceleration and how hard a robot pushes
-    or resists a shove; ``body_friction`` and ``elasticity`` are its body's against other
-    bodies; the wheels act on a command ``command_delay`` s after it arrives.
+    Attributes
+    ----------
+    length, width : float
+        Along its heading and across it (m: 7.5 x 8.0 cm when the wheels stand proud of the
+        sides).
+    mass : float
+        Its mass (kg).
+    wheel_base : float
+        Distance between its wheels (m).
+    top_speed : float
+        A wheel's top speed (m/s).
+    motor_time_constant : float
+        The motors' time constant, how quickly the wheels follow a command (s).
+    tyre_friction : float
+        Coefficient of the tyres on the floor: it sets the largest force they transmit,
+        forwards and sideways, so it limits acceleration and how hard a robot pushes or
+        resists a shove.
+    body_friction, elasticity : float
+        Its body's against other bodies.
+    command_delay : float
+        How long after a command arrives the wheels act on it (s).
     """
 
     length: float = 0.075
@@ -83,11 +95,9 @@ class SimBallConfig:
 
 @dataclass(frozen=True, slots=True)
 class SimConfig:
-    """The physics world: ``physics_rate`` steps per second (at least 500). At 1200 a
-    4 m/s closing moves 3 mm a step, so robots overlap by less than half a millimetre. The
-    motors and the tyres' grip on the floor are updated every ``control_steps`` physics
-    steps (600 times a second by default): a robot turning at 20 rad/s turns 2 degrees in
-    between, and updating them is most of the cost of a step."""
+    """The physics world: ``physics_rate`` steps per second (at least 500), the motors and
+    tyres updated every ``control_steps`` steps (``docs/notes/simulation.md``, "Step
+    rates"), the walls' ``wall_elasticity``, and the robots' and ball's defaults."""
 
     physics_rate: float = 1200.0
     control_steps: int = 2
@@ -114,6 +124,8 @@ class RobotTruth:
 
 @dataclass(frozen=True, slots=True)
 class BallTruth:
+    """Where the simulated ball really is (m) and how fast it rolls (m/s)."""
+
     x: float
     y: float
     vx: float
@@ -122,6 +134,8 @@ class BallTruth:
 
 @dataclass(slots=True)
 class _Robot:
+    """A robot's pymunk bodies, its wheels' state and the commands on their way to them."""
+
     team: Team
     id: int
     config: SimRobotConfig
@@ -139,7 +153,21 @@ class _Robot:
 
 
 class SimField:
-    """The simulated field with its robots and ball, stepped at a fixed rate."""
+    """The simulated field with its robots and ball, stepped at a fixed rate.
+
+    Parameters
+    ----------
+    field_ : Field
+        The field, whose walls become static boxes.
+    own, opponents : mapping of int to Pose
+        Each team's robots by id, at their start poses.
+    ball : tuple of float, optional
+        Where the ball starts (m); None: no ball.
+    config : SimConfig, optional
+        The physics; the defaults if None.
+    robots : mapping of (Team, int) to SimRobotConfig, optional
+        Robots whose physics differ from ``config.robot``.
+    """
 
     def __init__(
         self,
@@ -150,7 +178,6 @@ class SimField:
         config: SimConfig | None = None,
         robots: Mapping[tuple[Team, int], SimRobotConfig] | None = None,
     ) -> None:
-        """``robots`` gives robots that differ from ``config.robot`` their own physics."""
         self.config = config or SimConfig()
         self._configs = dict(robots or {})
         self.field = field_
@@ -182,6 +209,8 @@ class SimField:
             self.space.add(shape)
 
     def _add_robot(self, team: Team, robot_id: int, pose: Pose) -> None:
+        """A robot body pulled by its kinematic ground body through joints as strong as its
+        tyres' grip (pymunk's tank recipe)."""
         cfg = self._configs.get((team, robot_id), self.config.robot)
         moment = pymunk.moment_for_box(cfg.mass, (cfg.length, cfg.width))
         body = pymunk.Body(cfg.mass, moment)
@@ -203,6 +232,8 @@ class SimField:
                                                 cfg.top_speed, 1.0 / cfg.wheel_base)
 
     def _add_ball(self, x: float, y: float) -> pymunk.Body:
+        """The ball, held back by a pivot to the still floor as strong as its rolling
+        friction."""
         cfg = self.config.ball
         body = pymunk.Body(cfg.mass, pymunk.moment_for_circle(cfg.mass, 0.0, cfg.radius))
         body.position = (x, y)
@@ -292,6 +323,7 @@ class SimField:
         return out
 
     def ball(self) -> BallTruth | None:
+        """The ball's true position and velocity, or None on a field without one."""
         if self._ball is None:
             return None
         p, v = self._ball.position, self._ball.velocity

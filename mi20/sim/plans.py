@@ -52,11 +52,27 @@ class Setup:
     pinned: dict[RobotKey, dict[str, float]] = field(default_factory=dict)
 
     def start_poses(self, team: Team) -> dict[int, Pose]:
+        """Where one team's robots start, by id."""
         return {rid: p.start for (t, rid), p in self.plans.items() if t is team}
 
     def commands(self, now: float, truth: list[RobotTruth],
                  controller: DriveController) -> dict[RobotKey, Wheels]:
-        """Wheel commands for every robot at time ``now`` from the true poses."""
+        """Every robot's wheel command at time ``now``, steered on its true pose.
+
+        Parameters
+        ----------
+        now : float
+            The simulated time (s).
+        truth : list of RobotTruth
+            Every robot's true pose.
+        controller : DriveController
+            The go-to-point controller that steers robots driving through a point.
+
+        Returns
+        -------
+        dict of (Team, int) to Wheels
+            Each robot's command: stopped outside its plan's ``go`` to ``stop``.
+        """
         out = {}
         for robot in truth:
             key = (robot.team, robot.id)
@@ -71,7 +87,8 @@ class Setup:
 
 
 def room(field_: Field, x: float, y: float, heading: float) -> float:
-    """How far one can go back from (x, y) against ``heading`` before the wall margin."""
+    """How far one can go back from (x, y) against ``heading`` before the wall margin (m),
+    the field taken as its rectangle."""
     dx, dy = -math.cos(heading), -math.sin(heading)
     limits = []
     hx, hy = field_.length / 2 - WALL_MARGIN, field_.width / 2 - WALL_MARGIN
@@ -99,7 +116,28 @@ def converge(
 ) -> Setup:
     """Robots that all reach ``meet`` about ``lead`` s after the start, each along its
     heading at its speed (leaving early enough to get up to speed), and keep pushing
-    through it for ``push`` s."""
+    through it for ``push`` s.
+
+    Parameters
+    ----------
+    rng : numpy.random.Generator
+        Draws each robot's arrival, up to ``jitter`` s after ``lead``.
+    field_ : Field
+        The field, whose walls limit how far back a robot starts.
+    meet : tuple of float
+        The meeting point (m).
+    headings, speeds : list of float
+        Each robot's heading of travel (rad) and speed (m/s).
+    keys : list of (Team, int)
+        The robots, in the order of ``headings`` and ``speeds``.
+    lead, push, jitter : float
+        When they arrive, how long they push on, and the spread of their arrivals (s).
+
+    Returns
+    -------
+    Setup
+        The robots' plans, the run lasting until 0.4 s after the last stops pushing.
+    """
     plans = {}
     latest = 0.0
     for key, heading, speed in zip(keys, headings, speeds, strict=True):

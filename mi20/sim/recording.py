@@ -1,12 +1,6 @@
-"""One scripted run of the simulated field, recorded frame by frame with its truth.
-
-A recording is made once per (scenario, seed) and then fed to the estimator in every mode,
-so the modes are compared on identical frames and commands. Each run draws its world from
-the scenario's ranges: the robots' physics and the camera. Every frame carries the wheel
-commands the estimator would know when the frame reaches it: those sent before it arrives
-(with camera latency, commands sent after the picture was taken), not those that drove the
-robots to where the picture shows them.
-"""
+"""One scripted run of the simulated field, recorded frame by frame with its truth, once per
+(scenario, seed) so that every correction mode sees identical frames and commands
+(``docs/notes/simulation.md``, "Recordings")."""
 
 from __future__ import annotations
 
@@ -38,6 +32,9 @@ class RecordedFrame:
 
 @dataclass(frozen=True, slots=True)
 class Recording:
+    """A scenario's run for one seed: its field, the own robots' start poses, every frame,
+    and the world (physics and camera) the run drew."""
+
     scenario: str
     seed: int
     field: Field
@@ -47,7 +44,23 @@ class Recording:
 
 
 def record(scenario: Scenario, seed: int, sim_config: SimConfig | None = None) -> Recording:
-    """Run one randomised instance of the scenario and keep every frame."""
+    """Run one randomised instance of the scenario and keep every frame.
+
+    Parameters
+    ----------
+    scenario : Scenario
+        What to run.
+    seed : int
+        Draws the setup, the world and the camera's noise.
+    sim_config : SimConfig, optional
+        The physics world; its defaults if None. The camera's rate is rounded to a whole
+        number of its steps.
+
+    Returns
+    -------
+    Recording
+        The frames, each with the wheel commands known when it reached the estimator.
+    """
     setup = scenario.setup(seed)
     world = scenario.world.draw(scenario.world_rng(seed), setup.plans, setup.pinned)
     # the camera takes a picture every whole number of physics steps: its rate is that

@@ -1,10 +1,6 @@
-"""Named collision scenarios on the simulated field, each randomised from a seed, and suites.
-
-A scenario is a field, a way to set robots up to meet (``mi20.sim.scenes``) and the ranges
-its worlds are drawn from (``mi20.sim.worlds``). Every scenario of ours comes twice: as
-written, with the robots and camera as the estimator's model has them, and with the
-``-mm`` suffix, mismatched: each run's robots and camera drawn from wide ranges.
-"""
+"""Named collision scenarios on the simulated field, each randomised from a seed, and suites:
+the paper's three (``docs/design/estimator.md`` section 6) and ours, each also ``-mm``,
+mismatched (``docs/notes/simulation.md``, "Scenarios")."""
 
 from __future__ import annotations
 
@@ -30,21 +26,39 @@ MISMATCHED_SUFFIX = "-mm"
 
 @dataclass(frozen=True, slots=True)
 class Scenario:
-    """A named scenario: its field, how a seed turns into a setup, and its worlds."""
+    """A named scenario: its field, how a seed turns into a setup, and its worlds.
+
+    Attributes
+    ----------
+    name : str
+        Its name, with ``-mm`` for a mismatched variant.
+    field_size : str
+        The MiroSoT size, as ``Field.named`` takes it.
+    description : str
+        A line for the evaluation's tables.
+    build : callable
+        Turns a random generator and the field into a setup (``mi20.sim.scenes``).
+    world : WorldRanges
+        What each run's robots and camera are drawn from.
+    hard : bool
+        Whether it must defeat the estimator without correction in some runs.
+    """
 
     name: str
     field_size: str
     description: str
     build: Callable[[np.random.Generator, Field], Setup]
     world: WorldRanges = field(default_factory=WorldRanges)
-    hard: bool = False  # must defeat the estimator without correction in some runs
+    hard: bool = False
 
     @property
     def field(self) -> Field:
+        """The field of its size."""
         return Field.named(self.field_size)
 
     @property
     def mismatched(self) -> bool:
+        """Whether this is a ``-mm`` variant."""
         return self.name.endswith(MISMATCHED_SUFFIX)
 
     def setup(self, seed: int) -> Setup:
@@ -76,6 +90,7 @@ class Scenario:
 
 
 def _stable_hash(text: str) -> int:
+    """A hash of ``text`` that is the same in every process (``hash()`` of a str is not)."""
     return zlib.crc32(text.encode())
 
 

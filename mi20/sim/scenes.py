@@ -1,9 +1,8 @@
 """How each scenario's robots meet: a seed's random generator and the field in, a setup out.
 
-The paper's three (three robots near the centre, two at the bottom wall, two at the side of
-the 7x7 field) and ours: robots that do not do what they were told, because they are pushed
-backwards against their wheels, squeezed, pinned to a wall, shoved while turning on the spot,
-or pushed into a goal.
+The paper's three (``docs/design/estimator.md`` section 6) and ours: robots that do not do
+what they were told, because they are pushed backwards against their wheels, squeezed,
+pinned to a wall, shoved while turning on the spot, or pushed into a goal.
 """
 
 from __future__ import annotations
@@ -72,6 +71,7 @@ def scrum(rng: np.random.Generator, field_: Field) -> Setup:
 
 
 def _middle(rng: np.random.Generator, reach: float = 0.3) -> tuple[float, float]:
+    """A meeting point near the centre, within ``reach`` along x and 0.7 of it along y (m)."""
     return rng.uniform(-reach, reach), rng.uniform(-reach * 0.7, reach * 0.7)
 
 

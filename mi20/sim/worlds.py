@@ -1,13 +1,6 @@
-"""Worlds that are not the estimator's model: the physics and camera a scenario's runs draw.
-
-The estimator's defaults describe a 0.5 kg robot on tyres of friction 0.8 with a 50 ms motor,
-seen at 30 frames/s with 1.5 mm of noise. A real team's robots differ from that and from each
-other, so each scenario gives ranges (``WorldRanges``) and each run draws its own world from
-them with its seed (``World``), independently of how the estimator is configured. The
-matched ranges are the model itself; the mismatched ones span what teams meet: light and
-heavy robots, slippery and grippy floors, slow motors, a radio delay, wheels proud of the
-body, and cameras from 20 to 60 frames/s that drop frames and add noise.
-"""
+"""Worlds that are not the estimator's model: the physics and camera a scenario's runs draw
+from its ranges with their seeds, independently of how the estimator is configured
+(``docs/notes/simulation.md``, "Mismatched worlds")."""
 
 from __future__ import annotations
 
@@ -41,19 +34,33 @@ class Span:
 
     @property
     def fixed(self) -> bool:
+        """Whether the span is one value."""
         return self.lo == self.hi
 
     def draw(self, rng: np.random.Generator) -> float:
+        """A value from the span (a fixed one draws nothing from ``rng``)."""
         return self.lo if self.fixed else float(rng.uniform(self.lo, self.hi))
 
 
 @dataclass(frozen=True, slots=True)
 class WorldRanges:
-    """Where a scenario's worlds come from. Per robot: ``mass`` (kg), ``motor_time_constant``
-    (s), ``top_speed`` (m/s); for the whole field: ``tyre_friction`` (the floor's grip),
-    ``body_friction``, ``elasticity``, the chance ``wide`` that the robots are 7.5 x 8.0 cm,
-    the radio's ``command_delay`` (s) and the camera's latency (s), rate (frames/s), share of
-    dropped frames and noise (m, rad)."""
+    """Where a scenario's worlds come from; by default the estimator's model, fixed.
+
+    Attributes
+    ----------
+    mass, motor_time_constant, top_speed : Span
+        Drawn for each robot (kg, s, m/s).
+    tyre_friction, body_friction, elasticity : Span
+        Drawn once for the whole field (``tyre_friction`` is the floor's grip).
+    wide : float
+        The chance that the robots are 7.5 x 8.0 cm, their wheels proud of the body.
+    command_delay : Span
+        The radio's delay (s).
+    camera_latency, camera_rate, drop_rate : Span
+        The camera's latency (s), frames per second and share of dropped frames.
+    position_noise, heading_noise : Span
+        The camera's noise (standard deviations, m and rad).
+    """
 
     mass: Span = Span(0.5)
     motor_time_constant: Span = Span(0.05)
@@ -71,8 +78,23 @@ class WorldRanges:
 
     def draw(self, rng: np.random.Generator, robots: Iterable[RobotKey],
              pinned: Mapping[RobotKey, Mapping[str, float]] | None = None) -> World:
-        """One run's world for these robots; ``pinned`` fixes some robots' values (a
-        scenario of light against heavy robots, say) whatever the ranges say."""
+        """One run's world for these robots.
+
+        Parameters
+        ----------
+        rng : numpy.random.Generator
+            The run's world generator (``Scenario.world_rng``).
+        robots : iterable of (Team, int)
+            The robots to draw physics for.
+        pinned : mapping, optional
+            Values fixed for some robots, by robot and ``SimRobotConfig`` field name (a
+            scenario of light against heavy robots, say), whatever the ranges say.
+
+        Returns
+        -------
+        World
+            Every robot's physics and the camera.
+        """
         wide = rng.random() < self.wide
         shared = {name: getattr(self, name).draw(rng)
                   for name in ("tyre_friction", "body_friction", "elasticity", "command_delay")}
