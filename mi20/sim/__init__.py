@@ -1,1 +1,45 @@
-"""The simulated field (pymunk) and its camera: the mock hardware for tests and evaluation."""
+"""The simulated field (pymunk) and its camera: the mock hardware for the live system, the
+tests and the evaluation, with robots and cameras drawn unlike the estimator's model.
+"""
+
+from mi20.exports import lazy_exports
+
+__all__ = [
+    "SCENARIOS",
+    "SUITES",
+    "Camera",
+    "CameraConfig",
+    "CameraFrame",
+    "Game",
+    "Recording",
+    "Scenario",
+    "SimBallConfig",
+    "SimConfig",
+    "SimField",
+    "SimRobotConfig",
+    "Team",
+    "World",
+    "WorldRanges",
+    "record",
+    "record_game",
+]
+
+__getattr__, __dir__ = lazy_exports(__name__, {
+    "SimField": "physics",
+    "SimConfig": "physics",
+    "SimRobotConfig": "physics",
+    "SimBallConfig": "physics",
+    "Team": "physics",
+    "Camera": "camera",
+    "CameraConfig": "camera",
+    "CameraFrame": "camera",
+    "Game": "game",
+    "record_game": "game",
+    "Recording": "recording",
+    "record": "recording",
+    "Scenario": "scenarios",
+    "SCENARIOS": "scenarios",
+    "SUITES": "scenarios",
+    "World": "worlds",
+    "WorldRanges": "worlds",
+})
