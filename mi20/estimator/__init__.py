@@ -47,7 +47,7 @@ __getattr__, __dir__ = lazy_exports(__name__, {
     "Corrected": "loop",
     "Association": "loop",
     "Updated": "loop",
-    "Models": "loop",
+    "Models": "trust",
     "STAGES": "loop",
     "EstimatorConfig": "settings",
     "FieldConfig": "settings",

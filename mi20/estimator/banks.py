@@ -23,6 +23,7 @@ import numpy as np
 from filterpy.kalman import ExtendedKalmanFilter
 
 from mi20.estimator import _bank_kernels as bank_kernels
+from mi20.estimator import _trust_kernels as trust_kernels
 from mi20.estimator.filters import Backend, BallNoise, ProcessNoise, RobotNoise
 from mi20.estimator.gating import gate_costs
 from mi20.estimator.motion import BallModel, DriveModel, WallLines, drive_batch, roll
@@ -107,9 +108,9 @@ class BatchedBank:
         """Time update of the given robots by the drive model and at constant velocity,
         mixed by their trust (``mi20.estimator.trust``): each model's predicted measurement and
         innovation covariance."""
-        return bank_kernels.predict_mixed(self.x, self.P, rows, commands, trust, dt,
-                                          *model.parameters, self._process(dt),
-                                          self.shape.measurement)
+        return trust_kernels.predict_mixed(self.x, self.P, rows, commands, trust, dt,
+                                           *model.parameters, self._process(dt),
+                                           self.shape.measurement)
 
     def predict_constant(self, rows: np.ndarray, dt: float) -> None:
         """Time update of the given rows at constant velocity."""
@@ -159,13 +160,13 @@ class BatchedBank:
                          noise: np.ndarray) -> None:
         """Corrected robots (rows) take their corrected poses and velocities; each
         covariance grows by ``noise`` and by the square of how far the correction moved it
-        (``mi20.estimator._bank_kernels.apply_correction``)."""
+        (``_bank_kernels.apply_correction``)."""
         bank_kernels.apply_correction(self.x, self.P, rows, pose, velocity, noise)
 
     def gate(self, rows: np.ndarray, measured: np.ndarray, thresholds: np.ndarray,
              gate: float) -> tuple[np.ndarray, np.ndarray]:
         """Mahalanobis costs of the given rows against the measured rows, and which pairs
-        are admissible (``mi20.estimator.gating.gate_costs``), in one call."""
+        are admissible (``_gating_kernels.gate_costs``), in one call."""
         return bank_kernels.gate_rows(self.x, self.P, rows, self.shape.measurement, measured,
                                       thresholds, gate)
 
@@ -267,8 +268,8 @@ class FilterpyBank:
         self.set(rows, start_x, start_p)
         self.predict_constant(rows, dt)
         constant_x, constant_p = self.get(rows)
-        self.set(rows, *bank_kernels.mix(drive_x, drive_p, constant_x, constant_p, trust,
-                                         self.shape.angle))
+        self.set(rows, *trust_kernels.mix(drive_x, drive_p, constant_x, constant_p, trust,
+                                          self.shape.angle))
         r = self.shape.measurement
         return (drive_x[:, :3], drive_p[:, :3, :3] + r, constant_x[:, :3],
                 constant_p[:, :3, :3] + r)

@@ -32,7 +32,7 @@ class GatingSettings:
     while a track finds nothing; ``probability`` sets the chi-square gate of ``global``;
     ``partial`` is global gating's prior that a collision correction was only partly right
     (the robot ended between its prediction and its correction), the rest split evenly
-    between the correction right and wrong (``_bank_kernels.hypothesis_gate_costs``)."""
+    between the correction right and wrong (``_gating_kernels.hypothesis_gate_costs``)."""
 
     method: GatingMethod = GatingMethod.NEAREST
     threshold: float = 0.05
@@ -60,12 +60,12 @@ Pairs = list[tuple[int, int]]
 def nearest(predicted: np.ndarray, measured: np.ndarray, thresholds: np.ndarray) -> Pairs:
     """Closest-first matching of predicted (n, 2) to measured (m, 2) positions: each pair is
     taken if both are free and the distance is under the prediction's threshold (compiled:
-    ``mi20.estimator._bank_kernels.nearest``)."""
+    ``mi20.estimator._gating_kernels.nearest``)."""
     if len(predicted) == 0 or len(measured) == 0:
         return []
-    from mi20.estimator import _bank_kernels as bank_kernels
+    from mi20.estimator import _gating_kernels as gating_kernels
 
-    pairs = bank_kernels.nearest(np.ascontiguousarray(predicted, dtype=float),
+    pairs = gating_kernels.nearest(np.ascontiguousarray(predicted, dtype=float),
                                  np.ascontiguousarray(measured, dtype=float),
                                  np.ascontiguousarray(thresholds, dtype=float))
     return [(int(r), int(c)) for r, c in pairs]
@@ -77,10 +77,10 @@ def gate_costs(z_hat: np.ndarray, inverse_s: np.ndarray, measured: np.ndarray,
     inverses of their covariances (n, 3, 3), and measured rows (m, 3), the heading residual
     wrapped; and which pairs are admissible: inside the chi-square ``gate`` or within the
     track's distance threshold (m); inadmissible pairs cost more than any admissible
-    assignment (give them to ``assign_gated``). Compiled: ``_bank_kernels.gate_costs``."""
-    from mi20.estimator import _bank_kernels as bank_kernels
+    assignment (give them to ``assign_gated``). Compiled: ``_gating_kernels.gate_costs``."""
+    from mi20.estimator import _gating_kernels as gating_kernels
 
-    return bank_kernels.gate_costs(np.ascontiguousarray(z_hat, dtype=float),
+    return gating_kernels.gate_costs(np.ascontiguousarray(z_hat, dtype=float),
                                    np.ascontiguousarray(inverse_s, dtype=float),
                                    np.ascontiguousarray(measured, dtype=float),
                                    np.ascontiguousarray(thresholds, dtype=float), gate)

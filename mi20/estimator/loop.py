@@ -1,4 +1,6 @@
-"""The MI20 state estimator: predict, correct for collisions, gate, update (the paper's fig. 3).
+"""The MI20 state estimator: predict, correct for collisions, gate, update.
+
+The loop of the paper's figure 3 (``docs/design/estimator.md``, section 2).
 
 Pure: it takes each vision frame and the latest controls and returns the world state; time
 comes only from the frames' timestamps. The estimator keeps the filters (one bank per kind of
@@ -17,7 +19,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from mi20.collision.correction import CollisionMode, FrameBodies, WallBodies, correct_frame, inverse
-from mi20.estimator import _bank_kernels as bank_kernels
+from mi20.estimator import _gating_kernels as gating_kernels
 from mi20.estimator.banks import FilterBank, Shape, make_bank, rows_of
 from mi20.estimator.gating import (
     GatingMethod,
@@ -30,25 +32,12 @@ from mi20.estimator.gating import (
 from mi20.estimator.motion import Control, WallLines
 from mi20.estimator.settings import EstimatorConfig
 from mi20.estimator.tracks import LOST, SEEN, VISIBILITY, Tracks
+from mi20.estimator.trust import Models
 from mi20.geometry import Pose, Velocity, moment_of_inertia
 from mi20.world import BallState, RobotState, VisionFrame, WorldState
 
 Clock = Callable[[], int]
 STAGES = ("predict", "correct", "associate", "update")
-
-
-@dataclass(frozen=True, slots=True)
-class Models:
-    """The own robots driven by a command this frame (their rows), predicted twice: the
-    trust before the measurement, and each model's predicted measurement (k, 3) with the
-    covariance of its innovation (k, 3, 3), for the trust's update."""
-
-    rows: np.ndarray
-    prior: np.ndarray
-    drive: np.ndarray
-    drive_s: np.ndarray
-    constant: np.ndarray
-    constant_s: np.ndarray
 
 
 @dataclass(frozen=True, slots=True)
@@ -419,7 +408,7 @@ class Estimator:
             step = np.ascontiguousarray(moved[rows])
             covariance = bank.P[rows, :3, :3] - step[:, :, None] * step[:, None, :] \
                 + bank.shape.measurement
-            pairs = assign_gated(*bank_kernels.hypothesis_gate_costs(
+            pairs = assign_gated(*gating_kernels.hypothesis_gate_costs(
                 np.ascontiguousarray(bank.x[rows, :3]), step, np.linalg.inv(covariance),
                 np.ascontiguousarray(detections, dtype=float), thresholds, self._chi2_gate,
                 self.config.gating.partial))
@@ -436,15 +425,8 @@ class Estimator:
         measured = association.own_detections[[matched[k] for k in rows]]
         self.own_bank.update(rows, measured)
         if models is not None:
-            settings = self.config.trust
-            bank_kernels.trust_posterior(
-                self.own.trust, models.rows, models.prior, models.drive, models.drive_s,
-                models.constant, models.constant_s, rows, measured, settings.floor,
-                settings.ceiling)
-        own = self.own
-        newly_lost, _ = bank_kernels.bookkeep(own.state, own.last_seen, own.threshold, rows, now,
-                                              gating.threshold, gating.growth,
-                                              gating.max_threshold, tracking.lost_after, False)
+            self.config.trust.posterior(self.own.trust, models, rows, measured)
+        newly_lost, _ = self.own.bookkeep(rows, now, gating, tracking.lost_after, drop=False)
         self.own_bank.halt(newly_lost)
         updated = self._update_opponents(frame, association, now)
         self.ball_seen = association.ball is not None
@@ -464,9 +446,7 @@ class Estimator:
         rows = rows_of(sorted(matched))
         self.opponent_bank.update(rows, association.opponent_detections[[matched[k]
                                                                           for k in rows]])
-        _, kept = bank_kernels.bookkeep(tracks.state, tracks.last_seen, tracks.threshold, rows,
-                                        now, gating.threshold, gating.growth,
-                                        gating.max_threshold, tracking.opponent_timeout, True)
+        _, kept = tracks.bookkeep(rows, now, gating, tracking.opponent_timeout, drop=True)
         if len(kept) < len(tracks):
             self.opponent_bank.keep(kept)
             tracks.keep(kept)

@@ -1,7 +1,9 @@
 """Time-update models f(x, u, dt) with their Jacobians, for the Extended Kalman filters.
 
-Robot state x = (x, y, theta, vx, vy, omega) as a (6, 1) column; ball state (x, y, vx, vy)
-as a (4, 1) column. Each model returns the predicted state and the Jacobian F = df/dx.
+Robot state x = (x, y, theta, vx, vy, omega), ball state (x, y, vx, vy)
+(``docs/design/estimator.md``, section 1). Each model returns the predicted state and the
+Jacobian F = df/dx; the arithmetic is compiled in ``mi20.estimator._motion_kernels``, loaded
+on first use so that light processes never load numba.
 """
 
 from __future__ import annotations
@@ -29,7 +31,8 @@ class Control:
 
     @classmethod
     def from_wheels(cls, v_left: float, v_right: float, wheel_base: float) -> Control:
-        """c_v = (v_r + v_l) / 2, c_omega = (v_r - v_l) / b."""
+        """c_v = (v_r + v_l) / 2, c_omega = (v_r - v_l) / b (``docs/design/estimator.md``,
+        section 1), for wheel speeds (m/s) and the wheel base b (m)."""
         return cls((v_right + v_left) / 2.0, (v_right - v_left) / wheel_base)
 
 
@@ -61,15 +64,31 @@ class DriveModel:
 
 def drive_batch(x: np.ndarray, commands: np.ndarray, dt: float,
                 model: DriveModel) -> tuple[np.ndarray, np.ndarray]:
-    """Own robots (rows of x, (n, 6)) driven by their commands ((n, 2): c_v, c_omega): speed
-    along the heading and turn rate lag towards the command, the sideways velocity decays,
-    and the pose integrates at the midpoint. Returns the new states and the Jacobians
-    (n, 6, 6). The arithmetic is ``mi20.estimator._bank_kernels.drive_row``, compiled."""
-    from mi20.estimator import (
-        _bank_kernels as bank_kernels,  # compiled on first use: light processes never load numba
-    )
+    """Own robots driven by their commands (``_motion_kernels.drive_row``).
 
-    return bank_kernels.drive_rows(np.ascontiguousarray(x, dtype=float),
+    Speed along the heading and turn rate lag towards the command, the sideways velocity
+    decays, and the pose integrates at the midpoint.
+
+    Parameters
+    ----------
+    x : numpy.ndarray, shape (n, 6)
+        The robots' states.
+    commands : numpy.ndarray, shape (n, 2)
+        Each robot's (c_v, c_omega).
+    dt : float
+        The step (s).
+    model : DriveModel
+
+    Returns
+    -------
+    x : numpy.ndarray, shape (n, 6)
+        The new states.
+    F : numpy.ndarray, shape (n, 6, 6)
+        Their Jacobians.
+    """
+    from mi20.estimator import _motion_kernels as motion_kernels  # compiled on first use
+
+    return motion_kernels.drive_rows(np.ascontiguousarray(x, dtype=float),
                                    np.ascontiguousarray(commands, dtype=float), dt,
                                    *model.parameters)
 
@@ -77,14 +96,14 @@ def drive_batch(x: np.ndarray, commands: np.ndarray, dt: float,
 def drive(
     x: np.ndarray, control: Control, dt: float, model: DriveModel
 ) -> tuple[np.ndarray, np.ndarray]:
-    """``drive_batch`` for one robot's state column (6, 1) and its control."""
+    """``drive_batch`` for one robot's state column (6, 1) and its control: (x, F)."""
     new, jac = drive_batch(x.reshape(1, 6), np.array([[control.v, control.omega]]), dt, model)
     return new.reshape(6, 1), jac[0]
 
 
 def constant_velocity_batch(x: np.ndarray, dt: float) -> tuple[np.ndarray, np.ndarray]:
-    """Robots whose control is unknown (opponents, own robots without a command): each
-    keeps its velocity. Rows of x (n, 6); returns the new states and the Jacobians."""
+    """Robots whose control is unknown (opponents, own robots without a command) keep their
+    velocity: the new states (n, 6) of x (n, 6), and the Jacobians (n, 6, 6)."""
     new = x.copy()
     new[:, :3] += dt * x[:, 3:]
     jac = np.broadcast_to(_cv_jacobian(dt), (x.shape[0], 6, 6))
@@ -92,13 +111,14 @@ def constant_velocity_batch(x: np.ndarray, dt: float) -> tuple[np.ndarray, np.nd
 
 
 def _cv_jacobian(dt: float) -> np.ndarray:
+    """F of constant velocity over dt."""
     jac = np.eye(6)
     jac[0, 3] = jac[1, 4] = jac[2, 5] = dt
     return jac
 
 
 def constant_velocity(x: np.ndarray, dt: float) -> tuple[np.ndarray, np.ndarray]:
-    """``constant_velocity_batch`` for one robot's state column (6, 1)."""
+    """``constant_velocity_batch`` for one robot's state column (6, 1): (x, F)."""
     new, jac = constant_velocity_batch(x.reshape(1, 6), dt)
     return new.reshape(6, 1), jac[0]
 
@@ -120,16 +140,32 @@ class BallModel:
 def roll(
     x: np.ndarray, dt: float, model: BallModel, walls: Sequence[Wall] | WallLines
 ) -> tuple[np.ndarray, np.ndarray]:
-    """Ball (state column (4, 1)) rolling with friction, reflected by the walls
-    (``Field.walls``) it reaches during the step; it rolls into a goal's mouth, where only
-    the goal's own walls stop it. The arithmetic is ``mi20.estimator._bank_kernels.roll_row``."""
-    from mi20.estimator import (
-        _bank_kernels as bank_kernels,  # compiled on first use: light processes never load numba
-    )
+    """The ball rolling with friction, reflected by the walls it reaches during the step
+    (``_motion_kernels.roll_row``); it rolls into a goal's mouth, where only the goal's own
+    walls stop it.
+
+    Parameters
+    ----------
+    x : numpy.ndarray, shape (4, 1)
+        The ball's state column.
+    dt : float
+        The step (s).
+    model : BallModel
+    walls : sequence of Wall or WallLines
+        ``Field.walls``, or those walls as arrays.
+
+    Returns
+    -------
+    x : numpy.ndarray, shape (4, 1)
+        The new state.
+    F : numpy.ndarray, shape (4, 4)
+        Its Jacobian.
+    """
+    from mi20.estimator import _motion_kernels as motion_kernels  # compiled on first use
 
     lines = walls if isinstance(walls, WallLines) else WallLines.of(walls)
     new, jac = np.empty(4), np.empty((4, 4))
-    bank_kernels.roll_row(np.ascontiguousarray(x[:, 0], dtype=float), dt,
+    motion_kernels.roll_row(np.ascontiguousarray(x[:, 0], dtype=float), dt,
                           model.rolling_deceleration, model.radius, model.wall_restitution,
                           lines.start, lines.inward, lines.direction, lines.length, new, jac)
     return new.reshape(4, 1), jac
@@ -147,6 +183,7 @@ class WallLines:
 
     @classmethod
     def of(cls, walls: Sequence[Wall]) -> WallLines:
+        """The arrays of these walls."""
         start = np.array([w.start for w in walls], dtype=float).reshape(-1, 2)
         end = np.array([w.end for w in walls], dtype=float).reshape(-1, 2)
         length = np.hypot(*(end - start).T)

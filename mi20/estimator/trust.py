@@ -1,16 +1,9 @@
 """How far an own robot does what it was told: two motion models and the odds between them.
 
-A robot that is pushed backwards, pinned to a wall, slipping on a slippery floor, or whose
-radio is off does not follow its commands, and a prediction made from them lands centimetres
-from where it is. So each own robot is predicted twice from the same estimate: by the drive
-model with its command, and at constant velocity (what its measured motion says). The two are
-mixed by ``trust``, the probability that it follows its commands, into one Gaussian whose
-covariance also holds how far the two disagree: the gate widens exactly when commands and
-motion part. After the measurement, the trust is updated by how well each model predicted it
-(Bayes, with the likelihood of each model's innovation), between a floor and a ceiling, and
-between frames it drifts at ``lose_rate`` and ``regain_rate`` (per second) the way a
-two-state Markov chain does: the interacting-multiple-model idea, collapsed to one filter.
-The mixing and the update are compiled (``mi20.estimator._bank_kernels.mix``, ``trust_update``).
+Each own robot with a command is predicted by the drive model and at constant velocity, the
+two mixed by its trust (the probability that it follows its commands), which each measurement
+updates and which drifts between frames: the interacting-multiple-model idea, collapsed to
+one filter (``docs/notes/estimator.md``, "Trust"). Compiled in ``_trust_kernels``.
 """
 
 from __future__ import annotations
@@ -44,9 +37,69 @@ class TrustSettings:
 
     def drift(self, trust: np.ndarray, rows: np.ndarray, dt: float) -> np.ndarray:
         """The trust of the given rows after dt without a measurement: the Markov chain's
-        step (``mi20.estimator._bank_kernels.drift``)."""
-        from mi20.estimator import (
-            _bank_kernels as bank_kernels,  # compiled: only the estimator's process loads it
-        )
+        step (``_trust_kernels.drift``).
 
-        return bank_kernels.drift(trust, rows, self.lose_rate, self.regain_rate, dt)
+        Parameters
+        ----------
+        trust : numpy.ndarray, shape (n,)
+            The own tracks' trust.
+        rows : numpy.ndarray of int64, shape (k,)
+            The rows to step.
+        dt : float
+            The time since the last frame (s).
+
+        Returns
+        -------
+        numpy.ndarray, shape (k,)
+            The prior of the next measurement.
+        """
+        from mi20.estimator import _trust_kernels as trust_kernels  # compiled on first use
+
+        return trust_kernels.drift(trust, rows, self.lose_rate, self.regain_rate, dt)
+
+    def posterior(self, trust: np.ndarray, models: Models, measured_rows: np.ndarray,
+                  measured: np.ndarray) -> None:
+        """The trust of the robots predicted by both models, in place: Bayes on each model's
+        likelihood of the measurement where one was taken, else the prior
+        (``_trust_kernels.trust_posterior``).
+
+        Parameters
+        ----------
+        trust : numpy.ndarray, shape (n,)
+            The own tracks' trust.
+        models : Models
+            This frame's two predictions of the robots with a command.
+        measured_rows : numpy.ndarray of int64, shape (j,)
+            The rows measured this frame, sorted.
+        measured : numpy.ndarray, shape (j, 3)
+            Their measurements.
+        """
+        from mi20.estimator import _trust_kernels as trust_kernels
+
+        trust_kernels.trust_posterior(trust, models.rows, models.prior, models.drive,
+                                      models.drive_s, models.constant, models.constant_s,
+                                      measured_rows, measured, self.floor, self.ceiling)
+
+
+@dataclass(frozen=True, slots=True)
+class Models:
+    """The own robots driven by a command this frame, predicted twice.
+
+    Attributes
+    ----------
+    rows : numpy.ndarray of int64, shape (k,)
+        Their rows in the own bank.
+    prior : numpy.ndarray, shape (k,)
+        Their trust before the measurement.
+    drive, constant : numpy.ndarray, shape (k, 3)
+        Each model's predicted measurement.
+    drive_s, constant_s : numpy.ndarray, shape (k, 3, 3)
+        The covariance of each model's innovation.
+    """
+
+    rows: np.ndarray
+    prior: np.ndarray
+    drive: np.ndarray
+    drive_s: np.ndarray
+    constant: np.ndarray
+    constant_s: np.ndarray

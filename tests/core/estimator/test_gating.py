@@ -88,7 +88,7 @@ def test_settings_are_checked():
 
 
 def _hypotheses(z_hat, moved, s_inv, measured, partial, thresholds=(0.0,), gate=9.0):
-    from mi20.estimator._bank_kernels import hypothesis_gate_costs
+    from mi20.estimator._gating_kernels import hypothesis_gate_costs
 
     return hypothesis_gate_costs(np.array(z_hat, dtype=float), np.array(moved, dtype=float),
                                  np.array(s_inv, dtype=float), np.array(measured, dtype=float),

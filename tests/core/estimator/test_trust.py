@@ -5,7 +5,7 @@ import math
 import numpy as np
 import pytest
 
-from mi20.estimator import _bank_kernels as bank_kernels
+from mi20.estimator import _trust_kernels as trust_kernels
 from mi20.estimator.loop import Estimator
 from mi20.estimator.motion import Control
 from mi20.estimator.settings import ConfigError, EstimatorConfig, from_mapping
@@ -26,7 +26,7 @@ def test_the_chain_drifts_the_trust_by_hand():
 
 def test_two_predictions_mix_into_one_gaussian_with_their_spread():
     # one-dimensional by hand: means 1 and 0, variances 0.1 and 0.2, weight 0.25
-    x, p = bank_kernels.mix(np.array([[1.0]]), np.array([[[0.1]]]), np.array([[0.0]]),
+    x, p = trust_kernels.mix(np.array([[1.0]]), np.array([[[0.1]]]), np.array([[0.0]]),
                             np.array([[[0.2]]]), np.array([0.25]), -1)
     assert x[0, 0] == pytest.approx(0.25)
     # 0.25 (0.1 + 0.75^2) + 0.75 (0.2 + 0.25^2)
@@ -34,7 +34,7 @@ def test_two_predictions_mix_into_one_gaussian_with_their_spread():
 
 
 def test_headings_mix_the_short_way_round():
-    x, _ = bank_kernels.mix(np.array([[math.pi - 0.1]]), np.zeros((1, 1, 1)),
+    x, _ = trust_kernels.mix(np.array([[math.pi - 0.1]]), np.zeros((1, 1, 1)),
                             np.array([[-math.pi + 0.1]]), np.zeros((1, 1, 1)),
                             np.array([0.5]), 0)
     assert abs(x[0, 0]) == pytest.approx(math.pi)  # halfway through pi, not through 0
@@ -44,10 +44,10 @@ def test_the_model_that_predicted_the_measurement_gains_trust():
     s = np.array([np.eye(3) * 0.01**2])
     z = np.array([[0.0, 0.0, 0.0]])
     trust = np.zeros(1)
-    bank_kernels.trust_posterior(trust, np.array([0]), np.array([0.5]), np.zeros((1, 3)), s,
+    trust_kernels.trust_posterior(trust, np.array([0]), np.array([0.5]), np.zeros((1, 3)), s,
                                  np.array([[0.03, 0.0, 0.0]]), s, np.array([0]), z, 0.02, 0.98)
     assert trust[0] == pytest.approx(0.98)  # the drive model was right on: the ceiling
-    bank_kernels.trust_posterior(trust, np.array([0]), np.array([0.5]),
+    trust_kernels.trust_posterior(trust, np.array([0]), np.array([0.5]),
                                  np.array([[0.03, 0.0, 0.0]]), s, np.zeros((1, 3)), s,
                                  np.array([0]), z, 0.02, 0.98)
     assert trust[0] == pytest.approx(0.02)
