@@ -1,18 +1,18 @@
 """Gating: which anonymous measurement belongs to which prediction.
 
-``nearest`` is the paper's: each prediction takes the closest measurement under its distance
-threshold (closest pairs first, each measurement used once), and a prediction that finds none
-has its threshold enlarged for the next frame. ``global`` is an optimal assignment
-(``scipy.optimize.linear_sum_assignment``) on the squared Mahalanobis distance of the
-innovation; a pair is admissible inside the chi-square gate or, as with ``nearest``, within
-the track's distance threshold (a collision can push a robot further than its covariance
-says, and a coasting track must be able to find its robot again).
+``nearest`` is the paper's (``docs/design/estimator.md``, section 2): each prediction takes the
+closest measurement under its distance threshold, closest pairs first, and a prediction that
+finds none has its threshold enlarged for the next frame. ``global`` is an optimal assignment
+on the squared Mahalanobis distance of the innovation, a pair admissible inside the chi-square
+gate or within the track's distance threshold (``docs/notes/estimator.md``, "Gating"). The
+estimator picks the method once, by ``gating_for``.
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass
 from enum import StrEnum
+from typing import TYPE_CHECKING, Protocol
 
 import numpy as np
 from scipy.optimize import linear_sum_assignment
@@ -20,8 +20,13 @@ from scipy.stats import chi2
 
 from mi20.checks import require
 
+if TYPE_CHECKING:
+    from mi20.estimator.banks import FilterBank
+
 
 class GatingMethod(StrEnum):
+    """How detections are matched with predictions."""
+
     NEAREST = "nearest"
     GLOBAL = "global"
 
@@ -57,33 +62,138 @@ class GatingSettings:
 Pairs = list[tuple[int, int]]
 
 
+class Gating(Protocol):
+    """One gating method: which of a bank's rows takes which detection."""
+
+    def __call__(self, bank: FilterBank, rows: np.ndarray, detections: np.ndarray,
+                 thresholds: np.ndarray, moved: np.ndarray | None) -> Pairs:
+        """Match the given tracks with the detections.
+
+        Parameters
+        ----------
+        bank : FilterBank
+            The tracks' filters.
+        rows : numpy.ndarray of int, shape (k,)
+            The tracks to match, rows of ``bank``; not empty.
+        detections : numpy.ndarray, shape (j, 3)
+            The detections (x, y, theta); not empty.
+        thresholds : numpy.ndarray, shape (k,)
+            Each track's distance threshold (m).
+        moved : numpy.ndarray, shape (n, 3), or None
+            Per bank row, how far this frame's collision correction moved it.
+
+        Returns
+        -------
+        Pairs
+            (index into ``rows``, detection index) pairs.
+        """
+        ...
+
+
+class NearestGating:
+    """The paper's rule: closest pairs first, each under the track's distance threshold."""
+
+    def __call__(self, bank: FilterBank, rows: np.ndarray, detections: np.ndarray,
+                 thresholds: np.ndarray, moved: np.ndarray | None) -> Pairs:
+        return nearest(bank.x[rows, :2], detections[:, :2], thresholds)
+
+
+class GlobalGating:
+    """The optimal assignment on Mahalanobis costs; a robot the correction moved costs its
+    detection's likelihood under three hypotheses, the correction right, wrong or partly
+    right (``_gating_kernels.hypothesis_gate_costs``)."""
+
+    def __init__(self, settings: GatingSettings) -> None:
+        self.chi2_gate = settings.gate(3)
+        self.partial = settings.partial
+
+    def __call__(self, bank: FilterBank, rows: np.ndarray, detections: np.ndarray,
+                 thresholds: np.ndarray, moved: np.ndarray | None) -> Pairs:
+        if moved is None or not moved[rows].any():
+            return assign_gated(*bank.gate(rows, detections, thresholds, self.chi2_gate))
+        return assign_gated(*self._hypotheses(bank, rows, detections, thresholds, moved))
+
+    def _hypotheses(self, bank: FilterBank, rows: np.ndarray, detections: np.ndarray,
+                    thresholds: np.ndarray,
+                    moved: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """The hypotheses' costs, with the covariance each robot had before the correction
+        grew it by the move."""
+        from mi20.estimator import _gating_kernels as gating_kernels
+
+        step = np.ascontiguousarray(moved[rows])
+        covariance = bank.P[rows, :3, :3] - step[:, :, None] * step[:, None, :] \
+            + bank.shape.measurement
+        return gating_kernels.hypothesis_gate_costs(
+            np.ascontiguousarray(bank.x[rows, :3]), step, np.linalg.inv(covariance),
+            np.ascontiguousarray(detections, dtype=float), thresholds, self.chi2_gate,
+            self.partial)
+
+
+def gating_for(settings: GatingSettings) -> Gating:
+    """The gating method of ``settings``, chosen once for an estimator's life."""
+    if settings.method is GatingMethod.NEAREST:
+        return NearestGating()
+    return GlobalGating(settings)
+
+
 def nearest(predicted: np.ndarray, measured: np.ndarray, thresholds: np.ndarray) -> Pairs:
-    """Closest-first matching of predicted (n, 2) to measured (m, 2) positions: each pair is
-    taken if both are free and the distance is under the prediction's threshold (compiled:
-    ``mi20.estimator._gating_kernels.nearest``)."""
+    """Closest-first matching of predicted to measured positions (``_gating_kernels.nearest``).
+
+    Parameters
+    ----------
+    predicted : numpy.ndarray, shape (n, 2)
+        Predicted positions (m).
+    measured : numpy.ndarray, shape (m, 2)
+        Measured positions (m).
+    thresholds : numpy.ndarray, shape (n,)
+        Each prediction's distance threshold (m).
+
+    Returns
+    -------
+    Pairs
+        (prediction, measurement) pairs, each under the prediction's threshold.
+    """
     if len(predicted) == 0 or len(measured) == 0:
         return []
     from mi20.estimator import _gating_kernels as gating_kernels
 
     pairs = gating_kernels.nearest(np.ascontiguousarray(predicted, dtype=float),
-                                 np.ascontiguousarray(measured, dtype=float),
-                                 np.ascontiguousarray(thresholds, dtype=float))
+                                   np.ascontiguousarray(measured, dtype=float),
+                                   np.ascontiguousarray(thresholds, dtype=float))
     return [(int(r), int(c)) for r, c in pairs]
 
 
 def gate_costs(z_hat: np.ndarray, inverse_s: np.ndarray, measured: np.ndarray,
                thresholds: np.ndarray, gate: float) -> tuple[np.ndarray, np.ndarray]:
-    """Squared Mahalanobis distances (n, m) between predicted measurements (n, 3), with the
-    inverses of their covariances (n, 3, 3), and measured rows (m, 3), the heading residual
-    wrapped; and which pairs are admissible: inside the chi-square ``gate`` or within the
-    track's distance threshold (m); inadmissible pairs cost more than any admissible
-    assignment (give them to ``assign_gated``). Compiled: ``_gating_kernels.gate_costs``."""
+    """Mahalanobis costs and admissible pairs (``_gating_kernels.gate_costs``), to give to
+    ``assign_gated``.
+
+    Parameters
+    ----------
+    z_hat : numpy.ndarray, shape (n, 3)
+        Predicted measurements.
+    inverse_s : numpy.ndarray, shape (n, 3, 3)
+        The inverses of their innovation covariances.
+    measured : numpy.ndarray, shape (m, 3)
+        Measurements; the heading residual is wrapped.
+    thresholds : numpy.ndarray, shape (n,)
+        Each track's distance threshold (m).
+    gate : float
+        The chi-square gate.
+
+    Returns
+    -------
+    costs : numpy.ndarray, shape (n, m)
+        Squared Mahalanobis distances, inadmissible pairs priced out.
+    admissible : numpy.ndarray of bool, shape (n, m)
+        Inside the gate, or within the threshold.
+    """
     from mi20.estimator import _gating_kernels as gating_kernels
 
     return gating_kernels.gate_costs(np.ascontiguousarray(z_hat, dtype=float),
-                                   np.ascontiguousarray(inverse_s, dtype=float),
-                                   np.ascontiguousarray(measured, dtype=float),
-                                   np.ascontiguousarray(thresholds, dtype=float), gate)
+                                     np.ascontiguousarray(inverse_s, dtype=float),
+                                     np.ascontiguousarray(measured, dtype=float),
+                                     np.ascontiguousarray(thresholds, dtype=float), gate)
 
 
 def global_assignment(costs: np.ndarray, admissible: np.ndarray) -> Pairs:
@@ -108,5 +218,5 @@ def assign_gated(costs: np.ndarray, admissible: np.ndarray) -> Pairs:
 
 
 def distances(predicted: np.ndarray, measured: np.ndarray) -> np.ndarray:
-    """Euclidean distances (n, m) between predicted and measured positions."""
+    """Euclidean distances (n, m) between predicted (n, 2) and measured (m, 2) positions."""
     return np.linalg.norm(predicted[:, None, :] - measured[None, :, :], axis=2)

@@ -19,16 +19,8 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from mi20.collision.correction import CollisionMode, FrameBodies, WallBodies, correct_frame, inverse
-from mi20.estimator import _gating_kernels as gating_kernels
 from mi20.estimator.banks import FilterBank, Shape, make_bank, rows_of
-from mi20.estimator.gating import (
-    GatingMethod,
-    Pairs,
-    assign_gated,
-    distances,
-    global_assignment,
-    nearest,
-)
+from mi20.estimator.gating import Pairs, distances, gating_for, global_assignment
 from mi20.estimator.motion import Control, WallLines
 from mi20.estimator.settings import EstimatorConfig
 from mi20.estimator.tracks import LOST, SEEN, VISIBILITY, Tracks
@@ -118,7 +110,7 @@ class Estimator:
         self.field = config.field.build()
         self.walls = self.field.walls
         self.time: float | None = None
-        self._chi2_gate = config.gating.gate(3)
+        self._match = gating_for(config.gating)  # the gating method, chosen once
         backend, shape = config.filter.backend, Shape.robot(config.robot_noise)
         self.own_bank: FilterBank = make_bank(backend, shape)
         self.own = Tracks()
@@ -392,26 +384,12 @@ class Estimator:
 
     def _gate(self, bank: FilterBank, tracks: Tracks, rows: np.ndarray,
               detections: np.ndarray, moved: np.ndarray | None = None) -> Pairs:
-        """Match the given tracks with the detections: (track row, detection index). With
-        global gating, a robot the correction moved (``moved``, per bank row) costs its
-        detection's likelihood under three hypotheses, the correction right, wrong or
-        partly right (``hypothesis_gate_costs``), with the covariance it had before the
-        correction grew it by the move."""
+        """Match the given tracks with the detections by the configured ``gating.Gating``:
+        (track row, detection index) pairs. ``moved`` (per bank row) is how far the collision
+        correction moved each robot."""
         if not len(rows) or not len(detections):
             return []
-        thresholds = tracks.threshold[rows]
-        if self.config.gating.method is GatingMethod.NEAREST:
-            pairs = nearest(bank.x[rows, :2], detections[:, :2], thresholds)
-        elif moved is None or not moved[rows].any():
-            pairs = assign_gated(*bank.gate(rows, detections, thresholds, self._chi2_gate))
-        else:
-            step = np.ascontiguousarray(moved[rows])
-            covariance = bank.P[rows, :3, :3] - step[:, :, None] * step[:, None, :] \
-                + bank.shape.measurement
-            pairs = assign_gated(*gating_kernels.hypothesis_gate_costs(
-                np.ascontiguousarray(bank.x[rows, :3]), step, np.linalg.inv(covariance),
-                np.ascontiguousarray(detections, dtype=float), thresholds, self._chi2_gate,
-                self.config.gating.partial))
+        pairs = self._match(bank, rows, detections, tracks.threshold[rows], moved)
         return [(int(rows[i]), k) for i, k in pairs]
 
     def update(self, frame: VisionFrame, association: Association,

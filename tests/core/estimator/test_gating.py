@@ -1,5 +1,6 @@
 """Gating: the paper's nearest rule and the global assignment."""
 
+import dataclasses
 import math
 
 import numpy as np
@@ -8,13 +9,22 @@ from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 from scipy.stats import chi2
 
+from mi20.estimator import loop
+from mi20.estimator.banks import Shape, make_bank
+from mi20.estimator.filters import Backend, RobotNoise
 from mi20.estimator.gating import (
     GatingSettings,
+    GlobalGating,
+    NearestGating,
     assign_gated,
     gate_costs,
+    gating_for,
     global_assignment,
     nearest,
 )
+from mi20.estimator.settings import EstimatorConfig
+from mi20.geometry import Pose
+from mi20.world import VisionFrame
 
 
 def test_nearest_takes_the_closest_pairs_first():
@@ -182,3 +192,69 @@ def test_a_detection_facing_the_other_way_costs_much_and_never_minus_infinity():
         costs, _ = _hypotheses(move, move, s_inv, [[-0.004, 0.06, heading]], 0.2,
                                thresholds=(0.05,))
         assert math.isfinite(costs[0, 0]) and costs[0, 0] > 1e3
+
+
+def test_the_method_is_picked_by_the_settings():
+    assert isinstance(gating_for(GatingSettings(method="nearest")), NearestGating)
+    chosen = gating_for(GatingSettings(method="global", probability=0.99, partial=0.3))
+    assert isinstance(chosen, GlobalGating)
+    assert chosen.chi2_gate == pytest.approx(chi2.ppf(0.99, 3)) and chosen.partial == 0.3
+
+
+def _two_robot_bank():
+    bank = make_bank(Backend.BATCHED, Shape.robot(RobotNoise()))
+    for pose in ((0.0, 0.0, 0.0), (0.05, 0.0, 0.0)):
+        bank.add(np.array(pose))
+    return bank
+
+
+def test_each_method_matches_as_its_functions_do():
+    # the greedy trap of test_nearest_can_be_wrong_where_global_is_right, through a bank
+    bank, rows = _two_robot_bank(), np.array([0, 1])
+    detections, thresholds = np.array([[0.04, 0.0, 0.0], [0.1, 0.0, 0.0]]), np.full(2, 0.2)
+    settings = GatingSettings(method="global")
+    by_nearest = NearestGating()(bank, rows, detections, thresholds, None)
+    assert by_nearest == nearest(bank.x[:, :2], detections[:, :2], thresholds)
+    by_global = GlobalGating(settings)(bank, rows, detections, thresholds, np.zeros((2, 3)))
+    assert sorted(by_global) == [(0, 0), (1, 1)]
+    assert by_global == assign_gated(*bank.gate(rows, detections, thresholds,
+                                                 settings.gate(3)))
+
+
+def test_global_gating_weighs_a_correction_that_moved_a_robot():
+    # robot 1 was moved 4 cm along x by a correction, its covariance grown by the move: it
+    # is costed under the hypotheses with the covariance it had before
+    bank, rows = _two_robot_bank(), np.array([0, 1])
+    detections, thresholds = np.array([[0.0, 0.0, 0.0], [0.01, 0.0, 0.0]]), np.full(2, 0.005)
+    moved = np.array([[0.0, 0.0, 0.0], [0.04, 0.0, 0.0]])
+    before = bank.P[:, :3, :3] + RobotNoise().measurement
+    bank.P[1, :3, :3] += moved[1][:, None] * moved[1][None, :]  # as apply_correction grows it
+    settings = GatingSettings(method="global")
+    costs, admissible = _hypotheses(bank.x[:, :3], moved, np.linalg.inv(before), detections,
+                                    settings.partial, thresholds, settings.gate(3))
+    chosen = GlobalGating(settings)
+    assert np.allclose(chosen._hypotheses(bank, rows, detections, thresholds, moved)[0],
+                       costs, rtol=1e-12, atol=0)
+    assert chosen(bank, rows, detections, thresholds, moved) == assign_gated(costs, admissible)
+    assert sorted(assign_gated(costs, admissible)) == [(0, 0), (1, 1)]
+
+
+def test_the_estimator_picks_its_gating_once_and_uses_it_every_frame(monkeypatch):
+    picked, calls = [], []
+
+    def counting(settings):
+        chosen = gating_for(settings)
+        picked.append(chosen)
+
+        def match(*args):
+            calls.append(args)
+            return chosen(*args)
+        return match
+
+    monkeypatch.setattr(loop, "gating_for", counting)
+    config = dataclasses.replace(EstimatorConfig(), gating=GatingSettings(method="global"))
+    estimator = loop.Estimator(config, {1: Pose(0.0, 0.0, 0.0)})
+    for k in range(1, 6):
+        estimator.step(VisionFrame(k / 30, own=(Pose(0.01 * k, 0.0, 0.0),), frame_number=k))
+    assert len(picked) == 1 and isinstance(picked[0], GlobalGating)
+    assert len(calls) == 4  # every frame after the first, which assigns by closest overall
