@@ -1,8 +1,8 @@
 """Extended Kalman filters for all robots of a kind at once, and filterpy's as the reference.
 
-A bank holds n filters of one kind: states (n, d) and covariances (n, d, d), measured in
-their first m components (H = [I 0]), the heading residual wrapped where there is one. Two
-backends give the same numbers:
+A bank holds n filters of one kind: states x (n, d) and covariances P (n, d, d), measured in
+their first m components (H = [I 0]), the heading residual wrapped where there is one.
+``FilterBank`` is what the estimator asks of a bank; two backends give it the same numbers:
 
 - ``BatchedBank``: every predict and update is one compiled call on the whole bank
   (``mi20.estimator._bank_kernels``), whatever n is;
@@ -10,14 +10,14 @@ backends give the same numbers:
   one: the reference the batched one is tested against (to 1e-9).
 
 Both drive own robots with the drive model of ``motion`` and move the others at constant
-velocity; a bank also takes any transition: (states (k, d), inputs (k, p), dt) -> (new states,
-Jacobians (k, d, d)).
+velocity; a bank also takes any ``Transition``.
 """
 
 from __future__ import annotations
 
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
+from typing import Protocol
 
 import numpy as np
 from filterpy.kalman import ExtendedKalmanFilter
@@ -29,6 +29,7 @@ from mi20.estimator.gating import gate_costs
 from mi20.estimator.motion import BallModel, DriveModel, WallLines, drive_batch, roll
 from mi20.geometry import wrap_angle
 
+#: (states (k, d), inputs (k, p), dt) -> (new states (k, d), Jacobians (k, d, d)).
 Transition = Callable[[np.ndarray, np.ndarray, float], tuple[np.ndarray, np.ndarray]]
 
 
@@ -46,15 +47,134 @@ class Shape:
 
     @classmethod
     def robot(cls, noise: RobotNoise) -> Shape:
+        """A robot's filter: (x, y, theta, vx, vy, omega), measured in (x, y, theta)."""
         return cls(6, 3, 2, noise.measurement, noise.initial, noise.process_sigmas)
 
     @classmethod
     def ball(cls, noise: BallNoise) -> Shape:
+        """The ball's filter: (x, y, vx, vy), measured in (x, y)."""
         return cls(4, 2, None, noise.measurement, noise.initial, noise.process_sigmas)
 
 
+class FilterBank(Protocol):
+    """What the estimator asks of a bank of n filters, so that either backend runs it.
+
+    Each operation works on the rows it is given: indices into the bank (``rows_of``), k
+    below being how many.
+
+    Attributes
+    ----------
+    shape : Shape
+        The filters' sizes and noise.
+    x : numpy.ndarray, shape (n, d)
+        The states, row k the state of filter k.
+    P : numpy.ndarray, shape (n, d, d)
+        The covariances.
+    """
+
+    shape: Shape
+
+    @property
+    def x(self) -> np.ndarray: ...
+
+    @property
+    def P(self) -> np.ndarray: ...
+
+    def __len__(self) -> int: ...
+
+    def add(self, z: np.ndarray) -> None:
+        """Append a filter at the measurement ``z`` (m,), its other components 0, P0."""
+
+    def keep(self, rows: np.ndarray) -> None:
+        """Keep only these filters (a boolean mask or indices), in their order."""
+
+    def reset(self, row: int, z: np.ndarray) -> None:
+        """Start one filter afresh at the measurement ``z`` (m,), as a new one would."""
+
+    def predict_drive(self, rows: np.ndarray, commands: np.ndarray, dt: float,
+                      model: DriveModel) -> None:
+        """Time update of the given robots over ``dt`` (s), each driven by its command.
+
+        Parameters
+        ----------
+        rows : numpy.ndarray of int, shape (k,)
+        commands : numpy.ndarray, shape (k, 2)
+            Each robot's (c_v, c_omega).
+        dt : float
+        model : DriveModel
+        """
+
+    def predict_mixed(self, rows: np.ndarray, commands: np.ndarray, trust: np.ndarray,
+                      dt: float, model: DriveModel) -> tuple[np.ndarray, ...]:
+        """Time update of the given robots by the drive model and at constant velocity,
+        mixed by their trust (``mi20.estimator.trust``).
+
+        Parameters
+        ----------
+        rows : numpy.ndarray of int, shape (k,)
+        commands : numpy.ndarray, shape (k, 2)
+        trust : numpy.ndarray, shape (k,)
+            Each robot's trust before the measurement.
+        dt : float
+        model : DriveModel
+
+        Returns
+        -------
+        drive_z : numpy.ndarray, shape (k, 3)
+            The drive model's predicted measurements.
+        drive_s : numpy.ndarray, shape (k, 3, 3)
+            Their innovation covariances.
+        constant_z, constant_s
+            The same at constant velocity.
+        """
+
+    def predict_constant(self, rows: np.ndarray, dt: float) -> None:
+        """Time update of the given rows (k,) over ``dt`` (s) at constant velocity."""
+
+    def predict_ball(self, dt: float, model: BallModel, lines: WallLines) -> None:
+        """Time update of every row of a ball bank: rolling, bouncing off the walls."""
+
+    def update(self, rows: np.ndarray, z: np.ndarray) -> None:
+        """Measurement update of the given rows (k,), one measurement each (``z`` (k, m))."""
+
+    def halt(self, rows: np.ndarray) -> None:
+        """Forget the velocity of the given rows (a lost robot is not taken to drive on)."""
+
+    def apply_correction(self, rows: np.ndarray, pose: np.ndarray, velocity: np.ndarray,
+                         noise: np.ndarray) -> None:
+        """Corrected robots take their corrected poses and velocities, their covariances
+        grown by ``noise`` and by the square of how far the correction moved them.
+
+        Parameters
+        ----------
+        rows : numpy.ndarray of int, shape (k,)
+        pose, velocity : numpy.ndarray, shape (k, 3)
+        noise : numpy.ndarray, shape (6, 6)
+        """
+
+    def gate(self, rows: np.ndarray, measured: np.ndarray, thresholds: np.ndarray,
+             gate: float) -> tuple[np.ndarray, np.ndarray]:
+        """Mahalanobis costs of the given rows against the measured rows, and which pairs
+        are admissible (``mi20.estimator.gating.gate_costs``).
+
+        Parameters
+        ----------
+        rows : numpy.ndarray of int, shape (k,)
+        measured : numpy.ndarray, shape (j, 3)
+        thresholds : numpy.ndarray, shape (k,)
+            Each row's distance threshold (m).
+        gate : float
+            The chi-square gate.
+
+        Returns
+        -------
+        costs : numpy.ndarray, shape (k, j)
+        admissible : numpy.ndarray of bool, shape (k, j)
+        """
+
+
 class BatchedBank:
-    """n filters of one shape as arrays; each operation works on the rows it is given."""
+    """n filters of one shape as arrays; each operation is one compiled call on its rows."""
 
     def __init__(self, shape: Shape) -> None:
         self.shape = shape
@@ -77,17 +197,17 @@ class BatchedBank:
         self.x, self.P = self.x[rows], self.P[rows]
 
     def get(self, rows: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """Copies of the given rows' states and covariances."""
+        """Copies of the given rows' states (k, d) and covariances (k, d, d)."""
         return self.x[rows], self.P[rows]
 
     def set(self, rows: np.ndarray, x: np.ndarray, P: np.ndarray) -> None:
-        """Set the given rows' states and covariances."""
+        """Set the given rows' states (k, d) and covariances (k, d, d)."""
         self.x[rows], self.P[rows] = x, P
 
     def predict(self, rows: np.ndarray, transition: Transition, inputs: np.ndarray,
                 dt: float) -> None:
-        """Time update of the given rows over dt with any transition: x = f(x, u),
-        P = F P F' + Q (the ball's, which bounces off the walls)."""
+        """Time update of the given rows over dt with any transition and its inputs (k, p):
+        x = f(x, u), P = F P F' + Q."""
         if len(rows) == 0:
             return
         x, F = transition(self.x[rows], inputs, dt)
@@ -105,9 +225,7 @@ class BatchedBank:
 
     def predict_mixed(self, rows: np.ndarray, commands: np.ndarray, trust: np.ndarray,
                       dt: float, model: DriveModel) -> tuple[np.ndarray, ...]:
-        """Time update of the given robots by the drive model and at constant velocity,
-        mixed by their trust (``mi20.estimator.trust``): each model's predicted measurement and
-        innovation covariance."""
+        """``FilterBank.predict_mixed``, compiled (``_trust_kernels.predict_mixed``)."""
         return trust_kernels.predict_mixed(self.x, self.P, rows, commands, trust, dt,
                                            *model.parameters, self._process(dt),
                                            self.shape.measurement)
@@ -134,12 +252,13 @@ class BatchedBank:
                                 -1 if self.shape.angle is None else self.shape.angle)
 
     def innovation(self, rows: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """Predicted measurements (k, m) and the inverses of their covariances S = HPH' + R."""
+        """Predicted measurements (k, m) and the inverses of their covariances S = HPH' + R
+        (k, m, m)."""
         return bank_kernels.innovation(self.x, self.P, rows, self.shape.measurement)
 
     def replace(self, rows: np.ndarray, x: np.ndarray, added: np.ndarray) -> None:
-        """Take corrected states for the given rows, their covariances grown by ``added``
-        (k, d, d)."""
+        """Take corrected states (k, d) for the given rows, their covariances grown by
+        ``added`` (k, d, d)."""
         if len(rows) == 0:
             return
         self.x[rows] = x
@@ -158,15 +277,12 @@ class BatchedBank:
 
     def apply_correction(self, rows: np.ndarray, pose: np.ndarray, velocity: np.ndarray,
                          noise: np.ndarray) -> None:
-        """Corrected robots (rows) take their corrected poses and velocities; each
-        covariance grows by ``noise`` and by the square of how far the correction moved it
-        (``_bank_kernels.apply_correction``)."""
+        """``FilterBank.apply_correction``, compiled (``_bank_kernels.apply_correction``)."""
         bank_kernels.apply_correction(self.x, self.P, rows, pose, velocity, noise)
 
     def gate(self, rows: np.ndarray, measured: np.ndarray, thresholds: np.ndarray,
              gate: float) -> tuple[np.ndarray, np.ndarray]:
-        """Mahalanobis costs of the given rows against the measured rows, and which pairs
-        are admissible (``_gating_kernels.gate_costs``), in one call."""
+        """``FilterBank.gate``: innovation and costs in one compiled call."""
         return bank_kernels.gate_rows(self.x, self.P, rows, self.shape.measurement, measured,
                                       thresholds, gate)
 
@@ -206,10 +322,12 @@ class FilterpyBank:
 
     @property
     def x(self) -> np.ndarray:
+        """The filters' states (n, d), a copy."""
         return np.array([f.x[:, 0] for f in self.filters]).reshape(-1, self.shape.dim_x)
 
     @property
     def P(self) -> np.ndarray:
+        """The filters' covariances (n, d, d), a copy."""
         d = self.shape.dim_x
         return np.array([f.P for f in self.filters]).reshape(-1, d, d)
 
@@ -237,6 +355,7 @@ class FilterpyBank:
 
     def predict(self, rows: np.ndarray, transition: Transition, inputs: np.ndarray,
                 dt: float) -> None:
+        """filterpy's predict on each given row, with the transition as its ``predict_x``."""
         for k, row in enumerate(rows):
             f = self.filters[row]
             f.transition, f.inputs, f.dt = transition, inputs[k:k + 1], dt
@@ -275,6 +394,7 @@ class FilterpyBank:
                 constant_p[:, :3, :3] + r)
 
     def update(self, rows: np.ndarray, z: np.ndarray) -> None:
+        """filterpy's update on each given row, the heading residual wrapped."""
         for k, row in enumerate(rows):
             f = self.filters[row]
             f.update(z[k].reshape(-1, 1), self._jacobian, self._measure,
@@ -301,6 +421,7 @@ class FilterpyBank:
 
     def apply_correction(self, rows: np.ndarray, pose: np.ndarray, velocity: np.ndarray,
                          noise: np.ndarray) -> None:
+        """``FilterBank.apply_correction`` in numpy, through ``replace``."""
         moved = pose - self.get(rows)[0][:, :3]
         moved[:, 2] = [wrap_angle(a) for a in moved[:, 2]]
         added = np.broadcast_to(noise, (len(rows), 6, 6)).copy()
@@ -309,6 +430,7 @@ class FilterpyBank:
 
     def gate(self, rows: np.ndarray, measured: np.ndarray, thresholds: np.ndarray,
              gate: float) -> tuple[np.ndarray, np.ndarray]:
+        """``FilterBank.gate`` from numpy's inverses of the innovation covariances."""
         z_hat, s_inv = self.innovation(rows)
         return gate_costs(z_hat, s_inv, measured, thresholds, gate)
 
@@ -345,14 +467,11 @@ def _constant(x: np.ndarray, _inputs: np.ndarray, dt: float):
     return new, np.broadcast_to(jac, (x.shape[0], *jac.shape))
 
 
-FilterBank = BatchedBank | FilterpyBank
-
-
 def make_bank(backend: Backend, shape: Shape) -> FilterBank:
-    """An empty bank of the chosen backend."""
+    """An empty bank of the chosen backend: the one place that picks it."""
     return FilterpyBank(shape) if Backend(backend) is Backend.FILTERPY else BatchedBank(shape)
 
 
 def rows_of(indices: Sequence[int]) -> np.ndarray:
-    """Row indices as the banks take them."""
+    """Row indices as the banks take them (int64)."""
     return np.asarray(indices, dtype=np.int64)
