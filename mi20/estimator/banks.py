@@ -1,7 +1,8 @@
 """Extended Kalman filters for all robots of a kind at once, and filterpy's as the reference.
 
 A bank holds n filters of one kind: states x (n, d) and covariances P (n, d, d), measured in
-their first m components (H = [I 0]), the heading residual wrapped where there is one.
+their first m components (H = [I 0]), the heading residual wrapped where there is one
+(``docs/design/estimator.md``, section 1).
 ``FilterBank`` is what the estimator asks of a bank; two backends give it the same numbers:
 
 - ``BatchedBank``: every predict and update is one compiled call on the whole bank

@@ -24,7 +24,7 @@ class Backend(StrEnum):
 
 @dataclass(frozen=True, slots=True)
 class FilterConfig:
-    """``backend``: ``batched`` (numpy, all robots of a kind at once) or ``filterpy`` (the
+    """``backend``: ``batched`` (compiled, all robots of a kind at once) or ``filterpy`` (the
     reference, one filterpy EKF per robot)."""
 
     backend: Backend = Backend.BATCHED
@@ -67,6 +67,7 @@ class RobotNoise:
 
     @property
     def measurement(self) -> np.ndarray:
+        """R (3, 3) of a detection (x, y, theta)."""
         return np.diag(np.square([self.position, self.position, self.heading]))
 
     @property
@@ -78,6 +79,7 @@ class RobotNoise:
 
     @property
     def process_sigmas(self) -> tuple[float, ...]:
+        """White acceleration of x, y (m/s^2) and theta (rad/s^2)."""
         return (self.acceleration, self.acceleration, self.angular_acceleration)
 
 
@@ -95,19 +97,35 @@ class BallNoise:
 
     @property
     def initial(self) -> np.ndarray:
+        """The covariance (4, 4) a ball filter starts with."""
         return np.diag(np.square([self.initial_position] * 2 + [self.initial_speed] * 2))
 
     @property
     def measurement(self) -> np.ndarray:
+        """R (2, 2) of a ball detection (x, y)."""
         return np.eye(2) * self.position**2
 
     @property
     def process_sigmas(self) -> tuple[float, ...]:
+        """White acceleration of x and y (m/s^2)."""
         return (self.acceleration, self.acceleration)
 
 
 def white_acceleration(dt: float, sigmas: tuple[float, ...]) -> np.ndarray:
-    """Process noise of (position..., velocity...) driven by white acceleration."""
+    """Process noise Q of a state (position..., velocity...) driven by white acceleration.
+
+    Parameters
+    ----------
+    dt : float
+        The step (s).
+    sigmas : tuple of float
+        The acceleration's standard deviation of each position component.
+
+    Returns
+    -------
+    numpy.ndarray, shape (2 p, 2 p)
+        Q, for p = ``len(sigmas)``.
+    """
     n = len(sigmas)
     q = np.zeros((2 * n, 2 * n))
     for k, sigma in enumerate(sigmas):
@@ -119,8 +137,8 @@ def white_acceleration(dt: float, sigmas: tuple[float, ...]) -> np.ndarray:
 
 
 class ProcessNoise:
-    """white_acceleration for a filter's sigmas, kept for the last dt: at a steady frame
-    rate every step has the same dt, and building Q was a tenth of the predict stage."""
+    """``white_acceleration`` for a filter's sigmas, kept for the last dt: at a steady frame
+    rate every step has the same dt (``docs/notes/estimator.md``, "Process noise")."""
 
     def __init__(self, sigmas: tuple[float, ...]) -> None:
         self.sigmas = sigmas
@@ -128,6 +146,7 @@ class ProcessNoise:
         self._q = np.zeros((2 * len(sigmas), 2 * len(sigmas)))
 
     def __call__(self, dt: float) -> np.ndarray:
+        """Q over dt (s), the one kept if dt is the last one's."""
         if dt != self._dt:
             self._dt, self._q = dt, white_acceleration(dt, self.sigmas)
         return self._q

@@ -13,7 +13,7 @@ from __future__ import annotations
 
 import itertools
 import math
-from collections.abc import Callable, Mapping
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -101,8 +101,15 @@ class Estimator:
     """Keeps every own robot's ID through collisions, tracks opponents and the ball."""
 
     def __init__(self, config: EstimatorConfig, own: Mapping[int, Pose]) -> None:
-        """``own`` gives each own robot's ID and its initial pose (as the paper's user
-        interface did); the first frame assigns the detections to them."""
+        """An estimator for one game; its backend and gating method are picked here, once.
+
+        Parameters
+        ----------
+        config : EstimatorConfig
+        own : mapping of int to Pose
+            Each own robot's ID and its initial pose (as the paper's user interface took
+            them); the first frame assigns the detections to them.
+        """
         for robot_id in own:
             if not isinstance(robot_id, int) or isinstance(robot_id, bool):
                 raise TypeError(f"own robot ids must be integers, got {robot_id!r}")
@@ -164,8 +171,23 @@ class Estimator:
 
     def process(self, frame: VisionFrame, controls: Mapping[int, Control] | None = None,
                 clock: Clock | None = None) -> FrameResult:
-        """The four stages on one frame; with ``clock`` (ns, e.g. ``time.perf_counter_ns``,
-        given by the caller: the core reads no clock) each stage is timed."""
+        """The four stages on one frame: predict, correct, associate, update.
+
+        Parameters
+        ----------
+        frame : VisionFrame
+            The frame, its timestamp (s) after the previous one's.
+        controls : mapping of int to Control, optional
+            The commands last sent to the own robots, by ID.
+        clock : callable returning int, optional
+            A clock in ns (e.g. ``time.perf_counter_ns``, given by the caller: the core
+            reads no clock); with it each stage is timed.
+
+        Returns
+        -------
+        FrameResult
+            The world state and every stage's value.
+        """
         marks = [clock()] if clock else []
         prediction = self.predict(frame.timestamp, controls or {})
         marks += [clock()] if clock else []
@@ -180,7 +202,18 @@ class Estimator:
         return FrameResult(world, prediction, corrected, association, stages)
 
     def predict(self, now: float, controls: Mapping[int, Control]) -> Prediction:
-        """Time update of every filter to the frame's timestamp (s)."""
+        """Time update of every filter to the frame's timestamp.
+
+        Own robots with a command (and not lost) are driven by it, in ``full`` mode mixed
+        with constant velocity by their trust; the others move at constant velocity.
+
+        Parameters
+        ----------
+        now : float
+            The frame's timestamp (s), after the previous one's (else ValueError).
+        controls : mapping of int to Control
+            The own robots' commands, by ID.
+        """
         if self.time is not None and not now > self.time:
             raise ValueError(f"frame timestamp {now!r} is not after the previous {self.time!r}")
         for robot_id, control in controls.items():
@@ -217,10 +250,9 @@ class Estimator:
                           opponent_last, self.opponent_bank.x[:, :3].copy(), models)
 
     def _predict_driven(self, rows: np.ndarray, commands: np.ndarray, dt: float) -> Models:
-        """Robots with a command, predicted by the drive model and at constant velocity from
-        the same estimate, and mixed by their trust (``mi20.estimator.trust``). This is part of the
-        full correction: a correction built on a command the robot does not follow is
-        wrong, so in ``full`` mode it is a hypothesis weighed against the measured motion."""
+        """Robots with a command, predicted by both models and mixed by their trust: in
+        ``full`` mode a correction built on a command is a hypothesis weighed against the
+        measured motion (``docs/notes/estimator.md``, "Trust")."""
         prior = self.config.trust.drift(self.own.trust, rows, dt)
         drive, drive_s, constant, constant_s = self.own_bank.predict_mixed(
             rows, commands, prior, dt, self.config.drive)
@@ -284,9 +316,18 @@ class Estimator:
             np.concatenate((self.own_bank.x[own_rows, 3:], self.opponent_bank.x[:, 3:])))
 
     def associate(self, frame: VisionFrame, corrected: Corrected | None = None) -> Association:
-        """Gate the anonymous detections against the (corrected) predictions. Detections a
-        vision system labelled with a tracked id (``frame.own_ids``) go to that robot; the
-        rest are matched as anonymous ones, with the robots left."""
+        """Gate the anonymous detections against the (corrected) predictions.
+
+        Detections a vision system labelled with a tracked id (``frame.own_ids``) go to that
+        robot; the rest are matched as anonymous ones, with the robots left. The ball takes
+        the detection closest to its estimate.
+
+        Parameters
+        ----------
+        frame : VisionFrame
+        corrected : Corrected, optional
+            This frame's collision correction: how far it moved each robot.
+        """
         own, opponents = _detections(frame.own), _detections(frame.opponents)
         result = Association(own_detections=own, opponent_detections=opponents)
         if frame.own_ids:
@@ -395,7 +436,22 @@ class Estimator:
     def update(self, frame: VisionFrame, association: Association,
                models: Models | None = None) -> Updated:
         """Measurement update of matched filters; the others coast, get lost or are dropped.
-        The trust of each robot with a command follows how well each model predicted it."""
+
+        The trust of each robot with a command follows how well each model predicted it.
+
+        Parameters
+        ----------
+        frame : VisionFrame
+        association : Association
+            Which detection went to which track.
+        models : Models, optional
+            The own robots' two predictions (``full`` mode).
+
+        Returns
+        -------
+        Updated
+            The opponent rows kept, and how many tracks were born.
+        """
         now = frame.timestamp
         gating, tracking = self.config.gating, self.config.tracking
         matched = dict(association.own)
@@ -418,6 +474,7 @@ class Estimator:
 
     def _update_opponents(self, frame: VisionFrame, association: Association,
                           now: float) -> Updated:
+        """The opponents' update: matched tracks measured, stale ones dropped, new born."""
         gating, tracking = self.config.gating, self.config.tracking
         tracks = self.opponents
         matched = dict(association.opponents)
@@ -461,7 +518,7 @@ class Estimator:
         )
 
 
-def _detections(poses) -> np.ndarray:
+def _detections(poses: Sequence[Pose]) -> np.ndarray:
     """Poses as rows (k, 3) of x, y, theta."""
     return np.array([(p.x, p.y, p.theta) for p in poses], dtype=float).reshape(-1, 3)
 

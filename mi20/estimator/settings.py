@@ -61,6 +61,7 @@ class FieldConfig:
             raise InvalidSetting("size", f"with these dimensions: {exc}") from None
 
     def build(self) -> Field:
+        """The field: the named size with the dimensions set here in place of its own."""
         named = FIELD_SIZES[self.size]
         values = {name: getattr(named, name) if getattr(self, name) is None
                   else getattr(self, name)
@@ -82,6 +83,7 @@ class RobotConfig:
 
     @property
     def box(self) -> Box:
+        """The robot's footprint, for the collision correction."""
         return Box(self.half_length, self.half_width)
 
 
@@ -138,7 +140,25 @@ def load_config(path: str | Path) -> EstimatorConfig:
 
 
 def from_mapping(cls: type[T], data: Mapping[str, Any], source: str, prefix: str = "") -> T:
-    """Build the dataclass ``cls`` from a mapping, checking every key and type."""
+    """Build the dataclass ``cls`` from a mapping, checking every key and type.
+
+    Parameters
+    ----------
+    cls : type
+        A settings dataclass (its fields annotated, nested dataclasses as tables).
+    data : mapping
+        Its values, as TOML reads them.
+    source : str
+        Where they came from (a file name), for the messages.
+    prefix : str
+        The dotted path of ``data`` within the source.
+
+    Raises
+    ------
+    ConfigError
+        For an unknown or missing key, a value of the wrong type or one the settings
+        refuse, naming the source and the key's dotted path.
+    """
     if not isinstance(data, Mapping):
         raise ConfigError(f"{source}: {prefix or '(top level)'}: expected a table")
     hints = typing.get_type_hints(cls)
