@@ -1,4 +1,6 @@
-"""The MI20 state estimator: predict, correct for collisions, gate, update (the paper's fig. 3).
+"""The MI20 state estimator: predict, correct for collisions, gate, update.
+
+The loop of the paper's figure 3 (``docs/design/estimator.md``, section 2).
 
 Pure: it takes each vision frame and the latest controls and returns the world state; time
 comes only from the frames' timestamps. The estimator keeps the filters (one bank per kind of
@@ -11,44 +13,23 @@ from __future__ import annotations
 
 import itertools
 import math
-from collections.abc import Callable, Mapping
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
 
 from mi20.collision.correction import CollisionMode, FrameBodies, WallBodies, correct_frame, inverse
-from mi20.estimator import _bank_kernels as bank_kernels
 from mi20.estimator.banks import FilterBank, Shape, make_bank, rows_of
-from mi20.estimator.gating import (
-    GatingMethod,
-    Pairs,
-    assign_gated,
-    distances,
-    global_assignment,
-    nearest,
-)
+from mi20.estimator.gating import Pairs, distances, gating_for, global_assignment
 from mi20.estimator.motion import Control, WallLines
 from mi20.estimator.settings import EstimatorConfig
 from mi20.estimator.tracks import LOST, SEEN, VISIBILITY, Tracks
+from mi20.estimator.trust import Models
 from mi20.geometry import Pose, Velocity, moment_of_inertia
 from mi20.world import BallState, RobotState, VisionFrame, WorldState
 
 Clock = Callable[[], int]
 STAGES = ("predict", "correct", "associate", "update")
-
-
-@dataclass(frozen=True, slots=True)
-class Models:
-    """The own robots driven by a command this frame (their rows), predicted twice: the
-    trust before the measurement, and each model's predicted measurement (k, 3) with the
-    covariance of its innovation (k, 3, 3), for the trust's update."""
-
-    rows: np.ndarray
-    prior: np.ndarray
-    drive: np.ndarray
-    drive_s: np.ndarray
-    constant: np.ndarray
-    constant_s: np.ndarray
 
 
 @dataclass(frozen=True, slots=True)
@@ -120,8 +101,15 @@ class Estimator:
     """Keeps every own robot's ID through collisions, tracks opponents and the ball."""
 
     def __init__(self, config: EstimatorConfig, own: Mapping[int, Pose]) -> None:
-        """``own`` gives each own robot's ID and its initial pose (as the paper's user
-        interface did); the first frame assigns the detections to them."""
+        """An estimator for one game; its backend and gating method are picked here, once.
+
+        Parameters
+        ----------
+        config : EstimatorConfig
+        own : mapping of int to Pose
+            Each own robot's ID and its initial pose (as the paper's user interface took
+            them); the first frame assigns the detections to them.
+        """
         for robot_id in own:
             if not isinstance(robot_id, int) or isinstance(robot_id, bool):
                 raise TypeError(f"own robot ids must be integers, got {robot_id!r}")
@@ -129,7 +117,7 @@ class Estimator:
         self.field = config.field.build()
         self.walls = self.field.walls
         self.time: float | None = None
-        self._chi2_gate = config.gating.gate(3)
+        self._match = gating_for(config.gating)  # the gating method, chosen once
         backend, shape = config.filter.backend, Shape.robot(config.robot_noise)
         self.own_bank: FilterBank = make_bank(backend, shape)
         self.own = Tracks()
@@ -183,8 +171,23 @@ class Estimator:
 
     def process(self, frame: VisionFrame, controls: Mapping[int, Control] | None = None,
                 clock: Clock | None = None) -> FrameResult:
-        """The four stages on one frame; with ``clock`` (ns, e.g. ``time.perf_counter_ns``,
-        given by the caller: the core reads no clock) each stage is timed."""
+        """The four stages on one frame: predict, correct, associate, update.
+
+        Parameters
+        ----------
+        frame : VisionFrame
+            The frame, its timestamp (s) after the previous one's.
+        controls : mapping of int to Control, optional
+            The commands last sent to the own robots, by ID.
+        clock : callable returning int, optional
+            A clock in ns (e.g. ``time.perf_counter_ns``, given by the caller: the core
+            reads no clock); with it each stage is timed.
+
+        Returns
+        -------
+        FrameResult
+            The world state and every stage's value.
+        """
         marks = [clock()] if clock else []
         prediction = self.predict(frame.timestamp, controls or {})
         marks += [clock()] if clock else []
@@ -199,7 +202,18 @@ class Estimator:
         return FrameResult(world, prediction, corrected, association, stages)
 
     def predict(self, now: float, controls: Mapping[int, Control]) -> Prediction:
-        """Time update of every filter to the frame's timestamp (s)."""
+        """Time update of every filter to the frame's timestamp.
+
+        Own robots with a command (and not lost) are driven by it, in ``full`` mode mixed
+        with constant velocity by their trust; the others move at constant velocity.
+
+        Parameters
+        ----------
+        now : float
+            The frame's timestamp (s), after the previous one's (else ValueError).
+        controls : mapping of int to Control
+            The own robots' commands, by ID.
+        """
         if self.time is not None and not now > self.time:
             raise ValueError(f"frame timestamp {now!r} is not after the previous {self.time!r}")
         for robot_id, control in controls.items():
@@ -236,10 +250,9 @@ class Estimator:
                           opponent_last, self.opponent_bank.x[:, :3].copy(), models)
 
     def _predict_driven(self, rows: np.ndarray, commands: np.ndarray, dt: float) -> Models:
-        """Robots with a command, predicted by the drive model and at constant velocity from
-        the same estimate, and mixed by their trust (``mi20.estimator.trust``). This is part of the
-        full correction: a correction built on a command the robot does not follow is
-        wrong, so in ``full`` mode it is a hypothesis weighed against the measured motion."""
+        """Robots with a command, predicted by both models and mixed by their trust: in
+        ``full`` mode a correction built on a command is a hypothesis weighed against the
+        measured motion (``docs/notes/estimator.md``, "Trust")."""
         prior = self.config.trust.drift(self.own.trust, rows, dt)
         drive, drive_s, constant, constant_s = self.own_bank.predict_mixed(
             rows, commands, prior, dt, self.config.drive)
@@ -303,9 +316,18 @@ class Estimator:
             np.concatenate((self.own_bank.x[own_rows, 3:], self.opponent_bank.x[:, 3:])))
 
     def associate(self, frame: VisionFrame, corrected: Corrected | None = None) -> Association:
-        """Gate the anonymous detections against the (corrected) predictions. Detections a
-        vision system labelled with a tracked id (``frame.own_ids``) go to that robot; the
-        rest are matched as anonymous ones, with the robots left."""
+        """Gate the anonymous detections against the (corrected) predictions.
+
+        Detections a vision system labelled with a tracked id (``frame.own_ids``) go to that
+        robot; the rest are matched as anonymous ones, with the robots left. The ball takes
+        the detection closest to its estimate.
+
+        Parameters
+        ----------
+        frame : VisionFrame
+        corrected : Corrected, optional
+            This frame's collision correction: how far it moved each robot.
+        """
         own, opponents = _detections(frame.own), _detections(frame.opponents)
         result = Association(own_detections=own, opponent_detections=opponents)
         if frame.own_ids:
@@ -403,32 +425,33 @@ class Estimator:
 
     def _gate(self, bank: FilterBank, tracks: Tracks, rows: np.ndarray,
               detections: np.ndarray, moved: np.ndarray | None = None) -> Pairs:
-        """Match the given tracks with the detections: (track row, detection index). With
-        global gating, a robot the correction moved (``moved``, per bank row) costs its
-        detection's likelihood under three hypotheses, the correction right, wrong or
-        partly right (``hypothesis_gate_costs``), with the covariance it had before the
-        correction grew it by the move."""
+        """Match the given tracks with the detections by the configured ``gating.Gating``:
+        (track row, detection index) pairs. ``moved`` (per bank row) is how far the collision
+        correction moved each robot."""
         if not len(rows) or not len(detections):
             return []
-        thresholds = tracks.threshold[rows]
-        if self.config.gating.method is GatingMethod.NEAREST:
-            pairs = nearest(bank.x[rows, :2], detections[:, :2], thresholds)
-        elif moved is None or not moved[rows].any():
-            pairs = assign_gated(*bank.gate(rows, detections, thresholds, self._chi2_gate))
-        else:
-            step = np.ascontiguousarray(moved[rows])
-            covariance = bank.P[rows, :3, :3] - step[:, :, None] * step[:, None, :] \
-                + bank.shape.measurement
-            pairs = assign_gated(*bank_kernels.hypothesis_gate_costs(
-                np.ascontiguousarray(bank.x[rows, :3]), step, np.linalg.inv(covariance),
-                np.ascontiguousarray(detections, dtype=float), thresholds, self._chi2_gate,
-                self.config.gating.partial))
+        pairs = self._match(bank, rows, detections, tracks.threshold[rows], moved)
         return [(int(rows[i]), k) for i, k in pairs]
 
     def update(self, frame: VisionFrame, association: Association,
                models: Models | None = None) -> Updated:
         """Measurement update of matched filters; the others coast, get lost or are dropped.
-        The trust of each robot with a command follows how well each model predicted it."""
+
+        The trust of each robot with a command follows how well each model predicted it.
+
+        Parameters
+        ----------
+        frame : VisionFrame
+        association : Association
+            Which detection went to which track.
+        models : Models, optional
+            The own robots' two predictions (``full`` mode).
+
+        Returns
+        -------
+        Updated
+            The opponent rows kept, and how many tracks were born.
+        """
         now = frame.timestamp
         gating, tracking = self.config.gating, self.config.tracking
         matched = dict(association.own)
@@ -436,15 +459,8 @@ class Estimator:
         measured = association.own_detections[[matched[k] for k in rows]]
         self.own_bank.update(rows, measured)
         if models is not None:
-            settings = self.config.trust
-            bank_kernels.trust_posterior(
-                self.own.trust, models.rows, models.prior, models.drive, models.drive_s,
-                models.constant, models.constant_s, rows, measured, settings.floor,
-                settings.ceiling)
-        own = self.own
-        newly_lost, _ = bank_kernels.bookkeep(own.state, own.last_seen, own.threshold, rows, now,
-                                              gating.threshold, gating.growth,
-                                              gating.max_threshold, tracking.lost_after, False)
+            self.config.trust.posterior(self.own.trust, models, rows, measured)
+        newly_lost, _ = self.own.bookkeep(rows, now, gating, tracking.lost_after, drop=False)
         self.own_bank.halt(newly_lost)
         updated = self._update_opponents(frame, association, now)
         self.ball_seen = association.ball is not None
@@ -458,15 +474,14 @@ class Estimator:
 
     def _update_opponents(self, frame: VisionFrame, association: Association,
                           now: float) -> Updated:
+        """The opponents' update: matched tracks measured, stale ones dropped, new born."""
         gating, tracking = self.config.gating, self.config.tracking
         tracks = self.opponents
         matched = dict(association.opponents)
         rows = rows_of(sorted(matched))
         self.opponent_bank.update(rows, association.opponent_detections[[matched[k]
                                                                           for k in rows]])
-        _, kept = bank_kernels.bookkeep(tracks.state, tracks.last_seen, tracks.threshold, rows,
-                                        now, gating.threshold, gating.growth,
-                                        gating.max_threshold, tracking.opponent_timeout, True)
+        _, kept = tracks.bookkeep(rows, now, gating, tracking.opponent_timeout, drop=True)
         if len(kept) < len(tracks):
             self.opponent_bank.keep(kept)
             tracks.keep(kept)
@@ -503,7 +518,7 @@ class Estimator:
         )
 
 
-def _detections(poses) -> np.ndarray:
+def _detections(poses: Sequence[Pose]) -> np.ndarray:
     """Poses as rows (k, 3) of x, y, theta."""
     return np.array([(p.x, p.y, p.theta) for p in poses], dtype=float).reshape(-1, 3)
 
