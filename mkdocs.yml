@@ -89,6 +89,7 @@ nav:
       - Decisions and what chose them: design/decisions.md
   # Design notes: one line per docs/notes/<area>.md, the notes moved out of the docstrings
   - Design notes:
+      - The estimator: notes/estimator.md
       - The simulated field: notes/simulation.md
       - The evaluations: notes/evaluation.md
   - Measurements:
