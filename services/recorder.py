@@ -64,5 +64,14 @@ def meta_of(config: EstimatorConfig, own: dict[int, Pose] | None, line_up: int =
         "line_up": line_up,
         "from_ids": from_ids,
         "compensation": None if compensation is None else to_mapping(compensation),
-        "autoreid": None if autoreid is None else to_mapping(autoreid),
+        "autoreid": None if autoreid is None else _detector_settings(autoreid),
     }, use_bin_type=True, use_single_float=False)
+
+
+def _detector_settings(autoreid: AutoReidSettings) -> dict:
+    """The swap detector's settings as the log records them: without ``enabled`` (the entry
+    is there only when the detector ran), so that logs read as they did before the switch
+    joined the settings."""
+    settings = to_mapping(autoreid)
+    del settings["enabled"]
+    return settings

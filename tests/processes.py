@@ -8,13 +8,14 @@ import signal
 import sys
 from pathlib import Path
 
-from mi20.services.system.config import MODULES, Target, load_system
+from mi20.services.system.config import MODULES, load_system
 from mi20.services.system.handshake import (
     addresses_line,
     parse_bound,
     resolve,
     resolved_system,
 )
+from mi20.team.decision import Target
 from mi20.world import WorldState
 
 #: goto targets for the four robots of the default start, each behind its robot so that it

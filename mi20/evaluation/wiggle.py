@@ -76,9 +76,8 @@ def run(case: str, seed: int, wiggle: bool = True, base: EstimatorConfig | None 
     sim = SimField(field_, placed, robots=world.robots)
     camera = Camera(world.camera, np.random.default_rng([seed, 31]))
     session = Session(config, dict(spots), autoreid=AutoReidSettings())
-    decision = Decision(DecisionConfig("hold", wheel_base=config.robot.wheel_base,
-                                       wiggle=(settings or WiggleSettings()) if wiggle
-                                       else None))
+    decision = Decision(DecisionConfig("hold", wiggle=wiggle), config.robot.wheel_base,
+                        wiggle=settings)
     pending: deque[CameraFrame] = deque()
     doubt_at = 0.0 if case == "crossed-at-start" else None
     crossed = repaired_at = None

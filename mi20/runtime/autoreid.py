@@ -33,6 +33,7 @@ class AutoReidSettings:
     two robots' commands differed by ``min_difference`` (in units of ``speed_scale`` m/s
     and ``turn_scale`` rad/s)."""
 
+    enabled: bool = False
     window: float = 1.0
     lag: float = 0.06
     ratio: float = 0.2
@@ -49,8 +50,8 @@ class AutoReidSettings:
         require(0 < self.ratio < 1, "ratio", "must lie in (0, 1)")
         require(self.min_samples >= 2, "min_samples", "must be 2 or more")
         require(self.min_difference > 0, "min_difference", "must be positive")
-        require(self.speed_scale > 0 and self.turn_scale > 0, "speed_scale",
-                "the scales must be positive")
+        require(self.speed_scale > 0, "speed_scale", "must be positive")
+        require(self.turn_scale > 0, "turn_scale", "must be positive")
 
 
     @property

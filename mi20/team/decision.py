@@ -10,8 +10,9 @@ drives a small circle where it is: always moving, never meeting, for watchdog te
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
+from mi20.checks import InvalidSetting, require
 from mi20.geometry import MIROSOT_WHEEL_BASE
 from mi20.team.control import DriveController, Wheels
 from mi20.team.wiggle import Wiggle, WiggleSettings
@@ -25,29 +26,67 @@ PROBE_MODULUS = 20000
 
 
 @dataclass(frozen=True, slots=True)
+class Target:
+    """Where ``goto`` sends one own robot: its radio id and a point on the field (m)."""
+
+    id: int
+    x: float
+    y: float
+
+
+@dataclass(frozen=True, slots=True)
 class DecisionConfig:
-    """Which policy, how fast (m/s), ``goto``'s points by robot id, and the robots' wheel
-    base (m), which turns a turn rate into wheel speeds."""
+    """The decision stub's policy, speed (m/s), and ``goto``'s targets (one per robot;
+    a robot without one holds still). ``wiggle``: robots whose ids are in doubt (all at
+    the start, one found after it was lost) turn in place in turn, ``wiggle_turn`` s each
+    way at ``wiggle_rate`` rad/s, with ``wiggle_rest`` s still after each (``mi20.team.wiggle``)."""
 
     policy: str = "collide"
     speed: float = 1.5
-    points: dict[int, tuple[float, float]] = field(default_factory=dict)
     probe: bool = False  # add PROBE_ID's command carrying the frame number (for latency)
-    wheel_base: float = MIROSOT_WHEEL_BASE
-    wiggle: WiggleSettings | None = None  # robots whose ids are in doubt turn in place
+    targets: tuple[Target, ...] = ()
+    wiggle: bool = False
+    wiggle_rate: float = 5.0
+    wiggle_turn: float = 0.3
+    wiggle_rest: float = 0.15
 
     def __post_init__(self) -> None:
-        if self.policy not in POLICIES:
-            raise ValueError(f"policy {self.policy!r} is not one of {', '.join(POLICIES)}")
+        require(self.policy in POLICIES, "policy", f"{self.policy!r} is not one of "
+                + ", ".join(POLICIES))
+        require(0 < self.speed <= 3.0, "speed", "must be more than 0 and at most 3 m/s")
+        seen: set[int] = set()
+        for k, target in enumerate(self.targets):
+            require(target.id not in seen, f"targets[{k}].id",
+                    f"robot {target.id} already has a target")
+            seen.add(target.id)
+        self.wiggle_settings()  # InvalidSetting for a bad wiggle_ value
+
+    def wiggle_settings(self) -> WiggleSettings:
+        """The wiggle's settings from the ``wiggle_`` keys (the others at their defaults)."""
+        try:
+            return WiggleSettings(self.wiggle_rate, self.wiggle_turn, self.wiggle_rest)
+        except InvalidSetting as exc:
+            raise InvalidSetting(f"wiggle_{exc.key}", exc.message) from None
+
+    @property
+    def points(self) -> dict[int, tuple[float, float]]:
+        """``goto``'s points (m) by robot id."""
+        return {t.id: (t.x, t.y) for t in self.targets}
 
 
 class Decision:
-    """One policy applied to each world state."""
+    """One policy applied to each world state, for robots with this wheel base (m), which
+    turns a turn rate into wheel speeds. ``wiggle``: the wiggle's settings in place of the
+    ones ``config`` builds (for evaluations that vary the others); it runs only with
+    ``config.wiggle``."""
 
-    def __init__(self, config: DecisionConfig, controller: DriveController | None = None):
+    def __init__(self, config: DecisionConfig, wheel_base: float = MIROSOT_WHEEL_BASE,
+                 controller: DriveController | None = None,
+                 wiggle: WiggleSettings | None = None) -> None:
         self.config = config
-        self.controller = controller or DriveController(wheel_base=config.wheel_base)
-        self.wiggle = (Wiggle(config.wiggle, config.wheel_base) if config.wiggle is not None
+        self.controller = controller or DriveController(wheel_base=wheel_base)
+        self.points = config.points
+        self.wiggle = (Wiggle(wiggle or config.wiggle_settings(), wheel_base) if config.wiggle
                        else None)
 
     def wheels(self, world: WorldState) -> dict[int, Wheels]:
@@ -76,7 +115,7 @@ class Decision:
     def _target(self, world, robots, k) -> tuple[float, float] | None:
         policy, robot = self.config.policy, robots[k]
         if policy == "goto":
-            return self.config.points.get(robot.id)
+            return self.points.get(robot.id)
         if policy == "chase":
             return None if world.ball is None else (world.ball.x, world.ball.y)
         if policy == "collide":

@@ -18,14 +18,15 @@ class DecisionService(Node):
     name = "decision"
 
     def __init__(self, context: zmq.asyncio.Context, world_url: str, wheels_url: str,
-                 config: DecisionConfig) -> None:
+                 config: DecisionConfig, wheel_base: float) -> None:
+        """``wheel_base`` (m): the robots', from the estimator's configuration."""
         super().__init__()
         self.world = Subscriber(context, None)
         self.out = Publisher(context, wheels_url)
         self.links = [self.world, self.out]
         self.binds = {"wheels": self.out}
         self.peers = {"world": (self.world, world_url)}
-        self.decision = Decision(config)
+        self.decision = Decision(config, wheel_base)
         self.counters = Counters()
         self.latency = StageLatency()
 

@@ -71,11 +71,10 @@ def build(module: str, context: zmq.asyncio.Context, system: SystemConfig,
                                 system.start_poses(), publish, links.control or None,
                                 system.start_robots, compensation,
                                 from_ids=system.start.rule == "vision", recorder=recorder,
-                                autoreid=(system.autoreid.settings()
-                                          if system.autoreid.enabled else None))
+                                autoreid=system.autoreid if system.autoreid.enabled else None)
     if module == "decision":
-        return DecisionService(context, links.world, links.wheels,
-                               system.decision.build(estimator.robot.wheel_base))
+        return DecisionService(context, links.world, links.wheels, system.decision,
+                               estimator.robot.wheel_base)
     if module == "rf":
         return RadioService(context, links.wheels, radio.port, radio.period, radio.stale_after,
                             radio.baudrate, yellow, radio.firasim_wheel_radius)

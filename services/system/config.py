@@ -24,8 +24,7 @@ from mi20.runtime.start import RULES
 from mi20.services.multicast import is_ipv4, is_local_interface, is_multicast
 from mi20.services.nodes.radio_port import port_url_problem
 from mi20.services.security import is_loopback, missing_keys
-from mi20.team.decision import POLICIES, DecisionConfig
-from mi20.team.wiggle import WiggleSettings
+from mi20.team.decision import DecisionConfig
 
 MODULES = ("sim", "vision", "estimator", "decision", "rf")
 LINK_KEYS = ("camera", "vision", "world", "wheels", "truth", "control")
@@ -91,59 +90,6 @@ class Radio:
                 "must be a TCP port (0: any free one, under mi20 launch)")
         require(self.period > 0, "period", "must be positive")
         require(self.stale_after > 0, "stale_after", "must be positive")
-
-
-@dataclass(frozen=True, slots=True)
-class Target:
-    """Where ``goto`` sends one own robot: its radio id and a point on the field (m)."""
-
-    id: int
-    x: float
-    y: float
-
-
-@dataclass(frozen=True, slots=True)
-class DecisionSettings:
-    """The decision stub's policy, speed (m/s), and ``goto``'s targets (one per robot;
-    a robot without one holds still). ``wiggle``: robots whose ids are in doubt (all at
-    the start, one found after it was lost) turn in place in turn, ``wiggle_turn`` s each
-    way at ``wiggle_rate`` rad/s, with ``wiggle_rest`` s still after each (``mi20.team.wiggle``)."""
-
-    policy: str = "collide"
-    speed: float = 1.5
-    probe: bool = False  # carry frame numbers to the dongle, for mi20 bench --pipeline
-    targets: tuple[Target, ...] = ()
-    wiggle: bool = False
-    wiggle_rate: float = 5.0
-    wiggle_turn: float = 0.3
-    wiggle_rest: float = 0.15
-
-    def __post_init__(self) -> None:
-        require(self.policy in POLICIES, "policy", f"{self.policy!r} is not one of "
-                + ", ".join(POLICIES))
-        require(0 < self.speed <= 3.0, "speed", "must be more than 0 and at most 3 m/s")
-        seen: set[int] = set()
-        for k, target in enumerate(self.targets):
-            require(target.id not in seen, f"targets[{k}].id",
-                    f"robot {target.id} already has a target")
-            seen.add(target.id)
-        self.wiggle_settings()  # InvalidSetting for a bad wiggle_ value
-
-    def wiggle_settings(self) -> WiggleSettings:
-        try:
-            return WiggleSettings(self.wiggle_rate, self.wiggle_turn, self.wiggle_rest)
-        except InvalidSetting as exc:
-            raise InvalidSetting(f"wiggle_{exc.key}", exc.message) from None
-
-    @property
-    def points(self) -> dict[int, tuple[float, float]]:
-        """The targets as ``DecisionConfig`` takes them."""
-        return {t.id: (t.x, t.y) for t in self.targets}
-
-    def build(self, wheel_base: float) -> DecisionConfig:
-        """The decision core's configuration, for robots with this wheel base (m)."""
-        return DecisionConfig(self.policy, self.speed, self.points, self.probe, wheel_base,
-                              self.wiggle_settings() if self.wiggle else None)
 
 
 @dataclass(frozen=True, slots=True)
@@ -282,27 +228,6 @@ class LatencySettings:
 
 
 @dataclass(frozen=True, slots=True)
-class AutoReidConfig:
-    """Automatic re-identification by commanded motion (``enabled``): two ids are swapped
-    when their tracks move, over ``window`` seconds, as each other's robot was told to
-    (``lag`` to ``max_lag`` s after the command, each labelling at its best), the crossed
-    labels explaining it ``1 / ratio`` times better (``mi20.runtime.autoreid``)."""
-
-    enabled: bool = False
-    window: float = 1.0
-    lag: float = 0.06
-    max_lag: float = 0.18
-    ratio: float = 0.2
-
-    def __post_init__(self) -> None:
-        self.settings()  # InvalidSetting, naming the key, for a bad value
-
-    def settings(self) -> AutoReidSettings:
-        return AutoReidSettings(window=self.window, lag=self.lag, ratio=self.ratio,
-                                max_lag=self.max_lag)
-
-
-@dataclass(frozen=True, slots=True)
 class UiSettings:
     """Where the field view (``mi20 ui``, ``--ui``) serves its page: ``host`` (127.0.0.1:
     this PC only; an address of a LAN interface, or 0.0.0.0, to show it to the team) and
@@ -357,14 +282,14 @@ class SystemConfig:
 
     links: Links = dataclasses.field(default_factory=Links)
     radio: Radio = dataclasses.field(default_factory=Radio)
-    decision: DecisionSettings = dataclasses.field(default_factory=DecisionSettings)
+    decision: DecisionConfig = dataclasses.field(default_factory=DecisionConfig)
     sim: SimSettings = dataclasses.field(default_factory=SimSettings)
     security: Security = dataclasses.field(default_factory=Security)
     vision: VisionSettings = dataclasses.field(default_factory=VisionSettings)
     tracker: TrackerSettings = dataclasses.field(default_factory=TrackerSettings)
     start: StartSettings = dataclasses.field(default_factory=StartSettings)
     latency: LatencySettings = dataclasses.field(default_factory=LatencySettings)
-    autoreid: AutoReidConfig = dataclasses.field(default_factory=AutoReidConfig)
+    autoreid: AutoReidSettings = dataclasses.field(default_factory=AutoReidSettings)
     ui: UiSettings = dataclasses.field(default_factory=UiSettings)
     estimator: str = ""
 

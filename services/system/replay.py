@@ -100,7 +100,8 @@ def _session(config: EstimatorConfig, raw: dict) -> Session:
     reid = raw.get("autoreid")
     if reid is not None and "max_lag" not in reid:  # recorded when only one lag was tried
         reid = {**reid, "max_lag": reid.get("lag", AutoReidSettings().lag)}
-    autoreid = None if reid is None else AutoReidSettings(**reid)
+    # a log holds the detector's settings only when it ran
+    autoreid = None if reid is None else AutoReidSettings(**{**reid, "enabled": True})
     return Session(config, poses, int(raw.get("line_up", 0)), bool(raw.get("from_ids")),
                    compensation, autoreid)
 

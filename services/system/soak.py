@@ -14,7 +14,8 @@ import numpy as np
 
 from mi20.estimator.settings import EstimatorConfig
 from mi20.services.system.all_in_one import AllInOne, Summary, run_all_in_one
-from mi20.services.system.config import DecisionSettings, SimSettings, SystemConfig
+from mi20.services.system.config import SimSettings, SystemConfig
+from mi20.team.decision import DecisionConfig
 
 #: The goals of a 30-minute soak (issue 9): memory growth below this (MB/h), no frame
 #: lost, and the p99 steady: no window's above this multiple of the first window's.
@@ -27,7 +28,7 @@ WARM_UP = 0.2
 def soak_system(rate: float = 100.0) -> tuple[SystemConfig, EstimatorConfig]:
     """11 own robots pushing in facing pairs and 11 opponents, on the large field, the
     decision module carrying frame numbers for the latency probe."""
-    system = SystemConfig(decision=DecisionSettings("collide", probe=True),
+    system = SystemConfig(decision=DecisionConfig("collide", probe=True),
                           sim=SimSettings(camera_rate=rate, own=11, opponents=11))
     config = EstimatorConfig()
     config = dataclasses.replace(config, field=dataclasses.replace(config.field, size="7x7"))

@@ -95,3 +95,22 @@ def test_a_log_from_before_the_lags_were_tried_replays_with_its_one_lag():
                         "min_difference": 1.0, "speed_scale": 0.1, "turn_scale": 1.0}}
     session = _session(EstimatorConfig(), raw)
     assert session.detector.settings.lags == (0.06,)
+
+
+def test_the_log_records_the_detector_s_settings_without_the_switch_and_replays_them():
+    """The meta message holds the detector's settings as before ``enabled`` joined them
+    (the entry is there only when it ran); the replay runs the detector with them."""
+    import msgpack
+
+    from mi20.geometry import Pose
+    from mi20.runtime.autoreid import AutoReidSettings
+    from mi20.services.recorder import meta_of
+    from mi20.services.system.replay import _session
+
+    settings = AutoReidSettings(enabled=True, window=1.5, lag=0.03, max_lag=0.09)
+    raw = msgpack.unpackb(meta_of(EstimatorConfig(), {1: Pose(0.0, 0.0, 0.0)},
+                                  autoreid=settings), raw=False)
+    assert "enabled" not in raw["autoreid"] and raw["autoreid"]["window"] == 1.5
+    assert _session(EstimatorConfig(), raw).detector.settings == settings
+    assert raw["autoreid"].keys() == {"window", "lag", "ratio", "max_lag", "min_samples",
+                                      "min_difference", "speed_scale", "turn_scale"}

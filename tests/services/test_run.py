@@ -10,7 +10,8 @@ from mi20.estimator.settings import EstimatorConfig
 from mi20.services.cli import main
 from mi20.services.latency import STAGES
 from mi20.services.system.all_in_one import run_all_in_one
-from mi20.services.system.config import DecisionSettings, SystemConfig
+from mi20.services.system.config import SystemConfig
+from mi20.team.decision import DecisionConfig
 
 
 @pytest.mark.asyncio
@@ -35,7 +36,7 @@ async def test_the_robots_collide_keep_their_ids_and_are_stopped_at_the_end():
 
 @pytest.mark.asyncio
 async def test_the_robots_reach_the_targets_the_config_gives():
-    system = SystemConfig(decision=DecisionSettings("goto", speed=1.0, targets=TARGETS))
+    system = SystemConfig(decision=DecisionConfig("goto", speed=1.0, targets=TARGETS))
     summary = await run_all_in_one(EstimatorConfig(), duration=4.0, system=system)
     for target in TARGETS:
         at = summary.truth[target.id]
@@ -83,15 +84,16 @@ async def test_ids_swapped_at_the_start_are_repaired_by_commanded_motion(enabled
     """Robots 1 and 2 start with each other's ids; driven to their own targets, each goes
     the other's way until the detector sees the tracks move as the other was told, and
     swaps them back: then every robot reaches its own target."""
-    from mi20.services.system.config import AutoReidConfig, StartPose, StartSettings
+    from mi20.runtime.autoreid import AutoReidSettings
+    from mi20.services.system.config import StartPose, StartSettings
 
     layout = SystemConfig().sim.own_start()
     crossed = {1: 2, 2: 1}
     poses = tuple(StartPose(i, layout[crossed.get(i, i)].x, layout[crossed.get(i, i)].y,
                             layout[crossed.get(i, i)].theta) for i in layout)
-    system = SystemConfig(decision=DecisionSettings("goto", speed=1.0, targets=TARGETS),
+    system = SystemConfig(decision=DecisionConfig("goto", speed=1.0, targets=TARGETS),
                           start=StartSettings(rule="poses", own=poses),
-                          autoreid=AutoReidConfig(enabled=enabled))
+                          autoreid=AutoReidSettings(enabled=enabled))
     seen = []
     summary = await run_all_in_one(EstimatorConfig(), duration=5.0, show=seen.append,
                                    system=system)
@@ -110,15 +112,16 @@ async def test_robots_standing_still_show_who_they_are_by_a_wiggle(wiggle):
     """Robots 1 and 2 start with each other's ids and are told to hold still: no motion
     tells them apart, unless the decision module asks each in turn for a turn in place;
     then the detector swaps them back within the first robot's wiggle."""
-    from mi20.services.system.config import AutoReidConfig, StartPose, StartSettings
+    from mi20.runtime.autoreid import AutoReidSettings
+    from mi20.services.system.config import StartPose, StartSettings
 
     layout = SystemConfig().sim.own_start()
     crossed = {1: 2, 2: 1}
     poses = tuple(StartPose(i, layout[crossed.get(i, i)].x, layout[crossed.get(i, i)].y,
                             layout[crossed.get(i, i)].theta) for i in layout)
-    system = SystemConfig(decision=DecisionSettings("hold", wiggle=wiggle),
+    system = SystemConfig(decision=DecisionConfig("hold", wiggle=wiggle),
                           start=StartSettings(rule="poses", own=poses),
-                          autoreid=AutoReidConfig(enabled=True))
+                          autoreid=AutoReidSettings(enabled=True))
     seen = []
     summary = await run_all_in_one(EstimatorConfig(), duration=3.0, show=seen.append,
                                    system=system)

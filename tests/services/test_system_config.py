@@ -5,7 +5,8 @@ import math
 import pytest
 
 from mi20.estimator.settings import ConfigError
-from mi20.services.system.config import Target, load_system
+from mi20.services.system.config import load_system
+from mi20.team.decision import Decision, Target
 
 TARGETS = """
 [decision]
@@ -26,10 +27,10 @@ def test_goto_targets_come_from_the_file(tmp_path):
     path.write_text(TARGETS)
     system, estimator = load_system(path)
     assert system.decision.targets == (Target(1, -0.7, -0.6), Target(3, 0.25, 0.5))
-    built = system.decision.build(estimator.robot.wheel_base)
-    assert built.policy == "goto"
-    assert built.points == {1: (-0.7, -0.6), 3: (0.25, 0.5)}
-    assert built.wheel_base == estimator.robot.wheel_base
+    assert system.decision.points == {1: (-0.7, -0.6), 3: (0.25, 0.5)}
+    decision = Decision(system.decision, estimator.robot.wheel_base)
+    assert decision.config.policy == "goto"
+    assert decision.controller.wheel_base == estimator.robot.wheel_base
 
 
 @pytest.mark.parametrize(("change", "message"), [
@@ -55,6 +56,19 @@ def test_targets_must_be_an_array_of_tables(tmp_path):
     path.write_text('[decision]\ntargets = 3\n')
     with pytest.raises(ConfigError, match=r"decision\.targets: expected an array, got int 3"):
         load_system(path)
+
+
+def test_the_autoreid_and_decision_tables_are_the_core_s_settings(tmp_path):
+    from mi20.runtime.autoreid import AutoReidSettings
+    from mi20.team.decision import DecisionConfig
+
+    path = tmp_path / "system.toml"
+    path.write_text("[autoreid]\nenabled = true\nwindow = 1.5\nmin_samples = 6\n"
+                    "[decision]\npolicy = \"hold\"\nwiggle = true\nwiggle_turn = 0.4\n")
+    system, _ = load_system(path)
+    assert system.autoreid == AutoReidSettings(enabled=True, window=1.5, min_samples=6)
+    assert system.decision == DecisionConfig("hold", wiggle=True, wiggle_turn=0.4)
+    assert system.decision.wiggle_settings().turn == 0.4
 
 
 def test_the_truth_link_may_be_left_out_but_no_other(tmp_path):
@@ -160,6 +174,13 @@ def test_start_poses_come_from_the_file_and_the_rule_decides(tmp_path):
     ('[tracker]\nport = 0\n', "tracker.port: must be the port the tracker's clients"),
     ('[sim]\ncameras = 9\n', "sim.cameras: must be 1 to 8 cameras"),
     ('[autoreid]\nratio = 2.0\n', "autoreid.ratio: must lie in (0, 1)"),
+    ('[autoreid]\nwindw = 1.0\n', "autoreid.windw: unknown key (known here: enabled, lag"),
+    ('[autoreid]\nturn_scale = 0.0\n', "autoreid.turn_scale: must be positive"),
+    ('[decision]\npolicyy = "hold"\n', "decision.policyy: unknown key (known here: policy"),
+    ('[decision]\nwheel_base = 0.07\n', "decision.wheel_base: unknown key"),
+    ('[decision]\nspeed = 3.5\n', "decision.speed: must be more than 0 and at most 3 m/s"),
+    ('[decision]\nwiggle_rate = 30.0\n', "decision.wiggle_rate: must be more than 0 and at"),
+    ('[decision]\nwiggle_rest = -1.0\n', "decision.wiggle_rest: must lie in [0, 2] s"),
 ])
 def test_start_vision_and_tracker_errors_name_the_file_and_key(tmp_path, text, problem):
     path = tmp_path / "system.toml"

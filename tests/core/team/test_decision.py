@@ -4,9 +4,10 @@ import math
 
 import pytest
 
+from mi20.checks import InvalidSetting
 from mi20.geometry import Pose, Velocity
 from mi20.team.control import Wheels
-from mi20.team.decision import PROBE_ID, Decision, DecisionConfig
+from mi20.team.decision import PROBE_ID, Decision, DecisionConfig, Target
 from mi20.world import BallState, RobotState, Visibility, WorldState
 
 
@@ -25,7 +26,8 @@ def test_hold_stops_everyone():
 
 
 def test_goto_drives_each_robot_to_its_own_point_and_holds_the_others():
-    decision = Decision(DecisionConfig("goto", 1.0, {1: (1.0, 0.0), 3: (0.1, 0.0)}))
+    decision = Decision(DecisionConfig("goto", 1.0, targets=(Target(1, 1.0, 0.0),
+                                                            Target(3, 0.1, 0.0))))
     wheels = decision.wheels(world(robot(1, 0, 0), robot(2, 0.5, 0.5), robot(3, 0, 0)))
     assert wheels[1] == Wheels(1.0, 1.0)  # straight ahead, far away
     assert wheels[2] == Wheels.stop()  # no target
@@ -72,11 +74,24 @@ def test_an_unknown_policy_is_refused():
         DecisionConfig("dance")
 
 
+@pytest.mark.parametrize(("changes", "key"), [
+    ({"speed": 0.0}, "speed"), ({"speed": 3.5}, "speed"),
+    ({"targets": (Target(1, 0.0, 0.0), Target(1, 0.5, 0.0))}, "targets[1].id"),
+    ({"wiggle_rate": 25.0}, "wiggle_rate"), ({"wiggle_turn": 0.0}, "wiggle_turn"),
+    ({"wiggle_rest": -1.0}, "wiggle_rest"),
+])
+def test_a_bad_setting_names_its_key(changes, key):
+    with pytest.raises(InvalidSetting) as caught:
+        DecisionConfig(**changes)
+    assert caught.value.key == key
+
+
 def test_the_turn_is_made_with_the_configured_wheel_base():
     from mi20.team.control import DriveController
 
-    wide = Decision(DecisionConfig("goto", 1.0, {1: (0.0, 1.0)}, wheel_base=0.13))
-    narrow = Decision(DecisionConfig("goto", 1.0, {1: (0.0, 1.0)}))
+    config = DecisionConfig("goto", 1.0, targets=(Target(1, 0.0, 1.0),))
+    wide = Decision(config, wheel_base=0.13)
+    narrow = Decision(config)
     state = world(robot(1, 0, 0))
     wide_wheels, narrow_wheels = wide.wheels(state)[1], narrow.wheels(state)[1]
     # the same turn rate needs twice the wheel difference on twice the wheel base
@@ -88,7 +103,7 @@ def test_the_turn_is_made_with_the_configured_wheel_base():
 def test_with_compensation_the_robots_are_taken_where_they_will_be():
     from mi20.world import Ahead
 
-    decision = Decision(DecisionConfig("goto", 1.0, {1: (1.0, 0.0)}))
+    decision = Decision(DecisionConfig("goto", 1.0, targets=(Target(1, 1.0, 0.0),)))
     now = world(robot(1, 0.0, 0.0))
     # the prediction says the robot will stand 5 cm from its point: slowing to arrive
     later = WorldState(0.1, 7, now.own, (), None, 0, ahead=Ahead(0.06, (robot(1, 0.95, 0),)))

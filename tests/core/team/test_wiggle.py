@@ -81,11 +81,19 @@ def test_without_when_found_a_lost_robot_is_left_alone_and_a_lost_one_is_not_wig
 
 
 def test_the_decision_module_applies_it_over_its_policy():
-    decision = Decision(DecisionConfig("hold", wheel_base=BASE, wiggle=SETTINGS))
+    decision = Decision(DecisionConfig("hold", wiggle=True), BASE, wiggle=SETTINGS)
     out = decision.wheels(_world(0.0))
     assert out[1].left == pytest.approx(-0.16) and out[2] == Wheels.stop()
-    assert Decision(DecisionConfig("hold", wheel_base=BASE)).wheels(_world(0.0))[1] == \
-        Wheels.stop()
+    held = Decision(DecisionConfig("hold"), BASE, wiggle=SETTINGS)  # the table says no
+    assert held.wiggle is None and held.wheels(_world(0.0))[1] == Wheels.stop()
+
+
+def test_the_decision_table_s_wiggle_keys_make_its_settings():
+    config = DecisionConfig("hold", wiggle=True, wiggle_rate=4.0, wiggle_turn=0.4,
+                            wiggle_rest=0.2)
+    decision = Decision(config, BASE)
+    assert decision.wiggle.settings == WiggleSettings(rate=4.0, turn=0.4, rest=0.2)
+    assert decision.wiggle.wheel_base == BASE
 
 
 @pytest.mark.parametrize(("changes", "key"), [({"rate": 0.0}, "rate"), ({"turn": 3.0}, "turn"),
