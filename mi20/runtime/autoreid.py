@@ -1,13 +1,6 @@
-"""Automatic re-identification by commanded motion: all own robots look alike, but each
-is told how to move. When the track labelled ``a`` keeps moving as robot ``b`` was told
-to, and the track labelled ``b`` as ``a`` was, the labels are swapped. The detector keeps
-a short window of each seen robot's observed motion (speed along its heading, turn rate)
-beside every robot's commands in force a moment earlier, at each of a few lags (the radio
-and the motors take between ``lag`` and ``max_lag`` to answer, and robots differ), and
-compares the labels as they are with the labels crossed, pair by pair, each at the lag
-that explains it best. Only commands that tell the two robots apart count, and robots in
-a collision (pushed, not driven) are left out. Pure: the caller passes the world states
-and the commands."""
+"""Automatic re-identification by commanded motion: two labels are swapped when each track
+moves as the other robot was told to (design: ``docs/notes/runtime.md``). Pure: the caller
+passes the world states and the commands."""
 
 from __future__ import annotations
 
@@ -26,12 +19,27 @@ from mi20.world import Visibility, WorldState
 
 @dataclass(frozen=True, slots=True)
 class AutoReidSettings:
-    """``window`` (s) of motion compared; from ``lag`` to ``max_lag`` (s, in steps of
-    ``LAG_STEP``) from a command to the motion it causes; a swap is declared when the
-    crossed labels explain the motion at least ``1 / ratio`` times better than the labels
-    as they are (each at its best lag), over at least ``min_samples`` frames in which the
-    two robots' commands differed by ``min_difference`` (in units of ``speed_scale`` m/s
-    and ``turn_scale`` rad/s)."""
+    """The swap detector's settings: the ``[autoreid]`` table of a system file.
+
+    Attributes
+    ----------
+    enabled : bool
+        Whether the system runs the detector (the session takes None for off).
+    window : float
+        Motion compared (s).
+    lag, max_lag : float
+        The least and the most time (s) from a command to the motion it causes, tried in
+        steps of ``LAG_STEP``.
+    ratio : float
+        A swap is declared when the crossed labels explain the motion at least
+        ``1 / ratio`` times better than the labels as they are (each at its best lag).
+    min_samples : int
+        Frames, at least, in which the two robots' commands differ by ``min_difference``.
+    min_difference : float
+        How much two commands must differ to count (squared distance in the scaled units).
+    speed_scale, turn_scale : float
+        The units (m/s, rad/s) speeds and turn rates are compared in.
+    """
 
     enabled: bool = False
     window: float = 1.0
@@ -70,7 +78,8 @@ COLUMNS = 32
 
 @dataclass(frozen=True, slots=True)
 class Suspicion:
-    """Two labels found crossed, and how sure: 1 - crossed / kept residual."""
+    """Two labels found crossed (``first``, ``second``) and how sure: ``confidence`` is
+    1 - crossed / kept residual."""
 
     first: int
     second: int
@@ -78,9 +87,14 @@ class Suspicion:
 
 
 def _motion(before: Pose, after: Pose, dt: float) -> tuple[float, float]:
-    """The speed along the heading (m/s) and the turn rate (rad/s) that took a robot from
-    one pose to the next: from the poses, which the measurements pin down, not from the
-    filter's velocity, which leans towards the command of the label it carries."""
+    """The motion that took a robot from one pose to the next, ``dt`` s later.
+
+    Returns
+    -------
+    tuple of float
+        The speed along the heading (m/s) and the turn rate (rad/s): from the poses, not
+        the filter's velocity, which leans towards its label's command.
+    """
     heading = (before.theta + after.theta) / 2 if abs(after.theta - before.theta) < math.pi \
         else after.theta
     dx, dy = after.x - before.x, after.y - before.y
@@ -89,7 +103,13 @@ def _motion(before: Pose, after: Pose, dt: float) -> tuple[float, float]:
 
 
 class SwapDetector:
-    """Watches command and response; ``observe`` says when two labels look crossed."""
+    """Watches command and response; ``observe`` says when two labels look crossed.
+
+    Parameters
+    ----------
+    settings : AutoReidSettings, optional
+        The defaults if not given.
+    """
 
     def __init__(self, settings: AutoReidSettings | None = None) -> None:
         self.settings = settings or AutoReidSettings()
@@ -119,9 +139,21 @@ class SwapDetector:
     def observe(self, world: WorldState,
                 commands: Mapping[int, Control] | Sequence[Mapping[int, Control]],
                 ) -> Suspicion | None:
-        """Take one frame's world state and the commands in force each of ``lags`` before
-        it (one map of commands: the same at every lag); the pair of labels most clearly
-        crossed, if any is."""
+        """Take one frame's world state and the commands that led to it.
+
+        Parameters
+        ----------
+        world : WorldState
+            The frame's estimate; only own robots seen and not in a collision count.
+        commands : mapping of int to Control, or sequence of them
+            The commands in force each of ``settings.lags`` before the frame, by robot id;
+            one mapping: the same at every lag.
+
+        Returns
+        -------
+        Suspicion or None
+            The pair of labels most clearly crossed, if any is.
+        """
         lags = len(self.settings.lags)
         if isinstance(commands, Mapping):
             commands = [commands] * lags
@@ -152,9 +184,9 @@ class SwapDetector:
         return self._most_crossed(ids)
 
     def _most_crossed(self, ids: list[int]) -> Suspicion | None:
-        """Every pair of ``ids``, both labellings at the lag that fits each best (the mean
-        residual over the frames whose commands tell the two apart); the pair whose crossed
-        labels fit ``1 / ratio`` better than its kept ones by the widest margin."""
+        """The pair of ``ids`` whose crossed labels fit ``1 / ratio`` better than its kept
+        ones by the widest margin, each labelling at the lag that fits it best (the mean
+        residual over the frames whose commands tell the two apart); None if none does."""
         s = self.settings
         cols = [self._columns[i] for i in ids]
         seen = np.stack([o for _, o, _ in self._samples])[:, cols]  # (T, n, 2)

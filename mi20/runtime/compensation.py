@@ -1,12 +1,6 @@
 """Latency compensation: the state to act on is where the robots will be when the next
-command takes effect, not where the camera saw them.
-
-A frame is already old when the estimate of it is ready (the camera's latency and the
-processing), and a command acts only after the radio's delay. ``ahead`` drives each own
-robot's estimate forward from the frame's capture time to the time the next command will
-act, through the commands already sent (each from the time it acts on the robot), with the
-estimator's drive model; a robot without a known command keeps its velocity. Times are the
-frame clock's (s). Pure: the caller passes the times in.
+command takes effect, not where the camera saw them (design: ``docs/notes/runtime.md``).
+Pure: the caller passes the times in (s, the frame clock).
 """
 
 from __future__ import annotations
@@ -29,9 +23,18 @@ MAX_HORIZON = 1.0
 
 @dataclass(frozen=True, slots=True)
 class Compensation:
-    """Latency compensation's delays (s): ``camera``, capture to the vision receiver (or,
-    ``camera_from_clock``, receipt minus capture, measured per frame); ``command``, a
-    command sent to it acting on the robot."""
+    """Latency compensation's delays.
+
+    Attributes
+    ----------
+    camera : float
+        Capture to the vision receiver (s).
+    command : float
+        A command sent to it acting on the robot (s).
+    camera_from_clock : bool
+        Measure ``camera`` per frame instead, as receipt minus capture (the source stamps
+        Unix time on a clock synchronised with this PC's).
+    """
 
     camera: float = 0.0
     command: float = 0.0
@@ -44,10 +47,30 @@ class Compensation:
 
 def ahead(robot: RobotState, commands: CommandHistory, start: float, end: float,
           model: DriveModel) -> RobotState:
-    """``robot``'s estimate at ``start`` driven to ``end`` through ``commands`` (kept by
-    the time each acts on the robots). Its pose and velocity move; what the filter said of
-    it (visibility, contact) stays. ValueError if ``end`` lies more than ``MAX_HORIZON``
-    ahead of ``start``."""
+    """A robot's estimate driven ahead through the commands acting on it.
+
+    Parameters
+    ----------
+    robot : RobotState
+        The estimate at ``start``.
+    commands : CommandHistory
+        The commands, kept by the time each acts on the robots.
+    start, end : float
+        From and to when (s, the frame clock).
+    model : DriveModel
+        The estimator's drive model; a robot without a command keeps its velocity.
+
+    Returns
+    -------
+    RobotState
+        Its pose (also as its predicted and corrected one) and velocity at ``end``, not in
+        a collision; its visibility stays.
+
+    Raises
+    ------
+    ValueError
+        If ``end`` lies more than ``MAX_HORIZON`` ahead of ``start``.
+    """
     if end - start > MAX_HORIZON:
         raise ValueError(f"{end - start:.3f} s ahead is more than {MAX_HORIZON:g} s")
     x = np.array([robot.pose.x, robot.pose.y, robot.pose.theta,

@@ -1,8 +1,6 @@
-"""One estimator's run between its inputs and its world states, without I/O: the start
-rule, the commands kept by frame and by when they act, a source whose clock goes back,
-re-identification requests, and latency compensation. The estimator node drives it live,
-``mi20 replay`` from a log; this PC's time is passed in (``now``), so that a replay given
-the recorded times computes the recorded states bit for bit."""
+"""One estimator's run between its inputs and its world states, without I/O, live or from
+a log: this PC's time is passed in, so that a replay computes the recorded states bit for
+bit (design: ``docs/notes/runtime.md``)."""
 
 from __future__ import annotations
 
@@ -32,9 +30,26 @@ UNIX_2001 = 978307200.0
 
 
 class Session:
-    """The estimator's run: ``own`` gives the robots' ids and start poses, or None to take
-    them from the first frame that shows ``line_up`` own robots (ids by x, left to right;
-    or, with ``from_ids``, the ids the vision system labelled them with)."""
+    """The estimator's run: the start rule, the commands, the clock, compensation and
+    re-identification.
+
+    Parameters
+    ----------
+    config : EstimatorConfig
+        The estimator's configuration.
+    own : dict of int to Pose, or None
+        The own robots' ids and start poses; None to take them from the first frame that
+        shows ``line_up`` own robots.
+    line_up : int
+        How many own robots that frame must show.
+    from_ids : bool
+        Take the ids the vision system labelled the robots with, not left to right by x.
+    compensation : Compensation, optional
+        Latency compensation: each world state also carries the own robots predicted to
+        when the next command acts.
+    autoreid : AutoReidSettings, optional
+        Repair swapped ids by commanded motion with these settings; None: off.
+    """
 
     def __init__(self, config: EstimatorConfig, own: dict[int, Pose] | None,
                  line_up: int = 0, from_ids: bool = False,
@@ -72,8 +87,17 @@ class Session:
 
     def command(self, decided: float, wheels: tuple[tuple[int, float, float], ...],
                 now: float) -> None:
-        """New wheel commands ((id, left, right), m/s), decided on the frame taken at
-        ``decided`` (s, the frame clock) and received at ``now`` (this PC's clock, s)."""
+        """Take new wheel commands.
+
+        Parameters
+        ----------
+        decided : float
+            The timestamp (s, the frame clock) of the frame they were decided on.
+        wheels : tuple of (int, float, float)
+            Each robot's id and left and right wheel speeds (m/s).
+        now : float
+            When they came (s, this PC's clock).
+        """
         wheel_base = self.config.robot.wheel_base
         self.controls = {i: Control.from_wheels(left, right, wheel_base)
                          for i, left, right in wheels}
@@ -83,8 +107,21 @@ class Session:
                                self.controls)
 
     def track(self, frame: VisionFrame, now: float) -> WorldState | None:
-        """Track one frame at ``now`` (``last`` becomes its world state); None if it starts
-        nothing yet (the start rule waits) or is refused (out of order: counted, logged)."""
+        """Track one frame; ``last`` becomes its world state.
+
+        Parameters
+        ----------
+        frame : VisionFrame
+            The camera frame.
+        now : float
+            When it came (s, this PC's clock).
+
+        Returns
+        -------
+        WorldState or None
+            None if it starts nothing yet (the start rule waits) or is refused (out of
+            order: counted, logged).
+        """
         if self.estimator is None and not self._start_from(frame):
             return None
         if self.estimator.time is not None and \
@@ -188,11 +225,31 @@ class Session:
 
     def reidentify(self, swap: tuple[int, int] | None = None,
                    poses: tuple[tuple[int, Pose], ...] = (), by_rule: bool = False) -> str:
-        """Swap two ids, start the given robots afresh at these poses, or (``by_rule``)
-        every robot afresh from the latest frame by the start rule, between two frames;
-        what was done. NotTracking if no robot is tracked yet, UnknownRobot if an id is not
-        one of the tracked, RuleNotMet if the latest frame does not show what the rule
-        needs."""
+        """Re-identify own robots between two frames.
+
+        Parameters
+        ----------
+        swap : tuple of (int, int), optional
+            Two ids to swap.
+        poses : tuple of (int, Pose)
+            Robots to start afresh at these poses.
+        by_rule : bool
+            Every robot afresh from the latest frame by the start rule.
+
+        Returns
+        -------
+        str
+            What was done, for the log and the one who asked.
+
+        Raises
+        ------
+        NotTracking
+            No robot is tracked yet.
+        UnknownRobot
+            An id is not one of the tracked.
+        RuleNotMet
+            The latest frame does not show what the start rule needs.
+        """
         if self.estimator is None:
             raise NotTracking(f"no robot is tracked yet: waiting for a frame with "
                               f"{self.waiting}")

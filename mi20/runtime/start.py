@@ -15,9 +15,21 @@ RULES = ("layout", "poses", "left-to-right", "vision")
 
 
 def line_up(own: Sequence[Pose], count: int) -> dict[int, Pose] | None:
-    """A kick-off line-up's ids: 1 to ``count`` to the own robots from left to right (by
-    x, then y); None unless exactly ``count`` are seen, since a robot missing from the
-    row would shift every id after it."""
+    """A kick-off line-up's ids: 1 to ``count`` to the own robots from left to right.
+
+    Parameters
+    ----------
+    own : sequence of Pose
+        The own robots seen.
+    count : int
+        How many the line-up has.
+
+    Returns
+    -------
+    dict of int to Pose, or None
+        Ids by x, then y; None unless exactly ``count`` are seen, since a robot missing
+        from the row would shift every id after it.
+    """
     if len(own) != count:
         return None
     ordered = sorted(own, key=lambda pose: (pose.x, pose.y))
@@ -25,8 +37,23 @@ def line_up(own: Sequence[Pose], count: int) -> dict[int, Pose] | None:
 
 
 def labelled(own: Sequence[Pose], ids: Sequence[int | None], count: int) -> dict[int, Pose] | None:
-    """The ids a vision system gave: each labelled robot at its pose; None unless exactly
-    ``count`` robots carry distinct ids (one unlabelled would start untracked)."""
+    """The ids a vision system gave, each labelled robot at its pose.
+
+    Parameters
+    ----------
+    own : sequence of Pose
+        The own robots seen.
+    ids : sequence of int or None
+        Each one's label (None: unlabelled).
+    count : int
+        How many robots must be labelled.
+
+    Returns
+    -------
+    dict of int to Pose, or None
+        None unless exactly ``count`` robots carry distinct ids (one unlabelled would
+        start untracked).
+    """
     poses = {i: pose for pose, i in zip(own, ids, strict=True) if i is not None}
     if len(poses) != count or len(own) != count:
         return None
@@ -34,9 +61,21 @@ def labelled(own: Sequence[Pose], ids: Sequence[int | None], count: int) -> dict
 
 
 def on_spots(own: Sequence[Pose], spots: Mapping[int, Pose]) -> dict[int, Pose] | None:
-    """Robots put back on their start spots: each id to the detection that makes the
-    total distance to the spots least (an assignment); None unless exactly one robot is
-    seen per spot."""
+    """Robots put back on their start spots, each id to a detection.
+
+    Parameters
+    ----------
+    own : sequence of Pose
+        The own robots seen.
+    spots : mapping of int to Pose
+        Each id's start spot.
+
+    Returns
+    -------
+    dict of int to Pose, or None
+        The assignment that makes the total distance to the spots least; None unless
+        exactly one robot is seen per spot.
+    """
     if len(own) != len(spots) or not spots:
         return None
     ids = list(spots)

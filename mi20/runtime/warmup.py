@@ -1,8 +1,6 @@
-"""Compiling the estimator's kernels before a run needs them: numba compiles each on its
-first call (about a minute on a fresh install, then cached), and a run that meets that on
-its first frames stalls its pipeline, its robots coasting and its watchdogs firing. A short
-scripted scene (two robots driven head on and pushing, an opponent, the ball) takes every
-compiled path the estimator's configuration uses."""
+"""Compiling the estimator's kernels before a run needs them, by a short scripted scene: a
+run that met numba's first compilation on its first frames would stall (design:
+``docs/notes/runtime.md``)."""
 
 from __future__ import annotations
 
@@ -17,8 +15,19 @@ RATE = 30.0  # frames/s
 
 
 def warm_up(config: EstimatorConfig) -> int:
-    """Run the estimator of ``config`` through the scene; the frames in which it corrected
-    a collision (the contact solver's paths compile only on one)."""
+    """Run the estimator of ``config`` through the scene.
+
+    Parameters
+    ----------
+    config : EstimatorConfig
+        The configuration whose compiled paths to take.
+
+    Returns
+    -------
+    int
+        The frames in which it corrected a collision (the contact solver's paths compile
+        only on one).
+    """
     estimator = Estimator(config, {1: Pose(-0.2, 0.0, 0.0), 2: Pose(0.2, 0.0, 3.14159)})
     push = {1: Control(1.0, 0.0), 2: Control(1.0, 0.0)}  # both ahead: they meet and push
     half = config.robot.half_length

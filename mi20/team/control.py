@@ -17,29 +17,58 @@ class Wheels:
 
     @classmethod
     def stop(cls) -> Wheels:
+        """Both wheels still."""
         return cls(0.0, 0.0)
 
 
 @dataclass(frozen=True, slots=True)
 class DriveController:
-    """Go-to-point steering: turn towards the target while driving at ``speed``, slowing
-    when the target is off to the side. ``turn_gain`` is rad/s per rad of heading error;
-    wheel speeds are scaled down together so neither exceeds ``top_speed``. Driving
-    *through* a point (the scripted collisions) keeps the speed up to it; *arriving* at one
-    (``goto``) also slows, within ``speed / approach_gain`` metres, in proportion to the
-    distance left, so the robot settles on the point instead of overshooting and circling."""
+    """Go-to-point steering: turn towards the target while driving, slowing when it is off
+    to the side, and, arriving at it, as it nears (design: ``docs/notes/runtime.md``).
+
+    Attributes
+    ----------
+    wheel_base : float
+        The robot's (m).
+    top_speed : float
+        Wheel speeds are scaled down together so that neither exceeds it (m/s).
+    turn_gain : float
+        Turn rate per heading error (rad/s per rad).
+    arrive_radius : float
+        Driving through a point: stop within this of it (m).
+    approach_gain : float
+        Arriving: forward speed (m/s) per metre left.
+    settle_radius : float
+        Arriving: stop within this of the point (m).
+    """
 
     wheel_base: float = MIROSOT_WHEEL_BASE
     top_speed: float = 2.0
     turn_gain: float = 12.0
     arrive_radius: float = 0.02
-    approach_gain: float = 4.0  # when arriving: forward speed (m/s) per metre left
-    settle_radius: float = 0.01  # when arriving: stop within this of the point (m)
+    approach_gain: float = 4.0
+    settle_radius: float = 0.01
 
     def towards(self, pose: Pose, target_x: float, target_y: float, speed: float,
                 arrive: bool = False) -> Wheels:
-        """Wheels that drive the robot at ``pose`` towards (target_x, target_y); with
-        ``arrive``, slowing to stop on it."""
+        """Wheels that drive a robot towards a point.
+
+        Parameters
+        ----------
+        pose : Pose
+            The robot's.
+        target_x, target_y : float
+            The point (m).
+        speed : float
+            The forward speed wanted (m/s).
+        arrive : bool
+            Slow to stop on the point, instead of driving through it.
+
+        Returns
+        -------
+        Wheels
+            The command, within ``top_speed``; still within the stopping radius.
+        """
         dx, dy = target_x - pose.x, target_y - pose.y
         distance = math.hypot(dx, dy)
         if distance < (self.settle_radius if arrive else self.arrive_radius):

@@ -16,7 +16,7 @@ from mi20.checks import InvalidSetting, require
 from mi20.geometry import MIROSOT_WHEEL_BASE
 from mi20.team.control import DriveController, Wheels
 from mi20.team.wiggle import Wiggle, WiggleSettings
-from mi20.world import Visibility, WorldState
+from mi20.world import RobotState, Visibility, WorldState
 
 POLICIES = ("hold", "goto", "chase", "collide", "circle")
 #: A robot id no robot has: its "left wheel" carries the frame number, in thousandths, so the
@@ -36,14 +36,32 @@ class Target:
 
 @dataclass(frozen=True, slots=True)
 class DecisionConfig:
-    """The decision stub's policy, speed (m/s), and ``goto``'s targets (one per robot;
-    a robot without one holds still). ``wiggle``: robots whose ids are in doubt (all at
-    the start, one found after it was lost) turn in place in turn, ``wiggle_turn`` s each
-    way at ``wiggle_rate`` rad/s, with ``wiggle_rest`` s still after each (``mi20.team.wiggle``)."""
+    """The decision stub's settings: the ``[decision]`` table of a system file.
+
+    Attributes
+    ----------
+    policy : str
+        One of ``POLICIES``.
+    speed : float
+        Driving speed (m/s), at most 3.
+    probe : bool
+        Add ``PROBE_ID``'s command carrying the frame number (``mi20 bench --pipeline``).
+    targets : tuple of Target
+        ``goto``'s targets, one per robot at most; a robot without one holds still.
+    wiggle : bool
+        Robots whose ids are in doubt (all at the start, one found after it was lost) turn
+        in place in turn (``mi20.team.wiggle``).
+    wiggle_rate : float
+        Their turn rate (rad/s).
+    wiggle_turn : float
+        How long each turn lasts (s), left and then right.
+    wiggle_rest : float
+        How long they stand still after each turn (s).
+    """
 
     policy: str = "collide"
     speed: float = 1.5
-    probe: bool = False  # add PROBE_ID's command carrying the frame number (for latency)
+    probe: bool = False
     targets: tuple[Target, ...] = ()
     wiggle: bool = False
     wiggle_rate: float = 5.0
@@ -75,10 +93,21 @@ class DecisionConfig:
 
 
 class Decision:
-    """One policy applied to each world state, for robots with this wheel base (m), which
-    turns a turn rate into wheel speeds. ``wiggle``: the wiggle's settings in place of the
-    ones ``config`` builds (for evaluations that vary the others); it runs only with
-    ``config.wiggle``."""
+    """One policy applied to each world state.
+
+    Parameters
+    ----------
+    config : DecisionConfig
+        The policy, speed, targets and wiggle.
+    wheel_base : float
+        The robots' (m), from the estimator's configuration: it turns a turn rate into
+        wheel speeds.
+    controller : DriveController, optional
+        The steering; by default one for this wheel base.
+    wiggle : WiggleSettings, optional
+        The wiggle's settings in place of the ones ``config`` builds (for evaluations that
+        vary the others); the wiggle runs only with ``config.wiggle``.
+    """
 
     def __init__(self, config: DecisionConfig, wheel_base: float = MIROSOT_WHEEL_BASE,
                  controller: DriveController | None = None,
@@ -90,9 +119,16 @@ class Decision:
                        else None)
 
     def wheels(self, world: WorldState) -> dict[int, Wheels]:
-        """Wheel commands for every own robot; lost robots are told to stop. With latency
-        compensation (``world.ahead``) the robots are taken where they will be when these
-        commands act."""
+        """Wheel commands for every own robot of ``world``.
+
+        With latency compensation (``world.ahead``) the robots are taken where they will be
+        when these commands act.
+
+        Returns
+        -------
+        dict of int to Wheels
+            By robot id; lost robots are told to stop; with ``probe``, ``PROBE_ID`` too.
+        """
         out = {}
         robots = sorted(world.ahead.own if world.ahead is not None else world.own,
                         key=lambda r: r.id)
@@ -112,7 +148,9 @@ class Decision:
             out[PROBE_ID] = Wheels((world.frame_number % PROBE_MODULUS) / 1000.0, 0.0)
         return out
 
-    def _target(self, world, robots, k) -> tuple[float, float] | None:
+    def _target(self, world: WorldState, robots: list[RobotState],
+                k: int) -> tuple[float, float] | None:
+        """Where the policy sends ``robots[k]`` (m); None: it holds still."""
         policy, robot = self.config.policy, robots[k]
         if policy == "goto":
             return self.points.get(robot.id)

@@ -1,9 +1,7 @@
-"""Asking robots to show who they are: a short turn in place, left, a pause, then right, one
-robot at a time, for robots whose ids are in doubt: every robot when tracking starts (the operator
-may have put them on the wrong spots) and a robot seen again after it was lost (it may
-have come back where another was). While one robot turns and the others do not, its
-motion tells it apart, and the swap detector (``mi20.runtime.autoreid``) puts crossed ids right.
-Pure: the decision module passes each world state and its commands."""
+"""Asking robots whose ids are in doubt to show who they are: a short turn in place, one
+robot at a time, that the swap detector (``mi20.runtime.autoreid``) tells apart (design:
+``docs/notes/runtime.md``). Pure: the decision module passes each world state and its
+commands."""
 
 from __future__ import annotations
 
@@ -17,16 +15,27 @@ from mi20.world import Visibility, WorldState
 
 @dataclass(frozen=True, slots=True)
 class WiggleSettings:
-    """Each wiggle: ``turn`` s at ``rate`` rad/s to the left, ``rest`` s still, as long to
+    """One wiggle: ``turn`` s at ``rate`` rad/s to the left, ``rest`` s still, as long to
     the right (the robot ends facing about as it began), then ``rest`` s still before the
-    next robot's. The pause between the two turns keeps the motors' lag out of the
-    comparison: a robot still turning after its command ended is told the same as the
-    others then, and such frames do not count (``mi20.runtime.autoreid``). Each turn lasts at least
-    ``frames`` of the world states' intervals (measured: dropped frames lengthen them), so
-    that a slow or lossy camera sees enough of it. When:
-    ``at_start`` every robot, in id order, ``settle`` s after the first world state (the
-    filters and the commands' history settle first: measured, a wiggle at once convinces
-    the detector later); ``when_found`` a robot seen again after it was lost."""
+    next robot's.
+
+    Attributes
+    ----------
+    rate : float
+        Turn rate (rad/s).
+    turn : float
+        How long each turn lasts (s), or ``frames`` intervals if that is longer.
+    rest : float
+        How long the robot stands still after each turn (s).
+    at_start : bool
+        Wiggle every robot, in id order, when tracking starts.
+    when_found : bool
+        Wiggle a robot seen again after it was lost.
+    settle : float
+        Wait this long after the first world state before the first wiggle (s).
+    frames : int
+        Each turn lasts at least this many of the world states' intervals.
+    """
 
     rate: float = 5.0
     turn: float = 0.3
@@ -44,13 +53,22 @@ class WiggleSettings:
         require(1 <= self.frames <= 100, "frames", "must lie in [1, 100]")
 
     def duration(self, turn: float) -> float:
-        """One robot's wiggle with its pauses (s), each turn lasting ``turn`` s."""
+        """One robot's wiggle with its pauses (s), each turn lasting ``turn`` s (the
+        setting, or longer for a slow camera)."""
         return 2 * (turn + self.rest)
 
 
 class Wiggle:
     """The queue of robots to wiggle and the one wiggling now; ``apply`` puts its turn in
-    place of the policy's command, by the frame clock."""
+    place of the policy's command, by the frame clock.
+
+    Parameters
+    ----------
+    settings : WiggleSettings
+        How each wiggle goes and when.
+    wheel_base : float
+        The robots' (m): a turn in place is the wheels at ``rate * wheel_base / 2``.
+    """
 
     def __init__(self, settings: WiggleSettings, wheel_base: float) -> None:
         self.settings = settings
@@ -80,9 +98,21 @@ class Wiggle:
         return max(self.settings.turn, self.settings.frames * interval)
 
     def apply(self, world: WorldState, wheels: dict[int, Wheels]) -> dict[int, Wheels]:
-        """The commands with the wiggling robot's replaced by its turn (a new dict). A
-        clock that goes back (the source restarted; tracking starts again) starts the
-        wiggles afresh too, instead of reading a phase from the old clock."""
+        """The policy's commands with the wiggling robot's replaced by its turn.
+
+        Parameters
+        ----------
+        world : WorldState
+            The latest estimate: its time drives the wiggles, its own robots' visibility
+            says who is asked; a clock that goes back starts the wiggles afresh.
+        wheels : dict of int to Wheels
+            The policy's commands by robot id.
+
+        Returns
+        -------
+        dict of int to Wheels
+            A new dict.
+        """
         settings = self.settings
         if self._previous is not None and world.timestamp < self._previous:
             self.queue.clear()
