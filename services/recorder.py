@@ -63,15 +63,16 @@ def meta_of(config: EstimatorConfig, own: dict[int, Pose] | None, line_up: int =
         "own": None if own is None else [[i, p.x, p.y, p.theta] for i, p in sorted(own.items())],
         "line_up": line_up,
         "from_ids": from_ids,
-        "compensation": None if compensation is None else to_mapping(compensation),
-        "autoreid": None if autoreid is None else _detector_settings(autoreid),
+        "compensation": None if compensation is None else _without(compensation,
+                                                                     "compensate"),
+        "autoreid": None if autoreid is None else _without(autoreid, "enabled"),
     }, use_bin_type=True, use_single_float=False)
 
 
-def _detector_settings(autoreid: AutoReidSettings) -> dict:
-    """The swap detector's settings as the log records them: without ``enabled`` (the entry
-    is there only when the detector ran), so that logs read as they did before the switch
+def _without(settings: Compensation | AutoReidSettings, switch: str) -> dict:
+    """Settings as the log records them: without the system's on switch (the entry is
+    there only when they were in use), so that logs read as they did before the switch
     joined the settings."""
-    settings = to_mapping(autoreid)
-    del settings["enabled"]
-    return settings
+    mapping = to_mapping(settings)
+    del mapping[switch]
+    return mapping

@@ -9,6 +9,7 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
+from mi20.checks import require
 from mi20.estimator.motion import DriveModel, constant_velocity, drive
 from mi20.geometry import Pose, Velocity
 from mi20.runtime.command_history import CommandHistory
@@ -23,26 +24,30 @@ MAX_HORIZON = 1.0
 
 @dataclass(frozen=True, slots=True)
 class Compensation:
-    """Latency compensation's delays.
+    """Latency compensation's delays: the ``[latency]`` table of a system file.
 
     Attributes
     ----------
     camera : float
-        Capture to the vision receiver (s).
+        Capture to the vision receiver (s), at most 1.
     command : float
-        A command sent to it acting on the robot (s).
+        A command sent to it acting on the robot (s), at most 1.
     camera_from_clock : bool
         Measure ``camera`` per frame instead, as receipt minus capture (the source stamps
-        Unix time on a clock synchronised with this PC's).
+        Unix time on a clock synchronised with this PC's, as SSL-Vision does).
+    compensate : bool
+        Whether the system compensates: every world state also carries the own robots
+        predicted to when the next command acts (the session takes None for off).
     """
 
     camera: float = 0.0
     command: float = 0.0
     camera_from_clock: bool = False
+    compensate: bool = False
 
     def __post_init__(self) -> None:
-        if self.camera < 0 or self.command < 0:
-            raise ValueError("latencies cannot be negative")
+        require(0 <= self.camera <= 1.0, "camera", "must lie in [0, 1] s")
+        require(0 <= self.command <= 1.0, "command", "must lie in [0, 1] s")
 
 
 def ahead(robot: RobotState, commands: CommandHistory, start: float, end: float,

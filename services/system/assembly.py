@@ -8,7 +8,6 @@ import zmq.asyncio
 from mi20.estimator.settings import EstimatorConfig
 from mi20.protocol.ssl_tracker import TrackerSource
 from mi20.protocol.ssl_vision import MergeSettings
-from mi20.runtime.session import Compensation
 from mi20.services.multicast import Group
 from mi20.services.nodes import (
     DecisionService,
@@ -63,10 +62,7 @@ def build(module: str, context: zmq.asyncio.Context, system: SystemConfig,
         tracker = system.tracker
         publish = ((Group(tracker.group, tracker.port, tracker.interface),
                     TrackerSource.new(vision.own)) if tracker.publish else None)
-        latency = system.latency
-        compensation = (Compensation(latency.camera, latency.command,
-                                     latency.camera_from_clock)
-                        if latency.compensate else None)
+        compensation = system.latency if system.latency.compensate else None
         return EstimatorService(context, links.vision, links.wheels, links.world, estimator,
                                 system.start_poses(), publish, links.control or None,
                                 system.start_robots, compensation,

@@ -20,6 +20,7 @@ from mi20.estimator.settings import (
 from mi20.field import Field
 from mi20.geometry import Pose
 from mi20.runtime.autoreid import AutoReidSettings
+from mi20.runtime.compensation import Compensation
 from mi20.runtime.start import RULES
 from mi20.services.multicast import is_ipv4, is_local_interface, is_multicast
 from mi20.services.nodes.radio_port import port_url_problem
@@ -210,24 +211,6 @@ class TrackerSettings:
 
 
 @dataclass(frozen=True, slots=True)
-class LatencySettings:
-    """Latency compensation: with ``compensate``, every world state also carries the own
-    robots predicted to when the next command will act. ``camera`` (s): capture to the
-    vision receiver; or, with ``camera_from_clock``, measured per frame as receipt minus
-    capture (the source stamps Unix time on a clock synchronised with this PC's, as
-    SSL-Vision does). ``command`` (s): a command sent to it acting on the robot."""
-
-    compensate: bool = False
-    camera: float = 0.0
-    camera_from_clock: bool = False
-    command: float = 0.0
-
-    def __post_init__(self) -> None:
-        require(0 <= self.camera <= 1.0, "camera", "must lie in [0, 1] s")
-        require(0 <= self.command <= 1.0, "command", "must lie in [0, 1] s")
-
-
-@dataclass(frozen=True, slots=True)
 class UiSettings:
     """Where the field view (``mi20 ui``, ``--ui``) serves its page: ``host`` (127.0.0.1:
     this PC only; an address of a LAN interface, or 0.0.0.0, to show it to the team) and
@@ -288,7 +271,7 @@ class SystemConfig:
     vision: VisionSettings = dataclasses.field(default_factory=VisionSettings)
     tracker: TrackerSettings = dataclasses.field(default_factory=TrackerSettings)
     start: StartSettings = dataclasses.field(default_factory=StartSettings)
-    latency: LatencySettings = dataclasses.field(default_factory=LatencySettings)
+    latency: Compensation = dataclasses.field(default_factory=Compensation)
     autoreid: AutoReidSettings = dataclasses.field(default_factory=AutoReidSettings)
     ui: UiSettings = dataclasses.field(default_factory=UiSettings)
     estimator: str = ""

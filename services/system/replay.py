@@ -95,12 +95,12 @@ def _meta(record: ssl_log.Record) -> tuple[EstimatorConfig, dict, str]:
 def _session(config: EstimatorConfig, raw: dict) -> Session:
     own = raw.get("own")
     poses = None if own is None else {int(i): Pose(x, y, t) for i, x, y, t in own}
+    # a log holds the compensation's and the detector's settings only when they were used
     comp = raw.get("compensation")
-    compensation = None if comp is None else Compensation(**comp)
+    compensation = None if comp is None else Compensation(**{**comp, "compensate": True})
     reid = raw.get("autoreid")
     if reid is not None and "max_lag" not in reid:  # recorded when only one lag was tried
         reid = {**reid, "max_lag": reid.get("lag", AutoReidSettings().lag)}
-    # a log holds the detector's settings only when it ran
     autoreid = None if reid is None else AutoReidSettings(**{**reid, "enabled": True})
     return Session(config, poses, int(raw.get("line_up", 0)), bool(raw.get("from_ids")),
                    compensation, autoreid)

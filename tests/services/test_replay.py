@@ -97,20 +97,25 @@ def test_a_log_from_before_the_lags_were_tried_replays_with_its_one_lag():
     assert session.detector.settings.lags == (0.06,)
 
 
-def test_the_log_records_the_detector_s_settings_without_the_switch_and_replays_them():
-    """The meta message holds the detector's settings as before ``enabled`` joined them
-    (the entry is there only when it ran); the replay runs the detector with them."""
+def test_the_log_records_the_settings_without_their_switches_and_replays_them():
+    """The meta message holds the compensation's and the detector's settings as before
+    ``compensate`` and ``enabled`` joined them (each entry is there only when used); the
+    replay compensates and runs the detector with them."""
     import msgpack
 
     from mi20.geometry import Pose
     from mi20.runtime.autoreid import AutoReidSettings
+    from mi20.runtime.compensation import Compensation
     from mi20.services.recorder import meta_of
     from mi20.services.system.replay import _session
 
     settings = AutoReidSettings(enabled=True, window=1.5, lag=0.03, max_lag=0.09)
+    compensation = Compensation(camera=0.04, command=0.02, compensate=True)
     raw = msgpack.unpackb(meta_of(EstimatorConfig(), {1: Pose(0.0, 0.0, 0.0)},
-                                  autoreid=settings), raw=False)
+                                  compensation=compensation, autoreid=settings), raw=False)
     assert "enabled" not in raw["autoreid"] and raw["autoreid"]["window"] == 1.5
-    assert _session(EstimatorConfig(), raw).detector.settings == settings
+    assert raw["compensation"] == {"camera": 0.04, "command": 0.02, "camera_from_clock": False}
+    session = _session(EstimatorConfig(), raw)
+    assert session.detector.settings == settings and session.compensation == compensation
     assert raw["autoreid"].keys() == {"window", "lag", "ratio", "max_lag", "min_samples",
                                       "min_difference", "speed_scale", "turn_scale"}

@@ -58,14 +58,17 @@ def test_targets_must_be_an_array_of_tables(tmp_path):
         load_system(path)
 
 
-def test_the_autoreid_and_decision_tables_are_the_core_s_settings(tmp_path):
+def test_the_autoreid_decision_and_latency_tables_are_the_core_s_settings(tmp_path):
     from mi20.runtime.autoreid import AutoReidSettings
+    from mi20.runtime.compensation import Compensation
     from mi20.team.decision import DecisionConfig
 
     path = tmp_path / "system.toml"
     path.write_text("[autoreid]\nenabled = true\nwindow = 1.5\nmin_samples = 6\n"
-                    "[decision]\npolicy = \"hold\"\nwiggle = true\nwiggle_turn = 0.4\n")
+                    "[decision]\npolicy = \"hold\"\nwiggle = true\nwiggle_turn = 0.4\n"
+                    "[latency]\ncompensate = true\ncamera = 0.04\n")
     system, _ = load_system(path)
+    assert system.latency == Compensation(camera=0.04, compensate=True)
     assert system.autoreid == AutoReidSettings(enabled=True, window=1.5, min_samples=6)
     assert system.decision == DecisionConfig("hold", wiggle=True, wiggle_turn=0.4)
     assert system.decision.wiggle_settings().turn == 0.4
@@ -181,6 +184,10 @@ def test_start_poses_come_from_the_file_and_the_rule_decides(tmp_path):
     ('[decision]\nspeed = 3.5\n', "decision.speed: must be more than 0 and at most 3 m/s"),
     ('[decision]\nwiggle_rate = 30.0\n', "decision.wiggle_rate: must be more than 0 and at"),
     ('[decision]\nwiggle_rest = -1.0\n', "decision.wiggle_rest: must lie in [0, 2] s"),
+    ('[latency]\ncamera = -0.01\n', "latency.camera: must lie in [0, 1] s"),
+    ('[latency]\ncommand = 1.5\n', "latency.command: must lie in [0, 1] s"),
+    ('[latency]\ncompensated = true\n', "latency.compensated: unknown key (known here: "
+     "camera, camera_from_clock, command, compensate)"),
 ])
 def test_start_vision_and_tracker_errors_name_the_file_and_key(tmp_path, text, problem):
     path = tmp_path / "system.toml"

@@ -6,11 +6,12 @@ import math
 
 import pytest
 
+from mi20.checks import InvalidSetting
 from mi20.estimator.motion import Control, DriveModel
 from mi20.evaluation import latency as latency_eval
 from mi20.geometry import Pose, Velocity
 from mi20.runtime.command_history import CommandHistory
-from mi20.runtime.compensation import ahead
+from mi20.runtime.compensation import Compensation, ahead
 from mi20.world import RobotState, Visibility
 
 
@@ -45,6 +46,16 @@ def test_a_stop_acting_halfway_is_taken_from_when_it_acts():
     assert moved.velocity.vx < 1.0
     assert commands.between(0.5, 0.56) == [(0.5, {1: Control(1.0, 0.0)}),
                                            (0.53, {1: Control(0.0, 0.0)})]
+
+
+@pytest.mark.parametrize(("changes", "key"), [({"camera": -0.01}, "camera"),
+                                              ({"camera": 1.5}, "camera"),
+                                              ({"command": -0.01}, "command"),
+                                              ({"command": 2.0}, "command")])
+def test_a_delay_out_of_range_names_its_key(changes, key):
+    with pytest.raises(InvalidSetting) as caught:
+        Compensation(**changes)
+    assert caught.value.key == key and "must lie in [0, 1] s" in caught.value.message
 
 
 def test_no_time_ahead_leaves_the_pose_alone():
