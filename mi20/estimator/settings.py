@@ -1,7 +1,18 @@
 """Estimator configuration: frozen dataclasses, loaded from TOML with unknown keys rejected.
 
 Each section is the settings object of the module that uses it; this file only composes them
-and reads TOML. Every error names the file and the key's dotted path.
+and reads TOML (``from_mapping`` reads the system file too). Every error names the file and
+the key's dotted path.
+
+Names, in every layer: the dataclass a TOML table maps to is ``<Table>Config``
+(``[collision]``: ``CollisionConfig``, ``[autoreid]``: ``AutoReidConfig``, ``[radio]``:
+``RadioConfig``), a whole file's ``<File>Config`` (``EstimatorConfig``, ``SystemConfig``),
+defined once, by the module that uses it: no layer mirrors another's. Settings that code
+builds are ``*Config`` too (``WiggleConfig``, ``CameraConfig``); nothing is ``*Settings``.
+Exceptions: a table of a model's parameters is the model, named for what it models
+(``[drive]``: ``DriveModel``, ``[robot_noise]``: ``RobotNoise``); the system file's ``[sim]``
+is ``SimServiceConfig``, beside the simulated physics' ``mi20.sim.physics.SimConfig``; an
+entry of an array of tables is named for one entry (``Target``, ``StartPose``).
 """
 
 from __future__ import annotations

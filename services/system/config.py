@@ -1,6 +1,8 @@
 """Configuration of the networked system: where each link lives, the radio, the decision
 policy, and which estimator configuration to use. One TOML file serves every module (each
-reads what it needs); configs/ holds one per module and one for the whole set."""
+reads what it needs); configs/ holds one per module and one for the whole set. A table the
+core uses is the core's own dataclass (``[decision]``, ``[autoreid]``, ``[latency]``); the
+others belong to the shells and are defined here (naming: ``mi20.estimator.settings``)."""
 
 from __future__ import annotations
 
