@@ -126,9 +126,8 @@ def run(case: str, seed: int, wiggle: bool = True, base: EstimatorConfig | None 
     config = base or EstimatorConfig()
     spots, sim, camera = _field(case, seed)
     session = Session(config, dict(spots), autoreid=AutoReidSettings())
-    decision = Decision(DecisionConfig("hold", wheel_base=config.robot.wheel_base,
-                                       wiggle=(settings or WiggleSettings()) if wiggle
-                                       else None))
+    decision = Decision(DecisionConfig("hold", wiggle=wiggle), config.robot.wheel_base,
+                        wiggle=settings)
     pending: deque[CameraFrame] = deque()
     doubt_at = 0.0 if case == "crossed-at-start" else None
     crossed = repaired_at = None

@@ -10,12 +10,13 @@ drives a small circle where it is: always moving, never meeting, for watchdog te
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
+from mi20.checks import InvalidSetting, require
 from mi20.geometry import MIROSOT_WHEEL_BASE
 from mi20.team.control import DriveController, Wheels
 from mi20.team.wiggle import Wiggle, WiggleSettings
-from mi20.world import Visibility, WorldState
+from mi20.world import RobotState, Visibility, WorldState
 
 POLICIES = ("hold", "goto", "chase", "collide", "circle")
 #: A robot id no robot has: its "left wheel" carries the frame number, in thousandths, so the
@@ -25,35 +26,109 @@ PROBE_MODULUS = 20000
 
 
 @dataclass(frozen=True, slots=True)
+class Target:
+    """Where ``goto`` sends one own robot: its radio id and a point on the field (m)."""
+
+    id: int
+    x: float
+    y: float
+
+
+@dataclass(frozen=True, slots=True)
 class DecisionConfig:
-    """Which policy, how fast (m/s), ``goto``'s points by robot id, and the robots' wheel
-    base (m), which turns a turn rate into wheel speeds."""
+    """The decision stub's settings: the ``[decision]`` table of a system file.
+
+    Attributes
+    ----------
+    policy : str
+        One of ``POLICIES``.
+    speed : float
+        Driving speed (m/s), at most 3.
+    probe : bool
+        Add ``PROBE_ID``'s command carrying the frame number (``mi20 bench --pipeline``).
+    targets : tuple of Target
+        ``goto``'s targets, one per robot at most; a robot without one holds still.
+    wiggle : bool
+        Robots whose ids are in doubt (all at the start, one found after it was lost) turn
+        in place in turn (``mi20.team.wiggle``).
+    wiggle_rate : float
+        Their turn rate (rad/s).
+    wiggle_turn : float
+        How long each turn lasts (s), left and then right.
+    wiggle_rest : float
+        How long they stand still after each turn (s).
+    """
 
     policy: str = "collide"
     speed: float = 1.5
-    points: dict[int, tuple[float, float]] = field(default_factory=dict)
-    probe: bool = False  # add PROBE_ID's command carrying the frame number (for latency)
-    wheel_base: float = MIROSOT_WHEEL_BASE
-    wiggle: WiggleSettings | None = None  # robots whose ids are in doubt turn in place
+    probe: bool = False
+    targets: tuple[Target, ...] = ()
+    wiggle: bool = False
+    wiggle_rate: float = 5.0
+    wiggle_turn: float = 0.3
+    wiggle_rest: float = 0.15
 
     def __post_init__(self) -> None:
-        if self.policy not in POLICIES:
-            raise ValueError(f"policy {self.policy!r} is not one of {', '.join(POLICIES)}")
+        require(self.policy in POLICIES, "policy", f"{self.policy!r} is not one of "
+                + ", ".join(POLICIES))
+        require(0 < self.speed <= 3.0, "speed", "must be more than 0 and at most 3 m/s")
+        seen: set[int] = set()
+        for k, target in enumerate(self.targets):
+            require(target.id not in seen, f"targets[{k}].id",
+                    f"robot {target.id} already has a target")
+            seen.add(target.id)
+        self.wiggle_settings()  # InvalidSetting for a bad wiggle_ value
+
+    def wiggle_settings(self) -> WiggleSettings:
+        """The wiggle's settings from the ``wiggle_`` keys (the others at their defaults)."""
+        try:
+            return WiggleSettings(self.wiggle_rate, self.wiggle_turn, self.wiggle_rest)
+        except InvalidSetting as exc:
+            raise InvalidSetting(f"wiggle_{exc.key}", exc.message) from None
+
+    @property
+    def points(self) -> dict[int, tuple[float, float]]:
+        """``goto``'s points (m) by robot id."""
+        return {t.id: (t.x, t.y) for t in self.targets}
 
 
 class Decision:
-    """One policy applied to each world state."""
+    """One policy applied to each world state.
 
-    def __init__(self, config: DecisionConfig, controller: DriveController | None = None):
+    Parameters
+    ----------
+    config : DecisionConfig
+        The policy, speed, targets and wiggle.
+    wheel_base : float
+        The robots' (m), from the estimator's configuration: it turns a turn rate into
+        wheel speeds.
+    controller : DriveController, optional
+        The steering; by default one for this wheel base.
+    wiggle : WiggleSettings, optional
+        The wiggle's settings in place of the ones ``config`` builds (for evaluations that
+        vary the others); the wiggle runs only with ``config.wiggle``.
+    """
+
+    def __init__(self, config: DecisionConfig, wheel_base: float = MIROSOT_WHEEL_BASE,
+                 controller: DriveController | None = None,
+                 wiggle: WiggleSettings | None = None) -> None:
         self.config = config
-        self.controller = controller or DriveController(wheel_base=config.wheel_base)
-        self.wiggle = (Wiggle(config.wiggle, config.wheel_base) if config.wiggle is not None
+        self.controller = controller or DriveController(wheel_base=wheel_base)
+        self.points = config.points
+        self.wiggle = (Wiggle(wiggle or config.wiggle_settings(), wheel_base) if config.wiggle
                        else None)
 
     def wheels(self, world: WorldState) -> dict[int, Wheels]:
-        """Wheel commands for every own robot; lost robots are told to stop. With latency
-        compensation (``world.ahead``) the robots are taken where they will be when these
-        commands act."""
+        """Wheel commands for every own robot of ``world``.
+
+        With latency compensation (``world.ahead``) the robots are taken where they will be
+        when these commands act.
+
+        Returns
+        -------
+        dict of int to Wheels
+            By robot id; lost robots are told to stop; with ``probe``, ``PROBE_ID`` too.
+        """
         out = {}
         robots = sorted(world.ahead.own if world.ahead is not None else world.own,
                         key=lambda r: r.id)
@@ -73,10 +148,12 @@ class Decision:
             out[PROBE_ID] = Wheels((world.frame_number % PROBE_MODULUS) / 1000.0, 0.0)
         return out
 
-    def _target(self, world, robots, k) -> tuple[float, float] | None:
+    def _target(self, world: WorldState, robots: list[RobotState],
+                k: int) -> tuple[float, float] | None:
+        """Where the policy sends ``robots[k]`` (m); None: it holds still."""
         policy, robot = self.config.policy, robots[k]
         if policy == "goto":
-            return self.config.points.get(robot.id)
+            return self.points.get(robot.id)
         if policy == "chase":
             return None if world.ball is None else (world.ball.x, world.ball.y)
         if policy == "collide":
