@@ -90,6 +90,7 @@ nav:
   # Design notes: one line per docs/notes/<area>.md, the notes moved out of the docstrings
   - Design notes:
       - The estimator: notes/estimator.md
+      - The live run and the team: notes/runtime.md
       - The simulated field: notes/simulation.md
       - The evaluations: notes/evaluation.md
   - Measurements:

@@ -224,7 +224,7 @@ class _Window:
 
 
 @dataclass(frozen=True, slots=True)
-class MergeSettings:
+class MergeConfig:
     """``own``: the team colour that is ours; ``window`` (s): frames of different cameras
     captured within it are one capture; ``fuse_radius`` (m): two cameras' detections
     closer than it are one robot; ``by_id``: robots are told apart by the ids in the
@@ -248,8 +248,8 @@ class CameraMerger:
     (always rising).
     """
 
-    def __init__(self, settings: MergeSettings | None = None) -> None:
-        self.settings = settings or MergeSettings()
+    def __init__(self, settings: MergeConfig | None = None) -> None:
+        self.settings = settings or MergeConfig()
         if self.settings.own not in TEAMS:
             raise ValueError(f"own must be one of {TEAMS}, not {self.settings.own!r}")
         self._heard: dict[int, float] = {}  # camera -> its latest capture time

@@ -14,8 +14,8 @@ from mi20 import __version__
 from mi20.estimator.settings import EstimatorConfig, to_mapping
 from mi20.geometry import Pose
 from mi20.protocol import ssl_log
-from mi20.runtime.autoreid import AutoReidSettings
-from mi20.runtime.session import Compensation, Session
+from mi20.runtime.autoreid import AutoReidConfig
+from mi20.runtime.session import LatencyConfig, Session
 
 
 class Recorder:
@@ -52,8 +52,8 @@ def meta(session: Session, own: dict[int, Pose] | None) -> bytes:
 
 
 def meta_of(config: EstimatorConfig, own: dict[int, Pose] | None, line_up: int = 0,
-            from_ids: bool = False, compensation: Compensation | None = None,
-            recorded_by: str = "estimator", autoreid: AutoReidSettings | None = None) -> bytes:
+            from_ids: bool = False, compensation: LatencyConfig | None = None,
+            recorded_by: str = "estimator", autoreid: AutoReidConfig | None = None) -> bytes:
     """``meta`` from the settings themselves; ``recorded_by``: ``estimator`` (its own
     inputs, in its order: a replay is bit for bit) or ``links`` (``mi20 record``)."""
     return msgpack.packb({
@@ -69,7 +69,7 @@ def meta_of(config: EstimatorConfig, own: dict[int, Pose] | None, line_up: int =
     }, use_bin_type=True, use_single_float=False)
 
 
-def _without(settings: Compensation | AutoReidSettings, switch: str) -> dict:
+def _without(settings: LatencyConfig | AutoReidConfig, switch: str) -> dict:
     """Settings as the log records them: without the system's on switch (the entry is
     there only when they were in use), so that logs read as they did before the switch
     joined the settings."""

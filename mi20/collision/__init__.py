@@ -5,12 +5,12 @@ the event-ordered reference solver, static separation, and the paper's literal o
 from mi20.exports import lazy_exports
 
 __all__ = [
+    "CollisionConfig",
     "CollisionMode",
     "Contact",
     "ContactEvent",
     "CorrectedBody",
     "Correction",
-    "CorrectionSettings",
     "CrossingPaths",
     "FrameBodies",
     "FrameCorrection",
@@ -32,7 +32,7 @@ __all__ = [
 __getattr__, __dir__ = lazy_exports(__name__, {
     "CollisionMode": "correction",
     "Solver": "correction",
-    "CorrectionSettings": "correction",
+    "CollisionConfig": "correction",
     "MovingBody": "correction",
     "ContactEvent": "correction",
     "CorrectedBody": "correction",

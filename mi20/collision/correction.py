@@ -43,7 +43,7 @@ class Solver(StrEnum):
 
 
 @dataclass(frozen=True, slots=True)
-class CorrectionSettings:
+class CollisionConfig:
     """Parameters of the correction; robots within ``skin`` (m) of each other touch.
 
     ``substeps`` (contact times per island and frame) and ``iterations`` (impulse passes per
@@ -190,7 +190,7 @@ class WallBodies:
 NO_WALLS = WallBodies.of(())
 
 
-def correct_frame(bodies: FrameBodies, dt: float, settings: CorrectionSettings,
+def correct_frame(bodies: FrameBodies, dt: float, settings: CollisionConfig,
                   walls: WallBodies | Sequence[Wall] = NO_WALLS) -> FrameCorrection:
     """Correct every prediction for robots overlapping each other or the walls."""
     n = bodies.last.shape[0]
@@ -218,7 +218,7 @@ def correct_frame(bodies: FrameBodies, dt: float, settings: CorrectionSettings,
     return FrameCorrection(pose, velocity, collided, records, int(resolved), bool(budget_hit))
 
 
-def correct(bodies: Sequence[MovingBody], dt: float, settings: CorrectionSettings,
+def correct(bodies: Sequence[MovingBody], dt: float, settings: CollisionConfig,
             walls: Sequence[Wall] = ()) -> Correction:
     """``correct_frame`` for robots given one by one: the readable form, for tests and tools."""
     result = correct_frame(FrameBodies.of(bodies), dt, settings, walls)
@@ -231,7 +231,7 @@ def correct(bodies: Sequence[MovingBody], dt: float, settings: CorrectionSetting
     return Correction(out, contacts, result.resolved, result.budget_hit)
 
 
-def _budget(settings: CorrectionSettings) -> tuple[int, int, int]:
+def _budget(settings: CollisionConfig) -> tuple[int, int, int]:
     """The solver's three limits: contact times (or events per robot), impulse passes (or
     impulses per pair), separation passes."""
     if settings.solver is Solver.EVENTS:

@@ -30,7 +30,7 @@ def bookkeep(state, last_seen, threshold, matched, now, first, growth, most, tim
     now : float
         The frame's time (s).
     first, growth, most : float
-        ``GatingSettings``: threshold (m), growth and max_threshold (m).
+        ``GatingConfig``: threshold (m), growth and max_threshold (m).
     timeout : float
         Unseen this long (s), a track is lost or dropped.
     drop : bool

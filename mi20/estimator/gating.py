@@ -32,7 +32,7 @@ class GatingMethod(StrEnum):
 
 
 @dataclass(frozen=True, slots=True)
-class GatingSettings:
+class GatingConfig:
     """``threshold`` (m) is the nearest gate, grown by ``growth`` up to ``max_threshold``
     while a track finds nothing; ``probability`` sets the chi-square gate of ``global``;
     ``partial`` is global gating's prior that a collision correction was only partly right
@@ -103,7 +103,7 @@ class GlobalGating:
     detection's likelihood under three hypotheses, the correction right, wrong or partly
     right (``_gating_kernels.hypothesis_gate_costs``)."""
 
-    def __init__(self, settings: GatingSettings) -> None:
+    def __init__(self, settings: GatingConfig) -> None:
         self.chi2_gate = settings.gate(3)
         self.partial = settings.partial
 
@@ -129,7 +129,7 @@ class GlobalGating:
             self.partial)
 
 
-def gating_for(settings: GatingSettings) -> Gating:
+def gating_for(settings: GatingConfig) -> Gating:
     """The gating method of ``settings``, chosen once for an estimator's life."""
     if settings.method is GatingMethod.NEAREST:
         return NearestGating()

@@ -29,11 +29,11 @@ from pathlib import Path
 from typing import Any, TypeVar
 
 from mi20.checks import InvalidSetting, require, require_positive
-from mi20.collision.correction import CorrectionSettings
+from mi20.collision.correction import CollisionConfig
 from mi20.estimator.filters import BallNoise, FilterConfig, RobotNoise
-from mi20.estimator.gating import GatingSettings
+from mi20.estimator.gating import GatingConfig
 from mi20.estimator.motion import BallModel, DriveModel
-from mi20.estimator.trust import TrustSettings
+from mi20.estimator.trust import TrustConfig
 from mi20.field import FIELD_SIZES, Field
 from mi20.geometry import MIROSOT_HALF_SIDE, MIROSOT_WHEEL_BASE, Box
 
@@ -121,11 +121,11 @@ class EstimatorConfig:
     ball: BallModel = dataclasses.field(default_factory=BallModel)
     robot_noise: RobotNoise = dataclasses.field(default_factory=RobotNoise)
     ball_noise: BallNoise = dataclasses.field(default_factory=BallNoise)
-    collision: CorrectionSettings = dataclasses.field(default_factory=CorrectionSettings)
+    collision: CollisionConfig = dataclasses.field(default_factory=CollisionConfig)
     filter: FilterConfig = dataclasses.field(default_factory=FilterConfig)
-    gating: GatingSettings = dataclasses.field(default_factory=GatingSettings)
+    gating: GatingConfig = dataclasses.field(default_factory=GatingConfig)
     tracking: TrackingConfig = dataclasses.field(default_factory=TrackingConfig)
-    trust: TrustSettings = dataclasses.field(default_factory=TrustSettings)
+    trust: TrustConfig = dataclasses.field(default_factory=TrustConfig)
 
     def __post_init__(self) -> None:
         field_ = self.field.build()

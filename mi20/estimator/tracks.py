@@ -16,7 +16,7 @@ import numpy as np
 from mi20.world import Visibility
 
 if TYPE_CHECKING:
-    from mi20.estimator.gating import GatingSettings
+    from mi20.estimator.gating import GatingConfig
 
 SEEN, COASTING, LOST = 0, 1, 2
 #: A state code's visibility.
@@ -91,7 +91,7 @@ class Tracks:
         """The row of the track with this identity (ValueError if there is none)."""
         return self.ids.index(track_id)
 
-    def bookkeep(self, matched: np.ndarray, now: float, gating: GatingSettings,
+    def bookkeep(self, matched: np.ndarray, now: float, gating: GatingConfig,
                  timeout: float, drop: bool) -> tuple[np.ndarray, np.ndarray]:
         """After the measurement update, in place: the matched rows are seen, the others
         coast with a growing threshold and, ``timeout`` s unseen, are lost or (``drop``)
@@ -103,7 +103,7 @@ class Tracks:
             The rows that took a detection, sorted.
         now : float
             The frame's time (s).
-        gating : GatingSettings
+        gating : GatingConfig
             The threshold, its growth and its largest value.
         timeout : float
             How long (s) a track may go unseen.

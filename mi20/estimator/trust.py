@@ -16,7 +16,7 @@ from mi20.checks import require
 
 
 @dataclass(frozen=True, slots=True)
-class TrustSettings:
+class TrustConfig:
     """``initial``: the trust a robot starts with; ``lose_rate``/``regain_rate`` (1/s): how
     fast a robot may stop and start following its commands; the trust stays within
     [``floor``, ``ceiling``] so that either model can always win it back."""

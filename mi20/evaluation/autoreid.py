@@ -15,7 +15,7 @@ from mi20.estimator.settings import EstimatorConfig
 from mi20.evaluation.base import Verdict, median
 from mi20.evaluation.paper import Variant, _prepare, variant_config
 from mi20.evaluation.swaps import swapped_ids
-from mi20.runtime.autoreid import AutoReidSettings, SwapDetector
+from mi20.runtime.autoreid import AutoReidConfig, SwapDetector
 from mi20.sim.recording import record
 from mi20.sim.scenarios import SCENARIOS
 
@@ -43,7 +43,7 @@ class AutoReidRun:
 
 
 def run(scenario: str, seed: int, base: EstimatorConfig | None = None,
-        settings: AutoReidSettings | None = None) -> AutoReidRun:
+        settings: AutoReidConfig | None = None) -> AutoReidRun:
     """One recorded run of ``scenario`` with a swap injected and the detector on.
 
     Parameters
@@ -54,7 +54,7 @@ def run(scenario: str, seed: int, base: EstimatorConfig | None = None,
         Seeds the recorded run.
     base : EstimatorConfig, optional
         The estimator's configuration (default: built-in).
-    settings : AutoReidSettings, optional
+    settings : AutoReidConfig, optional
         The swap detector's settings (default: built-in).
 
     Returns
@@ -63,7 +63,7 @@ def run(scenario: str, seed: int, base: EstimatorConfig | None = None,
         When the injected swap was repaired, the motion it took, and the false ones.
     """
     base = base or EstimatorConfig()
-    settings = settings or AutoReidSettings()
+    settings = settings or AutoReidConfig()
     detector = SwapDetector(settings)
     recording = record(SCENARIOS[scenario], seed)
     estimator = Estimator(variant_config(base, SCENARIOS[scenario].field_size, VARIANT),

@@ -18,7 +18,7 @@ from mi20.estimator.settings import EstimatorConfig
 from mi20.evaluation.base import Verdict
 from mi20.geometry import Pose
 from mi20.runtime.command_history import CommandHistory
-from mi20.runtime.compensation import Compensation, ahead
+from mi20.runtime.compensation import LatencyConfig, ahead
 from mi20.sim.camera import Camera, CameraConfig
 from mi20.sim.physics import SimField, Team
 from mi20.team.control import DriveController
@@ -26,7 +26,7 @@ from mi20.team.control import DriveController
 #: The tour's corners (m): straights and quarter turns, inside a 5x5 field.
 TOUR = ((0.6, -0.4), (0.6, 0.4), (-0.6, 0.4), (-0.6, -0.4))
 #: The paper-sized delays the issue asks about: 40 ms camera, 20 ms command.
-DEFAULT_LATENCIES = Compensation(camera=0.04, command=0.02)
+DEFAULT_LATENCIES = LatencyConfig(camera=0.04, command=0.02)
 CAMERA_RATE = 60.0
 STEP = 1 / 600  # s between looks at the queues: the camera's and the delays' common grid
 SETTLE = 2.0  # s before errors count: the robot is up to speed on its tour
@@ -57,7 +57,7 @@ class LatencyRun:
         return float(np.percentile(self.errors, 95)) if self.errors else math.nan
 
 
-def run(speed: float, compensated: bool, latencies: Compensation = DEFAULT_LATENCIES,
+def run(speed: float, compensated: bool, latencies: LatencyConfig = DEFAULT_LATENCIES,
         seconds: float = SECONDS, seed: int = 0,
         config: EstimatorConfig | None = None) -> LatencyRun:
     """Drive the tour for ``seconds`` of field time; the errors after the first ``SETTLE``.
@@ -69,7 +69,7 @@ def run(speed: float, compensated: bool, latencies: Compensation = DEFAULT_LATEN
     compensated : bool
         Whether the decision acts on the compensated estimate (``compensation.ahead``) or on
         the plain one (the frame's capture time).
-    latencies : Compensation
+    latencies : LatencyConfig
         The camera's latency and the commands' delay (s).
     seconds : float
         Field time driven (s).
@@ -149,7 +149,7 @@ class LatencyRow:
 class LatencySummary:
     """The rows per speed, and the delays and time they were measured with."""
 
-    latencies: Compensation
+    latencies: LatencyConfig
     seconds: float
     rows: tuple[LatencyRow, ...]
 
@@ -172,7 +172,7 @@ class LatencyEvaluation:
         Field time driven per run (s).
     seed : int
         Seeds every run's camera noise (the same in each).
-    latencies : Compensation
+    latencies : LatencyConfig
         The camera's latency and the commands' delay (s).
     speeds : tuple of float
         The speeds (m/s), slowest first.
@@ -181,7 +181,7 @@ class LatencyEvaluation:
     config: EstimatorConfig
     seconds: float = SECONDS
     seed: int = 0
-    latencies: Compensation = DEFAULT_LATENCIES
+    latencies: LatencyConfig = DEFAULT_LATENCIES
     speeds: tuple[float, ...] = SPEEDS
 
     def jobs(self) -> list[tuple[float, bool]]:

@@ -16,14 +16,14 @@ from mi20.evaluation.base import Verdict, median
 from mi20.evaluation.swaps import swapped_ids
 from mi20.field import Field
 from mi20.geometry import Pose
-from mi20.runtime.autoreid import AutoReidSettings
+from mi20.runtime.autoreid import AutoReidConfig
 from mi20.runtime.session import Session
 from mi20.sim.camera import Camera, CameraFrame
 from mi20.sim.game import kick_off
 from mi20.sim.physics import SimField, Team
 from mi20.sim.worlds import MISMATCHED
 from mi20.team.decision import Decision, DecisionConfig
-from mi20.team.wiggle import WiggleSettings
+from mi20.team.wiggle import WiggleConfig
 from mi20.world import VisionFrame, WorldState
 
 #: Robots 1 and 2 on each other's spots from the start; lifted and put back crossed; nothing
@@ -101,7 +101,7 @@ def _drive(decision: Decision, session: Session, sim: SimField, state: WorldStat
 
 
 def run(case: str, seed: int, wiggle: bool = True, base: EstimatorConfig | None = None,
-        settings: WiggleSettings | None = None) -> WiggleRun:
+        settings: WiggleConfig | None = None) -> WiggleRun:
     """One closed-loop run of ``case``, with or without the wiggle.
 
     Parameters
@@ -114,7 +114,7 @@ def run(case: str, seed: int, wiggle: bool = True, base: EstimatorConfig | None 
         Whether the decision asks robots in doubt for a turn in place.
     base : EstimatorConfig, optional
         The estimator's configuration (default: built-in).
-    settings : WiggleSettings, optional
+    settings : WiggleConfig, optional
         The wiggle's settings (default: built-in).
 
     Returns
@@ -125,7 +125,7 @@ def run(case: str, seed: int, wiggle: bool = True, base: EstimatorConfig | None 
         raise ValueError(f"unknown case {case!r}: one of {', '.join(CASES)}")
     config = base or EstimatorConfig()
     spots, sim, camera = _field(case, seed)
-    session = Session(config, dict(spots), autoreid=AutoReidSettings())
+    session = Session(config, dict(spots), autoreid=AutoReidConfig())
     decision = Decision(DecisionConfig("hold", wiggle=wiggle), config.robot.wheel_base,
                         wiggle=settings)
     pending: deque[CameraFrame] = deque()

@@ -6,9 +6,9 @@ from mi20.exports import lazy_exports
 
 __all__ = [
     "RULES",
-    "AutoReidSettings",
+    "AutoReidConfig",
     "CommandHistory",
-    "Compensation",
+    "LatencyConfig",
     "NotTracking",
     "RuleNotMet",
     "Session",
@@ -32,9 +32,9 @@ __getattr__, __dir__ = lazy_exports(__name__, {
     "on_spots": "start",
     "RULES": "start",
     "CommandHistory": "command_history",
-    "Compensation": "compensation",
+    "LatencyConfig": "compensation",
     "ahead": "compensation",
-    "AutoReidSettings": "autoreid",
+    "AutoReidConfig": "autoreid",
     "SwapDetector": "autoreid",
     "Suspicion": "autoreid",
     "warm_up": "warmup",

@@ -18,7 +18,7 @@ from mi20.world import Visibility, WorldState
 
 
 @dataclass(frozen=True, slots=True)
-class AutoReidSettings:
+class AutoReidConfig:
     """The swap detector's settings: the ``[autoreid]`` table of a system file.
 
     Attributes
@@ -107,12 +107,12 @@ class SwapDetector:
 
     Parameters
     ----------
-    settings : AutoReidSettings, optional
+    settings : AutoReidConfig, optional
         The defaults if not given.
     """
 
-    def __init__(self, settings: AutoReidSettings | None = None) -> None:
-        self.settings = settings or AutoReidSettings()
+    def __init__(self, settings: AutoReidConfig | None = None) -> None:
+        self.settings = settings or AutoReidConfig()
         self._scale = np.array([self.settings.speed_scale, self.settings.turn_scale])
         # each robot id's column in the arrays below, in the order first seen
         self._columns: dict[int, int] = {}

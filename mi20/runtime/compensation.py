@@ -23,7 +23,7 @@ MAX_HORIZON = 1.0
 
 
 @dataclass(frozen=True, slots=True)
-class Compensation:
+class LatencyConfig:
     """Latency compensation's delays: the ``[latency]`` table of a system file.
 
     Attributes

@@ -12,9 +12,9 @@ from mi20.estimator.motion import Control
 from mi20.estimator.settings import EstimatorConfig
 from mi20.geometry import Pose
 from mi20.log_rate import worth_logging
-from mi20.runtime.autoreid import AutoReidSettings, SwapDetector
+from mi20.runtime.autoreid import AutoReidConfig, SwapDetector
 from mi20.runtime.command_history import CommandHistory
-from mi20.runtime.compensation import MAX_HORIZON, Compensation, ahead
+from mi20.runtime.compensation import MAX_HORIZON, LatencyConfig, ahead
 from mi20.runtime.start import labelled, line_up, on_spots
 from mi20.world import Ahead, VisionFrame, WorldState
 
@@ -44,17 +44,17 @@ class Session:
         How many own robots that frame must show.
     from_ids : bool
         Take the ids the vision system labelled the robots with, not left to right by x.
-    compensation : Compensation, optional
+    compensation : LatencyConfig, optional
         Latency compensation: each world state also carries the own robots predicted to
         when the next command acts.
-    autoreid : AutoReidSettings, optional
+    autoreid : AutoReidConfig, optional
         Repair swapped ids by commanded motion with these settings; None: off.
     """
 
     def __init__(self, config: EstimatorConfig, own: dict[int, Pose] | None,
                  line_up: int = 0, from_ids: bool = False,
-                 compensation: Compensation | None = None,
-                 autoreid: AutoReidSettings | None = None) -> None:
+                 compensation: LatencyConfig | None = None,
+                 autoreid: AutoReidConfig | None = None) -> None:
         self.config = config
         # repairs swapped ids by commanded motion, if asked (mi20.runtime.autoreid)
         self.detector = SwapDetector(autoreid) if autoreid is not None else None

@@ -13,7 +13,7 @@ __all__ = [
     "Target",
     "Wheels",
     "Wiggle",
-    "WiggleSettings",
+    "WiggleConfig",
 ]
 
 __getattr__, __dir__ = lazy_exports(__name__, {
@@ -25,5 +25,5 @@ __getattr__, __dir__ = lazy_exports(__name__, {
     "DriveController": "control",
     "Wheels": "control",
     "Wiggle": "wiggle",
-    "WiggleSettings": "wiggle",
+    "WiggleConfig": "wiggle",
 })

@@ -15,7 +15,7 @@ from dataclasses import dataclass
 from mi20.checks import InvalidSetting, require
 from mi20.geometry import MIROSOT_WHEEL_BASE
 from mi20.team.control import DriveController, Wheels
-from mi20.team.wiggle import Wiggle, WiggleSettings
+from mi20.team.wiggle import Wiggle, WiggleConfig
 from mi20.world import RobotState, Visibility, WorldState
 
 POLICIES = ("hold", "goto", "chase", "collide", "circle")
@@ -79,10 +79,10 @@ class DecisionConfig:
             seen.add(target.id)
         self.wiggle_settings()  # InvalidSetting for a bad wiggle_ value
 
-    def wiggle_settings(self) -> WiggleSettings:
+    def wiggle_settings(self) -> WiggleConfig:
         """The wiggle's settings from the ``wiggle_`` keys (the others at their defaults)."""
         try:
-            return WiggleSettings(self.wiggle_rate, self.wiggle_turn, self.wiggle_rest)
+            return WiggleConfig(self.wiggle_rate, self.wiggle_turn, self.wiggle_rest)
         except InvalidSetting as exc:
             raise InvalidSetting(f"wiggle_{exc.key}", exc.message) from None
 
@@ -104,14 +104,14 @@ class Decision:
         wheel speeds.
     controller : DriveController, optional
         The steering; by default one for this wheel base.
-    wiggle : WiggleSettings, optional
+    wiggle : WiggleConfig, optional
         The wiggle's settings in place of the ones ``config`` builds (for evaluations that
         vary the others); the wiggle runs only with ``config.wiggle``.
     """
 
     def __init__(self, config: DecisionConfig, wheel_base: float = MIROSOT_WHEEL_BASE,
                  controller: DriveController | None = None,
-                 wiggle: WiggleSettings | None = None) -> None:
+                 wiggle: WiggleConfig | None = None) -> None:
         self.config = config
         self.controller = controller or DriveController(wheel_base=wheel_base)
         self.points = config.points

@@ -14,7 +14,7 @@ from mi20.world import Visibility, WorldState
 
 
 @dataclass(frozen=True, slots=True)
-class WiggleSettings:
+class WiggleConfig:
     """One wiggle: ``turn`` s at ``rate`` rad/s to the left, ``rest`` s still, as long to
     the right (the robot ends facing about as it began), then ``rest`` s still before the
     next robot's.
@@ -64,13 +64,13 @@ class Wiggle:
 
     Parameters
     ----------
-    settings : WiggleSettings
+    settings : WiggleConfig
         How each wiggle goes and when.
     wheel_base : float
         The robots' (m): a turn in place is the wheels at ``rate * wheel_base / 2``.
     """
 
-    def __init__(self, settings: WiggleSettings, wheel_base: float) -> None:
+    def __init__(self, settings: WiggleConfig, wheel_base: float) -> None:
         self.settings = settings
         self.wheel_base = wheel_base
         self.queue: deque[int] = deque()

@@ -13,8 +13,8 @@ from mi20.geometry import Pose
 from mi20.protocol import ssl_log, ssl_tracker
 from mi20.protocol.messages import Error, Reidentified, Reidentify, WheelsMessage, encode
 from mi20.protocol.ssl_tracker import TrackerSource
-from mi20.runtime.autoreid import AutoReidSettings
-from mi20.runtime.session import Compensation, NotTracking, RuleNotMet, Session, UnknownRobot
+from mi20.runtime.autoreid import AutoReidConfig
+from mi20.runtime.session import LatencyConfig, NotTracking, RuleNotMet, Session, UnknownRobot
 from mi20.services.latency import StageLatency
 from mi20.services.links import QUEUED, LinkOptions, Publisher, Responder, Subscriber
 from mi20.services.multicast import Group, Sender
@@ -34,9 +34,9 @@ class EstimatorService(Node):
                  world_url: str, config: EstimatorConfig, own: dict[int, Pose] | None,
                  tracker: tuple[Group, TrackerSource] | None = None,
                  control_url: str | None = None, line_up: int = 0,
-                 compensation: Compensation | None = None, from_ids: bool = False,
+                 compensation: LatencyConfig | None = None, from_ids: bool = False,
                  recorder: Recorder | None = None,
-                 autoreid: AutoReidSettings | None = None) -> None:
+                 autoreid: AutoReidConfig | None = None) -> None:
         """``own``: the own robots' ids and start poses, or None to take them from the
         first frame that shows ``line_up`` own robots (ids by x, left to right; or, with
         ``from_ids``, the ids the vision system labelled them with).

@@ -101,7 +101,7 @@ class SslVisionService(MulticastVisionService):
     source = "ssl_vision"
 
     def __init__(self, context: zmq.asyncio.Context, group: Group, vision_url: str,
-                 merge: ssl_vision.MergeSettings) -> None:
+                 merge: ssl_vision.MergeConfig) -> None:
         super().__init__(context, group, vision_url)
         self.record_as = ssl_log.SSL_VISION_2014
         self.merger = ssl_vision.CameraMerger(merge)

@@ -25,12 +25,12 @@ from mi20.services.nodes import (
 )
 from mi20.services.recorder import Recorder
 from mi20.services.system.assembly import build
-from mi20.services.system.config import Links, SystemConfig
+from mi20.services.system.config import LinksConfig, SystemConfig
 from mi20.services.system.single import stop_on_signals
 
 #: The all-in-one process's links: the same nodes as the networked mode, in-process.
 #: No truth link: the status reads the simulator's truth directly.
-INPROC = Links(camera="inproc://camera", vision="inproc://vision", world="inproc://world",
+INPROC = LinksConfig(camera="inproc://camera", vision="inproc://vision", world="inproc://world",
                wheels="inproc://wheels", truth="", control="inproc://control")
 
 

@@ -7,7 +7,7 @@ import zmq.asyncio
 
 from mi20.estimator.settings import EstimatorConfig
 from mi20.protocol.ssl_tracker import TrackerSource
-from mi20.protocol.ssl_vision import MergeSettings
+from mi20.protocol.ssl_vision import MergeConfig
 from mi20.services.multicast import Group
 from mi20.services.nodes import (
     DecisionService,
@@ -50,7 +50,7 @@ def build(module: str, context: zmq.asyncio.Context, system: SystemConfig,
                           firasim_ends=fira)
     if module == "vision":
         if vision.source == "ssl-vision":
-            return SslVisionService(context, ssl_group, links.vision, MergeSettings(
+            return SslVisionService(context, ssl_group, links.vision, MergeConfig(
                 vision.own, vision.merge_window, vision.fuse_radius,
                 by_id=vision.identity == "vision"))
         if vision.source == "firasim":

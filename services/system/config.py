@@ -21,8 +21,8 @@ from mi20.estimator.settings import (
 )
 from mi20.field import Field
 from mi20.geometry import Pose
-from mi20.runtime.autoreid import AutoReidSettings
-from mi20.runtime.compensation import Compensation
+from mi20.runtime.autoreid import AutoReidConfig
+from mi20.runtime.compensation import LatencyConfig
 from mi20.runtime.start import RULES
 from mi20.services.multicast import is_ipv4, is_local_interface, is_multicast
 from mi20.services.nodes.radio_port import port_url_problem
@@ -34,7 +34,7 @@ LINK_KEYS = ("camera", "vision", "world", "wheels", "truth", "control")
 
 
 @dataclass(frozen=True, slots=True)
-class Links:
+class LinksConfig:
     """ZeroMQ URLs of the links. Publishers bind, except cameras, which connect to the
     vision receiver's ``camera`` address. ``truth`` may be '' (the simulator publishes no
     truth; status tools then have none to compare with). ``control`` is where the
@@ -62,7 +62,7 @@ class Links:
 
 
 @dataclass(frozen=True, slots=True)
-class Security:
+class SecurityConfig:
     """``keys``: the folder of the modules' CURVE key pairs (``mi20 keys``), relative to the
     system file; '' for none, which is allowed only while every link stays on this host."""
 
@@ -70,7 +70,7 @@ class Security:
 
 
 @dataclass(frozen=True, slots=True)
-class Radio:
+class RadioConfig:
     """The serial port the broadcaster opens (a device path, or ``socket://`` to the mock
     dongle, which listens on ``dongle_host:dongle_port``) at ``baudrate``, its tick and its
     watchdog; or ``firasim://HOST:PORT``, FIRASim's command port (the simulated field
@@ -96,7 +96,7 @@ class Radio:
 
 
 @dataclass(frozen=True, slots=True)
-class SimSettings:
+class SimServiceConfig:
     """The simulated field as hardware: camera rate (frames/s), own robots (2, 4 or more,
     started in facing pairs), opponents standing on the other half, a file to write the
     pipeline latencies to on shutdown ('' for none), and, when the vision source is
@@ -155,7 +155,7 @@ IDENTITIES = ("anonymous", "vision")
 
 
 @dataclass(frozen=True, slots=True)
-class VisionSettings:
+class VisionConfig:
     """The vision receiver's source: ``mi20`` (msgpack frames on the camera link),
     ``ssl-vision`` (SSL-Vision's packets on a multicast ``group``/``port``, joined on
     ``interface``) or ``firasim`` (FIRASim's frames on ``firasim_group``/``firasim_port``,
@@ -198,7 +198,7 @@ class VisionSettings:
 
 
 @dataclass(frozen=True, slots=True)
-class TrackerSettings:
+class TrackerConfig:
     """The estimate published as the SSL tracker protocol (``publish``), on a multicast
     ``group``/``port``, sent on ``interface`` (127.0.0.1: this host only, TTL 0)."""
 
@@ -213,7 +213,7 @@ class TrackerSettings:
 
 
 @dataclass(frozen=True, slots=True)
-class UiSettings:
+class UiConfig:
     """Where the field view (``mi20 ui``, ``--ui``) serves its page: ``host`` (127.0.0.1:
     this PC only; an address of a LAN interface, or 0.0.0.0, to show it to the team) and
     ``port`` (0: any free one, printed at start)."""
@@ -237,7 +237,7 @@ class StartPose:
 
 
 @dataclass(frozen=True, slots=True)
-class StartSettings:
+class StartConfig:
     """Who is who at the start. ``rule``: ``layout`` (the simulated field's facing pairs,
     as the operator places them), ``poses`` (each ``[[start.own]]`` entry: id, x, y,
     theta), ``left-to-right`` (a kick-off line-up: ids 1 to ``robots`` from left to right
@@ -265,17 +265,17 @@ class StartSettings:
 class SystemConfig:
     """``estimator`` is the estimator's TOML file, relative to this one ('' for defaults)."""
 
-    links: Links = dataclasses.field(default_factory=Links)
-    radio: Radio = dataclasses.field(default_factory=Radio)
+    links: LinksConfig = dataclasses.field(default_factory=LinksConfig)
+    radio: RadioConfig = dataclasses.field(default_factory=RadioConfig)
     decision: DecisionConfig = dataclasses.field(default_factory=DecisionConfig)
-    sim: SimSettings = dataclasses.field(default_factory=SimSettings)
-    security: Security = dataclasses.field(default_factory=Security)
-    vision: VisionSettings = dataclasses.field(default_factory=VisionSettings)
-    tracker: TrackerSettings = dataclasses.field(default_factory=TrackerSettings)
-    start: StartSettings = dataclasses.field(default_factory=StartSettings)
-    latency: Compensation = dataclasses.field(default_factory=Compensation)
-    autoreid: AutoReidSettings = dataclasses.field(default_factory=AutoReidSettings)
-    ui: UiSettings = dataclasses.field(default_factory=UiSettings)
+    sim: SimServiceConfig = dataclasses.field(default_factory=SimServiceConfig)
+    security: SecurityConfig = dataclasses.field(default_factory=SecurityConfig)
+    vision: VisionConfig = dataclasses.field(default_factory=VisionConfig)
+    tracker: TrackerConfig = dataclasses.field(default_factory=TrackerConfig)
+    start: StartConfig = dataclasses.field(default_factory=StartConfig)
+    latency: LatencyConfig = dataclasses.field(default_factory=LatencyConfig)
+    autoreid: AutoReidConfig = dataclasses.field(default_factory=AutoReidConfig)
+    ui: UiConfig = dataclasses.field(default_factory=UiConfig)
     estimator: str = ""
 
     def start_poses(self) -> dict[int, Pose] | None:
@@ -367,4 +367,4 @@ def _with_keys(system: SystemConfig, folder: Path) -> SystemConfig:
     missing = missing_keys(keys)
     require(not missing, "security.keys",
             f"{keys} lacks {', '.join(missing)} (make them with 'mi20 keys')")
-    return dataclasses.replace(system, security=Security(str(keys)))
+    return dataclasses.replace(system, security=SecurityConfig(str(keys)))

@@ -10,7 +10,7 @@ from pathlib import Path
 
 from mi20.estimator.settings import EstimatorConfig
 from mi20.services.system.all_in_one import run_all_in_one
-from mi20.services.system.config import SimSettings, SystemConfig, load_system
+from mi20.services.system.config import SimServiceConfig, SystemConfig, load_system
 from mi20.services.system.supervisor import launch
 from mi20.team.decision import DecisionConfig
 
@@ -22,7 +22,7 @@ class PipelineError(RuntimeError):
 async def measure_all_in_one(config: EstimatorConfig, seconds: float) -> list[float]:
     """Latencies (s) of ``seconds`` of 5v5 at 60 frames/s with every node in this process."""
     system = SystemConfig(decision=DecisionConfig("hold", probe=True),
-                          sim=SimSettings(camera_rate=60.0, own=5, opponents=5))
+                          sim=SimServiceConfig(camera_rate=60.0, own=5, opponents=5))
     summary = await run_all_in_one(config, seconds, None, system)
     if not summary.latencies:
         raise PipelineError(f"no radio frame answered a camera frame in {summary.frames} "

@@ -25,8 +25,8 @@ from mi20.protocol.messages import (
     decode,
     encode,
 )
-from mi20.runtime.autoreid import AutoReidSettings
-from mi20.runtime.session import Compensation, NotTracking, RuleNotMet, Session, UnknownRobot
+from mi20.runtime.autoreid import AutoReidConfig
+from mi20.runtime.session import LatencyConfig, NotTracking, RuleNotMet, Session, UnknownRobot
 from mi20.world import VisionFrame, WorldState
 
 
@@ -97,11 +97,11 @@ def _session(config: EstimatorConfig, raw: dict) -> Session:
     poses = None if own is None else {int(i): Pose(x, y, t) for i, x, y, t in own}
     # a log holds the compensation's and the detector's settings only when they were used
     comp = raw.get("compensation")
-    compensation = None if comp is None else Compensation(**{**comp, "compensate": True})
+    compensation = None if comp is None else LatencyConfig(**{**comp, "compensate": True})
     reid = raw.get("autoreid")
     if reid is not None and "max_lag" not in reid:  # recorded when only one lag was tried
-        reid = {**reid, "max_lag": reid.get("lag", AutoReidSettings().lag)}
-    autoreid = None if reid is None else AutoReidSettings(**{**reid, "enabled": True})
+        reid = {**reid, "max_lag": reid.get("lag", AutoReidConfig().lag)}
+    autoreid = None if reid is None else AutoReidConfig(**{**reid, "enabled": True})
     return Session(config, poses, int(raw.get("line_up", 0)), bool(raw.get("from_ids")),
                    compensation, autoreid)
 

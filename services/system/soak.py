@@ -16,7 +16,7 @@ from mi20.estimator.settings import EstimatorConfig
 from mi20.evaluation import soak as goals
 from mi20.evaluation.soak import WARM_UP
 from mi20.services.system.all_in_one import AllInOne, Summary, run_all_in_one
-from mi20.services.system.config import SimSettings, SystemConfig
+from mi20.services.system.config import SimServiceConfig, SystemConfig
 from mi20.team.decision import DecisionConfig
 
 
@@ -24,7 +24,7 @@ def soak_system(rate: float = 100.0) -> tuple[SystemConfig, EstimatorConfig]:
     """11 own robots pushing in facing pairs and 11 opponents, on the large field, the
     decision module carrying frame numbers for the latency probe."""
     system = SystemConfig(decision=DecisionConfig("collide", probe=True),
-                          sim=SimSettings(camera_rate=rate, own=11, opponents=11))
+                          sim=SimServiceConfig(camera_rate=rate, own=11, opponents=11))
     config = EstimatorConfig()
     config = dataclasses.replace(config, field=dataclasses.replace(config.field, size="7x7"))
     return system, config

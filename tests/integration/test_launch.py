@@ -9,7 +9,7 @@ from pathlib import Path
 import pytest
 from processes import write_bound
 
-from mi20.services.system.config import SimSettings, load_system
+from mi20.services.system.config import SimServiceConfig, load_system
 from mi20.services.system.handshake import resolved_system
 from mi20.services.system.replay import read_log, replay
 from mi20.services.system.supervisor import launch
@@ -22,7 +22,7 @@ def test_the_shipped_system_files_load():
         system, estimator = load_system(path)
         assert system.links.camera.startswith("tcp://127.0.0.1:")
         assert estimator.field.size == "5x5"
-        assert system.sim == SimSettings()  # the [sim] section shows the defaults
+        assert system.sim == SimServiceConfig()  # the [sim] section shows the defaults
 
 
 @pytest.mark.timeout(120)

@@ -13,7 +13,7 @@ from wire_format import fields
 from mi20.geometry import Pose
 from mi20.protocol import ssl_vision
 from mi20.protocol.messages import ProtocolError
-from mi20.protocol.ssl_vision import CameraFrame, CameraMerger, Detection, MergeSettings
+from mi20.protocol.ssl_vision import CameraFrame, CameraMerger, Detection, MergeConfig
 from mi20.world import BallDetection, VisionFrame
 
 
@@ -111,7 +111,7 @@ def _camera(camera_id, t, blue=(), yellow=(), number=0):
 
 
 def test_a_robot_seen_by_two_cameras_is_one_robot_weighted_by_confidence():
-    merger = CameraMerger(MergeSettings(own="blue", fuse_radius=0.05))
+    merger = CameraMerger(MergeConfig(own="blue", fuse_radius=0.05))
     merger.add(_camera(0, 0.0))  # both cameras known from the first capture on
     merger.add(_camera(1, 0.0))
     assert merger.add(_camera(0, 1 / 60, blue=[Detection(1.0, 0.0, 0.1, 0.75)])) == []
@@ -126,7 +126,7 @@ def test_a_robot_seen_by_two_cameras_is_one_robot_weighted_by_confidence():
 
 
 def test_two_robots_in_contact_seen_by_two_cameras_stay_two():
-    merger = CameraMerger(MergeSettings(own="yellow", fuse_radius=0.05))
+    merger = CameraMerger(MergeConfig(own="yellow", fuse_radius=0.05))
     pair = [Detection(-0.038, 0.0, 0.0, 0.9), Detection(0.038, 0.0, math.pi, 0.9)]
     merger.add(_camera(0, 0.0))
     merger.add(_camera(1, 0.0))
@@ -147,7 +147,7 @@ def test_a_capture_waits_for_every_camera_and_a_later_one_closes_it():
 
 
 def test_a_camera_silent_for_half_a_second_is_no_longer_waited_for():
-    merger = CameraMerger(MergeSettings(forget_after=0.5))
+    merger = CameraMerger(MergeConfig(forget_after=0.5))
     merger.add(_camera(0, 0.0))
     merger.add(_camera(1, 0.0))
     assert merger.add(_camera(0, 0.3)) == []  # camera 1 heard 0.3 s ago: waited for
@@ -180,7 +180,7 @@ def test_the_simulated_cameras_see_their_strips_and_the_overlap_twice():
 
 
 def test_with_vision_s_ids_the_merged_frame_carries_them_and_fuses_by_id():
-    merger = CameraMerger(MergeSettings(own="blue", by_id=True))
+    merger = CameraMerger(MergeConfig(own="blue", by_id=True))
     merger.add(_camera(0, 0.0))
     merger.add(_camera(1, 0.0))
     # robot 4 seen by both cameras 8 cm apart (a calibration error): one robot by its id

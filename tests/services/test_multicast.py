@@ -68,7 +68,7 @@ async def test_a_receiver_on_port_0_hears_a_sender_on_loopback():
 async def test_the_vision_receiver_merges_cameras_and_counts_bad_packets():
     context = zmq.asyncio.Context()
     service = SslVisionService(context, Group("224.5.23.2", 0), "inproc://ssl-vision-test",
-                               ssl_vision.MergeSettings(own="yellow"))
+                               ssl_vision.MergeConfig(own="yellow"))
     out = Subscriber(context, "inproc://ssl-vision-test", options=QUEUED)
     stop = asyncio.Event()
     async with service:

@@ -104,13 +104,13 @@ def test_the_log_records_the_settings_without_their_switches_and_replays_them():
     import msgpack
 
     from mi20.geometry import Pose
-    from mi20.runtime.autoreid import AutoReidSettings
-    from mi20.runtime.compensation import Compensation
+    from mi20.runtime.autoreid import AutoReidConfig
+    from mi20.runtime.compensation import LatencyConfig
     from mi20.services.recorder import meta_of
     from mi20.services.system.replay import _session
 
-    settings = AutoReidSettings(enabled=True, window=1.5, lag=0.03, max_lag=0.09)
-    compensation = Compensation(camera=0.04, command=0.02, compensate=True)
+    settings = AutoReidConfig(enabled=True, window=1.5, lag=0.03, max_lag=0.09)
+    compensation = LatencyConfig(camera=0.04, command=0.02, compensate=True)
     raw = msgpack.unpackb(meta_of(EstimatorConfig(), {1: Pose(0.0, 0.0, 0.0)},
                                   compensation=compensation, autoreid=settings), raw=False)
     assert "enabled" not in raw["autoreid"] and raw["autoreid"]["window"] == 1.5

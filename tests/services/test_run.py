@@ -67,12 +67,12 @@ async def test_on_two_ssl_vision_cameras_the_pairs_push_and_keep_their_ids(ident
     """The simulated field's two cameras send SSL-Vision packets over multicast on
     loopback; the pairs meet on the cameras' seam, where both see them. With the start
     rule ``vision``, the ids come from the first frame's labels."""
-    from mi20.services.system.config import SimSettings, StartSettings, VisionSettings
+    from mi20.services.system.config import SimServiceConfig, StartConfig, VisionConfig
 
-    system = SystemConfig(vision=VisionSettings(source="ssl-vision", port=0,
+    system = SystemConfig(vision=VisionConfig(source="ssl-vision", port=0,
                                                 identity=identity),
-                          sim=SimSettings(cameras=2, overlap=0.2),
-                          start=StartSettings(rule=rule))
+                          sim=SimServiceConfig(cameras=2, overlap=0.2),
+                          start=StartConfig(rule=rule))
     summary = await run_all_in_one(EstimatorConfig(), duration=3.0, system=system)
     assert summary.frames > 60 and summary.corrected_frames > 5
     assert summary.swaps == 0 and summary.robots_stopped
@@ -84,16 +84,16 @@ async def test_ids_swapped_at_the_start_are_repaired_by_commanded_motion(enabled
     """Robots 1 and 2 start with each other's ids; driven to their own targets, each goes
     the other's way until the detector sees the tracks move as the other was told, and
     swaps them back: then every robot reaches its own target."""
-    from mi20.runtime.autoreid import AutoReidSettings
-    from mi20.services.system.config import StartPose, StartSettings
+    from mi20.runtime.autoreid import AutoReidConfig
+    from mi20.services.system.config import StartConfig, StartPose
 
     layout = SystemConfig().sim.own_start()
     crossed = {1: 2, 2: 1}
     poses = tuple(StartPose(i, layout[crossed.get(i, i)].x, layout[crossed.get(i, i)].y,
                             layout[crossed.get(i, i)].theta) for i in layout)
     system = SystemConfig(decision=DecisionConfig("goto", speed=1.0, targets=TARGETS),
-                          start=StartSettings(rule="poses", own=poses),
-                          autoreid=AutoReidSettings(enabled=enabled))
+                          start=StartConfig(rule="poses", own=poses),
+                          autoreid=AutoReidConfig(enabled=enabled))
     seen = []
     summary = await run_all_in_one(EstimatorConfig(), duration=5.0, show=seen.append,
                                    system=system)
@@ -112,16 +112,16 @@ async def test_robots_standing_still_show_who_they_are_by_a_wiggle(wiggle):
     """Robots 1 and 2 start with each other's ids and are told to hold still: no motion
     tells them apart, unless the decision module asks each in turn for a turn in place;
     then the detector swaps them back within the first robot's wiggle."""
-    from mi20.runtime.autoreid import AutoReidSettings
-    from mi20.services.system.config import StartPose, StartSettings
+    from mi20.runtime.autoreid import AutoReidConfig
+    from mi20.services.system.config import StartConfig, StartPose
 
     layout = SystemConfig().sim.own_start()
     crossed = {1: 2, 2: 1}
     poses = tuple(StartPose(i, layout[crossed.get(i, i)].x, layout[crossed.get(i, i)].y,
                             layout[crossed.get(i, i)].theta) for i in layout)
     system = SystemConfig(decision=DecisionConfig("hold", wiggle=wiggle),
-                          start=StartSettings(rule="poses", own=poses),
-                          autoreid=AutoReidSettings(enabled=True))
+                          start=StartConfig(rule="poses", own=poses),
+                          autoreid=AutoReidConfig(enabled=True))
     seen = []
     summary = await run_all_in_one(EstimatorConfig(), duration=3.0, show=seen.append,
                                    system=system)

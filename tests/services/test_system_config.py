@@ -59,8 +59,8 @@ def test_targets_must_be_an_array_of_tables(tmp_path):
 
 
 def test_the_autoreid_decision_and_latency_tables_are_the_core_s_settings(tmp_path):
-    from mi20.runtime.autoreid import AutoReidSettings
-    from mi20.runtime.compensation import Compensation
+    from mi20.runtime.autoreid import AutoReidConfig
+    from mi20.runtime.compensation import LatencyConfig
     from mi20.team.decision import DecisionConfig
 
     path = tmp_path / "system.toml"
@@ -68,8 +68,8 @@ def test_the_autoreid_decision_and_latency_tables_are_the_core_s_settings(tmp_pa
                     "[decision]\npolicy = \"hold\"\nwiggle = true\nwiggle_turn = 0.4\n"
                     "[latency]\ncompensate = true\ncamera = 0.04\n")
     system, _ = load_system(path)
-    assert system.latency == Compensation(camera=0.04, compensate=True)
-    assert system.autoreid == AutoReidSettings(enabled=True, window=1.5, min_samples=6)
+    assert system.latency == LatencyConfig(camera=0.04, compensate=True)
+    assert system.autoreid == AutoReidConfig(enabled=True, window=1.5, min_samples=6)
     assert system.decision == DecisionConfig("hold", wiggle=True, wiggle_turn=0.4)
     assert system.decision.wiggle_settings().turn == 0.4
 

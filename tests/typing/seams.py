@@ -8,7 +8,7 @@ from __future__ import annotations
 
 from mi20.estimator.banks import BatchedBank, FilterBank, FilterpyBank, Shape, make_bank
 from mi20.estimator.filters import Backend, BallNoise, RobotNoise
-from mi20.estimator.gating import Gating, GatingSettings, GlobalGating, NearestGating, gating_for
+from mi20.estimator.gating import Gating, GatingConfig, GlobalGating, NearestGating, gating_for
 
 robots = Shape.robot(RobotNoise())
 batched: FilterBank = BatchedBank(robots)
@@ -17,5 +17,5 @@ ball: FilterBank = BatchedBank(Shape.ball(BallNoise()))
 picked: FilterBank = make_bank(Backend.FILTERPY, robots)
 
 nearest: Gating = NearestGating()
-global_: Gating = GlobalGating(GatingSettings())
-chosen: Gating = gating_for(GatingSettings())
+global_: Gating = GlobalGating(GatingConfig())
+chosen: Gating = gating_for(GatingConfig())

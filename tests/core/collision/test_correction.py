@@ -7,7 +7,7 @@ from hypothesis import assume, given
 from hypothesis import strategies as st
 
 from mi20.collision._kernels import SEPARATED  # what counts as apart: a micrometre
-from mi20.collision.correction import CollisionMode, CorrectionSettings, MovingBody, correct
+from mi20.collision.correction import CollisionConfig, CollisionMode, MovingBody, correct
 from mi20.collision.first_contact import first_contact
 from mi20.collision.sat import penetration
 from mi20.field import Field
@@ -29,7 +29,7 @@ def _body(last, pred, mass=0.5):
 
 
 def _settings(mode="full", solver="islands", **kw):
-    return CorrectionSettings(mode=CollisionMode(mode), solver=solver, **kw)
+    return CollisionConfig(mode=CollisionMode(mode), solver=solver, **kw)
 
 
 def _head_on():

@@ -8,7 +8,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from mi20.collision._kernels import SEPARATED
-from mi20.collision.correction import CollisionMode, CorrectionSettings, MovingBody, correct
+from mi20.collision.correction import CollisionConfig, CollisionMode, MovingBody, correct
 from mi20.collision.sat import penetration
 from mi20.field import Field
 from mi20.geometry import Box, Pose, Velocity
@@ -51,7 +51,7 @@ def _overlap(bodies, result):
 def test_a_lone_head_on_is_the_papers_impulse_exactly():
     # one contact time, one pass: j = -(1 + e) v_AB.n / (1/M_A + 1/M_B) with 6 m/s closing
     bodies = [_body((-0.1, 0.3, 0), (0, 0.3, 0)), _body((0.1, 0.3, math.pi), (0, 0.3, math.pi))]
-    result = correct(bodies, DT, CorrectionSettings(restitution=0.5), WALLS)
+    result = correct(bodies, DT, CollisionConfig(restitution=0.5), WALLS)
     a, b = result.bodies
     assert a.velocity.vx == pytest.approx(-1.5) and b.velocity.vx == pytest.approx(1.5)
     assert (result.resolved, result.budget_hit) == (1, False)
@@ -62,7 +62,7 @@ def test_a_push_travels_along_a_touching_row_in_one_contact_time():
     # push to D (sequential impulses), instead of one contact time per robot
     bodies = [_body((-0.3, 0, 0), (-0.0, 0, 0)), _body((0.075, 0, 0), (0.075, 0, 0)),
               _body((0.150, 0, 0), (0.150, 0, 0)), _body((0.225, 0, 0), (0.225, 0, 0))]
-    result = correct(bodies, DT, CorrectionSettings(restitution=0.0, substeps=1), WALLS)
+    result = correct(bodies, DT, CollisionConfig(restitution=0.0, substeps=1), WALLS)
     assert not result.budget_hit
     assert result.bodies[3].velocity.vx > 0.5  # the far robot was pushed too
     momentum = sum(0.5 * b.velocity.vx for b in result.bodies)
@@ -73,7 +73,7 @@ def test_a_push_travels_along_a_touching_row_in_one_contact_time():
 def test_the_work_is_bounded_whatever_the_pile_up(n):
     # every contact a contact time or a separation of a candidate pair: at most
     # substeps x pairs touching + one separation per pair, however deep the pile
-    settings = CorrectionSettings(substeps=4)
+    settings = CollisionConfig(substeps=4)
     result = correct(_pile(n), DT, settings, WALLS)
     pairs = n * (n - 1) // 2
     assert result.resolved <= settings.substeps * pairs + 2 * pairs
@@ -84,7 +84,7 @@ def test_a_budget_too_small_says_so_and_stops_the_pile_in_order():
     # one contact time for an uneven pile of eight: the rest of the frame is not resolved, so
     # the robots stop where the first of the others meets them; nothing passes through anything
     bodies = _pile(8, speed=2.0, spread=0.4)
-    result = correct(bodies, DT, CorrectionSettings(substeps=1), WALLS)
+    result = correct(bodies, DT, CollisionConfig(substeps=1), WALLS)
     assert result.budget_hit
     assert _overlap(bodies, result) <= SEPARATED
     for body, got in zip(bodies, result.bodies, strict=True):  # none beyond the centre
@@ -95,7 +95,7 @@ def test_a_budget_too_small_says_so_and_stops_the_pile_in_order():
 
 def test_a_full_budget_is_not_hit_by_an_ordinary_push():
     bodies = [_body((-0.2, 0.2, 0.1), (-0.05, 0.21, 0.12)), _body((0.0, 0.2, 0.3), (0, 0.2, 0.3))]
-    assert not correct(bodies, DT, CorrectionSettings(), WALLS).budget_hit
+    assert not correct(bodies, DT, CollisionConfig(), WALLS).budget_hit
 
 
 def test_a_robot_pushed_back_out_of_a_pile_stops_driving_into_it():
@@ -105,7 +105,7 @@ def test_a_robot_pushed_back_out_of_a_pile_stops_driving_into_it():
     a = MovingBody(CUBE, 0.5, Pose(0.0, 0.3, 0.0), Pose(0.0, 0.3, 0.0), Velocity(1.0, 0.0, 0.0))
     b = MovingBody(CUBE, math.inf, Pose(0.071, 0.3, 0.0), Pose(0.071, 0.3, 0.0),
                    Velocity(0.0, 0.0, 0.0))
-    moved, _ = correct([a, b], DT, CorrectionSettings(), WALLS).bodies
+    moved, _ = correct([a, b], DT, CollisionConfig(), WALLS).bodies
     assert moved.pose.x == pytest.approx(0.071 - 0.075, abs=SEPARATED)
     assert moved.velocity.vx == pytest.approx(0.0, abs=1e-9)
 
@@ -115,7 +115,7 @@ def test_turning_alone_brings_two_robots_together():
     # held at either end's orientation the sweep sees nothing at the start, yet they meet
     a = _body((0.0, 0.3, 0.0), (0.0, 0.3, 0.0))
     b = _body((0.085, 0.3, 0.0), (0.085, 0.3, math.pi / 4))
-    result = correct([a, b], DT, CorrectionSettings(restitution=0.0), WALLS)
+    result = correct([a, b], DT, CollisionConfig(restitution=0.0), WALLS)
     [contact] = [c for c in result.contacts if c.b is not None]
     assert 0.0 < contact.t < 1.0
     assert _overlap([a, b], result) <= SEPARATED
@@ -128,7 +128,7 @@ def test_turning_alone_brings_two_robots_together():
        st.sampled_from(["full", "no-physics"]))
 def test_no_overlap_is_left_unless_the_budget_says_so(robots, mode):
     bodies = [_body((x, y, t), (x + dx, y + dy, t + dt)) for x, y, t, dx, dy, dt in robots]
-    result = correct(bodies, DT, CorrectionSettings(mode=CollisionMode(mode)), WALLS)
+    result = correct(bodies, DT, CollisionConfig(mode=CollisionMode(mode)), WALLS)
     assert result.budget_hit or _overlap(bodies, result) <= SEPARATED
 
 
@@ -138,7 +138,7 @@ def test_a_robot_touching_another_at_the_start_does_not_drive_through_it(mode):
     # predicted 0.2 m through it, ending clear on the other side: it must not get there
     a = _body((0.0, 0.0, 0.0), (0.0, 0.0, 0.0))
     b = _body((0.075, 0.0, 0.0), (-0.2, 0.0, 0.0))
-    settings = CorrectionSettings(mode=CollisionMode(mode))
+    settings = CollisionConfig(mode=CollisionMode(mode))
     ra, rb = correct([a, b], DT, settings, WALLS).bodies
     assert rb.pose.x >= ra.pose.x + 0.075 - SEPARATED
     assert rb.collided
@@ -149,7 +149,7 @@ def test_a_robot_of_infinite_mass_stops_at_a_wall():
     # the wall (x <= 1.1 beside the goal), with the velocity its stop leaves it
     wall_x = 1.1 - 0.0375
     robot = _body((wall_x - 0.02, 0.5, 0.0), (wall_x + 0.05, 0.5, 0.0), mass=math.inf)
-    [r] = correct([robot], DT, CorrectionSettings(), WALLS).bodies
+    [r] = correct([robot], DT, CollisionConfig(), WALLS).bodies
     assert r.pose.x == pytest.approx(wall_x, abs=1e-6)
     assert r.collided and abs(r.velocity.vx) < 1e-6
 
@@ -159,5 +159,5 @@ def test_two_robots_of_infinite_mass_touching_and_parting_are_left_alone():
     a = _body((0.0, 0.0, 0.0), (-0.02, 0.0, 0.0), mass=math.inf)
     b = _body((0.075, 0.0, 0.0), (0.095, 0.0, 0.0), mass=math.inf)
     c = _body((0.15, 0.03, 0.0), (0.12, 0.03, 0.0))  # touching b too, and driving into it
-    ra, rb, _ = correct([a, b, c], DT, CorrectionSettings(), WALLS).bodies
+    ra, rb, _ = correct([a, b, c], DT, CollisionConfig(), WALLS).bodies
     assert (ra.pose.x, rb.pose.x) == pytest.approx((-0.02, 0.095), abs=1e-9)

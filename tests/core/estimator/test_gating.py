@@ -13,7 +13,7 @@ from mi20.estimator import loop
 from mi20.estimator.banks import Shape, make_bank
 from mi20.estimator.filters import Backend, RobotNoise
 from mi20.estimator.gating import (
-    GatingSettings,
+    GatingConfig,
     GlobalGating,
     NearestGating,
     assign_gated,
@@ -86,15 +86,15 @@ def test_a_far_detection_outside_the_gate_is_not_admissible():
 
 
 def test_chi_square_gate():
-    settings = GatingSettings(probability=0.99)
+    settings = GatingConfig(probability=0.99)
     assert settings.gate(3) == pytest.approx(chi2.ppf(0.99, 3))
 
 
 def test_settings_are_checked():
     with pytest.raises(ValueError, match="threshold"):
-        GatingSettings(threshold=0.5, max_threshold=0.1)
+        GatingConfig(threshold=0.5, max_threshold=0.1)
     with pytest.raises(ValueError):
-        GatingSettings(method="closest")
+        GatingConfig(method="closest")
 
 
 def _hypotheses(z_hat, moved, s_inv, measured, partial, thresholds=(0.0,), gate=9.0):
@@ -195,8 +195,8 @@ def test_a_detection_facing_the_other_way_costs_much_and_never_minus_infinity():
 
 
 def test_the_method_is_picked_by_the_settings():
-    assert isinstance(gating_for(GatingSettings(method="nearest")), NearestGating)
-    chosen = gating_for(GatingSettings(method="global", probability=0.99, partial=0.3))
+    assert isinstance(gating_for(GatingConfig(method="nearest")), NearestGating)
+    chosen = gating_for(GatingConfig(method="global", probability=0.99, partial=0.3))
     assert isinstance(chosen, GlobalGating)
     assert chosen.chi2_gate == pytest.approx(chi2.ppf(0.99, 3)) and chosen.partial == 0.3
 
@@ -212,7 +212,7 @@ def test_each_method_matches_as_its_functions_do():
     # the greedy trap of test_nearest_can_be_wrong_where_global_is_right, through a bank
     bank, rows = _two_robot_bank(), np.array([0, 1])
     detections, thresholds = np.array([[0.04, 0.0, 0.0], [0.1, 0.0, 0.0]]), np.full(2, 0.2)
-    settings = GatingSettings(method="global")
+    settings = GatingConfig(method="global")
     by_nearest = NearestGating()(bank, rows, detections, thresholds, None)
     assert by_nearest == nearest(bank.x[:, :2], detections[:, :2], thresholds)
     by_global = GlobalGating(settings)(bank, rows, detections, thresholds, np.zeros((2, 3)))
@@ -229,7 +229,7 @@ def test_global_gating_weighs_a_correction_that_moved_a_robot():
     moved = np.array([[0.0, 0.0, 0.0], [0.04, 0.0, 0.0]])
     before = bank.P[:, :3, :3] + RobotNoise().measurement
     bank.P[1, :3, :3] += moved[1][:, None] * moved[1][None, :]  # as apply_correction grows it
-    settings = GatingSettings(method="global")
+    settings = GatingConfig(method="global")
     costs, admissible = _hypotheses(bank.x[:, :3], moved, np.linalg.inv(before), detections,
                                     settings.partial, thresholds, settings.gate(3))
     chosen = GlobalGating(settings)
@@ -252,7 +252,7 @@ def test_the_estimator_picks_its_gating_once_and_uses_it_every_frame(monkeypatch
         return match
 
     monkeypatch.setattr(loop, "gating_for", counting)
-    config = dataclasses.replace(EstimatorConfig(), gating=GatingSettings(method="global"))
+    config = dataclasses.replace(EstimatorConfig(), gating=GatingConfig(method="global"))
     estimator = loop.Estimator(config, {1: Pose(0.0, 0.0, 0.0)})
     for k in range(1, 6):
         estimator.step(VisionFrame(k / 30, own=(Pose(0.01 * k, 0.0, 0.0),), frame_number=k))

@@ -9,7 +9,7 @@ from mi20.estimator import _trust_kernels as trust_kernels
 from mi20.estimator.loop import Estimator
 from mi20.estimator.motion import Control
 from mi20.estimator.settings import ConfigError, EstimatorConfig, from_mapping
-from mi20.estimator.trust import TrustSettings
+from mi20.estimator.trust import TrustConfig
 from mi20.evaluation.swaps import swapped_ids
 from mi20.geometry import Pose
 from mi20.world import VisionFrame
@@ -18,7 +18,7 @@ FPS = 30.0
 
 
 def test_the_chain_drifts_the_trust_by_hand():
-    settings = TrustSettings(lose_rate=2.0, regain_rate=4.0)
+    settings = TrustConfig(lose_rate=2.0, regain_rate=4.0)
     lose, regain = 1 - math.exp(-2.0 * 0.1), 1 - math.exp(-4.0 * 0.1)
     got = settings.drift(np.array([0.9, 0.2]), np.array([0, 1]), 0.1)
     assert got == pytest.approx([0.9 * (1 - lose) + 0.1 * regain, 0.2 * (1 - lose) + 0.8 * regain])

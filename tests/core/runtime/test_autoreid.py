@@ -11,7 +11,7 @@ from hypothesis import strategies as st
 from mi20.checks import InvalidSetting
 from mi20.estimator.motion import Control
 from mi20.geometry import Pose, Velocity
-from mi20.runtime.autoreid import AutoReidSettings, SwapDetector
+from mi20.runtime.autoreid import AutoReidConfig, SwapDetector
 from mi20.world import RobotState, Visibility, WorldState
 
 FPS = 30.0
@@ -48,7 +48,7 @@ def test_labels_that_move_as_each_other_was_told_are_found_crossed():
     # robot 2 was told to turn, robot 3 to run straight: the track labelled 2 runs straight
     found, frame = _frames(detector, {2: STRAIGHT, 3: TURNING}, {2: TURNING, 3: STRAIGHT})
     assert (found.first, found.second) == (2, 3) and found.confidence > 0.9
-    assert frame == AutoReidSettings().min_samples  # as soon as the window allows
+    assert frame == AutoReidConfig().min_samples  # as soon as the window allows
 
 
 def test_labels_that_move_as_told_are_left_alone():
@@ -77,7 +77,7 @@ def test_a_third_robot_does_not_hide_the_crossed_pair():
 
 def test_bad_settings_are_refused_naming_the_key():
     with pytest.raises(InvalidSetting, match="ratio"):
-        AutoReidSettings(ratio=1.5)
+        AutoReidConfig(ratio=1.5)
 
 
 def _reference(detector, ids):
@@ -120,7 +120,7 @@ def _reference(detector, ids):
 @given(st.integers(0, 2**32 - 1), st.integers(2, 5))
 def test_all_pairs_at_once_judge_as_the_rule_pair_by_pair(seed, robots):
     rng = np.random.default_rng(seed)
-    detector = SwapDetector(AutoReidSettings(min_samples=4))
+    detector = SwapDetector(AutoReidConfig(min_samples=4))
     lags = len(detector.settings.lags)
     poses = {i: Pose(0.3 * i, 0.0, 0.0) for i in range(1, robots + 1)}
     labels = {i: i for i in poses}  # whose command each track follows: mostly two crossed

@@ -11,7 +11,7 @@ from mi20.estimator.motion import Control, DriveModel
 from mi20.evaluation import latency as latency_eval
 from mi20.geometry import Pose, Velocity
 from mi20.runtime.command_history import CommandHistory
-from mi20.runtime.compensation import Compensation, ahead
+from mi20.runtime.compensation import LatencyConfig, ahead
 from mi20.world import RobotState, Visibility
 
 
@@ -54,7 +54,7 @@ def test_a_stop_acting_halfway_is_taken_from_when_it_acts():
                                               ({"command": 2.0}, "command")])
 def test_a_delay_out_of_range_names_its_key(changes, key):
     with pytest.raises(InvalidSetting) as caught:
-        Compensation(**changes)
+        LatencyConfig(**changes)
     assert caught.value.key == key and "must lie in [0, 1] s" in caught.value.message
 
 

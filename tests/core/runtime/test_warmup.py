@@ -3,11 +3,11 @@ contact solver, whatever the configured solver."""
 
 import pytest
 
-from mi20.collision.correction import CorrectionSettings, Solver
+from mi20.collision.correction import CollisionConfig, Solver
 from mi20.estimator.settings import EstimatorConfig
 from mi20.runtime.warmup import warm_up
 
 
 @pytest.mark.parametrize("solver", ["islands", "events"])
 def test_the_scene_corrects_a_collision(solver):
-    assert warm_up(EstimatorConfig(collision=CorrectionSettings(solver=Solver(solver)))) > 0
+    assert warm_up(EstimatorConfig(collision=CollisionConfig(solver=Solver(solver)))) > 0

@@ -7,11 +7,11 @@ from mi20.checks import InvalidSetting
 from mi20.geometry import Pose, Velocity
 from mi20.team.control import Wheels
 from mi20.team.decision import Decision, DecisionConfig
-from mi20.team.wiggle import Wiggle, WiggleSettings
+from mi20.team.wiggle import Wiggle, WiggleConfig
 from mi20.world import RobotState, Visibility, WorldState
 
 BASE = 0.08  # wheel base (m): a 4 rad/s turn in place is the wheels at -0.16 and +0.16 m/s
-SETTINGS = WiggleSettings(rate=4.0, turn=0.3, rest=0.2, settle=0.0, frames=1)
+SETTINGS = WiggleConfig(rate=4.0, turn=0.3, rest=0.2, settle=0.0, frames=1)
 
 
 def _world(t, visibility=None):
@@ -42,7 +42,7 @@ def test_at_the_start_each_robot_turns_left_pauses_turns_right_and_rests_in_id_o
 
 
 def test_at_the_start_the_first_wiggle_waits_for_the_estimate_to_settle():
-    wiggle = Wiggle(WiggleSettings(settle=0.3), BASE)
+    wiggle = Wiggle(WiggleConfig(settle=0.3), BASE)
     assert wiggle.apply(_world(1.0), POLICY) == POLICY
     assert wiggle.apply(_world(1.29), POLICY) == POLICY
     assert wiggle.apply(_world(1.31), POLICY)[1].right > 0  # robot 1 turns left
@@ -50,7 +50,7 @@ def test_at_the_start_the_first_wiggle_waits_for_the_estimate_to_settle():
 
 def test_a_slow_camera_s_wiggle_lasts_long_enough_for_its_frames():
     # world states every 50 ms (a 20 frames/s camera): each turn lasts 8 of them, 0.4 s
-    wiggle = Wiggle(WiggleSettings(rate=4.0, turn=0.3, rest=0.2, settle=0.1, frames=8),
+    wiggle = Wiggle(WiggleConfig(rate=4.0, turn=0.3, rest=0.2, settle=0.1, frames=8),
                     BASE)
     turns = {}
     for k in range(40):
@@ -63,7 +63,7 @@ def test_a_slow_camera_s_wiggle_lasts_long_enough_for_its_frames():
 
 
 def test_a_robot_found_after_it_was_lost_is_asked_again():
-    wiggle = Wiggle(WiggleSettings(at_start=False, rate=4.0), BASE)
+    wiggle = Wiggle(WiggleConfig(at_start=False, rate=4.0), BASE)
     assert wiggle.apply(_world(0.0), POLICY) == POLICY  # nothing in doubt
     assert wiggle.apply(_world(0.1, {2: Visibility.LOST}), POLICY) == POLICY
     assert wiggle.apply(_world(0.2, {2: Visibility.COASTING}), POLICY) == POLICY
@@ -73,7 +73,7 @@ def test_a_robot_found_after_it_was_lost_is_asked_again():
 
 
 def test_without_when_found_a_lost_robot_is_left_alone_and_a_lost_one_is_not_wiggled():
-    wiggle = Wiggle(WiggleSettings(when_found=False, rate=4.0, settle=0.0), BASE)
+    wiggle = Wiggle(WiggleConfig(when_found=False, rate=4.0, settle=0.0), BASE)
     first = wiggle.apply(_world(0.0, {1: Visibility.LOST}), POLICY)  # 1 lost: 2 goes first
     assert first[2].left == pytest.approx(-0.16) and first[1] == POLICY[1]
     wiggle.apply(_world(0.1), POLICY)  # 1 found: not asked again
@@ -92,7 +92,7 @@ def test_the_decision_table_s_wiggle_keys_make_its_settings():
     config = DecisionConfig("hold", wiggle=True, wiggle_rate=4.0, wiggle_turn=0.4,
                             wiggle_rest=0.2)
     decision = Decision(config, BASE)
-    assert decision.wiggle.settings == WiggleSettings(rate=4.0, turn=0.4, rest=0.2)
+    assert decision.wiggle.settings == WiggleConfig(rate=4.0, turn=0.4, rest=0.2)
     assert decision.wiggle.wheel_base == BASE
 
 
@@ -101,7 +101,7 @@ def test_the_decision_table_s_wiggle_keys_make_its_settings():
                                               ({"settle": 9.0}, "settle")])
 def test_bad_settings_name_their_key(changes, key):
     with pytest.raises(InvalidSetting) as caught:
-        WiggleSettings(**changes)
+        WiggleConfig(**changes)
     assert caught.value.key == key
 
 
