@@ -1,5 +1,6 @@
-"""Robots as oriented rectangles: poses, corners, projections and the Separating Axis Theorem
-(``docs/design/estimator.md`` section 3)."""
+"""Robots as oriented rectangles: poses, velocities, boxes and their corners, the words every
+layer speaks (the SAT test on them is ``mi20.collision.sat``; ``docs/design/estimator.md``
+section 3)."""
 
 from __future__ import annotations
 

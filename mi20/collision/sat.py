@@ -7,7 +7,6 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from mi20.collision import _kernels as kernels
 from mi20.geometry import Box, Pose, Vector
 
 
@@ -27,7 +26,9 @@ class Penetration:
 
 def penetration(box_a: Box, pose_a: Pose, box_b: Box, pose_b: Pose) -> Penetration | None:
     """SAT overlap test: None when the boxes are separated or just touch, else the MTV."""
-    hit, depth, nx, ny, owner = kernels.penetration(
+    from mi20.collision import _kernels  # compiled on first use: light processes never load numba
+
+    hit, depth, nx, ny, owner = _kernels.penetration(
         box_a.half_length, box_a.half_width, pose_a.x, pose_a.y, pose_a.theta,
         box_b.half_length, box_b.half_width, pose_b.x, pose_b.y, pose_b.theta)
     return Penetration(depth, (nx, ny), owner) if hit else None

@@ -51,7 +51,7 @@ class Evaluation(Protocol[Job, Result, Summary]):
 
     def summarise(self, results: Sequence[Result]) -> Summary:
         """The figures of all the runs: ``results`` one per job, in the order of ``jobs()``
-        where the summary's rows follow it."""
+        (a shell running the jobs on a pool puts them back in that order)."""
         ...
 
     def judge(self, summary: Summary) -> Verdict:

@@ -125,7 +125,7 @@ def run(case: str, seed: int, wiggle: bool = True, base: EstimatorConfig | None 
         raise ValueError(f"unknown case {case!r}: one of {', '.join(CASES)}")
     config = base or EstimatorConfig()
     spots, sim, camera = _field(case, seed)
-    session = Session(config, dict(spots), autoreid=AutoReidConfig())
+    session = Session(config, dict(spots), autoreid=AutoReidConfig(enabled=True))
     decision = Decision(DecisionConfig("hold", wiggle=wiggle), config.robot.wheel_base,
                         wiggle=settings)
     pending: deque[CameraFrame] = deque()

@@ -45,10 +45,11 @@ class Session:
     from_ids : bool
         Take the ids the vision system labelled the robots with, not left to right by x.
     compensation : LatencyConfig, optional
-        Latency compensation: each world state also carries the own robots predicted to
-        when the next command acts.
+        Latency compensation, on where ``compensate`` is set: each world state also carries
+        the own robots predicted to when the next command acts. None: off.
     autoreid : AutoReidConfig, optional
-        Repair swapped ids by commanded motion with these settings; None: off.
+        Repair swapped ids by commanded motion with these settings, where ``enabled`` is set.
+        None: off.
     """
 
     def __init__(self, config: EstimatorConfig, own: dict[int, Pose] | None,
@@ -57,7 +58,8 @@ class Session:
                  autoreid: AutoReidConfig | None = None) -> None:
         self.config = config
         # repairs swapped ids by commanded motion, if asked (mi20.runtime.autoreid)
-        self.detector = SwapDetector(autoreid) if autoreid is not None else None
+        self.detector = (SwapDetector(autoreid) if autoreid is not None and autoreid.enabled
+                         else None)
         self.auto_swaps = 0
         self.last_auto_swap: tuple[int, int] | None = None  # the latest pair it swapped
         self.estimator = Estimator(config, own) if own is not None else None
@@ -65,7 +67,8 @@ class Session:
         self.frame: VisionFrame | None = None  # the latest frame tracked
         self.line_up = line_up
         self.from_ids = from_ids
-        self.compensation = compensation
+        self.compensation = (compensation if compensation is not None and compensation.compensate
+                             else None)
         self.controls: dict[int, Control] = {}  # the latest commands
         # recent commands by the time of the frame they answered: a frame tracked late (a
         # backlog after a stall) is predicted with the commands in force then, not now

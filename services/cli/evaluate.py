@@ -178,12 +178,12 @@ def run_with_progress(evaluation: Evaluation[Job, Result, Any], console: Console
     """Every job of ``evaluation``, on ``workers`` processes, under one progress bar (left on
     the console with ``keep_bar``).
 
-    The results come in the order the jobs finish (with one worker, their own). Ctrl-C (or
+    The results are in the order of the jobs, however the workers finish. Ctrl-C (or
     SIGTERM) stops the workers at once and raises ``Interrupted``: the terminal sends SIGINT
     to the whole process group, so the workers ignore it and are terminated.
     """
     jobs = evaluation.jobs()
-    results: list[Result] = []
+    done: dict[int, Result] = {}
     pool = None
     stops = {signal.SIGINT, signal.SIGTERM}
     previous_term = signal.getsignal(signal.SIGTERM)
@@ -200,19 +200,26 @@ def run_with_progress(evaluation: Evaluation[Job, Result, Any], console: Console
                       MofNCompleteColumn(), TimeElapsedColumn(), console=console,
                       transient=not keep_bar) as progress:
             task = progress.add_task(label, total=len(jobs))
-            run = evaluation.run
-            for result in (pool.imap_unordered(run, jobs) if pool else map(run, jobs)):
-                results.append(result)
+            numbered = [(evaluation.run, k, job) for k, job in enumerate(jobs)]
+            for k, result in (pool.imap_unordered(_numbered_run, numbered) if pool
+                              else map(_numbered_run, numbered)):
+                done[k] = result
                 progress.advance(task)
     except KeyboardInterrupt:
-        raise Interrupted(len(results), len(jobs)) from None
+        raise Interrupted(len(done), len(jobs)) from None
     finally:
         signal.pthread_sigmask(signal.SIG_UNBLOCK, stops)
         signal.signal(signal.SIGTERM, previous_term)
         if pool is not None:
             pool.terminate()  # at once: queued runs are dropped, running ones killed
             pool.join()
-    return results
+    return [done[k] for k in range(len(jobs))]
+
+
+def _numbered_run(numbered: tuple[Callable[[Job], Result], int, Job]) -> tuple[int, Result]:
+    """One job's result with its place among the jobs (a pool's results come as they finish)."""
+    run, k, job = numbered
+    return k, run(job)
 
 
 def _worker_signals() -> None:

@@ -113,17 +113,28 @@ def test_mi20_eval_wiggle_prints_the_cases_and_writes_the_figures(tmp_path, caps
 
 
 class _Squares:
-    """A made-up evaluation: each job's square; Ctrl-C at job ``stop``."""
+    """A made-up evaluation: each job's square; Ctrl-C at job ``stop``; with ``marker``, the
+    first job finishes only after the second has (so a pool finishes them out of order)."""
 
-    def __init__(self, jobs, stop=None):
-        self._jobs, self.stop = jobs, stop
+    def __init__(self, jobs, stop=None, marker=None):
+        self._jobs, self.stop, self.marker = jobs, stop, marker
 
     def jobs(self):
         return self._jobs
 
     def run(self, job):
+        import time
+        from pathlib import Path
+
         if job == self.stop:
             raise KeyboardInterrupt
+        if self.marker is not None and job == self._jobs[1]:
+            Path(self.marker).touch()
+        if self.marker is not None and job == self._jobs[0]:
+            deadline = time.monotonic() + 30
+            while not Path(self.marker).exists():  # waits on the second job, bounded
+                assert time.monotonic() < deadline, "the second job never finished"
+                time.sleep(0.01)
         return job * job
 
     def summarise(self, results):
@@ -136,15 +147,15 @@ class _Squares:
 
 
 @pytest.mark.parametrize("workers", [1, 2])
-def test_every_evaluation_runs_under_the_one_progress_helper(workers):
+def test_every_evaluation_runs_under_the_one_progress_helper(workers, tmp_path):
     from rich.console import Console
 
     from mi20.services.cli.evaluate import run_with_progress
 
-    results = run_with_progress(_Squares([1, 2, 3, 4]), Console(quiet=True), "squares", workers)
-    assert sorted(results) == [1, 4, 9, 16]
-    if workers == 1:
-        assert results == [1, 4, 9, 16]  # in the order of the jobs
+    marker = tmp_path / "second-done" if workers > 1 else None
+    evaluation = _Squares([1, 2, 3, 4], marker=marker)
+    results = run_with_progress(evaluation, Console(quiet=True), "squares", workers)
+    assert results == [1, 4, 9, 16]  # in the order of the jobs, though the first ended last
 
 
 def test_ctrl_c_during_the_runs_says_how_many_finished():

@@ -6,6 +6,7 @@ import pytest
 from mi20.estimator.motion import Control
 from mi20.estimator.settings import EstimatorConfig
 from mi20.geometry import Pose
+from mi20.runtime.autoreid import AutoReidConfig
 from mi20.runtime.session import LatencyConfig, NotTracking, RuleNotMet, Session, UnknownRobot
 from mi20.world import VisionFrame
 
@@ -56,7 +57,8 @@ def test_a_source_whose_clock_goes_back_restarts_tracking_from_the_last_poses():
 
 def test_with_compensation_each_world_state_carries_the_robots_ahead():
     session = Session(EstimatorConfig(), {1: Pose(0.0, 0.0, 0.0)},
-                      compensation=LatencyConfig(camera=0.04, command=0.02))
+                      compensation=LatencyConfig(compensate=True, camera=0.04,
+                                                   command=0.02))
     frame = VisionFrame(10.0, own=(Pose(0.0, 0.0, 0.0),), t_received=1000.04)
     world = session.track(frame, now=1000.05)  # tracked 10 ms after it came in
     assert session.clock_offset == pytest.approx(1000.04 - 0.04 - 10.0)
@@ -74,7 +76,8 @@ def test_with_compensation_each_world_state_carries_the_robots_ahead():
 
 
 def test_tracker_packets_are_stamped_in_unix_time_whatever_the_source_s_clock():
-    session = Session(EstimatorConfig(), START, compensation=LatencyConfig(camera=0.03))
+    session = Session(EstimatorConfig(), START,
+                      compensation=LatencyConfig(compensate=True, camera=0.03))
     simulated = VisionFrame(5.0, t_received=1.8e9)  # the simulated field's clock
     assert session.captured(simulated, 0.0) == pytest.approx(1.8e9 - 0.03)
     ssl_vision = VisionFrame(1.8e9 - 0.03, t_received=1.8e9)  # SSL-Vision: Unix time
@@ -129,3 +132,12 @@ def test_by_vision_s_labels_every_robot_must_carry_one():
     session.reidentify(by_rule=True)
     world = session.track(VisionFrame(0.3, own=row, own_ids=(2, 1)), 0.3)
     assert [(r.id, round(r.pose.x, 2)) for r in world.own] == [(1, -0.4), (2, 0.4)]
+
+
+def test_settings_switched_off_switch_the_session_s_extras_off():
+    off = Session(EstimatorConfig(), START, compensation=LatencyConfig(camera=0.03),
+                  autoreid=AutoReidConfig())
+    assert off.compensation is None and off.detector is None
+    on = Session(EstimatorConfig(), START, compensation=LatencyConfig(compensate=True),
+                 autoreid=AutoReidConfig(enabled=True))
+    assert on.compensation is not None and on.detector is not None
