@@ -19,6 +19,7 @@ import math
 from collections.abc import Sequence
 from dataclasses import dataclass
 from enum import StrEnum
+from typing import Protocol
 
 import numpy as np
 
@@ -146,6 +147,11 @@ class FrameBodies:
                    rows([(b.pred.x, b.pred.y, b.pred.theta) for b in bodies]),
                    rows([(b.velocity.vx, b.velocity.vy, b.velocity.omega) for b in bodies]))
 
+    def arrays(self) -> tuple[np.ndarray, ...]:
+        """The arrays in the order the solvers' kernels take them."""
+        return (self.half_length, self.half_width, self.inverse_mass, self.inverse_inertia,
+                self.last, self.pred, self.velocity)
+
 
 def inverse(value: float) -> float:
     """1 / value, and 0 for an infinite mass or inertia."""
@@ -186,36 +192,101 @@ class WallBodies:
                    np.array([(w.pose.x, w.pose.y, w.pose.theta) for w in walls],
                             dtype=float).reshape(-1, 3))
 
+    def arrays(self) -> tuple[np.ndarray, ...]:
+        """The arrays in the order the solvers' kernels take them."""
+        return self.half_length, self.half_width, self.pose
+
 
 NO_WALLS = WallBodies.of(())
 
 
-def correct_frame(bodies: FrameBodies, dt: float, settings: CorrectionSettings,
-                  walls: WallBodies | Sequence[Wall] = NO_WALLS) -> FrameCorrection:
-    """Correct every prediction for robots overlapping each other or the walls."""
+class SolveFrame(Protocol):
+    """A solver's kernel, ``solve_frame`` of ``mi20.collision.islands`` or ``events``: the
+    robots' and the walls' arrays (``FrameBodies.arrays``, ``WallBodies.arrays``), the step
+    (s), the contact model and the budget in; pose, velocity, collided, records, resolved and
+    budget hit out."""
+
+    def __call__(self, robots: tuple[np.ndarray, ...], walls: tuple[np.ndarray, ...],
+                 dt: float, model: tuple, limits: tuple[int, int, int, int]) -> tuple: ...
+
+
+class ContactSolver(Protocol):
+    """What corrects the contacts of one frame: made once from the settings
+    (``contact_solver``), then called on every frame."""
+
+    def __call__(self, bodies: FrameBodies, dt: float, walls: WallBodies) -> FrameCorrection: ...
+
+
+def uncorrected(bodies: FrameBodies, dt: float = 0.0, walls: WallBodies = NO_WALLS
+                ) -> FrameCorrection:
+    """The frame as predicted: what the solver of mode ``off`` (and any of an empty frame)
+    answers."""
     n = bodies.last.shape[0]
-    if settings.mode is CollisionMode.OFF or n == 0:
-        return FrameCorrection(bodies.pred.copy(), bodies.velocity.copy(),
-                               np.zeros(n, dtype=bool), np.zeros((0, 7)), 0, False)
-    if not isinstance(walls, WallBodies):
-        walls = WallBodies.of(walls)
-    if not settings.walls:
-        walls = NO_WALLS
+    return FrameCorrection(bodies.pred.copy(), bodies.velocity.copy(), np.zeros(n, dtype=bool),
+                           np.zeros((0, 7)), 0, False)
+
+
+@dataclass(frozen=True, slots=True)
+class KernelSolver:
+    """A contact solver: its kernel with the contact model and budget of the settings, fixed
+    when it is made.
+
+    Parameters
+    ----------
+    solve_frame : SolveFrame
+        The kernel.
+    model : tuple
+        ``(physics, restitution, wall_restitution, refinements, skin)``.
+    limits : tuple of int
+        The kernel's budget and the contact records kept (``MAX_CONTACT_RECORDS``).
+    walls : bool
+        Whether the walls take part (``CorrectionSettings.walls``).
+    """
+
+    solve_frame: SolveFrame
+    model: tuple[bool, float, float, int, float]
+    limits: tuple[int, int, int, int]
+    walls: bool = True
+
+    def __call__(self, bodies: FrameBodies, dt: float, walls: WallBodies) -> FrameCorrection:
+        if bodies.last.shape[0] == 0:
+            return uncorrected(bodies)
+        if not self.walls:
+            walls = NO_WALLS
+        pose, velocity, collided, records, resolved, budget_hit = self.solve_frame(
+            bodies.arrays(), walls.arrays(), dt, self.model, self.limits)
+        return FrameCorrection(pose, velocity, collided, records, int(resolved),
+                               bool(budget_hit))
+
+
+def contact_solver(settings: CorrectionSettings) -> ContactSolver:
+    """The contact solver the settings choose, with their parameters. The solver's module
+    is imported here, so processes that never correct a frame never load numba."""
+    if settings.mode is CollisionMode.OFF:
+        return uncorrected
+    model = (settings.mode is CollisionMode.FULL, settings.restitution,
+             settings.wall_restitution, settings.refinements, settings.skin)
     if settings.solver is Solver.EVENTS:
         from mi20.collision import events
 
-        solve = events.solve_frame
-    else:
-        from mi20.collision import islands
+        return KernelSolver(events.solve_frame, model,
+                            (settings.events_per_robot, settings.impulses_per_pair,
+                             settings.separation_passes, MAX_CONTACT_RECORDS), settings.walls)
+    from mi20.collision import islands
 
-        solve = islands.solve_frame
-    pose, velocity, collided, records, resolved, budget_hit = solve(
-        bodies.half_length, bodies.half_width, bodies.inverse_mass, bodies.inverse_inertia,
-        bodies.last, bodies.pred, bodies.velocity, walls.half_length, walls.half_width,
-        walls.pose, dt, settings.mode is CollisionMode.FULL, settings.restitution,
-        settings.wall_restitution, settings.refinements, settings.skin, *_budget(settings),
-        MAX_CONTACT_RECORDS)
-    return FrameCorrection(pose, velocity, collided, records, int(resolved), bool(budget_hit))
+    return KernelSolver(islands.solve_frame, model,
+                        (settings.substeps, settings.iterations, settings.separation_passes,
+                         MAX_CONTACT_RECORDS), settings.walls)
+
+
+def correct_frame(bodies: FrameBodies, dt: float, settings: CorrectionSettings,
+                  walls: WallBodies | Sequence[Wall] = NO_WALLS) -> FrameCorrection:
+    """Correct every prediction for robots overlapping each other or the walls, with the
+    solver the settings choose (a caller correcting many frames makes it once instead:
+    ``contact_solver``)."""
+    if not isinstance(walls, WallBodies):
+        walls = WallBodies.of(walls)
+    return contact_solver(settings)(bodies, dt, walls)
 
 
 def correct(bodies: Sequence[MovingBody], dt: float, settings: CorrectionSettings,
@@ -229,11 +300,3 @@ def correct(bodies: Sequence[MovingBody], dt: float, settings: CorrectionSetting
                      (float(nx), float(ny)))
         for a, b, t, px, py, nx, ny in result.records)
     return Correction(out, contacts, result.resolved, result.budget_hit)
-
-
-def _budget(settings: CorrectionSettings) -> tuple[int, int, int]:
-    """The solver's three limits: contact times (or events per robot), impulse passes (or
-    impulses per pair), separation passes."""
-    if settings.solver is Solver.EVENTS:
-        return settings.events_per_robot, settings.impulses_per_pair, settings.separation_passes
-    return settings.substeps, settings.iterations, settings.separation_passes

@@ -20,9 +20,10 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from mi20.collision import _kernels as kernels
+from mi20.collision.broad_phase import broad_phase
 from mi20.collision.first_contact import first_contact
 from mi20.collision.impulse import RigidBody, collide, robot_contact
-from mi20.collision.islands import CONTACT_COLUMNS, _broad_phase, canonical_order
+from mi20.collision.islands import CONTACT_COLUMNS, canonical_order
 from mi20.collision.separation import close_pairs, separate, share
 from mi20.geometry import Box, Pose, Velocity, interpolate, wrap_angle
 
@@ -92,20 +93,22 @@ class _Frame:
         return RigidBody((pose.x, pose.y), velocity, float(self.inv_m[k]), float(self.inv_i[k]))
 
 
-def solve_frame(half_l, half_w, inv_m, inv_i, last, pred, vel, wall_l, wall_w, wall_pose, dt,
-                physics, restitution, wall_restitution, refinements, skin, events_per_robot,
-                impulses_per_pair, passes, max_contacts):
-    """``solve`` for robots and walls given apart, as ``mi20.collision.islands.solve_frame``."""
+def solve_frame(robots, walls, dt, model, limits):
+    """``solve`` for robots and walls given apart, as ``mi20.collision.islands.solve_frame``
+    takes and returns them (``limits``: events per robot, impulses per pair, separation
+    passes, contact records kept)."""
+    half_l, half_w, inv_m, inv_i, last, pred, vel = robots
+    wall_l, wall_w, wall_pose = walls
     n, m = last.shape[0], wall_pose.shape[0]
     order = canonical_order(half_l, half_w, inv_m, last, pred)
-    pose, velocity, collided, records, resolved, budget_hit = solve(
-        np.concatenate((half_l[order], wall_l)), np.concatenate((half_w[order], wall_w)),
-        np.concatenate((inv_m[order], np.zeros(m))), np.concatenate((inv_i[order], np.zeros(m))),
-        np.concatenate((np.zeros(n, dtype=bool), np.ones(m, dtype=bool))),
-        np.concatenate((last[order], wall_pose)), np.concatenate((pred[order], wall_pose)),
-        np.concatenate((vel[order], np.zeros((m, 3)))), dt, physics, restitution,
-        wall_restitution, refinements, skin, events_per_robot, impulses_per_pair, passes,
-        max_contacts)
+    bodies = (np.concatenate((half_l[order], wall_l)), np.concatenate((half_w[order], wall_w)),
+              np.concatenate((inv_m[order], np.zeros(m))),
+              np.concatenate((inv_i[order], np.zeros(m))),
+              np.concatenate((np.zeros(n, dtype=bool), np.ones(m, dtype=bool))))
+    motion = (np.concatenate((last[order], wall_pose)), np.concatenate((pred[order], wall_pose)),
+              np.concatenate((vel[order], np.zeros((m, 3)))))
+    pose, velocity, collided, records, resolved, budget_hit = solve(bodies, motion, dt, model,
+                                                                    limits)
     back = np.empty(n, dtype=np.int64)
     back[order] = np.arange(n)
     for column in (0, 1):  # robot ranks back to the caller's indices; walls to -1
@@ -114,10 +117,13 @@ def solve_frame(half_l, half_w, inv_m, inv_i, last, pred, vel, wall_l, wall_w, w
     return pose[:n][back], velocity[:n][back], collided[:n][back], records, resolved, budget_hit
 
 
-def solve(half_l, half_w, inv_m, inv_i, wall, last, pred, vel, dt, physics, restitution,
-          wall_restitution, refinements, skin, events_per_robot, impulses_per_pair, passes,
-          max_contacts):
-    """Correct one frame; the same arrays in and out as ``mi20.collision.islands.solve``."""
+def solve(bodies, motion, dt, model, limits):
+    """Correct one frame; the same tuples in and arrays out as ``mi20.collision.islands.solve``
+    (``limits``: events per robot, impulses per pair, separation passes, records kept)."""
+    half_l, half_w, inv_m, inv_i, wall = bodies
+    last, pred, vel = motion
+    physics, restitution, wall_restitution, refinements, skin = model
+    events_per_robot, impulses_per_pair, passes, max_contacts = limits
     n = last.shape[0]
     poses = [(Pose(*a), Pose(*b)) for a, b in zip(last.tolist(), pred.tolist(), strict=True)]
     frame = _Frame([Box(a, b) for a, b in zip(half_l, half_w, strict=True)], inv_m, inv_i,
@@ -126,7 +132,7 @@ def solve(half_l, half_w, inv_m, inv_i, wall, last, pred, vel, dt, physics, rest
                    dt, physics, restitution, wall_restitution, refinements, skin,
                    impulses_per_pair)
     movable = ~wall
-    pi, pj = _broad_phase(half_l, half_w, last, pred, movable, skin)
+    pi, pj = broad_phase(half_l, half_w, last, pred, movable, skin)
     candidates = list(zip(pi.tolist(), pj.tolist(), strict=True))
     resolved, converged = _separate(frame, at_start=True, passes=passes)
     budget_hit = not converged

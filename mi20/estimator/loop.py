@@ -16,7 +16,13 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from mi20.collision.correction import CollisionMode, FrameBodies, WallBodies, correct_frame, inverse
+from mi20.collision.correction import (
+    CollisionMode,
+    FrameBodies,
+    WallBodies,
+    contact_solver,
+    inverse,
+)
 from mi20.estimator import _bank_kernels as bank_kernels
 from mi20.estimator.banks import FilterBank, Shape, make_bank, rows_of
 from mi20.estimator.gating import (
@@ -149,6 +155,7 @@ class Estimator:
         self._opponent_inverse = (inverse(mass), inverse(moment_of_inertia(mass, box)))
         self._body_cache: dict[tuple[int, int], tuple[np.ndarray, ...]] = {}
         self._wall_bodies = WallBodies.of(self.walls)
+        self._contact_solver = contact_solver(config.collision)  # chosen once, used every frame
         self._wall_lines = WallLines.of(self.walls)
 
     def reidentify(self, own: Mapping[int, Pose]) -> None:
@@ -257,7 +264,7 @@ class Estimator:
         if settings.mode is CollisionMode.OFF or prediction.dt <= 0.0 or n_own + n_opp == 0:
             return unchanged
         bodies = self._bodies(prediction, own_rows)
-        result = correct_frame(bodies, prediction.dt, settings, self._wall_bodies)
+        result = self._contact_solver(bodies, prediction.dt, self._wall_bodies)
         if not result.collided.any():
             return Corrected(prediction.own_predicted, own_collided,
                              prediction.opponent_predicted, opponents_collided,
