@@ -1,9 +1,9 @@
 """The paper's contact mathematics as compiled kernels: SAT, first contact t*, contact, impulse.
 
-One implementation of each formula of estimator.md sections 3-5, compiled with numba so that
-the per-frame contact solver can afford them dozens of times a frame in a pile-up (in plain
-Python one first-contact search costs 20-40 us; here well under one). Floats in, tuples out;
-``sat``, ``first_contact`` and ``impulse`` are the readable API around them.
+One implementation of each formula of ``docs/design/estimator.md``, sections 3-5, compiled
+with numba so that the contact solver can afford them dozens of times a frame in a pile-up
+(``docs/notes/collision.md`` has the figures). Floats in, tuples out; ``sat``,
+``first_contact`` and ``impulse`` are the readable API around them.
 
 A box is (hl, hw): half-length along its heading, half-width across; a pose is (x, y, theta).
 Compiled code is cached beside this file (numba ``cache=True``), so only the first run after
@@ -100,10 +100,11 @@ def overlap_interval(la, wa, sax, say, eax, eay, ta, lb, wb, sbx, sby, ebx, eby,
     within ``skin`` of each other: (found, t_enter, t_exit, has_axis, ax, ay, owner).
 
     Each SAT axis gives an interval of t in [0, 1] where the projections overlap; the boxes
-    overlap on the intersection of the four (estimator.md section 4, the slab form of the
-    mutual collision area). The axis that closed last points from A to B and belongs to box
-    ``owner``. At t_enter = 0, has_axis is False if they really overlap at the start, and the
-    axis is that of their contact if they start touching and drive further into each other.
+    overlap on the intersection of the four (``docs/design/estimator.md``, section 4: the slab
+    form of the mutual collision area). The axis that closed last points from A to B and
+    belongs to box ``owner``. At t_enter = 0, has_axis is False if they really overlap at the
+    start, and the axis is that of their contact if they start touching and drive further
+    into each other.
     """
     dx0, dy0 = sbx - sax, sby - say
     dx1, dy1 = ebx - eax, eby - eay

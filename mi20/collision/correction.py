@@ -5,12 +5,13 @@ are bodies of infinite mass. Two solvers take the same frame:
 
 - ``islands`` (the default, ``mi20.collision.islands``): contact islands solved in time-of-impact
   sub-steps with sequential impulses, a fixed budget of work per frame;
-- ``events`` (``collision.events``): every contact of the frame resolved one at a time, earliest
-  first, until none is left: unbounded in a pile-up, kept as the reference it was measured
-  against.
+- ``events`` (``mi20.collision.events``): every contact of the frame resolved one at a time,
+  earliest first, until none is left: unbounded in a pile-up, kept as the reference it was
+  measured against.
 
-Both end with the static separation of ``mi20.collision.separation``. The solvers are imported when
-first used, so processes that never correct a frame never load numba.
+Both start from ``mi20.collision.broad_phase`` and end with the static separation of
+``mi20.collision.separation``. ``contact_solver`` chooses one from the settings, once: the
+``ContactSolver`` every frame is then given to.
 """
 
 from __future__ import annotations
@@ -260,8 +261,12 @@ class KernelSolver:
 
 
 def contact_solver(settings: CorrectionSettings) -> ContactSolver:
-    """The contact solver the settings choose, with their parameters. The solver's module
-    is imported here, so processes that never correct a frame never load numba."""
+    """The contact solver the settings choose, with their contact model and budget.
+
+    The one place a solver is chosen: ``uncorrected`` in mode ``off``, else the kernel of
+    ``settings.solver``. Its module is imported here, so processes that never correct a
+    frame never load numba.
+    """
     if settings.mode is CollisionMode.OFF:
         return uncorrected
     model = (settings.mode is CollisionMode.FULL, settings.restitution,
@@ -281,9 +286,27 @@ def contact_solver(settings: CorrectionSettings) -> ContactSolver:
 
 def correct_frame(bodies: FrameBodies, dt: float, settings: CorrectionSettings,
                   walls: WallBodies | Sequence[Wall] = NO_WALLS) -> FrameCorrection:
-    """Correct every prediction for robots overlapping each other or the walls, with the
-    solver the settings choose (a caller correcting many frames makes it once instead:
-    ``contact_solver``)."""
+    """Correct every prediction for robots overlapping each other or the walls.
+
+    The solver is made from the settings on every call; a caller correcting many frames
+    makes it once instead (``contact_solver``), as the estimator does.
+
+    Parameters
+    ----------
+    bodies : FrameBodies
+        The robots of the frame, n of them.
+    dt : float
+        The frame's step (s).
+    settings : CorrectionSettings
+        Mode, solver, contact model and budget.
+    walls : WallBodies or sequence of Wall
+        The field's walls (ignored when ``settings.walls`` is False).
+
+    Returns
+    -------
+    FrameCorrection
+        Corrected poses and velocities (n, 3), in the order the robots were given.
+    """
     if not isinstance(walls, WallBodies):
         walls = WallBodies.of(walls)
     return contact_solver(settings)(bodies, dt, walls)

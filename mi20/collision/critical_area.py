@@ -2,10 +2,10 @@
 
 Two robots driving along straight, crossing paths are placed by (s_i, s_j), their signed
 positions along the paths from the intersection point. The configurations where they overlap
-form an octagon (estimator.md section 4); the joint trajectory from (last) to (pred) enters it
-at the pre-collision point. The estimator uses the equivalent, singularity-free slab form in
-``first_contact``; this module is the paper's own construction, kept to check that form against
-and to draw configuration diagrams.
+form an octagon (``docs/design/estimator.md``, section 4); the joint trajectory from (last) to
+(pred) enters it at the pre-collision point. The estimator uses the equivalent,
+singularity-free slab form in ``first_contact``; this module is the paper's own construction,
+kept to check that form against and to draw configuration diagrams.
 """
 
 from __future__ import annotations

@@ -1,15 +1,8 @@
 """The event-ordered contact solver: every contact of the frame, one at a time, earliest first.
 
-This is the solver the estimator had before contact islands (``islands``); it is kept as
-the reference the bench compares against. Contacts are resolved in time order, the way an
-event-driven simulator does: the earliest first contact t* of any pair (a wall is a body of
-infinite mass) sets both robots back to the pre-collision point; with the physical model the
-impulse gives them new velocities and they finish the frame from t* with those, without it
-they stay at the pre-collision point (a robot against a wall keeps the motion along it). Their
-new motions may meet others, so the search repeats until no contact is left, up to
-``events_per_robot`` contacts a robot; a pair that meets again in the same frame gets further
-impulses with restitution 0, up to ``impulses_per_pair``. In a pile-up every contact means
-searching its robots' neighbours again: the work grows with how badly robots pile up.
+The solver the estimator had before contact islands (``islands``), kept as the reference the
+bench and the tests compare against. Plain Python over the compiled kernels; its work grows
+with how badly robots pile up (``docs/notes/collision.md`` says how it goes).
 """
 
 from __future__ import annotations
@@ -94,9 +87,11 @@ class _Frame:
 
 
 def solve_frame(robots, walls, dt, model, limits):
-    """``solve`` for robots and walls given apart, as ``mi20.collision.islands.solve_frame``
-    takes and returns them (``limits``: events per robot, impulses per pair, separation
-    passes, contact records kept)."""
+    """``solve`` for robots (in any order) and walls given apart.
+
+    The same tuples in and arrays out as ``mi20.collision.islands.solve_frame``, but for
+    ``limits``: ``(events_per_robot, impulses_per_pair, passes, max_contacts)``.
+    """
     half_l, half_w, inv_m, inv_i, last, pred, vel = robots
     wall_l, wall_w, wall_pose = walls
     n, m = last.shape[0], wall_pose.shape[0]
@@ -118,8 +113,13 @@ def solve_frame(robots, walls, dt, model, limits):
 
 
 def solve(bodies, motion, dt, model, limits):
-    """Correct one frame; the same tuples in and arrays out as ``mi20.collision.islands.solve``
-    (``limits``: events per robot, impulses per pair, separation passes, records kept)."""
+    """Correct one frame, contact by contact, earliest first.
+
+    The same tuples in and arrays out as ``mi20.collision.islands.solve``, but for
+    ``limits``: ``(events_per_robot, impulses_per_pair, passes, max_contacts)``: at most
+    ``events_per_robot`` contacts a robot, ``impulses_per_pair`` impulses a pair (the second
+    and later with restitution 0), ``passes`` static separation passes.
+    """
     half_l, half_w, inv_m, inv_i, wall = bodies
     last, pred, vel = motion
     physics, restitution, wall_restitution, refinements, skin = model

@@ -1,7 +1,8 @@
 """First contact time t* of two moving boxes: the four-slab form of the mutual collision area.
 
 Both robots move uniformly during a frame, so the centre offset is linear in t in [0, 1] and
-each SAT axis gives an interval of t where the projections overlap (estimator.md section 4).
+each SAT axis gives an interval of t where the projections overlap
+(``docs/design/estimator.md``, section 4).
 The robots overlap on the intersection of the four intervals; its start is t*. There is no
 division by sin(gamma), so parallel paths and a robot standing still need no special case.
 The arithmetic is ``_kernels.overlap_interval`` and ``first_contact``; this module gives
@@ -74,7 +75,23 @@ def first_contact(
 
     Orientations are taken at the start, then at the current estimate of t* (``refinements``
     times). The returned poses use the orientations t* was computed with, so they touch and
-    do not overlap (they stop up to ``skin`` short of each other).
+    do not overlap.
+
+    Parameters
+    ----------
+    box_a, box_b : Box
+        The two boxes.
+    start_a, end_a, start_b, end_b : Pose
+        Each box's uniform motion over the frame, t from 0 to 1.
+    refinements : int
+        Times t* is computed again with the orientations at the last estimate.
+    skin : float
+        How far (m) short of touching they stop.
+
+    Returns
+    -------
+    Contact or None
+        Where they first touch; None if they never do.
     """
     found, t, pose_a, pose_b, has_axis, ax, ay, owner = kernels.first_contact(
         box_a.half_length, box_a.half_width, start_a.x, start_a.y, start_a.theta,

@@ -1,7 +1,8 @@
 """Collision response after Hecker: contact point, contact normal and the impulse j.
 
-Formulas as estimator.md section 5. A wall is a body of infinite mass: its inverse mass and
-inverse moment of inertia are zero, which the same formula takes without a special case.
+Formulas as ``docs/design/estimator.md``, section 5. A wall is a body of infinite mass: its
+inverse mass and inverse moment of inertia are zero, which the same formula takes without a
+special case.
 """
 
 from __future__ import annotations

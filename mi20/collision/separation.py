@@ -27,15 +27,44 @@ def share(inv_a: float, inv_b: float) -> tuple[float, float]:
 @njit(cache=True)
 def separate(pose, other, keep_path, half_l, half_w, inv_m, pairs_i, pairs_j, passes, skin,
              moved, velocity, inelastic):
-    """Separate the candidate pairs (pairs_i[k], pairs_j[k]) at ``pose`` (N x 3), in place,
-    in at most ``passes`` passes; with ``keep_path``, ``other`` (N x 3, the other end of each
-    body's motion) moves along, so the path is kept. Marks ``moved`` bodies. With
-    ``inelastic``, each separation also takes away the bodies' approach along its normal in
-    ``velocity`` (N x 3), shared as the push is: a robot pushed back out of a pile stops
-    driving into it, instead of keeping a velocity its new position no longer explains.
+    """Separate the candidate pairs at ``pose``, in place, in at most ``passes`` passes.
 
-    Returns (pairs separated, converged): converged is False if an overlap deeper than
-    ``SEPARATED`` was still found in the last pass (the budget ran out).
+    A robot pushed back out of a pile (``inelastic``) also stops driving into it, instead of
+    keeping a velocity its new position no longer explains.
+
+    Parameters
+    ----------
+    pose : numpy.ndarray, shape (n, 3)
+        The poses to separate, changed in place.
+    other : numpy.ndarray, shape (n, 3)
+        The other end of each body's motion: with ``keep_path`` it moves along, so the path
+        is kept.
+    keep_path : bool
+        Whether ``other`` moves with ``pose``.
+    half_l, half_w, inv_m : numpy.ndarray, shape (n,)
+        Half sizes (m) and inverse masses (0: never moved, a wall or a robot of infinite
+        mass).
+    pairs_i, pairs_j : numpy.ndarray of int64, shape (k,)
+        The candidate pairs.
+    passes : int
+        Gauss-Seidel passes at most.
+    skin : float
+        Overlaps this shallow (m) are touching.
+    moved : numpy.ndarray of bool, shape (n,)
+        Set for every body moved.
+    velocity : numpy.ndarray, shape (n, 3)
+        With ``inelastic``, loses the bodies' approach along each separation's normal,
+        shared as the push is.
+    inelastic : bool
+        Whether separations change ``velocity``.
+
+    Returns
+    -------
+    separated : int
+        Pairs pushed apart.
+    converged : bool
+        False if an overlap deeper than ``SEPARATED`` was still found in the last pass (the
+        budget ran out).
     """
     pushed = np.zeros(pairs_i.shape[0], np.bool_)
     for _ in range(passes):
