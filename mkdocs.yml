@@ -89,6 +89,7 @@ nav:
       - Decisions and what chose them: design/decisions.md
   # Design notes: one line per docs/notes/<area>.md, the notes moved out of the docstrings
   - Design notes:
+      - Contact physics: notes/collision.md
       - The estimator: notes/estimator.md
       - The live run and the team: notes/runtime.md
       - The simulated field: notes/simulation.md
