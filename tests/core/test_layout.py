@@ -70,3 +70,14 @@ def test_ruff_is_clean():
     done = subprocess.run([ruff, "check", str(ROOT)], capture_output=True, text=True,
                           timeout=120)
     assert done.returncode == 0, done.stdout + done.stderr
+
+
+def test_no_function_in_the_core_is_over_80_lines():
+    long = []
+    for path in (ROOT / "mi20").rglob("*.py"):
+        for node in ast.walk(ast.parse(path.read_text())):
+            if isinstance(node, ast.FunctionDef | ast.AsyncFunctionDef):
+                lines = node.end_lineno - node.lineno + 1
+                if lines > 80:
+                    long.append(f"{path.relative_to(ROOT)}:{node.lineno} {node.name} ({lines})")
+    assert not long, "functions a reader cannot take in at once: " + ", ".join(long)
