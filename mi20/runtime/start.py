@@ -8,10 +8,16 @@ from collections.abc import Mapping, Sequence
 import numpy as np
 from scipy.optimize import linear_sum_assignment
 
-from mi20.geometry import Pose
+from mi20.collision.sat import penetration
+from mi20.field import Field
+from mi20.geometry import Box, Pose
 
 #: The start rules a system file may name (``[start] rule``).
 RULES = ("layout", "poses", "left-to-right", "vision")
+#: How far (m) a robot may stand from its start spot and count as put back on it (the
+#: ``layout`` and ``poses`` rules): a robot placed by hand is off by a few centimetres, one
+#: in play by far more.
+SPOT_REACH = 0.10
 
 
 def line_up(own: Sequence[Pose], count: int) -> dict[int, Pose] | None:
@@ -60,7 +66,8 @@ def labelled(own: Sequence[Pose], ids: Sequence[int | None], count: int) -> dict
     return poses
 
 
-def on_spots(own: Sequence[Pose], spots: Mapping[int, Pose]) -> dict[int, Pose] | None:
+def on_spots(own: Sequence[Pose], spots: Mapping[int, Pose],
+             reach: float = SPOT_REACH) -> dict[int, Pose] | None:
     """Robots put back on their start spots, each id to a detection.
 
     Parameters
@@ -69,17 +76,82 @@ def on_spots(own: Sequence[Pose], spots: Mapping[int, Pose]) -> dict[int, Pose] 
         The own robots seen.
     spots : mapping of int to Pose
         Each id's start spot.
+    reach : float
+        How far (m) a robot may stand from its spot.
 
     Returns
     -------
     dict of int to Pose, or None
         The assignment that makes the total distance to the spots least; None unless
-        exactly one robot is seen per spot.
+        exactly one robot is seen per spot and each stands within ``reach`` of it
+        (``off_spots`` says why not).
     """
-    if len(own) != len(spots) or not spots:
+    if off_spots(own, spots, reach) is not None:
         return None
+    return {robot_id: pose for robot_id, pose, _ in _to_spots(own, spots)}
+
+
+def off_spots(own: Sequence[Pose], spots: Mapping[int, Pose],
+              reach: float = SPOT_REACH) -> str | None:
+    """Why these detections are not the robots put back on their spots (which spot, how
+    far its robot stands), or None if they are."""
+    if not spots:
+        return "there are no start spots"
+    if len(own) != len(spots):
+        return f"{len(own)} own robots are seen for {len(spots)} start spots"
+    worst = max(_to_spots(own, spots), key=lambda match: match[2])
+    robot_id, _, distance = worst
+    if distance <= reach:
+        return None
+    spot = spots[robot_id]
+    return (f"no robot stands on robot {robot_id}'s spot ({spot.x:.3f}, {spot.y:.3f}): "
+            f"the one it would take is {distance:.3f} m away (at most {reach:.2f} m)")
+
+
+def _to_spots(own: Sequence[Pose], spots: Mapping[int, Pose]) -> list[tuple[int, Pose, float]]:
+    """Each spot's id, the detection given to it and how far apart they are (m), by the
+    assignment of least total distance (as many detections as spots)."""
     ids = list(spots)
     cost = np.array([[np.hypot(p.x - spots[i].x, p.y - spots[i].y) for p in own]
                      for i in ids])
     rows, cols = linear_sum_assignment(cost)
-    return {ids[r]: own[c] for r, c in zip(rows.tolist(), cols.tolist(), strict=True)}
+    return [(ids[r], own[c], float(cost[r, c]))
+            for r, c in zip(rows.tolist(), cols.tolist(), strict=True)]
+
+
+def field_limits(field: Field, box: Box) -> tuple[float, float]:
+    """How far (m) from the centre, along x and along y, a robot's centre may stand on the
+    field: half its length and width less the robot's bounding radius."""
+    margin = box.bounding_radius
+    return field.length / 2 - margin, field.width / 2 - margin
+
+
+def off_field(pose: Pose, field: Field, box: Box) -> str | None:
+    """Why a robot at this pose would stand off the field, as the start rules judge it, or
+    None if it stands on it."""
+    for axis, limit in zip(("x", "y"), field_limits(field, box), strict=True):
+        value = getattr(pose, axis)
+        if not abs(value) <= limit:
+            return (f"{axis} = {value:g} m is off the {field.length:g} x {field.width:g} m "
+                    f"field (a robot's centre stays within ±{limit:.3f} m)")
+    return None
+
+
+def overlapping(poses: Sequence[tuple[int, Pose]], box: Box) -> tuple[int, int] | None:
+    """The first two robots whose boxes at these poses overlap, by the estimator's own SAT
+    test (boxes that only touch are apart); None if no two do.
+
+    Parameters
+    ----------
+    poses : sequence of (int, Pose)
+        Each robot's id and pose.
+    box : Box
+        The robots' box.
+    """
+    reach = 2 * box.bounding_radius  # beyond this the boxes cannot meet: no SAT needed
+    for k, (first, a) in enumerate(poses):
+        for second, b in poses[k + 1:]:
+            if np.hypot(a.x - b.x, a.y - b.y) < reach and \
+                    penetration(box, a, box, b) is not None:
+                return first, second
+    return None

@@ -23,7 +23,7 @@ from mi20.field import Field
 from mi20.geometry import Pose
 from mi20.runtime.autoreid import AutoReidConfig
 from mi20.runtime.compensation import LatencyConfig
-from mi20.runtime.start import RULES
+from mi20.runtime.start import RULES, overlapping
 from mi20.services.multicast import is_ipv4, is_local_interface, is_multicast
 from mi20.services.nodes.radio_port import port_url_problem
 from mi20.services.security import is_loopback, missing_keys
@@ -317,10 +317,12 @@ class SystemConfig:
                 require(abs(getattr(start, axis)) <= limit, f"start.own[{k}].{axis}",
                         f"{getattr(start, axis)} m is off the field (a robot's centre stays "
                         f"within ±{limit:.3f} m)")
-            for other in self.start.own[k + 1:]:
-                require(math.dist((start.x, start.y), (other.x, other.y)) > 2 * margin,
-                        f"start.own[{k}]", f"robots {start.id} and {other.id} would stand on "
-                        "top of each other")
+        own = [(k, Pose(p.x, p.y, p.theta)) for k, p in enumerate(self.start.own)]
+        crossing = overlapping(own, estimator.robot.box)  # the boxes, by the estimator's SAT
+        if crossing is not None:
+            first, second = (self.start.own[i] for i in crossing)
+            require(False, f"start.own[{crossing[0]}]", f"robots {first.id} and {second.id} "
+                    "would stand on top of each other (their boxes overlap)")
         starts = [("sim.own", p) for p in self.sim.own_start().values()]
         starts += [("sim.opponents", p) for p in self.sim.opponents_start(field_).values()]
         for key, pose in starts:

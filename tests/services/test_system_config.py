@@ -226,3 +226,27 @@ def test_the_shipped_system_file_writes_out_every_key():
                     rf"^#?\s*\[\[{section.name}\.{key.name}\]\]", body, re.M):
                 missing.append(f"{section.name}.{key.name}")
     assert not missing, f"not in configs/system.toml: {missing}"
+
+
+def _pair(second: tuple[float, float, float]) -> str:
+    x, y, theta = second
+    return ('[start]\nrule = "poses"\n[[start.own]]\nid = 1\nx = 0.0\ny = 0.0\n'
+            f'[[start.own]]\nid = 2\nx = {x}\ny = {y}\ntheta = {theta}\n')
+
+
+def test_a_kick_off_line_up_10_cm_apart_is_accepted(tmp_path):
+    """Side by side 10 cm apart, a 2.5 cm gap between the 7.5 cm boxes (their bounding
+    circles overlap): the boxes are checked, not the circles."""
+    system = _load(tmp_path, _pair((0.0, 0.10, 0.0)))
+    assert sorted(system.start_poses()) == [1, 2]
+    _load(tmp_path, _pair((0.10, 0.0, 0.0)))  # one behind the other, as close
+
+
+@pytest.mark.parametrize("second", [(0.0, 0.07, 0.0), (0.07, 0.0, 0.0),
+                                    (0.08, 0.0, math.pi / 4)])
+def test_boxes_that_overlap_are_refused(tmp_path, second):
+    """A 7 cm spacing overlaps 7.5 cm boxes; turned 45 degrees, a corner reaches 5.3 cm
+    towards the other, into its 3.75 cm half-length at 8 cm."""
+    with pytest.raises(ConfigError, match=r"start.own\[0\]: robots 1 and 2 would stand on "
+                                          r"top of each other \(their boxes overlap\)"):
+        _load(tmp_path, _pair(second))

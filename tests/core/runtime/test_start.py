@@ -27,3 +27,39 @@ def test_vision_s_labels_start_the_robots_only_when_every_one_is_labelled():
     assert labelled(row, (4, None), 2) is None  # one robot unlabelled
     assert labelled(row, (4, 4), 2) is None  # two robots, one id
     assert labelled(row, (4, 2), 3) is None  # a robot missing
+
+
+def test_robots_on_their_spots_take_their_ids_and_robots_elsewhere_none():
+    from mi20.runtime.start import off_spots, on_spots
+
+    spots = {1: Pose(-0.5, 0.0, 0.0), 2: Pose(0.5, 0.0, 0.0)}
+    back = [Pose(0.52, 0.03, 0.0), Pose(-0.49, -0.02, 0.0)]
+    assert on_spots(back, spots) == {1: back[1], 2: back[0]}
+    assert off_spots(back, spots) is None
+    in_play = [Pose(0.0, 0.6, 0.0), Pose(0.1, -0.6, 0.0)]  # nowhere near either spot
+    assert on_spots(in_play, spots) is None
+    assert off_spots(in_play, spots).startswith("no robot stands on robot ")
+    assert "m away (at most 0.10 m)" in off_spots(in_play, spots)
+    assert off_spots(back[:1], spots) == "1 own robots are seen for 2 start spots"
+
+
+def test_a_pose_off_the_field_is_named_by_its_axis():
+    from mi20.field import Field
+    from mi20.geometry import Box
+    from mi20.runtime.start import off_field
+
+    field, box = Field(2.2, 1.8), Box(0.0375, 0.0375)
+    assert off_field(Pose(0.5, -0.4, 0.0), field, box) is None
+    assert off_field(Pose(5.0, 5.0, 0.0), field, box) == (
+        "x = 5 m is off the 2.2 x 1.8 m field (a robot's centre stays within ±1.047 m)")
+    assert off_field(Pose(0.0, 0.9, 0.0), field, box).startswith("y = 0.9 m is off")
+
+
+def test_boxes_side_by_side_with_a_gap_do_not_overlap_but_closer_ones_do():
+    from mi20.geometry import Box
+    from mi20.runtime.start import overlapping
+
+    box = Box(0.0375, 0.0375)
+    row = [(1, Pose(0.0, 0.0, 0.0)), (2, Pose(0.0, 0.10, 0.0)), (3, Pose(0.0, 0.20, 0.0))]
+    assert overlapping(row, box) is None
+    assert overlapping([*row, (4, Pose(0.01, 0.27, 0.3))], box) == (3, 4)
