@@ -15,7 +15,7 @@ from mi20.log_rate import worth_logging
 from mi20.runtime.autoreid import AutoReidConfig, SwapDetector
 from mi20.runtime.command_history import CommandHistory
 from mi20.runtime.compensation import MAX_HORIZON, LatencyConfig, ahead
-from mi20.runtime.start import labelled, line_up, on_spots
+from mi20.runtime.start import labelled, line_up, off_field, off_spots, on_spots
 from mi20.world import Ahead, VisionFrame, WorldState
 
 log = logging.getLogger(__name__)
@@ -250,6 +250,8 @@ class Session:
             No robot is tracked yet.
         UnknownRobot
             An id is not one of the tracked.
+        OffField
+            A pose lies off the field, as the start rules judge it.
         RuleNotMet
             The latest frame does not show what the start rule needs.
         """
@@ -258,6 +260,7 @@ class Session:
                               f"{self.waiting}")
         if by_rule:
             poses = tuple(sorted(self._by_rule().items()))
+        self._check_on_field(poses)
         tracked = self.estimator.own.ids
         asked = swap if swap is not None else [i for i, _ in poses]
         unknown = [i for i in asked if i not in tracked]
@@ -276,6 +279,14 @@ class Session:
             self.detector.forget()
         return detail
 
+    def _check_on_field(self, poses: tuple[tuple[int, Pose], ...]) -> None:
+        """OffField for the first pose off the estimator's field (a robot set there would
+        be tracked where no robot can stand)."""
+        field = self.estimator.field
+        for robot_id, pose in poses:
+            problem = off_field(pose, field, self.config.robot.box)
+            if problem is not None:
+                raise OffField(f"robot {robot_id}: {problem}")
 
     def _by_rule(self) -> dict[int, Pose]:
         """The tracked robots' ids given to the latest frame's detections as at the start:
@@ -290,6 +301,10 @@ class Session:
                                                       else "")
         else:
             poses = on_spots(frame.own, self.start_poses)
+            if poses is None and len(frame.own) == len(self.start_poses):  # one too far
+                raise RuleNotMet(f"frame {frame.frame_number}: "
+                                 f"{off_spots(frame.own, self.start_poses)}; the start rule "
+                                 "needs the robots put back on their start spots")
             wanted = f"{len(self.start_poses)} own robots (one at each start spot)"
         if poses is None:
             raise RuleNotMet(f"frame {frame.frame_number} shows {len(frame.own)} own robots"
@@ -303,6 +318,10 @@ class Session:
 
 class RuleNotMet(ValueError):
     """A re-identification by the start rule from a frame that does not show its robots."""
+
+
+class OffField(ValueError):
+    """A re-identification that would set a robot where no robot can stand."""
 
 
 class NotTracking(ValueError):

@@ -76,6 +76,19 @@ def _poses(entries: list[list[str]]) -> tuple[tuple[int, Pose], ...]:
     return tuple(poses)
 
 
+def _off_field(poses: tuple[tuple[int, Pose], ...], estimator: EstimatorConfig) -> str | None:
+    """Why the first of these poses lies off the estimator's field, as the start rules
+    judge it; None if all stand on it."""
+    from mi20.runtime.start import off_field
+
+    field = estimator.field.build()
+    for robot_id, pose in poses:
+        problem = off_field(pose, field, estimator.robot.box)
+        if problem is not None:
+            return f"--set {robot_id}: {problem}"
+    return None
+
+
 def run(args: argparse.Namespace, _config: EstimatorConfig) -> int:
     from rich.console import Console
 
@@ -83,7 +96,7 @@ def run(args: argparse.Namespace, _config: EstimatorConfig) -> int:
     loaded = argtypes.system_file("assign", args.config, console)
     if loaded is None:
         return 2
-    system, _ = loaded
+    system, estimator = loaded
     url = system.links.control
     if not url or any_port(url):
         print(f"mi20 assign: {args.config}: links.control: {url or 'empty'} does not say "
@@ -96,6 +109,10 @@ def run(args: argparse.Namespace, _config: EstimatorConfig) -> int:
                    else Reidentify(poses=_poses(args.set)))
     except ValueError as exc:
         print(f"mi20 assign: {exc}", file=sys.stderr)
+        return 2
+    problem = _off_field(message.poses, estimator)
+    if problem is not None:
+        print(f"mi20 assign: {problem}", file=sys.stderr)
         return 2
     try:
         answer = asyncio.run(_ask(system, url, message))

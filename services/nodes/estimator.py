@@ -14,7 +14,14 @@ from mi20.protocol import ssl_log, ssl_tracker
 from mi20.protocol.messages import Error, Reidentified, Reidentify, WheelsMessage, encode
 from mi20.protocol.ssl_tracker import TrackerSource
 from mi20.runtime.autoreid import AutoReidConfig
-from mi20.runtime.session import LatencyConfig, NotTracking, RuleNotMet, Session, UnknownRobot
+from mi20.runtime.session import (
+    LatencyConfig,
+    NotTracking,
+    OffField,
+    RuleNotMet,
+    Session,
+    UnknownRobot,
+)
 from mi20.services.latency import StageLatency
 from mi20.services.links import QUEUED, LinkOptions, Publisher, Responder, Subscriber
 from mi20.services.multicast import Group, Sender
@@ -126,6 +133,8 @@ class EstimatorService(Node):
             return Error("unknown-robot", str(exc))
         except RuleNotMet as exc:
             return Error("rule-not-met", str(exc))
+        except OffField as exc:
+            return Error("off-field", str(exc))
         return Reidentified(self.last.frame_number if self.last else 0, detail)
 
     def _record(self, kind: int, message, received_ns: int) -> None:

@@ -141,3 +141,30 @@ def test_settings_switched_off_switch_the_session_s_extras_off():
     on = Session(EstimatorConfig(), START, compensation=LatencyConfig(compensate=True),
                  autoreid=AutoReidConfig(enabled=True))
     assert on.compensation is not None and on.detector is not None
+
+
+def test_a_pose_off_the_field_is_refused_and_changes_nothing():
+    from mi20.runtime.session import OffField
+
+    session = Session(EstimatorConfig(), START)
+    before = session.estimator.own_bank.x.copy()
+    with pytest.raises(OffField, match=r"robot 2: x = 5 m is off the 2.2 x 1.8 m field \(a "
+                                       r"robot's centre stays within ±1.047 m\)"):
+        session.reidentify(poses=((1, Pose(0.2, 0.0, 0.0)), (2, Pose(5.0, 5.0, 0.0))))
+    assert (session.estimator.own_bank.x == before).all()
+
+
+def test_by_the_layout_rule_robots_in_play_far_from_their_spots_are_refused():
+    """Robots 1 and 2 crossed in play, nowhere near their spots: the least total distance
+    would hand out ids at random (2 crossed ids became 4); refused, naming the spot and how
+    far its robot stands, and nothing changes."""
+    session = Session(EstimatorConfig(), START)
+    session.track(VisionFrame(0.0, own=tuple(START.values())), 0.0)
+    in_play = (Pose(0.3, 0.6, 0.0), Pose(-0.2, -0.5, 0.0), Pose(0.8, -0.3, 0.0))
+    session.track(VisionFrame(0.1, own=in_play), 0.1)
+    before = session.estimator.own_bank.x.copy()
+    with pytest.raises(RuleNotMet, match=r"frame 0: no robot stands on robot \d's spot "
+                                         r"\(-?0\.\d{3}, 0\.000\): the one it would take is "
+                                         r"0\.\d{3} m away \(at most 0\.10 m\)"):
+        session.reidentify(by_rule=True)
+    assert (session.estimator.own_bank.x == before).all()
