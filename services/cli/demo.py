@@ -49,7 +49,7 @@ def _frames_table(demo: DemoRun) -> Table:
     )
     shown = demo.frames[max(0, first_touch - _BEFORE): first_touch + _AFTER + 1]
     table = Table(title=f"collision correction '{demo.mode}'", box=box.SIMPLE_HEAD,
-                  padding=(0, 1), caption="* a collision was corrected this frame")
+                  padding=(0, 1), caption=_caption(demo, shown))
     table.add_column("frame", justify="right")
     for robot_id in (1, 2):
         for column in ("true", "pred", "corr", "est"):
@@ -69,3 +69,12 @@ def _frames_table(demo: DemoRun) -> Table:
 
 def _cm(metres: float) -> str:
     return f"{metres * 100:.1f}"
+
+
+def _caption(demo: DemoRun, shown: list) -> str | None:
+    """The footnote of the rows shown: the star's meaning only where a star is printed."""
+    if any(f.state.robot(i).collided for f in shown for i in (1, 2)):
+        return "* a collision was corrected this frame"
+    if demo.mode is CollisionMode.OFF:
+        return "'off' corrects no collision: 'corr' is the prediction"
+    return None
