@@ -224,12 +224,12 @@ class LogFeed(_Versioned):
             self.playing = False
         else:
             if command.index >= len(self.frames):
-                return answer(False, f"frame {command.index} is past the log's last "
-                                     f"({len(self.frames) - 1})")
+                return answer(False, f"{command.index + 1} is past the log's end (it has "
+                                     f"{len(self.frames)} world states)")
             self.index = command.index
             self.moves += 1  # a frame being waited for is not the next one any more
         await self.bump()
-        return answer(True, f"{command.action} at frame {self.index}")
+        return answer(True, f"{command.action} at {self.index + 1} of {len(self.frames)}")
 
     def close(self) -> None:
         pass

@@ -255,6 +255,9 @@ def test_a_replayed_game_plays_pauses_and_seeks_to_its_contacts(browser, tmp_pat
             s.value = arguments[0]; s.dispatchEvent(new Event('input'));""", index)
         _until(browser, "return window.mi20.drawnFrame === arguments[0]",
                f"frame {busy.frame_number}", busy.frame_number)
+        # one numbering: the slider's position counts from 1, as the frames are counted
+        position = browser.find_element("id", "position").text
+        assert position == f"{index + 1} of {len(states)}", position
         contacts = browser.execute_script("return window.mi20.drawnContacts")
         assert [(c["x"], c["y"]) for c in contacts] == [tuple(p) for p in busy.contact_points]
         browser.find_element("id", "show-contact").click()

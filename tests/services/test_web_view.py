@@ -81,8 +81,10 @@ def test_a_log_seeks_plays_to_its_end_and_pauses():
         try:
             answer = await feed.handle(Playback("seek", 2))
             assert answer["ok"] and feed.latest()["frame_number"] == 2
+            assert answer["detail"] == "seek at 3 of 5"  # counted from 1, as the page does
             refused = await feed.handle(Playback("seek", 5))
-            assert not refused["ok"] and "past the log's last (4)" in refused["detail"]
+            assert not refused["ok"]
+            assert refused["detail"] == "6 is past the log's end (it has 5 world states)"
             await feed.handle(Playback("play"))
             async with feed.changed:  # played to the last frame, then stopped there
                 await asyncio.wait_for(feed.changed.wait_for(

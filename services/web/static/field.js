@@ -192,7 +192,10 @@ function showFigures(frame) {
   if (view.field.mode === "log") {
     const slider = $("slider");
     if (!view.sliding) slider.value = frame.index; // not while the operator holds it
-    $("position").textContent = `${frame.index} / ${view.field.frames - 1}`;
+    // counted from 1, as the frames are: the first of 152 is "1 of 152", the last "152 of 152"
+    const position = `${frame.index + 1} of ${view.field.frames}`;
+    $("position").textContent = position;
+    slider.setAttribute("aria-valuetext", position);
     $("play").textContent = frame.playing ? "Pause" : "Play";
   }
 }
