@@ -15,7 +15,7 @@ from rich.table import Table
 
 from mi20.estimator.settings import ConfigError, EstimatorConfig, load_config
 from mi20.services.cli import argtypes
-from mi20.services.system.replay import ReplayResult, read_log, replay
+from mi20.services.system.replay import REPRODUCED_WITHIN, ReplayResult, read_log, replay
 from mi20.services.system.single import stop_on_signals
 from mi20.services.system.supervisor import in_use
 from mi20.services.web.address import ViewAddressError
@@ -113,7 +113,8 @@ def _report(result: ReplayResult, args: argparse.Namespace, other, console: Cons
         why = result.error or "no mi20 meta message: this log holds no run mi20 can replay"
         console.print(f"mi20 replay: {args.log}: {why}", markup=False, soft_wrap=True)
         return 1
-    console.print(summary_table(result, args.log, other is not None))
+    links = result.recorded_by == "links"
+    console.print(summary_table(result, args.log, other is not None or links))
     if result.error:
         console.print(f"mi20 replay: {args.log}: {result.error}; everything before it was "
                       "replayed", markup=False, soft_wrap=True)
@@ -121,11 +122,9 @@ def _report(result: ReplayResult, args: argparse.Namespace, other, console: Cons
         console.print(f"mi20 replay: {args.log}: no world states to compare with "
                       f"({result.frames} frames replayed)", markup=False)
         return 1 if result.error or other is None else 0
-    if result.recorded_by == "links":  # heard on the links, maybe mid-game: compared only
-        console.print(f"mi20 replay: {result.identical} of {result.states} world states "
-                      "identical; recorded from the links (mi20 record), in the order they "
-                      "were heard there, so not expected bit for bit")
-        return 1 if result.error else 0
+    if links and other is None:  # heard on the links: compared by position and id
+        reproduces = _links_verdict(result, console)
+        return 1 if result.error or not reproduces else 0
     if other is None:
         if result.all_identical:
             console.print(f"mi20 replay: all {result.states} world states identical to the "
@@ -135,6 +134,34 @@ def _report(result: ReplayResult, args: argparse.Namespace, other, console: Cons
                           f"{result.states} world states differ from the recorded ones "
                           f"(the first in frame {result.first_difference})[/]")
     return 0 if not result.error and (other is not None or result.all_identical) else 1
+
+
+def _links_verdict(result: ReplayResult, console: Console) -> bool:
+    """Whether a log heard on the links (``mi20 record``) is reproduced, said in a line:
+    not bit for bit (the links' order is not the estimator's), but every id on the same
+    robot and every position within ``REPRODUCED_WITHIN``."""
+    worst = max(result.position_differences, default=0.0) * 1000
+    heard = ("recorded from the links (mi20 record), so compared by position and id, not "
+             "bit for bit")
+    if result.reproduces:
+        console.print(f"mi20 replay: reproduces the recorded run: every id on the same robot "
+                      f"in all {result.states} world states, positions within {worst:.1f} mm "
+                      f"(at most {REPRODUCED_WITHIN * 1000:g} mm); {heard}", soft_wrap=True)
+        return True
+    problems = []
+    if result.compared < result.states:
+        problems.append(f"{result.states - result.compared} recorded world states have "
+                        "none replayed for their frame")
+    if result.id_differences:
+        problems.append(f"an id is on another robot in {result.id_differences} of "
+                        f"{result.states} world states (the first in frame "
+                        f"{result.first_id_difference})")
+    if worst > REPRODUCED_WITHIN * 1000:
+        problems.append(f"positions differ by up to {worst:.1f} mm (at most "
+                        f"{REPRODUCED_WITHIN * 1000:g} mm)")
+    console.print(f"[red]mi20 replay: does not reproduce the recorded run: "
+                  f"{'; '.join(problems)}[/]; {heard}", soft_wrap=True)
+    return False
 
 
 def _pacer():
@@ -149,6 +176,8 @@ def _pacer():
 
 
 def summary_table(result: ReplayResult, path: Path, other: bool) -> Table:
+    """The replay's counts, and with ``other`` (another configuration, or a log heard on
+    the links) how the replayed world states differ from the recorded ones."""
     table = Table(title=f"Replay of {path} (recorded by mi20 {result.version or '?'}, "
                         f"{result.duration:.1f} s)")
     table.add_column("what")
@@ -165,7 +194,8 @@ def summary_table(result: ReplayResult, path: Path, other: bool) -> Table:
         table.add_row("position difference, mean / max (mm)", "",
                       f"{statistics.mean(diffs) * 1000:.1f} / {max(diffs) * 1000:.1f}"
                       if diffs else "-")
-        table.add_row("frames where an id is on another robot", "", str(result.id_differences))
+        table.add_row("world states with every id on the same robot", "",
+                      f"{result.compared - result.id_differences} of {result.states}")
         if result.truths:
             table.add_row("ID swaps against the truth", str(result.swaps_recorded.swaps),
                           str(result.swaps_replayed.swaps))

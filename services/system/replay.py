@@ -26,7 +26,14 @@ from mi20.protocol.messages import (
     encode,
 )
 from mi20.runtime.autoreid import AutoReidConfig
-from mi20.runtime.session import LatencyConfig, NotTracking, RuleNotMet, Session, UnknownRobot
+from mi20.runtime.session import (
+    LatencyConfig,
+    NotTracking,
+    OffField,
+    RuleNotMet,
+    Session,
+    UnknownRobot,
+)
 from mi20.world import VisionFrame, WorldState
 
 
@@ -46,6 +53,8 @@ class ReplayResult:
     first_difference: int | None = None  # frame number
     position_differences: list[float] = field(default_factory=list)
     id_differences: int = 0
+    compared: int = 0  # world states the replay gave for the recorded one's frame
+    first_id_difference: int | None = None  # frame number
     swaps_recorded: SwapCounter = field(default_factory=SwapCounter)
     swaps_replayed: SwapCounter = field(default_factory=SwapCounter)
     truths: int = 0
@@ -58,6 +67,19 @@ class ReplayResult:
     @property
     def all_identical(self) -> bool:
         return self.states > 0 and self.identical == self.states
+
+    @property
+    def reproduces(self) -> bool:
+        """Every recorded world state was given again, each id on the same robot and every
+        position within ``REPRODUCED_WITHIN``: the run as recorded, if not bit for bit."""
+        return (self.states > 0 and self.compared == self.states and not self.id_differences
+                and max(self.position_differences, default=0.0) <= REPRODUCED_WITHIN)
+
+
+#: How far (m) a replayed robot may stand from where it was recorded for the replay to
+#: reproduce the run (a log heard on the links: commands and frames heard in another order
+#: than the estimator took them move the estimate by a few millimetres).
+REPRODUCED_WITHIN = 0.01
 
 
 def read_log(path: Path) -> bytes:
@@ -153,7 +175,7 @@ def replay(data: bytes, config: EstimatorConfig | None = None,
                     result.replayed.append(replayed)
             elif record.type == ssl_log.MI20_CONTROL and isinstance(message, Reidentify):
                 # refused now as it was then, or because this estimator differs
-                with contextlib.suppress(NotTracking, UnknownRobot, RuleNotMet):
+                with contextlib.suppress(NotTracking, UnknownRobot, RuleNotMet, OffField):
                     session.reidentify(message.swap, message.poses, message.by_rule)
                 result.controls += 1
             elif record.type == ssl_log.MI20_TRUTH and isinstance(message, WorldState):
@@ -175,6 +197,7 @@ def _compare(result: ReplayResult, recorded: WorldState, replayed: WorldState | 
         if result.first_difference is None:
             result.first_difference = recorded.frame_number
         return
+    result.compared += 1
     if encode(replayed) == encode(recorded):
         result.identical += 1
     elif result.first_difference is None:
@@ -190,6 +213,8 @@ def _compare(result: ReplayResult, recorded: WorldState, replayed: WorldState | 
                                                               (mine[i].x, mine[i].y))) \
                 != robot_id:
             result.id_differences += 1
+            if result.first_id_difference is None:
+                result.first_id_difference = recorded.frame_number
             break
     if truth is not None:
         true = {r.id: r.pose for r in truth.own}

@@ -119,3 +119,69 @@ def test_the_log_records_the_settings_without_their_switches_and_replays_them():
     assert session.detector.settings == settings and session.compensation == compensation
     assert raw["autoreid"].keys() == {"window", "lag", "ratio", "max_lag", "min_samples",
                                       "min_difference", "speed_scale", "turn_scale"}
+
+
+def _as_heard_on_the_links(recorded, tmp_path, change):
+    """The run's log as ``mi20 record`` would have it: its meta message says ``links``, and
+    each recorded world state is ``change``d (heard in another order, the estimate moves
+    by millimetres: not one is identical bit for bit)."""
+    import msgpack
+
+    from mi20.protocol.messages import decode, encode
+
+    records = list(ssl_log.read(gzip.decompress(recorded.read_bytes())))
+    out = []
+    for record in records:
+        if record.type == ssl_log.MI20_META:
+            raw = msgpack.unpackb(record.data, raw=False)
+            data = msgpack.packb({**raw, "recorded_by": "links"}, use_bin_type=True,
+                                 use_single_float=False)
+            record = dataclasses.replace(record, data=data)
+        elif record.type == ssl_log.MI20_WORLD:
+            record = dataclasses.replace(record, data=encode(change(decode(record.data))))
+        out.append(record)
+    path = tmp_path / "links.log"
+    path.write_bytes(ssl_log.HEADER + b"".join(ssl_log.encode(r) for r in out))
+    return path
+
+
+def _moved(world, by=0.002):
+    from mi20.geometry import Pose
+
+    return dataclasses.replace(world, own=tuple(
+        dataclasses.replace(r, pose=Pose(r.pose.x + by, r.pose.y, r.pose.theta))
+        for r in world.own))
+
+
+def test_a_log_heard_on_the_links_that_replays_as_recorded_says_it_reproduces(
+        recorded, tmp_path, capsys):
+    """Not one world state identical, every one within 2 mm and every id the same: the
+    replay reproduces the run, and says so with the figures (it said '0 of N identical')."""
+    log = _as_heard_on_the_links(recorded, tmp_path, _moved)
+    assert main(["replay", str(log)]) == 0
+    out = " ".join(capsys.readouterr().out.split())
+    states = replay(read_log(log)).states
+    assert "identical, bit for bit │ 0 │" in out
+    assert f"world states with every id on the same robot │ │ {states} of {states}" in out
+    assert (f"mi20 replay: reproduces the recorded run: every id on the same robot in all "
+            f"{states} world states, positions within 2.0 mm (at most 10 mm)") in out
+
+
+def test_a_log_heard_on_the_links_with_ids_crossed_does_not_reproduce(
+        recorded, tmp_path, capsys):
+    """Robots 1 and 2 of the recorded states crossed from frame 60 on: exit 1, naming how
+    many states and the first frame."""
+    def crossed(world):
+        if world.frame_number < 60:
+            return world
+        ids = {1: 2, 2: 1}
+        own = sorted((dataclasses.replace(r, id=ids.get(r.id, r.id)) for r in world.own),
+                     key=lambda r: r.id)
+        return dataclasses.replace(world, own=tuple(own))
+
+    log = _as_heard_on_the_links(recorded, tmp_path, crossed)
+    assert main(["replay", str(log)]) == 1
+    out = " ".join(capsys.readouterr().out.split())
+    assert "mi20 replay: does not reproduce the recorded run: an id is on another robot in " \
+        in out
+    assert "world states (the first in frame 60)" in out
