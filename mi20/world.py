@@ -137,6 +137,9 @@ class WorldState:
         The own robots when the next command acts, if latency is compensated.
     contact_points : tuple of (float, float)
         Where the correction's contacts touched this frame (m; at most 256 are kept).
+    in_doubt : tuple of int
+        Own robots whose ids are in doubt (sorted): all were lost and came back without a
+        frame that met the start rule, until they are re-identified.
     """
 
     timestamp: float
@@ -150,6 +153,7 @@ class WorldState:
     budget_hit: bool = False
     ahead: Ahead | None = None
     contact_points: tuple[tuple[float, float], ...] = ()
+    in_doubt: tuple[int, ...] = ()
 
     def robot(self, robot_id: int) -> RobotState:
         """The own robot with this id."""

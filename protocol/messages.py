@@ -171,6 +171,8 @@ def _to_wire(message: Message) -> dict:
             wire["contact_points"] = [list(p) for p in message.contact_points]
         if message.budget_hit:
             wire["budget_hit"] = True
+        if message.in_doubt:  # own robots whose ids are in doubt, when any are
+            wire["in_doubt"] = list(message.in_doubt)
         if message.ahead is not None:  # latency compensation's prediction, when asked for
             wire["ahead"] = {"horizon": message.ahead.horizon,
                              "robots": [robot(r, "own") for r in message.ahead.own]}
@@ -431,7 +433,7 @@ def _parse_ahead(raw) -> Ahead:
 
 def _parse_world(raw) -> WorldState:
     _fields(raw, "", {"type", "version", "frame_number", "timestamp", "robots", "ball"},
-            {"t_received", "contacts", "budget_hit", "ahead", "contact_points"})
+            {"t_received", "contacts", "budget_hit", "ahead", "contact_points", "in_doubt"})
     own, opponents, seen = [], [], set()
     for k, value in enumerate(_list(raw, "robots", "", 2 * MAX_ROBOTS)):
         path = f"robots[{k}]"
@@ -464,7 +466,23 @@ def _parse_world(raw) -> WorldState:
                        for k, value in enumerate(listed))
     return WorldState(_timestamp(raw), _integer(raw, "frame_number", "", 0, 1 << 62),
                       tuple(own), tuple(opponents), ball, contacts, t_received=_received(raw),
-                      budget_hit=budget_hit, ahead=ahead, contact_points=points)
+                      budget_hit=budget_hit, ahead=ahead, contact_points=points,
+                      in_doubt=_in_doubt(raw, {r.id for r in own}) if "in_doubt" in raw else ())
+
+
+def _in_doubt(raw, own: set[int]) -> tuple[int, ...]:
+    """The ids in doubt: own robots of this world state, each once, sorted."""
+    listed = _list(raw, "in_doubt", "", MAX_ROBOTS)
+    if not listed:
+        raise ProtocolError("in_doubt", "leave it out when no id is in doubt")
+    ids = []
+    for k, value in enumerate(listed):
+        if not isinstance(value, int) or isinstance(value, bool) or value not in own:
+            raise ProtocolError(f"in_doubt[{k}]", "must be the id of an own robot listed")
+        ids.append(value)
+    if ids != sorted(set(ids)):
+        raise ProtocolError("in_doubt", "ids must be distinct and sorted")
+    return tuple(ids)
 
 
 def _point(value, path: str) -> tuple[float, float]:

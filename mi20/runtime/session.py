@@ -16,7 +16,7 @@ from mi20.runtime.autoreid import AutoReidConfig, SwapDetector
 from mi20.runtime.command_history import CommandHistory
 from mi20.runtime.compensation import MAX_HORIZON, LatencyConfig, ahead
 from mi20.runtime.start import labelled, line_up, off_field, off_spots, on_spots
-from mi20.world import Ahead, VisionFrame, WorldState
+from mi20.world import Ahead, Visibility, VisionFrame, WorldState
 
 log = logging.getLogger(__name__)
 
@@ -81,6 +81,10 @@ class Session:
         self.restarts = 0  # times the source's clock went back and tracking began again
         self.dropped = 0  # frames refused (out of order)
         self.horizons_clamped = 0  # predictions that would have gone too far (or back)
+        # every own robot was lost: the next frames are checked against the start rule
+        self.all_lost = False
+        self.in_doubt: frozenset[int] = frozenset()  # ids given without the rule, after
+        self.rule_reapplied = 0  # times the start rule gave the ids again after all were lost
 
     @property
     def waiting(self) -> str:
@@ -130,19 +134,63 @@ class Session:
         if self.estimator.time is not None and \
                 frame.timestamp < self.estimator.time - RESTART_AFTER:
             self._restart(frame)
+        # robots put back after all were lost stand where they were put: no command of
+        # the time they were lost moves them on this frame
+        placed = self.all_lost and bool(frame.own) and self._after_all_lost(frame)
         try:
-            world = self.estimator.step(frame, self.history.at(frame.timestamp))
+            world = self.estimator.step(frame, {} if placed else
+                                        self.history.at(frame.timestamp))
         except ValueError as exc:  # a frame out of order: counted, not fatal
             self.dropped += 1
             log.warning("frame %d dropped: %s", frame.frame_number, exc)
             return None
         if self.compensation is not None:
             world = self._ahead(world, frame, now)
+        if self.in_doubt:
+            world = dataclasses.replace(world, in_doubt=tuple(sorted(self.in_doubt)))
+        self.all_lost = self.all_lost or _every_one_lost(world)
         self.last = dataclasses.replace(world, t_received=frame.t_received)
         self.frame = frame
         if self.detector is not None:
             self._check_labels(world)
         return self.last
+
+    def _after_all_lost(self, frame: VisionFrame) -> bool:
+        """The first frames that show own robots after all were lost (a kick-off after a
+        goal, the cameras restarted): the ids by the start rule where the frame meets it,
+        else the lost tracks take the detections and their ids are in doubt, for the wiggle
+        and a re-identification to settle."""
+        tracked = self.estimator.own.ids
+        poses, why_not = self._rule_poses(frame, len(tracked))
+        if poses is not None and set(poses) <= set(tracked):
+            self.estimator.reidentify(poses)
+            self.all_lost, self.in_doubt = False, frozenset()
+            self.rule_reapplied += 1
+            if self.detector is not None:
+                self.detector.forget()
+            log.warning("every own robot was lost; frame %d meets the start rule: robots %s "
+                        "identified by it again", frame.frame_number,
+                        ", ".join(map(str, sorted(poses))))
+            return True
+        if len(frame.own) >= len(tracked):  # all back, and not as the rule needs them
+            self.all_lost = False
+        if self.in_doubt != frozenset(tracked):
+            self.in_doubt = frozenset(tracked)
+            log.warning("every own robot was lost, and frame %d does not meet the start rule "
+                        "(%s): robots %s take the detections nearest their last poses, their "
+                        "ids in doubt until re-identified", frame.frame_number, why_not,
+                        ", ".join(map(str, sorted(tracked))))
+        return False
+
+    def _rule_poses(self, frame: VisionFrame,
+                    count: int) -> tuple[dict[int, Pose] | None, str]:
+        """The ids this frame's own robots get by the start rule, or None and why not."""
+        if self.from_ids or self.start_poses is None:
+            poses = self._labelled_or_in_a_row(frame, count)
+            return poses, (f"{len(frame.own)} own robots seen, {self.waiting} needed"
+                           if poses is None else "")
+        problem = off_spots(frame.own, self.start_poses)
+        return (None, problem) if problem else (on_spots(frame.own, self.start_poses), "")
 
     def _check_labels(self, world: WorldState) -> None:
         """Swap two ids whose tracks move as each other's robot was told to (the next
@@ -275,6 +323,7 @@ class Session:
             detail = ("by the start rule, " if by_rule else "") + "set " + ", ".join(
                 f"robot {i} to ({p.x:.3f}, {p.y:.3f}, {p.theta:.3f})" for i, p in poses)
         log.warning("re-identified: %s", detail)
+        self.in_doubt -= set(swap if swap is not None else (i for i, _ in poses))
         if self.detector is not None:
             self.detector.forget()
         return detail
@@ -314,6 +363,11 @@ class Session:
         if unknown:
             raise UnknownRobot(f"robot {unknown[0]} is not tracked")
         return poses
+
+
+def _every_one_lost(world: WorldState) -> bool:
+    """Whether every own robot of this world state is lost (and there is one)."""
+    return bool(world.own) and all(r.visibility is Visibility.LOST for r in world.own)
 
 
 class RuleNotMet(ValueError):

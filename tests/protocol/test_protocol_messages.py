@@ -202,3 +202,16 @@ def test_a_re_identification_is_exactly_one_of_swap_set_and_rule():
         messages.Reidentify(swap=(1, 2), by_rule=True)
     with pytest.raises(ValueError, match="exactly one"):
         messages.Reidentify()
+
+
+def test_ids_in_doubt_travel_only_when_there_are_some_and_are_checked():
+    world = MESSAGES["world_contacts"]
+    own = [r.id for r in world.own]
+    doubted = dataclasses.replace(world, in_doubt=tuple(own))
+    assert decode(encode(doubted)).in_doubt == tuple(own)
+    assert "in_doubt" not in msgpack.unpackb(encode(world))
+    for bad, field in (([], "in_doubt"), ([99], "in_doubt[0]"), ([True], "in_doubt[0]"),
+                       ([own[0], own[0]], "in_doubt")):
+        with pytest.raises(ProtocolError) as caught:
+            decode(_world(in_doubt=bad))
+        assert caught.value.field == field

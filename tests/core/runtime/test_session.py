@@ -1,6 +1,9 @@
 """The estimator's run without I/O: start rules, a clock that goes back, latency
 compensation's clock, tracker times; this PC's time passed in."""
 
+import itertools
+import math
+
 import pytest
 
 from mi20.estimator.motion import Control
@@ -168,3 +171,87 @@ def test_by_the_layout_rule_robots_in_play_far_from_their_spots_are_refused():
                                          r"0\.\d{3} m away \(at most 0\.10 m\)"):
         session.reidentify(by_rule=True)
     assert (session.estimator.own_bank.x == before).all()
+
+
+def _lose_everyone(session, start, until, step=0.05):
+    """Frames with no own robot from ``start`` to ``until`` (s): every track is lost."""
+    t = start
+    while t < until:
+        session.track(VisionFrame(t), t)
+        t += step
+    return t
+
+
+def _drive(session, t, waypoints, step=0.05, speed=0.5):
+    """Frames of the robots driving straight from waypoint to waypoint at ``speed`` (m/s),
+    then standing still for half a second; the time after the last."""
+    for a, b in itertools.pairwise(waypoints):
+        far = max(math.dist((p.x, p.y), (q.x, q.y)) for p, q in zip(a, b, strict=True))
+        steps = max(1, math.ceil(far / (speed * step)))
+        for k in range(1 if t else 0, steps + 1):
+            f = k / steps
+            own = tuple(Pose(p.x + f * (q.x - p.x), p.y + f * (q.y - p.y), 0.0)
+                        for p, q in zip(a, b, strict=True))
+            session.track(VisionFrame(t, own=own), t)
+            t += step
+    for _ in range(10):
+        session.track(VisionFrame(t, own=waypoints[-1]), t)
+        t += step
+    return t
+
+
+def test_robots_all_lost_and_put_back_on_their_spots_get_their_ids_by_the_rule(caplog):
+    """A kick-off after a goal: robots 1 and 3 were lost each near the other's spot, and
+    the lost tracks would take the detections nearest their last poses (1 and 3 swapped);
+    the frame that shows them back on their spots meets the rule, and it gives the ids."""
+    session = Session(EstimatorConfig(), START)
+    t = _drive(session, 0.0, [tuple(START.values()),  # 1 and 3 round 2 to each other's spot
+                              (Pose(-0.5, 0.4, 0.0), Pose(0.0, 0.0, 0.0), Pose(0.5, -0.4, 0.0)),
+                              (Pose(0.45, 0.4, 0.0), Pose(0.0, 0.0, 0.0), Pose(-0.45, -0.4, 0.0)),
+                              (Pose(0.45, 0.05, 0.0), Pose(0.0, 0.0, 0.0),
+                               Pose(-0.45, -0.05, 0.0))])
+    assert {r.id: round(r.pose.x, 2) for r in session.last.own} == {1: 0.45, 2: 0.0, 3: -0.45}
+    t = _lose_everyone(session, t, t + 1.0)
+    assert all(r.visibility == "lost" for r in session.last.own)
+    with caplog.at_level("WARNING", logger="mi20.runtime.session"):
+        back = session.track(VisionFrame(t, own=tuple(START.values())[::-1]), t)
+    assert {r.id: round(r.pose.x, 2) for r in back.own} == {1: -0.5, 2: 0.0, 3: 0.5}
+    assert back.in_doubt == () and session.rule_reapplied == 1
+    assert "every own robot was lost; frame 0 meets the start rule: robots 1, 2, 3 " \
+           "identified by it again" in caplog.text
+    later = session.track(VisionFrame(t + 0.05, own=tuple(START.values())), t + 0.05)
+    assert {r.id: round(r.pose.x, 2) for r in later.own} == {1: -0.5, 2: 0.0, 3: 0.5}
+
+
+def test_robots_all_lost_that_come_back_elsewhere_keep_their_ids_in_doubt(caplog):
+    """Back, but not on their spots (the cameras restarted mid-game): the lost tracks take
+    the detections and their ids are in doubt, in every world state, until re-identified."""
+    session = Session(EstimatorConfig(), START)
+    session.track(VisionFrame(0.0, own=tuple(START.values())), 0.0)
+    t = _lose_everyone(session, 0.05, 1.0)
+    elsewhere = (Pose(-0.5, 0.5, 0.0), Pose(0.0, 0.5, 0.0), Pose(0.5, 0.5, 0.0))
+    with caplog.at_level("WARNING", logger="mi20.runtime.session"):
+        back = session.track(VisionFrame(t, own=elsewhere), t)
+    assert back.in_doubt == (1, 2, 3) and session.rule_reapplied == 0
+    assert "frame 0 does not meet the start rule (no robot stands on robot " in caplog.text
+    assert "their ids in doubt until re-identified" in caplog.text
+    again = session.track(VisionFrame(t + 0.05, own=elsewhere), t + 0.05)
+    assert again.in_doubt == (1, 2, 3)
+    session.reidentify(swap=(1, 2))  # the operator looked: 1 and 2 are settled
+    assert session.track(VisionFrame(t + 0.1, own=elsewhere), t + 0.1).in_doubt == (3,)
+    session.reidentify(poses=((3, Pose(0.5, 0.5, 0.0)),))
+    assert session.track(VisionFrame(t + 0.15, own=elsewhere), t + 0.15).in_doubt == ()
+
+
+def test_a_line_up_after_all_were_lost_waits_for_the_whole_row():
+    """Left to right: robots coming back one by one are in doubt; the first frame with the
+    whole row gives the ids again from left to right."""
+    session = Session(EstimatorConfig(), None, line_up=2)
+    session.track(VisionFrame(0.0, own=(Pose(-0.4, 0.0, 0.0), Pose(0.4, 0.0, 0.0))), 0.0)
+    t = _lose_everyone(session, 0.05, 1.0)
+    one = session.track(VisionFrame(t, own=(Pose(0.3, -0.2, 0.0),)), t)
+    assert one.in_doubt == (1, 2)
+    row = (Pose(0.3, -0.2, 0.0), Pose(-0.3, -0.2, 0.0))
+    both = session.track(VisionFrame(t + 0.05, own=row), t + 0.05)
+    assert both.in_doubt == () and session.rule_reapplied == 1
+    assert {r.id: round(r.pose.x, 2) for r in both.own} == {1: -0.3, 2: 0.3}
