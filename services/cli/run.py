@@ -117,7 +117,8 @@ def world_table(world, truth: dict[int, Pose], swapped: set[int], title: str) ->
         table.add_row(str(robot.id), f"{100 * robot.pose.x:6.1f} {100 * robot.pose.y:6.1f}",
                       f"{100 * true.x:6.1f} {100 * true.y:6.1f}" if true else "-",
                       str(robot.visibility), "yes" if robot.collided else "",
-                      "[red]SWAP[/]" if robot.id in swapped else "[green]ok[/]")
+                      "[red]SWAP[/]" if robot.id in swapped
+                      else "[yellow]in doubt[/]" if robot.id in world.in_doubt else "[green]ok[/]")
     return table
 
 

@@ -169,6 +169,12 @@ class EstimatorService(Node):
                             if session.horizons_clamped else ""))
         if session.auto_swaps:
             notes.append(f"{session.auto_swaps} swaps repaired by commanded motion")
+        if session.in_doubt:
+            notes.append(f"ids of robots {', '.join(map(str, sorted(session.in_doubt)))} in "
+                         "doubt (all were lost and came back off the start rule: mi20 assign)")
+        if session.rule_reapplied:
+            notes.append(f"ids given by the start rule again {session.rule_reapplied} times "
+                         "after all robots were lost")
         if session.restarts:
             notes.append(f"{session.restarts} restarts (the source's clock went back)")
         if self.control is not None and self.control.answered:

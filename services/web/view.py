@@ -67,6 +67,7 @@ def frame_message(world: WorldState, truth: WorldState | None, figures: Figures,
         "opponents": [_robot(r) for r in world.opponents],
         "ball": ball, "contacts": world.contacts,
         "contact_points": [list(p) for p in world.contact_points],
+        "in_doubt": list(world.in_doubt),
         "truth": None if truth is None else {
             "own": [{"id": r.id, "x": r.pose.x, "y": r.pose.y, "theta": r.pose.theta}
                     for r in truth.own],

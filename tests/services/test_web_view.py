@@ -2,6 +2,7 @@
 figures, and a log's frames played, paused and sought."""
 
 import asyncio
+import dataclasses
 import math
 
 import pytest
@@ -131,3 +132,11 @@ def test_a_seek_while_playing_is_shown_and_played_on_from():
         finally:
             playing.cancel()
     asyncio.run(scenario())
+
+
+def test_a_frame_carries_the_ids_in_doubt_for_the_page():
+    world = WorldState(0.0, 0, (_robot(1, 0.1, 0.0), _robot(2, 0.4, 0.0)), (), None, 0,
+                       in_doubt=(1, 2))
+    assert frame_message(world, None, FIGURES)["in_doubt"] == [1, 2]
+    assert frame_message(dataclasses.replace(world, in_doubt=()), None,
+                         FIGURES)["in_doubt"] == []

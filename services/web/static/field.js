@@ -102,15 +102,17 @@ function label(text, px, py, colour) {
   ctx.fillText(text, px, py - view.field.robot.half_width * view.scale - 9);
 }
 
-function drawOwn(robot) {
+function drawOwn(robot, doubted) {
   const colours = { seen: "#42a5f5", coasting: "rgba(66,165,245,0.45)", lost: "#8d8d8d" };
   const outline = robot.swapped ? "#ff1744" : view.selected === robot.id ? "#ffffff" : "#0d47a1";
   const [px, py] = box(robot.x, robot.y, robot.theta, colours[robot.visibility] || "#42a5f5",
                        outline, robot.swapped || view.selected === robot.id ? 3 : 1.5,
                        robot.visibility === "lost" ? [4, 3] : []);
-  label(String(robot.id), px, py, robot.swapped ? "#ff8a80" : "#e3f2fd");
+  const doubt = doubted.has(robot.id); // all were lost and came back off the start rule
+  label(doubt ? `${robot.id}?` : String(robot.id), px, py,
+        robot.swapped ? "#ff8a80" : doubt ? "#ffd54f" : "#e3f2fd");
   view.drawn.push({ team: "own", id: robot.id, x: robot.x, y: robot.y, px, py,
-                    visibility: robot.visibility });
+                    visibility: robot.visibility, doubt });
 }
 
 function drawOpponent(robot) {
@@ -153,7 +155,8 @@ function draw() {
     }
   }
   frame.opponents.forEach(drawOpponent);
-  frame.own.forEach(drawOwn);
+  const doubted = new Set(frame.in_doubt || []);
+  frame.own.forEach((robot) => drawOwn(robot, doubted));
   if ($("show-contact").checked) {
     frame.own.filter((r) => r.collided).forEach(drawContactPoses);
   }
@@ -185,6 +188,9 @@ function showFigures(frame) {
   $("contacts").textContent = frame.contacts;
   $("corrected").textContent = f.corrected;
   $("swaps").textContent = frame.truth ? f.swaps : "no truth";
+  const doubt = frame.in_doubt || [];
+  $("doubt").textContent = doubt.length ? `${doubt.join(", ")} (re-identify)` : "none";
+  $("doubt").className = doubt.length ? "warn" : "";
   const rows = Object.entries(f.latency).map(
     ([stage, pair]) => `<tr><th>${stage}</th><td>${ms(pair)}</td></tr>`);
   $("latency").innerHTML = rows.length ? rows.join("")
