@@ -275,3 +275,47 @@ def test_a_replayed_game_plays_pauses_and_seeks_to_its_contacts(browser, tmp_pat
         assert show.interrupt() == 0, "".join(show.output)
     finally:
         show.kill()
+
+
+@pytest.mark.timeout(300)
+def test_ids_in_doubt_are_drawn_with_a_question_mark_and_listed(browser, tmp_path):
+    """A recorded game whose robots were all lost and came back off their spots: the page
+    draws each id in doubt as '1?' and lists them in the panel."""
+    from mi20.estimator.settings import EstimatorConfig
+    from mi20.geometry import Pose
+    from mi20.protocol import ssl_log
+    from mi20.protocol.messages import encode
+    from mi20.services.recorder import Recorder, meta_of
+    from mi20.world import VisionFrame
+
+    start = {1: Pose(-0.5, 0.0, 0.0), 2: Pose(0.5, 0.0, 0.0)}
+    log = tmp_path / "lost.log"
+    recorder = Recorder(log)
+    recorder.write(ssl_log.MI20_META, meta_of(EstimatorConfig(), start), 0)
+    elsewhere = (Pose(-0.5, 0.6, 0.0), Pose(0.5, 0.6, 0.0))
+    frames = [tuple(start.values())] + [()] * 30 + [elsewhere] * 10
+    for k, own in enumerate(frames):
+        recorder.write(ssl_log.MI20_VISION, encode(VisionFrame(k / 30, own=own,
+                                                               frame_number=k)),
+                       int(k / 30 * 1e9))
+    recorder.close()
+    show = Mi20("replay", str(log), "--ui", "127.0.0.1:0")
+    try:
+        browser.get(show.url())
+        _until(browser, "return window.mi20.frame && window.mi20.field.mode === 'log'",
+               "the log's first frame")
+        browser.execute_script("""const s = document.getElementById('slider');
+            s.value = arguments[0]; s.dispatchEvent(new Event('input'));""", len(frames) - 1)
+        _until(browser, "return window.mi20.drawnFrame === arguments[0]", "the last frame",
+               len(frames) - 1)
+        drawn = browser.execute_script("return window.mi20.drawn")
+        assert {d["id"]: d["doubt"] for d in drawn if d["team"] == "own"} == {1: True, 2: True}
+        assert browser.find_element("id", "doubt").text == "1, 2 (re-identify)"
+        browser.execute_script("""const s = document.getElementById('slider');
+            s.value = 0; s.dispatchEvent(new Event('input'));""")
+        _until(browser, "return window.mi20.drawnFrame === 0", "the first frame")
+        assert browser.find_element("id", "doubt").text == "none"
+        # the log holds frames only, no world state to compare with: exit 1, as it says
+        assert show.interrupt() == 1, "".join(show.output)
+    finally:
+        show.kill()
