@@ -44,6 +44,7 @@ class FiraSimRadio:
         self.frames_written = 0
         self.write_errors = 0
         self.last_error: str | None = None
+        self._due = -float("inf")  # loop time of the next tick: a period after the last packet
 
     def state(self) -> RadioState:
         return RadioState(self.port_url, self.frames_written, True, True, self.write_errors,
@@ -57,15 +58,17 @@ class FiraSimRadio:
         return self._send(self.broadcaster.tick_commands(asyncio.get_running_loop().time()))
 
     async def run(self, stop: asyncio.Event) -> None:
-        """Send on every tick until ``stop`` is set, then stop every robot."""
+        """Send a tick whenever ``period`` went by without a packet, until ``stop`` is set,
+        then stop every robot (the tick as ``RfService.run``'s)."""
         loop = asyncio.get_running_loop()
-        next_tick = loop.time()
+        self._due = loop.time()
         try:
             while not stop.is_set():
-                self._send(self.broadcaster.tick_commands(loop.time()))
-                next_tick += self.period
+                if loop.time() >= self._due:
+                    self._due = max(self._due + self.period, loop.time())
+                    self._send(self.broadcaster.tick_commands(loop.time()))
                 with contextlib.suppress(TimeoutError):
-                    await asyncio.wait_for(stop.wait(), max(0.0, next_tick - loop.time()))
+                    await asyncio.wait_for(stop.wait(), max(0.0, self._due - loop.time()))
         finally:
             self._send(self.broadcaster.stop_commands())
             self.socket.close()
@@ -88,4 +91,6 @@ class FiraSimRadio:
                             self.write_errors)
             return False
         self.frames_written += 1
+        with contextlib.suppress(RuntimeError):  # (no loop: a stop sent after it closed)
+            self._due = asyncio.get_running_loop().time() + self.period
         return True

@@ -138,8 +138,10 @@ class RadioState:
 
 
 class RfService:
-    """Writes the broadcaster's frames to the serial port every ``period`` seconds. The port
-    is opened at start and, while it cannot be, tried again every ``retry_every`` seconds."""
+    """Writes the broadcaster's frames to the serial port: each new command at once
+    (``send_now``), and the latest (or stop) whenever ``period`` seconds went by without a
+    frame. The port is opened at start and, while it cannot be, tried again every
+    ``retry_every`` seconds."""
 
     def __init__(self, port_url: str, period: float = 1 / 60, stale_after: float = 0.1,
                  baudrate: int = 115200, retry_every: float = 0.25) -> None:
@@ -159,6 +161,7 @@ class RfService:
         self._next_open = -math.inf  # loop time of the next attempt to open the port
         self._writing = asyncio.Lock()  # one frame on the wire at a time
         self._closed = False  # set once the final stop frame has gone out
+        self._due = -math.inf  # loop time of the next tick: a period after the last frame
 
     def state(self) -> RadioState:
         return RadioState(self.port_url, self.frames_written, self.port is not None,
@@ -173,19 +176,24 @@ class RfService:
         return await self._write(self.broadcaster.tick(asyncio.get_running_loop().time()))
 
     async def run(self, stop: asyncio.Event) -> None:
-        """Broadcast until ``stop`` is set, then send stop to every robot and close."""
+        """Broadcast until ``stop`` is set, then send stop to every robot and close. A tick
+        comes ``period`` after the last frame written, not on a clock of its own: commands
+        arriving every period are each sent at once and no tick falls between them (a
+        fixed tick locks in phase with a camera of the same rate and lands in the middle
+        of each frame's way to the radio: a third of a millisecond on every frame)."""
         loop = asyncio.get_running_loop()
-        next_tick = loop.time()
+        self._due = loop.time()
         try:
             while not stop.is_set():
                 if self.port is None:  # at start, and after the dongle went away
                     async with self._writing:
                         if not self._closed:
                             await self._open_locked()
-                await self._write(self.broadcaster.tick(loop.time()))
-                next_tick += self.period
+                if loop.time() >= self._due:
+                    self._due = max(self._due + self.period, loop.time())
+                    await self._write(self.broadcaster.tick(loop.time()))
                 with contextlib.suppress(TimeoutError):  # the tick's wait, cut short by stop
-                    await asyncio.wait_for(stop.wait(), max(0.0, next_tick - loop.time()))
+                    await asyncio.wait_for(stop.wait(), max(0.0, self._due - loop.time()))
         finally:
             self._next_open = -math.inf  # the last frame, stop, may try the port at once
             await self._write(self.broadcaster.stop())
@@ -243,6 +251,7 @@ class RfService:
             if written < len(data):  # the dongle is not draining: wait for it elsewhere
                 await _finish_in_thread(self.port.write, data[written:])
             self.frames_written += 1
+            self._due = asyncio.get_running_loop().time() + self.period  # the next tick
             return True
         except (serial.SerialException, OSError) as exc:
             if self.port is not None:

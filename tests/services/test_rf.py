@@ -328,3 +328,47 @@ def test_a_port_not_open_yet_is_warned_about_only_once_it_stays_closed(caplog):
         missing._failed(OSError("No such file or directory"))
     [record] = caplog.records
     assert "/dev/ttyDOESNOTEXIST" in record.getMessage() and "(4 failures)" in record.getMessage()
+
+
+@pytest.mark.asyncio
+async def test_commands_every_period_are_each_one_frame_with_no_tick_between():
+    """A decision module answering a camera of the radio's rate: each command is sent at once
+    and the tick waits a period after it, so no tick frame lands between two commands (a
+    tick on its own clock did, in the middle of every frame's way to the radio)."""
+    loop = asyncio.get_running_loop()
+    heard = 0
+    got_frame = asyncio.Event()
+
+    async def dongle(reader, writer):
+        nonlocal heard
+        receiver = RadioReceiver()
+        while data := await reader.read(256):
+            heard += len(receiver.feed(data))
+            got_frame.set()
+        writer.close()
+
+    async def until_heard(count):
+        while heard < count:
+            got_frame.clear()
+            await got_frame.wait()
+
+    server = await asyncio.start_server(dongle, "127.0.0.1", 0)
+    port = server.sockets[0].getsockname()[1]
+    period, commands = 0.1, 8
+    rf = RfService(f"socket://127.0.0.1:{port}", period=period, stale_after=1.0)
+    rf.command(GO)
+    stop = asyncio.Event()
+    task = asyncio.create_task(rf.run(stop))
+    await asyncio.wait_for(until_heard(1), 3.0)  # the first tick, at start
+    start = loop.time()
+    for k in range(commands):  # half a period out of phase with a tick on its own clock
+        await asyncio.sleep(max(0.0, start + (k + 0.5) * period - loop.time()))  # the pace
+        rf.command(GO)
+        assert await rf.send_now()
+    ticks = rf.frames_written - 1 - commands
+    stop.set()
+    await asyncio.wait_for(task, 3.0)
+    server.close()
+    await server.wait_closed()
+    # a fixed tick would add one a period (8); a late wake-up on a loaded machine, a few
+    assert ticks <= 2, f"{ticks} tick frames between {commands} commands a period apart"
