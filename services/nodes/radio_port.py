@@ -1,5 +1,6 @@
-"""The RF broadcaster: wheel commands in, one radio frame per control tick out, to a serial
-port opened by pyserial URL (a device path for the real dongle, ``socket://`` for the mock).
+"""The RF broadcaster: wheel commands in, radio frames out (each new command at once, and a
+tick whenever a period went by without a frame), to a serial port opened by pyserial URL (a
+device path for the real dongle, ``socket://`` for the mock).
 
 ``Broadcaster`` is the sans-I/O part: it keeps the latest commands and, each tick, says what
 to send; commands older than ``stale_after`` (100 ms) turn into a stop for every robot it has
