@@ -26,7 +26,9 @@ async def test_the_robots_collide_keep_their_ids_and_are_stopped_at_the_end():
     assert summary.frames > 60  # about 30 frames/s reached the estimator
     assert summary.corrected_frames > 5  # the pairs met and pushed
     assert summary.swaps == 0
-    assert summary.rf_frames > 100  # the radio ticks faster than the camera
+    # each command at once, and a tick between two (the radio's period is half the
+    # camera's): robots go no longer than a period without a frame
+    assert summary.rf_frames > 1.3 * radio.wheels.received
     assert summary.robots_stopped
     # every stage saw nearly every frame, each later than the one before it
     p50 = [summary.stages[name].percentiles()[0] for name in STAGES]
