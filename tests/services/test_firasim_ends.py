@@ -33,6 +33,35 @@ def test_a_firasim_url_is_host_and_port():
             firasim_address(bad)
 
 
+
+@pytest.mark.asyncio
+async def test_commands_every_period_are_each_one_packet_with_no_tick_between():
+    """As the serial broadcaster (test_rf): the tick waits a period after the last packet,
+    so commands a period apart are one packet each."""
+    loop = asyncio.get_running_loop()
+    transport, fake = await loop.create_datagram_endpoint(FakeFiraSim,
+                                                          local_addr=("127.0.0.1", 0))
+    period, commands = 0.1, 8
+    radio = FiraSimRadio(f"firasim://127.0.0.1:{transport.get_extra_info('sockname')[1]}",
+                         yellow=True, period=period, stale_after=1.0)
+    go = WheelsMessage(0.0, ((1, 0.5, 0.5),))
+    radio.command(go)
+    stop = asyncio.Event()
+    running = asyncio.create_task(radio.run(stop))
+    try:
+        await asyncio.wait_for(fake.packets.get(), 5.0)  # the first tick, at start
+        start = loop.time()
+        for k in range(commands):  # half a period out of phase with a tick on its own clock
+            await asyncio.sleep(max(0.0, start + (k + 0.5) * period - loop.time()))  # pace
+            radio.command(go)
+            assert await radio.send_now()
+        ticks = radio.frames_written - 1 - commands
+    finally:
+        stop.set()
+        await asyncio.wait_for(running, 5.0)
+        transport.close()
+    assert ticks <= 2, f"{ticks} tick packets between {commands} commands a period apart"
+
 @pytest.mark.asyncio
 async def test_the_broadcaster_drives_firasim_s_yellow_team_and_stops_it():
     loop = asyncio.get_running_loop()
