@@ -180,8 +180,8 @@ class RfService:
         """Broadcast until ``stop`` is set, then send stop to every robot and close. A tick
         comes ``period`` after the last frame written, not on a clock of its own: commands
         arriving every period are each sent at once and no tick falls between them (a
-        fixed tick locks in phase with a camera of the same rate and lands in the middle
-        of each frame's way to the radio: a third of a millisecond on every frame)."""
+        fixed tick locked in phase with a camera of the same rate and, on most frames, landed
+        in the middle of the frame's way to the radio: a third of a millisecond each)."""
         loop = asyncio.get_running_loop()
         self._due = loop.time()
         try:
