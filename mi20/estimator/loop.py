@@ -18,6 +18,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from mi20 import jit
 from mi20.collision.correction import (
     CollisionMode,
     FrameBodies,
@@ -195,6 +196,7 @@ class Estimator:
         FrameResult
             The world state and every stage's value.
         """
+        jit.switch_if_offered()  # compiled kernels loaded in the background go in here
         marks = [clock()] if clock else []
         prediction = self.predict(frame.timestamp, controls or {})
         marks += [clock()] if clock else []

@@ -59,7 +59,8 @@ def run(args: argparse.Namespace, _config: EstimatorConfig) -> int:
             console.print(f"mi20 launch: {address} ({owner}) is in use: is another mi20 "
                           "running on this PC?")
         return 2
-    if not prepared("launch", estimator, console):  # once here, then the estimator loads it
+    if not prepared("launch", estimator, console,
+                    runs_kernels=False):  # once here, then the estimator loads it
         return 130
     live = Live(console=console, refresh_per_second=4)
     with live:

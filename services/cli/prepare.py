@@ -1,20 +1,31 @@
-"""Compiling the estimator's kernels before a command starts its system (``mi20.runtime.warmup``),
-with a spinner saying why a fresh install waits about a minute; Ctrl-C meanwhile stops the
-command cleanly."""
+"""Getting the estimator's kernels ready before a command starts its system: loaded from
+the complete cache (``mi20.runtime.warmup``), or, on a first start after an install, compiled
+in the background while they run as Python (``mi20.services.kernels``); Ctrl-C meanwhile stops
+the command cleanly."""
 
 from __future__ import annotations
 
 from rich.console import Console
 
+from mi20 import jit
 from mi20.estimator.settings import EstimatorConfig
 from mi20.runtime.warmup import warm_up
+from mi20.services.kernels import compile_in_background, say
 
 
-def prepared(command: str, config: EstimatorConfig, console: Console) -> bool:
-    """Whether the kernels are ready; False (after saying so) if Ctrl-C came first."""
+def prepared(command: str, config: EstimatorConfig, console: Console,
+             runs_kernels: bool = True) -> bool:
+    """Whether the kernels are ready (compiled, or interpreted while they compile in the
+    background); False (after saying so) if Ctrl-C came first. ``runs_kernels`` False: this
+    process only starts the compile (``mi20 launch``, whose estimator runs them)."""
+    if not jit.COMPILES:
+        compile_in_background(switch=runs_kernels)
+        return True
     try:
-        with console.status("Compiling the estimator's kernels (about a minute after an "
-                            "install or an upgrade; cached after that)..."):
+        if jit.CACHE_DIR is None:  # nowhere to cache: compiled here, every start
+            say(f"mi20 {command}: compiling the estimator's kernels (about a minute: no "
+                "cache folder can be written)")
+        with console.status("Loading the estimator's compiled kernels..."):
             warm_up(config)
     except KeyboardInterrupt:
         console.print(f"mi20 {command}: interrupted while compiling the estimator's kernels; "
