@@ -188,7 +188,7 @@ def load_compiled() -> dict[tuple[str, str], Any]:
         for signature in compiled.get(kernel.key, ()):
             try:
                 dispatcher.compile(signature)
-            except Exception:  # noqa: BLE001 - not in the cache: it compiles on first call
+            except Exception:  # not in the cache after all: it compiles on its first call
                 continue
         loaded[kernel.key] = dispatcher
     return loaded

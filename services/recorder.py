@@ -7,6 +7,7 @@ from __future__ import annotations
 import gzip
 import time
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import msgpack
 
@@ -15,7 +16,9 @@ from mi20.estimator.settings import EstimatorConfig, to_mapping
 from mi20.geometry import Pose
 from mi20.protocol import ssl_log
 from mi20.runtime.autoreid import AutoReidConfig
-from mi20.runtime.session import LatencyConfig, Session
+
+if TYPE_CHECKING:
+    from mi20.runtime.session import LatencyConfig, Session
 
 
 class Recorder:

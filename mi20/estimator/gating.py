@@ -15,8 +15,6 @@ from enum import StrEnum
 from typing import TYPE_CHECKING, Protocol
 
 import numpy as np
-from scipy.optimize import linear_sum_assignment
-from scipy.stats import chi2
 
 from mi20.checks import require
 
@@ -56,6 +54,8 @@ class GatingConfig:
 
     def gate(self, dof: int) -> float:
         """Squared Mahalanobis distance under which a measurement may be taken."""
+        from scipy.stats import chi2  # here: loading scipy costs a settings reader 0.5-1 s
+
         return float(chi2.ppf(self.probability, dof))
 
 
@@ -207,6 +207,8 @@ def global_assignment(costs: np.ndarray, admissible: np.ndarray) -> Pairs:
 
 def _assigned(bounded: np.ndarray, admissible: np.ndarray) -> Pairs:
     """The optimal assignment of costs that already price inadmissible pairs out."""
+    from scipy.optimize import linear_sum_assignment  # here: see GatingConfig.gate
+
     rows, cols = linear_sum_assignment(bounded)
     keep = admissible[rows, cols]
     return list(zip(rows[keep].tolist(), cols[keep].tolist(), strict=True))

@@ -6,7 +6,6 @@ from __future__ import annotations
 from collections.abc import Mapping, Sequence
 
 import numpy as np
-from scipy.optimize import linear_sum_assignment
 
 from mi20.geometry import Pose
 
@@ -81,5 +80,7 @@ def on_spots(own: Sequence[Pose], spots: Mapping[int, Pose]) -> dict[int, Pose] 
     ids = list(spots)
     cost = np.array([[np.hypot(p.x - spots[i].x, p.y - spots[i].y) for p in own]
                      for i in ids])
+    from scipy.optimize import linear_sum_assignment  # here: reading settings needs no scipy
+
     rows, cols = linear_sum_assignment(cost)
     return {ids[r]: own[c] for r, c in zip(rows.tolist(), cols.tolist(), strict=True)}

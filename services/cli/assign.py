@@ -8,17 +8,21 @@ import asyncio
 import math
 import sys
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import zmq
 import zmq.asyncio
 
-from mi20.estimator.settings import EstimatorConfig
 from mi20.geometry import Pose
 from mi20.protocol.messages import Error, ProtocolError, Reidentified, Reidentify
 from mi20.services.cli import argtypes
 from mi20.services.links import request, secure
 from mi20.services.security import OBSERVER, Keyring
 from mi20.services.system.handshake import any_port
+
+if TYPE_CHECKING:
+    from mi20.estimator.settings import EstimatorConfig
+
 
 TIMEOUT = 5.0  # s to wait for the estimator's answer
 

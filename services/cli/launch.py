@@ -6,18 +6,20 @@ from __future__ import annotations
 import argparse
 import asyncio
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from rich.console import Console
 from rich.live import Live
 from rich.table import Table
 
-from mi20.estimator.settings import EstimatorConfig
 from mi20.services.cli import argtypes
-from mi20.services.cli.prepare import prepared
 from mi20.services.cli.run import world_table
 from mi20.services.latency import in_ms
 from mi20.services.system.config import MODULES
 from mi20.services.system.supervisor import Watch, busy_addresses, in_use, launch
+
+if TYPE_CHECKING:
+    from mi20.estimator.settings import EstimatorConfig
 
 
 def add_parser(commands: argparse._SubParsersAction, common: argparse.ArgumentParser) -> None:
@@ -59,6 +61,8 @@ def run(args: argparse.Namespace, _config: EstimatorConfig) -> int:
             console.print(f"mi20 launch: {address} ({owner}) is in use: is another mi20 "
                           "running on this PC?")
         return 2
+    from mi20.services.cli.prepare import prepared  # here: it loads the estimator
+
     if not prepared("launch", estimator, console,
                     runs_kernels=False):  # once here, then the estimator loads it
         return 130

@@ -6,6 +6,7 @@ from __future__ import annotations
 import argparse
 import asyncio
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import zmq
 from rich.console import Console
@@ -15,13 +16,14 @@ from rich.table import Table
 from mi20.estimator.settings import EstimatorConfig
 from mi20.geometry import Pose
 from mi20.services.cli import argtypes
-from mi20.services.cli.prepare import prepared
 from mi20.services.latency import describe
 from mi20.services.nodes.radio_port import PortUrlError
-from mi20.services.system.all_in_one import AllInOne, run_all_in_one
 from mi20.services.system.config import SystemConfig
 from mi20.services.system.supervisor import busy_addresses, in_use
 from mi20.services.web.address import ViewAddressError
+
+if TYPE_CHECKING:
+    from mi20.services.system.all_in_one import AllInOne
 
 
 def add_parser(commands: argparse._SubParsersAction, common: argparse.ArgumentParser) -> None:
@@ -72,6 +74,9 @@ def run(args: argparse.Namespace, _config: EstimatorConfig) -> int:
         console.print(f"mi20 run: {ui[0]}:{ui[1]} (the field view) is in use: is another "
                       "mi20 running on this PC?", markup=False, soft_wrap=True)
         return 2
+    from mi20.services.cli.prepare import prepared  # here: they load the estimator
+    from mi20.services.system.all_in_one import run_all_in_one
+
     if not prepared("run", estimator, console):
         return 130
     live = Live(console=console, refresh_per_second=4, transient=False)

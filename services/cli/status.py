@@ -6,15 +6,18 @@ from __future__ import annotations
 import argparse
 import asyncio
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from rich.console import Console
 from rich.live import Live
 
-from mi20.estimator.settings import EstimatorConfig
 from mi20.services.cli import argtypes
 from mi20.services.cli.launch import latency_caption, status_table
 from mi20.services.system.observer import Watch, observe
 from mi20.services.system.single import stop_on_signals
+
+if TYPE_CHECKING:
+    from mi20.estimator.settings import EstimatorConfig
 
 
 def add_parser(commands: argparse._SubParsersAction, common: argparse.ArgumentParser) -> None:

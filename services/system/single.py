@@ -15,7 +15,6 @@ from mi20.estimator.settings import EstimatorConfig
 from mi20.services.nodes import Node
 from mi20.services.recorder import Recorder
 from mi20.services.security import BINDERS, readdress, secure_links
-from mi20.services.system.assembly import build
 from mi20.services.system.config import SystemConfig
 from mi20.services.system.handshake import (
     HandshakeError,
@@ -55,6 +54,8 @@ async def serve(module: str, system: SystemConfig, estimator: EstimatorConfig,
     watchers = [asyncio.create_task(_until_orphaned(stop))]
     authenticator = secure_links(context, system.security.keys, module, system.links.by_key())
     try:
+        from mi20.services.system.assembly import build  # here: it loads every node
+
         node = build(module, context, system, estimator,
                      recorder=Recorder(record) if record is not None else None)
         try:
