@@ -208,6 +208,8 @@ def use_compiled(loaded: dict[tuple[str, str], Any]) -> int:
     for kernel in KERNELS:
         if id(kernel) in by_kernel:
             kernel.impl = by_kernel[id(kernel)]
+    global COMPILES
+    COMPILES = not interpreted()  # the modules imported from now on compile
     return len(by_kernel)
 
 

@@ -6,11 +6,24 @@ import gc
 import json
 import os
 import signal
+import subprocess
+import sys
 import time
 from pathlib import Path
 
 import pytest
 from hypothesis import HealthCheck, settings
+
+#: The suite's own first compile of the kernels (a fresh clone: about a minute), started here
+#: before any test module imports mi20 and run while the tests that need no kernel run
+#: first; the kernels run as Python until then (``mi20.jit``, docs/notes/runtime.md).
+#: ``python -m mi20.services.kernels`` returns at once when the cache is complete.
+_COMPILE = subprocess.Popen([sys.executable, "-m", "mi20.services.kernels"],
+                            env={**os.environ, "MI20_JIT": "compile"},
+                            stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL)
+#: The tests that run no kernel, in the suite's first minutes while the cache fills.
+NO_KERNELS = ("tests/protocol/", "tests/typing/", "tests/test_docs.py",
+              "tests/services/test_docker.py", "tests/services/test_cli_imports.py")
 
 settings.register_profile(
     "default", deadline=None, max_examples=200, suppress_health_check=[HealthCheck.too_slow]
@@ -61,6 +74,31 @@ def pytest_collection_modifyitems(items):
     for item in items:
         if "integration" in Path(str(item.path)).parts:
             item.add_marker(pytest.mark.integration)
+    if _COMPILE.poll() is None:  # compiling: what needs no kernel first
+        items.sort(key=lambda item: not _runs_no_kernel(item))
+
+
+def _runs_no_kernel(item) -> bool:
+    where = Path(str(item.path)).relative_to(ROOT).as_posix()
+    return where.startswith(NO_KERNELS)
+
+
+def pytest_runtest_setup(item):
+    """Before the first test that may run a kernel: the compile finished, and this process
+    switched to the compiled kernels (as ``mi20 run`` does), so that every test runs them
+    compiled and every process a test starts finds the cache complete."""
+    if _runs_no_kernel(item) or _switched:
+        return
+    if _COMPILE.wait() != 0:
+        pytest.exit("the kernels did not compile (python -m mi20.services.kernels)", 1)
+    from mi20 import jit
+
+    if not jit.COMPILES:
+        jit.use_compiled(jit.load_compiled())
+    _switched.append(True)
+
+
+_switched: list[bool] = []
 
 
 def _live_descendants() -> dict[int, str]:
