@@ -38,9 +38,13 @@ def create_keys(folder: Path) -> list[Path]:
 
 
 def missing_keys(folder: Path) -> list[str]:
-    """The key files a system needs that ``folder`` lacks."""
-    return [f"{name}{suffix}" for name in KEY_OWNERS for suffix in (".key", ".key_secret")
-            if not (folder / f"{name}{suffix}").is_file()]
+    """The key files a system needs that ``folder`` lacks: every owner's public key, and a
+    secret key (a container holds its own only: docker/compose.yaml; ``Keyring.load`` says
+    when the one a process needs is not there)."""
+    missing = [f"{name}.key" for name in KEY_OWNERS if not (folder / f"{name}.key").is_file()]
+    if not any((folder / f"{name}.key_secret").is_file() for name in KEY_OWNERS):
+        missing.append("a NAME.key_secret")
+    return missing
 
 
 @dataclass(frozen=True, slots=True)
@@ -54,8 +58,13 @@ class Keyring:
 
     @classmethod
     def load(cls, folder: Path, identity: str, links: dict[str, str]) -> Keyring:
-        """``identity``'s keys, and the server keys of ``links`` (``[links]`` key -> URL)."""
-        public, secret = zmq.auth.load_certificate(folder / f"{identity}.key_secret")
+        """``identity``'s keys, and the server keys of ``links`` (``[links]`` key -> URL);
+        FileNotFoundError naming the file if ``identity``'s secret key is not there."""
+        mine = folder / f"{identity}.key_secret"
+        if not mine.is_file():
+            raise FileNotFoundError(f"{mine} is missing: {identity} needs its own secret key "
+                                    "(made by 'mi20 keys')")
+        public, secret = zmq.auth.load_certificate(mine)
         servers = {url: zmq.auth.load_certificate(folder / f"{BINDERS[name]}.key")[0]
                    for name, url in links.items() if url.startswith("tcp://")}
         return cls(public, secret, servers, folder)

@@ -52,8 +52,30 @@ def test_a_keys_folder_that_is_missing_or_incomplete_is_named(tmp_path):
     with pytest.raises(ConfigError, match=r"security.keys: .*nowhere is not a folder"):
         load_system(_system(tmp_path, "tcp://0.0.0.0:5603", keys="nowhere"))
     assert main(["keys", str(tmp_path / "keys")]) == 0
-    (tmp_path / "keys" / "rf.key_secret").unlink()
-    with pytest.raises(ConfigError, match=r"security.keys: .* lacks rf.key_secret"):
+    (tmp_path / "keys" / "rf.key").unlink()
+    with pytest.raises(ConfigError, match=r"security.keys: .* lacks rf.key "):
+        load_system(_system(tmp_path, "tcp://0.0.0.0:5603", keys="keys"))
+
+
+def test_a_folder_with_the_public_keys_and_one_secret_is_one_module_s(tmp_path):
+    """A container holds every public key and its own secret only (docker/compose.yaml)."""
+    from mi20.services.security import Keyring
+
+    keys = tmp_path / "keys"
+    assert main(["keys", str(keys)]) == 0
+    for name in KEY_OWNERS:
+        if name != "rf":
+            (keys / f"{name}.key_secret").unlink()
+    system, _ = load_system(_system(tmp_path, "tcp://0.0.0.0:5603", keys="keys"))
+    links = system.links.by_key()
+    assert Keyring.load(keys, "rf", links).public == (keys / "rf.key").read_bytes().split(
+        b'public-key = "')[1][:40]
+    with pytest.raises(FileNotFoundError, match=r"estimator.key_secret is missing: estimator "
+                                                r"needs its own secret key"):
+        Keyring.load(keys, "estimator", links)
+    for name in KEY_OWNERS:
+        (keys / f"{name}.key_secret").unlink(missing_ok=True)
+    with pytest.raises(ConfigError, match=r"lacks a NAME.key_secret"):
         load_system(_system(tmp_path, "tcp://0.0.0.0:5603", keys="keys"))
 
 
