@@ -149,7 +149,8 @@ def roll_row(x, dt, decel, radius, restitution, starts, inward, direction, lengt
     slow = decel * dt
     if speed > slow:  # still rolling at the end of the step: speed drops by `slow`
         keep = 1.0 - slow / speed
-        dk0, dk1 = slow * vx / speed**3, slow * vy / speed**3
+        cube = speed * speed * speed  # as numba computes speed**3: Python gives the same
+        dk0, dk1 = slow * vx / cube, slow * vy / cube
         mean, dm0, dm1 = (1.0 + keep) / 2.0, dk0 / 2.0, dk1 / 2.0
     elif speed > 0.0:  # stops within the step, after speed^2 / (2 a)
         keep, dk0, dk1 = 0.0, 0.0, 0.0

@@ -1,0 +1,138 @@
+"""The first start after an install (docs/notes/runtime.md, "The first start"): the kernels
+run as Python while one background process fills the cache, then the running estimator
+switches to the compiled ones with the same results; a later start compiles nothing.
+
+A truly cold compile takes a minute or more, and the suite has one already (its own first,
+tests/conftest.py): these tests start "cold" from a private cache folder holding numba's
+files but not the marker of a complete compile, so the background process finds every kernel
+in numba's cache and finishes in seconds, through the same steps."""
+
+import os
+import shutil
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+from mi20 import jit
+from mi20.services.kernels import COMPILING, LOG_FILE, PID_FILE
+
+ROOT = Path(__file__).resolve().parents[2]
+READY = "mi20: compiled kernels ready (took "
+
+
+def cold_cache(tmp_path: Path) -> Path:
+    """A private cache base (MI20_CACHE_DIR) whose folder for these sources holds numba's
+    cached kernels but no marker: a first start, minus numba's minute."""
+    assert jit.CACHE_DIR is not None and jit.cache_complete()
+    base = tmp_path / "cache"
+    shutil.copytree(jit.CACHE_DIR, base / jit.CACHE_DIR.name,
+                    ignore=shutil.ignore_patterns(jit.MARKER, "compile.*"))
+    return base
+
+
+def mi20(*argv: str, cache: Path | None = None, **popen) -> subprocess.Popen:
+    """``mi20 argv`` with no terminal (stdout and stderr to pipes), in ``cache`` if given."""
+    env = {k: v for k, v in os.environ.items() if k not in ("MI20_JIT", "MI20_CACHE_DIR")}
+    if cache is not None:
+        env["MI20_CACHE_DIR"] = str(cache)
+    return subprocess.Popen([sys.executable, "-m", "mi20.services.cli", *argv], cwd=ROOT,
+                            env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                            text=True, **popen)
+
+
+def wait_for_the_compile(folder: Path, timeout: float = 120.0) -> None:
+    """Until the background compile (detached: it outlives the command) has exited."""
+    pid = int((folder / PID_FILE).read_text())
+    deadline = time.monotonic() + timeout
+    while Path(f"/proc/{pid}").exists() and time.monotonic() < deadline:
+        time.sleep(0.1)  # polling a process that is not this one's child, bounded
+    assert not Path(f"/proc/{pid}").exists(), "the background compile did not finish"
+
+
+def test_two_cold_starts_show_the_world_at_once_and_one_compiles(tmp_path):
+    """Two first starts at once, with no terminal: each says on stderr that the kernels
+    compile in the background, runs at once (a world state within 10 s, where the compile
+    in the foreground took a minute), and switches when the one compile is done."""
+    cache = cold_cache(tmp_path)
+    duration = 15.0  # the "compile" from numba's cache: a few seconds, well within
+    started = time.monotonic()
+    runs = [mi20("run", "--duration", str(duration), cache=cache) for _ in range(2)]
+    outputs = [run.communicate(timeout=120) for run in runs]
+    wall = time.monotonic() - started
+    folder = cache / jit.CACHE_DIR.name
+    wait_for_the_compile(folder)
+    for run, (out, err) in zip(runs, outputs, strict=True):
+        assert run.returncode == 0, out + err
+        assert COMPILING in err and READY in err
+        assert err.index(COMPILING) < err.index(READY)
+        assert "mi20 all-in-one:" in out and "Summary" in out  # the world states shown
+    assert wall - duration < 10.0  # the start before the first frame, both runs at once
+    assert jit.cache_complete(folder)
+    log = (folder / LOG_FILE).read_text().splitlines()
+    assert sum(" compiling" in line for line in log) == 1  # the lock: one compiled,
+    assert sum(" waited " in line for line in log) == 1  # the other waited for it
+
+
+SWITCH = """
+import sys
+from mi20 import jit
+from mi20.estimator.loop import Estimator
+from mi20.estimator.motion import Control
+from mi20.estimator.settings import EstimatorConfig
+from mi20.sim.game import record_game
+
+config = EstimatorConfig()
+game = record_game(5, config.field.build(), 240)
+controls = [{rid: Control.from_wheels(w.left, w.right, config.robot.wheel_base)
+             for rid, w in g.wheels.items()} for g in game.frames]
+
+def run(estimator, frames):
+    return [estimator.step(g.frame, c) for g, c in frames]
+
+assert not jit.COMPILES and len(jit.interpreted()) == len(jit.KERNELS) > 0
+frames = list(zip(game.frames, controls))
+switched = Estimator(config, game.own_start)  # made, and half run, interpreted
+before = run(switched, frames[:120])
+jit.offer(jit.load_compiled(), lambda count: print("switched", count, file=sys.stderr))
+after = run(switched, frames[120:])  # its first step puts the compiled kernels in place
+assert jit.COMPILES and not jit.interpreted()
+held = [name for module in list(sys.modules.values())
+        if getattr(module, "__name__", "").startswith("mi20.")
+        for name, value in vars(module).items() if isinstance(value, jit.Kernel)]
+assert held == [], held  # every module's globals hold the dispatchers now
+compiled = run(Estimator(config, game.own_start), frames)
+collided = sum(any(r.collided for r in w.own) for w in compiled)
+print(len(compiled), collided, before + after == compiled)
+"""
+
+
+def test_results_are_the_same_before_and_after_the_switch():
+    """One estimator runs its first 120 frames of a 5v5 game interpreted and the rest
+    compiled, switched between two frames: every world state equals a compiled run's."""
+    env = {**os.environ, "MI20_JIT": jit.INTERPRETED}
+    done = subprocess.run([sys.executable, "-c", SWITCH], cwd=ROOT, env=env,
+                          capture_output=True, text=True, timeout=120)
+    assert done.returncode == 0, done.stderr
+    frames, collided, same = done.stdout.split()
+    assert "switched " in done.stderr
+    assert int(frames) == 240 and int(collided) > 20  # collisions corrected on both sides
+    assert same == "True"
+
+
+WARM = """
+import sys
+from mi20 import jit
+from mi20.services.cli import main
+code = main(["run", "--duration", "1"])
+print(code, jit.COMPILES, len(jit.KERNELS), file=sys.stderr)
+"""
+
+
+def test_a_later_start_compiles_nothing_and_never_runs_interpreted():
+    env = {k: v for k, v in os.environ.items() if k not in ("MI20_JIT", "MI20_CACHE_DIR")}
+    done = subprocess.run([sys.executable, "-c", WARM], cwd=ROOT, env=env,
+                          capture_output=True, text=True, timeout=120)
+    assert done.returncode == 0, done.stderr
+    assert "compil" not in done.stderr.lower()  # no line about compiling, in the background
+    assert done.stderr.split()[-3:] == ["0", "True", "0"]  # no kernel ever made interpreted
