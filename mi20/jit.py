@@ -12,9 +12,11 @@ functions in place, in the running process, between two calls.
 from __future__ import annotations
 
 import hashlib
+import math
 import os
 import pickle
 import sys
+import types
 from collections.abc import Callable
 from pathlib import Path
 from typing import Any
@@ -88,6 +90,34 @@ COMPILES = os.environ.get("MI20_JIT") != INTERPRETED and (
     CACHE_DIR is None or cache_complete() or os.environ.get("MI20_JIT") == COMPILE_NOW)
 
 
+def _libm_hypot(x: float, y: float) -> float:
+    """``math.hypot`` as numba computes it, by the C library (Python's own rounds otherwise
+    in about 1 pair of 200)."""
+    import numpy as np
+
+    return float(np.hypot(x, y))
+
+
+#: ``math`` as the interpreted kernels see it: numba's results to the bit.
+LIBM_MATH = types.ModuleType("math", "math, with hypot by the C library as numba has it")
+LIBM_MATH.__dict__.update({k: v for k, v in vars(math).items() if not k.startswith("__")})
+LIBM_MATH.hypot = _libm_hypot  # type: ignore[attr-defined]
+
+
+def as_numba_computes(py_func: Callable[..., Any]) -> Callable[..., Any]:
+    """``py_func`` run as Python but computing as its compiled self does: its ``math`` is
+    :data:`LIBM_MATH` (its module's globals as they are on its first call)."""
+    namespace = dict(py_func.__globals__)  # type: ignore[attr-defined]
+    if namespace.get("math") is math:
+        namespace["math"] = LIBM_MATH
+    code = py_func.__code__  # type: ignore[attr-defined]
+    func = types.FunctionType(code, namespace, py_func.__name__,
+                              py_func.__defaults__,  # type: ignore[attr-defined]
+                              py_func.__closure__)  # type: ignore[attr-defined]
+    func.__kwdefaults__ = py_func.__kwdefaults__  # type: ignore[attr-defined]
+    return func
+
+
 class Kernel:
     """A function meant to be compiled, run as plain Python until :func:`use_compiled` gives
     it the compiled one: whoever holds it then calls the compiled function through it."""
@@ -95,7 +125,8 @@ class Kernel:
     def __init__(self, py_func: Callable[..., Any], options: dict[str, Any]) -> None:
         self.py_func = py_func
         self.options = options
-        self.impl: Callable[..., Any] = py_func
+        self.dispatcher: Any = None
+        self.impl: Callable[..., Any] = self._first_call
         self.__wrapped__ = py_func
         self.__name__ = py_func.__name__
         self.__qualname__ = py_func.__qualname__
@@ -107,11 +138,16 @@ class Kernel:
         """The function's module and qualified name: how the marker names it."""
         return self.py_func.__module__, self.py_func.__qualname__
 
+    def _first_call(self, *args: Any, **kwargs: Any) -> Any:
+        """The first call: from now on the function as numba computes it, as Python."""
+        self.impl = as_numba_computes(self.py_func)
+        return self.impl(*args, **kwargs)
+
     def __call__(self, *args: Any, **kwargs: Any) -> Any:
         return self.impl(*args, **kwargs)
 
     def __repr__(self) -> str:
-        state = "interpreted" if self.impl is self.py_func else "compiled"
+        state = "interpreted" if self.dispatcher is None else "compiled"
         return f"<Kernel {self.__module__}.{self.__qualname__} ({state})>"
 
 
@@ -149,7 +185,7 @@ def njit(func: Callable[..., Any] | None = None, **options: Any) -> Any:
 
 def interpreted() -> list[Kernel]:
     """The kernels that still run as Python."""
-    return [kernel for kernel in KERNELS if kernel.impl is kernel.py_func]
+    return [kernel for kernel in KERNELS if kernel.dispatcher is None]
 
 
 def signatures() -> dict[tuple[str, str], list[tuple[Any, ...]]]:
@@ -207,7 +243,7 @@ def use_compiled(loaded: dict[tuple[str, str], Any]) -> int:
                 setattr(module, name, by_kernel[id(value)])
     for kernel in KERNELS:
         if id(kernel) in by_kernel:
-            kernel.impl = by_kernel[id(kernel)]
+            kernel.impl = kernel.dispatcher = by_kernel[id(kernel)]
     global COMPILES
     COMPILES = not interpreted()  # the modules imported from now on compile
     return len(by_kernel)

@@ -52,22 +52,31 @@ def wait_for_the_compile(folder: Path, timeout: float = 120.0) -> None:
 
 def test_two_cold_starts_show_the_world_at_once_and_one_compiles(tmp_path):
     """Two first starts at once, with no terminal: each says on stderr that the kernels
-    compile in the background, runs at once (a world state within 10 s, where the compile
-    in the foreground took a minute), and switches when the one compile is done."""
+    compile in the background and runs at once (a world state within 10 s, where the compile
+    in the foreground took a minute or more); one process compiles, the other waits for it;
+    the longer run switches to the compiled kernels when it is done, and says so."""
     cache = cold_cache(tmp_path)
-    duration = 15.0  # the "compile" from numba's cache: a few seconds, well within
-    started = time.monotonic()
-    runs = [mi20("run", "--duration", str(duration), cache=cache) for _ in range(2)]
-    outputs = [run.communicate(timeout=120) for run in runs]
-    wall = time.monotonic() - started
+    system = tmp_path / "system.toml"  # the control link on any free port: two runs at once
+    system.write_text('[links]\ncontrol = "tcp://127.0.0.1:0"\n')
+    durations = (30.0, 4.0)  # the "compile" from numba's cache: 10 s or so, within the first
     folder = cache / jit.CACHE_DIR.name
-    wait_for_the_compile(folder)
-    for run, (out, err) in zip(runs, outputs, strict=True):
+    runs = []
+    for duration in durations:
+        runs.append((time.monotonic(), mi20("run", "--duration", str(duration), "--config",
+                                            str(system), cache=cache)))
+        deadline = time.monotonic() + 60
+        while not (folder / PID_FILE).exists() and time.monotonic() < deadline:
+            time.sleep(0.05)  # the second starts once the first's compile holds the lock
+    outputs = [(*run.communicate(timeout=120), time.monotonic() - started)  # shorter first
+               for started, run in reversed(runs)][::-1]
+    for (_, run), (out, err, _) in zip(runs, outputs, strict=True):
         assert run.returncode == 0, out + err
-        assert COMPILING in err and READY in err
-        assert err.index(COMPILING) < err.index(READY)
+        assert err.startswith(COMPILING)  # the first thing said, in a log as in a terminal
         assert "mi20 all-in-one:" in out and "Summary" in out  # the world states shown
-    assert wall - duration < 10.0  # the start before the first frame, both runs at once
+    (_, first_err, first_wall), _ = outputs
+    assert READY in first_err
+    assert first_wall - durations[0] < 10.0  # its start before its first frame (and its end)
+    wait_for_the_compile(folder)
     assert jit.cache_complete(folder)
     log = (folder / LOG_FILE).read_text().splitlines()
     assert sum(" compiling" in line for line in log) == 1  # the lock: one compiled,
@@ -83,7 +92,7 @@ from mi20.estimator.settings import EstimatorConfig
 from mi20.sim.game import record_game
 
 config = EstimatorConfig()
-game = record_game(5, config.field.build(), 240)
+game = record_game(5, config.field.build(), 320)
 controls = [{rid: Control.from_wheels(w.left, w.right, config.robot.wheel_base)
              for rid, w in g.wheels.items()} for g in game.frames]
 
@@ -93,9 +102,9 @@ def run(estimator, frames):
 assert not jit.COMPILES and len(jit.interpreted()) == len(jit.KERNELS) > 0
 frames = list(zip(game.frames, controls))
 switched = Estimator(config, game.own_start)  # made, and half run, interpreted
-before = run(switched, frames[:120])
+before = run(switched, frames[:290])  # (Python's own hypot differed at frame 279)
 jit.offer(jit.load_compiled(), lambda count: print("switched", count, file=sys.stderr))
-after = run(switched, frames[120:])  # its first step puts the compiled kernels in place
+after = run(switched, frames[290:])  # its first step puts the compiled kernels in place
 assert jit.COMPILES and not jit.interpreted()
 held = [name for module in list(sys.modules.values())
         if getattr(module, "__name__", "").startswith("mi20.")
@@ -108,7 +117,7 @@ print(len(compiled), collided, before + after == compiled)
 
 
 def test_results_are_the_same_before_and_after_the_switch():
-    """One estimator runs its first 120 frames of a 5v5 game interpreted and the rest
+    """One estimator runs its first 290 frames of a 5v5 game interpreted and the rest
     compiled, switched between two frames: every world state equals a compiled run's."""
     env = {**os.environ, "MI20_JIT": jit.INTERPRETED}
     done = subprocess.run([sys.executable, "-c", SWITCH], cwd=ROOT, env=env,
@@ -116,7 +125,7 @@ def test_results_are_the_same_before_and_after_the_switch():
     assert done.returncode == 0, done.stderr
     frames, collided, same = done.stdout.split()
     assert "switched " in done.stderr
-    assert int(frames) == 240 and int(collided) > 20  # collisions corrected on both sides
+    assert int(frames) == 320 and int(collided) > 20  # collisions corrected on both sides
     assert same == "True"
 
 
@@ -124,14 +133,16 @@ WARM = """
 import sys
 from mi20 import jit
 from mi20.services.cli import main
-code = main(["run", "--duration", "1"])
+code = main(["run", "--duration", "1", "--config", sys.argv[1]])
 print(code, jit.COMPILES, len(jit.KERNELS), file=sys.stderr)
 """
 
 
-def test_a_later_start_compiles_nothing_and_never_runs_interpreted():
+def test_a_later_start_compiles_nothing_and_never_runs_interpreted(tmp_path):
     env = {k: v for k, v in os.environ.items() if k not in ("MI20_JIT", "MI20_CACHE_DIR")}
-    done = subprocess.run([sys.executable, "-c", WARM], cwd=ROOT, env=env,
+    system = tmp_path / "system.toml"
+    system.write_text('[links]\ncontrol = "tcp://127.0.0.1:0"\n')
+    done = subprocess.run([sys.executable, "-c", WARM, str(system)], cwd=ROOT, env=env,
                           capture_output=True, text=True, timeout=120)
     assert done.returncode == 0, done.stderr
     assert "compil" not in done.stderr.lower()  # no line about compiling, in the background
