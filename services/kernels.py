@@ -105,5 +105,26 @@ def compile_in_background(switch: bool = True,
     return watcher
 
 
+def compile_first(command: str, announce: Callable[[str], None] = say) -> None:
+    """For a command that measures or replays (``bench``, ``eval``, ``soak``, ``demo``,
+    ``replay``): on a first start, compile in the foreground, saying so, then put the
+    compiled kernels in place; they never run interpreted. Ctrl-C stops it (and the
+    compile: it is this command's child)."""
+    if jit.COMPILES:
+        return
+    announce(f"mi20 {command}: compiling the kernels first (first start after an install or an "
+             "upgrade, about a minute)")
+    started = time.monotonic()
+    env = {**os.environ, "MI20_JIT": jit.COMPILE_NOW}
+    done = subprocess.run([sys.executable, "-m", "mi20.services.kernels"], env=env,
+                          stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL, check=False)
+    if done.returncode != 0 or not jit.cache_complete():
+        announce(f"mi20 {command}: the compile failed (exit {done.returncode}; see "
+                 f"{jit.CACHE_DIR}/{LOG_FILE}): compiling here, on first use")
+    jit.use_compiled(jit.load_compiled())
+    jit.COMPILES = True
+    announce(f"mi20: compiled kernels ready (took {time.monotonic() - started:.0f} s)")
+
+
 if __name__ == "__main__":
     sys.exit(main())

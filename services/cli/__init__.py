@@ -50,6 +50,11 @@ COMMANDS: dict[str, tuple[str, str]] = {
 }
 
 
+#: The commands that measure or replay: on a first start they compile the kernels before
+#: they begin (``mi20.services.kernels.compile_first``) rather than run them interpreted.
+COMPILE_FIRST = ("demo", "eval", "bench", "soak", "replay")
+
+
 def chosen_command(argv: Sequence[str]) -> str | None:
     """The subcommand ``argv`` names: its first word that is not an option (the top level's
     options take no value)."""
@@ -141,6 +146,14 @@ def main(argv: Sequence[str] | None = None) -> int:
     args = build_parser(command if command in COMMANDS else None).parse_args(words)
     logging.basicConfig(level=logging.DEBUG if args.verbose else logging.WARNING,
                         format="%(levelname)s %(name)s: %(message)s")
+    if command in COMPILE_FIRST:
+        from mi20.services.kernels import compile_first
+
+        try:
+            compile_first(command)
+        except KeyboardInterrupt:
+            print(f"mi20 {command}: interrupted while compiling the kernels", file=sys.stderr)
+            return 130
     if getattr(args, "config_kind", "estimator") == "system":
         return args.handler(args, None)  # it reads its system file itself (or none)
     from mi20.estimator.settings import ConfigError

@@ -147,3 +147,14 @@ def test_a_later_start_compiles_nothing_and_never_runs_interpreted(tmp_path):
     assert done.returncode == 0, done.stderr
     assert "compil" not in done.stderr.lower()  # no line about compiling, in the background
     assert done.stderr.split()[-3:] == ["0", "True", "0"]  # no kernel ever made interpreted
+
+
+def test_a_command_that_measures_compiles_first_and_never_runs_interpreted(tmp_path):
+    """``mi20 demo`` (as ``bench``, ``eval``, ``soak``, ``replay``) on a first start compiles
+    before it begins, saying so, and shows what a later start shows."""
+    cold = mi20("demo", cache=cold_cache(tmp_path))
+    out, err = cold.communicate(timeout=120)
+    assert cold.returncode == 0, err
+    assert err.startswith("mi20 demo: compiling the kernels first") and READY in err
+    warm = mi20("demo")
+    assert warm.communicate(timeout=120) == (out, "")
