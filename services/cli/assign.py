@@ -77,9 +77,9 @@ def _poses(entries: list[list[str]]) -> tuple[tuple[int, Pose], ...]:
 
 
 def run(args: argparse.Namespace, _config: EstimatorConfig) -> int:
-    from rich.console import Console
+    from mi20.services.cli import output  # rich, only once it prints
 
-    console = Console(stderr=True)
+    console = output.console(stderr=True)
     loaded = argtypes.system_file("assign", args.config, console)
     if loaded is None:
         return 2

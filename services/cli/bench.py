@@ -16,7 +16,7 @@ from rich.table import Table
 from mi20.estimator.settings import EstimatorConfig
 from mi20.evaluation.bench import FLOOR_GOAL, reference, time_estimator
 from mi20.field import Field
-from mi20.services.cli import argtypes
+from mi20.services.cli import argtypes, output
 from mi20.services.system.pipeline import PipelineError, measure_all_in_one, measure_networked
 from mi20.services.system.pipeline_floor import measure_floor
 from mi20.sim.game import record_game
@@ -55,7 +55,7 @@ def add_parser(commands: argparse._SubParsersAction, common: argparse.ArgumentPa
 
 
 def run(args: argparse.Namespace, config: EstimatorConfig) -> int:
-    console = Console()
+    console = output.console()
     if args.frames < 100:
         console.print("mi20 bench: --frames must be at least 100")
         return 2

@@ -5,19 +5,19 @@ from __future__ import annotations
 import argparse
 
 from rich import box
-from rich.console import Console
 from rich.table import Table
 
 from mi20.collision.correction import CollisionMode
 from mi20.estimator.settings import EstimatorConfig
 from mi20.evaluation.demo import DemoRun, run_head_on
+from mi20.services.cli import output
 
 #: Frames shown before the first contact and after it.
 _BEFORE, _AFTER = 2, 5
 
 
 def run(args: argparse.Namespace, config: EstimatorConfig) -> int:
-    console = Console()
+    console = output.console()
     runs = [run_head_on(config, mode, args.seed, args.speed) for mode in CollisionMode]
     console.print(
         f"[bold]Head-on collision[/]: robots 1 and 2 at {args.speed:g} m/s each, "

@@ -36,7 +36,7 @@ from mi20.evaluation.latency import (
 )
 from mi20.evaluation.paper import PaperEvaluation, PaperSummary, Row, RunResult, Spread
 from mi20.evaluation.wiggle import QUICK_REPAIR, ROBOTS, WiggleEvaluation, WiggleSummary
-from mi20.services.cli import argtypes
+from mi20.services.cli import argtypes, output
 from mi20.sim.scenarios import PAPER_SCENARIOS, SCENARIOS, SUITES
 
 ERRORS = (("typical_mp", "typical MP"), ("peak_mp", "peak MP"), ("peak_mc", "peak MC"),
@@ -99,7 +99,7 @@ def add_parser(commands: argparse._SubParsersAction, common: argparse.ArgumentPa
 
 def run(args: argparse.Namespace, config: EstimatorConfig) -> int:
     """Run the evaluation the arguments ask for, print its tables and verdict, write its files."""
-    console = Console()
+    console = output.console()
     chosen = _chosen(args, config)
     evaluation = chosen.evaluation
     try:

@@ -8,13 +8,12 @@ import json
 import time
 from pathlib import Path
 
-from rich.console import Console
 from rich.progress import BarColumn, MofNCompleteColumn, Progress, TimeElapsedColumn
 from rich.table import Table
 
 from mi20.estimator.settings import EstimatorConfig
 from mi20.protocol import fuzzing
-from mi20.services.cli import argtypes
+from mi20.services.cli import argtypes, output
 from mi20.services.system.receiver_fuzz import ReceiverReport, fuzz_vision_receiver
 
 
@@ -39,7 +38,7 @@ def add_parser(commands: argparse._SubParsersAction, common: argparse.ArgumentPa
 
 
 def run(args: argparse.Namespace, _config: EstimatorConfig) -> int:
-    console = Console()
+    console = output.console()
     rows = []
     columns = ("[progress.description]{task.description}", BarColumn(), MofNCompleteColumn(),
                TimeElapsedColumn())

@@ -6,9 +6,8 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from rich.console import Console
-
 from mi20.estimator.settings import EstimatorConfig
+from mi20.services.cli import output
 from mi20.services.security import KEY_OWNERS, create_keys
 
 
@@ -33,7 +32,7 @@ def add_parser(commands: argparse._SubParsersAction, common: argparse.ArgumentPa
 
 
 def run(args: argparse.Namespace, _config: EstimatorConfig) -> int:
-    console = Console()
+    console = output.console()
     there = [name for name in KEY_OWNERS if (args.folder / f"{name}.key_secret").exists()]
     if there and not args.force:
         console.print(f"mi20 keys: {args.folder} already holds keys for {', '.join(there)}; "
@@ -44,7 +43,16 @@ def run(args: argparse.Namespace, _config: EstimatorConfig) -> int:
     except OSError as exc:
         console.print(f"mi20 keys: cannot write {args.folder}: {exc}")
         return 2
-    console.print(f"Wrote {len(written)} files to {args.folder}: a pair for each of "
-                  f"{', '.join(KEY_OWNERS)}. Set [security] keys = \"{args.folder}\" in the "
-                  "system file (relative to it).", markup=False)
+    console.print(written_line(args.folder, len(written)), markup=False, soft_wrap=True)
     return 0
+
+
+def written_line(folder: Path, files: int) -> str:
+    """What was written and what to set: the folder's absolute path works from any system
+    file, whereas a relative one is read relative to the system file, not to where
+    ``mi20 keys`` ran."""
+    absolute = folder.resolve()
+    where = str(folder) if folder.is_absolute() else f"{folder} ({absolute})"
+    return (f"Wrote {files} files to {where}: a pair for each of {', '.join(KEY_OWNERS)}. "
+            f"Set [security] keys = \"{absolute}\" in the system file, or the folder's path "
+            "relative to the system file's folder.")

@@ -7,12 +7,11 @@ import argparse
 import asyncio
 from pathlib import Path
 
-from rich.console import Console
 from rich.live import Live
 from rich.table import Table
 
 from mi20.estimator.settings import EstimatorConfig
-from mi20.services.cli import argtypes
+from mi20.services.cli import argtypes, output
 from mi20.services.cli.prepare import prepared
 from mi20.services.cli.run import world_table
 from mi20.services.latency import in_ms
@@ -45,7 +44,7 @@ def add_parser(commands: argparse._SubParsersAction, common: argparse.ArgumentPa
 
 
 def run(args: argparse.Namespace, _config: EstimatorConfig) -> int:
-    console = Console()
+    console = output.console()
     loaded = argtypes.system_file("launch", args.config, console)
     if loaded is None:
         return 2
@@ -111,15 +110,16 @@ def linked_line(links: dict[str, str]) -> str:
     return "mi20 launch: linked " + " ".join(f"{key}={url}" for key, url in links.items())
 
 
-def status_table(watch: Watch) -> Table:
-    """The live status: every own robot against the truth (if linked), and the latency."""
+def status_table(watch: Watch, command: str = "launch") -> Table:
+    """The live status of ``mi20 COMMAND``: every own robot against the truth (if linked),
+    and the latency."""
     table = world_table(watch.world, watch.truth_now(), watch.swaps.swapped,
-                        f"mi20 launch: {watch.elapsed:5.1f} s, {watch.rate:4.1f} frames/s, "
+                        f"mi20 {command}: {watch.elapsed:5.1f} s, {watch.rate:4.1f} frames/s, "
                         f"{watch.corrected} frames with a corrected collision, "
                         f"{watch.swaps.swaps} ID swaps")
     table.caption = "\n".join([latency_caption(watch.latency.percentiles()),
                                *_report_lines(watch.reports)])
-    return table
+    return output.whole_lines(table)
 
 
 def _report_lines(reports: dict[str, str]) -> list[str]:

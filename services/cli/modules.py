@@ -12,10 +12,9 @@ import sys
 from pathlib import Path
 
 import zmq
-from rich.console import Console
 
 from mi20.estimator.settings import ConfigError, EstimatorConfig
-from mi20.services.cli import argtypes
+from mi20.services.cli import argtypes, output
 from mi20.services.cli.prepare import prepared
 from mi20.services.nodes.radio_port import PortUrlError
 from mi20.services.system.config import MODULES, load_system
@@ -58,8 +57,8 @@ def run(args: argparse.Namespace, _config: EstimatorConfig) -> int:
     except ConfigError as exc:
         print(f"mi20 {args.module}: {exc}", file=sys.stderr)
         return 2
-    if args.module == "estimator" and not prepared(
-            "estimator", estimator, Console(stderr=True)):  # before its first frame needs it
+    if args.module == "estimator" and not prepared(  # before its first frame needs it
+            "estimator", estimator, output.console(stderr=True)):
         return 130
     try:
         every = args.report_every or (1.0 if getattr(args, "verbose", False) else None)

@@ -11,10 +11,9 @@ from pathlib import Path
 
 import zmq
 import zmq.asyncio
-from rich.console import Console
 
 from mi20.estimator.settings import EstimatorConfig
-from mi20.services.cli import argtypes
+from mi20.services.cli import argtypes, output
 from mi20.services.nodes.record import RecordService
 from mi20.services.recorder import Recorder, meta_of
 from mi20.services.security import OBSERVER, secure_links
@@ -44,7 +43,7 @@ def add_parser(commands: argparse._SubParsersAction, common: argparse.ArgumentPa
 
 
 def run(args: argparse.Namespace, _config: EstimatorConfig) -> int:
-    console = Console(stderr=True)
+    console = output.console(stderr=True)
     loaded = argtypes.system_file("record", args.config, console)
     if loaded is None:
         return 2

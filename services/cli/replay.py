@@ -14,7 +14,7 @@ from rich.console import Console
 from rich.table import Table
 
 from mi20.estimator.settings import ConfigError, EstimatorConfig, load_config
-from mi20.services.cli import argtypes
+from mi20.services.cli import argtypes, output
 from mi20.services.system.replay import ReplayResult, read_log, replay
 from mi20.services.system.single import stop_on_signals
 from mi20.services.system.supervisor import in_use
@@ -49,7 +49,7 @@ def add_parser(commands: argparse._SubParsersAction, common: argparse.ArgumentPa
 
 
 def run(args: argparse.Namespace, _config: EstimatorConfig) -> int:
-    console = Console()
+    console = output.console()
     try:
         other = load_config(args.replay_config) if args.replay_config else None
     except ConfigError as exc:

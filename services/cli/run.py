@@ -8,18 +8,19 @@ import asyncio
 from pathlib import Path
 
 import zmq
-from rich.console import Console
 from rich.live import Live
 from rich.table import Table
 
 from mi20.estimator.settings import EstimatorConfig
 from mi20.geometry import Pose
-from mi20.services.cli import argtypes
+from mi20.services.cli import argtypes, output
 from mi20.services.cli.prepare import prepared
 from mi20.services.latency import describe
 from mi20.services.nodes.radio_port import PortUrlError
+from mi20.services.security import is_loopback
 from mi20.services.system.all_in_one import AllInOne, run_all_in_one
 from mi20.services.system.config import SystemConfig
+from mi20.services.system.handshake import any_port
 from mi20.services.system.supervisor import busy_addresses, in_use
 from mi20.services.web.address import ViewAddressError
 
@@ -55,23 +56,30 @@ def add_parser(commands: argparse._SubParsersAction, common: argparse.ArgumentPa
 
 
 def run(args: argparse.Namespace, _config: EstimatorConfig) -> int:
-    console = Console()
+    console = output.console()
     loaded = (argtypes.system_file("run", args.config, console) if args.config
               else (SystemConfig(), EstimatorConfig()))
     if loaded is None:
         return 2
     system, estimator = loaded
+    ui = argtypes.ui_address(args.ui, system)
+    if ui is not None and ui[1] and in_use(*ui):  # before anything else is said or started
+        console.print(f"mi20 run: {ui[0]}:{ui[1]} (the field view) is in use: is another "
+                      "mi20 running on this PC? Give --ui another port (0: any free one)",
+                      markup=False)
+        return 2
+    radio = unused_radio_port(system, args.config)
+    if radio:
+        console.print(radio, markup=False)
     control = system.links.control or None
     if control and busy_addresses(system, only=("control",)):
         console.print(f"mi20 run: {control} (the estimator's control link) is in use, by "
                       "another mi20?: running without it, so mi20 assign cannot reach this "
-                      "one", markup=False, soft_wrap=True)
+                      "one", markup=False)
         control = None
-    ui = argtypes.ui_address(args.ui, system)
-    if ui is not None and ui[1] and in_use(*ui):
-        console.print(f"mi20 run: {ui[0]}:{ui[1]} (the field view) is in use: is another "
-                      "mi20 running on this PC?", markup=False, soft_wrap=True)
-        return 2
+    status, without = status_links(system)
+    if without:
+        console.print(f"mi20 run: {without}", markup=False)
     if not prepared("run", estimator, console):
         return 130
     live = Live(console=console, refresh_per_second=4, transient=False)
@@ -81,7 +89,7 @@ def run(args: argparse.Namespace, _config: EstimatorConfig) -> int:
                 estimator, args.duration, lambda state: live.update(_status(state)), system,
                 control, args.record, ui,
                 lambda url: live.console.print(f"mi20 run: the field view is at {url}",
-                                               markup=False, soft_wrap=True)))
+                                               markup=False, soft_wrap=True), status))
     except ViewAddressError as exc:
         console.print(f"mi20 run: {exc}", markup=False, style="red")
         return 2
@@ -105,6 +113,42 @@ def run(args: argparse.Namespace, _config: EstimatorConfig) -> int:
         console.print("[red]the robots were not stopped at the end[/]")
         return 1
     return 0
+
+
+def unused_radio_port(system: SystemConfig, path: Path | None) -> str | None:
+    """The line saying that the file's ``[radio] port`` is not this command's, or None when
+    it names the simulator's own dongle: the broadcaster here always drives the simulated
+    field's mock dongle (or its FIRASim port), as the field it plays on is simulated."""
+    radio = system.radio
+    if path is None or radio.port.partition("://")[2] == f"{radio.dongle_host}:{radio.dongle_port}":
+        return None
+    return (f"mi20 run: {path}: radio.port = {radio.port!r} is not used here: mi20 run drives "
+            "the simulated field's mock dongle; mi20 launch and mi20 rf open that port")
+
+
+def status_links(system: SystemConfig) -> tuple[dict[str, str], str | None]:
+    """The system file's world-state and truth links, by key, that this process serves too,
+    so that ``mi20 status`` watches it as it watches ``mi20 launch``; and a line naming those
+    it cannot serve (held by another mi20, any free port, or off this host), or None."""
+    links = {key: url for key, url in system.links.by_key().items()
+             if key in ("world", "truth")}
+    busy = {url for url, _ in busy_addresses(system, only=tuple(links))}
+    served, left = {}, []
+    for key, url in links.items():
+        if url in busy:
+            left.append(f"links.{key} {url} is in use, by another mi20?")
+        elif any_port(url):
+            left.append(f"links.{key} {url} is any free port, which mi20 status cannot find")
+        elif url.startswith("inproc://"):
+            left.append(f"links.{key} {url} is in-process")
+        elif not is_loopback(url):  # this process secures no link with CURVE keys
+            left.append(f"links.{key} {url} is off this host, and mi20 run has no keys")
+        else:
+            served[key] = url
+    if not left:
+        return served, None
+    return served, ("; ".join(left) + ": mi20 status cannot watch "
+                    + ("the world state here" if "world" not in served else "the truth here"))
 
 
 def world_table(world, truth: dict[int, Pose], swapped: set[int], title: str) -> Table:
@@ -131,4 +175,4 @@ def _status(state: AllInOne) -> Table:
     table.caption = (f"{state.radio.rf.state().describe()}; vision errors "
                      f"{state.vision.counters.errors}, estimator errors "
                      f"{state.estimator.counters.errors}\n" + describe(state.stages))
-    return table
+    return output.whole_lines(table)

@@ -8,13 +8,12 @@ import asyncio
 import math
 
 import zmq
-from rich.console import Console
 from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
 from rich.table import Table
 
 from mi20.estimator.settings import EstimatorConfig
 from mi20.evaluation.soak import GROWTH_GOAL, STEADY_GOAL
-from mi20.services.cli import argtypes
+from mi20.services.cli import argtypes, output
 from mi20.services.nodes.radio_port import PortUrlError
 from mi20.services.system.soak import SoakReport, Window, soak
 
@@ -42,7 +41,7 @@ def add_parser(commands: argparse._SubParsersAction, common: argparse.ArgumentPa
 
 
 def run(args: argparse.Namespace, _config: EstimatorConfig) -> int:
-    console = Console()
+    console = output.console()
     seconds = args.minutes * 60.0
     with Progress(TextColumn("{task.description}"), BarColumn(), TimeElapsedColumn(),
                   console=console, transient=True) as progress:

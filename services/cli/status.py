@@ -7,11 +7,10 @@ import argparse
 import asyncio
 from pathlib import Path
 
-from rich.console import Console
 from rich.live import Live
 
 from mi20.estimator.settings import EstimatorConfig
-from mi20.services.cli import argtypes
+from mi20.services.cli import argtypes, output
 from mi20.services.cli.launch import latency_caption, status_table
 from mi20.services.system.observer import Watch, observe
 from mi20.services.system.single import stop_on_signals
@@ -41,7 +40,7 @@ def add_parser(commands: argparse._SubParsersAction, common: argparse.ArgumentPa
 
 
 def run(args: argparse.Namespace, _config: EstimatorConfig) -> int:
-    console = Console()
+    console = output.console()
     loaded = argtypes.system_file("status", args.config, console)
     if loaded is None:
         return 2
@@ -51,12 +50,12 @@ def run(args: argparse.Namespace, _config: EstimatorConfig) -> int:
     watch = Watch()
     with Live(console=console, refresh_per_second=4) as live:
         seconds = asyncio.run(_watch(system, watch, args.duration, args.wait,
-                                     lambda w: live.update(status_table(w))))
-    console.print()  # the live table's last frame stays above
-    if watch.world is None:
+                                     lambda w: live.update(status_table(w, "status"))))
+    if watch.world is None:  # no table was shown: the line stands alone
         console.print(f"[red]mi20 status: no world state on {system.links.world} in "
                       f"{args.wait:g} s: is the system running?[/]", soft_wrap=True)
         return 1
+    console.print()  # the live table's last frame stays above
     console.print(f"mi20 status: {watch.frames} world states in {seconds:.1f} s, "
                   f"{watch.corrected} with a corrected collision, "
                   + (f"{watch.swaps.swaps} ID swaps against the truth"

@@ -10,7 +10,7 @@ from pathlib import Path
 from rich.console import Console
 
 from mi20.estimator.settings import EstimatorConfig
-from mi20.services.cli import argtypes
+from mi20.services.cli import argtypes, output
 from mi20.services.system.single import stop_on_signals
 from mi20.services.web.address import ViewAddressError
 
@@ -40,7 +40,7 @@ def add_parser(commands: argparse._SubParsersAction, common: argparse.ArgumentPa
 
 
 def run(args: argparse.Namespace, _config: EstimatorConfig) -> int:
-    console = Console()
+    console = output.console()
     loaded = argtypes.system_file("ui", args.config, console)
     if loaded is None:
         return 2

@@ -73,7 +73,8 @@ async def run_all_in_one(config: EstimatorConfig, duration: float,
                          system: SystemConfig | None = None,
                          control: str | None = None, record: Path | None = None,
                          ui: tuple[str, int] | None = None,
-                         announce: Callable[[str], None] | None = None) -> Summary:
+                         announce: Callable[[str], None] | None = None,
+                         status: dict[str, str] | None = None) -> Summary:
     """Run the whole system for ``duration`` seconds (or until SIGINT or SIGTERM), calling
     ``show`` after each new world state.
 
@@ -83,9 +84,12 @@ async def run_all_in_one(config: EstimatorConfig, duration: float,
     ``mi20 assign`` (None: only inside this process). ``record``: a log file of the run
     (the estimator's inputs and world states, and the truth) for ``mi20 replay``. ``ui``:
     serve the field view there (host, port), ``announce`` told its URL (ViewAddressError
-    if it cannot listen there)."""
+    if it cannot listen there). ``status``: TCP addresses by key, ``world`` and ``truth``,
+    where the estimator and the simulator also publish, as in the networked mode, so that
+    ``mi20 status`` can watch this process."""
+    status = status or {}
     links = INPROC if control is None else dataclasses.replace(INPROC, control=control)
-    if ui is not None:  # the field view draws the truth: the simulator publishes it
+    if ui is not None or "truth" in status:  # the truth is drawn or watched: published
         links = dataclasses.replace(links, truth="inproc://truth")
     system = dataclasses.replace(system or SystemConfig(), links=links)
     system.check_layout(config)
@@ -116,6 +120,7 @@ async def run_all_in_one(config: EstimatorConfig, duration: float,
             others[0].recorder = recorder
         sim.connect()
         state = AllInOne(sim, *[await nodes.enter_async_context(node) for node in others])
+        _serve_status(status, sim, state.estimator)
         if ui is not None:
             from mi20.services.web.live import field_view
 
@@ -156,6 +161,17 @@ async def run_all_in_one(config: EstimatorConfig, duration: float,
                    state.swaps.swaps, radio.rf.frames_written, radio.rf.state().describe(),
                    radio.failure(), stopped, sim.dongle.latencies, state.stages,
                    dict(sim.truth))
+
+
+def _serve_status(status: dict[str, str], sim: SimService,
+                  estimator: EstimatorService) -> None:
+    """Bind the world-state and truth publishers also at their ``status`` addresses: the
+    links ``mi20 status`` subscribes to, beside the in-process ones."""
+    publishers = {"world": estimator.out, "truth": sim.truth_out}
+    for key, url in status.items():
+        publisher = publishers[key]
+        if publisher is not None:
+            publisher.socket.bind(url)
 
 
 async def _until_heard(dongle, frames: int, timeout: float = 2.0) -> None:
