@@ -37,6 +37,7 @@ from mi20.evaluation.latency import (
 from mi20.evaluation.paper import PaperEvaluation, PaperSummary, Row, RunResult, Spread
 from mi20.evaluation.wiggle import QUICK_REPAIR, ROBOTS, WiggleEvaluation, WiggleSummary
 from mi20.services.cli import argtypes, output
+from mi20.services.system import signals
 from mi20.sim.scenarios import PAPER_SCENARIOS, SCENARIOS, SUITES
 
 ERRORS = (("typical_mp", "typical MP"), ("peak_mp", "peak MP"), ("peak_mc", "peak MC"),
@@ -109,7 +110,7 @@ def run(args: argparse.Namespace, config: EstimatorConfig) -> int:
                                         chosen.keep_bar)
     except Interrupted as exc:
         console.print(f"mi20 eval: {exc}; nothing written")
-        return 130
+        return signals.interrupted_exit_code()  # 130 for Ctrl-C, 143 for SIGTERM
     summary = evaluation.summarise(results)
     verdict = evaluation.judge(summary)
     chosen.report(evaluation, summary, verdict, args.out, console)
@@ -194,7 +195,8 @@ def run_with_progress(evaluation: Evaluation[Job, Result, Any], console: Console
     try:
         if workers > 1:
             pool = multiprocessing.Pool(workers, initializer=_worker_signals)
-        signal.signal(signal.SIGTERM, signal.default_int_handler)
+        signals.forget()
+        signal.signal(signal.SIGTERM, signals.raise_keyboard_interrupt)
         signal.pthread_sigmask(signal.SIG_UNBLOCK, stops)
         with Progress("[progress.description]{task.description}", BarColumn(),
                       MofNCompleteColumn(), TimeElapsedColumn(), console=console,

@@ -86,13 +86,14 @@ def run(args: argparse.Namespace, _config: EstimatorConfig) -> int:
     if result["view_error"]:
         console.print(f"[red]mi20 launch: {result['view_error']}: stopped[/]")
     if result["failed"]:
-        console.print(f"[red]mi20 launch: {', '.join(result['failed'])} stopped before the "
-                      "end (its message is above)[/]")
+        stopped = ", ".join(f"{name} ({result['endings'][name]})" for name in result["failed"])
+        console.print(f"mi20 launch: {stopped} stopped before the end", style="red",
+                      markup=False)
     early = result["frames"] == 0 and result["interrupted"]  # stopped while starting up
     if result["unclean"]:
-        console.print(f"[{'yellow' if early else 'red'}]mi20 launch: "
-                      f"{', '.join(result['unclean'])} ended badly (its message is above)"
-                      f"{': stopped before the system ran' if early else ''}[/]")
+        console.print(f"mi20 launch: {', '.join(result['unclean'])} ended badly"
+                      f"{': stopped before the system ran' if early else ''}",
+                      style="yellow" if early else "red", markup=False)
     if early:
         console.print("mi20 launch: stopped before the first world state")
     elif result["frames"] == 0:

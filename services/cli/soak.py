@@ -15,6 +15,7 @@ from mi20.estimator.settings import EstimatorConfig
 from mi20.evaluation.soak import GROWTH_GOAL, STEADY_GOAL
 from mi20.services.cli import argtypes, output
 from mi20.services.nodes.radio_port import PortUrlError
+from mi20.services.system.signals import interrupted_exit_code
 from mi20.services.system.soak import SoakReport, Window, soak
 
 
@@ -30,7 +31,8 @@ def add_parser(commands: argparse._SubParsersAction, common: argparse.ArgumentPa
             "camera-frame-to-radio-frame latency p50/p99 per --window, and the camera frames "
             f"the estimator never answered. Goals: growth < {GROWTH_GOAL:g} MB/h, no frame "
             f"lost, no window's p99 above {STEADY_GOAL:g}x the first's. The verdict is the "
-            "last line; the exit code is 0 only if every goal is met (130 if interrupted)."
+            "last line; the exit code is 0 only if every goal is met (130 if interrupted by "
+            "Ctrl-C, 143 by SIGTERM)."
         ),
     )
     p.add_argument("--minutes", type=argtypes.positive_float, default=30.0,
@@ -68,7 +70,7 @@ def run(args: argparse.Namespace, _config: EstimatorConfig) -> int:
         console.print(f"mi20 soak: interrupted after {report.seconds:.0f} of {seconds:.0f} s; "
                       + ("; ".join(misses) if misses else "no goal missed so far"),
                       soft_wrap=True)
-        return 130
+        return interrupted_exit_code()  # 130 for Ctrl-C, 143 for SIGTERM
     if misses:
         console.print(f"mi20 soak: FAIL after {report.seconds / 60:.1f} min: "
                       + "; ".join(misses), soft_wrap=True)

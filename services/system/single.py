@@ -6,7 +6,6 @@ import asyncio
 import contextlib
 import logging
 import os
-import signal
 from pathlib import Path
 
 import zmq.asyncio
@@ -23,6 +22,7 @@ from mi20.services.system.handshake import (
     bound_line,
     read_addresses,
 )
+from mi20.services.system.signals import stop_on_signals
 
 log = logging.getLogger(__name__)
 
@@ -30,14 +30,6 @@ log = logging.getLogger(__name__)
 #: runs in its own session, out of reach of the terminal's Ctrl-C, and stops by itself
 #: when its supervisor is gone.
 SUPERVISOR_ENV = "MI20_SUPERVISOR_PID"
-
-
-def stop_on_signals(stop: asyncio.Event) -> None:
-    """SIGINT and SIGTERM set ``stop`` (a clean shutdown) instead of killing the process."""
-    loop = asyncio.get_running_loop()
-    for sig in (signal.SIGINT, signal.SIGTERM):
-        with contextlib.suppress(NotImplementedError, RuntimeError):
-            loop.add_signal_handler(sig, stop.set)
 
 
 async def serve(module: str, system: SystemConfig, estimator: EstimatorConfig,

@@ -98,13 +98,16 @@ async def launch(config_path: Path, system: SystemConfig, duration: float,
             *(["--record", str(record)] if record is not None and name == "estimator"
               else []),
             start_new_session=True, env=environment, stdin=asyncio.subprocess.PIPE,
-            stdout=asyncio.subprocess.PIPE)
+            stdout=asyncio.subprocess.PIPE, stderr=asyncio.subprocess.PIPE)
         for name in MODULES
     }
     bound: dict[str, asyncio.Future] = {
         name: asyncio.get_running_loop().create_future() for name in MODULES}
+    said: set[str] = set()  # the modules that wrote to their standard error
     readers = [asyncio.create_task(_read_reports(name, process.stdout, watch, bound[name]))
                for name, process in processes.items()]
+    readers += [asyncio.create_task(_pass_errors(name, process.stderr, said))
+                for name, process in processes.items()]
     stop = asyncio.Event()
     stop_on_signals(stop)
 
@@ -136,33 +139,68 @@ async def launch(config_path: Path, system: SystemConfig, duration: float,
                         announce(server.url)
             seconds, failed = await observe(system, watch, stop, duration, left, show, died)
     interrupted = stop.is_set()
-    clean, unclean = 0, []
-    for name in STOP_ORDER:
-        process = processes[name]
-        if process.returncode is None:
-            process.send_signal(signal.SIGTERM)
-        try:
-            code = await asyncio.wait_for(process.wait(), 5.0)
-        except TimeoutError:
-            process.kill()
-            await process.wait()
-            unclean.append(f"{name} (killed: no stop within 5 s)")
-            continue
-        # 0: it shut down as asked; -SIGTERM: asked while still starting (importing), before
-        # it had a link or a port to close
-        if code == 0 or (code == -signal.SIGTERM and name not in failed):
-            clean += 1
-        elif name not in failed:
-            unclean.append(f"{name} (exit code {code})")
+    codes = await _stop(processes)
     # each reader ends at its module's exit (bounded, in case anything else holds the pipe)
     _, late = await asyncio.wait(readers, timeout=2.0)
     for task in late:
         task.cancel()
     await asyncio.gather(*readers, return_exceptions=True)
+    clean, unclean, endings = _judge(codes, failed, said)
     return {"seconds": seconds, "reports": dict(watch.reports), "view_error": view_error,
             "frames": watch.frames, "corrected": watch.corrected, "swaps": watch.swaps.swaps,
             "clean": clean, "failed": failed, "unclean": unclean, "interrupted": interrupted,
-            "world_latency": watch.latency.percentiles(), "links": system.links.by_key()}
+            "endings": endings, "world_latency": watch.latency.percentiles(),
+            "links": system.links.by_key()}
+
+
+async def _stop(processes: dict) -> dict[str, int | None]:
+    """Stop every module in ``STOP_ORDER`` (SIGTERM, then SIGKILL after 5 s); each one's exit
+    code (negative: the signal that ended it), None for one killed here."""
+    codes: dict[str, int | None] = {}
+    for name in STOP_ORDER:
+        process = processes[name]
+        if process.returncode is None:
+            process.send_signal(signal.SIGTERM)
+        try:
+            codes[name] = await asyncio.wait_for(process.wait(), 5.0)
+        except TimeoutError:
+            process.kill()
+            await process.wait()
+            codes[name] = None
+    return codes
+
+
+def _judge(codes: dict[str, int | None], failed: list[str],
+           said: set[str]) -> tuple[int, list[str], dict[str, str]]:
+    """How the modules ended: how many cleanly, the others named with how (the modules
+    that died while the system ran are in ``failed``), and how each module that did not
+    end cleanly ended, by name (``ending``)."""
+    clean, unclean, endings = 0, [], {}
+    for name, code in codes.items():
+        # 0: it shut down as asked; -SIGTERM: asked while still starting (importing), before
+        # it had a link or a port to close
+        if code is not None and name in failed:  # how it stopped before the end
+            endings[name] = ending(code, name in said)
+        if code == 0 or (code == -signal.SIGTERM and name not in failed):
+            clean += 1
+        elif name not in failed:
+            endings[name] = ("killed: no stop within 5 s" if code is None
+                             else ending(code, name in said))
+            unclean.append(f"{name} ({endings[name]})")
+    return clean, unclean, endings
+
+
+def ending(code: int, said: bool) -> str:
+    """How a process ended, in words: the signal that killed it or its exit code, and
+    whether it said why (on its standard error, passed on above)."""
+    if code < 0:
+        try:
+            how = f"killed by {signal.Signals(-code).name}"
+        except ValueError:
+            how = f"killed by signal {-code}"
+    else:
+        how = f"exit code {code}"
+    return how + (", its message is above" if said else ", with no message")
 
 
 async def _handshake(system: SystemConfig, processes: dict, bound: dict[str, asyncio.Future],
@@ -192,6 +230,14 @@ async def _handshake(system: SystemConfig, processes: dict, bound: dict[str, asy
         except ConnectionError:  # it died meanwhile: the watch names it
             continue
     return addresses
+
+
+async def _pass_errors(name: str, stream: asyncio.StreamReader, said: set[str]) -> None:
+    """Pass a module's standard error on to this process's, line by line, noting in
+    ``said`` that it wrote something (so that its ending can say whether it said why)."""
+    while line := await stream.readline():
+        said.add(name)
+        print(line.decode(errors="replace").rstrip("\n"), file=sys.stderr, flush=True)
 
 
 async def _read_reports(name: str, stream: asyncio.StreamReader, watch: Watch,

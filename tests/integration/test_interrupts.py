@@ -209,7 +209,7 @@ def test_mi20_launch_whose_radio_never_opened_ends_non_zero_naming_it(system_fil
     launched = _launch(_missing_radio(system_file), "3")
     stdout, stderr = launched.communicate(timeout=120.0)
     assert launched.returncode == 1
-    assert "4/5" in stdout and "rf (exit code 1) ended badly" in stdout
+    assert "4/5" in stdout and "rf (exit code 1, its message is above) ended badly" in stdout
     assert "mi20 rf: the radio port /dev/ttyDOESNOTEXIST never opened" in stderr
 
 
@@ -250,3 +250,32 @@ def test_a_module_started_by_hand_reports_a_line_a_second_with_v(system_file):
     [only] = quiet_out.splitlines()
     assert parse_bound("vision", only).keys() == {"camera", "vision"}
     assert (quiet.returncode, vision.returncode) == (0, 0)
+
+
+def _child(parent: int, module: str) -> int | None:
+    """The pid of ``mi20 MODULE`` started by process ``parent``, if it runs."""
+    for stat in Path("/proc").glob("[0-9]*/stat"):
+        try:
+            ppid = int(stat.read_text().rsplit(")", 1)[1].split()[1])
+            command = (stat.parent / "cmdline").read_bytes().split(b"\0")
+        except (OSError, IndexError, ValueError):
+            continue
+        if ppid == parent and module.encode() in command:
+            return int(stat.parent.name)
+    return None
+
+
+def test_a_module_killed_under_mi20_launch_is_named_with_its_signal(system_file):
+    launched = _launch(system_file)
+    with _reaped(launched):
+        system = _linked(launched, system_file)
+        assert _first_message(system.links.world, 120.0)
+        estimator = _child(launched.pid, "estimator")
+        assert estimator is not None
+        os.kill(estimator, signal.SIGKILL)  # it says nothing: it has no chance to
+        stdout, stderr = launched.communicate(timeout=60.0)
+        stdout = _rest(launched.stdout, stdout)
+    assert launched.returncode == 1, stdout + stderr
+    assert "mi20 launch: estimator (killed by SIGKILL, with no message) stopped before the " \
+           "end" in stdout
+    assert "its message is above" not in stdout and "Traceback" not in stdout + stderr
