@@ -1,6 +1,8 @@
 """The mi20 command: help, the demonstration, config errors."""
 
+import os
 import shutil
+import signal
 import subprocess
 import sys
 
@@ -194,3 +196,17 @@ def test_mi20_eval_runs_the_first_evaluation_asked_for(flags, kind):
 
     chosen = _chosen(build_parser().parse_args(["eval", *flags]), EstimatorConfig())
     assert type(chosen.evaluation).__name__ == kind
+
+
+@pytest.mark.parametrize(("signum", "code"), [(signal.SIGINT, 130), (signal.SIGTERM, 143)])
+def test_mi20_eval_cut_short_by_a_signal_exits_128_plus_its_number(signum, code, tmp_path,
+                                                                    capsys, monkeypatch):
+    from mi20.evaluation.latency import LatencyEvaluation
+
+    def signalled(_self, _job):  # as kill (SIGTERM) or Ctrl-C (SIGINT) would, from outside
+        os.kill(os.getpid(), signum)
+        return None
+
+    monkeypatch.setattr(LatencyEvaluation, "run", signalled)
+    assert main(["eval", "--latency", "--out", str(tmp_path)]) == code
+    assert "mi20 eval: interrupted after 0 of 6 runs; nothing written" in capsys.readouterr().out

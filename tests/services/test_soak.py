@@ -1,6 +1,8 @@
 """mi20 soak: the window bookkeeping on hand-made frames, and a short real run."""
 
 import math
+import os
+import signal
 from types import SimpleNamespace
 
 import pytest
@@ -91,3 +93,24 @@ def test_the_camera_to_estimator_chain_loses_no_frame():
     assert report.camera_frames > 300
     assert report.lost == 0
     assert sum(w.frames for w in report.windows) == report.summary.frames
+
+
+@pytest.mark.parametrize(("signum", "code"), [(signal.SIGINT, 130), (signal.SIGTERM, 143)])
+def test_a_soak_cut_short_by_a_signal_exits_128_plus_its_number(signum, code, monkeypatch,
+                                                                 capsys):
+    from mi20.services.cli import soak as soak_command
+
+    real = soak_command.soak
+
+    async def signalled_at_the_first_frame(*args, on_frame, **kwargs):
+        sent = []
+
+        def frame(state) -> None:
+            if not sent:  # as kill (SIGTERM) or Ctrl-C (SIGINT) would, from outside
+                sent.append(os.kill(os.getpid(), signum))
+            on_frame(state)
+        return await real(*args, on_frame=frame, **kwargs)
+
+    monkeypatch.setattr(soak_command, "soak", signalled_at_the_first_frame)
+    assert main(["soak", "--minutes", "1"]) == code
+    assert "mi20 soak: interrupted after" in capsys.readouterr().out
