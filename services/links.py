@@ -25,6 +25,9 @@ from mi20.services.security import Keyring
 
 log = logging.getLogger(__name__)
 
+#: How a link's warning of a message it dropped begins (``mi20 fuzz`` holds them back).
+REJECTION = "dropped a bad message"
+
 
 @dataclass(frozen=True, slots=True)
 class LinkOptions:
@@ -170,7 +173,7 @@ class Subscriber(_Link):
                 self.rejected += 1
                 self.last_error = str(exc)
                 if worth_logging(self.rejected):
-                    log.warning("dropped a bad message (%d so far): %s", self.rejected, exc)
+                    log.warning(f"{REJECTION} (%d so far): %s", self.rejected, exc)
                 continue
             self.received += 1
             return message

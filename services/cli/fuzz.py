@@ -42,7 +42,9 @@ def run(args: argparse.Namespace, _config: EstimatorConfig) -> int:
     rows = []
     columns = ("[progress.description]{task.description}", BarColumn(), MofNCompleteColumn(),
                TimeElapsedColumn())
-    with Progress(*columns, console=console, transient=True) as progress:
+    # a bar that vanishes at the end is nothing but a blank line in a pipe or a log
+    with Progress(*columns, console=console, transient=True,
+                  disable=not console.is_terminal) as progress:
         for name, target in (("wire messages", fuzzing.fuzz_messages),
                              ("radio frames", fuzzing.fuzz_radio),
                              ("SSL-Vision packets", fuzzing.fuzz_ssl_vision),

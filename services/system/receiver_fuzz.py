@@ -4,14 +4,18 @@
 from __future__ import annotations
 
 import asyncio
+import contextlib
+import logging
 import random
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
 from dataclasses import dataclass
 
 import zmq
 import zmq.asyncio
 
 from mi20.protocol import fuzzing, messages
+from mi20.services.links import REJECTION
+from mi20.services.links import log as links_log
 from mi20.services.nodes import VisionService
 from mi20.world import VisionFrame
 
@@ -50,7 +54,27 @@ def fuzz_vision_receiver(inputs: int, seed: int = 0,
     ReceiverReport
         What the receiver counted, and ``problem`` if it died, lost inputs or stopped.
     """
-    return asyncio.run(_fuzz_vision_receiver(inputs, seed, progress))
+    with _rejections_unlogged():
+        return asyncio.run(_fuzz_vision_receiver(inputs, seed, progress))
+
+
+class _Rejection(logging.Filter):
+    """Drops a link's warning that it dropped a bad message: while fuzzing, every bad
+    message is one sent on purpose, and the report counts them."""
+
+    def filter(self, record: logging.LogRecord) -> bool:
+        return not record.getMessage().startswith(REJECTION)
+
+
+@contextlib.contextmanager
+def _rejections_unlogged() -> Iterator[None]:
+    """The links' rejection warnings held back while the block runs (other warnings pass)."""
+    quiet = _Rejection()
+    links_log.addFilter(quiet)
+    try:
+        yield
+    finally:
+        links_log.removeFilter(quiet)
 
 
 async def _fuzz_vision_receiver(inputs: int, seed: int,

@@ -61,3 +61,18 @@ def test_ssl_vision_packets_are_taken_or_refused_never_crashing():
     assert report.crashes == 0, report.examples[:1]
     assert report.accepted > 100 and report.rejected > 10_000
     assert report.accepted + report.rejected == report.inputs
+
+
+def test_mi20_fuzz_counts_its_deliberate_inputs_without_warning_of_each(tmp_path):
+    import subprocess
+    import sys
+
+    done = subprocess.run([sys.executable, "-m", "mi20.services.cli", "fuzz", "--inputs", "300",
+                           "--json", str(tmp_path / "fuzz.json")],
+                          capture_output=True, text=True, timeout=120)
+    assert done.returncode == 0, done.stdout + done.stderr
+    assert done.stderr == ""  # no "dropped a bad message" for the inputs it sent to be bad
+    rows = {r["target"]: r for r in json.loads((tmp_path / "fuzz.json").read_text())["rows"]}
+    assert rows["vision receiver"]["rejected"] > 0  # the table still counts them
+    assert done.stdout.startswith("Fuzzing: every input")  # no blank line of a bar before it
+    assert "│ SSL-Vision packets │" in done.stdout  # piped: the names whole, on one line
