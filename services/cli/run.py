@@ -89,7 +89,9 @@ def run(args: argparse.Namespace, _config: EstimatorConfig) -> int:
                 estimator, args.duration, lambda state: live.update(_status(state)), system,
                 control, args.record, ui,
                 lambda url: live.console.print(f"mi20 run: the field view is at {url}",
-                                               markup=False, soft_wrap=True), status))
+                                               markup=False, soft_wrap=True), status,
+                lambda bound, refused: _say_status_links(live.console, status, bound,
+                                                         refused)))
     except ViewAddressError as exc:
         console.print(f"mi20 run: {exc}", markup=False, style="red")
         return 2
@@ -129,7 +131,7 @@ def unused_radio_port(system: SystemConfig, path: Path | None) -> str | None:
 def status_links(system: SystemConfig) -> tuple[dict[str, str], str | None]:
     """The system file's world-state and truth links, by key, that this process serves too,
     so that ``mi20 status`` watches it as it watches ``mi20 launch``; and a line naming those
-    it cannot serve (held by another mi20, any free port, or off this host), or None."""
+    it cannot serve (held by another mi20, in-process, or off this host), or None."""
     links = {key: url for key, url in system.links.by_key().items()
              if key in ("world", "truth")}
     busy = {url for url, _ in busy_addresses(system, only=tuple(links))}
@@ -137,8 +139,6 @@ def status_links(system: SystemConfig) -> tuple[dict[str, str], str | None]:
     for key, url in links.items():
         if url in busy:
             left.append(f"links.{key} {url} is in use, by another mi20?")
-        elif any_port(url):
-            left.append(f"links.{key} {url} is any free port, which mi20 status cannot find")
         elif url.startswith("inproc://"):
             left.append(f"links.{key} {url} is in-process")
         elif not is_loopback(url):  # this process secures no link with CURVE keys
@@ -149,6 +149,19 @@ def status_links(system: SystemConfig) -> tuple[dict[str, str], str | None]:
         return served, None
     return served, ("; ".join(left) + ": mi20 status cannot watch "
                     + ("the world state here" if "world" not in served else "the truth here"))
+
+
+def _say_status_links(console, asked: dict[str, str], bound: dict[str, str],
+                      refused: dict[str, str]) -> None:
+    """Where ``mi20 status`` finds this process's world-state and truth links, once they are
+    bound, if the system file left a port to the system (port 0): like launch's 'linked';
+    and any it could not bind."""
+    if bound and any(any_port(url) for url in asked.values()):
+        console.print("mi20 run: status links " + " ".join(
+            f"{key}={url}" for key, url in bound.items()), markup=False, soft_wrap=True)
+    for key, why in refused.items():
+        console.print(f"mi20 run: links.{key} {why}: running without it, so mi20 status "
+                      "cannot watch it here", markup=False, soft_wrap=True)
 
 
 def world_table(world, truth: dict[int, Pose], swapped: set[int], title: str) -> Table:

@@ -10,6 +10,7 @@ from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 
+import zmq
 import zmq.asyncio
 
 from mi20.estimator.settings import EstimatorConfig
@@ -74,7 +75,10 @@ async def run_all_in_one(config: EstimatorConfig, duration: float,
                          control: str | None = None, record: Path | None = None,
                          ui: tuple[str, int] | None = None,
                          announce: Callable[[str], None] | None = None,
-                         status: dict[str, str] | None = None) -> Summary:
+                         status: dict[str, str] | None = None,
+                         status_bound: Callable[[dict[str, str], dict[str, str]], None]
+                         | None = None,
+                         ) -> Summary:
     """Run the whole system for ``duration`` seconds (or until SIGINT or SIGTERM), calling
     ``show`` after each new world state.
 
@@ -86,7 +90,8 @@ async def run_all_in_one(config: EstimatorConfig, duration: float,
     serve the field view there (host, port), ``announce`` told its URL (ViewAddressError
     if it cannot listen there). ``status``: TCP addresses by key, ``world`` and ``truth``,
     where the estimator and the simulator also publish, as in the networked mode, so that
-    ``mi20 status`` can watch this process."""
+    ``mi20 status`` can watch this process; ``status_bound`` is told where they bound (a
+    port 0 gets a real one) and why any could not (this process runs on without it)."""
     status = status or {}
     links = INPROC if control is None else dataclasses.replace(INPROC, control=control)
     if ui is not None or "truth" in status:  # the truth is drawn or watched: published
@@ -120,7 +125,9 @@ async def run_all_in_one(config: EstimatorConfig, duration: float,
             others[0].recorder = recorder
         sim.connect()
         state = AllInOne(sim, *[await nodes.enter_async_context(node) for node in others])
-        _serve_status(status, sim, state.estimator)
+        bound, refused = _serve_status(status, sim, state.estimator)
+        if status_bound is not None:
+            status_bound(bound, refused)
         if ui is not None:
             from mi20.services.web.live import field_view
 
@@ -164,14 +171,21 @@ async def run_all_in_one(config: EstimatorConfig, duration: float,
 
 
 def _serve_status(status: dict[str, str], sim: SimService,
-                  estimator: EstimatorService) -> None:
+                  estimator: EstimatorService) -> tuple[dict[str, str], dict[str, str]]:
     """Bind the world-state and truth publishers also at their ``status`` addresses: the
-    links ``mi20 status`` subscribes to, beside the in-process ones."""
+    links ``mi20 status`` subscribes to, beside the in-process ones. Where each bound, and
+    why each that could not did not (taken since it was checked: the rest runs on)."""
     publishers = {"world": estimator.out, "truth": sim.truth_out}
+    bound, refused = {}, {}
     for key, url in status.items():
-        publisher = publishers[key]
-        if publisher is not None:
-            publisher.socket.bind(url)
+        socket = publishers[key].socket
+        try:
+            socket.bind(url)
+        except zmq.ZMQError as exc:
+            refused[key] = f"{url}: {exc}"
+        else:
+            bound[key] = socket.getsockopt_string(zmq.LAST_ENDPOINT)
+    return bound, refused
 
 
 async def _until_heard(dongle, frames: int, timeout: float = 2.0) -> None:

@@ -279,3 +279,25 @@ def test_a_module_killed_under_mi20_launch_is_named_with_its_signal(system_file)
     assert "mi20 launch: estimator (killed by SIGKILL, with no message) stopped before the " \
            "end" in stdout
     assert "its message is above" not in stdout and "Traceback" not in stdout + stderr
+
+
+def test_mi20_status_watches_mi20_run_as_it_watches_launch(system_file, tmp_path, capsys):
+    from mi20.services.cli import main
+
+    ran = _mi20("run", "--config", str(system_file), "--duration", "300")
+    with _reaped(ran):
+        # its world-state and truth links on port 0: it says where they bound
+        line = _line_with(ran.stdout, "mi20 run: status links ", 120.0)
+        assert line is not None, "mi20 run never said where mi20 status finds it"
+        links = dict(item.split("=", 1) for item in line.split("status links ", 1)[1].split())
+        watched = tmp_path / "watched.toml"
+        watched.write_text(f'[links]\nworld = "{links["world"]}"\ntruth = "{links["truth"]}"\n')
+        assert main(["status", "--config", str(watched), "--duration", "2", "--wait", "60"]) == 0
+        out = capsys.readouterr().out
+        os.killpg(ran.pid, signal.SIGINT)  # Ctrl-C in its terminal
+        stdout, stderr = ran.communicate(timeout=60.0)
+    summary = out.strip().splitlines()[-1]
+    frames = int(summary.split("mi20 status: ", 1)[1].split()[0])
+    assert frames > 30 and ", 0 ID swaps against the truth;" in summary, summary
+    assert "mi20 status:" in out and "mi20 launch:" not in out  # its table is its own
+    assert ran.returncode == 0 and "Summary" in stdout, stdout + stderr

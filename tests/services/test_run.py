@@ -132,3 +132,16 @@ async def test_robots_standing_still_show_who_they_are_by_a_wiggle(wiggle):
     assert state.estimator.session.auto_swaps == (1 if wiggle else 0)
     assert right is wiggle  # held still, the crossed ids stay crossed
     assert summary.robots_stopped
+
+
+def test_mi20_run_says_that_it_leaves_the_file_s_radio_port_alone(tmp_path, capsys):
+    path = tmp_path / "system.toml"
+    path.write_text('[radio]\nport = "/dev/ttyUSB0"\n[sim]\nown = 2\n')
+    assert main(["run", "--duration", "1.0", "--config", str(path)]) == 0
+    first = capsys.readouterr().out.splitlines()[0]
+    assert first == (f"mi20 run: {path}: radio.port = '/dev/ttyUSB0' is not used here: mi20 "
+                     "run drives the simulated field's mock dongle; mi20 launch and mi20 rf "
+                     "open that port")
+    path.write_text('[sim]\nown = 2\n')  # the mock dongle's own port: nothing to say
+    assert main(["run", "--duration", "1.0", "--config", str(path)]) == 0
+    assert "radio.port" not in capsys.readouterr().out

@@ -62,3 +62,15 @@ def test_the_cli_refuses_a_lan_link_without_keys_in_one_line(tmp_path, capsys):
     assert main(["estimator", "--config", str(path)]) == 2  # refused before binding anything
     out, err = capsys.readouterr()
     assert (out + err).strip().count("\n") == 0 and "links.world" in out + err
+
+
+def test_mi20_keys_names_the_folder_as_it_is_and_where_it_is(tmp_path, capsys, monkeypatch):
+    absolute = tmp_path / "abs"
+    assert main(["keys", str(absolute)]) == 0
+    [line] = capsys.readouterr().out.splitlines()  # one line, however long
+    assert f'Wrote 12 files to {absolute}: ' in line
+    assert f'keys = "{absolute}" in the system file' in line and "relative to it)" not in line
+    monkeypatch.chdir(tmp_path)
+    assert main(["keys", "rel"]) == 0
+    [line] = capsys.readouterr().out.splitlines()
+    assert f"to rel ({tmp_path / 'rel'})" in line and f'keys = "{tmp_path / "rel"}"' in line

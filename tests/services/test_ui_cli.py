@@ -105,3 +105,26 @@ def test_ctrl_c_while_compiling_the_kernels_stops_the_command_cleanly(monkeypatc
     assert main(["run", "--duration", "1"]) == 130
     assert "mi20 run: interrupted while compiling the estimator's kernels; nothing was " \
            "started" in capsys.readouterr().out
+
+
+def test_run_with_its_page_port_taken_says_one_thing_and_exits_2(taken, tmp_path, capsys):
+    """Another mi20 holds both the field view's port and the control link: the field view
+    is what stops it, said first and alone (not 'running without the control link')."""
+    with socket.socket() as control:
+        control.bind(("127.0.0.1", 0))
+        control.listen()
+        system = tmp_path / "system.toml"
+        system.write_text(f'[links]\ncontrol = "tcp://127.0.0.1:{control.getsockname()[1]}"\n')
+        assert main(["run", "--config", str(system), "--ui", f"127.0.0.1:{taken}",
+                     "--duration", "1"]) == 2
+    [line] = capsys.readouterr().out.splitlines()
+    assert line.startswith(f"mi20 run: 127.0.0.1:{taken} (the field view) is in use")
+    assert "--ui another port" in line
+
+
+def test_status_with_nothing_running_says_so_in_its_first_line(tmp_path, capsys):
+    system = tmp_path / "system.toml"
+    system.write_text('[links]\nworld = "ipc://' + str(tmp_path / "nobody") + '"\ntruth = ""\n')
+    assert main(["status", "--config", str(system), "--wait", "0.2"]) == 1
+    out = capsys.readouterr().out
+    assert out.startswith("mi20 status: no world state on ipc://") and out.count("\n") == 1
