@@ -301,3 +301,21 @@ def test_mi20_status_watches_mi20_run_as_it_watches_launch(system_file, tmp_path
     assert frames > 30 and ", 0 ID swaps against the truth;" in summary, summary
     assert "mi20 status:" in out and "mi20 launch:" not in out  # its table is its own
     assert ran.returncode == 0 and "Summary" in stdout, stdout + stderr
+
+
+def test_a_one_line_error_stays_one_line_in_a_log_80_columns_wide(system_file):
+    import socket
+
+    with socket.socket() as first:  # the world link of a system already running
+        first.bind(("127.0.0.1", 0))
+        first.listen()
+        world = f"tcp://127.0.0.1:{first.getsockname()[1]}"
+        system_file.write_text(system_file.read_text().replace(
+            'world = "tcp://127.0.0.1:0"', f'world = "{world}"'))
+        second = subprocess.run(
+            [sys.executable, "-m", "mi20.services.cli", "launch", "--config", str(system_file)],
+            capture_output=True, text=True, timeout=60, env={**os.environ, "COLUMNS": "80"})
+    assert second.returncode == 2
+    [line] = second.stdout.splitlines()  # however long, as a log keeps it
+    assert line == (f"mi20 launch: {world} (the estimator's world link) is in use: is "
+                    "another mi20 running on this PC?")

@@ -210,3 +210,21 @@ def test_mi20_eval_cut_short_by_a_signal_exits_128_plus_its_number(signum, code,
     monkeypatch.setattr(LatencyEvaluation, "run", signalled)
     assert main(["eval", "--latency", "--out", str(tmp_path)]) == code
     assert "mi20 eval: interrupted after 0 of 6 runs; nothing written" in capsys.readouterr().out
+
+
+@pytest.mark.parametrize("columns", [None, "120"])
+def test_mi20_eval_piped_or_at_120_columns_shows_every_scenario_name_whole(
+        columns, tmp_path, capsys, monkeypatch):
+    if columns is None:
+        monkeypatch.delenv("COLUMNS", raising=False)  # a pipe as it comes: no width said
+    else:
+        monkeypatch.setenv("COLUMNS", columns)
+    names = ("center-5x5-60fps", "line-of-four-mm")
+    assert main(["eval", *[arg for name in names for arg in ("--scenario", name)], "--runs",
+                 "1", "--workers", "1", "--out", str(tmp_path)]) == 0
+    out = capsys.readouterr().out
+    for name in names:
+        assert f"│ {name} " in out  # a row of Table I, named in full on one line
+    assert "…" not in out  # no cell cut short
+    if columns:
+        assert max(len(line) for line in out.splitlines() if line.startswith("│")) <= 120

@@ -145,3 +145,15 @@ def test_mi20_run_says_that_it_leaves_the_file_s_radio_port_alone(tmp_path, caps
     path.write_text('[sim]\nown = 2\n')  # the mock dongle's own port: nothing to say
     assert main(["run", "--duration", "1.0", "--config", str(path)]) == 0
     assert "radio.port" not in capsys.readouterr().out
+
+
+def test_mi20_run_s_live_table_keeps_each_phrase_on_one_line_at_160_columns(capsys,
+                                                                         monkeypatch):
+    monkeypatch.setenv("COLUMNS", "160")
+    assert main(["run", "--duration", "1.0"]) == 0
+    lines = capsys.readouterr().out.splitlines()
+    # the live table's last frame: its title and the caption's radio line, each whole
+    assert any(line.startswith("mi20 all-in-one: ") and line.rstrip().endswith("ID swaps")
+               for line in lines), lines
+    assert any(line.strip().startswith("radio socket://")
+               and line.rstrip().endswith("estimator errors 0") for line in lines), lines
