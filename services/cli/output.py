@@ -56,7 +56,19 @@ def whole_lines(table: Table) -> Table:
         for line in _plain(annotation).splitlines()]
     widest = max((len(line) for line in lines), default=0)
     table.min_width = max(table.min_width or 0, widest)
+    # wrapped at words when the console is narrower still: a live display crops a line
+    # that is not wrapped (soft wrap is for lines printed once)
+    table.title, table.caption = _wrapping(table.title), _wrapping(table.caption)
     return fold(table)
+
+
+def _wrapping(annotation: RenderableType | None) -> RenderableType | None:
+    """A title or caption as text that wraps at its words whatever the print asks."""
+    if not isinstance(annotation, str | Text):
+        return annotation
+    text = Text.from_markup(annotation) if isinstance(annotation, str) else annotation.copy()
+    text.no_wrap, text.overflow = False, "fold"
+    return text
 
 
 def _plain(annotation: RenderableType | RichCast | None) -> str:

@@ -153,7 +153,24 @@ def test_mi20_run_s_live_table_keeps_each_phrase_on_one_line_at_160_columns(caps
     assert main(["run", "--duration", "1.0"]) == 0
     lines = capsys.readouterr().out.splitlines()
     # the live table's last frame: its title and the caption's radio line, each whole
-    assert any(line.startswith("mi20 all-in-one: ") and line.rstrip().endswith("ID swaps")
-               for line in lines), lines
+    assert any(line.strip().startswith("mi20 all-in-one: ")
+               and line.rstrip().endswith("ID swaps") for line in lines), lines
     assert any(line.strip().startswith("radio socket://")
                and line.rstrip().endswith("estimator errors 0") for line in lines), lines
+
+
+@pytest.mark.parametrize("columns", [80, 160])
+def test_mi20_run_s_live_table_on_a_terminal_wraps_at_words_never_crops(columns, capsys,
+                                                                      monkeypatch):
+    import re
+
+    monkeypatch.setenv("FORCE_COLOR", "1")  # a terminal, as rich sees it
+    monkeypatch.setenv("COLUMNS", str(columns))
+    assert main(["run", "--duration", "1.0"]) == 0
+    shown = re.sub(r"\x1b\[[0-9;?]*[A-Za-z]", "", capsys.readouterr().out)
+    title = r"frames with a corrected collision, \d+ ID swaps"
+    radio = "vision errors 0, estimator errors 0"
+    words = " ".join(shown.split())  # the live frames, each line at most COLUMNS wide
+    assert re.search(title, words) and radio in words  # nothing cropped
+    if columns == 160:  # room for each phrase on a line of its own: not wrapped inside
+        assert re.search(title, shown) and radio in shown
