@@ -48,9 +48,17 @@ def run(args: argparse.Namespace, _config: EstimatorConfig) -> int:
     if not argtypes.links_known("status", args.config, system, ("world", "truth"), console):
         return 2
     watch = Watch()
-    with Live(console=console, refresh_per_second=4) as live:
-        seconds = asyncio.run(_watch(system, watch, args.duration, args.wait,
-                                     lambda w: live.update(status_table(w, "status"))))
+    live = Live(console=console, refresh_per_second=4)
+
+    def show(watched: Watch) -> None:  # the live table starts with the first world state
+        if not live.is_started:
+            live.start()
+        live.update(status_table(watched, "status"))
+
+    try:
+        seconds = asyncio.run(_watch(system, watch, args.duration, args.wait, show))
+    finally:
+        live.stop()
     if watch.world is None:  # no table was shown: the line stands alone
         console.print(f"[red]mi20 status: no world state on {system.links.world} in "
                       f"{args.wait:g} s: is the system running?[/]", soft_wrap=True)

@@ -122,9 +122,15 @@ def test_run_with_its_page_port_taken_says_one_thing_and_exits_2(taken, tmp_path
     assert "--ui another port" in line
 
 
-def test_status_with_nothing_running_says_so_in_its_first_line(tmp_path, capsys):
+@pytest.mark.parametrize("terminal", [False, True])
+def test_status_with_nothing_running_says_so_in_its_first_line(terminal, tmp_path, capsys,
+                                                               monkeypatch):
+    import re
+
+    if terminal:
+        monkeypatch.setenv("FORCE_COLOR", "1")  # a terminal, as rich sees it
     system = tmp_path / "system.toml"
     system.write_text('[links]\nworld = "ipc://' + str(tmp_path / "nobody") + '"\ntruth = ""\n')
     assert main(["status", "--config", str(system), "--wait", "0.2"]) == 1
-    out = capsys.readouterr().out
+    out = re.sub(r"\x1b\[[0-9;?]*[A-Za-z]|\r", "", capsys.readouterr().out)
     assert out.startswith("mi20 status: no world state on ipc://") and out.count("\n") == 1
