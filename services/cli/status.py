@@ -23,7 +23,8 @@ def add_parser(commands: argparse._SubParsersAction, common: argparse.ArgumentPa
         description=(
             "Subscribes to the world-state link (and the simulator's truth link, if the "
             "system file has one) of a system already running (mi20 launch, mi20 run, or "
-            "modules started by hand), on this PC or across the LAN, and shows each own robot's estimate, visibility, collisions and ID swaps "
+            "modules started by hand), on this PC or across the LAN, and shows each own "
+            "robot's estimate, visibility, collisions and ID swaps "
             "against the truth, with the frame rate and the latency. Starts nothing. Ends "
             "after --duration seconds or on Ctrl-C; exits 1 if no world state came within "
             "--wait seconds."
