@@ -96,6 +96,7 @@ def links_known(command: str, path, system, keys: tuple[str, ...], console) -> b
         if key in keys and any_port(url):
             console.print(f"mi20 {command}: {path}: links.{key}: {url} is any free port: "
                           "give the port the running system bound (mi20 launch prints it "
-                          "on its 'linked' line)", soft_wrap=True, markup=False)
+                          "on its 'linked' line, mi20 run on its 'status links' line)",
+                          soft_wrap=True, markup=False)
             return False
     return True
