@@ -4,7 +4,6 @@ or folds its cells, never cutting a name, and a line printed as one line stays o
 from __future__ import annotations
 
 import os
-from collections.abc import Sequence
 
 from rich.console import Console, ConsoleRenderable, RenderableType, RenderHook, RichCast
 from rich.table import Table
@@ -51,7 +50,7 @@ def fold(table: Table) -> Table:
 def whole_lines(table: Table) -> Table:
     """``table`` at least as wide as the longest line of its title and caption (the console
     allowing), so that a phrase there is not wrapped in the middle while there is room."""
-    lines: Sequence[str] = [
+    lines = [
         line for annotation in (table.title, table.caption)
         for line in _plain(annotation).splitlines()]
     widest = max((len(line) for line in lines), default=0)

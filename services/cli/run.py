@@ -68,18 +68,7 @@ def run(args: argparse.Namespace, _config: EstimatorConfig) -> int:
                       "mi20 running on this PC? Give --ui another port (0: any free one)",
                       markup=False)
         return 2
-    radio = unused_radio_port(system, args.config)
-    if radio:
-        console.print(radio, markup=False)
-    control = system.links.control or None
-    if control and busy_addresses(system, only=("control",)):
-        console.print(f"mi20 run: {control} (the estimator's control link) is in use, by "
-                      "another mi20?: running without it, so mi20 assign cannot reach this "
-                      "one", markup=False)
-        control = None
-    status, without = status_links(system)
-    if without:
-        console.print(f"mi20 run: {without}", markup=False)
+    control, status = _outer_links(system, args.config, console)
     if not prepared("run", estimator, console):
         return 130
     live = Live(console=console, refresh_per_second=4, transient=False)
@@ -115,6 +104,26 @@ def run(args: argparse.Namespace, _config: EstimatorConfig) -> int:
         console.print("[red]the robots were not stopped at the end[/]")
         return 1
     return 0
+
+
+def _outer_links(system: SystemConfig, path: Path | None,
+                 console) -> tuple[str | None, dict[str, str]]:
+    """What this process serves outside itself: the control link (None if another mi20
+    holds it) and the status links; a line for each it leaves, and for an unused radio
+    port (``unused_radio_port``)."""
+    radio = unused_radio_port(system, path)
+    if radio:
+        console.print(radio, markup=False)
+    control = system.links.control or None
+    if control and busy_addresses(system, only=("control",)):
+        console.print(f"mi20 run: {control} (the estimator's control link) is in use, by "
+                      "another mi20?: running without it, so mi20 assign cannot reach this "
+                      "one", markup=False)
+        control = None
+    status, without = status_links(system)
+    if without:
+        console.print(f"mi20 run: {without}", markup=False)
+    return control, status
 
 
 def unused_radio_port(system: SystemConfig, path: Path | None) -> str | None:
