@@ -44,9 +44,10 @@ def add_parser(commands: argparse._SubParsersAction, common: argparse.ArgumentPa
     p.add_argument("--config", type=Path,
                    help="system TOML file, as for 'mi20 launch': its [decision], [sim], "
                         "estimator file and [radio] period and stale_after apply; the links "
-                        "are in-process (but for links.control, where 'mi20 assign' reaches "
-                        "the estimator) and the radio port is the mock dongle's (default: "
-                        "built-in settings)")
+                        "are in-process, but for links.control, where 'mi20 assign' reaches "
+                        "the estimator, and links.world and links.truth, where 'mi20 status' "
+                        "watches it; the radio port is the mock dongle's (default: built-in "
+                        "settings)")
     p.add_argument("--record", type=Path, metavar="FILE",
                    help="record the run as an SSL log file (.gz: compressed) for 'mi20 "
                         "replay': every frame and command the estimator took in, every world "
