@@ -94,9 +94,9 @@ def _off_field(poses: tuple[tuple[int, Pose], ...], estimator: EstimatorConfig) 
 
 
 def run(args: argparse.Namespace, _config: EstimatorConfig) -> int:
-    from rich.console import Console
+    from mi20.services.cli import output  # rich, only once it prints
 
-    console = Console(stderr=True)
+    console = output.console(stderr=True)
     loaded = argtypes.system_file("assign", args.config, console)
     if loaded is None:
         return 2

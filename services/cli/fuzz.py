@@ -8,13 +8,12 @@ import json
 import time
 from pathlib import Path
 
-from rich.console import Console
 from rich.progress import BarColumn, MofNCompleteColumn, Progress, TimeElapsedColumn
 from rich.table import Table
 
 from mi20.estimator.settings import EstimatorConfig
 from mi20.protocol import fuzzing
-from mi20.services.cli import argtypes
+from mi20.services.cli import argtypes, output
 from mi20.services.system.receiver_fuzz import ReceiverReport, fuzz_vision_receiver
 
 
@@ -39,11 +38,13 @@ def add_parser(commands: argparse._SubParsersAction, common: argparse.ArgumentPa
 
 
 def run(args: argparse.Namespace, _config: EstimatorConfig) -> int:
-    console = Console()
+    console = output.console()
     rows = []
     columns = ("[progress.description]{task.description}", BarColumn(), MofNCompleteColumn(),
                TimeElapsedColumn())
-    with Progress(*columns, console=console, transient=True) as progress:
+    # a bar that vanishes at the end is nothing but a blank line in a pipe or a log
+    with Progress(*columns, console=console, transient=True,
+                  disable=not console.is_terminal) as progress:
         for name, target in (("wire messages", fuzzing.fuzz_messages),
                              ("radio frames", fuzzing.fuzz_radio),
                              ("SSL-Vision packets", fuzzing.fuzz_ssl_vision),

@@ -8,11 +8,10 @@ import asyncio
 from pathlib import Path
 from typing import TYPE_CHECKING
 
-from rich.console import Console
 from rich.live import Live
 from rich.table import Table
 
-from mi20.services.cli import argtypes
+from mi20.services.cli import argtypes, output
 from mi20.services.cli.run import world_table
 from mi20.services.latency import in_ms
 from mi20.services.system.config import MODULES
@@ -47,7 +46,7 @@ def add_parser(commands: argparse._SubParsersAction, common: argparse.ArgumentPa
 
 
 def run(args: argparse.Namespace, _config: EstimatorConfig) -> int:
-    console = Console()
+    console = output.console()
     loaded = argtypes.system_file("launch", args.config, console)
     if loaded is None:
         return 2
@@ -92,13 +91,14 @@ def run(args: argparse.Namespace, _config: EstimatorConfig) -> int:
     if result["view_error"]:
         console.print(f"[red]mi20 launch: {result['view_error']}: stopped[/]")
     if result["failed"]:
-        console.print(f"[red]mi20 launch: {', '.join(result['failed'])} stopped before the "
-                      "end (its message is above)[/]")
+        stopped = ", ".join(f"{name} ({result['endings'][name]})" for name in result["failed"])
+        console.print(f"mi20 launch: {stopped} stopped before the end", style="red",
+                      markup=False)
     early = result["frames"] == 0 and result["interrupted"]  # stopped while starting up
     if result["unclean"]:
-        console.print(f"[{'yellow' if early else 'red'}]mi20 launch: "
-                      f"{', '.join(result['unclean'])} ended badly (its message is above)"
-                      f"{': stopped before the system ran' if early else ''}[/]")
+        console.print(f"mi20 launch: {', '.join(result['unclean'])} ended badly"
+                      f"{': stopped before the system ran' if early else ''}",
+                      style="yellow" if early else "red", markup=False)
     if early:
         console.print("mi20 launch: stopped before the first world state")
     elif result["frames"] == 0:
@@ -116,15 +116,16 @@ def linked_line(links: dict[str, str]) -> str:
     return "mi20 launch: linked " + " ".join(f"{key}={url}" for key, url in links.items())
 
 
-def status_table(watch: Watch) -> Table:
-    """The live status: every own robot against the truth (if linked), and the latency."""
+def status_table(watch: Watch, command: str = "launch") -> Table:
+    """The live status of ``mi20 COMMAND``: every own robot against the truth (if linked),
+    and the latency."""
     table = world_table(watch.world, watch.truth_now(), watch.swaps.swapped,
-                        f"mi20 launch: {watch.elapsed:5.1f} s, {watch.rate:4.1f} frames/s, "
+                        f"mi20 {command}: {watch.elapsed:5.1f} s, {watch.rate:4.1f} frames/s, "
                         f"{watch.corrected} frames with a corrected collision, "
                         f"{watch.swaps.swaps} ID swaps")
     table.caption = "\n".join([latency_caption(watch.latency.percentiles()),
                                *_report_lines(watch.reports)])
-    return table
+    return output.whole_lines(table)
 
 
 def _report_lines(reports: dict[str, str]) -> list[str]:

@@ -8,10 +8,9 @@ import asyncio
 from pathlib import Path
 from typing import TYPE_CHECKING
 
-from rich.console import Console
 from rich.live import Live
 
-from mi20.services.cli import argtypes
+from mi20.services.cli import argtypes, output
 from mi20.services.cli.launch import latency_caption, status_table
 from mi20.services.system.observer import Watch, observe
 from mi20.services.system.single import stop_on_signals
@@ -26,8 +25,9 @@ def add_parser(commands: argparse._SubParsersAction, common: argparse.ArgumentPa
         help="watch a running system's world state (and truth) from outside, live",
         description=(
             "Subscribes to the world-state link (and the simulator's truth link, if the "
-            "system file has one) of a system already running, on this PC or across the "
-            "LAN, and shows each own robot's estimate, visibility, collisions and ID swaps "
+            "system file has one) of a system already running (mi20 launch, mi20 run, or "
+            "modules started by hand), on this PC or across the LAN, and shows each own "
+            "robot's estimate, visibility, collisions and ID swaps "
             "against the truth, with the frame rate and the latency. Starts nothing. Ends "
             "after --duration seconds or on Ctrl-C; exits 1 if no world state came within "
             "--wait seconds."
@@ -44,7 +44,7 @@ def add_parser(commands: argparse._SubParsersAction, common: argparse.ArgumentPa
 
 
 def run(args: argparse.Namespace, _config: EstimatorConfig) -> int:
-    console = Console()
+    console = output.console()
     loaded = argtypes.system_file("status", args.config, console)
     if loaded is None:
         return 2
@@ -52,14 +52,22 @@ def run(args: argparse.Namespace, _config: EstimatorConfig) -> int:
     if not argtypes.links_known("status", args.config, system, ("world", "truth"), console):
         return 2
     watch = Watch()
-    with Live(console=console, refresh_per_second=4) as live:
-        seconds = asyncio.run(_watch(system, watch, args.duration, args.wait,
-                                     lambda w: live.update(status_table(w))))
-    console.print()  # the live table's last frame stays above
-    if watch.world is None:
+    live = Live(console=console, refresh_per_second=4)
+
+    def show(watched: Watch) -> None:  # the live table starts with the first world state
+        if not live.is_started:
+            live.start()
+        live.update(status_table(watched, "status"))
+
+    try:
+        seconds = asyncio.run(_watch(system, watch, args.duration, args.wait, show))
+    finally:
+        live.stop()
+    if watch.world is None:  # no table was shown: the line stands alone
         console.print(f"[red]mi20 status: no world state on {system.links.world} in "
                       f"{args.wait:g} s: is the system running?[/]", soft_wrap=True)
         return 1
+    console.print()  # the live table's last frame stays above
     console.print(f"mi20 status: {watch.frames} world states in {seconds:.1f} s, "
                   f"{watch.corrected} with a corrected collision, "
                   + (f"{watch.swaps.swaps} ID swaps against the truth"

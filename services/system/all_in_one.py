@@ -10,6 +10,7 @@ from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 
+import zmq
 import zmq.asyncio
 
 from mi20.estimator.settings import EstimatorConfig
@@ -73,7 +74,11 @@ async def run_all_in_one(config: EstimatorConfig, duration: float,
                          system: SystemConfig | None = None,
                          control: str | None = None, record: Path | None = None,
                          ui: tuple[str, int] | None = None,
-                         announce: Callable[[str], None] | None = None) -> Summary:
+                         announce: Callable[[str], None] | None = None,
+                         status: dict[str, str] | None = None,
+                         status_bound: Callable[[dict[str, str], dict[str, str]], None]
+                         | None = None,
+                         ) -> Summary:
     """Run the whole system for ``duration`` seconds (or until SIGINT or SIGTERM), calling
     ``show`` after each new world state.
 
@@ -83,9 +88,13 @@ async def run_all_in_one(config: EstimatorConfig, duration: float,
     ``mi20 assign`` (None: only inside this process). ``record``: a log file of the run
     (the estimator's inputs and world states, and the truth) for ``mi20 replay``. ``ui``:
     serve the field view there (host, port), ``announce`` told its URL (ViewAddressError
-    if it cannot listen there)."""
+    if it cannot listen there). ``status``: TCP addresses by key, ``world`` and ``truth``,
+    where the estimator and the simulator also publish, as in the networked mode, so that
+    ``mi20 status`` can watch this process; ``status_bound`` is told where they bound (a
+    port 0 gets a real one) and why any could not (this process runs on without it)."""
+    status = status or {}
     links = INPROC if control is None else dataclasses.replace(INPROC, control=control)
-    if ui is not None:  # the field view draws the truth: the simulator publishes it
+    if ui is not None or "truth" in status:  # the truth is drawn or watched: published
         links = dataclasses.replace(links, truth="inproc://truth")
     system = dataclasses.replace(system or SystemConfig(), links=links)
     system.check_layout(config)
@@ -116,6 +125,9 @@ async def run_all_in_one(config: EstimatorConfig, duration: float,
             others[0].recorder = recorder
         sim.connect()
         state = AllInOne(sim, *[await nodes.enter_async_context(node) for node in others])
+        bound, refused = _serve_status(status, sim, state.estimator)
+        if status_bound is not None:
+            status_bound(bound, refused)
         if ui is not None:
             from mi20.services.web.live import field_view
 
@@ -156,6 +168,24 @@ async def run_all_in_one(config: EstimatorConfig, duration: float,
                    state.swaps.swaps, radio.rf.frames_written, radio.rf.state().describe(),
                    radio.failure(), stopped, sim.dongle.latencies, state.stages,
                    dict(sim.truth))
+
+
+def _serve_status(status: dict[str, str], sim: SimService,
+                  estimator: EstimatorService) -> tuple[dict[str, str], dict[str, str]]:
+    """Bind the world-state and truth publishers also at their ``status`` addresses: the
+    links ``mi20 status`` subscribes to, beside the in-process ones. Where each bound, and
+    why each that could not did not (taken since it was checked: the rest runs on)."""
+    publishers = {"world": estimator.out, "truth": sim.truth_out}
+    bound, refused = {}, {}
+    for key, url in status.items():
+        socket = publishers[key].socket
+        try:
+            socket.bind(url)
+        except zmq.ZMQError as exc:
+            refused[key] = f"{url}: {exc}"
+        else:
+            bound[key] = socket.getsockopt_string(zmq.LAST_ENDPOINT)
+    return bound, refused
 
 
 async def _until_heard(dongle, frames: int, timeout: float = 2.0) -> None:

@@ -209,7 +209,7 @@ def test_mi20_launch_whose_radio_never_opened_ends_non_zero_naming_it(system_fil
     launched = _launch(_missing_radio(system_file), "3")
     stdout, stderr = launched.communicate(timeout=120.0)
     assert launched.returncode == 1
-    assert "4/5" in stdout and "rf (exit code 1) ended badly" in stdout
+    assert "4/5" in stdout and "rf (exit code 1, its message is above) ended badly" in stdout
     assert "mi20 rf: the radio port /dev/ttyDOESNOTEXIST never opened" in stderr
 
 
@@ -250,3 +250,72 @@ def test_a_module_started_by_hand_reports_a_line_a_second_with_v(system_file):
     [only] = quiet_out.splitlines()
     assert parse_bound("vision", only).keys() == {"camera", "vision"}
     assert (quiet.returncode, vision.returncode) == (0, 0)
+
+
+def _child(parent: int, module: str) -> int | None:
+    """The pid of ``mi20 MODULE`` started by process ``parent``, if it runs."""
+    for stat in Path("/proc").glob("[0-9]*/stat"):
+        try:
+            ppid = int(stat.read_text().rsplit(")", 1)[1].split()[1])
+            command = (stat.parent / "cmdline").read_bytes().split(b"\0")
+        except (OSError, IndexError, ValueError):
+            continue
+        if ppid == parent and module.encode() in command:
+            return int(stat.parent.name)
+    return None
+
+
+def test_a_module_killed_under_mi20_launch_is_named_with_its_signal(system_file):
+    launched = _launch(system_file)
+    with _reaped(launched):
+        system = _linked(launched, system_file)
+        assert _first_message(system.links.world, 120.0)
+        estimator = _child(launched.pid, "estimator")
+        assert estimator is not None
+        os.kill(estimator, signal.SIGKILL)  # it says nothing: it has no chance to
+        stdout, stderr = launched.communicate(timeout=60.0)
+        stdout = _rest(launched.stdout, stdout)
+    assert launched.returncode == 1, stdout + stderr
+    assert "mi20 launch: estimator (killed by SIGKILL, with no message) stopped before the " \
+           "end" in stdout
+    assert "its message is above" not in stdout and "Traceback" not in stdout + stderr
+
+
+def test_mi20_status_watches_mi20_run_as_it_watches_launch(system_file, tmp_path, capsys):
+    from mi20.services.cli import main
+
+    ran = _mi20("run", "--config", str(system_file), "--duration", "300")
+    with _reaped(ran):
+        # its world-state and truth links on port 0: it says where they bound
+        line = _line_with(ran.stdout, "mi20 run: status links ", 120.0)
+        assert line is not None, "mi20 run never said where mi20 status finds it"
+        links = dict(item.split("=", 1) for item in line.split("status links ", 1)[1].split())
+        watched = tmp_path / "watched.toml"
+        watched.write_text(f'[links]\nworld = "{links["world"]}"\ntruth = "{links["truth"]}"\n')
+        assert main(["status", "--config", str(watched), "--duration", "2", "--wait", "60"]) == 0
+        out = capsys.readouterr().out
+        os.killpg(ran.pid, signal.SIGINT)  # Ctrl-C in its terminal
+        stdout, stderr = ran.communicate(timeout=60.0)
+    summary = out.strip().splitlines()[-1]
+    frames = int(summary.split("mi20 status: ", 1)[1].split()[0])
+    assert frames > 30 and ", 0 ID swaps against the truth;" in summary, summary
+    assert "mi20 status:" in out and "mi20 launch:" not in out  # its table is its own
+    assert ran.returncode == 0 and "Summary" in stdout, stdout + stderr
+
+
+def test_a_one_line_error_stays_one_line_in_a_log_80_columns_wide(system_file):
+    import socket
+
+    with socket.socket() as first:  # the world link of a system already running
+        first.bind(("127.0.0.1", 0))
+        first.listen()
+        world = f"tcp://127.0.0.1:{first.getsockname()[1]}"
+        system_file.write_text(system_file.read_text().replace(
+            'world = "tcp://127.0.0.1:0"', f'world = "{world}"'))
+        second = subprocess.run(
+            [sys.executable, "-m", "mi20.services.cli", "launch", "--config", str(system_file)],
+            capture_output=True, text=True, timeout=60, env={**os.environ, "COLUMNS": "80"})
+    assert second.returncode == 2
+    [line] = second.stdout.splitlines()  # however long, as a log keeps it
+    assert line == (f"mi20 launch: {world} (the estimator's world link) is in use: is "
+                    "another mi20 running on this PC?")

@@ -1,6 +1,8 @@
 """The mi20 command: help, the demonstration, config errors."""
 
+import os
 import shutil
+import signal
 import subprocess
 import sys
 
@@ -194,3 +196,35 @@ def test_mi20_eval_runs_the_first_evaluation_asked_for(flags, kind):
 
     chosen = _chosen(build_parser().parse_args(["eval", *flags]), EstimatorConfig())
     assert type(chosen.evaluation).__name__ == kind
+
+
+@pytest.mark.parametrize(("signum", "code"), [(signal.SIGINT, 130), (signal.SIGTERM, 143)])
+def test_mi20_eval_cut_short_by_a_signal_exits_128_plus_its_number(signum, code, tmp_path,
+                                                                    capsys, monkeypatch):
+    from mi20.evaluation.latency import LatencyEvaluation
+
+    def signalled(_self, _job):  # as kill (SIGTERM) or Ctrl-C (SIGINT) would, from outside
+        os.kill(os.getpid(), signum)
+        return None
+
+    monkeypatch.setattr(LatencyEvaluation, "run", signalled)
+    assert main(["eval", "--latency", "--out", str(tmp_path)]) == code
+    assert "mi20 eval: interrupted after 0 of 6 runs; nothing written" in capsys.readouterr().out
+
+
+@pytest.mark.parametrize("columns", [None, "120"])
+def test_mi20_eval_piped_or_at_120_columns_shows_every_scenario_name_whole(
+        columns, tmp_path, capsys, monkeypatch):
+    if columns is None:
+        monkeypatch.delenv("COLUMNS", raising=False)  # a pipe as it comes: no width said
+    else:
+        monkeypatch.setenv("COLUMNS", columns)
+    names = ("center-5x5-60fps", "line-of-four-mm")
+    assert main(["eval", *[arg for name in names for arg in ("--scenario", name)], "--runs",
+                 "1", "--workers", "1", "--out", str(tmp_path)]) == 0
+    out = capsys.readouterr().out
+    for name in names:
+        assert f"│ {name} " in out  # a row of Table I, named in full on one line
+    assert "…" not in out  # no cell cut short
+    if columns:
+        assert max(len(line) for line in out.splitlines() if line.startswith("│")) <= 120

@@ -134,3 +134,45 @@ async def test_robots_standing_still_show_who_they_are_by_a_wiggle(wiggle):
     assert state.estimator.session.auto_swaps == (1 if wiggle else 0)
     assert right is wiggle  # held still, the crossed ids stay crossed
     assert summary.robots_stopped
+
+
+def test_mi20_run_says_that_it_leaves_the_file_s_radio_port_alone(tmp_path, capsys):
+    path = tmp_path / "system.toml"
+    path.write_text('[radio]\nport = "/dev/ttyUSB0"\n[sim]\nown = 2\n')
+    assert main(["run", "--duration", "1.0", "--config", str(path)]) == 0
+    first = capsys.readouterr().out.splitlines()[0]
+    assert first == (f"mi20 run: {path}: radio.port = '/dev/ttyUSB0' is not used here: mi20 "
+                     "run drives the simulated field's mock dongle; mi20 launch and mi20 rf "
+                     "open that port")
+    path.write_text('[sim]\nown = 2\n')  # the mock dongle's own port: nothing to say
+    assert main(["run", "--duration", "1.0", "--config", str(path)]) == 0
+    assert "radio.port" not in capsys.readouterr().out
+
+
+def test_mi20_run_s_live_table_keeps_each_phrase_on_one_line_at_160_columns(capsys,
+                                                                         monkeypatch):
+    monkeypatch.setenv("COLUMNS", "160")
+    assert main(["run", "--duration", "1.0"]) == 0
+    lines = capsys.readouterr().out.splitlines()
+    # the live table's last frame: its title and the caption's radio line, each whole
+    assert any(line.strip().startswith("mi20 all-in-one: ")
+               and line.rstrip().endswith("ID swaps") for line in lines), lines
+    assert any(line.strip().startswith("radio socket://")
+               and line.rstrip().endswith("estimator errors 0") for line in lines), lines
+
+
+@pytest.mark.parametrize("columns", [80, 160])
+def test_mi20_run_s_live_table_on_a_terminal_wraps_at_words_never_crops(columns, capsys,
+                                                                      monkeypatch):
+    import re
+
+    monkeypatch.setenv("FORCE_COLOR", "1")  # a terminal, as rich sees it
+    monkeypatch.setenv("COLUMNS", str(columns))
+    assert main(["run", "--duration", "1.0"]) == 0
+    shown = re.sub(r"\x1b\[[0-9;?]*[A-Za-z]", "", capsys.readouterr().out)
+    title = r"frames with a corrected collision, \d+ ID swaps"
+    radio = "vision errors 0, estimator errors 0"
+    words = " ".join(shown.split())  # the live frames, each line at most COLUMNS wide
+    assert re.search(title, words) and radio in words  # nothing cropped
+    if columns == 160:  # room for each phrase on a line of its own: not wrapped inside
+        assert re.search(title, shown) and radio in shown
