@@ -118,7 +118,7 @@ class GlobalGating:
                     moved: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """The hypotheses' costs, with the covariance each robot had before the correction
         grew it by the move."""
-        from mi20.estimator import _gating_kernels as gating_kernels
+        import mi20.estimator._gating_kernels as gating_kernels
 
         step = np.ascontiguousarray(moved[rows])
         covariance = bank.P[rows, :3, :3] - step[:, :, None] * step[:, None, :] \
@@ -155,12 +155,12 @@ def nearest(predicted: np.ndarray, measured: np.ndarray, thresholds: np.ndarray)
     """
     if len(predicted) == 0 or len(measured) == 0:
         return []
-    from mi20.estimator import _gating_kernels as gating_kernels
+    import mi20.estimator._gating_kernels as gating_kernels
 
     pairs = gating_kernels.nearest(np.ascontiguousarray(predicted, dtype=float),
                                    np.ascontiguousarray(measured, dtype=float),
                                    np.ascontiguousarray(thresholds, dtype=float))
-    return [(int(r), int(c)) for r, c in pairs]
+    return [(r, c) for r, c in pairs.tolist()]
 
 
 def gate_costs(z_hat: np.ndarray, inverse_s: np.ndarray, measured: np.ndarray,
@@ -188,7 +188,7 @@ def gate_costs(z_hat: np.ndarray, inverse_s: np.ndarray, measured: np.ndarray,
     admissible : numpy.ndarray of bool, shape (n, m)
         Inside the gate, or within the threshold.
     """
-    from mi20.estimator import _gating_kernels as gating_kernels
+    import mi20.estimator._gating_kernels as gating_kernels
 
     return gating_kernels.gate_costs(np.ascontiguousarray(z_hat, dtype=float),
                                      np.ascontiguousarray(inverse_s, dtype=float),

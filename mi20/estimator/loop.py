@@ -32,10 +32,11 @@ from mi20.estimator.settings import EstimatorConfig
 from mi20.estimator.tracks import LOST, SEEN, VISIBILITY, Tracks
 from mi20.estimator.trust import Models
 from mi20.geometry import Pose, Velocity, moment_of_inertia
-from mi20.world import BallState, RobotState, VisionFrame, WorldState
+from mi20.world import BallState, RobotState, Visibility, VisionFrame, WorldState
 
 Clock = Callable[[], int]
 STAGES = ("predict", "correct", "associate", "update")
+_BALL_ROW = np.zeros(1, dtype=np.int64)  # the ball bank's one row, as the banks take rows
 
 
 @dataclass(frozen=True, slots=True)
@@ -136,6 +137,8 @@ class Estimator:
         self.ball_seen = False
         self._next_opponent = 0
         self._trusting = config.collision.mode is CollisionMode.FULL
+        self._correcting = config.collision.mode is not CollisionMode.OFF
+        self._collision_noise = config.robot_noise.collision  # built once: a property
         box = config.robot.box
         self._own_inverse = (inverse(config.robot.mass),
                              inverse(moment_of_inertia(config.robot.mass, box)))
@@ -233,24 +236,27 @@ class Estimator:
         opponent_last = self.opponent_bank.x[:, :3].copy()
         models = None
         if dt > 0.0:
-            state, driven, commands = self.own.state, [], []
-            for k, robot_id in enumerate(self.own.ids):
+            driven, commands, coasting = [], [], []
+            for k, (robot_id, code) in enumerate(zip(self.own.ids, self.own.state.tolist(),
+                                                     strict=True)):
                 control = controls.get(robot_id)
-                if control is not None and state[k] != LOST:
+                if control is not None and code != LOST:
                     driven.append(k)
                     commands.append((control.v, control.omega))
-            rows = rows_of(driven)
-            coasting = np.ones(len(self.own), dtype=bool)
-            coasting[rows] = False
-            if not len(rows):
+                else:
+                    coasting.append(k)
+            if not driven:
                 pass
             elif self._trusting:
-                models = self._predict_driven(rows, np.array(commands, dtype=float), dt)
+                models = self._predict_driven(rows_of(driven), np.array(commands, dtype=float),
+                                              dt)
             else:  # the paper's ways: its estimator trusted every command
-                self.own_bank.predict_drive(rows, np.array(commands, dtype=float), dt,
-                                            self.config.drive)
-            self.own_bank.predict_constant(np.nonzero(coasting)[0], dt)
-            self.opponent_bank.predict_constant(np.arange(len(self.opponents)), dt)
+                self.own_bank.predict_drive(rows_of(driven), np.array(commands, dtype=float),
+                                            dt, self.config.drive)
+            if coasting:
+                self.own_bank.predict_constant(rows_of(coasting), dt)
+            if len(self.opponents):
+                self.opponent_bank.predict_constant(np.arange(len(self.opponents)), dt)
             if len(self.ball_bank):
                 self.ball_bank.predict_ball(dt, self.config.ball, self._wall_lines)
         return Prediction(now, dt, own_last, self.own_bank.x[:, :3].copy(),
@@ -267,15 +273,13 @@ class Estimator:
 
     def correct(self, prediction: Prediction) -> Corrected:
         """Collision correction of the predictions (robots against robots and walls)."""
-        settings = self.config.collision
         own_collided = np.zeros(len(self.own), dtype=bool)
         opponents_collided = np.zeros(len(self.opponents), dtype=bool)
-        unchanged = Corrected(prediction.own_predicted, own_collided,
-                              prediction.opponent_predicted, opponents_collided)
-        own_rows = np.nonzero(self.own.active)[0]
+        own_rows = np.flatnonzero(self.own.active)
         n_own, n_opp = len(own_rows), len(self.opponents)
-        if settings.mode is CollisionMode.OFF or prediction.dt <= 0.0 or n_own + n_opp == 0:
-            return unchanged
+        if not self._correcting or prediction.dt <= 0.0 or n_own + n_opp == 0:
+            return Corrected(prediction.own_predicted, own_collided,
+                             prediction.opponent_predicted, opponents_collided)
         bodies = self._bodies(prediction, own_rows)
         result = self._contact_solver(bodies, prediction.dt, self._wall_bodies)
         if not result.collided.any():
@@ -284,7 +288,7 @@ class Estimator:
                              result.resolved, result.budget_hit)
         own, opponents = prediction.own_predicted.copy(), prediction.opponent_predicted.copy()
         own_moved, opponents_moved = np.zeros_like(own), np.zeros_like(opponents)
-        noise = self.config.robot_noise.collision
+        noise = self._collision_noise
         for bank, rows, offset, poses, collided, moved in (
                 (self.own_bank, own_rows, 0, own, own_collided, own_moved),
                 (self.opponent_bank, np.arange(n_opp), n_own, opponents, opponents_collided,
@@ -354,7 +358,7 @@ class Estimator:
             taken = {k for _, k in result.opponents}
             result.new_opponents = [k for k in range(len(opponents)) if k not in taken]
         if frame.balls:
-            if not len(self.ball_bank):
+            if not len(self.ball_bank) or len(frame.balls) == 1:
                 result.ball = 0
             else:
                 bx, by = self.ball_bank.x[0, :2]
@@ -438,7 +442,8 @@ class Estimator:
         if not len(rows) or not len(detections):
             return []
         pairs = self._match(bank, rows, detections, tracks.threshold[rows], moved)
-        return [(int(rows[i]), k) for i, k in pairs]
+        row_ids = rows.tolist()
+        return [(row_ids[i], k) for i, k in pairs]
 
     def update(self, frame: VisionFrame, association: Association,
                models: Models | None = None) -> Updated:
@@ -462,13 +467,15 @@ class Estimator:
         now = frame.timestamp
         gating, tracking = self.config.gating, self.config.tracking
         matched = dict(association.own)
-        rows = rows_of(sorted(matched))
-        measured = association.own_detections[[matched[k] for k in rows]]
+        order = sorted(matched)
+        rows = rows_of(order)
+        measured = association.own_detections[[matched[k] for k in order]]
         self.own_bank.update(rows, measured)
         if models is not None:
             self.config.trust.posterior(self.own.trust, models, rows, measured)
         newly_lost, _ = self.own.bookkeep(rows, now, gating, tracking.lost_after, drop=False)
-        self.own_bank.halt(newly_lost)
+        if len(newly_lost):
+            self.own_bank.halt(newly_lost)
         updated = self._update_opponents(frame, association, now)
         self.ball_seen = association.ball is not None
         if association.ball is not None:
@@ -476,7 +483,7 @@ class Estimator:
             if not len(self.ball_bank):
                 self.ball_bank.add(np.array([seen.x, seen.y]))
             else:
-                self.ball_bank.update(rows_of([0]), np.array([[seen.x, seen.y]]))
+                self.ball_bank.update(_BALL_ROW, np.array([[seen.x, seen.y]]))
         return updated
 
     def _update_opponents(self, frame: VisionFrame, association: Association,
@@ -485,9 +492,10 @@ class Estimator:
         gating, tracking = self.config.gating, self.config.tracking
         tracks = self.opponents
         matched = dict(association.opponents)
-        rows = rows_of(sorted(matched))
+        order = sorted(matched)
+        rows = rows_of(order)
         self.opponent_bank.update(rows, association.opponent_detections[[matched[k]
-                                                                          for k in rows]])
+                                                                          for k in order]])
         _, kept = tracks.bookkeep(rows, now, gating, tracking.opponent_timeout, drop=True)
         if len(kept) < len(tracks):
             self.opponent_bank.keep(kept)
@@ -540,13 +548,63 @@ def _report(tracks: Tracks, states: np.ndarray, predicted: np.ndarray, corrected
     hit = collided.tolist()
     for k, (track_id, code) in enumerate(zip(tracks.ids, tracks.state.tolist(), strict=True)):
         x, y, theta, vx, vy, omega = rows[k]
-        pose = Pose(x, y, theta)
+        pose = _pose(x, y, theta)
         if k >= fresh_from:
-            out.append(RobotState(track_id, pose, Velocity(vx, vy, omega), VISIBILITY[code],
-                                  False, pose, pose))
+            out.append(_robot(track_id, pose, _velocity(vx, vy, omega), VISIBILITY[code],
+                              False, pose, pose))
             continue
-        predicted_pose = Pose(*before[k])
-        corrected_pose = Pose(*after[k]) if hit[k] else predicted_pose
-        out.append(RobotState(track_id, pose, Velocity(vx, vy, omega), VISIBILITY[code],
-                              hit[k], predicted_pose, corrected_pose))
+        px, py, ptheta = before[k]
+        predicted_pose = _pose(px, py, ptheta)
+        if hit[k]:
+            cx, cy, ctheta = after[k]
+            corrected_pose = _pose(cx, cy, ctheta)
+        else:
+            corrected_pose = predicted_pose
+        out.append(_robot(track_id, pose, _velocity(vx, vy, omega), VISIBILITY[code],
+                          hit[k], predicted_pose, corrected_pose))
     return tuple(out)
+
+
+# Builders of the world state's frozen dataclasses that set their slots directly: the same
+# objects as ``Pose(x, y, theta)`` and the like, without the per-field ``object.__setattr__``
+# of a frozen dataclass's ``__init__`` (half the time; a world state holds up to 5 of them per
+# robot, on every frame). They skip ``__init__``, so those classes have no ``__post_init__``
+# (``tests/core/estimator/test_loop_speed.py`` holds them to it).
+_new = object.__new__
+_pose_x, _pose_y, _pose_theta = Pose.x.__set__, Pose.y.__set__, Pose.theta.__set__
+_vel_x, _vel_y, _vel_omega = Velocity.vx.__set__, Velocity.vy.__set__, Velocity.omega.__set__
+(_state_id, _state_pose, _state_velocity, _state_visibility, _state_collided, _state_predicted,
+ _state_corrected) = (getattr(RobotState, name).__set__ for name in (
+    "id", "pose", "velocity", "visibility", "collided", "predicted", "corrected"))
+
+
+def _pose(x: float, y: float, theta: float) -> Pose:
+    """``Pose(x, y, theta)``, built by its slots."""
+    pose = _new(Pose)
+    _pose_x(pose, x)
+    _pose_y(pose, y)
+    _pose_theta(pose, theta)
+    return pose
+
+
+def _velocity(vx: float, vy: float, omega: float) -> Velocity:
+    """``Velocity(vx, vy, omega)``, built by its slots."""
+    velocity = _new(Velocity)
+    _vel_x(velocity, vx)
+    _vel_y(velocity, vy)
+    _vel_omega(velocity, omega)
+    return velocity
+
+
+def _robot(robot_id: int, pose: Pose, velocity: Velocity, visibility: Visibility,
+           collided: bool, predicted: Pose, corrected: Pose) -> RobotState:
+    """``RobotState(...)`` of the same arguments, built by its slots."""
+    state = _new(RobotState)
+    _state_id(state, robot_id)
+    _state_pose(state, pose)
+    _state_velocity(state, velocity)
+    _state_visibility(state, visibility)
+    _state_collided(state, collided)
+    _state_predicted(state, predicted)
+    _state_corrected(state, corrected)
+    return state

@@ -85,7 +85,7 @@ class Tracks:
     @property
     def never_seen(self) -> bool:
         """No track has taken a detection yet: the first frame assigns them all."""
-        return bool(len(self)) and bool(np.isnan(self.last_seen).all())
+        return bool(self.ids) and all(map(math.isnan, self.last_seen.tolist()))
 
     def row_of(self, track_id: int) -> int:
         """The row of the track with this identity (ValueError if there is none)."""
@@ -117,7 +117,7 @@ class Tracks:
         kept : numpy.ndarray of int64
             The rows to keep (``keep`` them when some were dropped).
         """
-        from mi20.estimator import _track_kernels as track_kernels  # compiled on first use
+        import mi20.estimator._track_kernels as track_kernels  # compiled on first use
 
         return track_kernels.bookkeep(self.state, self.last_seen, self.threshold, matched, now,
                                       gating.threshold, gating.growth, gating.max_threshold,

@@ -53,7 +53,7 @@ class TrustConfig:
         numpy.ndarray, shape (k,)
             The prior of the next measurement.
         """
-        from mi20.estimator import _trust_kernels as trust_kernels  # compiled on first use
+        import mi20.estimator._trust_kernels as trust_kernels  # compiled on first use
 
         return trust_kernels.drift(trust, rows, self.lose_rate, self.regain_rate, dt)
 
@@ -74,7 +74,7 @@ class TrustConfig:
         measured : numpy.ndarray, shape (j, 3)
             Their measurements.
         """
-        from mi20.estimator import _trust_kernels as trust_kernels
+        import mi20.estimator._trust_kernels as trust_kernels
 
         trust_kernels.trust_posterior(trust, models.rows, models.prior, models.drive,
                                       models.drive_s, models.constant, models.constant_s,
