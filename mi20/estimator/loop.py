@@ -300,9 +300,11 @@ class Estimator:
             before = bank.x[changed, :3]
             bank.apply_correction(changed, result.pose[offset + hit],
                                   result.velocity[offset + hit], noise)
-            poses[changed] = bank.x[changed, :3]
-            moved[changed] = poses[changed] - before
-            moved[changed, 2] = np.arctan2(np.sin(moved[changed, 2]), np.cos(moved[changed, 2]))
+            after = bank.x[changed, :3]
+            poses[changed] = after
+            step = after - before
+            step[:, 2] = np.arctan2(np.sin(step[:, 2]), np.cos(step[:, 2]))
+            moved[changed] = step
             collided[changed] = True
         points = tuple(map(tuple, result.records[:, 3:5].tolist()))
         return Corrected(own, own_collided, opponents, opponents_collided, result.resolved,
@@ -320,11 +322,15 @@ class Estimator:
                                      np.full(n_own + n_opp, box.half_width),
                                      inverse_[:, 0].copy(), inverse_[:, 1].copy())
         half_l, half_w, inv_m, inv_i = self._body_cache[key]
+        every = n_own == len(self.own)  # the usual case: no own robot lost, no rows to pick
+        own_last = prediction.own_last if every else prediction.own_last[own_rows]
+        own_pred = prediction.own_predicted if every else prediction.own_predicted[own_rows]
+        own_velocity = self.own_bank.x[:, 3:] if every else self.own_bank.x[own_rows, 3:]
         return FrameBodies(
             half_l, half_w, inv_m, inv_i,
-            np.concatenate((prediction.own_last[own_rows], prediction.opponent_last)),
-            np.concatenate((prediction.own_predicted[own_rows], prediction.opponent_predicted)),
-            np.concatenate((self.own_bank.x[own_rows, 3:], self.opponent_bank.x[:, 3:])))
+            np.concatenate((own_last, prediction.opponent_last)),
+            np.concatenate((own_pred, prediction.opponent_predicted)),
+            np.concatenate((own_velocity, self.opponent_bank.x[:, 3:])))
 
     def associate(self, frame: VisionFrame, corrected: Corrected | None = None) -> Association:
         """Gate the anonymous detections against the (corrected) predictions.
@@ -517,9 +523,12 @@ class Estimator:
         own = _report(self.own, self.own_bank.x, prediction.own_predicted, corrected.own,
                       corrected.own_collided)
         kept = updated.kept_opponents
-        opponents = _report(self.opponents, self.opponent_bank.x,
-                            prediction.opponent_predicted[kept], corrected.opponents[kept],
-                            corrected.opponents_collided[kept], fresh_from=len(kept))
+        predicted, poses, collided = (prediction.opponent_predicted, corrected.opponents,
+                                      corrected.opponents_collided)
+        if len(kept) < len(predicted):  # some were dropped (kept: the others, in order)
+            predicted, poses, collided = predicted[kept], poses[kept], collided[kept]
+        opponents = _report(self.opponents, self.opponent_bank.x, predicted, poses, collided,
+                            fresh_from=len(kept))
         return WorldState(
             timestamp=frame.timestamp,
             frame_number=frame.frame_number,

@@ -63,22 +63,25 @@ def time_estimator(case: str, game: Game, config: EstimatorConfig, clock_ns: Cal
     wheel_base = config.robot.wheel_base
     controls = [{rid: Control.from_wheels(w.left, w.right, wheel_base)
                  for rid, w in g.wheels.items()} for g in game.frames]
-    timings, collided, contacts = [], [], []
+    timings = []
+    n = len(game.frames)
     for _ in range(runs):
         estimator = Estimator(config, game.own_start)
+        # Figures go into arrays made before the run: lists grown frame by frame would set off
+        # the garbage collector inside timed frames (docs/notes/estimator.md, "Speed").
+        run = np.zeros((n, len(STAGES) + 1), dtype=np.int64)
+        collided, contacts = np.zeros(n, dtype=bool), np.zeros(n, dtype=np.int64)
         gc.collect()
-        run = []
-        collided, contacts = [], []
-        for g, control in zip(game.frames, controls, strict=True):
+        for k, (g, control) in enumerate(zip(game.frames, controls, strict=True)):
             result = estimator.process(g.frame, control, clock_ns)
             stages = result.stage_ns
-            run.append([*stages, sum(stages)])
-            collided.append(bool(result.corrected.own_collided.any()
-                                 or result.corrected.opponents_collided.any()))
-            contacts.append(result.world.contacts)
-        timings.append(np.array(run) / 1e6)
+            run[k, :-1] = stages
+            run[k, -1] = sum(stages)
+            collided[k] = bool(result.corrected.own_collided.any()
+                               or result.corrected.opponents_collided.any())
+            contacts[k] = result.world.contacts
+        timings.append(run / 1e6)
     first, fast = timings[0], np.minimum.reduce(timings)
-    collided, contacts = np.array(collided), np.array(contacts)
     rows = []
     for with_collision in (False, True):
         mask = collided == with_collision
