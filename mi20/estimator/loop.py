@@ -275,7 +275,7 @@ class Estimator:
         """Collision correction of the predictions (robots against robots and walls)."""
         own_collided = np.zeros(len(self.own), dtype=bool)
         opponents_collided = np.zeros(len(self.opponents), dtype=bool)
-        own_rows = np.flatnonzero(self.own.active)
+        own_rows = self.own.active.nonzero()[0]
         n_own, n_opp = len(own_rows), len(self.opponents)
         if not self._correcting or prediction.dt <= 0.0 or n_own + n_opp == 0:
             return Corrected(prediction.own_predicted, own_collided,
@@ -287,13 +287,13 @@ class Estimator:
                              prediction.opponent_predicted, opponents_collided,
                              result.resolved, result.budget_hit)
         own, opponents = prediction.own_predicted.copy(), prediction.opponent_predicted.copy()
-        own_moved, opponents_moved = np.zeros_like(own), np.zeros_like(opponents)
+        own_moved, opponents_moved = np.zeros(own.shape), np.zeros(opponents.shape)
         noise = self._collision_noise
         for bank, rows, offset, poses, collided, moved in (
                 (self.own_bank, own_rows, 0, own, own_collided, own_moved),
                 (self.opponent_bank, np.arange(n_opp), n_own, opponents, opponents_collided,
                  opponents_moved)):
-            hit = np.nonzero(result.collided[offset:offset + len(rows)])[0]
+            hit = result.collided[offset:offset + len(rows)].nonzero()[0]
             if not len(hit):
                 continue
             changed = rows[hit]
