@@ -124,10 +124,11 @@ def world_table(world, truth: dict[int, Pose], swapped: set[int], title: str) ->
 def _status(state: AllInOne) -> Table:
     """The live status: every own robot against the truth, the radio, errors and latency."""
     rate = state.estimator.counters.frames / state.elapsed if state.elapsed > 0 else 0.0
-    table = world_table(state.estimator.last, state.sim.truth, state.swaps.swapped,
+    watch = state.watch
+    table = world_table(watch.world, watch.truth_now(), watch.swaps.swapped,
                         f"mi20 all-in-one: {state.elapsed:5.1f} s, {rate:4.1f} frames/s, "
-                        f"{state.corrected} frames with a corrected collision, "
-                        f"{state.swaps.swaps} ID swaps")
+                        f"{watch.corrected} frames with a corrected collision, "
+                        f"{watch.swaps.swaps} ID swaps")
     table.caption = (f"{state.radio.rf.state().describe()}; vision errors "
                      f"{state.vision.counters.errors}, estimator errors "
                      f"{state.estimator.counters.errors}\n" + describe(state.stages))

@@ -51,7 +51,7 @@ def run(args: argparse.Namespace, _config: EstimatorConfig) -> int:
         def on_frame(state) -> None:
             progress.update(task, completed=state.elapsed, description=(
                 f"soak: {state.estimator.counters.frames} world states, "
-                f"{state.swaps.swaps} ID swaps"))
+                f"{state.watch.swaps.swaps} ID swaps"))
 
         def on_window(window: Window) -> None:
             progress.console.print(_window_line(window))

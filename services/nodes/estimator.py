@@ -5,6 +5,7 @@ from __future__ import annotations
 import asyncio
 import logging
 import time
+from collections.abc import Callable
 
 import zmq.asyncio
 
@@ -72,6 +73,8 @@ class EstimatorService(Node):
         self.commands_applied = asyncio.Event()  # set whenever new commands take effect
         self.counters = Counters()
         self.latency = StageLatency()
+        # called with every world state published, in one process (mi20 run's counts)
+        self.on_world: Callable[[WorldState], None] | None = None
 
     @property
     def estimator(self):
@@ -111,6 +114,8 @@ class EstimatorService(Node):
                     self.recorder.write(ssl_log.SSL_VISION_TRACKER_2020, packet, now)
             self.latency.mark(frame.t_received)
             self.counters.frames += 1
+            if self.on_world is not None:
+                self.on_world(self.last)
 
     def answer(self, message: object) -> Reidentified | Error:
         """A control request carried out between two frames: what was done, or why not."""

@@ -8,6 +8,7 @@ import dataclasses
 import json
 import math
 import time
+from collections.abc import Callable
 from pathlib import Path
 
 import numpy as np
@@ -227,6 +228,8 @@ class SimService(Node):
         self.counters = Counters()
         self.truth: dict[int, Pose] = dict(own)
         self.recorder = None  # a Recorder the truth is logged to, in one process
+        # called with each camera frame's truth, in one process (mi20 run's swap check)
+        self.on_truth: Callable[[WorldState], None] | None = None
 
     async def start(self) -> None:
         """Listen for the broadcaster: it must find the dongle when it starts."""
@@ -262,6 +265,8 @@ class SimService(Node):
                 else:
                     await self.out.send(shot.frame)
                 self.counters.frames += 1
+                if self.on_truth is not None:
+                    self.on_truth(self._truth_state(shot.frame, robots))
                 if self.truth_out is not None:
                     await self.truth_out.send(self._truth_state(shot.frame, robots))
                 if self.recorder is not None:  # the truth beside the recorded run

@@ -13,7 +13,6 @@ from pathlib import Path
 import zmq.asyncio
 
 from mi20.estimator.settings import EstimatorConfig
-from mi20.evaluation.swaps import SwapCounter
 from mi20.geometry import Pose
 from mi20.services.latency import StageLatency
 from mi20.services.nodes import (
@@ -26,17 +25,20 @@ from mi20.services.nodes import (
 from mi20.services.recorder import Recorder
 from mi20.services.system.assembly import build
 from mi20.services.system.config import LinksConfig, SystemConfig
+from mi20.services.system.observer import Watch
 from mi20.services.system.single import stop_on_signals
 
 #: The all-in-one process's links: the same nodes as the networked mode, in-process.
-#: No truth link: the status reads the simulator's truth directly.
+#: No truth link: the simulator hands each frame's truth to the counts (``AllInOne.watch``),
+#: which the status and the field view show.
 INPROC = LinksConfig(camera="inproc://camera", vision="inproc://vision", world="inproc://world",
                wheels="inproc://wheels", truth="", control="inproc://control")
 
 
 @dataclass(slots=True)
 class AllInOne:
-    """The running system, as the status shows it after each new world state."""
+    """The running system, as the status shows it a few times a second; ``watch`` counts
+    every world state the estimator publishes, against the truth of its frame."""
 
     sim: SimService
     vision: VisionService
@@ -44,8 +46,7 @@ class AllInOne:
     decision: DecisionService
     radio: RadioService
     elapsed: float = 0.0
-    corrected: int = 0  # world states with a corrected collision
-    swaps: SwapCounter = dataclasses.field(default_factory=SwapCounter)
+    watch: Watch = dataclasses.field(default_factory=Watch)
 
     @property
     def stages(self) -> dict[str, StageLatency]:
@@ -57,8 +58,9 @@ class AllInOne:
 class Summary:
     seconds: float
     frames: int
-    corrected_frames: int
-    swaps: int
+    corrected_frames: int  # world states with a corrected collision
+    swaps: int  # ID swaps against the truth, ...
+    checked_frames: int  # ... judged on this many world states (each with its frame's truth)
     rf_frames: int
     radio: str  # the radio's state at the end (RadioState.describe)
     radio_failure: str | None  # why the radio never worked, if it did not
@@ -75,7 +77,9 @@ async def run_all_in_one(config: EstimatorConfig, duration: float,
                          ui: tuple[str, int] | None = None,
                          announce: Callable[[str], None] | None = None) -> Summary:
     """Run the whole system for ``duration`` seconds (or until SIGINT or SIGTERM), calling
-    ``show`` after each new world state.
+    ``show`` after each look at it (ten a second, when a new world state came). Every
+    world state is counted and checked against its frame's truth as it is published, and
+    the field view shows those counts.
 
     ``system`` places the robots and sets the decision policy, camera and radio as in the
     networked mode; its links are replaced by in-process ones, and the mock dongle listens
@@ -85,8 +89,6 @@ async def run_all_in_one(config: EstimatorConfig, duration: float,
     serve the field view there (host, port), ``announce`` told its URL (ViewAddressError
     if it cannot listen there)."""
     links = INPROC if control is None else dataclasses.replace(INPROC, control=control)
-    if ui is not None:  # the field view draws the truth: the simulator publishes it
-        links = dataclasses.replace(links, truth="inproc://truth")
     system = dataclasses.replace(system or SystemConfig(), links=links)
     system.check_layout(config)
     own = system.sim.own_start()
@@ -116,11 +118,13 @@ async def run_all_in_one(config: EstimatorConfig, duration: float,
             others[0].recorder = recorder
         sim.connect()
         state = AllInOne(sim, *[await nodes.enter_async_context(node) for node in others])
+        sim.on_truth, state.estimator.on_world = state.watch.take_truth, state.watch.take_world
         if ui is not None:
             from mi20.services.web.live import field_view
 
             view = await nodes.enter_async_context(field_view(
-                system, config, *ui, context=context, stages=lambda: state.stages))
+                system, config, *ui, context=context, stages=lambda: state.stages,
+                watch=state.watch))
             if announce is not None:
                 announce(view.url)
         camera = sim.ssl_vision or sim.firasim_camera
@@ -139,8 +143,6 @@ async def run_all_in_one(config: EstimatorConfig, duration: float,
                 continue
             seen_frames = world.frame_number
             state.elapsed = loop.time() - start
-            state.corrected += any(r.collided for r in world.own)
-            state.swaps.update(sim.truth, {r.id: r.pose for r in world.own})
             if show is not None:
                 show(state)
         stop.set()
@@ -152,10 +154,11 @@ async def run_all_in_one(config: EstimatorConfig, duration: float,
     radio = state.radio
     stopped = all(left == 0.0 and right == 0.0 for robot, (left, right)
                   in sim.dongle.commands.items() if robot in own)
-    return Summary(loop.time() - start, state.estimator.counters.frames, state.corrected,
-                   state.swaps.swaps, radio.rf.frames_written, radio.rf.state().describe(),
-                   radio.failure(), stopped, sim.dongle.latencies, state.stages,
-                   dict(sim.truth))
+    watch = state.watch
+    return Summary(loop.time() - start, state.estimator.counters.frames, watch.corrected,
+                   watch.swaps.swaps, watch.checked, radio.rf.frames_written,
+                   radio.rf.state().describe(), radio.failure(), stopped,
+                   sim.dongle.latencies, state.stages, dict(sim.truth))
 
 
 async def _until_heard(dongle, frames: int, timeout: float = 2.0) -> None:

@@ -21,11 +21,14 @@ from mi20.world import WorldState
 
 @dataclass
 class Watch:
-    """What the supervisor learns from the world-state and truth links, message by
-    message: each world state is compared with the truth of its own frame."""
+    """The counts of a running system, world state by world state: each is counted, and
+    compared with the truth of its own frame. The one counter behind a summary and the
+    field view beside it (``mi20 run``, ``mi20 launch``), and behind ``mi20 status``; fed
+    from the links (``observe``) or, in one process, by the nodes themselves."""
 
     frames: int = 0  # world states received
     corrected: int = 0  # of them, with a collision corrected
+    checked: int = 0  # of them, compared with their frame's truth (the swaps' frames)
     swaps: SwapCounter = dataclasses.field(default_factory=SwapCounter)
     world: WorldState | None = None
     truths: dict[int, WorldState] = dataclasses.field(default_factory=dict)  # by frame
@@ -33,6 +36,7 @@ class Watch:
     reports: dict[str, str] = dataclasses.field(default_factory=dict)  # module's last line
     elapsed: float = 0.0  # seconds since the first world state
     rate: float = 0.0  # world states a second since then
+    changed: asyncio.Event = dataclasses.field(default_factory=asyncio.Event)  # a new one
 
     def take_truth(self, truth: WorldState) -> None:
         self.truths[truth.frame_number] = truth
@@ -47,6 +51,8 @@ class Watch:
         truth = self.truths.get(world.frame_number)
         if truth is not None:
             self.swaps.update(self.true_poses(truth), {r.id: r.pose for r in world.own})
+            self.checked += 1
+        self.changed.set()
 
     def truth_now(self) -> dict:
         """The true poses of the latest world state's frame, if the truth link gave them."""

@@ -127,7 +127,7 @@ async def launch(config_path: Path, system: SystemConfig, duration: float,
 
                 try:
                     server = await view.enter_async_context(
-                        field_view(system, estimator or EstimatorConfig(), *ui))
+                        field_view(system, estimator or EstimatorConfig(), *ui, watch=watch))
                 except OSError as exc:  # the modules are stopped below, as after Ctrl-C
                     view_error = str(exc)
                     stop.set()

@@ -69,32 +69,63 @@ def answer(ok: bool, detail: str) -> dict:
 class LiveFeed(_Versioned):
     """A running system followed over its links: every world state (and the truth of its
     frame, from the simulated field), the decision's commands for its latency, and the
-    estimator's control link for the page's re-identifications."""
+    estimator's control link for the page's re-identifications. Or, beside a summary,
+    that summary's own counts (``watch``), so that the page and the summary agree."""
 
     mode = "live"
 
     def __init__(self, context: zmq.asyncio.Context, world: str, truth: str | None = None,
                  wheels: str | None = None, control: str | None = None,
-                 stages: Callable[[], dict[str, StageLatency]] | None = None) -> None:
+                 stages: Callable[[], dict[str, StageLatency]] | None = None,
+                 watch: Watch | None = None) -> None:
         """``stages``: each stage's latency as the nodes measure it (all in one process);
-        without it, the latencies are the world state's and the commands' arrival here."""
+        without it, the latencies are the world state's and the commands' arrival here.
+        ``watch``: the counts the process's summary comes from, fed by whoever runs the
+        system; the page shows them, and follows neither the world nor the truth link."""
         super().__init__()
         self.context = context
         self.control = control
-        self.watch = Watch()
+        self.fed = watch is not None
+        self.watch = watch if watch is not None else Watch()
         self.decision = StageLatency()
         self.stages = stages
-        self.arrivals: deque[float] = deque()
-        # every message counts toward the swaps (a deep queue that never pings, links.QUEUED)
-        self.links = {"world": Subscriber(context, world, options=QUEUED)}
-        if truth:
-            self.links["truth"] = Subscriber(context, truth, options=QUEUED)
+        self.arrivals: deque[tuple[float, int]] = deque()  # (s, world states so far)
+        self.links: dict[str, Subscriber] = {}
+        if not self.fed:  # every message counts toward the swaps (a deep queue that never
+            # pings, links.QUEUED)
+            self.links["world"] = Subscriber(context, world, options=QUEUED)
+            if truth:
+                self.links["truth"] = Subscriber(context, truth, options=QUEUED)
         if wheels:
             self.links["wheels"] = Subscriber(context, wheels)
 
     async def run(self) -> None:
-        """Follow the links until cancelled."""
-        await asyncio.gather(*(self._follow(name, link) for name, link in self.links.items()))
+        """Follow the links (and the counts, if fed) until cancelled."""
+        work = [self._follow(name, link) for name, link in self.links.items()]
+        if self.fed:
+            work.append(self._follow_watch())
+        await asyncio.gather(*work)
+
+    async def _follow_watch(self) -> None:
+        """A new frame message whenever the counts took a world state."""
+        while True:
+            await self.watch.changed.wait()
+            await self.catch_up()
+
+    async def catch_up(self) -> None:
+        """A new frame message if the counts took a world state since the last one (the
+        page's last frame, before it closes, shows the summary's figures)."""
+        if self.fed and self.watch.changed.is_set():
+            self.watch.changed.clear()
+            await self._arrived()
+
+    async def _arrived(self) -> None:
+        """Note when the counts grew (for the rate shown), and tell the pages."""
+        now = time.monotonic()
+        self.arrivals.append((now, self.watch.frames))
+        while self.arrivals and self.arrivals[0][0] < now - RATE_WINDOW:
+            self.arrivals.popleft()
+        await self.bump()
 
     async def _follow(self, name: str, link: Subscriber) -> None:
         while True:
@@ -105,23 +136,25 @@ class LiveFeed(_Versioned):
                 self.watch.take_truth(message)
             elif name == "world" and isinstance(message, WorldState):
                 self.watch.take_world(message)
-                now = time.monotonic()
-                self.arrivals.append(now)
-                while self.arrivals and self.arrivals[0] < now - RATE_WINDOW:
-                    self.arrivals.popleft()
-                await self.bump()
+                await self._arrived()
+
+    def _rate(self) -> float:
+        """World states a second over the last ``RATE_WINDOW`` seconds."""
+        if len(self.arrivals) < 2:
+            return 0.0
+        (first, before), (last, now) = self.arrivals[0], self.arrivals[-1]
+        return (now - before) / (last - first) if last > first else 0.0
 
     def _build(self) -> dict | None:
         watch = self.watch
         if watch.world is None:
             return None
-        span = self.arrivals[-1] - self.arrivals[0] if len(self.arrivals) > 1 else 0.0
         if self.stages is not None:
             latency = {name: stage.percentiles() for name, stage in self.stages().items()}
         else:
             latency = {"estimator": watch.latency.percentiles(),
                        "decision": self.decision.percentiles()}
-        figures = Figures((len(self.arrivals) - 1) / span if span > 0 else 0.0, latency,
+        figures = Figures(self._rate(), latency,
                           watch.swaps.swaps, frozenset(watch.swaps.swapped), watch.frames,
                           watch.corrected)
         return frame_message(watch.world, watch.truths.get(watch.world.frame_number),

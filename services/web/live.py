@@ -13,6 +13,7 @@ from mi20.estimator.settings import EstimatorConfig
 from mi20.services.latency import StageLatency
 from mi20.services.security import OBSERVER, secure_links
 from mi20.services.system.config import SystemConfig
+from mi20.services.system.observer import Watch
 from mi20.services.web.feeds import LiveFeed
 from mi20.services.web.server import FieldViewServer
 
@@ -21,10 +22,11 @@ from mi20.services.web.server import FieldViewServer
 async def field_view(system: SystemConfig, estimator: EstimatorConfig, host: str, port: int,
                      context: zmq.asyncio.Context | None = None,
                      stages: Callable[[], dict[str, StageLatency]] | None = None,
-                     ) -> AsyncIterator[FieldViewServer]:
+                     watch: Watch | None = None) -> AsyncIterator[FieldViewServer]:
     """The field view of ``system`` (its links as they are bound) served on
     ``host``:``port`` while the block runs; ``context``: the process's own (in-process
-    links), else one of its own, secured as the system says. ViewAddressError if the
+    links), else one of its own, secured as the system says; ``watch``: the counts of the
+    process's summary, which the page then shows (``LiveFeed``). ViewAddressError if the
     address cannot be listened on."""
     own = context is None
     context = context or zmq.asyncio.Context()
@@ -32,7 +34,7 @@ async def field_view(system: SystemConfig, estimator: EstimatorConfig, host: str
                                   system.links.by_key()) if own else None)
     links = system.links
     feed = LiveFeed(context, links.world, links.truth or None, links.wheels,
-                    links.control or None, stages)
+                    links.control or None, stages, watch)
     server = FieldViewServer(feed, estimator, host, port, control=bool(links.control))
     try:
         await server.start()

@@ -28,6 +28,8 @@ log = logging.getLogger(__name__)
 STATIC = Path(__file__).parent / "static"
 #: The most frames a page is sent a second (the camera's rate is at most this).
 MAX_RATE = 60.0
+#: Seconds a closing view waits for every page to be sent the last frame.
+LAST_FRAME_TIMEOUT = 1.0
 
 
 #: Host names a browser may use for the page besides IP literals (which no other site's
@@ -73,6 +75,8 @@ class FieldViewServer:
         self.runner: web.AppRunner | None = None
         self._feeding: asyncio.Task | None = None
         self._sockets: set[web.WebSocketResponse] = set()
+        self._shown: dict[web.WebSocketResponse, int] = {}  # the version each page has
+        self._pushed = asyncio.Condition()  # notified as a page is sent a frame
 
     def app(self) -> web.Application:
         app = web.Application()
@@ -107,6 +111,10 @@ class FieldViewServer:
         return f"http://{host}:{self.port}/"
 
     async def close(self) -> None:
+        """Show every page the feed's last frame (a summary's counts, beside one), then
+        close."""
+        with contextlib.suppress(TimeoutError):
+            await asyncio.wait_for(self._last_frame_shown(), LAST_FRAME_TIMEOUT)
         if self._feeding is not None:
             self._feeding.cancel()
             with contextlib.suppress(asyncio.CancelledError):
@@ -118,6 +126,18 @@ class FieldViewServer:
         if self.runner is not None:
             await self.runner.cleanup()
         self.feed.close()
+
+    async def _last_frame_shown(self) -> None:
+        """Until every page open has been sent the feed's latest frame."""
+        if self._feeding is None or self._feeding.done():
+            return
+        catch_up = getattr(self.feed, "catch_up", None)
+        if catch_up is not None:
+            await catch_up()
+        async with self._pushed:
+            await self._pushed.wait_for(lambda: all(
+                self._shown.get(ws) == self.feed.version for ws in self._sockets
+                if not ws.closed and ws in self._shown))
 
     async def _index(self, _request: web.Request) -> web.FileResponse:
         return web.FileResponse(STATIC / "index.html")
@@ -150,6 +170,7 @@ class FieldViewServer:
                 with contextlib.suppress(asyncio.CancelledError, ConnectionError):
                     await pushing
             self._sockets.discard(ws)
+            self._shown.pop(ws, None)
             self.pages -= 1
         return ws
 
@@ -182,10 +203,13 @@ class FieldViewServer:
                 if worth_logging(self.failed):
                     log.exception("field view: frame %d could not be built (%d so far)",
                                   seen, self.failed)
-                continue
-            if message is None:
-                continue
-            sent = loop.time()
-            await ws.send_str(json.dumps(message))
-            # a frame rate cap, not a wait for an event: later frames replace this one
-            await asyncio.sleep(max(0.0, 1.0 / MAX_RATE - (loop.time() - sent)))
+                message = None
+            if message is not None:
+                sent = loop.time()
+                await ws.send_str(json.dumps(message))
+            async with self._pushed:  # this page is as up to date as the feed can make it
+                self._shown[ws] = seen
+                self._pushed.notify_all()
+            if message is not None:
+                # a frame rate cap, not a wait for an event: later frames replace this one
+                await asyncio.sleep(max(0.0, 1.0 / MAX_RATE - (loop.time() - sent)))

@@ -1,6 +1,7 @@
 """The all-in-one system on the simulated field: real services, in-process links, a real
 radio byte stream over socket:// to the mock dongle."""
 
+import json
 import math
 
 import pytest
@@ -132,3 +133,70 @@ async def test_robots_standing_still_show_who_they_are_by_a_wiggle(wiggle):
     assert state.estimator.session.auto_swaps == (1 if wiggle else 0)
     assert right is wiggle  # held still, the crossed ids stay crossed
     assert summary.robots_stopped
+
+
+def _recorded(path):
+    """The world states a recorded run published, and its truth by frame number."""
+    from mi20.protocol import ssl_log
+    from mi20.protocol.messages import decode
+    from mi20.services.system.replay import read_log
+
+    worlds, truths = [], {}
+    for record in ssl_log.read(read_log(path)):
+        if record.type == ssl_log.MI20_WORLD:
+            worlds.append(decode(record.data))
+        elif record.type == ssl_log.MI20_TRUTH:
+            truth = decode(record.data)
+            truths[truth.frame_number] = {r.id: r.pose for r in truth.own}
+    return worlds, truths
+
+
+@pytest.mark.asyncio
+async def test_every_world_state_is_counted_and_checked_and_the_page_ends_on_the_summary(
+        tmp_path):
+    """The summary's collisions and swaps are a count over every world state the estimator
+    published (each judged against its own frame's truth), and the field view's last frame
+    shows the same figures: the page and the summary share one counter. Robots 1 and 2
+    start with each other's ids, so there are swaps to count."""
+    import asyncio
+
+    import aiohttp
+    from page_socket import next_message
+
+    from mi20.evaluation.swaps import SwapCounter
+    from mi20.services.system.config import StartConfig, StartPose
+
+    layout = SystemConfig().sim.own_start()
+    crossed = {1: 2, 2: 1}
+    poses = tuple(StartPose(i, layout[crossed.get(i, i)].x, layout[crossed.get(i, i)].y,
+                            layout[crossed.get(i, i)].theta) for i in layout)
+    system = SystemConfig(start=StartConfig(rule="poses", own=poses))
+    url: asyncio.Future = asyncio.get_running_loop().create_future()
+
+    async def page() -> dict:
+        """The page's frames until the view closes: the last one."""
+        async with aiohttp.ClientSession() as session, \
+                session.ws_connect(await url + "ws") as ws:
+            last = await next_message(ws, "frame", timeout=60.0)
+            async for message in ws:
+                if message.type == aiohttp.WSMsgType.TEXT and '"frame"' in message.data:
+                    last = json.loads(message.data)
+            return last
+
+    watching = asyncio.create_task(page())
+    summary = await run_all_in_one(EstimatorConfig(), 3.0, system=system,
+                                   record=tmp_path / "run.log", ui=("127.0.0.1", 0),
+                                   announce=url.set_result)
+    last = await asyncio.wait_for(watching, 10.0)
+    worlds, truths = _recorded(tmp_path / "run.log")
+    swaps = SwapCounter()
+    for world in worlds:
+        swaps.update(truths[world.frame_number], {r.id: r.pose for r in world.own})
+    assert summary.frames == len(worlds) > 60
+    assert summary.checked_frames == len(worlds)  # every one had its frame's truth
+    assert summary.corrected_frames == sum(any(r.collided for r in w.own) for w in worlds)
+    assert summary.corrected_frames > 5
+    assert summary.swaps == swaps.swaps >= 2
+    figures = last["figures"]
+    assert (figures["frames"], figures["corrected"], figures["swaps"]) == \
+        (summary.frames, summary.corrected_frames, summary.swaps)

@@ -137,6 +137,39 @@ def test_a_live_feed_shows_world_states_against_the_truth_and_carries_re_identif
     asyncio.run(scenario())
 
 
+def test_a_page_fed_a_summarys_counts_is_shown_the_last_of_them_before_the_view_closes():
+    """Beside a summary (mi20 run, mi20 launch) the page shows the summary's own counts;
+    world states taken just before the end are still on the page when the view closes,
+    so the page's last figures are the summary's."""
+    from mi20.services.system.observer import Watch
+
+    async def scenario():
+        context = zmq.asyncio.Context()
+        watch = Watch()
+        feed = LiveFeed(context, "inproc://world", watch=watch)
+        assert "world" not in feed.links  # the counts are fed: nothing is counted twice
+        server = FieldViewServer(feed, EstimatorConfig(), "127.0.0.1", 0)
+        url = await server.start()
+        frames: list[dict] = []
+        try:
+            async with aiohttp.ClientSession() as session, session.ws_connect(url + "ws") as ws:
+                await next_message(ws, "field")
+                watch.take_world(_world(1, {1: (0.0, 0.0)}))
+                assert (await next_message(ws, "frame"))["figures"]["frames"] == 1
+                for k in range(2, 6):  # the last world states, with no pause for the page
+                    watch.take_world(_world(k, {1: (0.1 * k, 0.0)}))
+                await server.close()
+                async for message in ws:
+                    if message.type == aiohttp.WSMsgType.TEXT:
+                        frames.append(json.loads(message.data))
+        finally:
+            await server.close()
+            context.destroy(linger=0)
+        assert frames and frames[-1]["figures"]["frames"] == 5
+        assert frames[-1]["frame_number"] == 5
+    asyncio.run(scenario())
+
+
 @pytest.mark.parametrize(("headers", "allowed"), [
     ({}, True),  # not a browser: no Origin
     ({"Origin": "http://{host}"}, True),  # the page itself
