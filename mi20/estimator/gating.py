@@ -39,7 +39,7 @@ class GatingConfig:
     (the robot ended between its prediction and its correction), the rest split evenly
     between the correction right and wrong (``_gating_kernels.hypothesis_gate_costs``)."""
 
-    method: GatingMethod = GatingMethod.NEAREST
+    method: GatingMethod = GatingMethod.GLOBAL
     threshold: float = 0.05
     growth: float = 1.5
     max_threshold: float = 0.30

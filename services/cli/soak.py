@@ -13,10 +13,18 @@ from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
 from rich.table import Table
 
 from mi20.estimator.settings import EstimatorConfig
-from mi20.evaluation.soak import GROWTH_GOAL, STEADY_GOAL
+from mi20.evaluation.soak import (
+    GROWTH_GOAL,
+    MIN_JUDGED,
+    MIN_WINDOW,
+    STEADY_GOAL,
+    WARM_UP,
+    verdict,
+)
 from mi20.services.cli import argtypes
+from mi20.services.cli.prepare import prepared
 from mi20.services.nodes.radio_port import PortUrlError
-from mi20.services.system.soak import SoakReport, Window, soak
+from mi20.services.system.soak import SoakReport, Window, soak, soak_system
 
 
 def add_parser(commands: argparse._SubParsersAction, common: argparse.ArgumentParser) -> None:
@@ -27,11 +35,15 @@ def add_parser(commands: argparse._SubParsersAction, common: argparse.ArgumentPa
         description=(
             "Runs every module in one process on the simulated field with 11 own robots "
             "pushing in facing pairs and 11 opponents, at 100 camera frames/s, for --minutes. "
-            "Reports the memory growth (MB/h, fitted after the first fifth of the run), the "
-            "camera-frame-to-radio-frame latency p50/p99 per --window, and the camera frames "
-            f"the estimator never answered. Goals: growth < {GROWTH_GOAL:g} MB/h, no frame "
-            f"lost, no window's p99 above {STEADY_GOAL:g}x the first's. The verdict is the "
-            "last line; the exit code is 0 only if every goal is met (130 if interrupted)."
+            "Reports the memory growth (MB/h), the camera-frame-to-radio-frame latency "
+            "p50/p99 per --window, and the camera frames the estimator never answered. "
+            f"Goals: growth < {GROWTH_GOAL:g} MB/h, fitted after a {WARM_UP:.0f} s warm-up "
+            f"and judged only with {MIN_JUDGED:.0f} s or more after it; no frame lost; no "
+            f"window's p99 above {STEADY_GOAL:g}x the first's, judged over windows of "
+            f"{MIN_WINDOW:.0f} s or more. The verdict is the last line: PASS (exit code 0) "
+            "if every goal was judged and met, FAIL (1) if one was missed, NOT JUDGED (3) "
+            "if none was missed but the run was too short to judge them all (each says "
+            "why); 130 if interrupted."
         ),
     )
     p.add_argument("--minutes", type=argtypes.positive_float, default=30.0,
@@ -44,6 +56,8 @@ def add_parser(commands: argparse._SubParsersAction, common: argparse.ArgumentPa
 def run(args: argparse.Namespace, _config: EstimatorConfig) -> int:
     console = Console()
     seconds = args.minutes * 60.0
+    if not prepared("soak", soak_system()[1], console):  # the kernels, before the clock
+        return 130
     with Progress(TextColumn("{task.description}"), BarColumn(), TimeElapsedColumn(),
                   console=console, transient=True) as progress:
         task = progress.add_task("soak: 11v11 at 100 frames/s", total=seconds)
@@ -63,22 +77,20 @@ def run(args: argparse.Namespace, _config: EstimatorConfig) -> int:
             console.print(f"mi20 soak: {exc}", markup=False)
             return 1
     console.print(soak_table(report))
-    interrupted = report.seconds < seconds - 1.0
-    misses = report.misses()
-    if interrupted:
+    judgements = report.judgements()
+    said = "; ".join(judgement.said for judgement in judgements)
+    if report.seconds < seconds - 1.0:
         console.print(f"mi20 soak: interrupted after {report.seconds:.0f} of {seconds:.0f} s; "
-                      + ("; ".join(misses) if misses else "no goal missed so far"),
-                      soft_wrap=True)
+                      + said, soft_wrap=True, markup=False)
         return 130
-    if misses:
-        console.print(f"mi20 soak: FAIL after {report.seconds / 60:.1f} min: "
-                      + "; ".join(misses), soft_wrap=True)
-        return 1
-    console.print(f"mi20 soak: PASS after {report.seconds / 60:.1f} min: memory "
-                  f"{report.growth_mb_per_h:+.1f} MB/h, 0 of {report.camera_frames} frames "
-                  f"lost, p99 at most {report.steadiness:.2f}x the first window's",
-                  soft_wrap=True)
-    return 0
+    word = verdict(judgements)
+    console.print(f"mi20 soak: {word} after {report.seconds / 60:.1f} min: {said}",
+                  soft_wrap=True, markup=False)
+    return EXIT_CODES[word]
+
+
+#: The exit code of each verdict.
+EXIT_CODES = {"PASS": 0, "FAIL": 1, "NOT JUDGED": 3}
 
 
 def _window_line(window: Window) -> str:
@@ -94,7 +106,8 @@ def soak_table(report: SoakReport) -> Table:
               else f"{report.growth_mb_per_h:+.1f} MB/h")
     table = Table(title=f"Soak, 11v11 at 100 frames/s: {report.seconds / 60:.1f} min",
                   caption=f"latency: camera frame to radio frame. Memory growth {growth} "
-                          f"(goal < {GROWTH_GOAL:g}); frames lost {report.lost} of "
+                          f"after the {WARM_UP:.0f} s warm-up (goal < {GROWTH_GOAL:g}); "
+                          f"frames lost {report.lost} of "
                           f"{report.camera_frames}; p99 steady within {STEADY_GOAL:g}x of "
                           "the first window's")
     for column in ("window (min)", "frames", "lost", "p50 (ms)", "p99 (ms)",

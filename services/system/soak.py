@@ -14,7 +14,6 @@ import numpy as np
 
 from mi20.estimator.settings import EstimatorConfig
 from mi20.evaluation import soak as goals
-from mi20.evaluation.soak import WARM_UP
 from mi20.services.system.all_in_one import AllInOne, Summary, run_all_in_one
 from mi20.services.system.config import SimServiceConfig, SystemConfig
 from mi20.team.decision import DecisionConfig
@@ -62,24 +61,25 @@ class Window:
 class SoakReport:
     seconds: float
     windows: list[Window]
-    growth_mb_per_h: float  # fitted over the run after its warm-up
+    memory: list[tuple[float, float]]  # (s since the start, resident MB), in order
     lost: int
     camera_frames: int
     summary: Summary
 
     @property
-    def steadiness(self) -> float:
-        """The worst window's p99 over the first window's (1: steady)."""
-        return goals.steadiness([w.p99_ms for w in self.windows])
+    def growth_mb_per_h(self) -> float:
+        """Resident memory growth fitted after the warm-up (NaN if too few samples)."""
+        return goals.memory_growth(self.memory)[0]
 
-    def misses(self) -> list[str]:
-        """The goals this run missed (``mi20.evaluation.soak``), each said in a few words."""
-        out = goals.misses(self.growth_mb_per_h, self.lost, self.camera_frames,
-                           self.steadiness)
+    def judgements(self) -> list[goals.Judgement]:
+        """Each goal judged (``mi20.evaluation.soak``), or said not judged and why; the
+        radio and the robots' stop at the end, which every run judges."""
+        out = [goals.judge_memory(self.memory), goals.judge_lost(self.lost, self.camera_frames),
+               goals.judge_steadiness([(w.end - w.start, w.p99_ms) for w in self.windows])]
         if self.summary.radio_failure:
-            out.append(self.summary.radio_failure)
+            out.append(goals.Judgement("radio", False, self.summary.radio_failure))
         if not self.summary.robots_stopped:
-            out.append("the robots were not stopped at the end")
+            out.append(goals.Judgement("stop", False, "the robots were not stopped at the end"))
         return out
 
 
@@ -135,13 +135,6 @@ class _Watcher:
         if self.on_window is not None:
             self.on_window(window)
 
-    def growth(self, seconds: float) -> float:
-        """MB/h: the least-squares slope of the memory samples after the warm-up."""
-        samples = np.array([(t, mb) for t, mb in self.memory if t >= WARM_UP * seconds])
-        if len(samples) < 2 or np.ptp(samples[:, 0]) <= 0:
-            return math.nan
-        return float(np.polyfit(samples[:, 0], samples[:, 1], 1)[0] * 3600.0)
-
 
 async def soak(minutes: float, window: float = 300.0, rate: float = 100.0,
                on_window: Callable[[Window], None] | None = None,
@@ -158,5 +151,5 @@ async def soak(minutes: float, window: float = 300.0, rate: float = 100.0,
     summary = await run_all_in_one(config, minutes * 60.0, show, system)
     if summary.frames > watcher.answered_before:  # the last, partial window
         watcher.close(summary.seconds, summary.frames)
-    return SoakReport(summary.seconds, watcher.windows, watcher.growth(summary.seconds),
-                      watcher.lost, summary.frames + watcher.lost, summary)
+    return SoakReport(summary.seconds, watcher.windows, watcher.memory, watcher.lost,
+                      summary.frames + watcher.lost, summary)

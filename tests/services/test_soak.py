@@ -1,10 +1,10 @@
 """mi20 soak: the window bookkeeping on hand-made frames, and a short real run."""
 
-import math
 from types import SimpleNamespace
 
 import pytest
 
+from mi20.evaluation.soak import verdict
 from mi20.services.cli import main
 from mi20.services.system import soak
 from mi20.services.system.soak import SoakReport, Window, _Watcher
@@ -39,40 +39,48 @@ def test_a_window_closes_with_its_own_latencies_frames_and_losses():
     assert (closed[1].frames, closed[1].lost, closed[1].p50_ms) == (1, 0, pytest.approx(10.0))
 
 
-def test_memory_growth_is_the_slope_after_the_warm_up_in_mb_an_hour():
-    watcher = _Watcher(window=60.0, on_window=None)
-    # 100 MB during the warm-up (not counted), then 1 MB a minute: 60 MB/h
-    watcher.memory = [(0.0, 10.0), (10.0, 110.0)] + [(60.0 * k, 200.0 + k) for k in range(1, 6)]
-    assert watcher.growth(300.0) == pytest.approx(60.0)
-
-
 def _report(**changes):
     windows = [Window(0, 300, 30000, 0, 2.0, 4.0, 100.0, 5.0, 1.0),
-               Window(300, 600, 30000, 0, 2.0, 5.0, 100.0, 5.0, 1.0)]
+               Window(300, 600, 30000, 0, 2.0, 5.0, 100.0, 5.0, 1.0),
+               Window(600, 1200, 60000, 0, 2.0, 4.5, 100.0, 5.0, 1.0)]
     summary = SimpleNamespace(radio_failure=None, robots_stopped=True)
-    fields = {"seconds": 600.0, "windows": windows, "growth_mb_per_h": 1.0, "lost": 0,
-              "camera_frames": 60000, "summary": summary} | changes
+    flat = [(10.0 * k, 100.0) for k in range(121)]  # 20 min at 100 MB
+    fields = {"seconds": 1200.0, "windows": windows, "memory": flat, "lost": 0,
+              "camera_frames": 120000, "summary": summary} | changes
     return SoakReport(**fields)
 
 
-def test_the_verdict_names_every_goal_missed():
-    assert _report().misses() == []
-    assert _report().steadiness == pytest.approx(1.25)
-    misses = _report(growth_mb_per_h=12.0, lost=3).misses()
-    assert misses == ["memory grew 12.0 MB/h (goal < 10)", "3 of 60000 frames lost (goal 0)"]
-    unsteady = [Window(0, 300, 1, 0, 1.0, 2.0, 1.0, 5.0, 1.0),
-                Window(300, 600, 1, 0, 1.0, 4.5, 1.0, 5.0, 1.0)]
-    assert _report(windows=unsteady).misses() == [
-        "p99 rose to 2.2x the first window's (goal <= 2x)"]
-    assert _report(growth_mb_per_h=math.nan).misses()[0].startswith("memory grew nan")
+def test_the_verdict_judges_every_goal_and_names_each_missed():
+    assert verdict(_report().judgements()) == "PASS"
+    growing = [(10.0 * k, 100.0 + k / 30) for k in range(121)]  # 0.2 MB a minute: 12 MB/h
+    judged = _report(memory=growing, lost=3).judgements()
+    assert verdict(judged) == "FAIL"
+    assert [j.said for j in judged if j.met is False] == [
+        "memory grew +12.0 MB/h over 15 min after the warm-up (goal < 10)",
+        "3 of 120000 frames lost (goal 0)"]
+    stopped = SimpleNamespace(radio_failure=None, robots_stopped=False)
+    assert verdict(_report(summary=stopped).judgements()) == "FAIL"
+
+
+def test_a_short_run_is_not_judged_on_memory_nor_steadiness_but_on_frames_lost():
+    short = _report(seconds=48.0, windows=[Window(0, 48, 4800, 0, 2.0, 4.0, 100.0, 5.0, 1.0)],
+                    memory=[(0.0, 100.0), (10.0, 100.2), (48.0, 100.7)])
+    memory, lost, latency = short.judgements()
+    assert memory.met is None and memory.said.startswith("memory not judged")
+    assert latency.met is None and "not judged" in latency.said
+    assert lost.met is True
+    assert verdict(short.judgements()) == "NOT JUDGED"
+    assert verdict(_report(seconds=48.0, memory=short.memory, lost=1).judgements()) == "FAIL"
 
 
 def test_a_short_soak_runs_11v11_at_100_frames_a_second_and_says_its_verdict_last(capsys):
     code = main(["soak", "--minutes", "0.2", "--window", "4"])
     lines = capsys.readouterr().out.strip().splitlines()
-    verdict = lines[-1]
-    assert verdict.startswith(("mi20 soak: PASS", "mi20 soak: FAIL")), lines[-5:]
-    assert code == (0 if "PASS" in verdict else 1)  # the exit code says what the line says
+    # 12 s: too short to judge memory or steadiness; every frame answered, robots stopped
+    last = lines[-1]
+    assert last.startswith("mi20 soak: NOT JUDGED after 0.2 min: memory not judged"), lines[-5:]
+    assert " 0 of " in last and "frames lost" in last and "FAIL" not in last
+    assert code == 3  # the exit code says what the line says
     assert sum("min:" in line and "frames" in line for line in lines) >= 3  # the windows
     assert "Soak, 11v11 at 100 frames/s" in "\n".join(lines)
     system, config = soak.soak_system()
