@@ -2,6 +2,7 @@
 
 import json
 import math
+import time
 
 import pytest
 
@@ -90,6 +91,34 @@ def test_correction_brings_the_error_over_a_collision_down():
     mp = sum(c.avg_mp for c in collisions) / len(collisions)
     mc = sum(c.avg_mc for c in collisions) / len(collisions)
     assert mc < 0.7 * mp
+
+
+def test_a_timed_job_runs_its_scenario_once_untimed_first_in_each_process(monkeypatch):
+    """The slowest frame's correction is of frames: a process's first job of a scenario
+    runs it untimed in every variant first (compiled code loads on a kernel's first call),
+    then timed; later jobs of that scenario are timed at once, and results are the same."""
+    from mi20.evaluation import paper
+
+    calls = []
+    real = paper.evaluate
+
+    def evaluate(recording, variant, base, keep_trace=False, clock=None, prepared=None):
+        calls.append((recording.seed, variant, clock is not None))
+        return real(recording, variant, base, keep_trace, clock, prepared)
+
+    monkeypatch.setattr(paper, "_WARMED", set(), raising=False)
+    monkeypatch.setattr(paper, "evaluate", evaluate)
+    variants = (FULL_GLOBAL, OFF_NEAREST)
+    untimed = run_job("center-5x5", 0, variants, EstimatorConfig())
+    assert calls == [(0, v, False) for v in variants]  # not timed: nothing to warm
+    calls.clear()
+    first = run_job("center-5x5", 0, variants, EstimatorConfig(), clock=time.perf_counter_ns)
+    assert calls == [(0, v, False) for v in variants] + [(0, v, True) for v in variants]
+    calls.clear()
+    run_job("center-5x5", 1, variants, EstimatorConfig(), clock=time.perf_counter_ns)
+    assert calls == [(1, v, True) for v in variants]
+    assert [r.swaps for r in first] == [r.swaps for r in untimed]
+    assert all(r.worst_correct_ms >= 0 for r in first)
 
 
 def test_mi20_eval_writes_results_and_plots(tmp_path, capsys):
