@@ -5,7 +5,9 @@ from __future__ import annotations
 
 import dataclasses
 import gc
+import math
 from collections.abc import Callable
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -16,9 +18,59 @@ from mi20.estimator.motion import Control
 from mi20.estimator.settings import EstimatorConfig
 from mi20.sim.game import Game
 
-#: The pipeline's goal (``mi20 bench --pipeline``): its p50 latency, camera frame to radio
-#: frame, within this multiple of the no-work floor's.
+#: The pipeline's targets (``mi20 bench --pipeline``): its p50 and p99 latency, camera frame
+#: to radio frame, within these multiples of the no-work floor's, measured in the same run.
 FLOOR_GOAL = 1.3
+FLOOR_GOAL_P99 = 3.0
+#: The estimator's targets (``mi20 bench``): p99 of a frame's total (ms), by case and by
+#: whether a collision was corrected in the frame (issue 20, section 4).
+ESTIMATOR_TARGETS: dict[tuple[str, bool], float] = {
+    ("11v11", True): 1.0, ("5v5", False): 0.3, ("5v5", True): 0.5}
+
+
+@dataclass(frozen=True, slots=True)
+class Judged:
+    """One target against its measured figure: ``passed`` if within ``limit`` (a figure
+    not measured, NaN, does not pass)."""
+
+    target: str  # what is measured, in words
+    measured: float
+    limit: float
+    unit: str  # "ms" or "x floor"
+
+    @property
+    def passed(self) -> bool:
+        return self.measured <= self.limit
+
+    def line(self) -> str:
+        """``PASS``/``FAIL``, the target and the figure measured, in one line."""
+        measured = "not measured" if math.isnan(self.measured) else \
+            f"{self.measured:.3g} {self.unit}"
+        return (f"{'PASS' if self.passed else 'FAIL'} {self.target} <= {self.limit:g} "
+                f"{self.unit}: {measured}")
+
+
+def judge_estimator(rows: list[dict]) -> list[Judged]:
+    """The estimator's rows (``time_estimator``) against ``ESTIMATOR_TARGETS``: each
+    target's total p99."""
+    out = []
+    for (case, collisions), limit in ESTIMATOR_TARGETS.items():
+        found = [r["p99_ms"] for r in rows if r["case"] == case and r["stage"] == "total"
+                 and r["collisions"] == collisions]
+        out.append(Judged(f"estimator {case} {'with' if collisions else 'without'} "
+                          "collisions, p99", found[0] if found else math.nan, limit, "ms"))
+    return out
+
+
+def judge_pipeline(rows: list[dict]) -> list[Judged]:
+    """The pipeline's rows (a mode's p50 and p99 over its floor's) against ``FLOOR_GOAL``
+    and ``FLOOR_GOAL_P99``."""
+    out = []
+    for row in rows:
+        for figure, limit in (("p50", FLOOR_GOAL), ("p99", FLOOR_GOAL_P99)):
+            out.append(Judged(f"pipeline {row['mode']} {figure}", row[f"{figure}_x_floor"],
+                              limit, "x floor"))
+    return out
 
 
 def reference(config: EstimatorConfig) -> EstimatorConfig:
@@ -51,8 +103,8 @@ def time_estimator(case: str, game: Game, config: EstimatorConfig, clock_ns: Cal
     Returns
     -------
     list of dict
-        Per stage (and ``total``), without and with a corrected collision: the frames, p50
-        and p99 of the first run, ``max_ms`` the worst frame that is slow in every run (a
+        Per stage (and ``total``), without and with a corrected collision: the frames, and
+        p50, p99 and ``max_ms`` of one set of times, each frame's fastest of the runs (a
         stall of the machine hits one run, a frame that is slow by itself all of them), and
         the p99 of the contacts.
     """
@@ -77,7 +129,7 @@ def time_estimator(case: str, game: Game, config: EstimatorConfig, clock_ns: Cal
                                  or result.corrected.opponents_collided.any()))
             contacts.append(result.world.contacts)
         timings.append(np.array(run) / 1e6)
-    first, fast = timings[0], np.minimum.reduce(timings)
+    fast = np.minimum.reduce(timings)  # every figure of a row from these same times
     collided, contacts = np.array(collided), np.array(contacts)
     rows = []
     for with_collision in (False, True):
@@ -85,13 +137,13 @@ def time_estimator(case: str, game: Game, config: EstimatorConfig, clock_ns: Cal
         if not mask.any():
             continue
         for k, stage in enumerate((*STAGES, "total")):
-            column = first[mask, k]
+            column = fast[mask, k]
             rows.append({
                 "case": case, "collisions": with_collision, "stage": stage,
                 "frames": int(mask.sum()),
                 "p50_ms": round(float(np.percentile(column, 50)), 4),
                 "p99_ms": round(float(np.percentile(column, 99)), 4),
-                "max_ms": round(float(fast[mask, k].max()), 4),
+                "max_ms": round(float(column.max()), 4),
                 "contacts_p99": round(float(np.percentile(contacts[mask], 99)), 1),
             })
     return rows

@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 import asyncio
 import json
+import math
 import time
 from pathlib import Path
 
@@ -14,7 +15,15 @@ from rich.progress import Progress
 from rich.table import Table
 
 from mi20.estimator.settings import EstimatorConfig
-from mi20.evaluation.bench import FLOOR_GOAL, reference, time_estimator
+from mi20.evaluation.bench import (
+    FLOOR_GOAL,
+    FLOOR_GOAL_P99,
+    Judged,
+    judge_estimator,
+    judge_pipeline,
+    reference,
+    time_estimator,
+)
 from mi20.field import Field
 from mi20.services.cli import argtypes
 from mi20.services.system.pipeline import PipelineError, measure_all_in_one, measure_networked
@@ -37,7 +46,11 @@ def add_parser(commands: argparse._SubParsersAction, common: argparse.ArgumentPa
             "corrected collision, the contacts resolved, and the share of the frame period "
             "at 30, 60 and 100 frames/s. The same recording also goes through the reference "
             "(filterpy's EKF and the event-ordered solver): compare figures as ratios within "
-            "one run."
+            "one run. Then the verdict, PASS or FAIL with the figure, against each target "
+            "(mi20.evaluation.bench): estimator 11v11 with collisions p99 <= 1.0 ms, 5v5 "
+            "<= 0.3 ms without and <= 0.5 ms with; with --pipeline each mode's p50 <= "
+            f"{FLOOR_GOAL:g}x and p99 <= {FLOOR_GOAL_P99:g}x its no-work floor. Exit code 0 "
+            "if every target passed, 1 if one failed (or a mode gave no figures)."
         ),
     )
     p.add_argument("--frames", type=argtypes.positive_int, default=3000,
@@ -72,17 +85,34 @@ def run(args: argparse.Namespace, config: EstimatorConfig) -> int:
                 progress.update(task, description=f"{name}: timing")
                 rows += time_estimator(name, game, variant, time.perf_counter_ns, runs)
     console.print(bench_table(rows))
+    judged = judge_estimator(rows)
     if args.json:
-        args.json.write_text(json.dumps({"rows": rows}, indent=1))
+        args.json.write_text(json.dumps({"rows": rows, "targets": _as_dicts(judged)},
+                                        indent=1))
         console.print(f"Wrote {args.json}")
-    return 0
+    return say_verdict(judged, console)
+
+
+def say_verdict(judged: list[Judged], console: Console) -> int:
+    """Each target's PASS or FAIL with its figure, one a line; the exit code (0: all passed)."""
+    for target in judged:
+        console.print(target.line(), markup=False, soft_wrap=True)
+    return 0 if all(target.passed for target in judged) else 1
+
+
+def _as_dicts(judged: list[Judged]) -> list[dict]:
+    return [{"target": j.target, "limit": j.limit, "unit": j.unit,
+             "measured": None if math.isnan(j.measured) else j.measured, "passed": j.passed}
+            for j in judged]
 
 
 def bench_table(rows: list[dict]) -> Table:
     table = Table(title="Estimator latency per frame (ms) and share of the frame period",
-                  caption="p50, p99: the first run; worst: the worst frame slow in both of "
-                          "two runs (reference: one run); reference: filterpy's EKF and the "
-                          "event-ordered solver on the same frames")
+                  caption="p50, p99, worst: of the same frames' times, each frame's faster of "
+                          "two runs (reference: one run), so that a stall of the machine, "
+                          "which hits one run, is left out and a frame slow in itself is "
+                          "not; reference: filterpy's EKF and the event-ordered solver on "
+                          "the same frames")
     for column in ("case", "collisions", "stage", "frames", "p50", "p99", "worst",
                    "contacts p99"):
         table.add_column(column, justify="right" if column not in ("case", "stage") else "left")
@@ -122,17 +152,13 @@ def run_pipeline(args: argparse.Namespace, config: EstimatorConfig, console: Con
                 "p99_x_floor": round(row["p99_ms"] / floor_row["p99_ms"], 2)}
         rows.append(row)
     console.print(pipeline_table(rows, seconds))
+    judged = judge_pipeline(rows)
     if args.json:
-        args.json.write_text(json.dumps({"rows": rows, "goal_p50_x_floor": FLOOR_GOAL},
-                                        indent=1))
+        args.json.write_text(json.dumps({"rows": rows, "goal_p50_x_floor": FLOOR_GOAL,
+                                         "goal_p99_x_floor": FLOOR_GOAL_P99,
+                                         "targets": _as_dicts(judged)}, indent=1))
         console.print(f"Wrote {args.json}")
-    met = [row["mode"] for row in rows if row["p50_x_floor"] <= FLOOR_GOAL]
-    missed = [f"{row['mode']} {row['p50_x_floor']:.2f}x" for row in rows
-              if row["p50_x_floor"] > FLOOR_GOAL]
-    console.print(f"p50 within {FLOOR_GOAL}x of the floor: "
-                  f"{', '.join(met) or 'neither mode'}"
-                  + (f"; missed: {', '.join(missed)}" if missed else ""), soft_wrap=True)
-    return 0
+    return say_verdict(judged, console)
 
 
 def pipeline_table(rows: list[dict], seconds: float) -> Table:
@@ -141,8 +167,8 @@ def pipeline_table(rows: list[dict], seconds: float) -> Table:
                   caption="floor: the same four ZeroMQ hops and TCP write doing no work "
                           "(in one process, or four over TCP), measured right after: what "
                           "this machine's scheduling and the links alone cost. x floor: "
-                          f"p50 / p99 as multiples of the floor's (goal: p50 within "
-                          f"{FLOOR_GOAL}x)")
+                          f"p50 / p99 as multiples of the floor's (targets: within "
+                          f"{FLOOR_GOAL:g}x / {FLOOR_GOAL_P99:g}x)")
     table.add_column("mode", no_wrap=True)
     for column in ("frames", "p50", "p99", "floor p50", "floor p99", "x floor"):
         table.add_column(column, justify="right", no_wrap=True)

@@ -2,14 +2,22 @@
 
 import json
 
+from mi20.estimator.settings import EstimatorConfig
 from mi20.services.cli import main
 
 
 def test_bench_writes_a_row_per_case_class_and_stage(tmp_path, capsys):
     path = tmp_path / "bench.json"
-    assert main(["bench", "--frames", "150", "--json", str(path)]) == 0
-    assert "Estimator latency" in capsys.readouterr().out
-    rows = json.loads(path.read_text())["rows"]
+    code = main(["bench", "--frames", "150", "--json", str(path)])
+    lines = capsys.readouterr().out.splitlines()
+    assert "Estimator latency" in "\n".join(lines)
+    figures = json.loads(path.read_text())
+    rows = figures["rows"]
+    # the verdict: a line per target, and the exit code says whether all passed
+    verdicts = [line for line in lines if line.startswith(("PASS ", "FAIL "))]
+    assert len(verdicts) == len(figures["targets"]) == 3
+    assert code == (0 if all(line.startswith("PASS") for line in verdicts) else 1)
+    assert [t["passed"] for t in figures["targets"]] == [v.startswith("PASS") for v in verdicts]
     stages = {"total", "predict", "correct", "associate", "update"}
     cases = {"5v5", "11v11", "5v5-reference", "11v11-reference"}
     for row in rows:
@@ -18,7 +26,7 @@ def test_bench_writes_a_row_per_case_class_and_stage(tmp_path, capsys):
         assert row["case"] in cases
         assert row["collisions"] in {True, False}
         assert row["stage"] in stages
-        assert 0 < row["p50_ms"] <= row["p99_ms"] and row["max_ms"] > 0
+        assert 0 < row["p50_ms"] <= row["p99_ms"] <= row["max_ms"]
         assert (row["contacts_p99"] > 0) == row["collisions"] or not row["collisions"]
     for case in cases:
         mine = [r for r in rows if r["case"] == case]
@@ -39,8 +47,10 @@ def test_bench_refuses_too_few_frames(capsys):
 
 def test_bench_pipeline_measures_both_modes_beside_their_floor(tmp_path, capsys):
     path = tmp_path / "pipeline.json"
-    assert main(["bench", "--pipeline", "--seconds", "2", "--json", str(path)]) == 0
+    code = main(["bench", "--pipeline", "--seconds", "2", "--json", str(path)])
     figures = json.loads(path.read_text())
+    assert code == (0 if all(t["passed"] for t in figures["targets"]) else 1)
+    assert len(figures["targets"]) == 4  # p50 and p99 of each mode
     rows = figures["rows"]
     assert [r["mode"] for r in rows] == ["all-in-one", "networked"]
     for row in rows:
@@ -50,9 +60,11 @@ def test_bench_pipeline_measures_both_modes_beside_their_floor(tmp_path, capsys)
         assert 0 < row["p50_ms"] <= row["p99_ms"]
         assert 0 < row["floor_p50_ms"] <= row["floor_p99_ms"]
         assert row["p50_x_floor"] == round(row["p50_ms"] / row["floor_p50_ms"], 2)
-    assert figures["goal_p50_x_floor"] == 1.3
+    assert (figures["goal_p50_x_floor"], figures["goal_p99_x_floor"]) == (1.3, 3.0)
     out = capsys.readouterr().out
-    assert "x floor" in out and "of the floor:" in out.splitlines()[-1]
+    assert "x floor" in out
+    assert out.splitlines()[-1].startswith(("PASS pipeline networked p99 <= 3 x floor: ",
+                                            "FAIL pipeline networked p99 <= 3 x floor: "))
 
 
 def test_bench_pipeline_says_why_a_mode_gave_no_figures(monkeypatch, capsys):
@@ -65,3 +77,59 @@ def test_bench_pipeline_says_why_a_mode_gave_no_figures(monkeypatch, capsys):
     monkeypatch.setattr(bench, "measure_all_in_one", broken)
     assert main(["bench", "--pipeline", "--seconds", "1"]) == 1
     assert "all-in-one: no world state came" in capsys.readouterr().out
+
+
+def test_every_figure_of_a_row_comes_from_the_same_frames_times():
+    """p50, p99 and worst of a row are of one set of times (each frame's faster of the
+    runs): a stall in one run, here every tenth clock reading of the first, shows in none,
+    so p99 can never exceed the worst as it did (2.11 against 0.88 ms)."""
+    from mi20.evaluation.bench import time_estimator
+    from mi20.field import Field
+    from mi20.sim.game import record_game
+
+    game = record_game(2, Field.named("5x5"), 100)
+    readings = 0
+    now = 0
+
+    def clock() -> int:
+        """1 us a reading; in the first run (100 frames of four stages: at least 400
+        readings), every tenth of the first 400 stalls 5 ms."""
+        nonlocal readings, now
+        readings += 1
+        now += 5_000_000 if readings <= 400 and readings % 10 == 0 else 1_000
+        return now
+
+    rows = time_estimator("5v5", game, EstimatorConfig(), clock, runs=2)
+    assert readings >= 800  # two runs: the stalls all fell in the first
+    for row in rows:
+        assert row["p50_ms"] <= row["p99_ms"] <= row["max_ms"] < 1.0, row
+
+
+def _row(case, collisions, p99):
+    return {"case": case, "collisions": collisions, "stage": "total", "p99_ms": p99}
+
+
+def test_the_estimator_targets_pass_within_their_limit_and_fail_beyond_or_unmeasured():
+    from mi20.evaluation.bench import ESTIMATOR_TARGETS, judge_estimator
+
+    assert ESTIMATOR_TARGETS == {("11v11", True): 1.0, ("5v5", False): 0.3,
+                                 ("5v5", True): 0.5}
+    judged = judge_estimator([_row("11v11", True, 1.0), _row("11v11", False, 9.0),
+                              _row("5v5", False, 0.31), _row("5v5", True, 0.2),
+                              _row("5v5-reference", True, 0.1)])
+    assert [j.passed for j in judged] == [True, False, True]
+    assert judged[1].line() == "FAIL estimator 5v5 without collisions, p99 <= 0.3 ms: 0.31 ms"
+    assert judged[0].line() == "PASS estimator 11v11 with collisions, p99 <= 1 ms: 1 ms"
+    missing = judge_estimator([_row("5v5", False, 0.1)])
+    assert [j.passed for j in missing] == [False, True, False]
+    assert missing[0].line().endswith(": not measured")
+
+
+def test_the_pipeline_targets_are_p50_and_p99_over_the_floor_of_each_mode():
+    from mi20.evaluation.bench import judge_pipeline
+
+    judged = judge_pipeline([{"mode": "all-in-one", "p50_x_floor": 1.3, "p99_x_floor": 3.1},
+                             {"mode": "networked", "p50_x_floor": 1.31, "p99_x_floor": 1.9}])
+    assert [(j.target, j.limit, j.passed) for j in judged] == [
+        ("pipeline all-in-one p50", 1.3, True), ("pipeline all-in-one p99", 3.0, False),
+        ("pipeline networked p50", 1.3, False), ("pipeline networked p99", 3.0, True)]

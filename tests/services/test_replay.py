@@ -8,18 +8,24 @@ import gzip
 import pytest
 
 from mi20.collision.correction import CollisionMode
+from mi20.estimator.gating import GatingMethod
 from mi20.estimator.settings import EstimatorConfig
 from mi20.protocol import ssl_log
 from mi20.services.cli import main
 from mi20.services.system.all_in_one import run_all_in_one
 from mi20.services.system.replay import read_log, replay
 
+#: The recorded run's settings: the paper's nearest gating, under which uncorrected pushes
+#: go wrong by more than a centimetre (the default, global, recovers more of them).
+NEAREST = dataclasses.replace(EstimatorConfig(), gating=dataclasses.replace(
+    EstimatorConfig().gating, method=GatingMethod.NEAREST))
+
 
 @pytest.fixture(scope="module")
 def recorded(tmp_path_factory):
     """Three seconds of the pairs pushing, all in one process, recorded compressed."""
     path = tmp_path_factory.mktemp("log") / "game.log.gz"
-    summary = asyncio.run(run_all_in_one(EstimatorConfig(), duration=3.0, record=path))
+    summary = asyncio.run(run_all_in_one(NEAREST, duration=3.0, record=path))
     assert summary.corrected_frames > 5  # the pairs met
     return path
 
@@ -35,13 +41,13 @@ def test_the_log_holds_the_run_in_the_league_s_container(recorded):
 
 def test_with_the_recorded_settings_every_world_state_is_identical_bit_for_bit(recorded):
     result = replay(read_log(recorded))
-    assert result.error is None and result.recorded_config == EstimatorConfig()
+    assert result.error is None and result.recorded_config == NEAREST
     assert result.states > 60 and result.commands > 30 and result.all_identical
     assert result.swaps_recorded.swaps == result.swaps_replayed.swaps == 0
 
 
 def test_with_other_settings_the_differences_are_counted(recorded):
-    base = EstimatorConfig()
+    base = NEAREST
     off = dataclasses.replace(base, collision=dataclasses.replace(base.collision,
                                                                   mode=CollisionMode.OFF))
     result = replay(read_log(recorded), off)
