@@ -27,9 +27,18 @@ def swapped_ids(truth: Mapping[int, Pose], estimate: Mapping[int, Pose]) -> set[
     """
     if not truth:
         return set()
+    # as min(truth, key=distance), the first nearest on a tie, without a call per pair
+    # (it runs on every world state of a live system: mi20.services.system.observer)
+    (first, *rest) = [(i, p.x, p.y) for i, p in truth.items()]
+    hypot = math.hypot
     wrong = set()
     for robot_id, est in estimate.items():
-        nearest = min(truth, key=lambda i: math.hypot(truth[i].x - est.x, truth[i].y - est.y))
+        x, y = est.x, est.y
+        nearest, best = first[0], hypot(first[1] - x, first[2] - y)
+        for i, tx, ty in rest:
+            distance = hypot(tx - x, ty - y)
+            if distance < best:
+                nearest, best = i, distance
         if nearest != robot_id:
             wrong.add(robot_id)
     return wrong

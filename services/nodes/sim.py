@@ -256,6 +256,8 @@ class SimService(Node):
             shot = self.camera.capture(self.sim, robots)
             self.truth = {r.id: r.pose for r in robots if r.team is Team.OWN}
             if shot is not None:
+                if self.on_truth is not None:  # before the probe's stamp: not the latency's
+                    self.on_truth(self._truth_state(shot.frame, robots))
                 number = shot.frame.frame_number % PROBE_MODULUS
                 self.dongle.sent_at[number] = loop.time()
                 if self.ssl_vision is not None:
@@ -265,8 +267,6 @@ class SimService(Node):
                 else:
                     await self.out.send(shot.frame)
                 self.counters.frames += 1
-                if self.on_truth is not None:
-                    self.on_truth(self._truth_state(shot.frame, robots))
                 if self.truth_out is not None:
                     await self.truth_out.send(self._truth_state(shot.frame, robots))
                 if self.recorder is not None:  # the truth beside the recorded run
