@@ -8,6 +8,7 @@ import dataclasses
 import json
 import math
 import time
+from collections.abc import Callable
 from pathlib import Path
 
 import numpy as np
@@ -227,6 +228,8 @@ class SimService(Node):
         self.counters = Counters()
         self.truth: dict[int, Pose] = dict(own)
         self.recorder = None  # a Recorder the truth is logged to, in one process
+        # called with each camera frame's truth, in one process (mi20 run's swap check)
+        self.on_truth: Callable[[WorldState], None] | None = None
 
     async def start(self) -> None:
         """Listen for the broadcaster: it must find the dongle when it starts."""
@@ -253,6 +256,8 @@ class SimService(Node):
             shot = self.camera.capture(self.sim, robots)
             self.truth = {r.id: r.pose for r in robots if r.team is Team.OWN}
             if shot is not None:
+                if self.on_truth is not None:  # before the probe's stamp: not the latency's
+                    self.on_truth(self._truth_state(shot.frame, robots))
                 number = shot.frame.frame_number % PROBE_MODULUS
                 self.dongle.sent_at[number] = loop.time()
                 if self.ssl_vision is not None:
