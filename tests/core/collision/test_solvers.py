@@ -45,12 +45,13 @@ def _into_the_wall() -> FrameBodies:
     return FrameBodies.of([MovingBody(Box(), 0.5, last, pred, Velocity(0.0, 3.0, 0.0))])
 
 
-@pytest.mark.parametrize(("solver", "kernel"), [(Solver.ISLANDS, islands.solve_frame),
-                                                (Solver.EVENTS, events.solve_frame)])
-def test_the_settings_choose_the_kernel(solver, kernel):
+@pytest.mark.parametrize(("solver", "module"), [(Solver.ISLANDS, islands),
+                                                (Solver.EVENTS, events)])
+def test_the_settings_choose_the_kernel(solver, module):
     made = contact_solver(CollisionConfig(solver=solver))
     assert isinstance(made, KernelSolver)
-    assert made.solve_frame is kernel
+    # looked up now, not at collection: the suite may have switched to the compiled kernels
+    assert made.solve_frame is module.solve_frame
 
 
 def test_each_solver_gets_its_own_budget_and_the_contact_model():
