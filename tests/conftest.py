@@ -74,8 +74,9 @@ def pytest_collection_modifyitems(items):
     for item in items:
         if "integration" in Path(str(item.path)).parts:
             item.add_marker(pytest.mark.integration)
-    if _COMPILE.poll() is None:  # compiling: what needs no kernel first
-        items.sort(key=lambda item: not _runs_no_kernel(item))
+    # What needs no kernel first, while the cache may still be filling: always, so that every
+    # pytest-xdist worker collects the same order whether or not its compile has finished.
+    items.sort(key=lambda item: not _runs_no_kernel(item))
 
 
 def _runs_no_kernel(item) -> bool:
