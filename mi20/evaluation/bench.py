@@ -82,6 +82,29 @@ def reference(config: EstimatorConfig) -> EstimatorConfig:
                                       separation_passes=100))
 
 
+#: Frames of the warm pass at least, and past the first corrected collision.
+WARM_FRAMES = 30
+
+
+def _untimed() -> int:
+    """The warm pass's clock: it reads no time."""
+    return 0
+
+
+def _warm(game: Game, config: EstimatorConfig, controls: list[dict]) -> None:
+    """Run the game's first frames untimed, past its first corrected collision: compiled code
+    loads on a kernel's first call (hundreds of ms), which is start-up, not a frame's time."""
+    estimator = Estimator(config, game.own_start)
+    collided_at = None
+    for k, (g, control) in enumerate(zip(game.frames, controls, strict=True)):
+        result = estimator.process(g.frame, control, _untimed)
+        if collided_at is None and (result.corrected.own_collided.any()
+                                    or result.corrected.opponents_collided.any()):
+            collided_at = k
+        if k + 1 >= WARM_FRAMES and collided_at is not None and k >= collided_at + 1:
+            return
+
+
 def time_estimator(case: str, game: Game, config: EstimatorConfig, clock_ns: Callable[[], int],
                    runs: int = 1) -> list[dict]:
     """Stage timings (ms) of every frame of the game through ``Estimator.process``, split by
@@ -98,7 +121,7 @@ def time_estimator(case: str, game: Game, config: EstimatorConfig, clock_ns: Cal
     clock_ns : callable
         A clock in ns, read around each stage.
     runs : int
-        How often the game is timed.
+        How often the game is timed, after an untimed warm pass over its first frames.
 
     Returns
     -------
@@ -117,6 +140,7 @@ def time_estimator(case: str, game: Game, config: EstimatorConfig, clock_ns: Cal
                  for rid, w in g.wheels.items()} for g in game.frames]
     timings = []
     n = len(game.frames)
+    _warm(game, config, controls)
     for _ in range(runs):
         estimator = Estimator(config, game.own_start)
         # Figures go into arrays made before the run: lists grown frame by frame would set off

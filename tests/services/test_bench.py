@@ -105,6 +105,36 @@ def test_every_figure_of_a_row_comes_from_the_same_frames_times():
         assert row["p50_ms"] <= row["p99_ms"] <= row["max_ms"] < 1.0, row
 
 
+def test_the_first_frames_go_through_untimed_before_a_single_timed_run(monkeypatch):
+    """A kernel's first call loads the compiled code (the reference's worst frame showed
+    2.6 s): an untimed pass over the first frames, past the first corrected collision, comes
+    before the timed runs, so a one-run row times frames, not start-up."""
+    from mi20.evaluation import bench
+    from mi20.field import Field
+    from mi20.sim.game import record_game
+
+    game = record_game(2, Field.named("5x5"), 120)
+    calls = []
+    process = bench.Estimator.process
+
+    def noted(self, frame, control, clock_ns):
+        calls.append((id(self), clock_ns))
+        return process(self, frame, control, clock_ns)
+
+    def timed() -> int:
+        return 0
+
+    monkeypatch.setattr(bench.Estimator, "process", noted)
+    rows = bench.time_estimator("5v5", game, EstimatorConfig(), timed, runs=1)
+    first_timed = next(k for k, (_, clock) in enumerate(calls) if clock is timed)
+    assert first_timed >= bench.WARM_FRAMES
+    assert {clock for _, clock in calls[:first_timed]} == {bench._untimed}
+    assert len({estimator for estimator, _ in calls[:first_timed]}) == 1  # its own estimator
+    assert calls[first_timed][0] != calls[0][0]  # the timed run starts afresh
+    assert len(calls) - first_timed == len(game.frames)
+    assert any(row["collisions"] for row in rows)
+
+
 def _row(case, collisions, p99):
     return {"case": case, "collisions": collisions, "stage": "total", "p99_ms": p99}
 
