@@ -53,6 +53,10 @@ def run(args: argparse.Namespace, _config: EstimatorConfig) -> int:
         return 2
     watch = Watch()
     live = Live(console=console, refresh_per_second=4)
+    # At once, on stderr (stdout's first line is the table or the no-data line): what it waits on
+    output.console(stderr=True).print(
+        f"mi20 status: watching {system.links.world} (world states) for up to {args.wait:g} s "
+        "for the first", markup=False, highlight=False)
 
     def show(watched: Watch) -> None:  # the live table starts with the first world state
         if not live.is_started:

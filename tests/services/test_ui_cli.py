@@ -132,5 +132,10 @@ def test_status_with_nothing_running_says_so_in_its_first_line(terminal, tmp_pat
     system = tmp_path / "system.toml"
     system.write_text('[links]\nworld = "ipc://' + str(tmp_path / "nobody") + '"\ntruth = ""\n')
     assert main(["status", "--config", str(system), "--wait", "0.2"]) == 1
-    out = re.sub(r"\x1b\[[0-9;?]*[A-Za-z]|\r", "", capsys.readouterr().out)
+    said = capsys.readouterr()
+    out = re.sub(r"\x1b\[[0-9;?]*[A-Za-z]|\r", "", said.out)
     assert out.startswith("mi20 status: no world state on ipc://") and out.count("\n") == 1
+    # while it waited, stderr said on what and how long, before any wait (issue 20)
+    err = re.sub(r"\x1b\[[0-9;?]*[A-Za-z]|\r", "", said.err)
+    assert err == (f"mi20 status: watching ipc://{tmp_path / 'nobody'} (world states) for up "
+                   "to 0.2 s for the first\n")
