@@ -16,6 +16,7 @@ import subprocess
 import sys
 import threading
 import time
+import traceback
 from collections.abc import Callable
 from pathlib import Path
 
@@ -68,7 +69,11 @@ def main() -> int:
             return 0
         (folder / PID_FILE).write_text(str(os.getpid()), encoding="utf-8")
         _log(folder, "compiling")
-        entries = compile_all()
+        try:
+            entries = compile_all()
+        except Exception:  # said in the log that the failure message points to
+            _log(folder, "the compile failed:\n" + traceback.format_exc())
+            return 1
         _log(folder, f"compiled {entries} entry signatures in {time.monotonic() - started:.1f} s")
         return 0
 
@@ -118,11 +123,14 @@ def compile_first(command: str, announce: Callable[[str], None] = say) -> None:
     env = {**os.environ, "MI20_JIT": jit.COMPILE_NOW}
     done = subprocess.run([sys.executable, "-m", "mi20.services.kernels"], env=env,
                           stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL, check=False)
-    if done.returncode != 0 or not jit.cache_complete():
+    failed = done.returncode != 0 or not jit.cache_complete()
+    if failed:
         announce(f"mi20 {command}: the compile failed (exit {done.returncode}; see "
                  f"{jit.CACHE_DIR}/{LOG_FILE}): compiling here, on first use")
     jit.use_compiled(jit.load_compiled())
     jit.COMPILES = True
+    if failed:  # each kernel compiles on its first call: nothing is ready yet
+        return
     announce(f"mi20: compiled kernels ready (took {time.monotonic() - started:.0f} s)")
 
 

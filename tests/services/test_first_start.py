@@ -158,3 +158,34 @@ def test_a_command_that_measures_compiles_first_and_never_runs_interpreted(tmp_p
     assert err.startswith("mi20 demo: compiling the kernels first") and READY in err
     warm = mi20("demo")
     assert warm.communicate(timeout=120) == (out, "")
+
+
+def test_a_compile_that_fails_says_why_in_the_log_the_message_names(tmp_path, monkeypatch):
+    """The background compile's own errors go nowhere (it is detached): its log, which the
+    failure message points to, must hold them, and the process must say it failed."""
+    from mi20.services import kernels
+
+    def broken() -> int:
+        raise RuntimeError("no LLVM today")
+
+    monkeypatch.setattr(jit, "CACHE_DIR", tmp_path)
+    monkeypatch.setattr(kernels, "compile_all", broken)
+    assert kernels.main() == 1
+    log = (tmp_path / LOG_FILE).read_text()
+    assert "the compile failed" in log and "RuntimeError: no LLVM today" in log
+
+
+def test_a_command_that_measures_does_not_say_ready_when_the_compile_failed(monkeypatch):
+    """After 'the compile failed ... compiling here, on first use' nothing is ready yet."""
+    from mi20.services import kernels
+
+    said = []
+    monkeypatch.setattr(jit, "COMPILES", False)
+    monkeypatch.setattr(jit, "cache_complete", lambda folder=None: False)
+    monkeypatch.setattr(jit, "load_compiled", lambda: {})
+    monkeypatch.setattr(jit, "use_compiled", lambda loaded: 0)
+    monkeypatch.setattr(kernels.subprocess, "run",
+                        lambda *a, **k: subprocess.CompletedProcess(a, 1))
+    kernels.compile_first("bench", said.append)
+    assert len(said) == 2 and "the compile failed" in said[1], said
+    assert not any("ready" in line for line in said)
