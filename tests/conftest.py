@@ -84,12 +84,18 @@ def _runs_no_kernel(item) -> bool:
     return where.startswith(NO_KERNELS)
 
 
-def pytest_runtest_setup(item):
+@pytest.hookimpl(hookwrapper=True, tryfirst=True)  # outside pytest-timeout's wrapper
+def pytest_runtest_protocol(item, nextitem):
     """Before the first test that may run a kernel: the compile finished, and this process
     switched to the compiled kernels (as ``mi20 run`` does), so that every test runs them
-    compiled and every process a test starts finds the cache complete."""
-    if _runs_no_kernel(item) or _switched:
-        return
+    compiled and every process a test starts finds the cache complete. Here, not in the
+    test's setup: the wait is the suite's, not counted in that test's timeout."""
+    if not (_runs_no_kernel(item) or _switched):
+        _switch_to_the_compiled_kernels()
+    yield
+
+
+def _switch_to_the_compiled_kernels() -> None:
     if _COMPILE.wait() != 0:
         pytest.exit("the kernels did not compile (python -m mi20.services.kernels)", 1)
     from mi20 import jit
