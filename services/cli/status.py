@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import argparse
 import asyncio
+import time
 from pathlib import Path
 from typing import TYPE_CHECKING
 
@@ -53,20 +54,22 @@ def run(args: argparse.Namespace, _config: EstimatorConfig) -> int:
         return 2
     watch = Watch()
     live = Live(console=console, refresh_per_second=4)
-    # At once, on stderr (stdout's first line is the table or the no-data line): what it waits on
-    output.console(stderr=True).print(
-        f"mi20 status: watching {system.links.world} (world states) for up to {args.wait:g} s "
-        "for the first", markup=False, highlight=False)
 
     def show(watched: Watch) -> None:  # the live table starts with the first world state
         if not live.is_started:
             live.start()
         live.update(status_table(watched, "status"))
 
+    began = time.monotonic()
     try:
-        seconds = asyncio.run(_watch(system, watch, args.duration, args.wait, show))
+        seconds, stopped = asyncio.run(_watch(system, watch, args.duration, args.wait, show))
     finally:
         live.stop()
+    if watch.world is None and stopped:  # Ctrl-C or SIGTERM before any came: as launch, 0
+        console.print(f"mi20 status: stopped after {time.monotonic() - began:.1f} s, before "
+                      f"any world state came on {system.links.world}", soft_wrap=True,
+                      markup=False)
+        return 0
     if watch.world is None:  # no table was shown: the line stands alone
         console.print(f"[red]mi20 status: no world state on {system.links.world} in "
                       f"{args.wait:g} s: is the system running?[/]", soft_wrap=True)
@@ -80,8 +83,14 @@ def run(args: argparse.Namespace, _config: EstimatorConfig) -> int:
     return 0
 
 
-async def _watch(system, watch: Watch, duration: float, wait: float, show) -> float:
+async def _watch(system, watch: Watch, duration: float, wait: float,
+                 show) -> tuple[float, bool]:
+    """The seconds watched, and whether SIGINT or SIGTERM stopped the watch."""
     stop = asyncio.Event()
     stop_on_signals(stop)
+    # At once, on stderr (stdout's first line is the table or the no-data line): what it waits on
+    output.console(stderr=True).print(
+        f"mi20 status: watching {system.links.world} (world states) for up to {wait:g} s "
+        "for the first", markup=False, highlight=False)
     seconds, _ = await observe(system, watch, stop, duration, wait, show)
-    return seconds
+    return seconds, stop.is_set()

@@ -139,3 +139,25 @@ def test_status_with_nothing_running_says_so_in_its_first_line(terminal, tmp_pat
     err = re.sub(r"\x1b\[[0-9;?]*[A-Za-z]|\r", "", said.err)
     assert err == (f"mi20 status: watching ipc://{tmp_path / 'nobody'} (world states) for up "
                    "to 0.2 s for the first\n")
+
+
+def test_status_stopped_before_any_world_state_says_so_not_that_it_waited_in_vain(tmp_path):
+    """Ctrl-C two seconds into a 30 s wait: it said 'no world state ... in 30 s' and exit 1;
+    it stopped as asked, before anything came (exit 0, as launch)."""
+    import subprocess
+    import sys
+
+    system = tmp_path / "system.toml"
+    system.write_text('[links]\nworld = "ipc://' + str(tmp_path / "nobody") + '"\ntruth = ""\n')
+    status = subprocess.Popen([sys.executable, "-m", "mi20.services.cli", "status", "--config",
+                               str(system), "--wait", "30"], stdout=subprocess.PIPE,
+                              stderr=subprocess.PIPE, text=True)
+    try:
+        assert status.stderr.readline().startswith("mi20 status: watching ipc://")
+        status.send_signal(signal.SIGINT)
+        out, _ = status.communicate(timeout=20)
+    finally:
+        status.kill()
+    assert status.returncode == 0
+    assert out.startswith("mi20 status: stopped after ") and "before any world state" in out
+    assert "in 30 s" not in out
