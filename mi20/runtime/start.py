@@ -120,21 +120,33 @@ def _to_spots(own: Sequence[Pose], spots: Mapping[int, Pose]) -> list[tuple[int,
             for r, c in zip(rows.tolist(), cols.tolist(), strict=True)]
 
 
-def field_limits(field: Field, box: Box) -> tuple[float, float]:
-    """How far (m) from the centre, along x and along y, a robot's centre may stand on the
-    field: half its length and width less the robot's bounding radius."""
-    margin = box.bounding_radius
-    return field.length / 2 - margin, field.width / 2 - margin
+def field_limits(field: Field, box: Box, theta: float = 0.0) -> tuple[float, float]:
+    """How far (m) from the centre, along x and along y, the centre of a robot heading
+    ``theta`` may stand with its whole box on the field: half the field's length and width
+    less the box's half extent along each (a robot flush against a wall stands on it)."""
+    return (field.length / 2 - box.projection_radius(theta, 1.0, 0.0),
+            field.width / 2 - box.projection_radius(theta, 0.0, 1.0))
+
+
+def _in_a_goal(pose: Pose, field: Field, box: Box) -> bool:
+    """Whether the box stands in a goal: within the mouth across y, and no deeper than the
+    goal along x (a goalkeeper, a robot pushed in)."""
+    reach_x = box.projection_radius(pose.theta, 1.0, 0.0)
+    reach_y = box.projection_radius(pose.theta, 0.0, 1.0)
+    return (field.goal_depth > 0 and abs(pose.y) <= field.goal_width / 2 - reach_y
+            and abs(pose.x) <= field.length / 2 + field.goal_depth - reach_x)
 
 
 def off_field(pose: Pose, field: Field, box: Box) -> str | None:
-    """Why a robot at this pose would stand off the field, as the start rules judge it, or
-    None if it stands on it."""
-    for axis, limit in zip(("x", "y"), field_limits(field, box), strict=True):
+    """Why a robot at this pose would stand off the field (its box beyond a wall, goals
+    included), or None if it stands on it."""
+    limits = field_limits(field, box, pose.theta)
+    for axis, limit in zip(("x", "y"), limits, strict=True):
         value = getattr(pose, axis)
-        if not abs(value) <= limit:
+        if not abs(value) <= limit + 1e-9 and not (axis == "x" and _in_a_goal(pose, field, box)):
             return (f"{axis} = {value:g} m is off the {field.length:g} x {field.width:g} m "
-                    f"field (a robot's centre stays within ±{limit:.3f} m)")
+                    f"field (a robot's centre heading {pose.theta:g} rad stays within "
+                    f"±{limit:.4f} m, its goals aside)")
     return None
 
 

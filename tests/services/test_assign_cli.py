@@ -14,7 +14,7 @@ def test_a_pose_off_the_field_is_refused_in_one_line_before_it_is_sent(capsys):
     assert main(["assign", "--config", str(SYSTEM), "--set", "2", "5", "5", "0"]) == 2
     err = capsys.readouterr().err
     assert err == ("mi20 assign: --set 2: x = 5 m is off the 2.2 x 1.8 m field (a robot's "
-                   "centre stays within ±1.047 m)\n")
+                   "centre heading 0 rad stays within ±1.0625 m, its goals aside)\n")
 
 
 def test_the_second_of_two_poses_is_named_when_it_is_the_one_off(capsys):

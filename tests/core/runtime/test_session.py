@@ -152,7 +152,8 @@ def test_a_pose_off_the_field_is_refused_and_changes_nothing():
     session = Session(EstimatorConfig(), START)
     before = session.estimator.own_bank.x.copy()
     with pytest.raises(OffField, match=r"robot 2: x = 5 m is off the 2.2 x 1.8 m field \(a "
-                                       r"robot's centre stays within ±1.047 m\)"):
+                                       r"robot's centre heading 0 rad stays within "
+                                       r"±1.0625 m, its goals aside\)"):
         session.reidentify(poses=((1, Pose(0.2, 0.0, 0.0)), (2, Pose(5.0, 5.0, 0.0))))
     assert (session.estimator.own_bank.x == before).all()
 

@@ -1,5 +1,7 @@
 """Start rules: a kick-off line-up gets its ids from left to right."""
 
+import math
+
 from mi20.geometry import Pose
 from mi20.runtime.start import line_up
 
@@ -51,8 +53,30 @@ def test_a_pose_off_the_field_is_named_by_its_axis():
     field, box = Field(2.2, 1.8), Box(0.0375, 0.0375)
     assert off_field(Pose(0.5, -0.4, 0.0), field, box) is None
     assert off_field(Pose(5.0, 5.0, 0.0), field, box) == (
-        "x = 5 m is off the 2.2 x 1.8 m field (a robot's centre stays within ±1.047 m)")
+        "x = 5 m is off the 2.2 x 1.8 m field (a robot's centre heading 0 rad stays within "
+        "±1.0625 m, its goals aside)")
     assert off_field(Pose(0.0, 0.9, 0.0), field, box).startswith("y = 0.9 m is off")
+
+
+def test_a_robot_flush_against_a_wall_or_in_its_goal_stands_on_the_field():
+    """A square robot 3.75 cm from the end wall touches it: on the field (the bounding
+    circle refused it, where ids get swapped most); turned 45 degrees it needs 5.3 cm; in
+    the goal's mouth it may stand up to the goal's back (0.15 m deep), not beside it."""
+    from mi20.field import Field
+    from mi20.geometry import Box
+    from mi20.runtime.start import off_field
+
+    field, box = Field(2.2, 1.8), Box(0.0375, 0.0375)
+    assert off_field(Pose(1.0625, 0.5, 0.0), field, box) is None  # flush against the wall
+    assert off_field(Pose(-1.06, 0.5, math.pi / 2), field, box) is None
+    assert off_field(Pose(0.3, -0.8625, 0.0), field, box) is None  # flush, a side wall
+    assert off_field(Pose(1.07, 0.5, 0.0), field, box) is not None  # through the wall
+    assert off_field(Pose(1.06, 0.5, math.pi / 4), field, box) is not None  # its corner out
+    assert off_field(Pose(1.046, 0.5, math.pi / 4), field, box) is None
+    assert off_field(Pose(1.2, 0.0, 0.0), field, box) is None  # in the goal
+    assert off_field(Pose(-1.2125, 0.1, 0.0), field, box) is None  # against its back
+    assert off_field(Pose(1.22, 0.0, 0.0), field, box) is not None  # through the back
+    assert off_field(Pose(1.2, 0.19, 0.0), field, box) is not None  # beside the mouth
 
 
 def test_boxes_side_by_side_with_a_gap_do_not_overlap_but_closer_ones_do():
