@@ -15,7 +15,14 @@ from mi20.log_rate import worth_logging
 from mi20.runtime.autoreid import AutoReidConfig, SwapDetector
 from mi20.runtime.command_history import CommandHistory
 from mi20.runtime.compensation import MAX_HORIZON, LatencyConfig, ahead
-from mi20.runtime.start import labelled, line_up, off_field, off_spots, on_spots
+from mi20.runtime.start import (
+    labelled,
+    line_up,
+    not_a_row,
+    off_field,
+    off_spots,
+    on_spots,
+)
 from mi20.world import Ahead, Visibility, VisionFrame, WorldState
 
 log = logging.getLogger(__name__)
@@ -187,8 +194,12 @@ class Session:
         """The ids this frame's own robots get by the start rule, or None and why not."""
         if self.from_ids or self.start_poses is None:
             poses = self._labelled_or_in_a_row(frame, count)
-            return poses, (f"{len(frame.own)} own robots seen, {self.waiting} needed"
-                           if poses is None else "")
+            if poses is None:
+                return None, f"{len(frame.own)} own robots seen, {self.waiting} needed"
+            # left to right again only from a row: a team scattered mid-game (the cameras
+            # restarted) is no line-up, and numbering it by x would give ids at random
+            problem = None if self.from_ids else not_a_row(frame.own)
+            return (None, problem) if problem else (poses, "")
         problem = off_spots(frame.own, self.start_poses)
         return (None, problem) if problem else (on_spots(frame.own, self.start_poses), "")
 

@@ -120,6 +120,21 @@ def _to_spots(own: Sequence[Pose], spots: Mapping[int, Pose]) -> list[tuple[int,
             for r, c in zip(rows.tolist(), cols.tolist(), strict=True)]
 
 
+#: How far apart (m) across the row, in y, the robots of a line-up may stand when it is
+#: taken again after every robot was lost: a row, not a team scattered over the field.
+ROW_BAND = 0.10
+
+
+def not_a_row(own: Sequence[Pose], band: float = ROW_BAND) -> str | None:
+    """Why these robots do not stand in a row along x (their y spread beyond ``band``), or
+    None if they do."""
+    spread = max(p.y for p in own) - min(p.y for p in own) if own else 0.0
+    if spread > band:
+        return (f"not in a row: the robots' y spread over {spread:.2f} m "
+                f"(at most {band:.2f} m)")
+    return None
+
+
 def field_limits(field: Field, box: Box, theta: float = 0.0) -> tuple[float, float]:
     """How far (m) from the centre, along x and along y, the centre of a robot heading
     ``theta`` may stand with its whole box on the field: half the field's length and width

@@ -256,3 +256,25 @@ def test_a_line_up_after_all_were_lost_waits_for_the_whole_row():
     both = session.track(VisionFrame(t + 0.05, own=row), t + 0.05)
     assert both.in_doubt == () and session.rule_reapplied == 1
     assert {r.id: round(r.pose.x, 2) for r in both.own} == {1: -0.3, 2: 0.3}
+
+
+def test_a_team_scattered_after_all_were_lost_is_no_line_up_and_its_ids_stay_in_doubt(caplog):
+    """Left to right: the whole team back at once but scattered over the field (the cameras
+    restarted mid-game) is not a row: numbering it by x would give ids at random."""
+    session = Session(EstimatorConfig(), None, line_up=3)
+    session.track(VisionFrame(0.0, own=tuple(START.values())), 0.0)
+    t = _lose_everyone(session, 0.05, 1.0)
+    scattered = (Pose(0.3, 0.5, 0.0), Pose(-0.3, -0.4, 0.0), Pose(0.6, 0.0, 0.0))
+    with caplog.at_level("WARNING", logger="mi20.runtime.session"):
+        back = session.track(VisionFrame(t, own=scattered), t)
+    assert back.in_doubt == (1, 2, 3) and session.rule_reapplied == 0
+    assert "not in a row: the robots' y spread over 0.90 m (at most 0.10 m)" in caplog.text
+    assert session.track(VisionFrame(t + 0.05, own=scattered), t + 0.05).in_doubt == (1, 2, 3)
+    # a row within the band is one (the robots of a kick-off stand a few cm off a line)
+    again = Session(EstimatorConfig(), None, line_up=3)
+    again.track(VisionFrame(0.0, own=tuple(START.values())), 0.0)
+    t = _lose_everyone(again, 0.05, 1.0)
+    row = (Pose(0.3, 0.3, 0.0), Pose(-0.3, 0.32, 0.0), Pose(0.0, 0.25, 0.0))
+    lined_up = again.track(VisionFrame(t, own=row), t)
+    assert lined_up.in_doubt == () and again.rule_reapplied == 1
+    assert {r.id: round(r.pose.x, 2) for r in lined_up.own} == {1: -0.3, 2: 0.0, 3: 0.3}
