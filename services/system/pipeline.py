@@ -74,7 +74,8 @@ latency_log = "{log}"
 def _why_empty(result: dict, logged: bool) -> str:
     """Why a networked run gave no latencies, from the supervisor's result."""
     if result["failed"]:
-        return f"{', '.join(result['failed'])} stopped before the end (its message is above)"
+        return "; ".join(f"{name} stopped before the end ({result['endings'][name]})"
+                         for name in result["failed"])
     if result["frames"] == 0:
         return "no world state came within 90 s: the modules never linked up"
     if not logged:

@@ -103,7 +103,7 @@ async def launch(config_path: Path, system: SystemConfig, duration: float,
     }
     bound: dict[str, asyncio.Future] = {
         name: asyncio.get_running_loop().create_future() for name in MODULES}
-    said: set[str] = set()  # the modules that wrote to their standard error
+    said: dict[str, str] = {}  # each module's last line on its standard error
     readers = [asyncio.create_task(_read_reports(name, process.stdout, watch, bound[name]))
                for name, process in processes.items()]
     readers += [asyncio.create_task(_pass_errors(name, process.stderr, said))
@@ -171,7 +171,7 @@ async def _stop(processes: dict) -> dict[str, int | None]:
 
 
 def _judge(codes: dict[str, int | None], failed: list[str],
-           said: set[str]) -> tuple[int, list[str], dict[str, str]]:
+           said: dict[str, str]) -> tuple[int, list[str], dict[str, str]]:
     """How the modules ended: how many cleanly, the others named with how (the modules
     that died while the system ran are in ``failed``), and how each module that did not
     end cleanly ended, by name (``ending``)."""
@@ -180,19 +180,20 @@ def _judge(codes: dict[str, int | None], failed: list[str],
         # 0: it shut down as asked; -SIGTERM: asked while still starting (importing), before
         # it had a link or a port to close
         if code is not None and name in failed:  # how it stopped before the end
-            endings[name] = ending(code, name in said)
+            endings[name] = ending(code, said.get(name))
         if code == 0 or (code == -signal.SIGTERM and name not in failed):
             clean += 1
         elif name not in failed:
             endings[name] = ("killed: no stop within 5 s" if code is None
-                             else ending(code, name in said))
+                             else ending(code, said.get(name)))
             unclean.append(f"{name} ({endings[name]})")
     return clean, unclean, endings
 
 
-def ending(code: int, said: bool) -> str:
-    """How a process ended, in words: the signal that killed it or its exit code, and
-    whether it said why (on its standard error, passed on above)."""
+def ending(code: int, last: str | None) -> str:
+    """How a process ended, in words: the signal that killed it or its exit code, and the
+    last line it wrote on its standard error (passed on above), if any: a notice such as
+    the compile's is no reason, so its words are quoted, not called its message."""
     if code < 0:
         try:
             how = f"killed by {signal.Signals(-code).name}"
@@ -200,7 +201,7 @@ def ending(code: int, said: bool) -> str:
             how = f"killed by signal {-code}"
     else:
         how = f"exit code {code}"
-    return how + (", its message is above" if said else ", with no message")
+    return how + (f"; its last words: {last}" if last else ", with no message")
 
 
 async def _handshake(system: SystemConfig, processes: dict, bound: dict[str, asyncio.Future],
@@ -232,12 +233,14 @@ async def _handshake(system: SystemConfig, processes: dict, bound: dict[str, asy
     return addresses
 
 
-async def _pass_errors(name: str, stream: asyncio.StreamReader, said: set[str]) -> None:
-    """Pass a module's standard error on to this process's, line by line, noting in
-    ``said`` that it wrote something (so that its ending can say whether it said why)."""
+async def _pass_errors(name: str, stream: asyncio.StreamReader, said: dict[str, str]) -> None:
+    """Pass a module's standard error on to this process's, line by line, keeping in
+    ``said`` its last line (its ending quotes it)."""
     while line := await stream.readline():
-        said.add(name)
-        print(line.decode(errors="replace").rstrip("\n"), file=sys.stderr, flush=True)
+        text = line.decode(errors="replace").rstrip("\n")
+        if text.strip():
+            said[name] = text.strip()
+        print(text, file=sys.stderr, flush=True)
 
 
 async def _read_reports(name: str, stream: asyncio.StreamReader, watch: Watch,

@@ -209,7 +209,8 @@ def test_mi20_launch_whose_radio_never_opened_ends_non_zero_naming_it(system_fil
     launched = _launch(_missing_radio(system_file), "3")
     stdout, stderr = launched.communicate(timeout=120.0)
     assert launched.returncode == 1
-    assert "4/5" in stdout and "rf (exit code 1, its message is above) ended badly" in stdout
+    assert "4/5" in stdout and ("rf (exit code 1; its last words: mi20 rf: the radio port "
+                                "/dev/ttyDOESNOTEXIST never opened") in stdout
     assert "mi20 rf: the radio port /dev/ttyDOESNOTEXIST never opened" in stderr
 
 
@@ -278,7 +279,7 @@ def test_a_module_killed_under_mi20_launch_is_named_with_its_signal(system_file)
     assert launched.returncode == 1, stdout + stderr
     assert "mi20 launch: estimator (killed by SIGKILL, with no message) stopped before the " \
            "end" in stdout
-    assert "its message is above" not in stdout and "Traceback" not in stdout + stderr
+    assert "its last words" not in stdout and "Traceback" not in stdout + stderr
 
 
 def test_mi20_status_watches_mi20_run_as_it_watches_launch(system_file, tmp_path, capsys):
