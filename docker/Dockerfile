@@ -22,6 +22,10 @@ COPY --chown=mi20:mi20 configs/ /opt/mi20/configs/
 USER mi20
 # the compiled kernels' cache (docs/notes/runtime.md), filled here once and for all
 ENV MI20_CACHE_DIR=/opt/mi20/cache
+# numba keys its cached code by the CPU it was compiled for: for the build machine's, a field
+# PC with another CPU would compile again, for a minute, in its first container. Compiled
+# for a generic x86-64 (here and in every container), the image's kernels serve any PC.
+ENV NUMBA_CPU_NAME=generic
 RUN MI20_JIT=compile python -m mi20.services.kernels
 ENTRYPOINT ["mi20"]
 CMD ["--help"]

@@ -211,6 +211,10 @@ def test_the_image_compiles_the_kernels_when_it_is_built():
                   if w == ["RUN", "MI20_JIT=compile", "python", "-m", "mi20.services.kernels"]]
     install = next(k for k, w in enumerate(image) if w[:3] == ["RUN", "pip", "install"])
     assert install < user < compile_ and env < compile_
+    # for any CPU, not the build machine's: numba keys its cache by the CPU (an ENV, so the
+    # containers look for the same entries)
+    [generic] = [k for k, w in enumerate(image) if w == ["ENV", "NUMBA_CPU_NAME=generic"]]
+    assert generic < compile_
     assert any(w[:2] == ["RUN", "useradd"] and "--uid" in w and w[w.index("--uid") + 1] == "1000"
                for w in image)  # the uid the keys are given to (docs/networked.md)
     assert any(w[:2] == ["RUN", "mkdir"] and "/opt/mi20/cache" in w and "chown" in w
