@@ -204,17 +204,18 @@ def _typical(series: list[tuple[int, float, float, bool, float]]) -> list[float]
             if speed > MOVING_SPEED and not touching and number not in near]
 
 
-#: The scenarios this process has run untimed in every variant: compiled code loads on a
-#: kernel's first call in a process (130-200 ms), which is start-up, not a frame's work.
-_WARMED: set[tuple[str, tuple[Variant, ...]]] = set()
+#: The variant sets this process has run a job of untimed: compiled code loads on a kernel's
+#: first call in a process (130-200 ms), which is start-up, not a frame's work. Once per
+#: process, not per scenario: a later scenario's first run is as fast as its second
+#: (docs/notes/evaluation.md, "Where `mi20 eval --suite all`'s time goes").
+_WARMED: set[tuple[Variant, ...]] = set()
 
 
 def run_job(scenario: str, seed: int, variants: Sequence[Variant], base: EstimatorConfig,
             keep_trace: bool = False, clock: Clock | None = None) -> list[RunResult]:
     """Record one run of a scenario and evaluate it in every variant (one worker's job).
-    Timed (``clock``), a process's first job of a scenario is first run once untimed, so
-    that the times are of frames, not of the compiled code loading; its results are the
-    same either way.
+    Timed (``clock``), a process's first job is first run once untimed, so that the times
+    are of frames, not of the compiled code loading; its results are the same either way.
 
     Parameters
     ----------
@@ -236,7 +237,7 @@ def run_job(scenario: str, seed: int, variants: Sequence[Variant], base: Estimat
     """
     recording = record(SCENARIOS[scenario], seed)
     prepared = _prepare(recording, base.robot.wheel_base)
-    key = (scenario, tuple(variants))
+    key = tuple(variants)
     if clock is not None and key not in _WARMED:
         for variant in variants:
             evaluate(recording, variant, base, prepared=prepared)

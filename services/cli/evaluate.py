@@ -358,9 +358,9 @@ def swaps_table(rows: tuple[Row, ...], scenarios: list[str]) -> Table:
     table = Table(title="Table I: runs with an ID swap, of the runs [paper: swaps in 50]",
                   caption="cell: runs with a swap/runs (swaps; runs in which a robot the camera "
                           "saw was reported lost; the slowest frame's correction, ms, timed "
-                          "after the scenario ran once untimed, so not the compiled code's "
-                          "loading). In brackets: the paper's Table I, its ID swaps in 50 runs, "
-                          "beside our nearest gating (the paper's)")
+                          "after the worker's first run went once untimed, so not the compiled "
+                          "code's loading). In brackets: the paper's Table I, its ID swaps in "
+                          "50 runs, beside our nearest gating (the paper's)")
     table.add_column("scenario", no_wrap=True)
     variants = [(m, g) for m in CollisionMode for g in GatingMethod]
     for mode, gating in variants:

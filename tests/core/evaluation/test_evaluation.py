@@ -93,10 +93,10 @@ def test_correction_brings_the_error_over_a_collision_down():
     assert mc < 0.7 * mp
 
 
-def test_a_timed_job_runs_its_scenario_once_untimed_first_in_each_process(monkeypatch):
-    """The slowest frame's correction is of frames: a process's first job of a scenario
-    runs it untimed in every variant first (compiled code loads on a kernel's first call),
-    then timed; later jobs of that scenario are timed at once, and results are the same."""
+def test_a_timed_job_runs_once_untimed_first_in_each_process(monkeypatch):
+    """The slowest frame's correction is of frames: a process's first job runs untimed in
+    every variant first (compiled code loads on a kernel's first call), then timed; later
+    jobs, of that scenario or another, are timed at once, and results are the same."""
     from mi20.evaluation import paper
 
     calls = []
@@ -117,6 +117,9 @@ def test_a_timed_job_runs_its_scenario_once_untimed_first_in_each_process(monkey
     calls.clear()
     run_job("center-5x5", 1, variants, EstimatorConfig(), clock=time.perf_counter_ns)
     assert calls == [(1, v, True) for v in variants]
+    calls.clear()
+    run_job("bottom-5x5", 2, variants, EstimatorConfig(), clock=time.perf_counter_ns)
+    assert calls == [(2, v, True) for v in variants]  # the code is loaded: no second warm-up
     assert [r.swaps for r in first] == [r.swaps for r in untimed]
     assert all(r.worst_correct_ms >= 0 for r in first)
 
