@@ -91,7 +91,8 @@ class _Frame:
     controls: dict[int, Control]
     truth: dict[int, Pose]
     touching: frozenset[int]
-    seen: dict[int, tuple[float, float, float]]  # id: (detected x, y, true speed)
+    seen: dict[int, tuple[float, float, float, bool]]  # id: (detected x, y, true speed,
+    # touching another): what a frame's errors need, looked up once per robot
 
 
 def _prepare(recording: Recording, wheel_base: float) -> list[_Frame]:
@@ -100,18 +101,18 @@ def _prepare(recording: Recording, wheel_base: float) -> list[_Frame]:
     for recorded in recording.frames:
         camera = recorded.camera
         truth = {r.id: r for r in camera.robots if r.team is Team.OWN}
+        touching = frozenset(key[1] for pair in recorded.contacts for key in pair
+                             if key[0] is Team.OWN)
         seen = {}
         for rid, p in zip(camera.own_ids, camera.frame.own, strict=True):
             v = truth[rid].velocity
-            seen[rid] = (p.x, p.y, math.hypot(v.vx, v.vy))
+            seen[rid] = (p.x, p.y, math.hypot(v.vx, v.vy), rid in touching)
         out.append(_Frame(
             camera.frame,
             {rid: Control.from_wheels(w.left, w.right, wheel_base)
              for rid, w in recorded.wheels.items()},
             {rid: r.pose for rid, r in truth.items()},
-            frozenset(key[1] for pair in recorded.contacts for key in pair
-                      if key[0] is Team.OWN),
-            seen))
+            touching, seen))
     return out
 
 
@@ -147,25 +148,25 @@ def evaluate(recording: Recording, variant: Variant, base: EstimatorConfig,
         rid: [] for rid in recording.own_start
     }
     frames = prepared if prepared is not None else _prepare(recording, base.robot.wheel_base)
-    lost = Visibility.LOST
+    lost, hypot = Visibility.LOST, math.hypot
     for f in frames:
         result = estimator.process(f.frame, f.controls, clock)
-        state = result.world
         if clock is not None:
             worst_correct = max(worst_correct, result.stage_ns[1])
-        number = f.frame.frame_number
-        for robot in state.own:
-            seen = f.seen.get(robot.id)
+        number, seen_now, estimate = f.frame.frame_number, f.seen, {}
+        for robot in result.world.own:
+            rid = robot.id
+            estimate[rid] = robot.pose
+            seen = seen_now.get(rid)
             if seen is None:
                 continue  # missed by the camera: no measurement to compare with
             if robot.visibility is lost:
                 lost_while_seen += 1
-            x, y, speed = seen
+            x, y, speed, touching = seen
             p, c = robot.predicted, robot.corrected
-            errors[robot.id].append((number, math.hypot(x - p.x, y - p.y),
-                                     math.hypot(x - c.x, y - c.y), robot.id in f.touching,
-                                     speed))
-        if swapped_ids(f.truth, {r.id: r.pose for r in state.own}):
+            errors[rid].append((number, hypot(x - p.x, y - p.y), hypot(x - c.x, y - c.y),
+                                touching, speed))
+        if swapped_ids(f.truth, estimate):
             swaps += 1
             estimator.reidentify(f.truth)
     collisions, typical = [], []
