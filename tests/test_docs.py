@@ -309,11 +309,16 @@ def sections(text: str) -> list[str]:
     return re.split(r"^#{1,6} ", text, flags=re.M)
 
 
+#: How a rerunnable command starts: a mi20 subcommand, or the CI script timed.
+RERUNNING = ("mi20 ", "time .ci/run")
+
+
 def test_every_dated_measurement_names_the_command_that_reruns_it():
     undated = []
     for page in sorted(DOCS.rglob("*.md")):
         for section in sections(page.read_text(encoding="utf-8")):
-            commands = [s for s in inline_code(section) if s.startswith("mi20 ")]
+            commands = [s for s in inline_code(section)
+                        if s.startswith(RERUNNING)]
             if DATE.search(section) and not commands:
                 undated.append(f"{page.relative_to(ROOT)}: {section.splitlines()[0]}")
     assert not undated, "dated figures without the command that reruns them:\n" + \
