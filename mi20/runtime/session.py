@@ -16,10 +16,10 @@ from mi20.runtime.autoreid import AutoReidConfig, SwapDetector
 from mi20.runtime.command_history import CommandHistory
 from mi20.runtime.compensation import MAX_HORIZON, LatencyConfig, ahead
 from mi20.runtime.start import (
+    first_off_field,
     labelled,
     line_up,
     not_a_row,
-    off_field,
     off_spots,
     on_spots,
 )
@@ -342,11 +342,9 @@ class Session:
     def _check_on_field(self, poses: tuple[tuple[int, Pose], ...]) -> None:
         """OffField for the first pose off the estimator's field (a robot set there would
         be tracked where no robot can stand)."""
-        field = self.estimator.field
-        for robot_id, pose in poses:
-            problem = off_field(pose, field, self.config.robot.box)
-            if problem is not None:
-                raise OffField(f"robot {robot_id}: {problem}")
+        off = first_off_field(poses, self.estimator.field, self.config.robot.box)
+        if off is not None:
+            raise OffField(f"robot {off[0]}: {off[1]}")
 
     def _by_rule(self) -> dict[int, Pose]:
         """The tracked robots' ids given to the latest frame's detections as at the start:

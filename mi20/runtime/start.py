@@ -165,6 +165,17 @@ def off_field(pose: Pose, field: Field, box: Box) -> str | None:
     return None
 
 
+def first_off_field(poses: Sequence[tuple[int, Pose]], field: Field,
+                    box: Box) -> tuple[int, str] | None:
+    """The first robot whose pose lies off the field and why (``off_field``), or None if
+    all stand on it: one check for the start rules, a re-identification and ``mi20 assign``."""
+    for robot_id, pose in poses:
+        problem = off_field(pose, field, box)
+        if problem is not None:
+            return robot_id, problem
+    return None
+
+
 def overlapping(poses: Sequence[tuple[int, Pose]], box: Box) -> tuple[int, int] | None:
     """The first two robots whose boxes at these poses overlap, by the estimator's own SAT
     test (boxes that only touch are apart); None if no two do.

@@ -83,14 +83,10 @@ def _poses(entries: list[list[str]]) -> tuple[tuple[int, Pose], ...]:
 def _off_field(poses: tuple[tuple[int, Pose], ...], estimator: EstimatorConfig) -> str | None:
     """Why the first of these poses lies off the estimator's field, as the start rules
     judge it; None if all stand on it."""
-    from mi20.runtime.start import off_field
+    from mi20.runtime.start import first_off_field
 
-    field = estimator.field.build()
-    for robot_id, pose in poses:
-        problem = off_field(pose, field, estimator.robot.box)
-        if problem is not None:
-            return f"--set {robot_id}: {problem}"
-    return None
+    off = first_off_field(poses, estimator.field.build(), estimator.robot.box)
+    return None if off is None else f"--set {off[0]}: {off[1]}"
 
 
 def run(args: argparse.Namespace, _config: EstimatorConfig) -> int:

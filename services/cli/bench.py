@@ -169,9 +169,9 @@ def pipeline_table(rows: list[dict], seconds: float) -> Table:
                           "this machine's scheduling and the links alone cost. x floor: "
                           f"p50 / p99 as multiples of the floor's (targets: within "
                           f"{FLOOR_GOAL:g}x / {FLOOR_GOAL_P99:g}x)")
-    table.add_column("mode", no_wrap=True)
+    table.add_column("mode")
     for column in ("frames", "p50", "p99", "floor p50", "floor p99", "x floor"):
-        table.add_column(column, justify="right", no_wrap=True)
+        table.add_column(column, justify="right")
     for row in rows:
         table.add_row(row["mode"], str(row["frames"]), f"{row['p50_ms']:.2f}",
                       f"{row['p99_ms']:.2f}", f"{row['floor_p50_ms']:.2f}",

@@ -361,10 +361,10 @@ def swaps_table(rows: tuple[Row, ...], scenarios: list[str]) -> Table:
                           "after the worker's first run went once untimed, so not the compiled "
                           "code's loading). In brackets: the paper's Table I, its ID swaps in "
                           "50 runs, beside our nearest gating (the paper's)")
-    table.add_column("scenario", no_wrap=True)
+    table.add_column("scenario")
     variants = [(m, g) for m in CollisionMode for g in GatingMethod]
     for mode, gating in variants:
-        table.add_column(f"{mode}\n{gating}", justify="right", no_wrap=True)
+        table.add_column(f"{mode}\n{gating}", justify="right")
     by_key = {(r.scenario, r.mode, r.gating): r for r in rows}
     for name in scenarios:
         cells = []

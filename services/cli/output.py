@@ -40,7 +40,8 @@ def console(stderr: bool = False) -> Console:
 
 def fold(table: Table) -> Table:
     """``table`` set to fold rather than cut when it is wider than the console (see
-    ``FoldTables``); returned for chaining."""
+    ``FoldTables``): the first column whole, every other one wrapping at its spaces whatever
+    the table set (a wide table fits 120 columns only so); returned for chaining."""
     for index, column in enumerate(table.columns):
         column.overflow = "fold"
         column.no_wrap = index == 0
