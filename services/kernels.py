@@ -78,16 +78,18 @@ def main() -> int:
         return 0
 
 
-def compile_in_background(switch: bool = True,
-                          announce: Callable[[str], None] = say) -> threading.Thread | None:
+def compile_in_background(switch: bool = True, announce: Callable[[str], None] = say,
+                          said_already: bool = False) -> threading.Thread | None:
     """On a first start (the cache not complete), start the compiling process (detached:
-    it fills the cache even if this command ends first) and say so; with ``switch``, a
+    it fills the cache even if this command ends first) and say so, unless ``said_already``
+    (a module under ``mi20 launch``, which said it for the system); with ``switch``, a
     thread waits for it, loads the compiled kernels and offers them to the estimator
     (``mi20.jit.offer``), which puts them in place before its next frame. None when the
     kernels are compiled already."""
     if jit.COMPILES:
         return None
-    announce(COMPILING)
+    if not said_already:
+        announce(COMPILING)
     started = time.monotonic()
     env = {**os.environ, "MI20_JIT": jit.COMPILE_NOW}
     child = subprocess.Popen([sys.executable, "-m", "mi20.services.kernels"], env=env,

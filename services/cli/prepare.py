@@ -5,12 +5,15 @@ the command cleanly."""
 
 from __future__ import annotations
 
+import os
+
 from rich.console import Console
 
 from mi20 import jit
 from mi20.estimator.settings import EstimatorConfig
 from mi20.runtime.warmup import warm_up
 from mi20.services.kernels import compile_in_background, say
+from mi20.services.system.single import SUPERVISOR_ENV
 
 
 def prepared(command: str, config: EstimatorConfig, console: Console,
@@ -18,8 +21,9 @@ def prepared(command: str, config: EstimatorConfig, console: Console,
     """Whether the kernels are ready (compiled, or interpreted while they compile in the
     background); False (after saying so) if Ctrl-C came first. ``runs_kernels`` False: this
     process only starts the compile (``mi20 launch``, whose estimator runs them)."""
-    if not jit.COMPILES:
-        compile_in_background(switch=runs_kernels)
+    if not jit.COMPILES:  # a module under mi20 launch: launch has said it for the system
+        compile_in_background(switch=runs_kernels,
+                              said_already=os.environ.get(SUPERVISOR_ENV) is not None)
         return True
     try:
         if jit.CACHE_DIR is None:  # nowhere to cache: compiled here, every start

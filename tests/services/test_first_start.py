@@ -189,3 +189,31 @@ def test_a_command_that_measures_does_not_say_ready_when_the_compile_failed(monk
     kernels.compile_first("bench", said.append)
     assert len(said) == 2 and "the compile failed" in said[1], said
     assert not any("ready" in line for line in said)
+
+
+class _Compile:
+    """A stand-in for the detached compiling process: it is started, and never waited on."""
+
+    def __init__(self, *args, **kwargs) -> None:
+        self.returncode = 0
+
+
+def test_a_module_under_launch_leaves_the_compile_line_to_launch(monkeypatch, capsys):
+    """A cold ``mi20 launch`` said "compiling the kernels in the background" twice: once
+    itself, once from its estimator module. The module (started with the supervisor's pid
+    in its environment) starts the compile without saying it again; alone it says it."""
+    from mi20.estimator.settings import EstimatorConfig
+    from mi20.services import kernels
+    from mi20.services.cli import output
+    from mi20.services.cli.prepare import prepared
+    from mi20.services.system.single import SUPERVISOR_ENV
+
+    monkeypatch.setattr(jit, "COMPILES", False)
+    monkeypatch.setattr(kernels.subprocess, "Popen", _Compile)
+    console = output.console(stderr=True)
+    monkeypatch.setenv(SUPERVISOR_ENV, "1")
+    assert prepared("estimator", EstimatorConfig(), console, runs_kernels=False)
+    assert COMPILING not in capsys.readouterr().err
+    monkeypatch.delenv(SUPERVISOR_ENV)
+    assert prepared("estimator", EstimatorConfig(), console, runs_kernels=False)
+    assert capsys.readouterr().err.count(COMPILING) == 1
