@@ -6,6 +6,7 @@ from __future__ import annotations
 import argparse
 import asyncio
 import gzip
+import signal
 import statistics
 import time
 from pathlib import Path
@@ -15,6 +16,7 @@ from rich.table import Table
 
 from mi20.estimator.settings import ConfigError, EstimatorConfig, load_config
 from mi20.services.cli import argtypes, output
+from mi20.services.system import signals
 from mi20.services.system.replay import REPRODUCED_WITHIN, ReplayResult, read_log, replay
 from mi20.services.system.single import stop_on_signals
 from mi20.services.system.supervisor import in_use
@@ -66,11 +68,15 @@ def run(args: argparse.Namespace, _config: EstimatorConfig) -> int:
                       soft_wrap=True)
         return 2
     pace = _pacer() if args.speed == "1" else None
-    try:
+    previous_term = signal.signal(signal.SIGTERM, signals.raise_keyboard_interrupt)
+    signals.forget()
+    try:  # kill (SIGTERM) stops the replay as Ctrl-C does: said, and 128 + its number
         result = replay(data, other, pace, keep=args.ui is not None)
     except KeyboardInterrupt:
         console.print("mi20 replay: interrupted")
-        return 130
+        return signals.interrupted_exit_code()  # 130 for Ctrl-C, 143 for SIGTERM
+    finally:
+        signal.signal(signal.SIGTERM, previous_term)
     code = _report(result, args, other, console)
     if args.ui is None or not result.replayed:
         if args.ui is not None:

@@ -4,6 +4,8 @@ differences with others, and a cut or bad log replayed up to its fault."""
 import asyncio
 import dataclasses
 import gzip
+import os
+import signal
 
 import pytest
 
@@ -90,6 +92,24 @@ def test_mi20_replay_says_so_and_exits_by_what_it_found(recorded, tmp_path, caps
     other.write_text('[collision]\nmode = "off"\n')
     assert main(["replay", str(recorded), "--config", str(other)]) == 0
     assert "position difference" in capsys.readouterr().out
+
+
+@pytest.mark.parametrize(("signum", "code"), [(signal.SIGINT, 130), (signal.SIGTERM, 143)])
+def test_mi20_replay_cut_short_by_a_signal_says_so_and_exits_128_plus_its_number(
+        recorded, signum, code, capsys, monkeypatch):
+    """kill (SIGTERM) during a replay stops it as Ctrl-C does, with its own exit code, and
+    the handler it had before is put back."""
+    from mi20.services.cli import replay as replay_cli
+
+    def signalled(*_args, **_kwargs):  # as kill or Ctrl-C would, from outside
+        os.kill(os.getpid(), signum)
+        raise AssertionError("the signal did not stop the replay")
+
+    monkeypatch.setattr(replay_cli, "replay", signalled)
+    term = signal.getsignal(signal.SIGTERM)
+    assert main(["replay", str(recorded)]) == code
+    assert "mi20 replay: interrupted" in capsys.readouterr().out
+    assert signal.getsignal(signal.SIGTERM) is term
 
 
 def test_a_log_from_before_the_lags_were_tried_replays_with_its_one_lag():
