@@ -78,11 +78,13 @@ def run(args: argparse.Namespace, _config: EstimatorConfig) -> int:
                                         markup=False, soft_wrap=True)))
     table = Table(title="Summary")
     for column in ("seconds", "world states", "frames with a corrected collision",
-                   "ID swaps against the truth", "modules that exited cleanly"):
+                   "ID swaps against the truth", "world states checked",
+                   "modules that exited cleanly"):
         table.add_column(column, justify="right")
+    truth = system.links.truth
     table.add_row(f"{result['seconds']:.1f}", str(result["frames"]), str(result["corrected"]),
-                  str(result["swaps"]) if system.links.truth else "-",
-                  f"{result['clean']}/{len(MODULES)}")
+                  str(result["swaps"]) if truth else "-", str(result["checked"]) if truth
+                  else "-", f"{result['clean']}/{len(MODULES)}")
     console.print()
     console.print(table)
     console.print(latency_caption(result["world_latency"]))

@@ -95,10 +95,10 @@ def run(args: argparse.Namespace, _config: EstimatorConfig) -> int:
         return 1
     table = Table(title="Summary")
     for column in ("seconds", "vision frames", "frames with a corrected collision",
-                   "ID swaps against the truth", "radio frames sent"):
+                   "ID swaps against the truth", "world states checked", "radio frames sent"):
         table.add_column(column, justify="right")
     table.add_row(f"{summary.seconds:.1f}", str(summary.frames), str(summary.corrected_frames),
-                  str(summary.swaps), str(summary.rf_frames))
+                  str(summary.swaps), str(summary.checked_frames), str(summary.rf_frames))
     console.print()
     console.print(table)
     console.print(describe(summary.stages))

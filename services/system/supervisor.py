@@ -148,6 +148,7 @@ async def launch(config_path: Path, system: SystemConfig, duration: float,
     clean, unclean, endings = _judge(codes, failed, said)
     return {"seconds": seconds, "reports": dict(watch.reports), "view_error": view_error,
             "frames": watch.frames, "corrected": watch.corrected, "swaps": watch.swaps.swaps,
+            "checked": watch.checked,
             "clean": clean, "failed": failed, "unclean": unclean, "interrupted": interrupted,
             "endings": endings, "world_latency": watch.latency.percentiles(),
             "links": system.links.by_key()}

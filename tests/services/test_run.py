@@ -52,6 +52,11 @@ def test_mi20_run_ends_with_a_summary_and_exit_code_0(capsys):
     out = capsys.readouterr().out
     assert "Summary" in out and "ID swaps" in out
     assert "ms since vision receipt" in out
+    lines = out[out.index("Summary"):].splitlines()
+    header = [cell.strip() for cell in lines[2].split("┃")[1:-1]]
+    row = dict(zip(header, (cell.strip() for cell in lines[4].split("│")[1:-1]), strict=True))
+    assert int(row["vision frames"]) > 30
+    assert row["world states checked"] == row["vision frames"]  # every one, against its truth
 
 
 def test_mi20_run_takes_a_system_file(tmp_path, capsys):
