@@ -350,6 +350,11 @@ def _parse_wheels(raw) -> WheelsMessage:
     _fields(raw, "", {"type", "version", "timestamp", "commands"}, {"t_received"})
     commands, ids = [], set()
     for k, value in enumerate(_list(raw, "commands", "", MAX_ROBOTS)):
+        usual = _usual_command(value)
+        if usual is not None and usual[0] not in ids:
+            ids.add(usual[0])
+            commands.append(usual)
+            continue
         path = f"commands[{k}]"
         c = _map(value, path)
         _fields(c, path, {"id", "left", "right"})
@@ -360,6 +365,22 @@ def _parse_wheels(raw) -> WheelsMessage:
         commands.append((robot_id, _number(c, "left", path, -MAX_SPEED, MAX_SPEED),
                          _number(c, "right", path, -MAX_SPEED, MAX_SPEED)))
     return WheelsMessage(_timestamp(raw), tuple(commands), _received(raw))
+
+
+_COMMAND = frozenset({"id", "left", "right"})
+
+
+def _usual_command(c) -> tuple[int, float, float] | None:
+    """One robot's wheel command of the usual shape (an int id, two floats, in range) in one
+    pass; None for any other, left to the checked path."""
+    if type(c) is not dict or c.keys() != _COMMAND:
+        return None
+    robot_id, left, right = c["id"], c["left"], c["right"]
+    if type(robot_id) is int and type(left) is float and type(right) is float \
+            and 0 <= robot_id <= 255 and -MAX_SPEED <= left <= MAX_SPEED \
+            and -MAX_SPEED <= right <= MAX_SPEED:
+        return robot_id, left, right
+    return None
 
 
 def _parse_vision(raw) -> VisionFrame:
@@ -387,8 +408,43 @@ def _parse_vision(raw) -> VisionFrame:
                        _integer(raw, "frame_number", "", 0, 1 << 62), _received(raw), own_ids)
 
 
+_TEAMS = ("own", "opponent")
+
+
+def _usual_robot(r) -> tuple[str, RobotState] | None:
+    """A robot of the usual shape (no contact poses, every field a float, int, str or bool
+    of the right type and in range) decoded in one pass; None for any other, which the
+    checked path then decodes or names the culprit of. A world state carries ten or more
+    robots, and checking each field through the general helpers cost most of its decode."""
+    if type(r) is not dict or r.keys() != _ROBOT_FIELDS:
+        return None
+    robot_id, team, pos, theta = r["id"], r["team"], r["pos"], r["orientation"]
+    vel, omega, visibility, collided = r["vel"], r["vel_angular"], r["visibility"], \
+        r["collided"]
+    if type(robot_id) is not int or not 0 <= robot_id <= 1 << 31 or type(team) is not str \
+            or team not in _TEAMS or type(collided) is not bool \
+            or type(visibility) is not str or visibility not in _VISIBILITY:
+        return None
+    if type(pos) is not list or len(pos) != 2 or type(vel) is not list or len(vel) != 2:
+        return None
+    (x, y), (vx, vy) = pos, vel
+    if type(x) is not float or type(y) is not float or type(theta) is not float \
+            or type(vx) is not float or type(vy) is not float or type(omega) is not float:
+        return None
+    if not (-MAX_COORDINATE <= x <= MAX_COORDINATE and -MAX_COORDINATE <= y <= MAX_COORDINATE
+            and -_HEADING <= theta <= _HEADING and -MAX_SPEED <= vx <= MAX_SPEED
+            and -MAX_SPEED <= vy <= MAX_SPEED and -1000.0 <= omega <= 1000.0):
+        return None  # (nan fails every comparison: the checked path says which)
+    pose = Pose(x, y, theta)
+    return team, RobotState(robot_id, pose, Velocity(vx, vy, omega), _VISIBILITY[visibility],
+                            collided, pose, pose)
+
+
 def _robot_state(value, path: str) -> tuple[str, RobotState]:
     """One robot of a world state: its team and its state."""
+    usual = _usual_robot(value)
+    if usual is not None:
+        return usual
     r = _map(value, path)
     _fields(r, path, _ROBOT_FIELDS, _CONTACT_POSES)
     robot_id = _integer(r, "id", path, 0, 1 << 31)

@@ -215,3 +215,53 @@ def test_ids_in_doubt_travel_only_when_there_are_some_and_are_checked():
         with pytest.raises(ProtocolError) as caught:
             decode(_world(in_doubt=bad))
         assert caught.value.field == field
+
+
+def _robot_wire(**changes):
+    robot = messages.to_wire(MESSAGES["world"])["robots"][0]
+    robot.update(changes)
+    return robot
+
+
+def test_the_usual_robot_is_decoded_in_one_pass_as_the_checked_path_does():
+    # the golden world state's robots take the one pass (and decode to the golden values)
+    assert all(messages._usual_robot(robot) is not None
+               for robot in messages.to_wire(MESSAGES["world"])["robots"])
+    floats = _robot_wire(pos=[1.0, -2.0], orientation=3.0, vel=[0.0, 1.0], vel_angular=-4.0)
+    ints = _robot_wire(pos=[1, -2], orientation=3, vel=[0, 1], vel_angular=-4)
+    assert messages._usual_robot(ints) is None  # ints are numbers too: the checked path
+    assert messages._robot_state(floats, "r") == messages._robot_state(ints, "r")
+
+
+@pytest.mark.parametrize("changes", [
+    {"id": True}, {"id": -1}, {"id": 1.0}, {"team": "ours"}, {"team": 3},
+    {"pos": [0.1, math.nan]}, {"pos": [0.1, 11.0]}, {"pos": [0, 0.2]}, {"pos": [0.1]},
+    {"orientation": math.inf}, {"vel": [0.0, 21.0]}, {"vel_angular": math.nan},
+    {"visibility": "hidden"}, {"visibility": 1}, {"collided": 0}, {"colour": "blue"},
+])
+def test_any_other_robot_is_left_to_the_checked_path(changes):
+    robot = _robot_wire(**changes)
+    assert messages._usual_robot(robot) is None
+    with contextlib.suppress(ProtocolError):  # decoded or refused there, by name
+        messages._robot_state(robot, "robots[0]")
+
+
+@pytest.mark.parametrize(("command", "usual"), [
+    ({"id": 1, "left": 0.5, "right": -0.5}, True),
+    ({"id": 1, "left": 1, "right": -0.5}, False),  # an int speed: the checked path
+    ({"id": True, "left": 0.5, "right": -0.5}, False),
+    ({"id": 300, "left": 0.5, "right": -0.5}, False),
+    ({"id": 1, "left": math.nan, "right": -0.5}, False),
+    ({"id": 1, "left": 0.5, "right": 25.0}, False),
+    ({"id": 1, "left": 0.5}, False),
+])
+def test_the_usual_wheel_command_is_decoded_in_one_pass(command, usual):
+    assert (messages._usual_command(command) is not None) == usual
+    wire = {"type": "wheels", "version": 1, "timestamp": 1.0, "commands": [command]}
+    try:
+        decoded = decode(msgpack.packb(wire))
+    except ProtocolError:
+        assert not usual
+    else:
+        assert decoded.commands == ((command["id"], float(command["left"]),
+                                     float(command["right"])),)
