@@ -147,14 +147,7 @@ def _to_wire(message: Message) -> dict:
                 "opponents": [_pose(p) for p in message.opponents],
                 "balls": [{"pos": [b.x, b.y]} for b in message.balls]}
     if isinstance(message, WorldState):
-        def robot(r, team):
-            wire = {"id": r.id, "team": team, **_pose(r.pose),
-                    "vel": [r.velocity.vx, r.velocity.vy], "vel_angular": r.velocity.omega,
-                    "visibility": str(r.visibility), "collided": r.collided}
-            if r.collided:  # the paper's MP and MC: the prediction before and after
-                wire["predicted"] = _pose(r.predicted)
-                wire["corrected"] = _pose(r.corrected)
-            return wire
+        robot = _robot_to_wire
         ball = None
         if message.ball is not None:
             b = message.ball
@@ -178,6 +171,21 @@ def _to_wire(message: Message) -> dict:
                              "robots": [robot(r, "own") for r in message.ahead.own]}
         return wire
     raise TypeError(f"not a protocol message: {type(message).__name__}")
+
+
+_VISIBILITY_TEXT = {v: v.value for v in Visibility}
+
+
+def _robot_to_wire(r: RobotState, team: str) -> dict:
+    """One robot of a world state as its map (built in one literal: ten or more a frame)."""
+    pose, velocity = r.pose, r.velocity
+    wire = {"id": r.id, "team": team, "pos": [pose.x, pose.y], "orientation": pose.theta,
+            "vel": [velocity.vx, velocity.vy], "vel_angular": velocity.omega,
+            "visibility": _VISIBILITY_TEXT[r.visibility], "collided": r.collided}
+    if r.collided:  # the paper's MP and MC: the prediction before and after
+        wire["predicted"] = _pose(r.predicted)
+        wire["corrected"] = _pose(r.corrected)
+    return wire
 
 
 def encode(message: Message) -> bytes:
