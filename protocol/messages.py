@@ -500,11 +500,11 @@ def _parse_world(raw) -> WorldState:
             {"t_received", "contacts", "budget_hit", "ahead", "contact_points", "in_doubt"})
     own, opponents, seen = [], [], set()
     for k, value in enumerate(_list(raw, "robots", "", 2 * MAX_ROBOTS)):
-        path = f"robots[{k}]"
-        team, state = _robot_state(value, path)
-        if (team, state.id) in seen:
-            raise ProtocolError(_path(path, "id"), f"{team} robot {state.id} listed twice")
-        seen.add((team, state.id))
+        team, state = _usual_robot(value) or _robot_state(value, f"robots[{k}]")
+        key = (team, state.id)
+        if key in seen:
+            raise ProtocolError(f"robots[{k}].id", f"{team} robot {state.id} listed twice")
+        seen.add(key)
         (own if team == "own" else opponents).append(state)
     ball = raw["ball"]
     if ball is not None:
