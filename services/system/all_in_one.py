@@ -132,7 +132,7 @@ async def run_all_in_one(config: EstimatorConfig, duration: float,
         bound, refused = _serve_status(status, sim, state.estimator)
         if status_bound is not None:
             status_bound(bound, refused)
-        sim.on_truth, state.estimator.on_world = state.watch.take_truth, state.watch.take_world
+        _count_off_the_path(state)
         if ui is not None:
             from mi20.services.web.live import field_view
 
@@ -156,11 +156,13 @@ async def run_all_in_one(config: EstimatorConfig, duration: float,
             if world is None or world.frame_number == seen_frames:
                 continue
             seen_frames = world.frame_number
+            state.watch.take_queued()
             state.elapsed = loop.time() - start
             if show is not None:
                 show(state)
         stop.set()
         outcomes = await asyncio.gather(*running, return_exceptions=True)
+        state.watch.take_queued()  # the last world states, before the field view's last frame
         await _until_heard(sim.dongle, state.radio.rf.frames_written)
     for outcome in outcomes:
         if isinstance(outcome, BaseException):
@@ -173,6 +175,22 @@ async def run_all_in_one(config: EstimatorConfig, duration: float,
                    watch.swaps.swaps, watch.checked, radio.rf.frames_written,
                    radio.rf.state().describe(), radio.failure(), stopped,
                    sim.dongle.latencies, state.stages, dict(sim.truth))
+
+
+def _count_off_the_path(state: AllInOne) -> None:
+    """Count each world state against its frame's truth after its frame went on to the
+    radio, not on its way there: the estimator only queues it, and the counts take it just
+    before the simulator's next camera frame (its truth then goes in as before), or at the
+    status's next look. The counts and the field view follow a frame later (16 ms at 60
+    frames/s); everything in this process shares one thread, so counting at once cost
+    every frame's way to the radio the swap check and the field view's wake-up."""
+    watch = state.watch
+
+    def next_frame(truth) -> None:
+        watch.take_queued()
+        watch.take_truth(truth)
+
+    state.sim.on_truth, state.estimator.on_world = next_frame, watch.queue_world
 
 
 def _serve_status(status: dict[str, str], sim: SimService,

@@ -6,6 +6,7 @@ from __future__ import annotations
 import asyncio
 import contextlib
 import dataclasses
+from collections import deque
 from collections.abc import Callable
 from dataclasses import dataclass
 
@@ -37,6 +38,7 @@ class Watch:
     elapsed: float = 0.0  # seconds since the first world state
     rate: float = 0.0  # world states a second since then
     changed: asyncio.Event = dataclasses.field(default_factory=asyncio.Event)  # a new one
+    queued: deque[WorldState] = dataclasses.field(default_factory=deque)  # to take later
 
     def take_truth(self, truth: WorldState) -> None:
         self.truths[truth.frame_number] = truth
@@ -53,6 +55,17 @@ class Watch:
             self.swaps.update(self.true_poses(truth), {r.id: r.pose for r in world.own})
             self.checked += 1
         self.changed.set()
+
+    def queue_world(self, world: WorldState) -> None:
+        """Keep a world state to count at the next ``take_queued``: in one process, counting
+        it as the estimator publishes it (the swap check, and the field view woken) held up
+        its frame on the way to the decision stub and the radio, which share the thread."""
+        self.queued.append(world)
+
+    def take_queued(self) -> None:
+        """Count the world states queued, in order."""
+        while self.queued:
+            self.take_world(self.queued.popleft())
 
     def truth_now(self) -> dict:
         """The true poses of the latest world state's frame, if the truth link gave them."""
