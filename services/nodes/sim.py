@@ -256,8 +256,7 @@ class SimService(Node):
             shot = self.camera.capture(self.sim, robots)
             self.truth = {r.id: r.pose for r in robots if r.team is Team.OWN}
             if shot is not None:
-                if self.on_truth is not None:  # before the probe's stamp: not the latency's
-                    self.on_truth(self._truth_state(shot.frame, robots))
+                await self._tell_truth(self._truth_state(shot.frame, robots))
                 number = shot.frame.frame_number % PROBE_MODULUS
                 self.dongle.sent_at[number] = loop.time()
                 if self.ssl_vision is not None:
@@ -267,12 +266,19 @@ class SimService(Node):
                 else:
                     await self.out.send(shot.frame)
                 self.counters.frames += 1
-                if self.truth_out is not None:
-                    await self.truth_out.send(self._truth_state(shot.frame, robots))
-                if self.recorder is not None:  # the truth beside the recorded run
-                    self.recorder.write(ssl_log.MI20_TRUTH,
-                                        encode(self._truth_state(shot.frame, robots)))
             await asyncio.sleep(max(0.0, start + self.sim.time - loop.time()))  # real time
+
+    async def _tell_truth(self, truth: WorldState) -> None:
+        """A frame's truth to whoever watches (the counts in one process, the truth link,
+        the recorded run), before its camera frame goes out: none of it is the camera's
+        work, and told after it, it took the CPU from the frame's way to the radio (the
+        truth's encoding here, its decoding in the observer), on the probe's clock."""
+        if self.on_truth is not None:
+            self.on_truth(truth)
+        if self.truth_out is not None:
+            await self.truth_out.send(truth)
+        if self.recorder is not None:  # the truth beside the recorded run
+            self.recorder.write(ssl_log.MI20_TRUTH, encode(truth))
 
     def connect(self, addresses=None) -> None:
         """Connect the camera link, or send SSL-Vision's packets to the port the vision
