@@ -65,21 +65,33 @@ def _to_fixed(speed: float, robot_id: int, wheel: str) -> int:
 
 def encode(frame: RadioFrame) -> bytes:
     """The bytes of one broadcast frame."""
-    if not 0 <= frame.sequence <= 255:
-        raise RadioError(f"sequence {frame.sequence} is not a byte")
-    if len(frame.commands) > MAX_ROBOTS:
-        raise RadioError(f"{len(frame.commands)} robots: a frame carries at most {MAX_ROBOTS}")
-    body = bytearray([len(frame.commands), frame.sequence])
-    seen = set()
-    for c in frame.commands:
-        if not 0 <= c.id <= 255:
-            raise RadioError(f"robot id {c.id} is not a byte")
-        if c.id in seen:
-            raise RadioError(f"robot {c.id} appears twice in one frame")
-        seen.add(c.id)
-        body += struct.pack("<Bhh", c.id, _to_fixed(c.left, c.id, "left"),
-                            _to_fixed(c.right, c.id, "right"))
-    return bytes([START]) + bytes(body) + struct.pack(">H", crc16(bytes(body)))
+    return encode_commands(frame.sequence, [(c.id, c.left, c.right) for c in frame.commands])
+
+
+def encode_commands(sequence: int, commands: list[tuple[int, float, float]]) -> bytes:
+    """The bytes of one broadcast frame of ``commands`` (id, left, right in m/s), without
+    building its ``RadioFrame``: the broadcaster's, on every frame's way to the robots."""
+    if not 0 <= sequence <= 255:
+        raise RadioError(f"sequence {sequence} is not a byte")
+    count = len(commands)
+    if count > MAX_ROBOTS:
+        raise RadioError(f"{count} robots: a frame carries at most {MAX_ROBOTS}")
+    fields, seen = [count, sequence], set()
+    for robot_id, left, right in commands:
+        if not 0 <= robot_id <= 255:
+            raise RadioError(f"robot id {robot_id} is not a byte")
+        if robot_id in seen:
+            raise RadioError(f"robot {robot_id} appears twice in one frame")
+        seen.add(robot_id)
+        fields += (robot_id, _to_fixed(left, robot_id, "left"),
+                   _to_fixed(right, robot_id, "right"))
+    body = _BODIES[count].pack(*fields)  # one pack for the whole body
+    return _START + body + crc16(body).to_bytes(2, "big")
+
+
+_START = bytes([START])
+#: The packing of a frame's body by its robot count: count, sequence, (id, left, right)s.
+_BODIES = [struct.Struct("<BB" + "Bhh" * n) for n in range(MAX_ROBOTS + 1)]
 
 
 def stop_all(ids: list[int], sequence: int) -> bytes:

@@ -112,10 +112,10 @@ class Broadcaster:
         return {robot_id: (0.0, 0.0) for robot_id in self._commands}
 
     def _frame(self, commands: dict[int, tuple[float, float]]) -> bytes:
-        frame = radio.RadioFrame(self._sequence, tuple(
-            radio.WheelCommand(i, left, right) for i, (left, right) in sorted(commands.items())))
+        frame = radio.encode_commands(self._sequence, [
+            (i, left, right) for i, (left, right) in sorted(commands.items())])
         self._sequence = (self._sequence + 1) % 256
-        return radio.encode(frame)
+        return frame
 
 
 @dataclass(frozen=True, slots=True)

@@ -15,6 +15,7 @@ from mi20.protocol.radio import (
     WheelCommand,
     crc16,
     encode,
+    encode_commands,
     stop_all,
 )
 
@@ -106,6 +107,15 @@ def test_round_trip_in_random_pieces(commands, sequence, piece):
 def test_frames_that_cannot_be_sent_are_refused(frame, message):
     with pytest.raises(RadioError, match=message):
         encode(frame)
+    with pytest.raises(RadioError, match=message):  # the broadcaster's way, the same checks
+        encode_commands(frame.sequence, [(c.id, c.left, c.right) for c in frame.commands])
+
+
+def test_the_broadcaster_s_commands_encode_as_their_frame_does():
+    commands = [(1, 0.25, -0.5), (2, 0.0, 0.0), (250, 1.234, 0.0)]
+    frame = RadioFrame(7, tuple(WheelCommand(*c) for c in commands))
+    assert encode_commands(7, commands) == encode(frame)
+    assert RadioReceiver().feed(encode_commands(7, commands)) == [frame]
 
 
 def test_stop_all():
