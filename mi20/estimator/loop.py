@@ -20,13 +20,16 @@ import numpy as np
 
 from mi20 import jit
 from mi20.collision.correction import (
+    MAX_CONTACT_RECORDS,
+    NO_WALLS,
     CollisionMode,
     FrameBodies,
+    Solver,
     WallBodies,
     contact_solver,
     inverse,
 )
-from mi20.estimator.banks import FilterBank, Shape, make_bank, rows_of
+from mi20.estimator.banks import BatchedBank, FilterBank, Shape, make_bank, rows_of
 from mi20.estimator.gating import Pairs, distances, gating_for, global_assignment
 from mi20.estimator.motion import Control, WallLines
 from mi20.estimator.settings import EstimatorConfig
@@ -38,6 +41,8 @@ from mi20.world import BallState, RobotState, Visibility, VisionFrame, WorldStat
 Clock = Callable[[], int]
 STAGES = ("predict", "correct", "associate", "update")
 _BALL_ROW = np.zeros(1, dtype=np.int64)  # the ball bank's one row, as the banks take rows
+_NO_PAIRS = np.zeros((0, 2), dtype=np.int64)
+_NO_BALL = np.zeros((0, 2))
 
 
 @dataclass(frozen=True, slots=True)
@@ -53,6 +58,9 @@ class Prediction:
     opponent_last: np.ndarray
     opponent_predicted: np.ndarray
     models: Models | None = None
+    # the poses before and after of every robot, own rows first (the four above are their
+    # views), when the compiled stages made them: what ``_frame_kernels`` takes
+    both: tuple[np.ndarray, np.ndarray] | None = None
 
 
 @dataclass(frozen=True, slots=True)
@@ -149,6 +157,28 @@ class Estimator:
         self._wall_bodies = WallBodies.of(self.walls)
         self._contact_solver = contact_solver(config.collision)  # chosen once, used every frame
         self._wall_lines = WallLines.of(self.walls)
+        # one compiled call a stage (_frame_kernels) when every bank is a batched one; the
+        # correction's too when its solver is the islands one
+        self._fused = all(isinstance(bank, BatchedBank) for bank in (
+            self.own_bank, self.opponent_bank, self.ball_bank))
+        self._fused_correct = self._fused and self._correcting \
+            and config.collision.solver is Solver.ISLANDS
+        if self._fused_correct:
+            self._solver_walls = (self._wall_bodies if config.collision.walls
+                                  else NO_WALLS).arrays()
+            self._solver_model = self._contact_solver.model
+            self._solver_limits = self._contact_solver.limits
+            self._records = np.empty((MAX_CONTACT_RECORDS, 7))
+        ball = config.ball
+        self._ball_model = (ball.rolling_deceleration, ball.radius, ball.wall_restitution)
+        lines = self._wall_lines
+        self._lines = (lines.start, lines.inward, lines.direction, lines.length)
+        trust, gating = config.trust, config.gating
+        self._trust_rates = (trust.lose_rate, trust.regain_rate)
+        self._trust_bounds = (trust.floor, trust.ceiling)
+        self._gate_growth = (gating.threshold, gating.growth, gating.max_threshold)
+        self._no_models = (np.zeros(0), np.zeros((0, 3)), np.zeros((0, 3, 3)),
+                           np.zeros((0, 3)), np.zeros((0, 3, 3)))
 
     def reidentify(self, own: Mapping[int, Pose]) -> None:
         """Start the given own robots afresh at these poses (the user interface's
@@ -234,6 +264,8 @@ class Estimator:
                                 f"got {type(control).__name__}")
         dt = 0.0 if self.time is None else now - self.time
         self.time = now
+        if dt > 0.0 and self._fused:
+            return self._predict_fused(now, dt, controls)
         own_last = self.own_bank.x[:, :3].copy()
         opponent_last = self.opponent_bank.x[:, :3].copy()
         models = None
@@ -264,6 +296,37 @@ class Estimator:
         return Prediction(now, dt, own_last, self.own_bank.x[:, :3].copy(),
                           opponent_last, self.opponent_bank.x[:, :3].copy(), models)
 
+    def _predict_fused(self, now: float, dt: float, controls: Mapping[int, Control]
+                       ) -> Prediction:
+        """``predict`` of batched banks, in one compiled call (``_frame_kernels``)."""
+        driven, commands, coasting = [], [], []
+        for k, (robot_id, code) in enumerate(zip(self.own.ids, self.own.state.tolist(),
+                                                 strict=True)):
+            control = controls.get(robot_id)
+            if control is not None and code != LOST:
+                driven.append(k)
+                commands.append((control.v, control.omega))
+            else:
+                coasting.append(k)
+        own, opponents, ball = self.own_bank, self.opponent_bank, self.ball_bank
+        n, k = len(own), len(driven)
+        total = n + len(opponents)
+        last, predicted = np.empty((total, 3)), np.empty((total, 3))
+        trusting = self._trusting and k > 0
+        models = (np.empty(k), np.empty((k, 3)), np.empty((k, 3, 3)), np.empty((k, 3)),
+                  np.empty((k, 3, 3))) if trusting else self._no_models
+        rows = rows_of(driven)
+        import mi20.estimator._frame_kernels as frame_kernels  # compiled on first use
+
+        frame_kernels.predict_frame(
+            own.x, own.P, self.own.trust, rows,
+            np.array(commands, dtype=float).reshape(-1, 2), rows_of(coasting), trusting, dt,
+            self.config.drive.parameters, self._trust_rates, own._process(dt),
+            own.shape.measurement, opponents.x, opponents.P, ball.x, ball.P,
+            self._ball_model, self._lines, ball._process(dt), last, predicted, models)
+        return Prediction(now, dt, last[:n], predicted[:n], last[n:], predicted[n:],
+                          Models(rows, *models) if trusting else None, (last, predicted))
+
     def _predict_driven(self, rows: np.ndarray, commands: np.ndarray, dt: float) -> Models:
         """Robots with a command, predicted by both models and mixed by their trust: in
         ``full`` mode a correction built on a command is a hypothesis weighed against the
@@ -282,6 +345,8 @@ class Estimator:
         if not self._correcting or prediction.dt <= 0.0 or n_own + n_opp == 0:
             return Corrected(prediction.own_predicted, own_collided,
                              prediction.opponent_predicted, opponents_collided)
+        if self._fused_correct and prediction.both is not None:
+            return self._correct_fused(prediction, own_rows)
         bodies = self._bodies(prediction, own_rows)
         result = self._contact_solver(bodies, prediction.dt, self._wall_bodies)
         if not result.collided.any():
@@ -312,18 +377,48 @@ class Estimator:
         return Corrected(own, own_collided, opponents, opponents_collided, result.resolved,
                          result.budget_hit, own_moved, opponents_moved, points)
 
-    def _bodies(self, prediction: Prediction, own_rows: np.ndarray) -> FrameBodies:
-        """The robots taking part in the correction: active own robots, then opponents."""
-        n_own, n_opp = len(own_rows), len(self.opponents)
+    def _correct_fused(self, prediction: Prediction, own_rows: np.ndarray) -> Corrected:
+        """``correct`` of batched banks by the islands solver, in one compiled call
+        (``_frame_kernels``)."""
+        n_own = len(self.own)
+        total = n_own + len(self.opponents)
+        corrected, moved = np.empty((total, 3)), np.empty((total, 3))
+        collided = np.zeros(total, dtype=bool)
+        own, opponents = self.own_bank, self.opponent_bank
+        import mi20.estimator._frame_kernels as frame_kernels
+
+        resolved, budget_hit, hit, kept = frame_kernels.correct_frame(
+            own.x, own.P, own_rows, opponents.x, opponents.P, *prediction.both,
+            self._body_arrays(len(own_rows), len(self.opponents)), self._solver_walls,
+            prediction.dt, self._solver_model, self._solver_limits, self._collision_noise,
+            corrected, collided, moved, self._records)
+        if not hit:
+            return Corrected(prediction.own_predicted, collided[:n_own],
+                             prediction.opponent_predicted, collided[n_own:], int(resolved),
+                             bool(budget_hit))
+        moved[:, 2] = np.arctan2(np.sin(moved[:, 2]), np.cos(moved[:, 2]))
+        points = tuple(map(tuple, self._records[:kept, 3:5].tolist()))
+        return Corrected(corrected[:n_own], collided[:n_own], corrected[n_own:],
+                         collided[n_own:], int(resolved), bool(budget_hit), moved[:n_own],
+                         moved[n_own:], points)
+
+    def _body_arrays(self, n_own: int, n_opp: int) -> tuple[np.ndarray, ...]:
+        """The robots' half sizes, inverse masses and inertias, own ones first: built once
+        for each count of each kind."""
         key = (n_own, n_opp)
-        if key not in self._body_cache:  # sizes and masses, by how many of each kind
+        if key not in self._body_cache:
             box, rows = self.config.robot.box, [self._own_inverse] * n_own \
                 + [self._opponent_inverse] * n_opp
             inverse_ = np.array(rows, dtype=float).reshape(-1, 2)
             self._body_cache[key] = (np.full(n_own + n_opp, box.half_length),
                                      np.full(n_own + n_opp, box.half_width),
                                      inverse_[:, 0].copy(), inverse_[:, 1].copy())
-        half_l, half_w, inv_m, inv_i = self._body_cache[key]
+        return self._body_cache[key]
+
+    def _bodies(self, prediction: Prediction, own_rows: np.ndarray) -> FrameBodies:
+        """The robots taking part in the correction: active own robots, then opponents."""
+        n_own = len(own_rows)
+        half_l, half_w, inv_m, inv_i = self._body_arrays(n_own, len(self.opponents))
         every = n_own == len(self.own)  # the usual case: no own robot lost, no rows to pick
         own_last = prediction.own_last if every else prediction.own_last[own_rows]
         own_pred = prediction.own_predicted if every else prediction.own_predicted[own_rows]
@@ -473,6 +568,8 @@ class Estimator:
             The opponent rows kept, and how many tracks were born.
         """
         now = frame.timestamp
+        if self._fused:
+            return self._update_fused(frame, association, models)
         gating, tracking = self.config.gating, self.config.tracking
         matched = dict(association.own)
         order = sorted(matched)
@@ -494,6 +591,53 @@ class Estimator:
                 self.ball_bank.update(_BALL_ROW, np.array([[seen.x, seen.y]]))
         return updated
 
+    def _update_fused(self, frame: VisionFrame, association: Association,
+                      models: Models | None) -> Updated:
+        """``update`` of batched banks, in one compiled call (``_frame_kernels``); tracks
+        dropped and born, and a first ball, after it."""
+        now = frame.timestamp
+        own, opponents, ball = self.own_bank, self.opponent_bank, self.ball_bank
+        tracks, opponent_tracks = self.own, self.opponents
+        ball_z = _NO_BALL
+        seen = None if association.ball is None else frame.balls[association.ball]
+        if seen is not None and len(ball):
+            ball_z = np.array([[seen.x, seen.y]])
+        kept = np.empty(len(opponent_tracks), dtype=np.int64)
+        tracking = self.config.tracking
+        import mi20.estimator._frame_kernels as frame_kernels
+
+        count = frame_kernels.update_frame(
+            own.x, own.P, _pairs(association.own), association.own_detections,
+            own.shape.measurement, (tracks.state, tracks.last_seen, tracks.threshold),
+            tracking.lost_after, tracks.trust,
+            self._no_models if models is None else (models.prior, models.drive,
+                                                    models.drive_s, models.constant,
+                                                    models.constant_s),
+            _BALL_ROW[:0] if models is None else models.rows, self._trust_bounds,
+            opponents.x, opponents.P, _pairs(association.opponents),
+            association.opponent_detections, (opponent_tracks.state,
+                                              opponent_tracks.last_seen,
+                                              opponent_tracks.threshold),
+            tracking.opponent_timeout, ball.x, ball.P, ball_z, ball.shape.measurement, now,
+            self._gate_growth, kept)
+        kept = kept[:count]
+        if count < len(opponent_tracks):
+            opponents.keep(kept)
+            opponent_tracks.keep(kept)
+        self._born(frame, association, now)
+        self.ball_seen = seen is not None
+        if seen is not None and not len(ball):
+            ball.add(np.array([seen.x, seen.y]))
+        return Updated(kept, len(association.new_opponents))
+
+    def _born(self, frame: VisionFrame, association: Association, now: float) -> None:
+        """A new opponent track for each detection no track took."""
+        for k in association.new_opponents:
+            pose = frame.opponents[k]
+            self.opponent_bank.add(np.array([pose.x, pose.y, pose.theta]))
+            self.opponents.add(self._next_opponent, self.config.gating.threshold, now)
+            self._next_opponent += 1
+
     def _update_opponents(self, frame: VisionFrame, association: Association,
                           now: float) -> Updated:
         """The opponents' update: matched tracks measured, stale ones dropped, new born."""
@@ -508,11 +652,7 @@ class Estimator:
         if len(kept) < len(tracks):
             self.opponent_bank.keep(kept)
             tracks.keep(kept)
-        for k in association.new_opponents:
-            pose = frame.opponents[k]
-            self.opponent_bank.add(np.array([pose.x, pose.y, pose.theta]))
-            tracks.add(self._next_opponent, gating.threshold, now)
-            self._next_opponent += 1
+        self._born(frame, association, now)
         return Updated(kept, len(association.new_opponents))
 
     def world_state(self, frame: VisionFrame, prediction: Prediction, corrected: Corrected,
@@ -544,6 +684,11 @@ class Estimator:
         )
 
 
+def _pairs(pairs: Pairs) -> np.ndarray:
+    """(row, detection) pairs as an array (k, 2), sorted by row."""
+    return np.array(sorted(pairs), dtype=np.int64).reshape(-1, 2) if pairs else _NO_PAIRS
+
+
 def _detections(poses: Sequence[Pose]) -> np.ndarray:
     """Poses as rows (k, 3) of x, y, theta."""
     return np.array([(p.x, p.y, p.theta) for p in poses], dtype=float).reshape(-1, 3)
@@ -552,27 +697,51 @@ def _detections(poses: Sequence[Pose]) -> np.ndarray:
 def _report(tracks: Tracks, states: np.ndarray, predicted: np.ndarray, corrected: np.ndarray,
             collided: np.ndarray, fresh_from: int | None = None) -> tuple[RobotState, ...]:
     """Every track's state for the world state; tracks from ``fresh_from`` on were born this
-    frame: they have no prediction, their detection stands for it."""
+    frame: they have no prediction, their detection stands for it. The objects are built
+    as ``_pose``, ``_velocity`` and ``_robot`` build them, written out in the loop (a call
+    each would cost a world state of 5v5 some 40 calls)."""
     out = []
     fresh_from = len(tracks) if fresh_from is None else fresh_from
     rows, before, after = states.tolist(), predicted.tolist(), corrected.tolist()
     hit = collided.tolist()
+    new, pose_x, pose_y, pose_theta = _new, _pose_x, _pose_y, _pose_theta
     for k, (track_id, code) in enumerate(zip(tracks.ids, tracks.state.tolist(), strict=True)):
         x, y, theta, vx, vy, omega = rows[k]
-        pose = _pose(x, y, theta)
+        pose = new(Pose)
+        pose_x(pose, x)
+        pose_y(pose, y)
+        pose_theta(pose, theta)
+        velocity = new(Velocity)
+        _vel_x(velocity, vx)
+        _vel_y(velocity, vy)
+        _vel_omega(velocity, omega)
         if k >= fresh_from:
-            out.append(_robot(track_id, pose, _velocity(vx, vy, omega), VISIBILITY[code],
-                              False, pose, pose))
-            continue
-        px, py, ptheta = before[k]
-        predicted_pose = _pose(px, py, ptheta)
-        if hit[k]:
-            cx, cy, ctheta = after[k]
-            corrected_pose = _pose(cx, cy, ctheta)
+            collided_k, predicted_pose = False, pose
+            corrected_pose = pose
         else:
-            corrected_pose = predicted_pose
-        out.append(_robot(track_id, pose, _velocity(vx, vy, omega), VISIBILITY[code],
-                          hit[k], predicted_pose, corrected_pose))
+            collided_k = hit[k]
+            px, py, ptheta = before[k]
+            predicted_pose = new(Pose)
+            pose_x(predicted_pose, px)
+            pose_y(predicted_pose, py)
+            pose_theta(predicted_pose, ptheta)
+            if collided_k:
+                cx, cy, ctheta = after[k]
+                corrected_pose = new(Pose)
+                pose_x(corrected_pose, cx)
+                pose_y(corrected_pose, cy)
+                pose_theta(corrected_pose, ctheta)
+            else:
+                corrected_pose = predicted_pose
+        state = new(RobotState)
+        _state_id(state, track_id)
+        _state_pose(state, pose)
+        _state_velocity(state, velocity)
+        _state_visibility(state, VISIBILITY[code])
+        _state_collided(state, collided_k)
+        _state_predicted(state, predicted_pose)
+        _state_corrected(state, corrected_pose)
+        out.append(state)
     return tuple(out)
 
 
