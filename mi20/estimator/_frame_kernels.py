@@ -13,6 +13,7 @@ import numpy as np
 
 from mi20.collision import islands
 from mi20.estimator import _bank_kernels as bank_kernels
+from mi20.estimator import _gating_kernels as gating_kernels
 from mi20.estimator import _track_kernels as track_kernels
 from mi20.estimator import _trust_kernels as trust_kernels
 from mi20.jit import njit
@@ -234,3 +235,94 @@ def update_frame(own_x, own_p, own_pairs, own_z, r_robot, own_tracks, lost_after
     if ball_z.shape[0]:
         bank_kernels.update(ball_x, ball_p, np.zeros(1, np.int64), ball_z, r_ball, -1)
     return keep.shape[0]
+
+
+@njit(cache=True)
+def hypothesis_covariances(own_p, own_rows, own_moved, opp_p, opp_moved, r, out):
+    """The innovation covariances the robots had before the correction grew them by its
+    move, ``gating.GlobalGating``'s hypotheses' (P - step step' + R), for the own rows
+    given, then every opponent row; and whether each kind has a robot the correction moved.
+
+    Parameters
+    ----------
+    own_p, opp_p : numpy.ndarray, shape (n, 6, 6)
+        The robot banks' covariances.
+    own_rows : numpy.ndarray of int64
+        The own rows to gate.
+    own_moved, opp_moved : numpy.ndarray, shape (n, 3)
+        How far the correction moved each row.
+    r : numpy.ndarray, shape (3, 3)
+        The measurement noise.
+    out : numpy.ndarray, shape (k_own + n_opp, 3, 3)
+        Receives the covariances.
+
+    Returns
+    -------
+    own_moved_any, opp_moved_any : bool
+    """
+    k = own_rows.shape[0]
+    any_moved = np.zeros(2, np.bool_)
+    for q in range(k + opp_p.shape[0]):
+        kind = 0 if q < k else 1
+        row = own_rows[q] if q < k else q - k
+        p, step = (own_p[row], own_moved[row]) if q < k else (opp_p[row], opp_moved[row])
+        for i in range(3):
+            if step[i] != 0.0:
+                any_moved[kind] = True
+            for j in range(3):
+                out[q, i, j] = p[i, j] - step[i] * step[j] + r[i, j]
+    return any_moved[0], any_moved[1]
+
+
+@njit(cache=True)
+def gate_kind(x, p, rows, r, detections, thresholds, chi2, moved, s_inv, hypotheses, partial,
+              out, at):
+    """``gating.GlobalGating`` for the given rows of one bank: costs, the optimal assignment
+    and its admissible pairs, written as (row, detection) into ``out`` from ``at`` on; the
+    index after the last.
+
+    ``hypotheses`` says the correction moved one of these robots: the costs are then
+    ``hypothesis_gate_costs`` on ``moved`` and ``s_inv`` (the inverses of
+    ``hypothesis_covariances``, one per row given), else ``gate_rows``.
+    """
+    k, m = rows.shape[0], detections.shape[0]
+    if k == 0 or m == 0:
+        return at
+    threshold = np.empty(k)
+    for i in range(k):
+        threshold[i] = thresholds[rows[i]]
+    if hypotheses:
+        z_hat, step = np.empty((k, 3)), np.empty((k, 3))
+        for i in range(k):
+            for j in range(3):
+                z_hat[i, j] = x[rows[i], j]
+                step[i, j] = moved[rows[i], j]
+        costs, admissible = gating_kernels.hypothesis_gate_costs(
+            z_hat, step, s_inv, detections, threshold, chi2, partial)
+    else:
+        costs, admissible = bank_kernels.gate_rows(x, p, rows, r, detections, threshold, chi2)
+    pairs = gating_kernels.assignment(costs)
+    for q in range(pairs.shape[0]):
+        i, j = pairs[q, 0], pairs[q, 1]
+        if admissible[i, j]:
+            out[at, 0], out[at, 1] = rows[i], j
+            at += 1
+    return at
+
+
+@njit(cache=True)
+def associate_frame(own_x, own_p, own_rows, own_thresholds, own_z, own_moved, opp_x, opp_p,
+                    opp_thresholds, opp_z, opp_moved, hypotheses, s_inv, r, chi2, partial,
+                    out):
+    """``gate_kind`` for the own rows given, then for every opponent row, into ``out``:
+    how many pairs are own robots', and how many there are.
+
+    ``hypotheses`` (two bools) and ``s_inv`` (k_own + n_opp, 3, 3) are those of
+    ``hypothesis_covariances``, the inverses taken.
+    """
+    k = own_rows.shape[0]
+    own_pairs = gate_kind(own_x, own_p, own_rows, r, own_z, own_thresholds, chi2, own_moved,
+                          s_inv[:k], hypotheses[0], partial, out, 0)
+    total = gate_kind(opp_x, opp_p, np.arange(opp_x.shape[0]), r, opp_z, opp_thresholds, chi2,
+                      opp_moved, s_inv[k:], hypotheses[1], partial, out, own_pairs)
+    return own_pairs, total

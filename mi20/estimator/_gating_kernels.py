@@ -1,4 +1,5 @@
-"""Compiled gating of ``mi20.estimator.gating``: nearest matching and the global gate's costs.
+"""Compiled gating of ``mi20.estimator.gating``: nearest matching, the global gate's costs and
+the optimal assignment.
 
 The costs of ``gate_costs`` and ``hypothesis_gate_costs`` price inadmissible pairs out, so
 ``gating.assign_gated`` hands them to the assignment as they are.
@@ -235,3 +236,103 @@ def _price_out(costs, admissible):
         for j in range(costs.shape[1]):
             if not admissible[i, j]:
                 costs[i, j] = big
+
+
+@njit(cache=True)
+def assignment(cost):
+    """The optimal one-to-one assignment of a cost matrix's rows to its columns: scipy's
+    ``linear_sum_assignment`` (1.17: the shortest augmenting path of Crouse, 2016, as
+    ``scipy/optimize/rectangular_lsap`` has it), step for step, so that its choices among
+    equal costs are scipy's too; compiled, it runs inside the gating's kernels.
+
+    Parameters
+    ----------
+    cost : numpy.ndarray, shape (n, m)
+        Finite costs.
+
+    Returns
+    -------
+    numpy.ndarray of int64, shape (min(n, m), 2)
+        (row, column) pairs, rows ascending.
+    """
+    rows, columns = cost.shape
+    if rows == 0 or columns == 0:
+        return np.empty((0, 2), np.int64)
+    transpose = columns < rows  # a tall matrix is solved transposed
+    nr, nc = (columns, rows) if transpose else (rows, columns)
+    c = np.empty(nr * nc)
+    for i in range(rows):
+        for j in range(columns):
+            if transpose:
+                c[j * rows + i] = cost[i, j]
+            else:
+                c[i * nc + j] = cost[i, j]
+    u, v, shortest = np.zeros(nr), np.zeros(nc), np.empty(nc)
+    path = np.full(nc, -1, np.int64)
+    col4row, row4col = np.full(nr, -1, np.int64), np.full(nc, -1, np.int64)
+    seen_rows, seen_cols = np.zeros(nr, np.bool_), np.zeros(nc, np.bool_)
+    remaining = np.empty(nc, np.int64)
+    for current in range(nr):
+        sink, low = _augmenting_path(c, nc, u, v, path, row4col, shortest, current,
+                                     seen_rows, seen_cols, remaining)
+        u[current] += low  # the dual variables
+        for i in range(nr):
+            if seen_rows[i] and i != current:
+                u[i] += low - shortest[col4row[i]]
+        for j in range(nc):
+            if seen_cols[j]:
+                v[j] -= low - shortest[j]
+        j = sink  # augment the solution so far
+        while True:
+            i = path[j]
+            row4col[j] = i
+            col4row[i], j = j, col4row[i]
+            if i == current:
+                break
+    out = np.empty((nr, 2), np.int64)
+    order = np.argsort(col4row) if transpose else np.arange(nr)
+    for k in range(nr):
+        if transpose:
+            out[k, 0], out[k, 1] = col4row[order[k]], order[k]
+        else:
+            out[k, 0], out[k, 1] = k, col4row[k]
+    return out
+
+
+@njit(cache=True)
+def _augmenting_path(c, nc, u, v, path, row4col, shortest, i, seen_rows, seen_cols, remaining):
+    """The shortest augmenting path from row ``i`` (``assignment``'s step): its sink column
+    and its length."""
+    low = 0.0
+    count = nc
+    for it in range(nc):
+        remaining[it] = nc - it - 1  # reversed: a constant matrix gives the identity
+    seen_rows[:] = False
+    seen_cols[:] = False
+    shortest[:] = np.inf
+    sink = -1
+    while sink == -1:
+        index, lowest = -1, np.inf
+        seen_rows[i] = True
+        for it in range(count):
+            j = remaining[it]
+            r = low + c[i * nc + j] - u[i] - v[j]
+            if r < shortest[j]:
+                path[j] = i
+                shortest[j] = r
+            # among equally short, one that ends the path (a free column)
+            if shortest[j] < lowest or (shortest[j] == lowest and row4col[j] == -1):
+                lowest = shortest[j]
+                index = it
+        low = lowest
+        j = remaining[index]
+        if low == np.inf:
+            raise ValueError("the cost matrix is infeasible")
+        if row4col[j] == -1:
+            sink = j
+        else:
+            i = row4col[j]
+        seen_cols[j] = True
+        count -= 1
+        remaining[index] = remaining[count]
+    return sink, low

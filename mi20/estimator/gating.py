@@ -18,6 +18,12 @@ import numpy as np
 
 from mi20.checks import require
 
+try:  # numpy.linalg.inv's own gufunc (see ``inverses``)
+    from numpy.linalg._umath_linalg import inv as _inverse_gufunc
+except ImportError:  # pragma: no cover - a numpy without it: its public inverse
+    def _inverse_gufunc(matrices: np.ndarray, signature: str) -> np.ndarray:
+        return np.linalg.inv(matrices)
+
 if TYPE_CHECKING:
     from mi20.estimator.banks import FilterBank
 
@@ -124,9 +130,16 @@ class GlobalGating:
         covariance = bank.P[rows, :3, :3] - step[:, :, None] * step[:, None, :] \
             + bank.shape.measurement
         return gating_kernels.hypothesis_gate_costs(
-            np.ascontiguousarray(bank.x[rows, :3]), step, np.linalg.inv(covariance),
+            np.ascontiguousarray(bank.x[rows, :3]), step, inverses(covariance),
             np.ascontiguousarray(detections, dtype=float), thresholds, self.chi2_gate,
             self.partial)
+
+
+def inverses(matrices: np.ndarray) -> np.ndarray:
+    """``numpy.linalg.inv`` of a stack of positive definite matrices (k, m, m), without its
+    checks and error state (half its time on a few 3 x 3): its own gufunc, so its very
+    numbers (LAPACK's, which a hand inverse does not round alike)."""
+    return _inverse_gufunc(matrices, signature="d->d")
 
 
 def gating_for(settings: GatingConfig) -> Gating:
@@ -206,10 +219,12 @@ def global_assignment(costs: np.ndarray, admissible: np.ndarray) -> Pairs:
 
 
 def _assigned(bounded: np.ndarray, admissible: np.ndarray) -> Pairs:
-    """The optimal assignment of costs that already price inadmissible pairs out."""
-    from scipy.optimize import linear_sum_assignment  # here: see GatingConfig.gate
+    """The optimal assignment of costs that already price inadmissible pairs out
+    (``_gating_kernels.assignment``: scipy's ``linear_sum_assignment``, compiled)."""
+    import mi20.estimator._gating_kernels as gating_kernels
 
-    rows, cols = linear_sum_assignment(bounded)
+    pairs = gating_kernels.assignment(np.ascontiguousarray(bounded, dtype=float))
+    rows, cols = pairs[:, 0], pairs[:, 1]
     keep = admissible[rows, cols]
     return list(zip(rows[keep].tolist(), cols[keep].tolist(), strict=True))
 

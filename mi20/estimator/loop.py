@@ -30,7 +30,14 @@ from mi20.collision.correction import (
     inverse,
 )
 from mi20.estimator.banks import BatchedBank, FilterBank, Shape, make_bank, rows_of
-from mi20.estimator.gating import Pairs, distances, gating_for, global_assignment
+from mi20.estimator.gating import (
+    GlobalGating,
+    Pairs,
+    distances,
+    gating_for,
+    global_assignment,
+    inverses,
+)
 from mi20.estimator.motion import Control, WallLines
 from mi20.estimator.settings import EstimatorConfig
 from mi20.estimator.tracks import LOST, SEEN, VISIBILITY, Tracks
@@ -43,6 +50,7 @@ STAGES = ("predict", "correct", "associate", "update")
 _BALL_ROW = np.zeros(1, dtype=np.int64)  # the ball bank's one row, as the banks take rows
 _NO_PAIRS = np.zeros((0, 2), dtype=np.int64)
 _NO_BALL = np.zeros((0, 2))
+_NO_MOVES, _NO_INVERSES = np.zeros((0, 3)), np.zeros((0, 3, 3))
 
 
 @dataclass(frozen=True, slots=True)
@@ -91,6 +99,9 @@ class Association:
     unmatched_own: int = 0
     own_detections: np.ndarray = field(default_factory=lambda: np.zeros((0, 3)))
     opponent_detections: np.ndarray = field(default_factory=lambda: np.zeros((0, 3)))
+    # ``own`` and ``opponents`` as arrays (k, 2) sorted by row, when the compiled gating
+    # made them: what the compiled update takes
+    arrays: tuple[np.ndarray, np.ndarray] | None = None
 
 
 @dataclass(frozen=True, slots=True)
@@ -177,6 +188,7 @@ class Estimator:
         self._trust_rates = (trust.lose_rate, trust.regain_rate)
         self._trust_bounds = (trust.floor, trust.ceiling)
         self._gate_growth = (gating.threshold, gating.growth, gating.max_threshold)
+        self._fused_gating = self._fused and isinstance(self._match, GlobalGating)
         self._no_models = (np.zeros(0), np.zeros((0, 3)), np.zeros((0, 3, 3)),
                            np.zeros((0, 3)), np.zeros((0, 3, 3)))
 
@@ -443,6 +455,65 @@ class Estimator:
             This frame's collision correction: how far it moved each robot.
         """
         own, opponents = _detections(frame.own), _detections(frame.opponents)
+        if self._fused_gating and not frame.own_ids and not self.own.never_seen:
+            result = self._associate_fused(own, opponents, corrected)
+        else:
+            result = self._associate_robots(frame, own, opponents, corrected)
+        if frame.balls:
+            if not len(self.ball_bank) or len(frame.balls) == 1:
+                result.ball = 0
+            else:
+                bx, by = self.ball_bank.x[0, :2]
+                result.ball = min(range(len(frame.balls)), key=lambda k: math.hypot(
+                    frame.balls[k].x - bx, frame.balls[k].y - by))
+        return result
+
+    def _associate_fused(self, own: np.ndarray, opponents: np.ndarray,
+                         corrected: Corrected | None) -> Association:
+        """``associate``'s robots by global gating of batched banks, in one compiled call
+        (two and the inverses in a frame the correction moved a robot): the anonymous
+        detections against the live own robots, then the opponents; lost robots take what
+        is left as in ``_anonymous``."""
+        result = Association(own_detections=own, opponent_detections=opponents)
+        bank, opponent_bank = self.own_bank, self.opponent_bank
+        live = (self.own.state != LOST).nonzero()[0]
+        n_opp, r = len(self.opponents), bank.shape.measurement
+        own_moved = opp_moved = _NO_MOVES
+        hypotheses, s_inv = (False, False), _NO_INVERSES
+        import mi20.estimator._frame_kernels as frame_kernels
+
+        if corrected is not None and corrected.own_moved is not None:
+            own_moved, opp_moved = corrected.own_moved, corrected.opponents_moved
+            covariances = np.empty((len(live) + n_opp, 3, 3))
+            hypotheses = frame_kernels.hypothesis_covariances(
+                bank.P, live, own_moved, opponent_bank.P, opp_moved, r, covariances)
+            if hypotheses[0] or hypotheses[1]:
+                s_inv = inverses(covariances)
+        pairs = np.empty((min(len(live), len(own)) + min(n_opp, len(opponents)), 2),
+                         dtype=np.int64)
+        gate = self._match
+        own_count, count = frame_kernels.associate_frame(
+            bank.x, bank.P, live, self.own.threshold, own, own_moved, opponent_bank.x,
+            opponent_bank.P, self.opponents.threshold, opponents, opp_moved, hypotheses,
+            s_inv, r, gate.chi2_gate, gate.partial, pairs)
+        result.own = list(map(tuple, pairs[:own_count].tolist()))
+        result.opponents = list(map(tuple, pairs[own_count:count].tolist()))
+        if len(live) < len(self.own) and own_count < len(own):  # lost robots: as _anonymous
+            lost = (self.own.state == LOST).nonzero()[0]
+            leftovers = self._unclaimed(own, {k for _, k in result.own}, live)
+            if leftovers:
+                result.own += self._closest_overall(self.own_bank, lost, own, leftovers)
+        if len(result.own) == own_count:
+            result.arrays = (pairs[:own_count], pairs[own_count:count])
+        result.unmatched_own = len(own) - len(result.own)
+        if count - own_count < len(opponents):
+            taken = set(pairs[own_count:count, 1].tolist())
+            result.new_opponents = [k for k in range(len(opponents)) if k not in taken]
+        return result
+
+    def _associate_robots(self, frame: VisionFrame, own: np.ndarray, opponents: np.ndarray,
+                          corrected: Corrected | None) -> Association:
+        """``associate``'s robots, by the configured gating, labels and all."""
         result = Association(own_detections=own, opponent_detections=opponents)
         if frame.own_ids:
             labelled = self._labelled(frame.own_ids, own)
@@ -460,13 +531,6 @@ class Estimator:
         if len(result.opponents) < len(opponents):
             taken = {k for _, k in result.opponents}
             result.new_opponents = [k for k in range(len(opponents)) if k not in taken]
-        if frame.balls:
-            if not len(self.ball_bank) or len(frame.balls) == 1:
-                result.ball = 0
-            else:
-                bx, by = self.ball_bank.x[0, :2]
-                result.ball = min(range(len(frame.balls)), key=lambda k: math.hypot(
-                    frame.balls[k].x - bx, frame.balls[k].y - by))
         return result
 
     def _labelled(self, ids: tuple[int | None, ...], detections: np.ndarray) -> Pairs:
@@ -606,15 +670,17 @@ class Estimator:
         tracking = self.config.tracking
         import mi20.estimator._frame_kernels as frame_kernels
 
+        own_pairs, opponent_pairs = association.arrays or (_pairs(association.own),
+                                                           _pairs(association.opponents))
         count = frame_kernels.update_frame(
-            own.x, own.P, _pairs(association.own), association.own_detections,
+            own.x, own.P, own_pairs, association.own_detections,
             own.shape.measurement, (tracks.state, tracks.last_seen, tracks.threshold),
             tracking.lost_after, tracks.trust,
             self._no_models if models is None else (models.prior, models.drive,
                                                     models.drive_s, models.constant,
                                                     models.constant_s),
             _BALL_ROW[:0] if models is None else models.rows, self._trust_bounds,
-            opponents.x, opponents.P, _pairs(association.opponents),
+            opponents.x, opponents.P, opponent_pairs,
             association.opponent_detections, (opponent_tracks.state,
                                               opponent_tracks.last_seen,
                                               opponent_tracks.threshold),
