@@ -146,32 +146,41 @@ def correct_frame(own_x, own_p, own_rows, opp_x, opp_p, last, predicted, bodies,
     corrected[:] = predicted
     collided[:] = False
     moved[:] = 0.0
-    for x, p, first, count in ((own_x, own_p, 0, n_act), (opp_x, opp_p, n_act, n_opp)):
-        changed = np.empty(count, np.int64)
-        at = np.empty(count, np.int64)
-        k = 0
-        for j in range(count):
-            if hit[first + j]:
-                changed[k] = own_rows[j] if first == 0 else j
-                at[k] = first + j
-                k += 1
-        if k == 0:
-            continue
-        changed, at = changed[:k], at[:k]
-        before = np.empty((k, 3))
-        for j in range(k):
-            before[j] = x[changed[j], :3]
-        bank_kernels.apply_correction(x, p, changed, pose[at], new_velocity[at], noise)
-        offset = 0 if first == 0 else n_own
-        for j in range(k):
-            r = changed[j]
-            for i in range(3):
-                corrected[offset + r, i] = x[r, i]
-                moved[offset + r, i] = x[r, i] - before[j, i]
-            collided[offset + r] = True
+    _take_correction(own_x, own_p, own_rows, 0, 0, pose, new_velocity, hit, noise, corrected,
+                     collided, moved)
+    _take_correction(opp_x, opp_p, np.arange(n_opp), n_act, n_own, pose, new_velocity, hit,
+                     noise, corrected, collided, moved)
     kept = found.shape[0]
     records[:kept] = found
     return resolved, budget_hit, True, kept
+
+
+@njit(cache=True)
+def _take_correction(x, p, rows, first, offset, pose, velocity, hit, noise, corrected, collided,
+                     moved):
+    """One bank's robots the solver changed (its answers from ``first`` on, for ``rows``)
+    into the bank (``apply_correction``), and into ``correct_frame``'s answers from row
+    ``offset`` on."""
+    count = rows.shape[0]
+    changed, at = np.empty(count, np.int64), np.empty(count, np.int64)
+    k = 0
+    for j in range(count):
+        if hit[first + j]:
+            changed[k], at[k] = rows[j], first + j
+            k += 1
+    if k == 0:
+        return
+    changed, at = changed[:k], at[:k]
+    before = np.empty((k, 3))
+    for j in range(k):
+        before[j] = x[changed[j], :3]
+    bank_kernels.apply_correction(x, p, changed, pose[at], velocity[at], noise)
+    for j in range(k):
+        r = changed[j]
+        for i in range(3):
+            corrected[offset + r, i] = x[r, i]
+            moved[offset + r, i] = x[r, i] - before[j, i]
+        collided[offset + r] = True
 
 
 @njit(cache=True)
