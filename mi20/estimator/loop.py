@@ -180,6 +180,7 @@ class Estimator:
             self._solver_model = self._contact_solver.model
             self._solver_limits = self._contact_solver.limits
             self._records = np.empty((MAX_CONTACT_RECORDS, 7))
+        self._drive_parameters = config.drive.parameters
         ball = config.ball
         self._ball_model = (ball.rolling_deceleration, ball.radius, ball.wall_restitution)
         lines = self._wall_lines
@@ -333,7 +334,7 @@ class Estimator:
         frame_kernels.predict_frame(
             own.x, own.P, self.own.trust, rows,
             np.array(commands, dtype=float).reshape(-1, 2), rows_of(coasting), trusting, dt,
-            self.config.drive.parameters, self._trust_rates, own._process(dt),
+            self._drive_parameters, self._trust_rates, own._process(dt),
             own.shape.measurement, opponents.x, opponents.P, ball.x, ball.P,
             self._ball_model, self._lines, ball._process(dt), last, predicted, models)
         return Prediction(now, dt, last[:n], predicted[:n], last[n:], predicted[n:],
@@ -350,6 +351,10 @@ class Estimator:
 
     def correct(self, prediction: Prediction) -> Corrected:
         """Collision correction of the predictions (robots against robots and walls)."""
+        if self._fused_correct and prediction.both is not None:  # made by _predict_fused
+            own_rows = self.own.active.nonzero()[0]
+            if len(own_rows) + len(self.opponents):
+                return self._correct_fused(prediction, own_rows)
         own_collided = np.zeros(len(self.own), dtype=bool)
         opponents_collided = np.zeros(len(self.opponents), dtype=bool)
         own_rows = self.own.active.nonzero()[0]
@@ -357,8 +362,6 @@ class Estimator:
         if not self._correcting or prediction.dt <= 0.0 or n_own + n_opp == 0:
             return Corrected(prediction.own_predicted, own_collided,
                              prediction.opponent_predicted, opponents_collided)
-        if self._fused_correct and prediction.both is not None:
-            return self._correct_fused(prediction, own_rows)
         bodies = self._bodies(prediction, own_rows)
         result = self._contact_solver(bodies, prediction.dt, self._wall_bodies)
         if not result.collided.any():
@@ -737,17 +740,9 @@ class Estimator:
             predicted, poses, collided = predicted[kept], poses[kept], collided[kept]
         opponents = _report(self.opponents, self.opponent_bank.x, predicted, poses, collided,
                             fresh_from=len(kept))
-        return WorldState(
-            timestamp=frame.timestamp,
-            frame_number=frame.frame_number,
-            own=own,
-            opponents=opponents,
-            ball=ball,
-            contacts=corrected.contacts,
-            unmatched_own=association.unmatched_own,
-            budget_hit=corrected.budget_hit,
-            contact_points=corrected.points,
-        )
+        return _world(frame.timestamp, frame.frame_number, own, opponents, ball,
+                      corrected.contacts, association.unmatched_own, corrected.budget_hit,
+                      corrected.points)
 
 
 def _pairs(pairs: Pairs) -> np.ndarray:
@@ -822,6 +817,7 @@ _vel_x, _vel_y, _vel_omega = Velocity.vx.__set__, Velocity.vy.__set__, Velocity.
 (_state_id, _state_pose, _state_velocity, _state_visibility, _state_collided, _state_predicted,
  _state_corrected) = (getattr(RobotState, name).__set__ for name in (
     "id", "pose", "velocity", "visibility", "collided", "predicted", "corrected"))
+_WORLD_SLOTS = tuple(getattr(WorldState, name).__set__ for name in WorldState.__slots__)
 
 
 def _pose(x: float, y: float, theta: float) -> Pose:
@@ -854,3 +850,27 @@ def _robot(robot_id: int, pose: Pose, velocity: Velocity, visibility: Visibility
     _state_predicted(state, predicted)
     _state_corrected(state, corrected)
     return state
+
+
+def _world(timestamp: float, frame_number: int, own: tuple[RobotState, ...],
+           opponents: tuple[RobotState, ...], ball: BallState | None, contacts: int,
+           unmatched_own: int, budget_hit: bool,
+           contact_points: tuple[tuple[float, float], ...]) -> WorldState:
+    """``WorldState(...)`` of these fields (the others at their defaults), built by its
+    slots."""
+    (set_time, set_number, set_own, set_opponents, set_ball, set_contacts, set_unmatched,
+     set_received, set_budget, set_ahead, set_points, set_doubt) = _WORLD_SLOTS
+    world = _new(WorldState)
+    set_time(world, timestamp)
+    set_number(world, frame_number)
+    set_own(world, own)
+    set_opponents(world, opponents)
+    set_ball(world, ball)
+    set_contacts(world, contacts)
+    set_unmatched(world, unmatched_own)
+    set_received(world, None)
+    set_budget(world, budget_hit)
+    set_ahead(world, None)
+    set_points(world, contact_points)
+    set_doubt(world, ())
+    return world

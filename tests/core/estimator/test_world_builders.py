@@ -10,10 +10,10 @@ import pytest
 
 from mi20.estimator import loop
 from mi20.geometry import Pose, Velocity
-from mi20.world import RobotState, Visibility
+from mi20.world import RobotState, Visibility, WorldState
 
 
-@pytest.mark.parametrize("cls", [Pose, Velocity, RobotState])
+@pytest.mark.parametrize("cls", [Pose, Velocity, RobotState, WorldState])
 def test_built_classes_have_nothing_the_builders_skip(cls):
     """The builders skip ``__init__``: the classes must have no ``__post_init__`` and no
     field the builders leave unset."""
@@ -35,3 +35,17 @@ def test_builders_give_the_constructors_objects():
         pose.x = 1.0  # type: ignore[misc]
     with pytest.raises(dataclasses.FrozenInstanceError):
         robot.id = 4  # type: ignore[misc]
+
+
+def test_the_world_builder_gives_the_constructor_s_object():
+    robot = loop._robot(3, loop._pose(0.25, -0.5, 3.0), loop._velocity(1.5, -0.25, 7.0),
+                        Visibility.SEEN, False, loop._pose(0.1, 0.2, -1.0),
+                        loop._pose(0.1, 0.2, -1.0))
+    world = loop._world(1.5, 45, (robot,), (), None, 2, 1, True, ((0.1, 0.2),))
+    expected = WorldState(timestamp=1.5, frame_number=45, own=(robot,), opponents=(), ball=None,
+                          contacts=2, unmatched_own=1, budget_hit=True,
+                          contact_points=((0.1, 0.2),))
+    assert type(world) is WorldState and world == expected and repr(world) == repr(expected)
+    assert pickle.loads(pickle.dumps(world)) == expected
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        world.contacts = 3  # type: ignore[misc]
