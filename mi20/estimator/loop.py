@@ -20,14 +20,24 @@ import numpy as np
 
 from mi20 import jit
 from mi20.collision.correction import (
+    MAX_CONTACT_RECORDS,
+    NO_WALLS,
     CollisionMode,
     FrameBodies,
+    Solver,
     WallBodies,
     contact_solver,
     inverse,
 )
-from mi20.estimator.banks import FilterBank, Shape, make_bank, rows_of
-from mi20.estimator.gating import Pairs, distances, gating_for, global_assignment
+from mi20.estimator.banks import BatchedBank, FilterBank, Shape, make_bank, rows_of
+from mi20.estimator.gating import (
+    GlobalGating,
+    Pairs,
+    distances,
+    gating_for,
+    global_assignment,
+    inverses,
+)
 from mi20.estimator.motion import Control, WallLines
 from mi20.estimator.settings import EstimatorConfig
 from mi20.estimator.tracks import LOST, SEEN, VISIBILITY, Tracks
@@ -38,6 +48,9 @@ from mi20.world import BallState, RobotState, Visibility, VisionFrame, WorldStat
 Clock = Callable[[], int]
 STAGES = ("predict", "correct", "associate", "update")
 _BALL_ROW = np.zeros(1, dtype=np.int64)  # the ball bank's one row, as the banks take rows
+_NO_PAIRS = np.zeros((0, 2), dtype=np.int64)
+_NO_BALL = np.zeros((0, 2))
+_NO_MOVES, _NO_INVERSES = np.zeros((0, 3)), np.zeros((0, 3, 3))
 
 
 @dataclass(frozen=True, slots=True)
@@ -53,6 +66,9 @@ class Prediction:
     opponent_last: np.ndarray
     opponent_predicted: np.ndarray
     models: Models | None = None
+    # the poses before and after of every robot, own rows first (the four above are their
+    # views), when the compiled stages made them: what ``_frame_kernels`` takes
+    both: tuple[np.ndarray, np.ndarray] | None = None
 
 
 @dataclass(frozen=True, slots=True)
@@ -83,6 +99,9 @@ class Association:
     unmatched_own: int = 0
     own_detections: np.ndarray = field(default_factory=lambda: np.zeros((0, 3)))
     opponent_detections: np.ndarray = field(default_factory=lambda: np.zeros((0, 3)))
+    # ``own`` and ``opponents`` as arrays (k, 2) sorted by row, when the compiled gating
+    # made them: what the compiled update takes
+    arrays: tuple[np.ndarray, np.ndarray] | None = None
 
 
 @dataclass(frozen=True, slots=True)
@@ -149,6 +168,30 @@ class Estimator:
         self._wall_bodies = WallBodies.of(self.walls)
         self._contact_solver = contact_solver(config.collision)  # chosen once, used every frame
         self._wall_lines = WallLines.of(self.walls)
+        # one compiled call a stage (_frame_kernels) when every bank is a batched one; the
+        # correction's too when its solver is the islands one
+        self._fused = all(isinstance(bank, BatchedBank) for bank in (
+            self.own_bank, self.opponent_bank, self.ball_bank))
+        self._fused_correct = self._fused and self._correcting \
+            and config.collision.solver is Solver.ISLANDS
+        if self._fused_correct:
+            self._solver_walls = (self._wall_bodies if config.collision.walls
+                                  else NO_WALLS).arrays()
+            self._solver_model = self._contact_solver.model
+            self._solver_limits = self._contact_solver.limits
+            self._records = np.empty((MAX_CONTACT_RECORDS, 7))
+        self._drive_parameters = config.drive.parameters
+        ball = config.ball
+        self._ball_model = (ball.rolling_deceleration, ball.radius, ball.wall_restitution)
+        lines = self._wall_lines
+        self._lines = (lines.start, lines.inward, lines.direction, lines.length)
+        trust, gating = config.trust, config.gating
+        self._trust_rates = (trust.lose_rate, trust.regain_rate)
+        self._trust_bounds = (trust.floor, trust.ceiling)
+        self._gate_growth = (gating.threshold, gating.growth, gating.max_threshold)
+        self._fused_gating = self._fused and isinstance(self._match, GlobalGating)
+        self._no_models = (np.zeros(0), np.zeros((0, 3)), np.zeros((0, 3, 3)),
+                           np.zeros((0, 3)), np.zeros((0, 3, 3)))
 
     def reidentify(self, own: Mapping[int, Pose]) -> None:
         """Start the given own robots afresh at these poses (the user interface's
@@ -234,6 +277,8 @@ class Estimator:
                                 f"got {type(control).__name__}")
         dt = 0.0 if self.time is None else now - self.time
         self.time = now
+        if dt > 0.0 and self._fused:
+            return self._predict_fused(now, dt, controls)
         own_last = self.own_bank.x[:, :3].copy()
         opponent_last = self.opponent_bank.x[:, :3].copy()
         models = None
@@ -264,6 +309,37 @@ class Estimator:
         return Prediction(now, dt, own_last, self.own_bank.x[:, :3].copy(),
                           opponent_last, self.opponent_bank.x[:, :3].copy(), models)
 
+    def _predict_fused(self, now: float, dt: float, controls: Mapping[int, Control]
+                       ) -> Prediction:
+        """``predict`` of batched banks, in one compiled call (``_frame_kernels``)."""
+        driven, commands, coasting = [], [], []
+        for k, (robot_id, code) in enumerate(zip(self.own.ids, self.own.state.tolist(),
+                                                 strict=True)):
+            control = controls.get(robot_id)
+            if control is not None and code != LOST:
+                driven.append(k)
+                commands.append((control.v, control.omega))
+            else:
+                coasting.append(k)
+        own, opponents, ball = self.own_bank, self.opponent_bank, self.ball_bank
+        n, k = len(own), len(driven)
+        total = n + len(opponents)
+        last, predicted = np.empty((total, 3)), np.empty((total, 3))
+        trusting = self._trusting and k > 0
+        models = (np.empty(k), np.empty((k, 3)), np.empty((k, 3, 3)), np.empty((k, 3)),
+                  np.empty((k, 3, 3))) if trusting else self._no_models
+        rows = rows_of(driven)
+        import mi20.estimator._frame_kernels as frame_kernels  # compiled on first use
+
+        frame_kernels.predict_frame(
+            own.x, own.P, self.own.trust, rows,
+            np.array(commands, dtype=float).reshape(-1, 2), rows_of(coasting), trusting, dt,
+            self._drive_parameters, self._trust_rates, own._process(dt),
+            own.shape.measurement, opponents.x, opponents.P, ball.x, ball.P,
+            self._ball_model, self._lines, ball._process(dt), last, predicted, models)
+        return Prediction(now, dt, last[:n], predicted[:n], last[n:], predicted[n:],
+                          Models(rows, *models) if trusting else None, (last, predicted))
+
     def _predict_driven(self, rows: np.ndarray, commands: np.ndarray, dt: float) -> Models:
         """Robots with a command, predicted by both models and mixed by their trust: in
         ``full`` mode a correction built on a command is a hypothesis weighed against the
@@ -275,6 +351,10 @@ class Estimator:
 
     def correct(self, prediction: Prediction) -> Corrected:
         """Collision correction of the predictions (robots against robots and walls)."""
+        if self._fused_correct and prediction.both is not None:  # made by _predict_fused
+            own_rows = self.own.active.nonzero()[0]
+            if len(own_rows) + len(self.opponents):
+                return self._correct_fused(prediction, own_rows)
         own_collided = np.zeros(len(self.own), dtype=bool)
         opponents_collided = np.zeros(len(self.opponents), dtype=bool)
         own_rows = self.own.active.nonzero()[0]
@@ -312,18 +392,48 @@ class Estimator:
         return Corrected(own, own_collided, opponents, opponents_collided, result.resolved,
                          result.budget_hit, own_moved, opponents_moved, points)
 
-    def _bodies(self, prediction: Prediction, own_rows: np.ndarray) -> FrameBodies:
-        """The robots taking part in the correction: active own robots, then opponents."""
-        n_own, n_opp = len(own_rows), len(self.opponents)
+    def _correct_fused(self, prediction: Prediction, own_rows: np.ndarray) -> Corrected:
+        """``correct`` of batched banks by the islands solver, in one compiled call
+        (``_frame_kernels``)."""
+        n_own = len(self.own)
+        total = n_own + len(self.opponents)
+        corrected, moved = np.empty((total, 3)), np.empty((total, 3))
+        collided = np.zeros(total, dtype=bool)
+        own, opponents = self.own_bank, self.opponent_bank
+        import mi20.estimator._frame_kernels as frame_kernels
+
+        resolved, budget_hit, hit, kept = frame_kernels.correct_frame(
+            own.x, own.P, own_rows, opponents.x, opponents.P, *prediction.both,
+            self._body_arrays(len(own_rows), len(self.opponents)), self._solver_walls,
+            prediction.dt, self._solver_model, self._solver_limits, self._collision_noise,
+            corrected, collided, moved, self._records)
+        if not hit:
+            return Corrected(prediction.own_predicted, collided[:n_own],
+                             prediction.opponent_predicted, collided[n_own:], int(resolved),
+                             bool(budget_hit))
+        moved[:, 2] = np.arctan2(np.sin(moved[:, 2]), np.cos(moved[:, 2]))
+        points = tuple(map(tuple, self._records[:kept, 3:5].tolist()))
+        return Corrected(corrected[:n_own], collided[:n_own], corrected[n_own:],
+                         collided[n_own:], int(resolved), bool(budget_hit), moved[:n_own],
+                         moved[n_own:], points)
+
+    def _body_arrays(self, n_own: int, n_opp: int) -> tuple[np.ndarray, ...]:
+        """The robots' half sizes, inverse masses and inertias, own ones first: built once
+        for each count of each kind."""
         key = (n_own, n_opp)
-        if key not in self._body_cache:  # sizes and masses, by how many of each kind
+        if key not in self._body_cache:
             box, rows = self.config.robot.box, [self._own_inverse] * n_own \
                 + [self._opponent_inverse] * n_opp
             inverse_ = np.array(rows, dtype=float).reshape(-1, 2)
             self._body_cache[key] = (np.full(n_own + n_opp, box.half_length),
                                      np.full(n_own + n_opp, box.half_width),
                                      inverse_[:, 0].copy(), inverse_[:, 1].copy())
-        half_l, half_w, inv_m, inv_i = self._body_cache[key]
+        return self._body_cache[key]
+
+    def _bodies(self, prediction: Prediction, own_rows: np.ndarray) -> FrameBodies:
+        """The robots taking part in the correction: active own robots, then opponents."""
+        n_own = len(own_rows)
+        half_l, half_w, inv_m, inv_i = self._body_arrays(n_own, len(self.opponents))
         every = n_own == len(self.own)  # the usual case: no own robot lost, no rows to pick
         own_last = prediction.own_last if every else prediction.own_last[own_rows]
         own_pred = prediction.own_predicted if every else prediction.own_predicted[own_rows]
@@ -348,6 +458,65 @@ class Estimator:
             This frame's collision correction: how far it moved each robot.
         """
         own, opponents = _detections(frame.own), _detections(frame.opponents)
+        if self._fused_gating and not frame.own_ids and not self.own.never_seen:
+            result = self._associate_fused(own, opponents, corrected)
+        else:
+            result = self._associate_robots(frame, own, opponents, corrected)
+        if frame.balls:
+            if not len(self.ball_bank) or len(frame.balls) == 1:
+                result.ball = 0
+            else:
+                bx, by = self.ball_bank.x[0, :2]
+                result.ball = min(range(len(frame.balls)), key=lambda k: math.hypot(
+                    frame.balls[k].x - bx, frame.balls[k].y - by))
+        return result
+
+    def _associate_fused(self, own: np.ndarray, opponents: np.ndarray,
+                         corrected: Corrected | None) -> Association:
+        """``associate``'s robots by global gating of batched banks, in one compiled call
+        (two and the inverses in a frame the correction moved a robot): the anonymous
+        detections against the live own robots, then the opponents; lost robots take what
+        is left as in ``_anonymous``."""
+        result = Association(own_detections=own, opponent_detections=opponents)
+        bank, opponent_bank = self.own_bank, self.opponent_bank
+        live = (self.own.state != LOST).nonzero()[0]
+        n_opp, r = len(self.opponents), bank.shape.measurement
+        own_moved = opp_moved = _NO_MOVES
+        hypotheses, s_inv = (False, False), _NO_INVERSES
+        import mi20.estimator._frame_kernels as frame_kernels
+
+        if corrected is not None and corrected.own_moved is not None:
+            own_moved, opp_moved = corrected.own_moved, corrected.opponents_moved
+            covariances = np.empty((len(live) + n_opp, 3, 3))
+            hypotheses = frame_kernels.hypothesis_covariances(
+                bank.P, live, own_moved, opponent_bank.P, opp_moved, r, covariances)
+            if hypotheses[0] or hypotheses[1]:
+                s_inv = inverses(covariances)
+        pairs = np.empty((min(len(live), len(own)) + min(n_opp, len(opponents)), 2),
+                         dtype=np.int64)
+        gate = self._match
+        own_count, count = frame_kernels.associate_frame(
+            bank.x, bank.P, live, self.own.threshold, own, own_moved, opponent_bank.x,
+            opponent_bank.P, self.opponents.threshold, opponents, opp_moved, hypotheses,
+            s_inv, r, gate.chi2_gate, gate.partial, pairs)
+        result.own = list(map(tuple, pairs[:own_count].tolist()))
+        result.opponents = list(map(tuple, pairs[own_count:count].tolist()))
+        if len(live) < len(self.own) and own_count < len(own):  # lost robots: as _anonymous
+            lost = (self.own.state == LOST).nonzero()[0]
+            leftovers = self._unclaimed(own, {k for _, k in result.own}, live)
+            if leftovers:
+                result.own += self._closest_overall(self.own_bank, lost, own, leftovers)
+        if len(result.own) == own_count:
+            result.arrays = (pairs[:own_count], pairs[own_count:count])
+        result.unmatched_own = len(own) - len(result.own)
+        if count - own_count < len(opponents):
+            taken = set(pairs[own_count:count, 1].tolist())
+            result.new_opponents = [k for k in range(len(opponents)) if k not in taken]
+        return result
+
+    def _associate_robots(self, frame: VisionFrame, own: np.ndarray, opponents: np.ndarray,
+                          corrected: Corrected | None) -> Association:
+        """``associate``'s robots, by the configured gating, labels and all."""
         result = Association(own_detections=own, opponent_detections=opponents)
         if frame.own_ids:
             labelled = self._labelled(frame.own_ids, own)
@@ -365,13 +534,6 @@ class Estimator:
         if len(result.opponents) < len(opponents):
             taken = {k for _, k in result.opponents}
             result.new_opponents = [k for k in range(len(opponents)) if k not in taken]
-        if frame.balls:
-            if not len(self.ball_bank) or len(frame.balls) == 1:
-                result.ball = 0
-            else:
-                bx, by = self.ball_bank.x[0, :2]
-                result.ball = min(range(len(frame.balls)), key=lambda k: math.hypot(
-                    frame.balls[k].x - bx, frame.balls[k].y - by))
         return result
 
     def _labelled(self, ids: tuple[int | None, ...], detections: np.ndarray) -> Pairs:
@@ -473,6 +635,8 @@ class Estimator:
             The opponent rows kept, and how many tracks were born.
         """
         now = frame.timestamp
+        if self._fused:
+            return self._update_fused(frame, association, models)
         gating, tracking = self.config.gating, self.config.tracking
         matched = dict(association.own)
         order = sorted(matched)
@@ -494,6 +658,55 @@ class Estimator:
                 self.ball_bank.update(_BALL_ROW, np.array([[seen.x, seen.y]]))
         return updated
 
+    def _update_fused(self, frame: VisionFrame, association: Association,
+                      models: Models | None) -> Updated:
+        """``update`` of batched banks, in one compiled call (``_frame_kernels``); tracks
+        dropped and born, and a first ball, after it."""
+        now = frame.timestamp
+        own, opponents, ball = self.own_bank, self.opponent_bank, self.ball_bank
+        tracks, opponent_tracks = self.own, self.opponents
+        ball_z = _NO_BALL
+        seen = None if association.ball is None else frame.balls[association.ball]
+        if seen is not None and len(ball):
+            ball_z = np.array([[seen.x, seen.y]])
+        kept = np.empty(len(opponent_tracks), dtype=np.int64)
+        tracking = self.config.tracking
+        import mi20.estimator._frame_kernels as frame_kernels
+
+        own_pairs, opponent_pairs = association.arrays or (_pairs(association.own),
+                                                           _pairs(association.opponents))
+        count = frame_kernels.update_frame(
+            own.x, own.P, own_pairs, association.own_detections,
+            own.shape.measurement, (tracks.state, tracks.last_seen, tracks.threshold),
+            tracking.lost_after, tracks.trust,
+            self._no_models if models is None else (models.prior, models.drive,
+                                                    models.drive_s, models.constant,
+                                                    models.constant_s),
+            _BALL_ROW[:0] if models is None else models.rows, self._trust_bounds,
+            opponents.x, opponents.P, opponent_pairs,
+            association.opponent_detections, (opponent_tracks.state,
+                                              opponent_tracks.last_seen,
+                                              opponent_tracks.threshold),
+            tracking.opponent_timeout, ball.x, ball.P, ball_z, ball.shape.measurement, now,
+            self._gate_growth, kept)
+        kept = kept[:count]
+        if count < len(opponent_tracks):
+            opponents.keep(kept)
+            opponent_tracks.keep(kept)
+        self._born(frame, association, now)
+        self.ball_seen = seen is not None
+        if seen is not None and not len(ball):
+            ball.add(np.array([seen.x, seen.y]))
+        return Updated(kept, len(association.new_opponents))
+
+    def _born(self, frame: VisionFrame, association: Association, now: float) -> None:
+        """A new opponent track for each detection no track took."""
+        for k in association.new_opponents:
+            pose = frame.opponents[k]
+            self.opponent_bank.add(np.array([pose.x, pose.y, pose.theta]))
+            self.opponents.add(self._next_opponent, self.config.gating.threshold, now)
+            self._next_opponent += 1
+
     def _update_opponents(self, frame: VisionFrame, association: Association,
                           now: float) -> Updated:
         """The opponents' update: matched tracks measured, stale ones dropped, new born."""
@@ -508,11 +721,7 @@ class Estimator:
         if len(kept) < len(tracks):
             self.opponent_bank.keep(kept)
             tracks.keep(kept)
-        for k in association.new_opponents:
-            pose = frame.opponents[k]
-            self.opponent_bank.add(np.array([pose.x, pose.y, pose.theta]))
-            tracks.add(self._next_opponent, gating.threshold, now)
-            self._next_opponent += 1
+        self._born(frame, association, now)
         return Updated(kept, len(association.new_opponents))
 
     def world_state(self, frame: VisionFrame, prediction: Prediction, corrected: Corrected,
@@ -531,17 +740,14 @@ class Estimator:
             predicted, poses, collided = predicted[kept], poses[kept], collided[kept]
         opponents = _report(self.opponents, self.opponent_bank.x, predicted, poses, collided,
                             fresh_from=len(kept))
-        return WorldState(
-            timestamp=frame.timestamp,
-            frame_number=frame.frame_number,
-            own=own,
-            opponents=opponents,
-            ball=ball,
-            contacts=corrected.contacts,
-            unmatched_own=association.unmatched_own,
-            budget_hit=corrected.budget_hit,
-            contact_points=corrected.points,
-        )
+        return _world(frame.timestamp, frame.frame_number, own, opponents, ball,
+                      corrected.contacts, association.unmatched_own, corrected.budget_hit,
+                      corrected.points)
+
+
+def _pairs(pairs: Pairs) -> np.ndarray:
+    """(row, detection) pairs as an array (k, 2), sorted by row."""
+    return np.array(sorted(pairs), dtype=np.int64).reshape(-1, 2) if pairs else _NO_PAIRS
 
 
 def _detections(poses: Sequence[Pose]) -> np.ndarray:
@@ -552,27 +758,51 @@ def _detections(poses: Sequence[Pose]) -> np.ndarray:
 def _report(tracks: Tracks, states: np.ndarray, predicted: np.ndarray, corrected: np.ndarray,
             collided: np.ndarray, fresh_from: int | None = None) -> tuple[RobotState, ...]:
     """Every track's state for the world state; tracks from ``fresh_from`` on were born this
-    frame: they have no prediction, their detection stands for it."""
+    frame: they have no prediction, their detection stands for it. The objects are built
+    as ``_pose``, ``_velocity`` and ``_robot`` build them, written out in the loop (a call
+    each would cost a world state of 5v5 some 40 calls)."""
     out = []
     fresh_from = len(tracks) if fresh_from is None else fresh_from
     rows, before, after = states.tolist(), predicted.tolist(), corrected.tolist()
     hit = collided.tolist()
+    new, pose_x, pose_y, pose_theta = _new, _pose_x, _pose_y, _pose_theta
     for k, (track_id, code) in enumerate(zip(tracks.ids, tracks.state.tolist(), strict=True)):
         x, y, theta, vx, vy, omega = rows[k]
-        pose = _pose(x, y, theta)
+        pose = new(Pose)
+        pose_x(pose, x)
+        pose_y(pose, y)
+        pose_theta(pose, theta)
+        velocity = new(Velocity)
+        _vel_x(velocity, vx)
+        _vel_y(velocity, vy)
+        _vel_omega(velocity, omega)
         if k >= fresh_from:
-            out.append(_robot(track_id, pose, _velocity(vx, vy, omega), VISIBILITY[code],
-                              False, pose, pose))
-            continue
-        px, py, ptheta = before[k]
-        predicted_pose = _pose(px, py, ptheta)
-        if hit[k]:
-            cx, cy, ctheta = after[k]
-            corrected_pose = _pose(cx, cy, ctheta)
+            collided_k, predicted_pose = False, pose
+            corrected_pose = pose
         else:
-            corrected_pose = predicted_pose
-        out.append(_robot(track_id, pose, _velocity(vx, vy, omega), VISIBILITY[code],
-                          hit[k], predicted_pose, corrected_pose))
+            collided_k = hit[k]
+            px, py, ptheta = before[k]
+            predicted_pose = new(Pose)
+            pose_x(predicted_pose, px)
+            pose_y(predicted_pose, py)
+            pose_theta(predicted_pose, ptheta)
+            if collided_k:
+                cx, cy, ctheta = after[k]
+                corrected_pose = new(Pose)
+                pose_x(corrected_pose, cx)
+                pose_y(corrected_pose, cy)
+                pose_theta(corrected_pose, ctheta)
+            else:
+                corrected_pose = predicted_pose
+        state = new(RobotState)
+        _state_id(state, track_id)
+        _state_pose(state, pose)
+        _state_velocity(state, velocity)
+        _state_visibility(state, VISIBILITY[code])
+        _state_collided(state, collided_k)
+        _state_predicted(state, predicted_pose)
+        _state_corrected(state, corrected_pose)
+        out.append(state)
     return tuple(out)
 
 
@@ -587,6 +817,7 @@ _vel_x, _vel_y, _vel_omega = Velocity.vx.__set__, Velocity.vy.__set__, Velocity.
 (_state_id, _state_pose, _state_velocity, _state_visibility, _state_collided, _state_predicted,
  _state_corrected) = (getattr(RobotState, name).__set__ for name in (
     "id", "pose", "velocity", "visibility", "collided", "predicted", "corrected"))
+_WORLD_SLOTS = tuple(getattr(WorldState, name).__set__ for name in WorldState.__slots__)
 
 
 def _pose(x: float, y: float, theta: float) -> Pose:
@@ -619,3 +850,27 @@ def _robot(robot_id: int, pose: Pose, velocity: Velocity, visibility: Visibility
     _state_predicted(state, predicted)
     _state_corrected(state, corrected)
     return state
+
+
+def _world(timestamp: float, frame_number: int, own: tuple[RobotState, ...],
+           opponents: tuple[RobotState, ...], ball: BallState | None, contacts: int,
+           unmatched_own: int, budget_hit: bool,
+           contact_points: tuple[tuple[float, float], ...]) -> WorldState:
+    """``WorldState(...)`` of these fields (the others at their defaults), built by its
+    slots."""
+    (set_time, set_number, set_own, set_opponents, set_ball, set_contacts, set_unmatched,
+     set_received, set_budget, set_ahead, set_points, set_doubt) = _WORLD_SLOTS
+    world = _new(WorldState)
+    set_time(world, timestamp)
+    set_number(world, frame_number)
+    set_own(world, own)
+    set_opponents(world, opponents)
+    set_ball(world, ball)
+    set_contacts(world, contacts)
+    set_unmatched(world, unmatched_own)
+    set_received(world, None)
+    set_budget(world, budget_hit)
+    set_ahead(world, None)
+    set_points(world, contact_points)
+    set_doubt(world, ())
+    return world
