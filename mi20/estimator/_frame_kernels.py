@@ -284,11 +284,10 @@ def hypothesis_covariances(own_p, own_rows, own_moved, opp_p, opp_moved, r, out)
 
 
 @njit(cache=True)
-def gate_kind(x, p, rows, r, detections, thresholds, chi2, moved, s_inv, hypotheses, partial,
-              out, at):
-    """``gating.GlobalGating`` for the given rows of one bank: costs, the optimal assignment
-    and its admissible pairs, written as (row, detection) into ``out`` from ``at`` on; the
-    index after the last.
+def gate_kind(x, p, rows, r, detections, thresholds, chi2, moved, s_inv, hypotheses, partial):
+    """``gating.GlobalGating``'s costs for the given rows of one bank: the costs, the
+    inadmissible pairs priced out, and which pairs are admissible, for
+    ``gating.assign_gated`` (scipy's assignment) to take.
 
     ``hypotheses`` says the correction moved one of these robots: the costs are then
     ``hypothesis_gate_costs`` on ``moved`` and ``s_inv`` (the inverses of
@@ -296,7 +295,7 @@ def gate_kind(x, p, rows, r, detections, thresholds, chi2, moved, s_inv, hypothe
     """
     k, m = rows.shape[0], detections.shape[0]
     if k == 0 or m == 0:
-        return at
+        return np.zeros((k, m)), np.zeros((k, m), dtype=np.bool_)
     threshold = np.empty(k)
     for i in range(k):
         threshold[i] = thresholds[rows[i]]
@@ -306,32 +305,24 @@ def gate_kind(x, p, rows, r, detections, thresholds, chi2, moved, s_inv, hypothe
             for j in range(3):
                 z_hat[i, j] = x[rows[i], j]
                 step[i, j] = moved[rows[i], j]
-        costs, admissible = gating_kernels.hypothesis_gate_costs(
+        return gating_kernels.hypothesis_gate_costs(
             z_hat, step, s_inv, detections, threshold, chi2, partial)
-    else:
-        costs, admissible = bank_kernels.gate_rows(x, p, rows, r, detections, threshold, chi2)
-    pairs = gating_kernels.assignment(costs)
-    for q in range(pairs.shape[0]):
-        i, j = pairs[q, 0], pairs[q, 1]
-        if admissible[i, j]:
-            out[at, 0], out[at, 1] = rows[i], j
-            at += 1
-    return at
+    return bank_kernels.gate_rows(x, p, rows, r, detections, threshold, chi2)
 
 
 @njit(cache=True)
 def associate_frame(own_x, own_p, own_rows, own_thresholds, own_z, own_moved, opp_x, opp_p,
-                    opp_thresholds, opp_z, opp_moved, hypotheses, s_inv, r, chi2, partial,
-                    out):
-    """``gate_kind`` for the own rows given, then for every opponent row, into ``out``:
-    how many pairs are own robots', and how many there are.
+                    opp_thresholds, opp_z, opp_moved, hypotheses, s_inv, r, chi2, partial):
+    """``gate_kind`` for the own rows given, then for every opponent row: the own robots'
+    costs and admissible pairs, then the opponents'.
 
     ``hypotheses`` (two bools) and ``s_inv`` (k_own + n_opp, 3, 3) are those of
     ``hypothesis_covariances``, the inverses taken.
     """
     k = own_rows.shape[0]
-    own_pairs = gate_kind(own_x, own_p, own_rows, r, own_z, own_thresholds, chi2, own_moved,
-                          s_inv[:k], hypotheses[0], partial, out, 0)
-    total = gate_kind(opp_x, opp_p, np.arange(opp_x.shape[0]), r, opp_z, opp_thresholds, chi2,
-                      opp_moved, s_inv[k:], hypotheses[1], partial, out, own_pairs)
-    return own_pairs, total
+    own_costs, own_admissible = gate_kind(own_x, own_p, own_rows, r, own_z, own_thresholds,
+                                          chi2, own_moved, s_inv[:k], hypotheses[0], partial)
+    opp_costs, opp_admissible = gate_kind(opp_x, opp_p, np.arange(opp_x.shape[0]), r, opp_z,
+                                          opp_thresholds, chi2, opp_moved, s_inv[k:],
+                                          hypotheses[1], partial)
+    return own_costs, own_admissible, opp_costs, opp_admissible

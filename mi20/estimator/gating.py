@@ -219,12 +219,10 @@ def global_assignment(costs: np.ndarray, admissible: np.ndarray) -> Pairs:
 
 
 def _assigned(bounded: np.ndarray, admissible: np.ndarray) -> Pairs:
-    """The optimal assignment of costs that already price inadmissible pairs out
-    (``_gating_kernels.assignment``: scipy's ``linear_sum_assignment``, compiled)."""
-    import mi20.estimator._gating_kernels as gating_kernels
+    """The optimal assignment of costs that already price inadmissible pairs out."""
+    from scipy.optimize import linear_sum_assignment  # here: see GatingConfig.gate
 
-    pairs = gating_kernels.assignment(np.ascontiguousarray(bounded, dtype=float))
-    rows, cols = pairs[:, 0], pairs[:, 1]
+    rows, cols = linear_sum_assignment(bounded)
     keep = admissible[rows, cols]
     return list(zip(rows[keep].tolist(), cols[keep].tolist(), strict=True))
 
@@ -232,6 +230,21 @@ def _assigned(bounded: np.ndarray, admissible: np.ndarray) -> Pairs:
 def assign_gated(costs: np.ndarray, admissible: np.ndarray) -> Pairs:
     """``global_assignment`` of costs from ``gate_costs``, inadmissible pairs priced out."""
     return _assigned(costs, admissible) if costs.size else []
+
+
+def assigned_rows(costs: np.ndarray, admissible: np.ndarray, rows: np.ndarray) -> np.ndarray:
+    """``assign_gated`` as an array (p, 2) of (``rows[i]``, detection) pairs, rows ascending:
+    scipy's assignment of costs from the fused gating kernels, for the update kernels."""
+    if not costs.size:
+        return _NO_PAIRS
+    from scipy.optimize import linear_sum_assignment  # here: see GatingConfig.gate
+
+    chosen, detections = linear_sum_assignment(costs)
+    keep = admissible[chosen, detections]
+    return np.stack((rows[chosen[keep]], detections[keep]), axis=1)
+
+
+_NO_PAIRS = np.zeros((0, 2), dtype=np.int64)
 
 
 def distances(predicted: np.ndarray, measured: np.ndarray) -> np.ndarray:

@@ -33,6 +33,7 @@ from mi20.estimator.banks import BatchedBank, FilterBank, Shape, make_bank, rows
 from mi20.estimator.gating import (
     GlobalGating,
     Pairs,
+    assigned_rows,
     distances,
     gating_for,
     global_assignment,
@@ -492,25 +493,26 @@ class Estimator:
                 bank.P, live, own_moved, opponent_bank.P, opp_moved, r, covariances)
             if hypotheses[0] or hypotheses[1]:
                 s_inv = inverses(covariances)
-        pairs = np.empty((min(len(live), len(own)) + min(n_opp, len(opponents)), 2),
-                         dtype=np.int64)
         gate = self._match
-        own_count, count = frame_kernels.associate_frame(
+        own_costs, own_admissible, opp_costs, opp_admissible = frame_kernels.associate_frame(
             bank.x, bank.P, live, self.own.threshold, own, own_moved, opponent_bank.x,
             opponent_bank.P, self.opponents.threshold, opponents, opp_moved, hypotheses,
-            s_inv, r, gate.chi2_gate, gate.partial, pairs)
-        result.own = list(map(tuple, pairs[:own_count].tolist()))
-        result.opponents = list(map(tuple, pairs[own_count:count].tolist()))
+            s_inv, r, gate.chi2_gate, gate.partial)
+        own_pairs = assigned_rows(own_costs, own_admissible, live)
+        opponent_pairs = assigned_rows(opp_costs, opp_admissible, np.arange(n_opp))
+        own_count, count = len(own_pairs), len(own_pairs) + len(opponent_pairs)
+        result.own = list(map(tuple, own_pairs.tolist()))
+        result.opponents = list(map(tuple, opponent_pairs.tolist()))
         if len(live) < len(self.own) and own_count < len(own):  # lost robots: as _anonymous
             lost = (self.own.state == LOST).nonzero()[0]
             leftovers = self._unclaimed(own, {k for _, k in result.own}, live)
             if leftovers:
                 result.own += self._closest_overall(self.own_bank, lost, own, leftovers)
         if len(result.own) == own_count:
-            result.arrays = (pairs[:own_count], pairs[own_count:count])
+            result.arrays = (own_pairs, opponent_pairs)
         result.unmatched_own = len(own) - len(result.own)
         if count - own_count < len(opponents):
-            taken = set(pairs[own_count:count, 1].tolist())
+            taken = set(opponent_pairs[:, 1].tolist())
             result.new_opponents = [k for k in range(len(opponents)) if k not in taken]
         return result
 

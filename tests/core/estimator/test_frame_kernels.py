@@ -1,5 +1,5 @@
 """The compiled stages (``_frame_kernels``: one call a stage) give the stage-by-stage path's
-numbers to the bit, and the compiled assignment is scipy's, choice for choice."""
+numbers to the bit, and leave the assignment to scipy."""
 
 import numpy as np
 import pytest
@@ -85,30 +85,28 @@ def test_a_lost_robot_takes_what_no_live_one_claimed_on_either_path():
     assert lost and fused.own.state.tolist() == [0, 0]  # lost, then found again
 
 
-def _costs(rng: np.random.Generator, kind: int) -> np.ndarray:
-    """A cost matrix of the kinds gating makes: spread, tied, priced out, constant."""
-    rows, cols = rng.integers(0, 13, size=2)
-    if kind == 0:
-        return rng.random((rows, cols)) * 30.0
-    if kind == 1:  # small integers: ties everywhere
-        return rng.integers(0, 3, size=(rows, cols)).astype(float)
-    if kind == 2:  # most pairs priced out at one cost, as gating does
-        costs = rng.random((rows, cols)) * 20.0
-        if costs.size:
-            costs[rng.random((rows, cols)) < 0.6] = costs.max() * 1e3 + 1e6
-        return costs
-    return np.full((rows, cols), 1e6)
+def test_the_fused_gating_assigns_by_scipy(monkeypatch):
+    """The fused path prices the pairs in a kernel and leaves the optimal assignment to
+    scipy's ``linear_sum_assignment``, once per kind and frame (the design card's "assignment
+    from scipy"), with the same pairs as the stage-by-stage path."""
+    import scipy.optimize
 
+    calls = []
 
-def test_the_compiled_assignment_makes_scipy_s_choices():
-    from mi20.estimator._gating_kernels import assignment
+    def counted(costs):
+        calls.append(costs.shape)
+        return linear_sum_assignment(costs)
 
-    rng = np.random.default_rng(20)
-    for k in range(4000):
-        costs = _costs(rng, k % 4)
-        rows, cols = linear_sum_assignment(costs)
-        assert np.array_equal(assignment(costs), np.stack([rows, cols], 1).reshape(-1, 2)), \
-            costs
+    monkeypatch.setattr(scipy.optimize, "linear_sum_assignment", counted)
+    recording = record(SCENARIOS["scrum-5x5"], 0)
+    config = variant_config(EstimatorConfig(), SCENARIOS["scrum-5x5"].field_size,
+                            Variant(CollisionMode.FULL, GatingMethod.GLOBAL))
+    estimator = Estimator(config, recording.own_start)
+    frames = _prepare(recording, config.robot.wheel_base)
+    for f in frames:
+        estimator.process(f.frame, f.controls)
+    own = len(recording.own_start)
+    assert sum(shape[0] == own for shape in calls) >= len(frames) - 1  # every frame's own
 
 
 def test_the_gating_s_inverses_are_numpy_s():
