@@ -95,18 +95,19 @@ class Camera:
         ball = sim.ball()
         # the noise is drawn for every robot whether or not the frame is dropped or the robot
         # missed (the shuffles that follow do depend on that); all modes share one recording
-        dropped = self.rng.random() < self.config.drop_rate
-        noisy = [(r, self._noisy(r.pose), self.rng.random() < self.config.miss_rate)
-                 for r in truth]
-        ball_noise = self.rng.normal(0.0, self.config.position_noise, 2)
-        ball_missed = self.rng.random() < self.config.miss_rate
+        rng, miss_rate = self.rng, self.config.miss_rate
+        dropped = rng.random() < self.config.drop_rate
+        noisy = [(r, self._noisy(r.pose), rng.random() < miss_rate) for r in truth]
+        ball_noise = rng.normal(0.0, self.config.position_noise, 2)
+        ball_missed = rng.random() < miss_rate
         if dropped:
             return None
         own = [(r.id, pose) for r, pose, missed in noisy if r.team is Team.OWN and not missed]
         opponents = [(r.id, pose) for r, pose, missed in noisy
                      if r.team is Team.OPPONENT and not missed]
-        own = [own[k] for k in self.rng.permutation(len(own))]
-        opponents = [opponents[k] for k in self.rng.permutation(len(opponents))]
+        # in place, the same draws and order as ``[own[k] for k in rng.permutation(n)]``
+        rng.shuffle(own)
+        rng.shuffle(opponents)
         balls = ()
         if ball is not None and not ball_missed:
             balls = (BallDetection(ball.x + ball_noise[0], ball.y + ball_noise[1]),)
@@ -121,9 +122,11 @@ class Camera:
                            tuple(i for i, _ in own), tuple(i for i, _ in opponents))
 
     def _noisy(self, pose: Pose) -> Pose:
-        """``pose`` as detected: position and heading noise added, the heading wrapped."""
+        """``pose`` as detected: position and heading noise added, the heading wrapped. The
+        three standard normals are those ``normal(0, sigma)`` drew one call each (x and y,
+        then the heading), scaled as it scales them."""
         cfg = self.config
-        dx, dy = self.rng.normal(0.0, cfg.position_noise, 2)
-        return Pose(pose.x + dx, pose.y + dy,
-                    math.remainder(pose.theta + self.rng.normal(0.0, cfg.heading_noise),
-                                   math.tau))
+        x, y, heading = self.rng.standard_normal(3).tolist()
+        position = cfg.position_noise
+        return Pose(pose.x + position * x, pose.y + position * y,
+                    math.remainder(pose.theta + cfg.heading_noise * heading, math.tau))

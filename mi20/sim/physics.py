@@ -11,6 +11,7 @@ from dataclasses import dataclass, field
 from enum import StrEnum
 
 import pymunk
+from pymunk._chipmunk import lib as _chipmunk
 
 from mi20.checks import require_positive
 from mi20.field import Field
@@ -18,12 +19,18 @@ from mi20.geometry import MIROSOT_WHEEL_BASE, Pose, Velocity, wrap_angle
 
 #: Gravity on the floor, for friction forces (m/s^2).
 GRAVITY = 9.81
-# pymunk's body properties, called directly: every attribute set on a body otherwise goes
-# through pymunk's typing mixin first, and the motors set two on every robot 600 times a
-# second
-_ANGLE = pymunk.Body.angle.fget
-_SET_VELOCITY = pymunk.Body.velocity.fset
-_SET_ANGULAR_VELOCITY = pymunk.Body.angular_velocity.fset
+# Chipmunk's C functions behind pymunk's properties, called directly on the bodies' handles:
+# the motors set two values on every robot 600 times a second, the space steps 1200 times,
+# and each property or ``Space.step`` costs a Python call (and a Vec2d) around the same C
+# call (docs/notes/simulation.md, "Step rates")
+_GET_ANGLE = _chipmunk.cpBodyGetAngle
+_SET_VELOCITY = _chipmunk.cpBodySetVelocity
+_SET_ANGULAR_VELOCITY = _chipmunk.cpBodySetAngularVelocity
+_GET_POSITION = _chipmunk.cpBodyGetPosition
+_GET_VELOCITY = _chipmunk.cpBodyGetVelocity
+_GET_ANGULAR_VELOCITY = _chipmunk.cpBodyGetAngularVelocity
+_ARBITER_COUNT = _chipmunk.cpArbiterGetCount
+_SPACE_STEP = _chipmunk.cpSpaceStep
 
 
 class Team(StrEnum):
@@ -147,9 +154,11 @@ class _Robot:
     turn: float = 0.0  # 1 / wheel base
     left: float = 0.0  # wheel speeds now (m/s)
     right: float = 0.0
-    command: tuple[float, float] = (0.0, 0.0)  # the one the wheels act on
+    command: tuple[float, float] = (0.0, 0.0)  # the one the wheels act on, within top speed
     resting: bool = False  # wheels and ground body at exactly zero: nothing to drive
     pending: deque[tuple[float, tuple[float, float]]] = field(default_factory=deque)
+    body_c: object = None  # the bodies' Chipmunk handles, for its functions
+    ground_c: object = None
 
 
 class SimField:
@@ -195,6 +204,8 @@ class SimField:
             self._add_robot(Team.OWN, robot_id, pose)
         for robot_id, pose in (opponents or {}).items():
             self._add_robot(Team.OPPONENT, robot_id, pose)
+        self._order = sorted(self._robots.items())  # own robots first, by id
+        self._by_shape = {robot.shape: key for key, robot in self._robots.items()}
         self._ball = self._add_ball(*ball) if ball is not None else None
 
     # -- building -----------------------------------------------------------------------
@@ -229,7 +240,8 @@ class SimField:
         lag = -math.expm1(-self.step_length * self.config.control_steps
                           / cfg.motor_time_constant)
         self._robots[(team, robot_id)] = _Robot(team, robot_id, cfg, body, ground, shape, lag,
-                                                cfg.top_speed, 1.0 / cfg.wheel_base)
+                                                cfg.top_speed, 1.0 / cfg.wheel_base,
+                                                body_c=body._body, ground_c=ground._body)
 
     def _add_ball(self, x: float, y: float) -> pymunk.Body:
         """The ball, held back by a pivot to the still floor as strong as its rolling
@@ -249,7 +261,10 @@ class SimField:
         """Set a robot's wheel velocity command (m/s), as the radio would; its wheels act on
         it after the robot's command delay."""
         robot = self._robots[(Team(team), robot_id)]
-        wheels = (float(v_left), float(v_right))
+        top = robot.top_speed  # clamped here once, not at each of the motors' updates
+        left, right = float(v_left), float(v_right)
+        wheels = (top if left > top else -top if left < -top else left,
+                  top if right > top else -top if right < -top else right)
         if robot.config.command_delay <= 0.0:
             robot.command = wheels
         else:
@@ -279,13 +294,23 @@ class SimField:
 
     def advance(self, duration: float) -> None:
         """Run the physics for ``duration`` seconds in fixed steps (the last one whole)."""
-        steps = max(0, round(duration / self.step_length))
-        for _ in range(steps):
-            if self._steps % self.config.control_steps == 0:
-                self._drive(self.step_length * self.config.control_steps)
-            self.space.step(self.step_length)
+        length, every = self.step_length, self.config.control_steps
+        space, handle = self.space, self.space._space
+        # pymunk's own step does what its Python side has queued (the checks of new bodies);
+        # after that, each step is Chipmunk's alone (the space is not threaded), called on
+        # the space's handle
+        queued = bool(space._bodies_to_check or space._add_later or space._remove_later
+                      or space._post_step_callbacks)
+        for _ in range(max(0, round(duration / length))):
+            if self._steps % every == 0:
+                self._drive(length * every)
+            if queued:
+                space.step(length)
+                queued = False
+            else:
+                _SPACE_STEP(handle, length)
             self._steps += 1
-            self.time += self.step_length
+            self.time += length
 
     def _drive(self, span: float) -> None:
         """The motors follow their commands (the wheels close ``lag`` of the way in
@@ -299,27 +324,24 @@ class SimField:
                 robot.command = pending.popleft()[1]
             if robot.resting and robot.command == (0.0, 0.0):
                 continue  # standing still (an idle opponent): setting zeros again is a no-op
-            top = robot.top_speed
             left, right = robot.command
-            left = top if left > top else -top if left < -top else left
-            right = top if right > top else -top if right < -top else right
             robot.left = wheel_l = robot.left + (left - robot.left) * robot.lag
             robot.right = wheel_r = robot.right + (right - robot.right) * robot.lag
             forward = (wheel_l + wheel_r) / 2
-            angle = _ANGLE(robot.body)
-            _SET_VELOCITY(robot.ground, (cos(angle) * forward, sin(angle) * forward))
-            _SET_ANGULAR_VELOCITY(robot.ground, (wheel_r - wheel_l) * robot.turn)
+            angle = _GET_ANGLE(robot.body_c)
+            _SET_VELOCITY(robot.ground_c, (cos(angle) * forward, sin(angle) * forward))
+            _SET_ANGULAR_VELOCITY(robot.ground_c, (wheel_r - wheel_l) * robot.turn)
             robot.resting = wheel_l == 0.0 and wheel_r == 0.0
 
     # -- what is true -------------------------------------------------------------------
     def robots(self) -> list[RobotTruth]:
         """Every robot's true pose and velocity, own robots first, by id."""
         out = []
-        for (team, robot_id), robot in sorted(self._robots.items()):
-            b = robot.body
-            out.append(RobotTruth(team, robot_id,
-                                  Pose(b.position.x, b.position.y, wrap_angle(b.angle)),
-                                  Velocity(b.velocity.x, b.velocity.y, b.angular_velocity)))
+        for (team, robot_id), robot in self._order:
+            b = robot.body_c
+            p, v = _GET_POSITION(b), _GET_VELOCITY(b)
+            out.append(RobotTruth(team, robot_id, Pose(p.x, p.y, wrap_angle(_GET_ANGLE(b))),
+                                  Velocity(v.x, v.y, _GET_ANGULAR_VELOCITY(b))))
         return out
 
     def ball(self) -> BallTruth | None:
@@ -331,13 +353,14 @@ class SimField:
 
     def contacts(self) -> set[tuple[tuple[Team, int], tuple[Team, int]]]:
         """Pairs of robots touching each other now (from pymunk's arbiters)."""
-        by_body = {robot.body: key for key, robot in self._robots.items()}
-        pairs = set()
+        by_shape, pairs = self._by_shape, set()
+
+        def note(arbiter: pymunk.Arbiter, key: tuple[Team, int], shape: pymunk.Shape) -> None:
+            a, b = arbiter.shapes
+            other = by_shape.get(b if a is shape else a)
+            if other is not None and _ARBITER_COUNT(arbiter._arbiter):
+                pairs.add(tuple(sorted((key, other))))
+
         for key, robot in self._robots.items():
-            def note(arbiter: pymunk.Arbiter, key=key) -> None:
-                a, b = arbiter.shapes
-                other = by_body.get(b.body if a.body is self._robots[key].body else a.body)
-                if other is not None and arbiter.contact_point_set.points:
-                    pairs.add(tuple(sorted((key, other))))
-            robot.body.each_arbiter(note)
+            robot.body.each_arbiter(note, key, robot.shape)
         return pairs
