@@ -18,7 +18,7 @@ from mi20.estimator.motion import Control
 from mi20.estimator.settings import EstimatorConfig, FieldConfig
 from mi20.evaluation import criterion
 from mi20.evaluation.base import Verdict
-from mi20.evaluation.swaps import swapped_ids
+from mi20.evaluation.swaps import nearest, truth_points
 from mi20.geometry import Pose
 from mi20.sim.physics import Team
 from mi20.sim.recording import Recording, record
@@ -84,8 +84,9 @@ def variant_config(base: EstimatorConfig, field_size: str, variant: Variant) -> 
 @dataclass(frozen=True, slots=True)
 class _Frame:
     """What the evaluation needs of one recorded frame, the same in every variant: the
-    controls as the estimator's wheel base turns the commands into them, the true poses,
-    which own robots touch another, and each seen robot's detection and true speed."""
+    controls as the estimator's wheel base turns the commands into them, the true poses
+    (and as the swap test searches them), which own robots touch another, and each seen
+    robot's detection and true speed."""
 
     frame: VisionFrame
     controls: dict[int, Control]
@@ -93,6 +94,7 @@ class _Frame:
     touching: frozenset[int]
     seen: dict[int, tuple[float, float, float, bool]]  # id: (detected x, y, true speed,
     # touching another): what a frame's errors need, looked up once per robot
+    points: list[tuple[int, float, float]]  # ``swaps.truth_points(truth)``
 
 
 def _prepare(recording: Recording, wheel_base: float) -> list[_Frame]:
@@ -107,18 +109,18 @@ def _prepare(recording: Recording, wheel_base: float) -> list[_Frame]:
         for rid, p in zip(camera.own_ids, camera.frame.own, strict=True):
             v = truth[rid].velocity
             seen[rid] = (p.x, p.y, math.hypot(v.vx, v.vy), rid in touching)
+        poses = {rid: r.pose for rid, r in truth.items()}
         out.append(_Frame(
             camera.frame,
             {rid: Control.from_wheels(w.left, w.right, wheel_base)
              for rid, w in recorded.wheels.items()},
-            {rid: r.pose for rid, r in truth.items()},
-            touching, seen))
+            poses, touching, seen, truth_points(poses)))
     return out
 
 
 def evaluate(recording: Recording, variant: Variant, base: EstimatorConfig,
              keep_trace: bool = False, clock: Clock | None = None,
-             prepared: list[_Frame] | None = None) -> RunResult:
+             prepared: list[_Frame] | None = None, world: dict | None = None) -> RunResult:
     """Run the estimator over a recording; count swaps and collect positional errors.
 
     Parameters
@@ -135,6 +137,8 @@ def evaluate(recording: Recording, variant: Variant, base: EstimatorConfig,
         A clock in ns: each frame's correction is timed and the slowest kept.
     prepared : list of _Frame, optional
         ``_prepare(recording, base.robot.wheel_base)``, when made once for all variants.
+    world : dict, optional
+        ``recording.world.as_dict()``, likewise.
 
     Returns
     -------
@@ -153,10 +157,12 @@ def evaluate(recording: Recording, variant: Variant, base: EstimatorConfig,
         result = estimator.process(f.frame, f.controls, clock)
         if clock is not None:
             worst_correct = max(worst_correct, result.stage_ns[1])
-        number, seen_now, estimate = f.frame.frame_number, f.seen, {}
+        number, seen_now, points, swapped = f.frame.frame_number, f.seen, f.points, False
         for robot in result.world.own:
             rid = robot.id
-            estimate[rid] = robot.pose
+            if not swapped and points:  # the swap test (``swaps.swapped_ids``) in this pass
+                pose = robot.pose
+                swapped = nearest(points, pose.x, pose.y) != rid
             seen = seen_now.get(rid)
             if seen is None:
                 continue  # missed by the camera: no measurement to compare with
@@ -166,7 +172,7 @@ def evaluate(recording: Recording, variant: Variant, base: EstimatorConfig,
             p, c = robot.predicted, robot.corrected
             errors[rid].append((number, hypot(x - p.x, y - p.y), hypot(x - c.x, y - c.y),
                                 touching, speed))
-        if swapped_ids(f.truth, estimate):
+        if swapped:
             swaps += 1
             estimator.reidentify(f.truth)
     collisions, typical = [], []
@@ -179,7 +185,7 @@ def evaluate(recording: Recording, variant: Variant, base: EstimatorConfig,
     return RunResult(recording.scenario, recording.seed, variant, swaps, tuple(collisions),
                      tuple(typical), trace, lost_while_seen,
                      worst_correct / 1e6 if clock is not None else math.nan,
-                     recording.world.as_dict())
+                     recording.world.as_dict() if world is None else world)
 
 
 def _collisions(series: list[tuple[int, float, float, bool, float]]) -> list[Collision]:
@@ -238,12 +244,13 @@ def run_job(scenario: str, seed: int, variants: Sequence[Variant], base: Estimat
     """
     recording = record(SCENARIOS[scenario], seed)
     prepared = _prepare(recording, base.robot.wheel_base)
+    world = recording.world.as_dict()  # one dict for the variants: pickled once with them
     key = tuple(variants)
     if clock is not None and key not in _WARMED:
         for variant in variants:
-            evaluate(recording, variant, base, prepared=prepared)
+            evaluate(recording, variant, base, prepared=prepared, world=world)
         _WARMED.add(key)
-    return [evaluate(recording, v, base, keep_trace, clock, prepared) for v in variants]
+    return [evaluate(recording, v, base, keep_trace, clock, prepared, world) for v in variants]
 
 
 @dataclass(frozen=True, slots=True)

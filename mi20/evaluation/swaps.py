@@ -27,21 +27,29 @@ def swapped_ids(truth: Mapping[int, Pose], estimate: Mapping[int, Pose]) -> set[
     """
     if not truth:
         return set()
-    # as min(truth, key=distance), the first nearest on a tie, without a call per pair
-    # (it runs on every world state of a live system: mi20.services.system.observer)
-    (first, *rest) = [(i, p.x, p.y) for i, p in truth.items()]
+    points = truth_points(truth)
+    return {robot_id for robot_id, est in estimate.items()
+            if nearest(points, est.x, est.y) != robot_id}
+
+
+def truth_points(truth: Mapping[int, Pose]) -> list[tuple[int, float, float]]:
+    """Each true robot's (id, x, y), in the order of ``truth``: what ``nearest`` searches
+    (made once per frame where several estimates are judged against the same truth)."""
+    return [(i, p.x, p.y) for i, p in truth.items()]
+
+
+def nearest(points: list[tuple[int, float, float]], x: float, y: float) -> int:
+    """The id of the true robot nearest (x, y), the first of ``points`` on a tie (as
+    ``min(points, key=distance)``, without a call per pair: it runs on every world state of
+    a live system, ``mi20.services.system.observer``). ``points`` must not be empty."""
     hypot = math.hypot
-    wrong = set()
-    for robot_id, est in estimate.items():
-        x, y = est.x, est.y
-        nearest, best = first[0], hypot(first[1] - x, first[2] - y)
-        for i, tx, ty in rest:
-            distance = hypot(tx - x, ty - y)
-            if distance < best:
-                nearest, best = i, distance
-        if nearest != robot_id:
-            wrong.add(robot_id)
-    return wrong
+    best_id, tx, ty = points[0]
+    best = hypot(tx - x, ty - y)
+    for i, tx, ty in points[1:]:
+        distance = hypot(tx - x, ty - y)
+        if distance < best:
+            best_id, best = i, distance
+    return best_id
 
 
 @dataclass(slots=True)

@@ -102,9 +102,10 @@ def test_a_timed_job_runs_once_untimed_first_in_each_process(monkeypatch):
     calls = []
     real = paper.evaluate
 
-    def evaluate(recording, variant, base, keep_trace=False, clock=None, prepared=None):
+    def evaluate(recording, variant, base, keep_trace=False, clock=None, prepared=None,
+                 world=None):
         calls.append((recording.seed, variant, clock is not None))
-        return real(recording, variant, base, keep_trace, clock, prepared)
+        return real(recording, variant, base, keep_trace, clock, prepared, world)
 
     monkeypatch.setattr(paper, "_WARMED", set(), raising=False)
     monkeypatch.setattr(paper, "evaluate", evaluate)
@@ -122,6 +123,16 @@ def test_a_timed_job_runs_once_untimed_first_in_each_process(monkeypatch):
     assert calls == [(2, v, True) for v in variants]  # the code is loaded: no second warm-up
     assert [r.swaps for r in first] == [r.swaps for r in untimed]
     assert all(r.worst_correct_ms >= 0 for r in first)
+
+
+def test_the_variants_of_a_job_share_its_world_so_that_it_is_pickled_once():
+    """A job's results go to the parent together: one world dict, not one per variant."""
+    import pickle
+
+    results = run_job("center-5x5-mm", 0, (FULL_GLOBAL, OFF_NEAREST), EstimatorConfig())
+    assert results[1].world is results[0].world
+    again = pickle.loads(pickle.dumps(results))
+    assert again[1].world is again[0].world
 
 
 def test_mi20_eval_writes_results_and_plots(tmp_path, capsys):
