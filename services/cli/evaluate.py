@@ -193,8 +193,9 @@ def run_with_progress(evaluation: Evaluation[Job, Result, Any], console: Console
     # Ctrl-C meanwhile reaches the parent as soon as it can take it, inside the try
     signal.pthread_sigmask(signal.SIG_BLOCK, stops)
     try:
-        if workers > 1:
-            pool = multiprocessing.Pool(workers, initializer=_worker_signals)
+        if workers > 1:  # each worker is handed the evaluation once, then job after job
+            pool = multiprocessing.Pool(workers, initializer=_worker_start,
+                                        initargs=(evaluation.run,))
         signals.forget()
         signal.signal(signal.SIGTERM, signals.raise_keyboard_interrupt)
         signal.pthread_sigmask(signal.SIG_UNBLOCK, stops)
@@ -202,9 +203,9 @@ def run_with_progress(evaluation: Evaluation[Job, Result, Any], console: Console
                       MofNCompleteColumn(), TimeElapsedColumn(), console=console,
                       transient=not keep_bar) as progress:
             task = progress.add_task(label, total=len(jobs))
-            numbered = [(evaluation.run, k, job) for k, job in enumerate(jobs)]
+            numbered = list(enumerate(jobs))
             for k, result in (pool.imap_unordered(_numbered_run, numbered) if pool
-                              else map(_numbered_run, numbered)):
+                              else ((k, evaluation.run(job)) for k, job in numbered)):
                 done[k] = result
                 progress.advance(task)
     except KeyboardInterrupt:
@@ -218,15 +219,23 @@ def run_with_progress(evaluation: Evaluation[Job, Result, Any], console: Console
     return [done[k] for k in range(len(jobs))]
 
 
-def _numbered_run(numbered: tuple[Callable[[Job], Result], int, Job]) -> tuple[int, Result]:
-    """One job's result with its place among the jobs (a pool's results come as they finish)."""
-    run, k, job = numbered
-    return k, run(job)
+#: A pool worker's evaluation's ``run`` (``_worker_start``): its jobs come without it, not
+#: each with the evaluation and its configuration pickled again.
+_RUN: Callable[[Any], Any] | None = None
 
 
-def _worker_signals() -> None:
-    """A worker ignores Ctrl-C (the parent stops it) and dies of SIGTERM, as it was forked
-    with both blocked."""
+def _numbered_run(numbered: tuple[int, Job]) -> tuple[int, Result]:
+    """One job's result in a worker, with its place among the jobs (a pool's results come as
+    they finish)."""
+    k, job = numbered
+    return k, _RUN(job)
+
+
+def _worker_start(run: Callable[[Job], Result]) -> None:
+    """A worker keeps the evaluation's ``run``, ignores Ctrl-C (the parent stops it) and
+    dies of SIGTERM, as it was forked with both blocked."""
+    global _RUN
+    _RUN = run
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     signal.signal(signal.SIGTERM, signal.SIG_DFL)
     signal.pthread_sigmask(signal.SIG_UNBLOCK, {signal.SIGINT, signal.SIGTERM})
