@@ -41,6 +41,9 @@ def compile_all() -> int:
     from mi20.estimator.settings import EstimatorConfig
     from mi20.runtime.warmup import warm_up
 
+    if not jit.COMPILES:  # the kernels would run as Python and the marker list nothing
+        raise RuntimeError(f"the kernels do not compile in this process: run it with "
+                           f"MI20_JIT={jit.COMPILE_NOW}")
     for solver in Solver:
         warm_up(EstimatorConfig(collision=CollisionConfig(solver=solver)))
     compiled = jit.signatures()
@@ -137,4 +140,7 @@ def compile_first(command: str, announce: Callable[[str], None] = say) -> None:
 
 
 if __name__ == "__main__":
+    if os.environ.get("MI20_JIT") != jit.COMPILE_NOW:  # by hand: this process must compile
+        os.execve(sys.executable, [sys.executable, "-m", "mi20.services.kernels"],
+                  {**os.environ, "MI20_JIT": jit.COMPILE_NOW})
     sys.exit(main())

@@ -8,11 +8,14 @@ files but not the marker of a complete compile, so the background process finds 
 in numba's cache and finishes in seconds, through the same steps."""
 
 import os
+import pickle
 import shutil
 import subprocess
 import sys
 import time
 from pathlib import Path
+
+import pytest
 
 from mi20 import jit
 from mi20.services.kernels import COMPILING, LOG_FILE, PID_FILE
@@ -217,3 +220,28 @@ def test_a_module_under_launch_leaves_the_compile_line_to_launch(monkeypatch, ca
     monkeypatch.delenv(SUPERVISOR_ENV)
     assert prepared("estimator", EstimatorConfig(), console, runs_kernels=False)
     assert capsys.readouterr().err.count(COMPILING) == 1
+
+
+def test_the_compile_run_by_hand_compiles_and_its_marker_lists_the_kernels(tmp_path):
+    """``python -m mi20.services.kernels`` typed by hand (no ``MI20_JIT``) had run the
+    warm-up interpreted and marked the cache complete with nothing compiled: every later
+    process then compiled on first use. It must compile, whatever the environment says."""
+    cache = cold_cache(tmp_path)
+    env = {k: v for k, v in os.environ.items() if k not in ("MI20_JIT", "MI20_CACHE_DIR")}
+    env["MI20_CACHE_DIR"] = str(cache)
+    done = subprocess.run([sys.executable, "-m", "mi20.services.kernels"], cwd=ROOT, env=env,
+                          capture_output=True, text=True, timeout=300)
+    assert done.returncode == 0, done.stderr
+    marker = cache / jit.CACHE_DIR.name / jit.MARKER
+    compiled = pickle.loads(marker.read_bytes())
+    assert sum(len(signatures) for signatures in compiled.values()) > 0  # was 0
+
+
+def test_compile_all_refuses_a_process_whose_kernels_run_as_python(monkeypatch, tmp_path):
+    from mi20.services import kernels
+
+    monkeypatch.setattr(jit, "COMPILES", False)
+    monkeypatch.setattr(jit, "CACHE_DIR", tmp_path)
+    with pytest.raises(RuntimeError, match="MI20_JIT=compile"):
+        kernels.compile_all()
+    assert not (tmp_path / jit.MARKER).exists()
