@@ -18,10 +18,9 @@ from __future__ import annotations
 
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
-from typing import Protocol
+from typing import TYPE_CHECKING, Protocol
 
 import numpy as np
-from filterpy.kalman import ExtendedKalmanFilter
 
 from mi20.estimator import _bank_kernels as bank_kernels
 from mi20.estimator import _trust_kernels as trust_kernels
@@ -31,6 +30,9 @@ from mi20.estimator.motion import BallModel, DriveModel, WallLines, drive_batch,
 from mi20.geometry import wrap_angle
 
 #: (states (k, d), inputs (k, p), dt) -> (new states (k, d), Jacobians (k, d, d)).
+if TYPE_CHECKING:
+    from mi20.estimator.reference_ekf import ReferenceEKF
+
 Transition = Callable[[np.ndarray, np.ndarray, float], tuple[np.ndarray, np.ndarray]]
 
 
@@ -292,28 +294,13 @@ class BatchedBank:
             bank_kernels.wrap_rows(self.x, np.asarray(rows, dtype=np.int64), self.shape.angle)
 
 
-class _ReferenceEKF(ExtendedKalmanFilter):
-    """filterpy's EKF with a nonlinear time update: ``predict_x`` sets x and F from the
-    bank's transition, for this one filter."""
-
-    def __init__(self, dim_x: int, dim_z: int) -> None:
-        super().__init__(dim_x, dim_z)
-        self.transition: Transition | None = None
-        self.inputs = np.zeros((1, 0))
-        self.dt = 0.0
-
-    def predict_x(self, u=0) -> None:
-        x, F = self.transition(self.x.T, self.inputs, self.dt)
-        self.x, self.F = x.T.copy(), F[0].copy()
-
-
 class FilterpyBank:
     """The same bank as ``BatchedBank``, one filterpy ``ExtendedKalmanFilter`` per row,
     stepped with filterpy's own predict and update: the reference implementation."""
 
     def __init__(self, shape: Shape) -> None:
         self.shape = shape
-        self.filters: list[_ReferenceEKF] = []
+        self.filters: list[ReferenceEKF] = []
         self._process = ProcessNoise(shape.sigmas)
         self._h = np.hstack([np.eye(shape.dim_z),
                              np.zeros((shape.dim_z, shape.dim_x - shape.dim_z))])
@@ -333,7 +320,9 @@ class FilterpyBank:
         return np.array([f.P for f in self.filters]).reshape(-1, d, d)
 
     def add(self, z: np.ndarray) -> None:
-        f = _ReferenceEKF(self.shape.dim_x, self.shape.dim_z)
+        from mi20.estimator.reference_ekf import ReferenceEKF  # here: filterpy takes ~1 s
+
+        f = ReferenceEKF(self.shape.dim_x, self.shape.dim_z)
         f.x = np.zeros((self.shape.dim_x, 1))
         f.x[:self.shape.dim_z, 0] = z
         f.P = self.shape.initial.copy()
@@ -441,7 +430,7 @@ class FilterpyBank:
         f.x[:self.shape.dim_z, 0] = z
         f.P = self.shape.initial.copy()
 
-    def _wrap(self, f: _ReferenceEKF) -> None:
+    def _wrap(self, f: ReferenceEKF) -> None:
         if self.shape.angle is not None:
             f.x[self.shape.angle, 0] = wrap_angle(f.x[self.shape.angle, 0])
 

@@ -77,3 +77,28 @@ def test_the_evaluation_s_figures_are_the_same_on_both_backends(scenario, seed):
             assert np.allclose(dataclasses.astuple(ca), dataclasses.astuple(cb),
                                rtol=0, atol=1e-9)
         assert np.allclose(a.typical_mp, b.typical_mp, rtol=0, atol=1e-9)
+
+
+def test_only_the_reference_backend_imports_filterpy():
+    """filterpy takes about a second to import: a process that runs the batched banks (every
+    ``mi20 eval`` worker, every start) does not load it; the reference backend does."""
+    import subprocess
+    import sys
+
+    script = """
+import sys
+from mi20.estimator.filters import Backend
+from mi20.estimator.loop import Estimator
+from mi20.estimator.settings import EstimatorConfig
+from mi20.geometry import Pose
+Estimator(EstimatorConfig(), {1: Pose(0.0, 0.0, 0.0)})
+print("filterpy" in sys.modules, end=" ")
+from mi20.estimator.banks import make_bank, Shape
+from mi20.estimator.filters import RobotNoise
+make_bank(Backend.FILTERPY, Shape.robot(RobotNoise())).add(__import__("numpy").zeros(3))
+print("filterpy" in sys.modules)
+"""
+    done = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True,
+                          timeout=120)
+    assert done.returncode == 0, done.stderr
+    assert done.stdout.split() == ["False", "True"]
