@@ -235,3 +235,17 @@ def _price_out(costs, admissible):
         for j in range(costs.shape[1]):
             if not admissible[i, j]:
                 costs[i, j] = big
+
+
+@njit(cache=True)
+def kept_pairs(chosen, detections, admissible, rows):
+    """scipy's assignment (``chosen[q]`` to ``detections[q]``) as (``rows[i]``, detection)
+    pairs (p, 2), the inadmissible ones left out: one call where numpy took five."""
+    out = np.empty((chosen.shape[0], 2), dtype=np.int64)
+    n = 0
+    for q in range(chosen.shape[0]):
+        i, j = chosen[q], detections[q]
+        if admissible[i, j]:
+            out[n, 0], out[n, 1] = rows[i], j
+            n += 1
+    return out[:n]

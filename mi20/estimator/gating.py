@@ -239,9 +239,10 @@ def assigned_rows(costs: np.ndarray, admissible: np.ndarray, rows: np.ndarray) -
         return _NO_PAIRS
     from scipy.optimize import linear_sum_assignment  # here: see GatingConfig.gate
 
+    import mi20.estimator._gating_kernels as gating_kernels
+
     chosen, detections = linear_sum_assignment(costs)
-    keep = admissible[chosen, detections]
-    return np.stack((rows[chosen[keep]], detections[keep]), axis=1)
+    return gating_kernels.kept_pairs(chosen, detections, admissible, rows)
 
 
 _NO_PAIRS = np.zeros((0, 2), dtype=np.int64)
