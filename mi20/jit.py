@@ -5,7 +5,7 @@ all their sources: numba checks a cached function against its own file only
 A cache is *complete* once a full compile has filled it and left its marker
 (``docs/notes/runtime.md``, "The first start"). Until then ``njit`` hands back a
 :class:`Kernel` that runs the function as plain Python, so a first start after an install
-need not wait about a minute for numba; :func:`use_compiled` later puts the cached compiled
+need not wait about two minutes for numba; :func:`use_compiled` later puts the cached compiled
 functions in place, in the running process, between two calls.
 """
 

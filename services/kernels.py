@@ -25,7 +25,7 @@ from mi20 import jit
 #: What the compiling process writes in the cache folder: its pid, and what it did.
 PID_FILE, LOG_FILE = "compile.pid", "compile.log"
 COMPILING = ("mi20: compiling the kernels in the background (first start after an install or "
-             "an upgrade, about a minute); running interpreted until then")
+             "an upgrade, about two minutes); running interpreted until then")
 
 
 def say(line: str) -> None:
@@ -123,7 +123,7 @@ def compile_first(command: str, announce: Callable[[str], None] = say) -> None:
     if jit.COMPILES:
         return
     announce(f"mi20 {command}: compiling the kernels first (first start after an install or an "
-             "upgrade, about a minute)")
+             "upgrade, about two minutes)")
     started = time.monotonic()
     env = {**os.environ, "MI20_JIT": jit.COMPILE_NOW}
     done = subprocess.run([sys.executable, "-m", "mi20.services.kernels"], env=env,

@@ -14,7 +14,7 @@ from pathlib import Path
 import pytest
 from hypothesis import HealthCheck, settings
 
-#: The suite's own first compile of the kernels (a fresh clone: about a minute), started here
+#: The suite's own first compile of the kernels (a fresh clone: about two minutes), started here
 #: before any test module imports mi20 and run while the tests that need no kernel run
 #: first; the kernels run as Python until then (``mi20.jit``, docs/notes/runtime.md).
 #: ``python -m mi20.services.kernels`` returns at once when the cache is complete.

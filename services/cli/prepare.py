@@ -27,7 +27,7 @@ def prepared(command: str, config: EstimatorConfig, console: Console,
         return True
     try:
         if jit.CACHE_DIR is None:  # nowhere to cache: compiled here, every start
-            say(f"mi20 {command}: compiling the estimator's kernels (about a minute: no "
+            say(f"mi20 {command}: compiling the estimator's kernels (about two minutes: no "
                 "cache folder can be written)")
         with console.status("Loading the estimator's compiled kernels..."):
             warm_up(config)
