@@ -47,7 +47,8 @@ async def test_the_robots_reach_the_targets_the_config_gives():
     assert summary.swaps == 0 and summary.robots_stopped
 
 
-def test_mi20_run_ends_with_a_summary_and_exit_code_0(capsys):
+def test_mi20_run_ends_with_a_summary_and_exit_code_0(capsys, monkeypatch):
+    monkeypatch.setenv("COLUMNS", "400")  # the summary's row on one line, to be read back
     assert main(["run", "--duration", "1.5"]) == 0
     out = capsys.readouterr().out
     assert "Summary" in out and "ID swaps" in out
