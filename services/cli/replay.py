@@ -68,8 +68,8 @@ def run(args: argparse.Namespace, _config: EstimatorConfig) -> int:
                       soft_wrap=True)
         return 2
     pace = _pacer() if args.speed == "1" else None
+    signals.forget()  # before the handler: a SIGTERM from here on is noted
     previous_term = signal.signal(signal.SIGTERM, signals.raise_keyboard_interrupt)
-    signals.forget()
     try:  # kill (SIGTERM) stops the replay as Ctrl-C does: said, and 128 + its number
         result = replay(data, other, pace, keep=args.ui is not None)
     except KeyboardInterrupt:

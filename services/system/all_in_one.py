@@ -83,8 +83,8 @@ async def run_all_in_one(config: EstimatorConfig, duration: float,
                          ) -> Summary:
     """Run the whole system for ``duration`` seconds (or until SIGINT or SIGTERM), calling
     ``show`` after each look at it (ten a second, when a new world state came). Every
-    world state is counted and checked against its frame's truth as it is published, and
-    the field view shows those counts.
+    world state is counted and checked against its frame's truth, a frame after it went
+    on to the radio (``_count_off_the_path``), and the field view shows those counts.
 
     ``system`` places the robots and sets the decision policy, camera and radio as in the
     networked mode; its links are replaced by in-process ones, and the mock dongle listens
@@ -181,8 +181,8 @@ def _count_off_the_path(state: AllInOne) -> None:
     """Count each world state against its frame's truth after its frame went on to the
     radio, not on its way there: the estimator only queues it, and the counts take it just
     before the simulator's next camera frame (its truth then goes in as before), or at the
-    status's next look. The counts and the field view follow a frame later (16 ms at 60
-    frames/s); everything in this process shares one thread, so counting at once cost
+    status's next look. The counts and the field view follow a frame later (33 ms at the
+    camera's default 30 frames/s); everything in this process shares one thread, so counting at once cost
     every frame's way to the radio the swap check and the field view's wake-up."""
     watch = state.watch
 

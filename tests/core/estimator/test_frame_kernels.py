@@ -116,3 +116,53 @@ def test_the_gating_s_inverses_are_numpy_s():
     a = rng.normal(size=(50, 3, 3)) * 0.05
     matrices = a @ np.swapaxes(a, 1, 2) + np.eye(3) * 1e-4
     assert np.array_equal(inverses(matrices), np.linalg.inv(matrices))
+
+
+@pytest.mark.parametrize("gating, solver", [(GatingMethod.NEAREST, "islands"),
+                                            (GatingMethod.GLOBAL, "events")])
+def test_a_stage_that_falls_back_gives_the_numbers_of_the_stage_by_stage_path(gating, solver):
+    """Nearest gating (the association stage by stage, the update fused) and the events
+    solver (the correction stage by stage, prediction and update fused) against the path
+    with nothing fused, to the bit."""
+    import dataclasses
+
+    from mi20.collision.correction import Solver
+
+    recording = record(SCENARIOS["scrum-5x5"], 0)
+    config = variant_config(EstimatorConfig(), SCENARIOS["scrum-5x5"].field_size,
+                            Variant(CollisionMode.FULL, gating))
+    config = dataclasses.replace(config, collision=dataclasses.replace(
+        config.collision, solver=Solver(solver)))
+    mixed, reference = (Estimator(config, recording.own_start) for _ in range(2))
+    assert mixed._fused and mixed._fused_gating == (gating is GatingMethod.GLOBAL)
+    assert mixed._fused_correct == (solver == "islands")
+    _stage_by_stage(reference)
+    corrected = 0
+    for f in _prepare(recording, config.robot.wheel_base):
+        a, b = (e.process(f.frame, f.controls) for e in (mixed, reference))
+        assert a.world == b.world, f.frame.frame_number
+        for name in BANKS:
+            assert np.array_equal(getattr(mixed, name).P, getattr(reference, name).P)
+        corrected += bool(a.corrected.own_collided.any())
+    assert corrected
+
+
+def test_labelled_detections_give_the_numbers_of_the_stage_by_stage_path():
+    """Detections a vision system labelled (``own_ids``) take the association stage by
+    stage; the fused prediction and update around it give the same numbers, a label mixed
+    up by the vision system included."""
+    config = EstimatorConfig()
+    start = {1: Pose(0.0, 0.0, 0.0), 2: Pose(0.5, 0.0, 0.0)}
+    fused, reference = (Estimator(config, start) for _ in range(2))
+    _stage_by_stage(reference)
+    for k in range(1, 60):
+        own = (Pose(0.01 * k, 0.0, 0.0), Pose(0.5, 0.01 * k, 0.1))
+        ids = (1, 2) if k % 7 else (2, 1)  # now and then a label on the wrong robot
+        frame = VisionFrame(k / 30, own=own, opponents=(Pose(-0.4, 0.3, 0.0),),
+                            frame_number=k, own_ids=ids)
+        a, b = (e.process(frame, {1: Control(0.3, 0.0), 2: Control(0.0, 0.3)})
+                for e in (fused, reference))
+        assert a.world == b.world, k
+        for name in BANKS:
+            assert np.array_equal(getattr(fused, name).P, getattr(reference, name).P)
+    assert [r.id for r in a.world.own] == [1, 2]
