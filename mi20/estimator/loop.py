@@ -474,10 +474,11 @@ class Estimator:
 
     def _associate_fused(self, own: np.ndarray, opponents: np.ndarray,
                          corrected: Corrected | None) -> Association:
-        """``associate``'s robots by global gating of batched banks, in one compiled call
-        (two and the inverses in a frame the correction moved a robot): the anonymous
-        detections against the live own robots, then the opponents; lost robots take what
-        is left as in ``_anonymous``."""
+        """``associate``'s robots by global gating of batched banks: both kinds' costs in
+        one compiled call (two and the inverses in a frame the correction moved a robot),
+        then scipy's assignment of each (``gating.assigned_rows``): the anonymous detections
+        against the live own robots, then the opponents; lost robots take what is left as
+        in ``_anonymous``."""
         result = Association(own_detections=own, opponent_detections=opponents)
         bank, opponent_bank = self.own_bank, self.opponent_bank
         live = (self.own.state != LOST).nonzero()[0]
