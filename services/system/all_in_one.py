@@ -182,8 +182,9 @@ def _count_off_the_path(state: AllInOne) -> None:
     radio, not on its way there: the estimator only queues it, and the counts take it just
     before the simulator's next camera frame (its truth then goes in as before), or at the
     status's next look. The counts and the field view follow a frame later (33 ms at the
-    camera's default 30 frames/s); everything in this process shares one thread, so counting at once cost
-    every frame's way to the radio the swap check and the field view's wake-up."""
+    camera's default 30 frames/s); everything in this process shares one thread, so
+    counting at once cost every frame's way to the radio the swap check and the field
+    view's wake-up."""
     watch = state.watch
 
     def next_frame(truth) -> None:
