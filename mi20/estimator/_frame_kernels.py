@@ -53,13 +53,7 @@ def predict_frame(own_x, own_p, trust, driven, commands, coasting, trusting, dt,
         measurement and innovation covariance (``trust.Models``).
     """
     tau, max_acc, max_ang_acc, lateral = drive
-    n = own_x.shape[0]
-    for r in range(n):
-        for i in range(3):
-            last[r, i] = own_x[r, i]
-    for r in range(opp_x.shape[0]):
-        for i in range(3):
-            last[n + r, i] = opp_x[r, i]
+    _poses_into(own_x, opp_x, last)
     if driven.shape[0]:
         if trusting:
             prior, drive_z, drive_s, constant_z, constant_s = models
@@ -81,12 +75,19 @@ def predict_frame(own_x, own_p, trust, driven, commands, coasting, trusting, dt,
     if ball_x.shape[0]:
         bank_kernels.predict_ball(ball_x, ball_p, dt, ball[0], ball[1], ball[2], lines[0],
                                   lines[1], lines[2], lines[3], q_ball)
+    _poses_into(own_x, opp_x, predicted)
+
+
+@njit(cache=True)
+def _poses_into(own_x, opp_x, out):
+    """Every robot's pose (x, y, theta) into ``out``, own rows first, then the opponents'."""
+    n = own_x.shape[0]
     for r in range(n):
         for i in range(3):
-            predicted[r, i] = own_x[r, i]
+            out[r, i] = own_x[r, i]
     for r in range(opp_x.shape[0]):
         for i in range(3):
-            predicted[n + r, i] = opp_x[r, i]
+            out[n + r, i] = opp_x[r, i]
 
 
 @njit(cache=True)

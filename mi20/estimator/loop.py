@@ -284,15 +284,7 @@ class Estimator:
         opponent_last = self.opponent_bank.x[:, :3].copy()
         models = None
         if dt > 0.0:
-            driven, commands, coasting = [], [], []
-            for k, (robot_id, code) in enumerate(zip(self.own.ids, self.own.state.tolist(),
-                                                     strict=True)):
-                control = controls.get(robot_id)
-                if control is not None and code != LOST:
-                    driven.append(k)
-                    commands.append((control.v, control.omega))
-                else:
-                    coasting.append(k)
+            driven, commands, coasting = self._by_command(controls)
             if not driven:
                 pass
             elif self._trusting:
@@ -310,9 +302,10 @@ class Estimator:
         return Prediction(now, dt, own_last, self.own_bank.x[:, :3].copy(),
                           opponent_last, self.opponent_bank.x[:, :3].copy(), models)
 
-    def _predict_fused(self, now: float, dt: float, controls: Mapping[int, Control]
-                       ) -> Prediction:
-        """``predict`` of batched banks, in one compiled call (``_frame_kernels``)."""
+    def _by_command(self, controls: Mapping[int, Control]
+                    ) -> tuple[list[int], list[tuple[float, float]], list[int]]:
+        """The own rows driven by a command (not lost), their (v, omega), and the rows that
+        coast at constant velocity."""
         driven, commands, coasting = [], [], []
         for k, (robot_id, code) in enumerate(zip(self.own.ids, self.own.state.tolist(),
                                                  strict=True)):
@@ -322,6 +315,12 @@ class Estimator:
                 commands.append((control.v, control.omega))
             else:
                 coasting.append(k)
+        return driven, commands, coasting
+
+    def _predict_fused(self, now: float, dt: float, controls: Mapping[int, Control]
+                       ) -> Prediction:
+        """``predict`` of batched banks, in one compiled call (``_frame_kernels``)."""
+        driven, commands, coasting = self._by_command(controls)
         own, opponents, ball = self.own_bank, self.opponent_bank, self.ball_bank
         n, k = len(own), len(driven)
         total = n + len(opponents)
