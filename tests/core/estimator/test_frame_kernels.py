@@ -30,6 +30,13 @@ def _stage_by_stage(estimator: Estimator) -> Estimator:
     return estimator
 
 
+def _assert_same_banks(first: Estimator, second: Estimator) -> None:
+    """Every bank's states and covariances equal to the bit."""
+    for name in BANKS:
+        assert np.array_equal(getattr(first, name).x, getattr(second, name).x), name
+        assert np.array_equal(getattr(first, name).P, getattr(second, name).P), name
+
+
 @pytest.mark.parametrize("scenario, seed, mode", RUNS)
 def test_one_call_a_stage_gives_the_numbers_of_the_stage_by_stage_path(scenario, seed, mode):
     recording = record(SCENARIOS[scenario], seed)
@@ -43,9 +50,7 @@ def test_one_call_a_stage_gives_the_numbers_of_the_stage_by_stage_path(scenario,
     for f in _prepare(recording, config.robot.wheel_base):
         a, b = (e.process(f.frame, f.controls) for e in (fused, reference))
         assert a.world == b.world, f.frame.frame_number
-        for name in BANKS:
-            assert np.array_equal(getattr(fused, name).x, getattr(reference, name).x)
-            assert np.array_equal(getattr(fused, name).P, getattr(reference, name).P)
+        _assert_same_banks(fused, reference)
         assert np.array_equal(fused.own.trust, reference.own.trust)
         assert np.array_equal(fused.own.threshold, reference.own.threshold)
         assert sorted(a.association.own) == sorted(b.association.own)
@@ -79,8 +84,7 @@ def test_a_lost_robot_takes_what_no_live_one_claimed_on_either_path():
         a, b = (e.process(frame, {1: Control(0.3, 0.0), 2: Control(0.0, 0.0)})
                 for e in (fused, reference))
         assert a.world == b.world, k
-        for name in BANKS:
-            assert np.array_equal(getattr(fused, name).P, getattr(reference, name).P)
+        _assert_same_banks(fused, reference)
         lost += any(r.visibility is Visibility.LOST for r in a.world.own)
     assert lost and fused.own.state.tolist() == [0, 0]  # lost, then found again
 
@@ -141,8 +145,7 @@ def test_a_stage_that_falls_back_gives_the_numbers_of_the_stage_by_stage_path(ga
     for f in _prepare(recording, config.robot.wheel_base):
         a, b = (e.process(f.frame, f.controls) for e in (mixed, reference))
         assert a.world == b.world, f.frame.frame_number
-        for name in BANKS:
-            assert np.array_equal(getattr(mixed, name).P, getattr(reference, name).P)
+        _assert_same_banks(mixed, reference)
         corrected += bool(a.corrected.own_collided.any())
     assert corrected
 
@@ -163,6 +166,5 @@ def test_labelled_detections_give_the_numbers_of_the_stage_by_stage_path():
         a, b = (e.process(frame, {1: Control(0.3, 0.0), 2: Control(0.0, 0.3)})
                 for e in (fused, reference))
         assert a.world == b.world, k
-        for name in BANKS:
-            assert np.array_equal(getattr(fused, name).P, getattr(reference, name).P)
+        _assert_same_banks(fused, reference)
     assert [r.id for r in a.world.own] == [1, 2]
