@@ -31,6 +31,10 @@ from mi20.services.system.pipeline_floor import measure_floor
 from mi20.sim.game import record_game
 
 RATES = (30.0, 60.0, 100.0)
+#: Frames of each pipeline round left out, the pipeline's and the floor's alike: a start
+#: (the first tracks, the links' first messages) is not the run (0.5 s at 60 frames/s).
+WARM_UP = 30
+MIN_ROUND = 1.0  # s: a round's shortest, twice its warm-up
 #: Fields of the benchmark cases: the MiroSoT 5v5 (middle league) and 11v11 (large league).
 CASES = {"5v5": (5, Field.named("5x5")), "11v11": (11, Field(4.00, 2.80))}
 
@@ -63,6 +67,10 @@ def add_parser(commands: argparse._SubParsersAction, common: argparse.ArgumentPa
     p.add_argument("--seconds", type=argtypes.positive_float, default=10.0,
                    help="with --pipeline: seconds measured per mode and per floor (10; the "
                         "whole run takes about 5 times this, start-ups included)")
+    p.add_argument("--rounds", type=argtypes.positive_int, default=4,
+                   help="with --pipeline: the seconds are split into this many rounds, the "
+                        "mode's and its floor's alternating, each round's first "
+                        f"{WARM_UP} frames left out (4)")
     p.add_argument("--config", type=Path, help="estimator TOML file (default: built-in)")
     p.set_defaults(handler=run)
 
@@ -73,6 +81,11 @@ def run(args: argparse.Namespace, config: EstimatorConfig) -> int:
         console.print("mi20 bench: --frames must be at least 100")
         return 2
     if args.pipeline:
+        if args.seconds / args.rounds < MIN_ROUND:
+            console.print(f"mi20 bench: --seconds {args.seconds:g} in --rounds {args.rounds} "
+                          f"gives rounds of {args.seconds / args.rounds:.2g} s; each needs at "
+                          f"least {MIN_ROUND:g} s (its first {WARM_UP} frames are left out)")
+            return 2
         return run_pipeline(args, config, console)
     rows = []
     with Progress(console=console, transient=True) as progress:
@@ -130,20 +143,26 @@ def bench_table(rows: list[dict]) -> Table:
 def run_pipeline(args: argparse.Namespace, config: EstimatorConfig, console: Console) -> int:
     """Camera frame out of the simulator -> radio frame into the mock dongle, both stamped
     in the simulator's process: all-in-one (inproc links) and networked (five processes);
-    each beside the same shape with no work at all, the floor this machine sets."""
-    seconds = args.seconds
-    measures = {"all-in-one": lambda: measure_all_in_one(config, seconds),
-                "networked": lambda: measure_networked(config, seconds, args.config)}
+    each beside the same shape with no work at all, the floor this machine sets, in
+    alternating rounds so that both meet the machine in the same moods."""
+    rounds, share = args.rounds, args.seconds / args.rounds
+    measures = {"all-in-one": lambda: measure_all_in_one(config, share),
+                "networked": lambda: measure_networked(config, share, args.config)}
     rows = []
     for mode, networked in (("all-in-one", False), ("networked", True)):
-        with console.status(f"{mode}: {seconds:g} s of 5v5 at 60 frames/s"):
-            try:
-                latencies = np.array(asyncio.run(measures[mode]())) * 1000.0
-            except PipelineError as exc:
-                console.print(f"[red]mi20 bench: {mode}: {exc}[/]")
-                return 1
-        with console.status(f"{mode}: {seconds:g} s of the same hops doing nothing (floor)"):
-            floor = np.array(asyncio.run(measure_floor(seconds, networked))) * 1000.0
+        latencies, floor = [], []
+        for k in range(rounds):
+            with console.status(f"{mode}, round {k + 1} of {rounds}: {share:g} s of 5v5 at 60 "
+                                "frames/s"):
+                try:
+                    latencies += asyncio.run(measures[mode]())[WARM_UP:]
+                except PipelineError as exc:
+                    console.print(f"[red]mi20 bench: {mode}: {exc}[/]")
+                    return 1
+            with console.status(f"{mode}, round {k + 1} of {rounds}: {share:g} s of the same "
+                                "hops doing nothing (floor)"):
+                floor += asyncio.run(measure_floor(share, networked))[WARM_UP:]
+        latencies, floor = np.array(latencies) * 1000.0, np.array(floor) * 1000.0
         row = _percentiles(latencies, mode=mode)
         floor_row = _percentiles(floor)
         row |= {"floor_frames": floor_row["frames"], "floor_p50_ms": floor_row["p50_ms"],
@@ -151,7 +170,7 @@ def run_pipeline(args: argparse.Namespace, config: EstimatorConfig, console: Con
                 "p50_x_floor": round(row["p50_ms"] / floor_row["p50_ms"], 2),
                 "p99_x_floor": round(row["p99_ms"] / floor_row["p99_ms"], 2)}
         rows.append(row)
-    console.print(pipeline_table(rows, seconds))
+    console.print(pipeline_table(rows, args.seconds, rounds))
     judged = judge_pipeline(rows)
     if args.json:
         args.json.write_text(json.dumps({"rows": rows, "goal_p50_x_floor": FLOOR_GOAL,
@@ -161,14 +180,18 @@ def run_pipeline(args: argparse.Namespace, config: EstimatorConfig, console: Con
     return say_verdict(judged, console)
 
 
-def pipeline_table(rows: list[dict], seconds: float) -> Table:
+def pipeline_table(rows: list[dict], seconds: float, rounds: int) -> Table:
     table = Table(title=f"Camera frame to radio frame, 5v5 at 60 frames/s, {seconds:g} s a "
                         "mode (ms)",
-                  caption="floor: the same four ZeroMQ hops and TCP write doing no work "
-                          "(in one process, or four over TCP), measured right after: what "
-                          "this machine's scheduling and the links alone cost. x floor: "
-                          f"p50 / p99 as multiples of the floor's (targets: within "
-                          f"{FLOOR_GOAL:g}x / {FLOOR_GOAL_P99:g}x)")
+                  caption=f"floor: the same four ZeroMQ hops carrying the same messages "
+                          "(camera frame, vision frame, world state, wheel commands, with "
+                          "the estimator's second subscriber), then the TCP write, doing no "
+                          "work (in one process, or relay processes over TCP): what this "
+                          "machine's scheduling and the links alone cost. The mode and its "
+                          f"floor alternate in {rounds} rounds; each round's first "
+                          f"{WARM_UP} frames are left out. x floor: p50 / p99 as multiples "
+                          f"of the floor's (targets: within {FLOOR_GOAL:g}x / "
+                          f"{FLOOR_GOAL_P99:g}x)")
     table.add_column("mode")
     for column in ("frames", "p50", "p99", "floor p50", "floor p99", "x floor"):
         table.add_column(column, justify="right")

@@ -58,9 +58,10 @@ class MockDongle:
         self._connections[writer] = asyncio.current_task()
         try:
             while data := await reader.read(1024):
+                arrived = loop.time()  # when the bytes came, before the dongle decodes them
                 for frame in receiver.feed(data):
                     self.commands.update({c.id: (c.left, c.right) for c in frame.commands})
-                    self.heard_at = loop.time()
+                    self.heard_at = arrived
                     self.frames_heard += 1
                     self._time_probe(frame)
         except ConnectionError:

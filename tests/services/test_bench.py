@@ -45,9 +45,15 @@ def test_bench_refuses_too_few_frames(capsys):
     assert main(["bench", "--frames", "10"]) == 2
 
 
+def test_bench_pipeline_refuses_rounds_too_short_to_leave_their_warm_up_out(capsys):
+    assert main(["bench", "--pipeline", "--seconds", "2", "--rounds", "4"]) == 2
+    assert "rounds of 0.5 s; each needs at least 1 s" in capsys.readouterr().out
+
+
 def test_bench_pipeline_measures_both_modes_beside_their_floor(tmp_path, capsys):
     path = tmp_path / "pipeline.json"
-    code = main(["bench", "--pipeline", "--seconds", "2", "--json", str(path)])
+    code = main(["bench", "--pipeline", "--seconds", "3", "--rounds", "2", "--json",
+                 str(path)])
     figures = json.loads(path.read_text())
     assert code == (0 if all(t["passed"] for t in figures["targets"]) else 1)
     assert len(figures["targets"]) == 4  # p50 and p99 of each mode
@@ -56,7 +62,9 @@ def test_bench_pipeline_measures_both_modes_beside_their_floor(tmp_path, capsys)
     for row in rows:
         assert {"frames", "p50_ms", "p99_ms", "floor_p50_ms", "floor_p99_ms",
                 "p50_x_floor"} <= set(row)
-        assert row["frames"] > 50  # most of the 120 camera frames were answered
+        # most of the 2 x (90 - 30) camera frames kept, each round's first 30 left out
+        # (all 180 would be more than 140)
+        assert 60 < row["frames"] <= 140 and 60 < row["floor_frames"] <= 140
         assert 0 < row["p50_ms"] <= row["p99_ms"]
         assert 0 < row["floor_p50_ms"] <= row["floor_p99_ms"]
         assert row["p50_x_floor"] == round(row["p50_ms"] / row["floor_p50_ms"], 2)
@@ -75,7 +83,7 @@ def test_bench_pipeline_says_why_a_mode_gave_no_figures(monkeypatch, capsys):
         raise PipelineError("no world state came: the modules never linked up")
 
     monkeypatch.setattr(bench, "measure_all_in_one", broken)
-    assert main(["bench", "--pipeline", "--seconds", "1"]) == 1
+    assert main(["bench", "--pipeline", "--seconds", "1", "--rounds", "1"]) == 1
     assert "all-in-one: no world state came" in capsys.readouterr().out
 
 
