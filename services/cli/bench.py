@@ -66,7 +66,7 @@ def add_parser(commands: argparse._SubParsersAction, common: argparse.ArgumentPa
                         "frames/s, all-in-one and networked, each beside the no-work floor")
     p.add_argument("--seconds", type=argtypes.positive_float, default=10.0,
                    help="with --pipeline: seconds measured per mode and per floor (10; the "
-                        "whole run takes about 5 times this, start-ups included)")
+                        "whole run takes about 7 times this, start-ups included)")
     p.add_argument("--rounds", type=argtypes.positive_int, default=4,
                    help="with --pipeline: the seconds are split into this many rounds, the "
                         "mode's and its floor's alternating, each round's first "
@@ -145,6 +145,10 @@ def run_pipeline(args: argparse.Namespace, config: EstimatorConfig, console: Con
     in the simulator's process: all-in-one (inproc links) and networked (five processes);
     each beside the same shape with no work at all, the floor this machine sets, in
     alternating rounds so that both meet the machine in the same moods."""
+    from mi20.services.cli.prepare import prepared  # here: it loads the estimator
+
+    if not prepared("bench", config, console):  # the kernels loaded before any round
+        return 130
     rounds, share = args.rounds, args.seconds / args.rounds
     measures = {"all-in-one": lambda: measure_all_in_one(config, share),
                 "networked": lambda: measure_networked(config, share, args.config)}
