@@ -89,15 +89,60 @@ class RobotState:
     corrected: Pose
 
 
+class BallVisibility(StrEnum):
+    """Whether the ball was seen this frame, and if not, why it may be missing."""
+
+    SEEN = "seen"
+    OCCLUDED = "occluded"  # not seen, but it can be hidden beside or under a robot
+    COASTING = "coasting"  # not seen, out in the open: predicted on
+    LOST = "lost"  # not seen for too long: found again by the first plausible detection
+
+
+@dataclass(frozen=True, slots=True)
+class RobotRef:
+    """A robot on the field: an own robot by its id, or an opponent by its track id."""
+
+    team: str  # "own" or "opponent"
+    id: int
+
+    def __post_init__(self) -> None:
+        if self.team not in ("own", "opponent"):
+            raise ValueError(f"team must be 'own' or 'opponent', not {self.team!r}")
+
+
 @dataclass(frozen=True, slots=True)
 class BallState:
-    """The ball's estimate (m, m/s)."""
+    """The ball's estimate (m, m/s), how it was seen, and, while occluded, the robot
+    hiding it."""
 
     x: float
     y: float
     vx: float
     vy: float
-    seen: bool
+    visibility: BallVisibility = BallVisibility.SEEN
+    hidden_by: RobotRef | None = None
+
+    @property
+    def seen(self) -> bool:
+        """Whether a detection updated it this frame."""
+        return self.visibility is BallVisibility.SEEN
+
+
+@dataclass(frozen=True, slots=True)
+class Kick:
+    """A kick: the ball's velocity changed at a robot beyond what rolling, the walls and
+    the contact model explain. Where and when it started (m, s on the frame clock), the
+    velocity it left with (m/s), and where and when it is predicted to stop rolling."""
+
+    robot: RobotRef | None  # the kicker, None if no robot was near enough to name
+    t: float
+    x: float
+    y: float
+    vx: float
+    vy: float
+    stop_t: float
+    stop_x: float
+    stop_y: float
 
 
 @dataclass(frozen=True, slots=True)
@@ -140,6 +185,10 @@ class WorldState:
     in_doubt : tuple of int
         Own robots whose ids are in doubt (sorted): all were lost and came back without a
         frame that met the start rule, until they are re-identified.
+    possession : RobotRef or None
+        The robot whose front holds the ball, if one does.
+    kicks : tuple of Kick
+        The kicks detected on this frame.
     """
 
     timestamp: float
@@ -154,6 +203,8 @@ class WorldState:
     ahead: Ahead | None = None
     contact_points: tuple[tuple[float, float], ...] = ()
     in_doubt: tuple[int, ...] = ()
+    possession: RobotRef | None = None
+    kicks: tuple[Kick, ...] = ()
 
     def robot(self, robot_id: int) -> RobotState:
         """The own robot with this id."""

@@ -52,7 +52,7 @@ def seed_messages() -> list[bytes]:
         messages.WheelsMessage(1.0, ((1, 0.5, -0.5), (2, 1.0, 1.0)), 0.9),
         VisionFrame(2.0, (pose, Pose(-0.3, 0.2, -1.0)), (Pose(0.4, 0.4, 3.0),),
                     (BallDetection(0.0, 0.1),), 7, 1.5),
-        WorldState(2.0, 7, (robot,), (robot,), BallState(0.0, 0.1, 0.2, 0.0, True), 3, 1,
+        WorldState(2.0, 7, (robot,), (robot,), BallState(0.0, 0.1, 0.2, 0.0), 3, 1,
                    1.5, True),
         messages.Reidentify(swap=(2, 3)),
         messages.Reidentify(poses=((2, pose), (3, Pose(0.5, 0.5, 0.0)))),

@@ -21,6 +21,9 @@ from mi20.world import (
     Ahead,
     BallDetection,
     BallState,
+    BallVisibility,
+    Kick,
+    RobotRef,
     RobotState,
     Visibility,
     VisionFrame,
@@ -151,8 +154,9 @@ def _to_wire(message: Message) -> dict:
         ball = None
         if message.ball is not None:
             b = message.ball
-            ball = {"pos": [b.x, b.y], "vel": [b.vx, b.vy],
-                    "visibility": "seen" if b.seen else "coasting"}
+            ball = {"pos": [b.x, b.y], "vel": [b.vx, b.vy], "visibility": b.visibility.value}
+            if b.hidden_by is not None:
+                ball["hidden_by"] = _ref_to_wire(b.hidden_by)
         wire = {"type": "world", **head, "frame_number": message.frame_number,
                 "timestamp": message.timestamp,
                 "robots": [robot(r, "own") for r in message.own]
@@ -169,6 +173,10 @@ def _to_wire(message: Message) -> dict:
         if message.ahead is not None:  # latency compensation's prediction, when asked for
             wire["ahead"] = {"horizon": message.ahead.horizon,
                              "robots": [robot(r, "own") for r in message.ahead.own]}
+        if message.possession is not None:  # the robot holding the ball, when one does
+            wire["possession"] = _ref_to_wire(message.possession)
+        if message.kicks:  # the kicks detected on this frame, when any were
+            wire["kicks"] = [_kick_to_wire(k) for k in message.kicks]
         return wire
     raise TypeError(f"not a protocol message: {type(message).__name__}")
 
@@ -495,9 +503,65 @@ def _parse_ahead(raw) -> Ahead:
     return Ahead(_number(a, "horizon", "ahead", 0.0, 10.0), tuple(robots))
 
 
+def _ref_to_wire(ref: RobotRef) -> dict:
+    return {"team": ref.team, "id": ref.id}
+
+
+def _kick_to_wire(kick: Kick) -> dict:
+    wire = {"t": kick.t, "pos": [kick.x, kick.y], "vel": [kick.vx, kick.vy],
+            "stop_t": kick.stop_t, "stop_pos": [kick.stop_x, kick.stop_y]}
+    if kick.robot is not None:
+        wire["robot"] = _ref_to_wire(kick.robot)
+    return wire
+
+
+def _parse_ref(value, path: str) -> RobotRef:
+    ref = _map(value, path)
+    _fields(ref, path, {"team", "id"})
+    return RobotRef(_text(ref, "team", path, ("own", "opponent")),
+                    _integer(ref, "id", path, 0, 1 << 31))
+
+
+def _parse_ball(value) -> BallState:
+    b = _map(value, "ball")
+    _fields(b, "ball", {"pos", "vel", "visibility"}, {"hidden_by"})
+    x, y = _pair(b, "pos", "ball", MAX_COORDINATE)
+    vx, vy = _pair(b, "vel", "ball", MAX_SPEED)
+    visibility = BallVisibility(_text(b, "visibility", "ball", _BALL_VISIBILITY))
+    hidden_by = None
+    if "hidden_by" in b:
+        if visibility is not BallVisibility.OCCLUDED:
+            raise ProtocolError("ball.hidden_by", "only an occluded ball is hidden by a robot")
+        hidden_by = _parse_ref(b["hidden_by"], "ball.hidden_by")
+    return BallState(x, y, vx, vy, visibility, hidden_by)
+
+
+_BALL_VISIBILITY = tuple(v.value for v in BallVisibility)
+MAX_KICKS = 4  # kicks detected on one frame
+
+
+def _parse_kicks(raw) -> tuple[Kick, ...]:
+    listed = _list(raw, "kicks", "", MAX_KICKS)
+    if not listed:
+        raise ProtocolError("kicks", "leave it out when there are none")
+    kicks = []
+    for k, value in enumerate(listed):
+        path = f"kicks[{k}]"
+        kick = _map(value, path)
+        _fields(kick, path, {"t", "pos", "vel", "stop_t", "stop_pos"}, {"robot"})
+        t = _number(kick, "t", path, 0.0, 1e10)
+        stop_t = _number(kick, "stop_t", path, t, 1e10)
+        robot = _parse_ref(kick["robot"], f"{path}.robot") if "robot" in kick else None
+        kicks.append(Kick(robot, t, *_pair(kick, "pos", path, MAX_COORDINATE),
+                          *_pair(kick, "vel", path, MAX_SPEED), stop_t,
+                          *_pair(kick, "stop_pos", path, MAX_COORDINATE)))
+    return tuple(kicks)
+
+
 def _parse_world(raw) -> WorldState:
     _fields(raw, "", {"type", "version", "frame_number", "timestamp", "robots", "ball"},
-            {"t_received", "contacts", "budget_hit", "ahead", "contact_points", "in_doubt"})
+            {"t_received", "contacts", "budget_hit", "ahead", "contact_points", "in_doubt",
+             "possession", "kicks"})
     own, opponents, seen = [], [], set()
     for k, value in enumerate(_list(raw, "robots", "", 2 * MAX_ROBOTS)):
         team, state = _usual_robot(value) or _robot_state(value, f"robots[{k}]")
@@ -508,12 +572,7 @@ def _parse_world(raw) -> WorldState:
         (own if team == "own" else opponents).append(state)
     ball = raw["ball"]
     if ball is not None:
-        b = _map(ball, "ball")
-        _fields(b, "ball", {"pos", "vel", "visibility"})
-        x, y = _pair(b, "pos", "ball", MAX_COORDINATE)
-        vx, vy = _pair(b, "vel", "ball", MAX_SPEED)
-        visible = _text(b, "visibility", "ball", ("seen", "coasting"))
-        ball = BallState(x, y, vx, vy, visible == "seen")
+        ball = _parse_ball(ball)
     contacts = _integer(raw, "contacts", "", 1, 1 << 31) if "contacts" in raw else 0
     budget_hit = False
     if "budget_hit" in raw:
@@ -531,7 +590,10 @@ def _parse_world(raw) -> WorldState:
     return WorldState(_timestamp(raw), _integer(raw, "frame_number", "", 0, 1 << 62),
                       tuple(own), tuple(opponents), ball, contacts, t_received=_received(raw),
                       budget_hit=budget_hit, ahead=ahead, contact_points=points,
-                      in_doubt=_in_doubt(raw, {r.id for r in own}) if "in_doubt" in raw else ())
+                      in_doubt=_in_doubt(raw, {r.id for r in own}) if "in_doubt" in raw else (),
+                      possession=(_parse_ref(raw["possession"], "possession")
+                                  if "possession" in raw else None),
+                      kicks=_parse_kicks(raw) if "kicks" in raw else ())
 
 
 def _in_doubt(raw, own: set[int]) -> tuple[int, ...]:

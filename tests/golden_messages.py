@@ -47,7 +47,7 @@ MESSAGES = {
         opponents=(RobotState(0, Pose(-0.75, 0.125, 3.0), Velocity(0.0, 0.0, 0.0),
                               Visibility.COASTING, False, Pose(-0.75, 0.125, 3.0),
                               Pose(-0.75, 0.125, 3.0)),),
-        ball=BallState(0.0, 0.5, -1.0, 0.25, True), contacts=0),
+        ball=BallState(0.0, 0.5, -1.0, 0.25), contacts=0),
     # with latency compensation: robot 1 predicted 62.5 ms ahead, to when the next command acts
     "world_ahead": WorldState(
         timestamp=12.5, frame_number=377,

@@ -44,7 +44,7 @@ from mi20.estimator.settings import EstimatorConfig
 from mi20.estimator.tracks import LOST, SEEN, VISIBILITY, Tracks
 from mi20.estimator.trust import Models
 from mi20.geometry import Pose, Velocity, moment_of_inertia
-from mi20.world import BallState, RobotState, Visibility, VisionFrame, WorldState
+from mi20.world import BallState, BallVisibility, RobotState, Visibility, VisionFrame, WorldState
 
 Clock = Callable[[], int]
 STAGES = ("predict", "correct", "associate", "update")
@@ -732,7 +732,8 @@ class Estimator:
         ball = None
         if len(self.ball_bank):
             x, y, vx, vy = self.ball_bank.x[0].tolist()
-            ball = BallState(x, y, vx, vy, self.ball_seen)
+            ball = BallState(x, y, vx, vy, BallVisibility.SEEN if self.ball_seen
+                             else BallVisibility.COASTING)
         own = _report(self.own, self.own_bank.x, prediction.own_predicted, corrected.own,
                       corrected.own_collided)
         kept = updated.kept_opponents
@@ -861,7 +862,8 @@ def _world(timestamp: float, frame_number: int, own: tuple[RobotState, ...],
     """``WorldState(...)`` of these fields (the others at their defaults), built by its
     slots."""
     (set_time, set_number, set_own, set_opponents, set_ball, set_contacts, set_unmatched,
-     set_received, set_budget, set_ahead, set_points, set_doubt) = _WORLD_SLOTS
+     set_received, set_budget, set_ahead, set_points, set_doubt, set_possession,
+     set_kicks) = _WORLD_SLOTS
     world = _new(WorldState)
     set_time(world, timestamp)
     set_number(world, frame_number)
@@ -875,4 +877,6 @@ def _world(timestamp: float, frame_number: int, own: tuple[RobotState, ...],
     set_ahead(world, None)
     set_points(world, contact_points)
     set_doubt(world, ())
+    set_possession(world, None)
+    set_kicks(world, ())
     return world

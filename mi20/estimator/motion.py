@@ -125,16 +125,27 @@ def constant_velocity(x: np.ndarray, dt: float) -> tuple[np.ndarray, np.ndarray]
 
 @dataclass(frozen=True, slots=True)
 class BallModel:
-    """A rolling golf ball: constant rolling deceleration (m/s^2), bouncy walls."""
+    """A rolling golf ball: constant rolling deceleration (m/s^2), bouncy walls, and
+    (``robots``) contact with the robots' boxes: a bounce that keeps ``robot_restitution``
+    of the normal speed and loses ``robot_friction`` of the tangential one. A ball unseen
+    within ``occlusion_distance`` (m) of a robot's centre is occluded, not lost."""
 
     radius: float = 0.02135
     rolling_deceleration: float = 0.4
     wall_restitution: float = 0.6
+    robots: bool = True
+    robot_restitution: float = 0.35
+    robot_friction: float = 0.2
+    occlusion_distance: float = 0.09
 
     def __post_init__(self) -> None:
         require(self.radius > 0, "radius", "must be positive")
         require(self.rolling_deceleration >= 0, "rolling_deceleration", "cannot be negative")
         require(0.0 <= self.wall_restitution <= 1.0, "wall_restitution", "must lie in [0, 1]")
+        require(0.0 <= self.robot_restitution <= 1.0, "robot_restitution",
+                "must lie in [0, 1]")
+        require(0.0 <= self.robot_friction <= 1.0, "robot_friction", "must lie in [0, 1]")
+        require(self.occlusion_distance >= 0, "occlusion_distance", "cannot be negative")
 
 
 def roll(

@@ -43,7 +43,7 @@ def _frame(number: int) -> VisionFrame:
 def _world(frame: VisionFrame) -> WorldState:
     """A 5v5 world state with the ball, the size of the estimator's."""
     return WorldState(frame.timestamp, frame.frame_number, _ROBOTS, _ROBOTS,
-                      BallState(0.0, 0.0, 0.0, 0.0, True), 0, t_received=frame.t_received)
+                      BallState(0.0, 0.0, 0.0, 0.0), 0, t_received=frame.t_received)
 
 
 def _passed_on(kind: str, message):

@@ -265,3 +265,53 @@ def test_the_usual_wheel_command_is_decoded_in_one_pass(command, usual):
     else:
         assert decoded.commands == ((command["id"], float(command["left"]),
                                      float(command["right"])),)
+
+
+def _world_with_ball(ball, **extra):
+    from mi20.world import WorldState
+
+    return WorldState(1.5, 90, (), (), ball, 0, **extra)
+
+
+def test_the_ball_travels_with_its_visibility_the_robot_hiding_it_possession_and_kicks():
+    from mi20.world import BallState, BallVisibility, Kick, RobotRef
+
+    hidden = BallState(0.1, -0.2, 0.5, 0.0, BallVisibility.OCCLUDED, RobotRef("opponent", 4))
+    kick = Kick(RobotRef("own", 2), 1.48, 0.1, -0.2, 2.0, 0.5, 6.6, 1.1, 0.1)
+    world = _world_with_ball(hidden, possession=RobotRef("own", 2), kicks=(kick,))
+    wire = msgpack.unpackb(encode(world))
+    assert wire["ball"]["visibility"] == "occluded"
+    assert wire["ball"]["hidden_by"] == {"team": "opponent", "id": 4}
+    assert wire["possession"] == {"team": "own", "id": 2}
+    assert wire["kicks"][0]["robot"] == {"team": "own", "id": 2}
+    assert decode(encode(world)) == world
+    for visibility in BallVisibility:  # each of the four, and no more fields than before
+        plain = _world_with_ball(BallState(0.0, 0.0, 0.0, 0.0, visibility))
+        assert decode(encode(plain)) == plain
+        assert set(msgpack.unpackb(encode(plain))) == {
+            "type", "version", "frame_number", "timestamp", "robots", "ball"}
+    assert not hidden.seen and BallState(0.0, 0.0, 0.0, 0.0).seen
+
+
+@pytest.mark.parametrize(("change", "field", "text"), [
+    (lambda w: w["ball"].update(visibility="gone"), "ball.visibility", "not one of"),
+    (lambda w: w["ball"].update(visibility="seen"), "ball.hidden_by", "only an occluded"),
+    (lambda w: w["ball"]["hidden_by"].update(team="referee"), "ball.hidden_by.team",
+     "not one of"),
+    (lambda w: w.update(possession={"team": "own"}), "possession.id", "missing"),
+    (lambda w: w.update(kicks=[]), "kicks", "leave it out"),
+    (lambda w: w["kicks"][0].update(stop_t=1.0), "kicks[0].stop_t", "outside"),
+    (lambda w: w["kicks"][0].update(vel=[25.0, 0.0]), "kicks[0].vel[0]", "outside"),
+    (lambda w: w["kicks"][0].pop("stop_pos"), "kicks[0].stop_pos", "missing"),
+])
+def test_a_bad_ball_possession_or_kick_is_refused_by_name(change, field, text):
+    from mi20.world import BallState, BallVisibility, Kick, RobotRef
+
+    world = _world_with_ball(
+        BallState(0.1, -0.2, 0.5, 0.0, BallVisibility.OCCLUDED, RobotRef("opponent", 4)),
+        kicks=(Kick(None, 1.48, 0.1, -0.2, 2.0, 0.5, 6.6, 1.1, 0.1),))
+    wire = msgpack.unpackb(encode(world))
+    change(wire)
+    with pytest.raises(ProtocolError) as refused:
+        decode(msgpack.packb(wire))
+    assert refused.value.field == field and text in str(refused.value)

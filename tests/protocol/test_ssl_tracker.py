@@ -17,7 +17,7 @@ def _robot(robot_id, x, visibility=Visibility.SEEN):
 
 
 WORLD = WorldState(10.0, 42, (_robot(1, 0.5), _robot(2, -0.5, Visibility.COASTING)),
-                   (_robot(7, 0.75, Visibility.LOST),), BallState(0.125, 0.0, 1.5, 0.0, True), 0)
+                   (_robot(7, 0.75, Visibility.LOST),), BallState(0.125, 0.0, 1.5, 0.0), 0)
 
 
 def test_the_packet_carries_the_public_field_numbers_in_metres():

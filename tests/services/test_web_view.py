@@ -37,7 +37,7 @@ def test_the_field_is_sent_to_scale_with_its_goals_and_robots():
 
 def test_a_frame_carries_robots_contacts_ball_truth_and_figures():
     world = WorldState(12.5, 7, (_robot(1, 0.1, 0.2, collided=True), _robot(2, -0.3, 0.0)),
-                       (_robot(0, 0.5, 0.5),), BallState(0.0, 0.1, 1.0, -1.0, True), 2,
+                       (_robot(0, 0.5, 0.5),), BallState(0.0, 0.1, 1.0, -1.0), 2,
                        contact_points=((0.14, 0.2),))
     truth = WorldState(12.5, 7, (_robot(1, 0.1, 0.21), _robot(2, -0.3, 0.01)), (), None, 0)
     message = frame_message(world, truth, FIGURES)

@@ -36,7 +36,7 @@ def test_goto_drives_each_robot_to_its_own_point_and_holds_the_others():
 
 def test_chase_goes_for_the_ball_and_stops_without_one():
     decision = Decision(DecisionConfig("chase", 1.0))
-    ball = BallState(0.0, 1.0, 0, 0, True)
+    ball = BallState(0.0, 1.0, 0, 0)
     towards = decision.wheels(world(robot(1, 0, 0, math.pi / 2), ball=ball))[1]
     assert towards == Wheels(1.0, 1.0)  # facing the ball
     assert decision.wheels(world(robot(1, 0, 0)))[1] == Wheels.stop()
