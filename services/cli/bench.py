@@ -6,6 +6,7 @@ import argparse
 import asyncio
 import json
 import math
+import sys
 import time
 from pathlib import Path
 
@@ -26,6 +27,7 @@ from mi20.evaluation.bench import (
 )
 from mi20.field import Field
 from mi20.services.cli import argtypes, output
+from mi20.services.system import signals
 from mi20.services.system.pipeline import PipelineError, measure_all_in_one, measure_networked
 from mi20.services.system.pipeline_floor import measure_floor
 from mi20.sim.game import record_game
@@ -76,7 +78,16 @@ def add_parser(commands: argparse._SubParsersAction, common: argparse.ArgumentPa
 
 
 def run(args: argparse.Namespace, config: EstimatorConfig) -> int:
-    console = output.console()
+    """The bench, or 130 with a line saying so if Ctrl-C stops it (nothing is reported
+    from a bench cut short)."""
+    try:
+        return _bench(args, config, output.console())
+    except KeyboardInterrupt:
+        print("mi20 bench: interrupted; no figures reported", file=sys.stderr)
+        return signals.interrupted_exit_code()  # 130 for Ctrl-C, 143 for SIGTERM
+
+
+def _bench(args: argparse.Namespace, config: EstimatorConfig, console: Console) -> int:
     if args.frames < 100:
         console.print("mi20 bench: --frames must be at least 100")
         return 2
@@ -161,8 +172,12 @@ def run_pipeline(args: argparse.Namespace, config: EstimatorConfig, console: Con
                 try:
                     latencies += asyncio.run(measures[mode]())[WARM_UP:]
                 except PipelineError as exc:
+                    if signals.asked_to_stop():  # no figures because Ctrl-C ended it early
+                        raise KeyboardInterrupt from None
                     console.print(f"[red]mi20 bench: {mode}: {exc}[/]")
                     return 1
+            if signals.asked_to_stop():  # the system stopped cleanly on Ctrl-C or SIGTERM
+                raise KeyboardInterrupt
             with console.status(f"{mode}, round {k + 1} of {rounds}: {share:g} s of the same "
                                 "hops doing nothing (floor)"):
                 floor += asyncio.run(measure_floor(share, networked))[WARM_UP:]

@@ -19,6 +19,12 @@ def note(signum: int) -> None:
     _received.append(signum)
 
 
+def asked_to_stop() -> bool:
+    """Whether a stopping signal came since the last ``forget`` (a run it cut short
+    returned normally)."""
+    return bool(_received)
+
+
 def forget() -> None:
     """Forget the signals noted so far: a new stop is being watched for."""
     _received.clear()

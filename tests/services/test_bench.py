@@ -171,3 +171,64 @@ def test_the_pipeline_targets_are_p50_and_p99_over_the_floor_of_each_mode():
     assert [(j.target, j.limit, j.passed) for j in judged] == [
         ("pipeline all-in-one p50", 1.3, True), ("pipeline all-in-one p99", 3.0, False),
         ("pipeline networked p50", 1.3, False), ("pipeline networked p99", 3.0, True)]
+
+
+def test_ctrl_c_stops_either_bench_with_a_line_and_exit_code_130(monkeypatch, capsys):
+    from mi20.services.cli import bench
+
+    def interrupted(*_args, **_kwargs):
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(bench, "record_game", interrupted)
+    assert main(["bench", "--frames", "100"]) == 130
+    monkeypatch.setattr(bench, "measure_floor", interrupted)
+    monkeypatch.setattr(bench, "measure_all_in_one", interrupted)
+    assert main(["bench", "--pipeline", "--seconds", "1", "--rounds", "1"]) == 130
+    err = capsys.readouterr().err
+    assert err.count("mi20 bench: interrupted; no figures reported") == 2
+
+
+def test_a_round_the_system_ended_on_ctrl_c_stops_the_bench_there(monkeypatch, capsys):
+    """In one process the system takes Ctrl-C as a clean stop and returns: the bench must
+    stop too, not run on to the next round."""
+    import signal
+
+    from mi20.services.cli import bench
+    from mi20.services.system import signals
+
+    async def stopped_by_ctrl_c(*_args):
+        signals.note(signal.SIGINT)
+        return [0.002] * 100
+
+    async def floor(*_args):
+        raise AssertionError("the floor ran after Ctrl-C")
+
+    monkeypatch.setattr(bench, "measure_all_in_one", stopped_by_ctrl_c)
+    monkeypatch.setattr(bench, "measure_floor", floor)
+    assert main(["bench", "--pipeline", "--seconds", "1", "--rounds", "1"]) == 130
+    assert "interrupted" in capsys.readouterr().err
+    signals.forget()
+
+
+def test_a_networked_round_that_ctrl_c_ended_before_any_figure_says_interrupted(
+        monkeypatch, capsys):
+    import signal
+
+    from mi20.services.cli import bench
+    from mi20.services.system import signals
+    from mi20.services.system.pipeline import PipelineError
+
+    async def figures(*_args):
+        return [0.002] * 100
+
+    async def stopped_early(*_args):
+        signals.note(signal.SIGINT)  # the supervisor took Ctrl-C before a world state came
+        raise PipelineError("no world state came within 90 s: the modules never linked up")
+
+    monkeypatch.setattr(bench, "measure_all_in_one", figures)
+    monkeypatch.setattr(bench, "measure_floor", figures)
+    monkeypatch.setattr(bench, "measure_networked", stopped_early)
+    assert main(["bench", "--pipeline", "--seconds", "1", "--rounds", "1"]) == 130
+    out = capsys.readouterr()
+    assert "interrupted" in out.err and "never linked up" not in out.out
+    signals.forget()
