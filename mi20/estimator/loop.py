@@ -29,6 +29,7 @@ from mi20.collision.correction import (
     contact_solver,
     inverse,
 )
+from mi20.estimator.ball_events import BallEvents
 from mi20.estimator.banks import BatchedBank, FilterBank, Shape, make_bank, rows_of
 from mi20.estimator.gating import (
     GlobalGating,
@@ -193,6 +194,7 @@ class Estimator:
         self._fused_gating = self._fused and isinstance(self._match, GlobalGating)
         self._no_models = (np.zeros(0), np.zeros((0, 3)), np.zeros((0, 3, 3)),
                            np.zeros((0, 3)), np.zeros((0, 3, 3)))
+        self.ball_events = BallEvents(config.ball_events, box, ball, self._wall_lines)
 
     def reidentify(self, own: Mapping[int, Pose]) -> None:
         """Start the given own robots afresh at these poses (the user interface's
@@ -253,6 +255,7 @@ class Estimator:
         marks += [clock()] if clock else []
         updated = self.update(frame, association, prediction.models)
         world = self.world_state(frame, prediction, corrected, association, updated)
+        self._ball_events(world, frame, association)
         marks += [clock()] if clock else []
         stages = tuple(b - a for a, b in itertools.pairwise(marks))
         return FrameResult(world, prediction, corrected, association, stages)
@@ -726,6 +729,18 @@ class Estimator:
         self._born(frame, association, now)
         return Updated(kept, len(association.new_opponents))
 
+    def _ball_events(self, world: WorldState, frame: VisionFrame,
+                     association: Association) -> None:
+        """Possession and kicks (``mi20.estimator.ball_events``), set on the slots of the
+        world state just built, before anyone has it."""
+        taken = None if association.ball is None else frame.balls[association.ball]
+        holder, kicks = self.ball_events.update(world.timestamp, taken, world.ball,
+                                                world.own, world.opponents)
+        if holder is not None:
+            _set_possession(world, holder)
+        if kicks:
+            _set_kicks(world, kicks)
+
     def world_state(self, frame: VisionFrame, prediction: Prediction, corrected: Corrected,
                     association: Association, updated: Updated) -> WorldState:
         """The estimate after this frame, for the decision module."""
@@ -821,6 +836,7 @@ _vel_x, _vel_y, _vel_omega = Velocity.vx.__set__, Velocity.vy.__set__, Velocity.
  _state_corrected) = (getattr(RobotState, name).__set__ for name in (
     "id", "pose", "velocity", "visibility", "collided", "predicted", "corrected"))
 _WORLD_SLOTS = tuple(getattr(WorldState, name).__set__ for name in WorldState.__slots__)
+_set_possession, _set_kicks = WorldState.possession.__set__, WorldState.kicks.__set__
 
 
 def _pose(x: float, y: float, theta: float) -> Pose:

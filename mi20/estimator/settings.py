@@ -30,6 +30,7 @@ from typing import Any, TypeVar
 
 from mi20.checks import InvalidSetting, require, require_positive
 from mi20.collision.correction import CollisionConfig
+from mi20.estimator.ball_events import BallEventsConfig
 from mi20.estimator.filters import BallNoise, FilterConfig, RobotNoise
 from mi20.estimator.gating import GatingConfig
 from mi20.estimator.motion import BallModel, DriveModel
@@ -126,6 +127,7 @@ class EstimatorConfig:
     gating: GatingConfig = dataclasses.field(default_factory=GatingConfig)
     tracking: TrackingConfig = dataclasses.field(default_factory=TrackingConfig)
     trust: TrustConfig = dataclasses.field(default_factory=TrustConfig)
+    ball_events: BallEventsConfig = dataclasses.field(default_factory=BallEventsConfig)
 
     def __post_init__(self) -> None:
         field_ = self.field.build()

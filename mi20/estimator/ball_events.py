@@ -1,0 +1,405 @@
+"""Possession and kicks: who holds the ball, and when a robot shot it.
+
+Pure: fed each frame's world state and the ball detection the estimator took, time from the
+frames' timestamps. ``docs/notes/ball-events.md`` gives the reasoning.
+
+A kick is the ball *leaving a robot faster than it came and faster than the robot*: rolling,
+the walls and a passive bounce off a robot never add speed to the ball, a robot driving into
+it (the VSS way to kick) or a kicker does, and a push moves it only as fast as the robot.
+So the test is the speed gained, measured from the detections, not the innovation against
+the contact model's prediction: a contact model that predicts a robot's hit well would
+otherwise hide the very kicks a VSS game is made of.
+"""
+
+from __future__ import annotations
+
+import math
+from collections import deque
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+from mi20.checks import require
+from mi20.estimator.motion import BallModel, WallLines
+from mi20.geometry import Box
+from mi20.world import BallDetection, BallState, BallVisibility, Kick, RobotRef, RobotState
+
+#: Bounces a kick's predicted roll follows before it is taken to stop where it is.
+MAX_BOUNCES = 8
+#: Seconds a kick's predicted roll is followed at most (a ball that never slows down).
+MAX_ROLL = 30.0
+
+
+@dataclass(frozen=True, slots=True)
+class BallEventsConfig:
+    """``[ball_events]``: when a robot holds the ball, and what counts as a kick.
+
+    Possession: the ball's surface within ``possession_distance`` (m) of a robot's front face
+    (its centre in front of the face, within the face's width); it is kept until the ball
+    is ``possession_hysteresis`` (m) further out, forwards or sideways.
+
+    Kicks: the ball's motion is fitted over its last ``window`` detections (at most
+    ``max_gap`` s apart); a detection more than ``gate`` standard deviations (of a detection
+    with ``noise`` m of noise, and of the fit's extrapolation) from that motion starts a
+    change, which the next detection confirms (else it was one noisy detection). A change
+    is a kick when the ball's speed after it exceeds the speed before by ``min_speed_gain``
+    (m/s), and the speed of the robot nearest the change by ``push_margin`` (m/s), that
+    robot's box within ``kick_distance`` (m) of the ball's surface where it changed; with
+    ``require_robot = false`` a kick with no robot near is reported too, without a kicker.
+    """
+
+    possession_distance: float = 0.02
+    possession_hysteresis: float = 0.01
+    kick_distance: float = 0.05
+    require_robot: bool = True
+    noise: float = 0.003
+    gate: float = 4.0
+    window: int = 6
+    min_speed_gain: float = 0.5
+    push_margin: float = 0.3
+    max_gap: float = 0.3
+
+    def __post_init__(self) -> None:
+        for name in ("possession_distance", "possession_hysteresis", "kick_distance",
+                     "min_speed_gain", "push_margin"):
+            require(getattr(self, name) >= 0, name, "cannot be negative")
+        for name in ("noise", "gate", "max_gap"):
+            require(getattr(self, name) > 0, name, "must be positive")
+        require(self.window >= 2, "window", "must be at least 2 detections")
+
+
+def _local(bx: float, by: float, robot: RobotState) -> tuple[float, float]:
+    """The point (bx, by) in the robot's frame: along its heading, and across it."""
+    pose = robot.pose
+    dx, dy = bx - pose.x, by - pose.y
+    c, s = math.cos(pose.theta), math.sin(pose.theta)
+    return c * dx + s * dy, c * dy - s * dx
+
+
+def front_gap(bx: float, by: float, robot: RobotState, box: Box,
+              radius: float) -> tuple[float, float]:
+    """How far the ball's surface is in front of the robot's front face (m; negative: the
+    ball's centre is less than a radius in front of it), and how far its centre is off the
+    robot's axis, sideways (m)."""
+    along, across = _local(bx, by, robot)
+    return along - box.half_length - radius, abs(across)
+
+
+def box_gap(bx: float, by: float, robot: RobotState, box: Box, radius: float) -> float:
+    """The distance from the ball's surface to the robot's box (m; negative: overlapping)."""
+    along, across = _local(bx, by, robot)
+    return math.hypot(max(abs(along) - box.half_length, 0.0),
+                      max(abs(across) - box.half_width, 0.0)) - radius
+
+
+def _robots(own: Sequence[RobotState], opponents: Sequence[RobotState]):
+    """(RobotRef, state) of every robot, own ones first."""
+    for team, robots in (("own", own), ("opponent", opponents)):
+        for robot in robots:
+            yield RobotRef(team, robot.id), robot
+
+
+class Possession:
+    """The robot whose front holds the ball, with hysteresis (``BallEventsConfig``).
+
+    The ball is held by a robot when its centre is in front of the robot's front face and
+    within the face's width, and its surface at most ``possession_distance`` from the face;
+    of several, the closest. The holder keeps it while the ball is within
+    ``possession_distance + possession_hysteresis`` of its face and within
+    ``half_width + possession_hysteresis`` of its axis, even if another robot is closer.
+    A lost ball (or none) is held by no robot.
+    """
+
+    def __init__(self, config: BallEventsConfig, box: Box, radius: float) -> None:
+        self.config, self.box, self.radius = config, box, radius
+        self.holder: RobotRef | None = None
+        # a robot farther than this from the ball (centre to centre) cannot hold it
+        self._reach = (math.hypot(box.half_length, box.half_width) + 2 * radius
+                       + config.possession_distance + config.possession_hysteresis)
+
+    def _holds(self, ball: BallState, robot: RobotState, slack: float) -> float | None:
+        """The ball's gap to the robot's front if the robot holds it (within ``slack``
+        more than the band), else None."""
+        pose = robot.pose
+        if abs(ball.x - pose.x) > self._reach or abs(ball.y - pose.y) > self._reach:
+            return None
+        gap, across = front_gap(ball.x, ball.y, robot, self.box, self.radius)
+        config = self.config
+        if -self.radius - slack <= gap <= config.possession_distance + slack \
+                and across <= self.box.half_width + slack:
+            return gap
+        return None
+
+    def update(self, ball: BallState | None, own: Sequence[RobotState],
+               opponents: Sequence[RobotState]) -> RobotRef | None:
+        """The holder after this frame's estimate of the ball and the robots."""
+        if ball is None or ball.visibility is BallVisibility.LOST:
+            self.holder = None
+            return None
+        best, best_gap = None, math.inf
+        slack = self.config.possession_hysteresis
+        for ref, robot in _robots(own, opponents):
+            if ref == self.holder and self._holds(ball, robot, slack) is not None:
+                return ref  # the holder keeps it within the wider band
+            gap = self._holds(ball, robot, 0.0)
+            if gap is not None and gap < best_gap:
+                best, best_gap = ref, gap
+        self.holder = best
+        return best
+
+
+@dataclass(frozen=True, slots=True)
+class Roll:
+    """A ball's predicted roll: the points (t, x, y) where it starts, bounces off walls and
+    stops (s from its start, m)."""
+
+    points: tuple[tuple[float, float, float], ...]
+
+    @property
+    def stop(self) -> tuple[float, float, float]:
+        """When (s after the start) and where (m) it stops."""
+        return self.points[-1]
+
+
+def roll(x: float, y: float, vx: float, vy: float, model: BallModel,
+         walls: WallLines) -> Roll:
+    """The ball from (x, y) at (vx, vy) rolled to a stop under constant deceleration
+    (``model.rolling_deceleration``), reflected by the walls it meets as the estimator's
+    prediction reflects it (the normal speed kept by ``wall_restitution``, each wall within
+    its extent and a ball's radius beyond, so that a goal's post stops it too: it rolls
+    into a goal's mouth): at most ``MAX_BOUNCES`` bounces and
+    ``MAX_ROLL`` s, after which it is taken to stop where it is.
+
+    With speed s and deceleration a it rolls s^2 / (2 a) m in s / a s if it meets no wall.
+    """
+    a, radius, e = model.rolling_deceleration, model.radius, model.wall_restitution
+    t, points = 0.0, [(0.0, x, y)]
+    for _ in range(MAX_BOUNCES + 1):
+        speed = math.hypot(vx, vy)
+        if speed <= 1e-9:
+            break
+        ux, uy = vx / speed, vy / speed
+        remaining = MAX_ROLL - t
+        if a > 0 and speed <= a * remaining:  # stops within the time left
+            reach = speed * speed / (2 * a)
+        else:
+            reach = speed * remaining - a * remaining * remaining / 2
+        hit, first = -1, reach
+        for k in range(len(walls.length)):
+            nx, ny = walls.inward[k]
+            closing = -(ux * nx + uy * ny)
+            if closing <= 1e-12:
+                continue  # rolling along or away from this wall
+            clearance = nx * (x - walls.start[k, 0]) + ny * (y - walls.start[k, 1]) - radius
+            d = max(clearance, 0.0) / closing
+            if d >= first:
+                continue
+            cx, cy = x + d * ux, y + d * uy
+            along = ((cx - walls.start[k, 0]) * walls.direction[k, 0]
+                     + (cy - walls.start[k, 1]) * walls.direction[k, 1])
+            if -radius <= along <= walls.length[k] + radius and clearance > -1e-9:
+                hit, first = k, d
+        if a > 0:
+            left = math.sqrt(max(speed * speed - 2 * a * first, 0.0))
+            dt = (speed - left) / a
+        else:
+            left, dt = speed, first / speed
+        x, y, t = x + first * ux, y + first * uy, t + dt
+        if hit < 0 or t >= MAX_ROLL - 1e-9:
+            points.append((t, x, y))
+            return Roll(tuple(points))
+        nx, ny = walls.inward[hit]
+        vx, vy = left * ux, left * uy
+        normal = vx * nx + vy * ny
+        vx, vy = vx - (1.0 + e) * normal * nx, vy - (1.0 + e) * normal * ny
+        points.append((t, x, y))
+    if points[-1][0] != t or len(points) == 1:
+        points.append((t, x, y))
+    return Roll(tuple(points))
+
+
+class _Fit:
+    """The ball's current motion: a straight line fitted (least squares) to its last
+    detections, (t, x, y)."""
+
+    def __init__(self, window: int) -> None:
+        self.points: deque[tuple[float, float, float]] = deque(maxlen=window)
+
+    def reset(self, *points: tuple[float, float, float]) -> None:
+        self.points.clear()
+        self.points.extend(points)
+
+    def line(self) -> tuple[float, float, float, float, float, float]:
+        """Mean time, mean position, velocity and sum of squared time offsets."""
+        n = len(self.points)
+        mt = sum(p[0] for p in self.points) / n
+        mx = sum(p[1] for p in self.points) / n
+        my = sum(p[2] for p in self.points) / n
+        stt = sum((p[0] - mt) ** 2 for p in self.points)
+        if stt <= 0.0:
+            return mt, mx, my, 0.0, 0.0, 0.0
+        vx = sum((p[0] - mt) * (p[1] - mx) for p in self.points) / stt
+        vy = sum((p[0] - mt) * (p[2] - my) for p in self.points) / stt
+        return mt, mx, my, vx, vy, stt
+
+    def miss(self, t: float, x: float, y: float, gate: float, noise: float) -> bool:
+        """Whether (x, y) at t lies beyond ``gate`` standard deviations of the line's
+        extrapolation (a detection's noise and the fit's own)."""
+        mt, mx, my, vx, vy, stt = self.line()
+        n = len(self.points)
+        spread = 1.0 + 1.0 / n + (t - mt) ** 2 / stt
+        px, py = mx + vx * (t - mt), my + vy * (t - mt)
+        return (x - px) ** 2 + (y - py) ** 2 > (gate * noise) ** 2 * spread
+
+
+class KickDetector:
+    """Kicks, from the ball's detections and the robots' states, frame by frame.
+
+    Each frame (``update``) takes the frame's time, the ball detection the estimator took
+    (if any), the ball's estimate and the robots. The ball's motion is a line fitted to its
+    last detections; a detection beyond the gate of that line starts a change, and the next
+    detection confirms it if it is beyond the gate too (one noisy detection is not a
+    change). At a confirmed change (``BallEventsConfig``):
+
+    - the *start* is where the line through the two new detections meets the old motion:
+      the time t0 (between the last old and the first new detection) where the two lines
+      come closest, and the old motion's position then;
+    - the speed after it is that of the two new detections, rolled back to t0 under the
+      rolling deceleration; the speed before, the old line's;
+    - it is a kick if the speed gained is at least ``min_speed_gain``, the ball leaves
+      faster than the nearest robot (its fastest over the frames around t0) by
+      ``push_margin``, and that robot's box is within ``kick_distance`` of the ball's
+      surface at the start (or, with ``require_robot = false``, no robot is, and the kick
+      has no kicker).
+
+    ``Kick.t`` is t0 on the frames' clock (the estimated moment of the hit, not the frame
+    it was detected on); the kick is reported once, on the frame of the second new
+    detection: one frame after the kick when the first frame after it already shows the
+    ball off its old motion, two when that frame is still within the gate. Its stop is
+    the ball's roll from the start (``roll``: rolling deceleration and wall bounces).
+    """
+
+    def __init__(self, config: BallEventsConfig, box: Box, model: BallModel,
+                 walls: WallLines) -> None:
+        self.config, self.box, self.model, self.walls = config, box, model, walls
+        self.fit = _Fit(config.window)
+        self.candidate: tuple[float, float, float] | None = None
+        self.rolling: Kick | None = None  # the latest kick while the ball rolls from it
+        self.kicks = 0  # kicks so far
+        self.changes = 0  # changes of the ball's motion confirmed so far, kicks or not
+        self._robots: deque[tuple[float, tuple[RobotState, ...],
+                                  tuple[RobotState, ...]]] = deque(maxlen=4)
+
+    def update(self, t: float, detection: BallDetection | None, ball: BallState | None,
+               own: tuple[RobotState, ...], opponents: tuple[RobotState, ...]
+               ) -> Kick | None:
+        """Take one frame; the kick it confirms, if any.
+
+        Parameters
+        ----------
+        t : float
+            The frame's timestamp (s).
+        detection : BallDetection or None
+            The ball detection the estimator took this frame.
+        ball : BallState or None
+            The ball's estimate after this frame (a lost ball starts the fit afresh).
+        own, opponents : tuple of RobotState
+            The robots' estimates after this frame.
+        """
+        self._robots.append((t, own, opponents))
+        if self.rolling is not None and t >= self.rolling.stop_t:
+            self.rolling = None
+        if ball is None or ball.visibility is BallVisibility.LOST:
+            self.fit.reset()
+            self.candidate, self.rolling = None, None
+            return None
+        if detection is None:
+            return None
+        point = (t, detection.x, detection.y)
+        fit, config = self.fit, self.config
+        if fit.points and t - fit.points[-1][0] > config.max_gap:
+            fit.reset()  # too long unseen to tell a change from the gap
+            self.candidate = None
+        if len(fit.points) < 2:
+            fit.points.append(point)
+            return None
+        if not fit.miss(t, detection.x, detection.y, config.gate, config.noise):
+            self.candidate = None  # a lone outlier before, if any: forgotten
+            fit.points.append(point)
+            return None
+        candidate = self.candidate
+        if candidate is None or t - candidate[0] > config.max_gap:
+            self.candidate = point
+            return None
+        self.candidate = None
+        self.changes += 1
+        kick = self._change(candidate, point)
+        fit.reset(candidate, point)
+        self.rolling = kick
+        if kick is not None:
+            self.kicks += 1
+        return kick
+
+    def _change(self, first: tuple[float, float, float],
+                second: tuple[float, float, float]) -> Kick | None:
+        """The change from the fitted motion to the one of these two detections: the kick
+        it is, or None."""
+        mt, mx, my, vx, vy, _ = self.fit.line()
+        t1, x1, y1 = first
+        t2, x2, y2 = second
+        nvx, nvy = (x2 - x1) / (t2 - t1), (y2 - y1) / (t2 - t1)
+        # the two lines' difference, c + w t, closest at t = -c.w / w.w
+        cx, cy = x1 - nvx * t1 - mx + vx * mt, y1 - nvy * t1 - my + vy * mt
+        wx, wy = nvx - vx, nvy - vy
+        ww = wx * wx + wy * wy
+        last = self.fit.points[-1][0]
+        t0 = -(cx * wx + cy * wy) / ww if ww > 0 else last
+        t0 = min(max(t0, last), t1)
+        sx, sy = mx + vx * (t0 - mt), my + vy * (t0 - mt)
+        after = math.hypot(nvx, nvy)
+        if after <= 0.0:
+            return None
+        a = self.model.rolling_deceleration
+        speed = after + a * ((t1 + t2) / 2 - t0)  # rolled back to the start
+        config = self.config
+        if speed - math.hypot(vx, vy) < config.min_speed_gain:
+            return None
+        robot, robot_speed = self._kicker(sx, sy, t0)
+        if robot is None and config.require_robot:
+            return None
+        if speed <= robot_speed + config.push_margin:
+            return None
+        kvx, kvy = speed * nvx / after, speed * nvy / after
+        stop_after, stop_x, stop_y = roll(sx, sy, kvx, kvy, self.model, self.walls).stop
+        return Kick(robot, t0, sx, sy, kvx, kvy, t0 + stop_after, stop_x, stop_y)
+
+    def _kicker(self, x: float, y: float, t0: float) -> tuple[RobotRef | None, float]:
+        """The robot nearest the ball at (x, y) within ``kick_distance``, over the frames
+        kept from the one before t0 on, and its fastest speed over them (0 if none)."""
+        frames = list(self._robots)
+        start = max((k for k, (t, _, _) in enumerate(frames) if t <= t0), default=0)
+        best, best_gap, speeds = None, self.config.kick_distance, {}
+        for _, own, opponents in frames[start:]:
+            for ref, robot in _robots(own, opponents):
+                gap = box_gap(x, y, robot, self.box, self.model.radius)
+                v = robot.velocity
+                speeds[ref] = max(speeds.get(ref, 0.0), math.hypot(v.vx, v.vy))
+                if gap <= best_gap:
+                    best, best_gap = ref, gap
+        return best, speeds.get(best, 0.0) if best is not None else 0.0
+
+
+class BallEvents:
+    """Possession and kicks together, as the estimator runs them at the end of each frame."""
+
+    def __init__(self, config: BallEventsConfig, box: Box, model: BallModel,
+                 walls: WallLines) -> None:
+        self.possession = Possession(config, box, model.radius)
+        self.kicks = KickDetector(config, box, model, walls)
+
+    def update(self, t: float, detection: BallDetection | None, ball: BallState | None,
+               own: tuple[RobotState, ...], opponents: tuple[RobotState, ...]
+               ) -> tuple[RobotRef | None, tuple[Kick, ...]]:
+        """This frame's holder of the ball and its kicks (none or one)."""
+        holder = self.possession.update(ball, own, opponents)
+        kick = self.kicks.update(t, detection, ball, own, opponents)
+        return holder, (() if kick is None else (kick,))
