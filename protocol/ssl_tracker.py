@@ -12,11 +12,12 @@ from google.protobuf.message import DecodeError
 
 from mi20.protocol.messages import ProtocolError
 from mi20.protocol.pb.ssl_vision_detection_tracked_pb2 import (
+    CAPABILITY_DETECT_KICKED_BALLS,
     TEAM_COLOR_BLUE,
     TEAM_COLOR_YELLOW,
 )
 from mi20.protocol.pb.ssl_vision_wrapper_tracked_pb2 import TrackerWrapperPacket
-from mi20.world import RobotState, Visibility, WorldState
+from mi20.world import BallVisibility, Kick, RobotState, Visibility, WorldState
 
 #: The standard group and port of tracker packets.
 DEFAULT_GROUP, DEFAULT_PORT = "224.5.23.2", 10010
@@ -24,6 +25,13 @@ SOURCE_NAME = "mi20"
 COLOURS = {"blue": TEAM_COLOR_BLUE, "yellow": TEAM_COLOR_YELLOW}
 #: How visible a track is, as the protocol's 0 (not seen) to 1 (seen).
 VISIBILITY = {Visibility.SEEN: 1.0, Visibility.COASTING: 0.5, Visibility.LOST: 0.0}
+#: The ball's: seen 1; not seen but predicted (hidden beside a robot, or out in the open)
+#: 0.5; lost 0.
+BALL_VISIBILITY = {BallVisibility.SEEN: 1.0, BallVisibility.OCCLUDED: 0.5,
+                   BallVisibility.COASTING: 0.5, BallVisibility.LOST: 0.0}
+#: What mi20's tracker does of what the protocol names: kicked balls, not flying balls nor
+#: several balls.
+CAPABILITIES = (CAPABILITY_DETECT_KICKED_BALLS,)
 
 
 @dataclass(frozen=True, slots=True)
@@ -42,9 +50,14 @@ class TrackerSource:
         return cls(str(uuid_module.uuid4()), own, clock_offset)
 
 
-def encode(world: WorldState, source: TrackerSource, captured: float | None = None) -> bytes:
+def encode(world: WorldState, source: TrackerSource, captured: float | None = None,
+           kicked: Kick | None = None) -> bytes:
     """The world state as one tracker packet, stamped ``captured`` (Unix time of the
-    frame's capture, s) if given, else its timestamp plus the source's clock offset."""
+    frame's capture, s) if given, else its timestamp plus the source's clock offset.
+
+    ``kicked``: the kick the ball still rolls from (``KickDetector.rolling``), as the
+    packet's ``kicked_ball``, its times on the packet's clock (Unix time). The protocol has
+    no place for who holds the ball: possession is not sent."""
     packet = TrackerWrapperPacket()
     packet.uuid = source.uuid
     packet.source_name = SOURCE_NAME
@@ -52,6 +65,7 @@ def encode(world: WorldState, source: TrackerSource, captured: float | None = No
     frame.frame_number = world.frame_number
     frame.timestamp = (captured if captured is not None
                        else world.timestamp + source.clock_offset)
+    frame.capabilities.extend(CAPABILITIES)
     other = "yellow" if source.own == "blue" else "blue"
     for robots, colour in ((world.own, source.own), (world.opponents, other)):
         for robot in robots:
@@ -60,8 +74,24 @@ def encode(world: WorldState, source: TrackerSource, captured: float | None = No
         ball = frame.balls.add()
         ball.pos.x, ball.pos.y, ball.pos.z = world.ball.x, world.ball.y, 0.0
         ball.vel.x, ball.vel.y, ball.vel.z = world.ball.vx, world.ball.vy, 0.0
-        ball.visibility = 1.0 if world.ball.seen else 0.0
+        ball.visibility = BALL_VISIBILITY[world.ball.visibility]
+    if kicked is not None:
+        _kicked(frame.kicked_ball, kicked, frame.timestamp - world.timestamp, source)
     return packet.SerializeToString()
+
+
+def _kicked(out, kick: Kick, offset: float, source: TrackerSource) -> None:
+    """A kick as the protocol's ``KickedBall``: where and when it started, the velocity it
+    left with, where and when it stops; its kicker in its team's colour, if one was near."""
+    out.pos.x, out.pos.y = kick.x, kick.y
+    out.vel.x, out.vel.y, out.vel.z = kick.vx, kick.vy, 0.0
+    out.start_timestamp = kick.t + offset
+    out.stop_timestamp = kick.stop_t + offset
+    out.stop_pos.x, out.stop_pos.y = kick.stop_x, kick.stop_y
+    if kick.robot is not None:
+        other = "yellow" if source.own == "blue" else "blue"
+        out.robot_id.id = kick.robot.id
+        out.robot_id.team_color = COLOURS[source.own if kick.robot.team == "own" else other]
 
 
 def _robot(out, robot: RobotState, colour: int) -> None:

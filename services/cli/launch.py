@@ -14,6 +14,7 @@ from rich.table import Table
 from mi20.services.cli import argtypes, output
 from mi20.services.cli.run import world_table
 from mi20.services.latency import in_ms
+from mi20.services.nodes.base import ball_line
 from mi20.services.system.config import MODULES
 from mi20.services.system.supervisor import Watch, busy_addresses, in_use, launch
 
@@ -126,6 +127,7 @@ def status_table(watch: Watch, command: str = "launch") -> Table:
                         f"{watch.corrected} frames with a corrected collision, "
                         f"{watch.swaps.swaps} ID swaps")
     table.caption = "\n".join([latency_caption(watch.latency.percentiles()),
+                               ball_line(watch.world, watch.kicks),
                                *_report_lines(watch.reports)])
     return output.whole_lines(table)
 

@@ -16,6 +16,7 @@ from mi20.estimator.settings import EstimatorConfig
 from mi20.geometry import Pose
 from mi20.services.cli import argtypes, output
 from mi20.services.latency import describe
+from mi20.services.nodes.base import ball_line
 from mi20.services.nodes.radio_port import PortUrlError
 from mi20.services.security import is_loopback
 from mi20.services.system.config import SystemConfig
@@ -204,5 +205,6 @@ def _status(state: AllInOne) -> Table:
                         f"{watch.swaps.swaps} ID swaps")
     table.caption = (f"{state.radio.rf.state().describe()}; vision errors "
                      f"{state.vision.counters.errors}, estimator errors "
-                     f"{state.estimator.counters.errors}\n" + describe(state.stages))
+                     f"{state.estimator.counters.errors}\n"
+                     + ball_line(watch.world, watch.kicks) + "\n" + describe(state.stages))
     return output.whole_lines(table)

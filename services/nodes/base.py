@@ -18,6 +18,7 @@ from collections.abc import Mapping
 from dataclasses import dataclass
 
 from mi20.services.latency import StageLatency, in_ms
+from mi20.world import WorldState
 
 
 @dataclass(slots=True)
@@ -36,6 +37,17 @@ def activity(inputs: int, outputs: int, errors: int, latency: StageLatency | Non
     if latency is not None:
         line += f", latency {in_ms(latency.percentiles())} ms"
     return line + (f"; {extra}" if extra else "")
+
+
+def ball_line(world: WorldState | None, kicks: int) -> str:
+    """The ball in a status line: how it was seen, who holds it, and the kicks so far
+    ("ball seen, held by own 2, 3 kicks")."""
+    ball = world.ball if world is not None else None
+    if ball is None:
+        return f"ball never seen, {kicks} kicks"
+    held = world.possession
+    holder = f"held by {held.team} {held.id}" if held is not None else "held by none"
+    return f"ball {ball.visibility.value}, {holder}, {kicks} kicks"
 
 
 class Node:

@@ -26,7 +26,7 @@ from mi20.runtime.session import (
 from mi20.services.latency import StageLatency
 from mi20.services.links import QUEUED, LinkOptions, Publisher, Responder, Subscriber
 from mi20.services.multicast import Group, Sender
-from mi20.services.nodes.base import Counters, Node, activity
+from mi20.services.nodes.base import Counters, Node, activity, ball_line
 from mi20.services.recorder import Recorder, meta
 from mi20.world import VisionFrame, WorldState
 
@@ -114,8 +114,10 @@ class EstimatorService(Node):
             await self.out.send(self.last)
             self._record(ssl_log.MI20_WORLD, self.last, now)
             if self.tracker is not None:
+                estimator = self.session.estimator
                 packet = ssl_tracker.encode(self.last, self.tracker_source,
-                                            self.session.captured(frame, now / 1e9))
+                                            self.session.captured(frame, now / 1e9),
+                                            estimator.ball_events.kicks.rolling)
                 self.tracker.send(packet)
                 if self.recorder is not None:
                     self.recorder.write(ssl_log.SSL_VISION_TRACKER_2020, packet, now)
@@ -165,6 +167,8 @@ class EstimatorService(Node):
         session, notes = self.session, []
         if session.estimator is None:
             notes.append(f"waiting for {session.waiting} ({session.waited} frames so far)")
+        if session.estimator is not None:
+            notes.append(ball_line(self.last, session.estimator.ball_events.kicks.kicks))
         if self.tracker is not None:
             notes.append(f"tracker {self.tracker.group.url}: {self.tracker.sent} sent, "
                          f"{self.tracker.errors} refused")

@@ -17,7 +17,7 @@ from mi20.services.latency import StageLatency
 from mi20.services.links import QUEUED, Subscriber
 from mi20.services.security import OBSERVER, secure_links
 from mi20.services.system.config import SystemConfig
-from mi20.world import WorldState
+from mi20.world import Kick, WorldState
 
 
 @dataclass
@@ -29,6 +29,8 @@ class Watch:
 
     frames: int = 0  # world states received
     corrected: int = 0  # of them, with a collision corrected
+    kicks: int = 0  # kicks reported in them
+    kick: Kick | None = None  # the latest kick reported
     checked: int = 0  # of them, compared with their frame's truth (the swaps' frames)
     swaps: SwapCounter = dataclasses.field(default_factory=SwapCounter)
     world: WorldState | None = None
@@ -49,6 +51,9 @@ class Watch:
         self.world = world
         self.frames += 1
         self.corrected += any(r.collided for r in world.own)
+        if world.kicks:
+            self.kicks += len(world.kicks)
+            self.kick = world.kicks[-1]
         self.latency.mark(world.t_received)
         truth = self.truths.get(world.frame_number)
         if truth is not None:

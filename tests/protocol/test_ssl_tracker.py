@@ -61,3 +61,50 @@ def test_bytes_that_are_not_a_tracker_packet_are_refused():
 def test_a_capture_time_given_stamps_the_frame():
     packet = fields(ssl_tracker.encode(WORLD, TrackerSource("u", clock_offset=5.0), 1.7e9))
     assert fields(packet[3][0])[2] == [1.7e9]
+
+
+def test_a_kick_rolling_is_the_packet_s_kicked_ball_on_its_clock_in_its_kicker_s_colour():
+    from mi20.protocol.pb.ssl_vision_detection_tracked_pb2 import (
+        CAPABILITY_DETECT_KICKED_BALLS,
+        TEAM_COLOR_BLUE,
+        TEAM_COLOR_YELLOW,
+    )
+    from mi20.world import Kick, RobotRef
+
+    kick = Kick(RobotRef("opponent", 7), 9.5, 0.25, -0.5, 2.0, 1.0, 12.0, 1.0, 0.125)
+    packet = ssl_tracker.decode(ssl_tracker.encode(WORLD, TrackerSource("u", "yellow"),
+                                                   1000.0, kick))
+    frame = packet.tracked_frame
+    assert list(frame.capabilities) == [CAPABILITY_DETECT_KICKED_BALLS]
+    kicked = frame.kicked_ball
+    assert (kicked.pos.x, kicked.pos.y) == (0.25, -0.5)
+    assert (kicked.vel.x, kicked.vel.y, kicked.vel.z) == (2.0, 1.0, 0.0)
+    # the frame's 10 s are stamped 1000 s: the kick's times move with it
+    assert (kicked.start_timestamp, kicked.stop_timestamp) == (999.5, 1002.0)
+    assert (kicked.stop_pos.x, kicked.stop_pos.y) == (1.0, 0.125)
+    assert (kicked.robot_id.id, kicked.robot_id.team_color) == (7, TEAM_COLOR_BLUE)
+    own = Kick(RobotRef("own", 2), 9.5, 0.0, 0.0, 1.0, 0.0, 11.0, 1.0, 0.0)
+    frame = ssl_tracker.decode(ssl_tracker.encode(WORLD, TrackerSource("u", "yellow"), None,
+                                                  own)).tracked_frame
+    assert frame.kicked_ball.robot_id.team_color == TEAM_COLOR_YELLOW
+    assert frame.kicked_ball.start_timestamp == 9.5  # no offset: the frame's own clock
+    nobody = Kick(None, 9.5, 0.0, 0.0, 1.0, 0.0, 11.0, 1.0, 0.0)
+    frame = ssl_tracker.decode(ssl_tracker.encode(WORLD, TrackerSource.new(), None,
+                                                  nobody)).tracked_frame
+    assert frame.HasField("kicked_ball") and not frame.kicked_ball.HasField("robot_id")
+    frame = ssl_tracker.decode(ssl_tracker.encode(WORLD, TrackerSource.new())).tracked_frame
+    assert not frame.HasField("kicked_ball")
+    assert list(frame.capabilities) == [CAPABILITY_DETECT_KICKED_BALLS]
+
+
+def test_the_ball_s_visibility_is_1_seen_half_predicted_and_0_lost():
+    import dataclasses
+
+    from mi20.world import BallVisibility
+
+    seen = {}
+    for visibility in BallVisibility:
+        world = dataclasses.replace(WORLD, ball=BallState(0.0, 0.0, 0.0, 0.0, visibility))
+        frame = ssl_tracker.decode(ssl_tracker.encode(world, TrackerSource.new())).tracked_frame
+        seen[visibility.value] = frame.balls[0].visibility
+    assert seen == {"seen": 1.0, "occluded": 0.5, "coasting": 0.5, "lost": 0.0}
