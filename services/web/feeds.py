@@ -14,6 +14,7 @@ from collections.abc import Callable, Sequence
 import zmq
 import zmq.asyncio
 
+from mi20.estimator.settings import EstimatorConfig
 from mi20.evaluation.swaps import SwapCounter
 from mi20.protocol.messages import (
     Error,
@@ -26,7 +27,7 @@ from mi20.services.latency import StageLatency
 from mi20.services.links import QUEUED, Subscriber, request
 from mi20.services.system.observer import Watch
 from mi20.services.web.commands import Playback
-from mi20.services.web.view import Figures, frame_message
+from mi20.services.web.view import Figures, KickPaths, frame_message
 from mi20.world import WorldState
 
 log = logging.getLogger(__name__)
@@ -77,12 +78,15 @@ class LiveFeed(_Versioned):
     def __init__(self, context: zmq.asyncio.Context, world: str, truth: str | None = None,
                  wheels: str | None = None, control: str | None = None,
                  stages: Callable[[], dict[str, StageLatency]] | None = None,
-                 watch: Watch | None = None) -> None:
+                 watch: Watch | None = None, config: EstimatorConfig | None = None) -> None:
         """``stages``: each stage's latency as the nodes measure it (all in one process);
         without it, the latencies are the world state's and the commands' arrival here.
         ``watch``: the counts the process's summary comes from, fed by whoever runs the
-        system; the page shows them, and follows neither the world nor the truth link."""
+        system; the page shows them, and follows neither the world nor the truth link.
+        ``config``: the estimator's, whose field and ball a kick's path is drawn on
+        (default: a 5x5 game)."""
         super().__init__()
+        self.paths = KickPaths(config or EstimatorConfig())
         self.context = context
         self.control = control
         self.fed = watch is not None
@@ -156,9 +160,9 @@ class LiveFeed(_Versioned):
                        "decision": self.decision.percentiles()}
         figures = Figures(self._rate(), latency,
                           watch.swaps.swaps, frozenset(watch.swaps.swapped), watch.frames,
-                          watch.corrected)
+                          watch.corrected, watch.kicks, watch.kick)
         return frame_message(watch.world, watch.truths.get(watch.world.frame_number),
-                             figures)
+                             figures, paths=self.paths)
 
     async def handle(self, command: Reidentify | Playback) -> dict:
         """Carry a page's re-identification to the estimator; its answer for the page."""
@@ -192,8 +196,9 @@ class LogFeed(_Versioned):
     mode = "log"
 
     def __init__(self, frames: Sequence[tuple[WorldState, WorldState | None]],
-                 speed: float = 1.0) -> None:
+                 speed: float = 1.0, config: EstimatorConfig | None = None) -> None:
         super().__init__()
+        self.paths = KickPaths(config or EstimatorConfig())
         if not frames:
             raise ValueError("the log has no world state to show")
         self.frames = list(frames)
@@ -208,8 +213,11 @@ class LogFeed(_Versioned):
     def _figures(self) -> list[Figures]:
         """Each frame's panel: swaps against the truth, collisions and the rate so far."""
         swaps, corrected, out = SwapCounter(), 0, []
+        kicks, kick = 0, None
         for k, (world, truth) in enumerate(self.frames):
             corrected += any(r.collided for r in world.own)
+            if world.kicks:
+                kicks, kick = kicks + len(world.kicks), world.kicks[-1]
             if truth is not None:
                 swaps.update({r.id: r.pose for r in truth.own},
                              {r.id: r.pose for r in world.own})
@@ -218,13 +226,13 @@ class LogFeed(_Versioned):
             rate = (k - first) / span if span > 0 else 0.0
             # the latencies of a live run are not in the world states: none are shown
             out.append(Figures(rate, {}, swaps.swaps, frozenset(swaps.swapped), k + 1,
-                               corrected))
+                               corrected, kicks, kick))
         return out
 
     def _build(self) -> dict:
         world, truth = self.frames[self.index]
         return frame_message(world, truth, self.figures[self.index], self.index,
-                             self.playing)
+                             self.playing, self.paths)
 
     async def run(self) -> None:
         """Play while playing, at the recorded pace (times ``speed``), until cancelled."""

@@ -34,7 +34,7 @@ async def field_view(system: SystemConfig, estimator: EstimatorConfig, host: str
                                   system.links.by_key()) if own else None)
     links = system.links
     feed = LiveFeed(context, links.world, links.truth or None, links.wheels,
-                    links.control or None, stages, watch)
+                    links.control or None, stages, watch, estimator)
     server = FieldViewServer(feed, estimator, host, port, control=bool(links.control))
     try:
         await server.start()

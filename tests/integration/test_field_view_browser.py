@@ -319,3 +319,63 @@ def test_ids_in_doubt_are_drawn_with_a_question_mark_and_listed(browser, tmp_pat
         assert show.interrupt() == 1, "".join(show.output)
     finally:
         show.kill()
+
+
+@pytest.mark.timeout(300)
+def test_the_ball_s_holder_and_a_kick_s_path_are_drawn(browser, tmp_path):
+    """A recorded game: the ball at robot 1's front (held: a ring around the robot), then
+    kicked off it at 2 m/s (its path drawn to the predicted stop), then out of sight."""
+    from mi20.estimator.settings import EstimatorConfig
+    from mi20.geometry import Pose
+    from mi20.protocol import ssl_log
+    from mi20.protocol.messages import encode
+    from mi20.services.recorder import Recorder, meta_of
+    from mi20.world import BallDetection, VisionFrame
+
+    robot, dt, front = Pose(0.0, 0.3, 0.0), 1 / 60, 0.0375 + 0.02135 + 0.005
+    log = tmp_path / "kick.log"
+    recorder = Recorder(log)
+    recorder.write(ssl_log.MI20_META, meta_of(EstimatorConfig(), {1: robot}), 0)
+    for k in range(80):
+        s = max(k * dt - 30.3 * dt, 0.0)
+        balls = (BallDetection(front + 2.0 * s - 0.2 * s * s, 0.3),) if k < 70 else ()
+        recorder.write(ssl_log.MI20_VISION,
+                       encode(VisionFrame(k * dt, own=(robot,), balls=balls, frame_number=k)),
+                       int(k * dt * 1e9))
+    recorder.close()
+    show = Mi20("replay", str(log), "--ui", "127.0.0.1:0")
+
+    def seek(index):
+        browser.execute_script("""const s = document.getElementById('slider');
+            s.value = arguments[0]; s.dispatchEvent(new Event('input'));""", index)
+        _until(browser, "return window.mi20.drawnFrame === arguments[0]", f"frame {index}",
+               index)
+
+    try:
+        browser.get(show.url())
+        _until(browser, "return window.mi20.frame && window.mi20.field.mode === 'log'",
+               "the log's first frame")
+        seek(10)
+        held = browser.execute_script("return window.mi20.drawnPossession")
+        assert (held["team"], held["id"]) == ("own", 1)
+        assert browser.execute_script("return window.mi20.drawnKick") is None
+        assert browser.find_element("id", "ball").text == "seen, held by own 1"
+        seek(45)
+        assert browser.execute_script("return window.mi20.drawnPossession") is None
+        kick = browser.execute_script("return window.mi20.drawnKick")
+        assert kick["robot"] == {"team": "own", "id": 1}
+        assert kick["path"][0] == pytest.approx([front, 0.3], abs=0.002)
+        assert kick["path"][-1] == kick["stop"] and len(kick["path"]) >= 2
+        # painted: the stop's ring in the kick's yellow
+        colour = browser.execute_script("""const c = document.getElementById('field');
+            const d = c.getContext('2d').getImageData(Math.round(arguments[0]) + 6,
+                                                      Math.round(arguments[1]), 1, 1).data;
+            return [d[0], d[1], d[2]];""", kick["px"], kick["py"])
+        assert colour[0] > 200 and colour[1] > 200 and colour[2] < 120, colour
+        assert browser.find_element("id", "kicks").text == "1"
+        seek(75)
+        drawn = browser.execute_script("return window.mi20.drawn")
+        assert [d["visibility"] for d in drawn if d["team"] == "ball"] == ["coasting"]
+        assert show.interrupt() == 1, "".join(show.output)  # frames only: nothing to compare
+    finally:
+        show.kill()

@@ -47,7 +47,9 @@ def test_a_frame_carries_robots_contacts_ball_truth_and_figures():
     assert "predicted" not in two and two["swapped"] and not one["swapped"]
     assert message["opponents"][0]["id"] == 0 and "swapped" in message["opponents"][0]
     assert message["contact_points"] == [[0.14, 0.2]] and message["contacts"] == 2
-    assert message["ball"] == {"x": 0.0, "y": 0.1, "vx": 1.0, "vy": -1.0, "seen": True}
+    assert message["ball"] == {"x": 0.0, "y": 0.1, "vx": 1.0, "vy": -1.0, "seen": True,
+                               "visibility": "seen"}
+    assert message["possession"] is None and message["kick"] is None
     assert message["truth"]["own"][0] == {"id": 1, "x": 0.1, "y": 0.21, "theta": 0.0}
     assert message["figures"]["latency"] == {"estimator": [0.002, 0.01]}
     assert "index" not in message
@@ -140,3 +142,31 @@ def test_a_frame_carries_the_ids_in_doubt_for_the_page():
     assert frame_message(world, None, FIGURES)["in_doubt"] == [1, 2]
     assert frame_message(dataclasses.replace(world, in_doubt=()), None,
                          FIGURES)["in_doubt"] == []
+
+
+def test_a_frame_carries_who_holds_the_ball_and_a_kick_s_path_for_two_seconds():
+    from mi20.services.web.view import KickPaths
+    from mi20.world import BallVisibility, Kick, RobotRef
+
+    kick = Kick(RobotRef("own", 1), 10.0, 0.5, 0.0, 0.0, 2.0, 13.2, 0.5, -0.6)
+    figures = dataclasses.replace(FIGURES, kicks=3, kick=kick)
+    paths = KickPaths(EstimatorConfig())
+    shown = []
+    for t in (9.9, 10.0, 11.9, 12.1):
+        world = WorldState(t, 7, (_robot(1, 0.0, 0.0),), (),
+                           BallState(0.5, 0.0, 0.0, 2.0, BallVisibility.OCCLUDED), 0,
+                           possession=RobotRef("opponent", 4))
+        shown.append(frame_message(world, None, figures, paths=paths))
+    assert [m["kick"] is not None for m in shown] == [False, True, True, False]
+    message = shown[1]
+    assert message["possession"] == {"team": "opponent", "id": 4}
+    assert message["ball"]["visibility"] == "occluded" and message["figures"]["kicks"] == 3
+    drawn = message["kick"]
+    assert drawn["robot"] == {"team": "own", "id": 1} and drawn["stop"] == [0.5, -0.6]
+    # up to the wall at y = 0.9 (less the ball's radius), and back down to where it stops
+    path = drawn["path"]
+    assert len(path) == 3 and path[0] == [0.5, 0.0]
+    assert path[1] == pytest.approx([0.5, 0.9 - 0.02135])
+    assert path[2] == pytest.approx([0.5, -0.605031], abs=1e-5)
+    straight = frame_message(dataclasses.replace(world, timestamp=11.0), None, figures)
+    assert straight["kick"]["path"] == [[0.5, 0.0], [0.5, -0.6]]  # no field: start to stop

@@ -14,6 +14,8 @@ const view = {
   drawnFrame: null, // the frame number of the last draw
   drawnContacts: [],  // contact markers drawn: {x, y, px, py}
   drawnPoses: [],   // MP and MC outlines drawn: {id, kind, x, y}
+  drawnPossession: null,  // the ring drawn around the robot holding the ball
+  drawnKick: null,  // the kick path drawn: {t, path, stop, px, py, robot}
   answers: [],      // the server's answers, in order
   received: 0,      // frames received since the page loaded
   selected: null,   // the own robot clicked first, waiting for the second
@@ -123,15 +125,60 @@ function drawOpponent(robot) {
                     visibility: robot.visibility });
 }
 
+// The ball by how it was seen: solid seen, a dashed ring occluded (hidden by a robot),
+// faded coasting, a grey ring lost.
+const BALL_LOOK = {
+  seen: { fill: "#ff9800", stroke: null, dash: [] },
+  occluded: { fill: "rgba(255,152,0,0.25)", stroke: "#ff9800", dash: [3, 2] },
+  coasting: { fill: "rgba(255,152,0,0.5)", stroke: null, dash: [] },
+  lost: { fill: null, stroke: "#9e9e9e", dash: [2, 2] },
+};
+
 function drawBall(ball) {
   const [px, py] = toPixel(ball.x, ball.y);
-  ctx.fillStyle = ball.seen ? "#ff9800" : "rgba(255,152,0,0.5)";
-  ctx.beginPath(); ctx.arc(px, py, Math.max(4, 0.0214 * view.scale), 0, 2 * Math.PI);
-  ctx.fill();
-  const [qx, qy] = toPixel(ball.x + 0.3 * ball.vx, ball.y + 0.3 * ball.vy); // 0.3 s ahead
-  ctx.strokeStyle = "#ffcc80"; ctx.lineWidth = 2;
-  ctx.beginPath(); ctx.moveTo(px, py); ctx.lineTo(qx, qy); ctx.stroke();
-  view.drawn.push({ team: "ball", id: 0, x: ball.x, y: ball.y, px, py });
+  const visibility = ball.visibility || (ball.seen ? "seen" : "coasting");
+  const look = BALL_LOOK[visibility] || BALL_LOOK.seen;
+  const radius = Math.max(4, 0.0214 * view.scale);
+  ctx.beginPath(); ctx.arc(px, py, radius, 0, 2 * Math.PI);
+  if (look.fill) { ctx.fillStyle = look.fill; ctx.fill(); }
+  if (look.stroke) {
+    ctx.setLineDash(look.dash); ctx.strokeStyle = look.stroke; ctx.lineWidth = 2;
+    ctx.stroke(); ctx.setLineDash([]);
+  }
+  if (visibility !== "lost") {
+    const [qx, qy] = toPixel(ball.x + 0.3 * ball.vx, ball.y + 0.3 * ball.vy); // 0.3 s ahead
+    ctx.strokeStyle = "#ffcc80"; ctx.lineWidth = 2;
+    ctx.beginPath(); ctx.moveTo(px, py); ctx.lineTo(qx, qy); ctx.stroke();
+  }
+  view.drawn.push({ team: "ball", id: 0, x: ball.x, y: ball.y, px, py, visibility });
+}
+
+// The robot holding the ball: a ring around it.
+function drawPossession(holder) {
+  const robot = view.drawn.find((r) => r.team === holder.team && r.id === holder.id);
+  if (!robot) return;
+  const r = view.field.robot;
+  ctx.strokeStyle = "#ff9800"; ctx.lineWidth = 3;
+  ctx.beginPath();
+  ctx.arc(robot.px, robot.py, Math.hypot(r.half_length, r.half_width) * view.scale + 5, 0,
+          2 * Math.PI);
+  ctx.stroke();
+  view.drawnPossession = { team: holder.team, id: holder.id, px: robot.px, py: robot.py };
+}
+
+// A kick just made: its predicted path (bounces and all) to where it stops, marked.
+function drawKick(kick) {
+  ctx.strokeStyle = "#ffeb3b"; ctx.lineWidth = 2; ctx.setLineDash([8, 4]);
+  ctx.beginPath();
+  kick.path.forEach(([x, y], k) => {
+    const [px, py] = toPixel(x, y);
+    if (k === 0) ctx.moveTo(px, py); else ctx.lineTo(px, py);
+  });
+  ctx.stroke(); ctx.setLineDash([]);
+  const [sx, sy] = toPixel(...kick.stop);
+  ctx.beginPath(); ctx.arc(sx, sy, 6, 0, 2 * Math.PI); ctx.stroke();
+  view.drawnKick = { t: kick.t, path: kick.path, stop: kick.stop, px: sx, py: sy,
+                     robot: kick.robot };
 }
 
 function drawContactPoses(robot) {
@@ -147,6 +194,7 @@ function draw() {
   if (!view.field) return;
   drawField();
   view.drawn = []; view.drawnContacts = []; view.drawnPoses = [];
+  view.drawnPossession = null; view.drawnKick = null;
   const frame = view.frame;
   if (!frame) return;
   if (frame.truth && $("show-truth").checked) {
@@ -169,6 +217,8 @@ function draw() {
     ctx.stroke();
     view.drawnContacts.push({ x, y, px, py });
   }
+  if (frame.kick) drawKick(frame.kick);
+  if (frame.possession) drawPossession(frame.possession);
   if (frame.ball) drawBall(frame.ball);
   if (view.drag && view.drag.at) {
     const [x, y] = view.drag.at;
@@ -191,6 +241,11 @@ function showFigures(frame) {
   const doubt = frame.in_doubt || [];
   $("doubt").textContent = doubt.length ? `${doubt.join(", ")} (re-identify)` : "none";
   $("doubt").className = doubt.length ? "warn" : "";
+  const held = frame.possession;
+  $("ball").textContent = !frame.ball ? "never seen"
+    : `${frame.ball.visibility || (frame.ball.seen ? "seen" : "coasting")}, held by `
+      + (held ? `${held.team} ${held.id}` : "none");
+  $("kicks").textContent = f.kicks === undefined ? "-" : f.kicks;
   const rows = Object.entries(f.latency).map(
     ([stage, pair]) => `<tr><th>${stage}</th><td>${ms(pair)}</td></tr>`);
   $("latency").innerHTML = rows.length ? rows.join("")
