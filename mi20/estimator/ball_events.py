@@ -271,6 +271,10 @@ class KickDetector:
       surface at the start (or, with ``require_robot = false``, no robot is, and the kick
       has no kicker).
 
+    While the ball is occluded (hidden beside a robot), the ball's estimate takes the
+    detections' place in the fit: a kick out of hiding is told against the motion the
+    contact model gave the hidden ball, its t0 no earlier than the last frame it was hidden.
+
     ``Kick.t`` is t0 on the frames' clock (the estimated moment of the hit, not the frame
     it was detected on); the kick is reported once, on the frame of the second new
     detection: one frame after the kick when the first frame after it already shows the
@@ -313,6 +317,11 @@ class KickDetector:
             self.candidate, self.rolling = None, None
             return None
         if detection is None:
+            if ball.visibility is BallVisibility.OCCLUDED and self.candidate is None \
+                    and self.fit.points:
+                # hidden beside a robot: the estimate (the contact model carrying it)
+                # stands for its motion, so that a kick out of hiding is told against it
+                self.fit.points.append((t, ball.x, ball.y))
             return None
         point = (t, detection.x, detection.y)
         fit, config = self.fit, self.config

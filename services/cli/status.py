@@ -29,7 +29,8 @@ def add_parser(commands: argparse._SubParsersAction, common: argparse.ArgumentPa
             "system file has one) of a system already running (mi20 launch, mi20 run, or "
             "modules started by hand), on this PC or across the LAN, and shows each own "
             "robot's estimate, visibility, collisions and ID swaps "
-            "against the truth, with the frame rate and the latency. Starts nothing. Ends "
+            "against the truth, the ball (how it is seen, who holds it, the kicks so far), "
+            "with the frame rate and the latency. Starts nothing. Ends "
             "after --duration seconds or on Ctrl-C; exits 1 if no world state came within "
             "--wait seconds."
         ),

@@ -177,6 +177,28 @@ def test_a_kick_just_before_a_frame_is_reported_two_frames_after_it():
     assert kicks[0][1].t == pytest.approx(t0, abs=2e-3)
 
 
+def test_a_kick_out_of_hiding_is_told_against_the_hidden_ball_s_estimate():
+    """The ball rests at the robot's front, hidden for 0.5 s (longer than ``max_gap``):
+    the estimate holds it there; it reappears kicked away at 2 m/s."""
+    detector = _detector()
+    kicker = (_robot(3, 0.0, 0.0),)
+    t0 = 60.5 * DT
+    kicks = []
+    for k, (x, y) in enumerate(_kicked(t0, FRONT, 2.0, 90)):
+        hidden = 30 <= k <= 62  # the camera loses it beside the robot, until it is 8 cm out
+        ball = BallState(FRONT if hidden else x, 0.0, 0.0, 0.0,
+                         BallVisibility.OCCLUDED if hidden else BallVisibility.SEEN)
+        kick = detector.update(k * DT, None if hidden else BallDetection(x, y), ball,
+                               kicker, ())
+        if kick is not None:
+            kicks.append((k, kick))
+    assert [k for k, _ in kicks] == [64]
+    kick = kicks[0][1]
+    assert kick.robot == RobotRef("own", 3)
+    assert 62 * DT <= kick.t <= 63 * DT  # no earlier than the last frame it was hidden
+    assert kick.x == pytest.approx(FRONT, abs=1e-3)
+
+
 def test_no_robot_near_no_kick_unless_none_is_required():
     kicks = _run(_detector(), _kicked(60.3 * DT, 0.0, 2.0, 90))
     assert kicks == []
