@@ -217,6 +217,28 @@ def roll(x: float, y: float, vx: float, vy: float, model: BallModel,
     return Roll(tuple(points))
 
 
+def _line(points) -> tuple[float, float, float, float, float, float]:
+    """The least-squares line through points (t, x, y): mean time, mean position,
+    velocity, and the sum of squared time offsets (0 for one point: no velocity)."""
+    n = len(points)
+    mt = sum(p[0] for p in points) / n
+    mx = sum(p[1] for p in points) / n
+    my = sum(p[2] for p in points) / n
+    stt = sum((p[0] - mt) ** 2 for p in points)
+    if stt <= 0.0:
+        return mt, mx, my, 0.0, 0.0, 0.0
+    vx = sum((p[0] - mt) * (p[1] - mx) for p in points) / stt
+    vy = sum((p[0] - mt) * (p[2] - my) for p in points) / stt
+    return mt, mx, my, vx, vy, stt
+
+
+def _off(point: tuple[float, float, float], line) -> float:
+    """How far a point (t, x, y) lies from a line (``_line``) at its time."""
+    t, x, y = point
+    mt, mx, my, vx, vy, _ = line
+    return math.hypot(x - mx - vx * (t - mt), y - my - vy * (t - mt))
+
+
 class _Fit:
     """The ball's current motion: a straight line fitted (least squares) to its last
     detections, (t, x, y)."""
@@ -230,16 +252,7 @@ class _Fit:
 
     def line(self) -> tuple[float, float, float, float, float, float]:
         """Mean time, mean position, velocity and sum of squared time offsets."""
-        n = len(self.points)
-        mt = sum(p[0] for p in self.points) / n
-        mx = sum(p[1] for p in self.points) / n
-        my = sum(p[2] for p in self.points) / n
-        stt = sum((p[0] - mt) ** 2 for p in self.points)
-        if stt <= 0.0:
-            return mt, mx, my, 0.0, 0.0, 0.0
-        vx = sum((p[0] - mt) * (p[1] - mx) for p in self.points) / stt
-        vy = sum((p[0] - mt) * (p[2] - my) for p in self.points) / stt
-        return mt, mx, my, vx, vy, stt
+        return _line(self.points)
 
     def miss(self, t: float, x: float, y: float, gate: float, noise: float) -> bool:
         """Whether (x, y) at t lies beyond ``gate`` standard deviations of the line's
@@ -260,11 +273,13 @@ class KickDetector:
     detection confirms it if it is beyond the gate too (one noisy detection is not a
     change). At a confirmed change (``BallEventsConfig``):
 
-    - the *start* is where the line through the two new detections meets the old motion:
+    - the new motion's detections are these two, and the old fit's last one or two where
+      they lie nearer the line of the new ones than the old (a kick just before a frame);
+    - the *start* is where the line fitted to the new detections meets the old motion:
       the time t0 (between the last old and the first new detection) where the two lines
       come closest, and the old motion's position then;
-    - the speed after it is that of the two new detections, rolled back to t0 under the
-      rolling deceleration; the speed before, the old line's;
+    - the speed after it is the new line's, rolled back to t0 under the rolling
+      deceleration; the speed before, the old line's;
     - it is a kick if the speed gained is at least ``min_speed_gain``, the ball leaves
       faster than the nearest robot (its fastest over the frames around t0) by
       ``push_margin``, and that robot's box is within ``kick_distance`` of the ball's
@@ -341,34 +356,46 @@ class KickDetector:
             return None
         self.candidate = None
         self.changes += 1
-        kick = self._change(candidate, point)
-        fit.reset(candidate, point)
+        new = self._split([candidate, point])
+        kick = self._change(new)
+        fit.reset(*new)
         self.rolling = kick
         if kick is not None:
             self.kicks += 1
         return kick
 
-    def _change(self, first: tuple[float, float, float],
-                second: tuple[float, float, float]) -> Kick | None:
-        """The change from the fitted motion to the one of these two detections: the kick
-        it is, or None."""
+    def _split(self, new: list[tuple[float, float, float]]) -> list[tuple[float, float, float]]:
+        """The new motion's detections: these two, and the old fit's last one or two if
+        they lie nearer the new motion than the old (a kick just before a frame leaves
+        that frame's detection within the old motion's gate)."""
+        points = self.fit.points
+        for _ in range(2):
+            if len(points) <= 2:
+                break
+            last = points[-1]
+            if _off(last, _line(new)) >= _off(last, _line(list(points)[:-1])):
+                break
+            new.insert(0, points.pop())
+        return new
+
+    def _change(self, new: list[tuple[float, float, float]]) -> Kick | None:
+        """The change from the fitted motion to the one of the new detections: the kick it
+        is, or None."""
         mt, mx, my, vx, vy, _ = self.fit.line()
-        t1, x1, y1 = first
-        t2, x2, y2 = second
-        nvx, nvy = (x2 - x1) / (t2 - t1), (y2 - y1) / (t2 - t1)
+        nt, nx, ny, nvx, nvy, _ = _line(new)
         # the two lines' difference, c + w t, closest at t = -c.w / w.w
-        cx, cy = x1 - nvx * t1 - mx + vx * mt, y1 - nvy * t1 - my + vy * mt
+        cx, cy = nx - nvx * nt - mx + vx * mt, ny - nvy * nt - my + vy * mt
         wx, wy = nvx - vx, nvy - vy
         ww = wx * wx + wy * wy
         last = self.fit.points[-1][0]
         t0 = -(cx * wx + cy * wy) / ww if ww > 0 else last
-        t0 = min(max(t0, last), t1)
+        t0 = min(max(t0, last), new[0][0])
         sx, sy = mx + vx * (t0 - mt), my + vy * (t0 - mt)
         after = math.hypot(nvx, nvy)
         if after <= 0.0:
             return None
         a = self.model.rolling_deceleration
-        speed = after + a * ((t1 + t2) / 2 - t0)  # rolled back to the start
+        speed = after + a * (nt - t0)  # rolled back to the start
         config = self.config
         if speed - math.hypot(vx, vy) < config.min_speed_gain:
             return None

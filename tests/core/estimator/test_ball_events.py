@@ -330,3 +330,23 @@ def test_ball_events_hand_back_the_holder_and_the_kicks_of_a_frame():
     robot = (_robot(1, 0.0, 0.0),)
     holder, kicks = events.update(0.0, BallDetection(FRONT, 0.0), _ball(FRONT, 0.0), robot, ())
     assert holder == RobotRef("own", 1) and kicks == ()
+
+
+@settings(max_examples=30, deadline=None)
+@given(st.floats(1.0, 3.0), st.floats(-math.pi, math.pi), st.floats(0.0, 0.99),
+       st.floats(-0.6, 0.6), st.floats(-0.4, 0.4))
+def test_a_kick_stops_after_it_starts_inside_the_field(speed, heading, phase, x0, y0):
+    """A robot facing any way kicks a resting ball at 1-3 m/s at any moment of a frame:
+    one kick, by it, starting then, stopping later and inside the walls."""
+    c, s = math.cos(heading), math.sin(heading)
+    robot = (_robot(5, x0 - FRONT * c, y0 - FRONT * s, heading),)
+    t0 = (60 + phase) * DT
+    positions = [(x0 + dx * c - dy * s, y0 + dx * s + dy * c)
+                 for dx, dy in _kicked(t0, 0.0, speed, 66)]
+    kicks = _run(_detector(), positions, lambda t: (robot, ()))
+    assert len(kicks) == 1 and kicks[0][0] in (62, 63)
+    kick = kicks[0][1]
+    assert kick.robot == RobotRef("opponent", 5) or kick.robot == RobotRef("own", 5)
+    assert kick.t == pytest.approx(t0, abs=2e-3)
+    assert kick.stop_t >= kick.t
+    assert abs(kick.stop_x) <= 1.25 and abs(kick.stop_y) <= 0.9
