@@ -116,15 +116,11 @@ class Possession:
         self._reach = (math.hypot(box.half_length, box.half_width) + 2 * radius
                        + config.possession_distance + config.possession_hysteresis)
 
-    def _holds(self, ball: BallState, robot: RobotState, slack: float) -> float | None:
+    def _holds(self, bx: float, by: float, robot: RobotState, slack: float) -> float | None:
         """The ball's gap to the robot's front if the robot holds it (within ``slack``
         more than the band), else None."""
-        pose = robot.pose
-        if abs(ball.x - pose.x) > self._reach or abs(ball.y - pose.y) > self._reach:
-            return None
-        gap, across = front_gap(ball.x, ball.y, robot, self.box, self.radius)
-        config = self.config
-        if -self.radius - slack <= gap <= config.possession_distance + slack \
+        gap, across = front_gap(bx, by, robot, self.box, self.radius)
+        if -self.radius - slack <= gap <= self.config.possession_distance + slack \
                 and across <= self.box.half_width + slack:
             return gap
         return None
@@ -135,16 +131,22 @@ class Possession:
         if ball is None or ball.visibility is BallVisibility.LOST:
             self.holder = None
             return None
+        bx, by, reach = ball.x, ball.y, self._reach
+        holder, slack = self.holder, self.config.possession_hysteresis
         best, best_gap = None, math.inf
-        slack = self.config.possession_hysteresis
-        for ref, robot in _robots(own, opponents):
-            if ref == self.holder and self._holds(ball, robot, slack) is not None:
-                return ref  # the holder keeps it within the wider band
-            gap = self._holds(ball, robot, 0.0)
-            if gap is not None and gap < best_gap:
-                best, best_gap = ref, gap
-        self.holder = best
-        return best
+        for team, robots in (("own", own), ("opponent", opponents)):
+            for robot in robots:  # a few comparisons each: most are too far to hold it
+                pose = robot.pose
+                if abs(bx - pose.x) > reach or abs(by - pose.y) > reach:
+                    continue
+                if holder is not None and holder.id == robot.id and holder.team == team \
+                        and self._holds(bx, by, robot, slack) is not None:
+                    return holder  # the holder keeps it within the wider band
+                gap = self._holds(bx, by, robot, 0.0)
+                if gap is not None and gap < best_gap:
+                    best, best_gap = (team, robot.id), gap
+        self.holder = None if best is None else RobotRef(*best)
+        return self.holder
 
 
 @dataclass(frozen=True, slots=True)
@@ -173,6 +175,8 @@ def roll(x: float, y: float, vx: float, vy: float, model: BallModel,
     """
     a, radius, e = model.rolling_deceleration, model.radius, model.wall_restitution
     t, points = 0.0, [(0.0, x, y)]
+    walls_ = tuple(zip(walls.start.tolist(), walls.inward.tolist(),
+                       walls.direction.tolist(), walls.length.tolist(), strict=True))
     for _ in range(MAX_BOUNCES + 1):
         speed = math.hypot(vx, vy)
         if speed <= 1e-9:
@@ -184,19 +188,16 @@ def roll(x: float, y: float, vx: float, vy: float, model: BallModel,
         else:
             reach = speed * remaining - a * remaining * remaining / 2
         hit, first = -1, reach
-        for k in range(len(walls.length)):
-            nx, ny = walls.inward[k]
+        for k, ((x0, y0), (nx, ny), (dx, dy), length) in enumerate(walls_):
             closing = -(ux * nx + uy * ny)
             if closing <= 1e-12:
                 continue  # rolling along or away from this wall
-            clearance = nx * (x - walls.start[k, 0]) + ny * (y - walls.start[k, 1]) - radius
+            clearance = nx * (x - x0) + ny * (y - y0) - radius
             d = max(clearance, 0.0) / closing
             if d >= first:
                 continue
-            cx, cy = x + d * ux, y + d * uy
-            along = ((cx - walls.start[k, 0]) * walls.direction[k, 0]
-                     + (cy - walls.start[k, 1]) * walls.direction[k, 1])
-            if -radius <= along <= walls.length[k] + radius and clearance > -1e-9:
+            along = (x + d * ux - x0) * dx + (y + d * uy - y0) * dy
+            if -radius <= along <= length + radius and clearance > -1e-9:
                 hit, first = k, d
         if a > 0:
             left = math.sqrt(max(speed * speed - 2 * a * first, 0.0))
@@ -207,7 +208,7 @@ def roll(x: float, y: float, vx: float, vy: float, model: BallModel,
         if hit < 0 or t >= MAX_ROLL - 1e-9:
             points.append((t, x, y))
             return Roll(tuple(points))
-        nx, ny = walls.inward[hit]
+        nx, ny = walls_[hit][1]
         vx, vy = left * ux, left * uy
         normal = vx * nx + vy * ny
         vx, vy = vx - (1.0 + e) * normal * nx, vy - (1.0 + e) * normal * ny
@@ -221,15 +222,17 @@ def _line(points) -> tuple[float, float, float, float, float, float]:
     """The least-squares line through points (t, x, y): mean time, mean position,
     velocity, and the sum of squared time offsets (0 for one point: no velocity)."""
     n = len(points)
-    mt = sum(p[0] for p in points) / n
-    mx = sum(p[1] for p in points) / n
-    my = sum(p[2] for p in points) / n
-    stt = sum((p[0] - mt) ** 2 for p in points)
+    st = sx = sy = 0.0
+    for t, x, y in points:
+        st, sx, sy = st + t, sx + x, sy + y
+    mt, mx, my = st / n, sx / n, sy / n
+    stt = stx = sty = 0.0
+    for t, x, y in points:
+        d = t - mt
+        stt, stx, sty = stt + d * d, stx + d * (x - mx), sty + d * (y - my)
     if stt <= 0.0:
         return mt, mx, my, 0.0, 0.0, 0.0
-    vx = sum((p[0] - mt) * (p[1] - mx) for p in points) / stt
-    vy = sum((p[0] - mt) * (p[2] - my) for p in points) / stt
-    return mt, mx, my, vx, vy, stt
+    return mt, mx, my, stx / stt, sty / stt, stt
 
 
 def _off(point: tuple[float, float, float], line) -> float:
