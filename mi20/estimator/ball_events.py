@@ -27,6 +27,9 @@ from mi20.world import BallDetection, BallState, BallVisibility, Kick, RobotRef,
 MAX_BOUNCES = 8
 #: Seconds a kick's predicted roll is followed at most (a ball that never slows down).
 MAX_ROLL = 30.0
+#: A kick's speed gained must also exceed this many standard deviations of the difference
+#: of the two fits' speeds (the detections' noise over each fit's time span).
+GAIN_SIGMAS = 3.0
 
 
 @dataclass(frozen=True, slots=True)
@@ -199,11 +202,8 @@ def roll(x: float, y: float, vx: float, vy: float, model: BallModel,
             along = (x + d * ux - x0) * dx + (y + d * uy - y0) * dy
             if -radius <= along <= length + radius and clearance > -1e-9:
                 hit, first = k, d
-        if a > 0:
-            left = math.sqrt(max(speed * speed - 2 * a * first, 0.0))
-            dt = (speed - left) / a
-        else:
-            left, dt = speed, first / speed
+        left = math.sqrt(max(speed * speed - 2 * a * first, 0.0))
+        dt = 2 * first / (speed + left)  # (speed - left) / a, without cancelling for small a
         x, y, t = x + first * ux, y + first * uy, t + dt
         if hit < 0 or t >= MAX_ROLL - 1e-9:
             points.append((t, x, y))
@@ -283,7 +283,8 @@ class KickDetector:
       come closest, and the old motion's position then;
     - the speed after it is the new line's, rolled back to t0 under the rolling
       deceleration; the speed before, the old line's;
-    - it is a kick if the speed gained is at least ``min_speed_gain``, the ball leaves
+    - it is a kick if the speed gained is at least ``min_speed_gain`` (and ``GAIN_SIGMAS``
+      standard deviations of the two speeds' difference), the ball leaves
       faster than the nearest robot (its fastest over the frames around t0) by
       ``push_margin``, and that robot's box is within ``kick_distance`` of the ball's
       surface at the start (or, with ``require_robot = false``, no robot is, and the kick
@@ -384,8 +385,8 @@ class KickDetector:
     def _change(self, new: list[tuple[float, float, float]]) -> Kick | None:
         """The change from the fitted motion to the one of the new detections: the kick it
         is, or None."""
-        mt, mx, my, vx, vy, _ = self.fit.line()
-        nt, nx, ny, nvx, nvy, _ = _line(new)
+        mt, mx, my, vx, vy, stt = self.fit.line()
+        nt, nx, ny, nvx, nvy, ntt = _line(new)
         # the two lines' difference, c + w t, closest at t = -c.w / w.w
         cx, cy = nx - nvx * nt - mx + vx * mt, ny - nvy * nt - my + vy * mt
         wx, wy = nvx - vx, nvy - vy
@@ -400,7 +401,9 @@ class KickDetector:
         a = self.model.rolling_deceleration
         speed = after + a * (nt - t0)  # rolled back to the start
         config = self.config
-        if speed - math.hypot(vx, vy) < config.min_speed_gain:
+        # the two speeds' difference is uncertain by the detections' noise over each fit
+        spread = config.noise * math.sqrt(1.0 / ntt + 1.0 / stt)
+        if speed - math.hypot(vx, vy) < max(config.min_speed_gain, GAIN_SIGMAS * spread):
             return None
         robot, robot_speed = self._kicker(sx, sy, t0)
         if robot is None and config.require_robot:
@@ -413,15 +416,19 @@ class KickDetector:
 
     def _kicker(self, x: float, y: float, t0: float) -> tuple[RobotRef | None, float]:
         """The robot nearest the ball at (x, y) within ``kick_distance``, over the frames
-        kept from the one before t0 on, and its fastest speed over them (0 if none)."""
+        kept from the one before t0 on, and the fastest speed over them of its point under
+        the ball (its centre's velocity and its turn, v + omega x r: a turning robot's
+        front moves faster than its centre), 0 if none."""
         frames = list(self._robots)
         start = max((k for k, (t, _, _) in enumerate(frames) if t <= t0), default=0)
         best, best_gap, speeds = None, self.config.kick_distance, {}
         for _, own, opponents in frames[start:]:
             for ref, robot in _robots(own, opponents):
                 gap = box_gap(x, y, robot, self.box, self.model.radius)
-                v = robot.velocity
-                speeds[ref] = max(speeds.get(ref, 0.0), math.hypot(v.vx, v.vy))
+                v, pose = robot.velocity, robot.pose
+                dx, dy = x - pose.x, y - pose.y
+                speed = math.hypot(v.vx - v.omega * dy, v.vy + v.omega * dx)
+                speeds[ref] = max(speeds.get(ref, 0.0), speed)
                 if gap <= best_gap:
                     best, best_gap = ref, gap
         return best, speeds.get(best, 0.0) if best is not None else 0.0

@@ -350,3 +350,39 @@ def test_a_kick_stops_after_it_starts_inside_the_field(speed, heading, phase, x0
     assert kick.t == pytest.approx(t0, abs=2e-3)
     assert kick.stop_t >= kick.t
     assert abs(kick.stop_x) <= 1.25 and abs(kick.stop_y) <= 0.9
+
+
+@pytest.mark.parametrize(("speed", "radius"), [(1.0, 0.4), (1.0, 0.15)])
+def test_a_ball_dribbled_round_a_curve_with_noise_is_no_kick(speed, radius):
+    """A robot drives a circle with the ball at its front (which, turning, moves faster
+    than the robot's centre) for 10 s, 3 mm of noise: many changes on the tight curve,
+    no kick."""
+    turn = speed / radius
+    for seed in range(3):
+        rng = np.random.default_rng(seed)
+
+        def robots(t):
+            th = turn * t
+            pose = Pose(radius * math.sin(th), -radius * math.cos(th), th)
+            return (RobotState(1, pose, Velocity(speed * math.cos(th), speed * math.sin(th),
+                                                 turn), Visibility.SEEN, False, pose, pose),), ()
+
+        positions = []
+        for k in range(600):
+            pose = robots(k * DT)[0][0].pose
+            positions.append((pose.x + FRONT * math.cos(pose.theta) + rng.normal(0, 0.003),
+                              pose.y + FRONT * math.sin(pose.theta) + rng.normal(0, 0.003)))
+        assert _run(_detector(), positions, robots) == [], seed
+
+
+def test_a_turning_robot_s_front_sweeping_the_ball_along_is_no_kick():
+    """A robot turning at 20 rad/s on the spot moves its front, under the ball, at
+    20 * 0.059 = 1.18 m/s: the ball leaving sideways at 1.3 m/s is swept, not kicked (and
+    kicked at 1.6 m/s)."""
+    pose = Pose(0.0, 0.0, 0.0)
+    turning = (RobotState(1, pose, Velocity(0.0, 0.0, 20.0), Visibility.SEEN, False, pose,
+                          pose),)
+    for speed, kicked in ((1.3, False), (1.6, True)):
+        positions = [(FRONT, speed * max(k * DT - 60.5 * DT, 0.0)) for k in range(90)]
+        kicks = _run(_detector(), positions, lambda t: (turning, ()))
+        assert len(kicks) == kicked, speed
