@@ -1,6 +1,7 @@
-"""Measuring the system: the paper's evaluation and its criterion, the published figures, the
-bench, the latency, re-identification and wiggle evaluations, and the scripted demo. Each
-evaluation has the shape of ``Evaluation``: its jobs, a job's run, the summary, the verdict.
+"""Measuring the system: the paper's evaluation and its criterion, the ball's, the published
+figures, the bench, the latency, re-identification and wiggle evaluations, and the scripted
+demo. Each evaluation has the shape of ``Evaluation``: its jobs, a job's run, the summary,
+the verdict.
 """
 
 from mi20.exports import lazy_exports
@@ -8,6 +9,7 @@ from mi20.exports import lazy_exports
 __all__ = [
     "ALL_VARIANTS",
     "AutoReidEvaluation",
+    "BallEvaluation",
     "Breach",
     "DemoRun",
     "Evaluation",
@@ -16,6 +18,7 @@ __all__ = [
     "Row",
     "RunResult",
     "SwapCounter",
+    "Together",
     "Variant",
     "Verdict",
     "WiggleEvaluation",
@@ -36,6 +39,8 @@ __getattr__, __dir__ = lazy_exports(__name__, {
     "Evaluation": "base",
     "Verdict": "base",
     "run_all": "base",
+    "Together": "base",
+    "BallEvaluation": "ball",
     "PaperEvaluation": "paper",
     "LatencyEvaluation": "latency",
     "AutoReidEvaluation": "autoreid",

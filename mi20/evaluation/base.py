@@ -81,3 +81,35 @@ def run_all(evaluation: Evaluation[Job, Result, Summary]) -> tuple[Summary, Verd
 def median(values: Sequence[float]) -> float:
     """The median, or nan for none."""
     return float(statistics.median(values)) if values else math.nan
+
+
+@dataclass(frozen=True, slots=True)
+class Together:
+    """Two evaluations run as one (``mi20 eval --suite all``: the paper's and the ball's):
+    the first's jobs then the second's, each result summarised and judged by its own."""
+
+    first: Evaluation
+    second: Evaluation
+
+    def jobs(self) -> list[tuple[int, object]]:
+        """Each evaluation's jobs, tagged 0 or 1."""
+        return ([(0, job) for job in self.first.jobs()]
+                + [(1, job) for job in self.second.jobs()])
+
+    def run(self, job: tuple[int, object]) -> object:
+        """The job's run by the evaluation it came from."""
+        which, inner = job
+        return (self.first, self.second)[which].run(inner)
+
+    def summarise(self, results: Sequence[object]) -> tuple[object, object]:
+        """Each evaluation's summary of its own results."""
+        n = len(self.first.jobs())
+        return self.first.summarise(results[:n]), self.second.summarise(results[n:])
+
+    def judge(self, summary: tuple[object, object]) -> Verdict:
+        """Met if both are; their breaches one after the other."""
+        one, two = self.first.judge(summary[0]), self.second.judge(summary[1])
+        if one.met and two.met:
+            return Verdict(True, f"{one.finding} {two.finding}")
+        findings = " ".join(v.finding for v in (one, two) if not v.met)
+        return Verdict(False, findings, one.breaches + two.breaches)

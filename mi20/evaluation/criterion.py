@@ -1,9 +1,11 @@
-"""The criterion the paper's evaluation is held to: the correction never hurts
-(docs/notes/evaluation.md, "The criterion").
+"""The criteria the evaluations are held to: the paper's, the correction never hurts
+(docs/notes/evaluation.md, "The criterion"), and the ball's (issue 21 section 5,
+docs/evaluation.md, "The ball suite").
 """
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable, Iterable
 from dataclasses import dataclass
 from typing import TYPE_CHECKING
@@ -13,7 +15,8 @@ from mi20.estimator.gating import GatingMethod
 from mi20.evaluation import published as paper
 from mi20.sim.scenarios import SCENARIOS
 
-if TYPE_CHECKING:  # paper.py judges by this module: Row is only a type here
+if TYPE_CHECKING:  # paper.py and ball.py judge by this module: their rows are only types
+    from mi20.evaluation.ball import BallRow
     from mi20.evaluation.paper import Row
 
 FULL, OFF = CollisionMode.FULL, CollisionMode.OFF
@@ -91,4 +94,78 @@ def _paper_results(scenario: str,
             if not spread.mean < limit:
                 out.append(Breach(scenario, f"{key.replace('_', ' ')} above the paper's",
                                   f"{spread.mean:.3f} cm against {limit:.3f} cm"))
+    return out
+
+
+#: While the ball is occluded: its p95 position error at most this (mm) ...
+OCCLUDED_P95_MM = 20.0
+#: ... and at most this share of the reference's.
+OCCLUDED_SHARE = 1 / 3
+#: After a ball-robot contact: p95 velocity and one-frame-ahead errors at most this share
+#: of the reference's.
+CONTACT_SHARE = 1 / 2
+#: Kicks: recall (within 2 frames) and precision at least this.
+KICK_SHARE = 0.95
+
+
+def judge_ball(rows: Iterable[BallRow]) -> list[Breach]:
+    """Every breach of the ball's criterion in these results (nothing if it holds): on the
+    ``-mm`` scenarios, the occluded, after-contact and kick rules, mi20's row against the
+    reference's of the same runs; on every ball scenario, no run with a swapped id.
+
+    Parameters
+    ----------
+    rows : iterable of BallRow
+        The ball evaluation's rows: per scenario, mi20's and the reference's.
+
+    Returns
+    -------
+    list of Breach
+        In scenario order, then rule by rule. A measure with no frame (no contact, no
+        occlusion, no kick in the scenario's runs) is not judged.
+    """
+    by = {(r.scenario, r.variant): r for r in rows}
+    breaches = []
+    for scenario in dict.fromkeys(s for s, _ in by):
+        ours, ref = by.get((scenario, "mi20")), by.get((scenario, "reference"))
+        if ours is None:
+            continue
+        if ours.runs_with_swap:
+            breaches.append(Breach(scenario, "an id swaps",
+                                   f"in {ours.runs_with_swap} of {ours.runs} runs"))
+        if not scenario.endswith("-mm") or ref is None:
+            continue
+        breaches += _ball_rules(scenario, ours, ref)
+    return breaches
+
+
+def _ball_rules(scenario: str, ours: BallRow, ref: BallRow) -> list[Breach]:
+    """The rules of section 5 on one -mm scenario's rows."""
+    out = []
+
+    def at_most(rule: str, value: float, limit: float, unit: str) -> None:
+        if not value <= limit:  # nan breaks it too
+            out.append(Breach(scenario, rule, f"{value:.1f} {unit} against {limit:.1f}"))
+
+    if ours.occluded_frames:
+        at_most("p95 error while occluded above 20 mm", ours.occluded_p95_mm,
+                OCCLUDED_P95_MM, "mm")
+        at_most("p95 error while occluded above a third of the reference's",
+                ours.occluded_p95_mm, ref.occluded_p95_mm * OCCLUDED_SHARE, "mm")
+    if ours.contact_frames:
+        at_most("p95 velocity error after contact above half the reference's",
+                ours.contact_velocity_p95_mm_s, ref.contact_velocity_p95_mm_s * CONTACT_SHARE,
+                "mm/s")
+        at_most("p95 one-frame-ahead error after contact above half the reference's",
+                ours.contact_ahead_p95_mm, ref.contact_ahead_p95_mm * CONTACT_SHARE, "mm")
+    if ours.kicks:
+        for rule, share in (("kick recall within 2 frames", ours.kick_recall_2),
+                            ("kick precision", ours.kick_precision)):
+            if not share >= KICK_SHARE:
+                out.append(Breach(scenario, f"{rule} below 95 %",
+                                  f"{100 * share:.0f} % of {ours.kicks} kicks"
+                                  if not math.isnan(share) else "no kick reported"))
+    if ours.runs_with_false_kick:
+        out.append(Breach(scenario, "a kick reported in a run without one",
+                          f"in {ours.runs_with_false_kick} of {ours.runs} runs"))
     return out

@@ -27,6 +27,11 @@ class CameraConfig:
         How long after it is taken a frame is delivered (s).
     drop_rate, miss_rate : float
         Probabilities of dropping a whole frame and of missing one detection.
+    ball_noise : float or None
+        Standard deviation of the ball's detected position (m); None: ``position_noise``.
+    ball_hidden_within : float
+        The ball goes undetected while its centre lies within this distance (m) of a
+        robot's centre (hidden beside or under it); 0: never.
     """
 
     rate: float = 30.0
@@ -35,6 +40,8 @@ class CameraConfig:
     latency: float = 0.0
     drop_rate: float = 0.0
     miss_rate: float = 0.0
+    ball_noise: float | None = None
+    ball_hidden_within: float = 0.0
 
     def __post_init__(self) -> None:
         if not self.rate > 0:
@@ -43,6 +50,8 @@ class CameraConfig:
             raise ValueError("noise and latency cannot be negative")
         if not (0.0 <= self.drop_rate < 1.0 and 0.0 <= self.miss_rate < 1.0):
             raise ValueError("drop_rate and miss_rate must lie in [0, 1)")
+        if (self.ball_noise is not None and self.ball_noise < 0) or self.ball_hidden_within < 0:
+            raise ValueError("ball_noise and ball_hidden_within cannot be negative")
 
 
 @dataclass(frozen=True, slots=True)
@@ -98,7 +107,8 @@ class Camera:
         rng, miss_rate = self.rng, self.config.miss_rate
         dropped = rng.random() < self.config.drop_rate
         noisy = [(r, self._noisy(r.pose), rng.random() < miss_rate) for r in truth]
-        ball_noise = rng.normal(0.0, self.config.position_noise, 2)
+        sigma = self.config.ball_noise
+        ball_noise = rng.normal(0.0, self.config.position_noise if sigma is None else sigma, 2)
         ball_missed = rng.random() < miss_rate
         if dropped:
             return None
@@ -109,7 +119,7 @@ class Camera:
         rng.shuffle(own)
         rng.shuffle(opponents)
         balls = ()
-        if ball is not None and not ball_missed:
+        if ball is not None and not ball_missed and not self.hides_ball(ball, truth):
             balls = (BallDetection(ball.x + ball_noise[0], ball.y + ball_noise[1]),)
         frame = VisionFrame(
             timestamp=sim.time,
@@ -120,6 +130,13 @@ class Camera:
         )
         return CameraFrame(frame, sim.time + self.config.latency, truth, ball,
                            tuple(i for i, _ in own), tuple(i for i, _ in opponents))
+
+    def hides_ball(self, ball: BallTruth, robots: tuple[RobotTruth, ...]) -> bool:
+        """Whether a robot hides the ball from the camera: its centre within
+        ``ball_hidden_within`` of the ball's."""
+        within = self.config.ball_hidden_within
+        return within > 0 and any(math.hypot(r.pose.x - ball.x, r.pose.y - ball.y) < within
+                                  for r in robots)
 
     def _noisy(self, pose: Pose) -> Pose:
         """``pose`` as detected: position and heading noise added, the heading wrapped. The

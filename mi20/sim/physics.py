@@ -31,6 +31,8 @@ _GET_VELOCITY = _chipmunk.cpBodyGetVelocity
 _GET_ANGULAR_VELOCITY = _chipmunk.cpBodyGetAngularVelocity
 _ARBITER_COUNT = _chipmunk.cpArbiterGetCount
 _SPACE_STEP = _chipmunk.cpSpaceStep
+# the shapes' collision types, so that the ball's contacts can be told apart (and set)
+_BALL, _ROBOT, _WALL = 1, 2, 3
 
 
 class Team(StrEnum):
@@ -89,15 +91,31 @@ class SimRobotConfig:
 
 @dataclass(frozen=True, slots=True)
 class SimBallConfig:
-    """A golf ball: 42.7 mm, 46 g, rolling to a stop at ``rolling_deceleration`` m/s^2."""
+    """A golf ball: 42.7 mm, 46 g, rolling to a stop at ``rolling_deceleration`` m/s^2.
+
+    Its bounce off a body is pymunk's product of the two shapes' ``elasticity`` (and
+    friction, the ball's 0.1 times the other's), unless a pair is set here: ``robot_restitution``
+    and ``robot_friction`` off a robot, ``wall_restitution`` and ``wall_friction`` off a wall
+    (None: the product), set on each contact (pymunk's ``pre_solve``), so that a run can draw
+    them apart from the robots' own elasticity.
+    """
 
     radius: float = 0.02135
     mass: float = 0.046
     rolling_deceleration: float = 0.4
     elasticity: float = 0.6
+    robot_restitution: float | None = None
+    robot_friction: float | None = None
+    wall_restitution: float | None = None
+    wall_friction: float | None = None
 
     def __post_init__(self) -> None:
-        require_positive(self)
+        require_positive(self, "radius", "mass", "rolling_deceleration", "elasticity")
+        for name in ("robot_restitution", "robot_friction", "wall_restitution",
+                     "wall_friction"):
+            value = getattr(self, name)
+            if value is not None and not value >= 0:
+                raise ValueError(f"{name} cannot be negative")
 
 
 @dataclass(frozen=True, slots=True)
@@ -206,6 +224,7 @@ class SimField:
             self._add_robot(Team.OPPONENT, robot_id, pose)
         self._order = sorted(self._robots.items())  # own robots first, by id
         self._by_shape = {robot.shape: key for key, robot in self._robots.items()}
+        self._ball_touched: set[tuple[Team, int]] = set()
         self._ball = self._add_ball(*ball) if ball is not None else None
 
     # -- building -----------------------------------------------------------------------
@@ -217,6 +236,7 @@ class SimField:
             shape = pymunk.Poly(self.space.static_body, corners, radius=0.0)
             shape.elasticity = self.config.wall_elasticity
             shape.friction = 0.2
+            shape.collision_type = _WALL
             self.space.add(shape)
 
     def _add_robot(self, team: Team, robot_id: int, pose: Pose) -> None:
@@ -228,6 +248,7 @@ class SimField:
         body.position, body.angle = (pose.x, pose.y), pose.theta
         shape = pymunk.Poly.create_box(body, (cfg.length, cfg.width), 0.0)
         shape.friction, shape.elasticity = cfg.body_friction, cfg.elasticity
+        shape.collision_type = _ROBOT
         ground = pymunk.Body(body_type=pymunk.Body.KINEMATIC)
         ground.position, ground.angle = body.position, body.angle
         traction = cfg.tyre_friction * cfg.mass * GRAVITY
@@ -251,10 +272,35 @@ class SimField:
         body.position = (x, y)
         shape = pymunk.Circle(body, cfg.radius)
         shape.elasticity, shape.friction = cfg.elasticity, 0.1
+        shape.collision_type = _BALL
         rolling = pymunk.PivotJoint(self.space.static_body, body, (0.0, 0.0), (0.0, 0.0))
         rolling.max_bias, rolling.max_force = 0.0, cfg.mass * cfg.rolling_deceleration
         self.space.add(body, shape, rolling)
+        self.space.on_collision(_BALL, _ROBOT, pre_solve=self._ball_on_robot)
+        if cfg.wall_restitution is not None or cfg.wall_friction is not None:
+            self.space.on_collision(_BALL, _WALL, pre_solve=self._ball_on_wall)
         return body
+
+    def _ball_on_robot(self, arbiter: pymunk.Arbiter, space: pymunk.Space, data: object) -> None:
+        """Each physics step the ball touches a robot: the robot noted (the contacts' truth,
+        ``ball_contacts``), and the pair's bounce and friction set if the ball has them."""
+        a, b = arbiter.shapes
+        key = self._by_shape.get(b if a.collision_type == _BALL else a)
+        if key is not None:
+            self._ball_touched.add(key)
+        cfg = self.config.ball
+        if cfg.robot_restitution is not None:
+            arbiter.restitution = cfg.robot_restitution
+        if cfg.robot_friction is not None:
+            arbiter.friction = cfg.robot_friction
+
+    def _ball_on_wall(self, arbiter: pymunk.Arbiter, space: pymunk.Space, data: object) -> None:
+        """Each physics step the ball touches a wall: the pair's bounce and friction."""
+        cfg = self.config.ball
+        if cfg.wall_restitution is not None:
+            arbiter.restitution = cfg.wall_restitution
+        if cfg.wall_friction is not None:
+            arbiter.friction = cfg.wall_friction
 
     # -- driving ------------------------------------------------------------------------
     def command(self, team: Team, robot_id: int, v_left: float, v_right: float) -> None:
@@ -291,6 +337,13 @@ class SimField:
         """Give the ball a velocity (m/s), for scenarios."""
         if self._ball is not None:
             self._ball.velocity = (vx, vy)
+
+    def place_ball(self, x: float, y: float) -> None:
+        """Put the ball down at (x, y) (m), at rest."""
+        if self._ball is not None:
+            self._ball.position, self._ball.velocity = (x, y), (0.0, 0.0)
+            self._ball.angular_velocity = 0.0
+            self.space.reindex_shapes_for_body(self._ball)
 
     def advance(self, duration: float) -> None:
         """Run the physics for ``duration`` seconds in fixed steps (the last one whole)."""
@@ -350,6 +403,12 @@ class SimField:
             return None
         p, v = self._ball.position, self._ball.velocity
         return BallTruth(p.x, p.y, v.x, v.y)
+
+    def ball_contacts(self) -> set[tuple[Team, int]]:
+        """The robots that touched the ball in any physics step since the last call (from
+        pymunk's collisions, so a bounce shorter than a frame is not missed)."""
+        touched, self._ball_touched = self._ball_touched, set()
+        return touched
 
     def contacts(self) -> set[tuple[tuple[Team, int], tuple[Team, int]]]:
         """Pairs of robots touching each other now (from pymunk's arbiters)."""

@@ -30,7 +30,9 @@ _TRACTION = 0.8 * 9.81
 @dataclass(frozen=True, slots=True)
 class Plan:
     """One robot's script: from ``go`` to ``stop`` (s), drive through ``through`` at ``speed``
-    (m/s), or, with ``wheels``, hold that wheel command (m/s) instead."""
+    (m/s), or, with ``wheels``, hold that wheel command (m/s) instead; with ``then`` (an end
+    time and a wheel command), hold that command from ``stop`` to the end (reversing after
+    a hit, say)."""
 
     start: Pose
     through: tuple[float, float] = (0.0, 0.0)
@@ -38,18 +40,34 @@ class Plan:
     go: float = 0.0
     stop: float = 0.0
     wheels: Wheels | None = None
+    then: tuple[float, Wheels] | None = None
+
+
+@dataclass(frozen=True, slots=True)
+class KickPlan:
+    """A kicker firing: from time ``t`` (s) until ``until`` (s; ``t`` if None), the first
+    moment the ball lies at ``robot``'s front, it leaves along the robot's heading at
+    ``speed`` (m/s)."""
+
+    robot: RobotKey
+    t: float
+    speed: float
+    until: float | None = None
 
 
 @dataclass(frozen=True, slots=True)
 class Setup:
     """A scenario's randomised start: every robot's plan, the ball, how long the run lasts
     (s), and robots whose physics the scenario fixes (``pinned``: a light and a heavy
-    robot, say), by field name of ``SimRobotConfig``."""
+    robot, say), by field name of ``SimRobotConfig``; the ball's velocity at the start
+    (m/s) and the kicks fired during the run."""
 
     plans: dict[RobotKey, Plan]
     ball: tuple[float, float] | None = None
     duration: float = 2.0
     pinned: dict[RobotKey, dict[str, float]] = field(default_factory=dict)
+    ball_velocity: tuple[float, float] = (0.0, 0.0)
+    kicks: tuple[KickPlan, ...] = ()
 
     def start_poses(self, team: Team) -> dict[int, Pose]:
         """Where one team's robots start, by id."""
@@ -77,7 +95,9 @@ class Setup:
         for robot in truth:
             key = (robot.team, robot.id)
             plan = self.plans[key]
-            if not plan.go <= now < plan.stop:
+            if plan.then is not None and plan.stop <= now < plan.then[0]:
+                out[key] = plan.then[1]
+            elif not plan.go <= now < plan.stop:
                 out[key] = Wheels.stop()
             elif plan.wheels is not None:
                 out[key] = plan.wheels

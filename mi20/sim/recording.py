@@ -5,6 +5,7 @@
 from __future__ import annotations
 
 import bisect
+import math
 from dataclasses import dataclass, replace
 
 import numpy as np
@@ -12,12 +13,36 @@ import numpy as np
 from mi20.field import Field
 from mi20.geometry import Pose
 from mi20.sim.camera import Camera, CameraFrame
-from mi20.sim.physics import SimConfig, SimField, Team
+from mi20.sim.physics import RobotTruth, SimConfig, SimField, Team
+from mi20.sim.plans import KickPlan
 from mi20.sim.scenarios import Scenario
 from mi20.sim.worlds import World
 from mi20.team.control import DriveController, Wheels
 
 RobotKey = tuple[Team, int]
+#: A kicker reaches the ball if its centre lies this far beyond the robot's front or less
+#: (m), within the front's width.
+KICK_REACH = 0.015
+#: How often a kicker waiting for the ball looks again (s).
+KICK_RETRY = 1 / 240
+#: A robot whose front meets the ball at this speed or more along the line to the ball's
+#: centre (m/s) kicks it the VSS way, by driving into it (a true kick of kind "push").
+PUSH_KICK_SPEED = 0.5
+
+
+@dataclass(frozen=True, slots=True)
+class TrueKick:
+    """A kick as it happened: the robot, when (s), where the ball was (m) and the velocity
+    it left with (m/s); ``kind`` "kicker" (a scripted kick) or "push" (a robot driving into
+    the ball at ``PUSH_KICK_SPEED`` or more)."""
+
+    robot: RobotKey
+    t: float
+    x: float
+    y: float
+    vx: float
+    vy: float
+    kind: str = "kicker"
 
 
 @dataclass(frozen=True, slots=True)
@@ -33,7 +58,9 @@ class RecordedFrame:
 @dataclass(frozen=True, slots=True)
 class Recording:
     """A scenario's run for one seed: its field, the own robots' start poses, every frame,
-    and the world (physics and camera) the run drew."""
+    and the world (physics and camera) the run drew; with a ball, the robots that touched
+    it in each camera period (the period's end time (s) and the robots, from pymunk's
+    collisions, dropped frames' periods included) and the kicks that happened."""
 
     scenario: str
     seed: int
@@ -41,6 +68,8 @@ class Recording:
     own_start: dict[int, Pose]
     frames: tuple[RecordedFrame, ...]
     world: World
+    ball_touches: tuple[tuple[float, frozenset[RobotKey]], ...] = ()
+    kicks: tuple[TrueKick, ...] = ()
 
 
 def record(scenario: Scenario, seed: int, sim_config: SimConfig | None = None) -> Recording:
@@ -68,8 +97,14 @@ def record(scenario: Scenario, seed: int, sim_config: SimConfig | None = None) -
     steps = max(1, round(physics_rate / world.camera.rate))
     world = replace(world, camera=replace(world.camera, rate=physics_rate / steps))
     field_ = scenario.field
+    if scenario.world.ball is not None:  # a ball scenario draws its ball's physics
+        sim_config = replace(sim_config or SimConfig(), ball=world.ball)
     sim = SimField(field_, setup.start_poses(Team.OWN), setup.start_poses(Team.OPPONENT),
                    setup.ball, sim_config, robots=world.robots)
+    if setup.ball_velocity != (0.0, 0.0):
+        sim.kick_ball(*setup.ball_velocity)
+    pending = sorted(setup.kicks, key=lambda k: k.t)
+    touches, kicks, touched_before = [], [], frozenset()
     camera = Camera(world.camera, np.random.default_rng([seed, 1]))
     controller = DriveController()
     own_ids = sorted(setup.start_poses(Team.OWN))
@@ -85,7 +120,21 @@ def record(scenario: Scenario, seed: int, sim_config: SimConfig | None = None) -
             sim.command(team, rid, wheels.left, wheels.right)
         sent.append((sim.time, {rid: w for (team, rid), w in commands.items()
                                 if team is Team.OWN}))
-        sim.advance(camera.period)
+        end = sim.time + camera.period
+        while pending and pending[0].t < end:  # a kicker fires between two frames
+            plan = pending.pop(0)
+            sim.advance(max(0.0, plan.t - sim.time))
+            kick = _kick(sim, plan)
+            if kick is not None:
+                kicks.append(kick)
+            elif plan.until is not None and plan.t + KICK_RETRY <= plan.until:
+                pending.insert(0, replace(plan, t=plan.t + KICK_RETRY))  # the ball not yet there
+        sim.advance(end - sim.time)
+        if setup.ball is not None:
+            touched = frozenset(sim.ball_contacts())
+            kicks += _push_kicks(sim, touched - touched_before)
+            touches.append((sim.time, touched))
+            touched_before = touched
     times = [t for t, _ in sent]
     frames = []
     for frame, contacts in captured:
@@ -94,4 +143,45 @@ def record(scenario: Scenario, seed: int, sim_config: SimConfig | None = None) -
         known = sent[bisect.bisect_left(times, frame.delivered_at) - 1][1]
         frames.append(RecordedFrame(frame, dict(known), contacts))
     return Recording(scenario.name, seed, field_, setup.start_poses(Team.OWN), tuple(frames),
-                     world)
+                     world, tuple(touches), tuple(kicks))
+
+
+def _front(robot: RobotTruth, sim: SimField) -> tuple[float, float, float]:
+    """The ball's place relative to the robot's front: (beyond the front, across it, half
+    the robot's width) (m), in the robot's frame."""
+    ball, cfg = sim.ball(), sim.config_of(robot.team, robot.id)
+    c, s = math.cos(robot.pose.theta), math.sin(robot.pose.theta)
+    dx, dy = ball.x - robot.pose.x, ball.y - robot.pose.y
+    ahead = c * dx + s * dy - cfg.length / 2 - sim.config.ball.radius
+    return ahead, -s * dx + c * dy, cfg.width / 2
+
+
+def _kick(sim: SimField, plan: KickPlan) -> TrueKick | None:
+    """The kicker fires if the ball lies at the robot's front: the ball leaves along the
+    robot's heading at the plan's speed; the kick as it happened (None: the ball was not
+    there)."""
+    robot = next((r for r in sim.robots() if (r.team, r.id) == plan.robot), None)
+    if robot is None or sim.ball() is None:
+        return None
+    ahead, across, half = _front(robot, sim)
+    if not (-0.002 <= ahead <= KICK_REACH and abs(across) <= half):
+        return None
+    vx, vy = plan.speed * math.cos(robot.pose.theta), plan.speed * math.sin(robot.pose.theta)
+    sim.kick_ball(vx, vy)
+    ball = sim.ball()
+    return TrueKick(plan.robot, sim.time, ball.x, ball.y, vx, vy)
+
+
+def _push_kicks(sim: SimField, new: frozenset[RobotKey]) -> list[TrueKick]:
+    """The robots that began touching the ball this period driving into it at
+    ``PUSH_KICK_SPEED`` or more (their velocity along the line to the ball's centre)."""
+    out, ball = [], sim.ball()
+    for robot in sim.robots():
+        key = (robot.team, robot.id)
+        if key not in new:
+            continue
+        dx, dy = ball.x - robot.pose.x, ball.y - robot.pose.y
+        norm = math.hypot(dx, dy) or 1.0
+        if (robot.velocity.vx * dx + robot.velocity.vy * dy) / norm >= PUSH_KICK_SPEED:
+            out.append(TrueKick(key, sim.time, ball.x, ball.y, ball.vx, ball.vy, "push"))
+    return out

@@ -14,9 +14,9 @@ import numpy as np
 from mi20.collision.sat import penetration
 from mi20.field import Field
 from mi20.geometry import Box
-from mi20.sim import scenes
+from mi20.sim import ballscenes, scenes
 from mi20.sim.plans import Setup
-from mi20.sim.worlds import Span, WorldRanges
+from mi20.sim.worlds import BallRanges, Span, WorldRanges
 
 #: No two robots start closer than boxes this big (m, half sides: 7.5 x 8 cm and 5 mm).
 _START_BOX = Box(0.0425, 0.045)
@@ -82,11 +82,17 @@ class Scenario:
         """The random generator of a run's world, apart from its setup's."""
         return np.random.default_rng([seed, _stable_hash(self.name), 2])
 
+    @property
+    def has_ball(self) -> bool:
+        """Whether it is a ball scenario (``mi20.evaluation.ball`` evaluates it)."""
+        return self.world.ball is not None
+
     def with_mismatch(self) -> Scenario:
         """This scenario's mismatched variant."""
+        what = "robots, camera and ball" if self.has_ball else "robots and camera"
         return replace(self, name=self.name + MISMATCHED_SUFFIX,
-                       description=self.description + "; robots and camera mismatched",
-                       world=self.world.mismatched(), hard=True)
+                       description=f"{self.description}; {what} mismatched",
+                       world=self.world.mismatched(), hard=not self.has_ball)
 
 
 def _stable_hash(text: str) -> int:
@@ -134,8 +140,29 @@ _HARD = (
              hard=True),
 )
 _MISMATCHED = tuple(s.with_mismatch() for s in (*_PAPER, _OURS[0], *_HARD))
+_MATCHED_BALL = WorldRanges(ball=BallRanges())
+_BALL = (
+    Scenario("shot-at-robot", "5x5", "a rolling ball hits a robot's side, the robot still "
+             "or driving", ballscenes.shot_at_robot, _MATCHED_BALL),
+    Scenario("robot-hits-ball", "5x5", "a robot at full speed into a still or slowly rolling "
+             "ball, then braking, reversing or following through", ballscenes.robot_hits_ball,
+             _MATCHED_BALL),
+    Scenario("dribble", "5x5", "a robot pushes the ball along a curve", ballscenes.dribble,
+             _MATCHED_BALL),
+    Scenario("pinch", "5x5", "the ball squeezed between two robots, or a robot and a wall",
+             ballscenes.pinch, _MATCHED_BALL),
+    Scenario("occluded", "5x5", "as robot-hits-ball, the ball unseen within 6-8 cm of a "
+             "robot", ballscenes.robot_hits_ball,
+             WorldRanges(ball=BallRanges(hidden_within=Span(0.06, 0.08)))),
+    Scenario("crowd", "5x5", "3 v 3 crossing a rolling ball's path, 10 % of frames dropped",
+             ballscenes.crowd, WorldRanges(drop_rate=Span(0.10), ball=BallRanges())),
+    Scenario("kick", "5x5", "a robot shooting at goal from the ball at 1-3 m/s",
+             ballscenes.kick, _MATCHED_BALL),
+)
+_BALL_SUITE = tuple(x for s in _BALL for x in (s, s.with_mismatch()))
 
-SCENARIOS: dict[str, Scenario] = {s.name: s for s in (*_PAPER, *_OURS, *_HARD, *_MISMATCHED)}
+SCENARIOS: dict[str, Scenario] = {s.name: s for s in (*_PAPER, *_OURS, *_HARD, *_MISMATCHED,
+                                                      *_BALL_SUITE)}
 
 #: The paper's three scenarios, the default evaluation.
 PAPER_SCENARIOS = tuple(s.name for s in _PAPER)
@@ -144,5 +171,6 @@ SUITES: dict[str, tuple[str, ...]] = {
     "paper": PAPER_SCENARIOS,
     "hard": tuple(s.name for s in (*_OURS, *_HARD)),
     "mismatch": tuple(s.name for s in _MISMATCHED),
+    "ball": tuple(s.name for s in _BALL_SUITE),
     "all": tuple(SCENARIOS),
 }

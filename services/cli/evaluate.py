@@ -26,7 +26,8 @@ from mi20.estimator.gating import GatingMethod
 from mi20.estimator.settings import EstimatorConfig
 from mi20.evaluation import published as paper
 from mi20.evaluation.autoreid import QUICK_MOTION, AutoReidEvaluation, AutoReidSummary
-from mi20.evaluation.base import Evaluation, Job, Result, Verdict
+from mi20.evaluation.ball import BallEvaluation, BallRow, BallSummary
+from mi20.evaluation.base import Evaluation, Job, Result, Together, Verdict
 from mi20.evaluation.latency import (
     DEFAULT_LATENCIES,
     SECONDS,
@@ -60,7 +61,9 @@ def add_parser(commands: argparse._SubParsersAction, common: argparse.ArgumentPa
                    help="a set of scenarios: paper (the paper's three, the default), hard "
                         "(ours: pile-ups, pushes against the wheels, pins, spins, goals), "
                         "mismatch (every -mm variant: robots and camera unlike the model), "
-                        "all")
+                        "ball (the ball against robots, each matched and -mm: its errors and "
+                        "kicks beside the same estimator with [ball] robots = false, "
+                        "docs/evaluation.md), all")
     p.add_argument("--scenario", action="append", choices=sorted(SCENARIOS), metavar="NAME",
                    help="a scenario (repeatable, beside --suite): " + ", ".join(SCENARIOS))
     p.add_argument("--strict", action="store_true",
@@ -139,17 +142,25 @@ def _chosen(args: argparse.Namespace, config: EstimatorConfig) -> _Chosen:
     scenarios = tuple(dict.fromkeys(
         [*SUITES.get(args.suite or ("" if args.scenario else "paper"), ()),
          *(args.scenario or ())]))
+    robots = tuple(s for s in scenarios if not SCENARIOS[s].has_ball)
+    balls = tuple(s for s in scenarios if SCENARIOS[s].has_ball)
     if args.latency:
         return _Chosen(LatencyEvaluation(config, args.seconds, args.seed), "latency runs",
                        report_latency)
     if args.autoreid:
-        return _Chosen(AutoReidEvaluation(config, scenarios, args.runs, args.seed),
+        return _Chosen(AutoReidEvaluation(config, robots, args.runs, args.seed),
                        "autoreid runs", report_autoreid)
     if args.wiggle:
         return _Chosen(WiggleEvaluation(config, args.runs, args.seed), "wiggle runs",
                        report_wiggle)
-    return _Chosen(PaperEvaluation(config, scenarios, args.runs, args.seed, time.perf_counter_ns),
-                   "runs", report_paper, args.workers, keep_bar=True)
+    paper_eval = PaperEvaluation(config, robots, args.runs, args.seed, time.perf_counter_ns)
+    ball_eval = BallEvaluation(config, balls, args.runs, args.seed)
+    if not balls:
+        return _Chosen(paper_eval, "runs", report_paper, args.workers, keep_bar=True)
+    if not robots:
+        return _Chosen(ball_eval, "ball runs", report_ball, args.workers, keep_bar=True)
+    return _Chosen(Together(paper_eval, ball_eval), "runs", report_together, args.workers,
+                   keep_bar=True)
 
 
 @contextlib.contextmanager
@@ -250,14 +261,91 @@ def report_paper(evaluation: PaperEvaluation, summary: PaperSummary, verdict: Ve
         if name in PAPER_SCENARIOS:
             console.print(errors_table(summary.rows, name))
     console.print(criterion_line(verdict))
-    out.mkdir(parents=True, exist_ok=True)
-    path = out / "results.json"
-    path.write_text(json.dumps({
+    _write_results(out, {
         "seed": evaluation.seed, "rows": [r.as_dict() for r in summary.rows],
         "criterion": list(verdict.breaches), "runs": summary.runs,
-    }, indent=1))
-    plots = write_plots(summary.traced, out) if summary.traced is not None else []
+    }, summary, console)
+
+
+def _write_results(out: Path, results: dict, paper_summary: PaperSummary | None,
+                   console: Console) -> None:
+    """results.json in ``out``, and the paper's two plots where it has a traced run."""
+    out.mkdir(parents=True, exist_ok=True)
+    path = out / "results.json"
+    path.write_text(json.dumps(results, indent=1))
+    traced = paper_summary.traced if paper_summary is not None else None
+    plots = write_plots(traced, out) if traced is not None else []
     console.print(f"Wrote {path}" + "".join(f", {p}" for p in plots))
+
+
+def _ball_results(summary: BallSummary, verdict: Verdict) -> dict:
+    """The ball evaluation's part of results.json."""
+    return {"rows": [r.as_dict() for r in summary.rows], "criterion": list(verdict.breaches),
+            "runs": summary.runs}
+
+
+def report_ball(evaluation: BallEvaluation, summary: BallSummary, verdict: Verdict,
+                out: Path, console: Console) -> None:
+    """The ball table, the ball criterion's verdict and results.json."""
+    console.print(ball_table(summary.rows))
+    console.print(criterion_line(verdict))
+    _write_results(out, {"seed": evaluation.seed, "ball": _ball_results(summary, verdict)},
+                   None, console)
+
+
+def report_together(evaluation: Together, summary: tuple[PaperSummary, BallSummary],
+                    verdict: Verdict, out: Path, console: Console) -> None:
+    """The paper's tables and the ball's, both criteria's verdicts, one results.json."""
+    paper_eval, ball_eval = evaluation.first, evaluation.second
+    paper_summary, ball_summary = summary
+    paper_verdict, ball_verdict = paper_eval.judge(paper_summary), ball_eval.judge(ball_summary)
+    scenarios = list(paper_eval.scenarios)
+    console.print(swaps_table(paper_summary.rows, scenarios))
+    for name in scenarios:
+        if name in PAPER_SCENARIOS:
+            console.print(errors_table(paper_summary.rows, name))
+    console.print(criterion_line(paper_verdict))
+    console.print(ball_table(ball_summary.rows))
+    console.print(criterion_line(ball_verdict))
+    _write_results(out, {
+        "seed": paper_eval.seed, "rows": [r.as_dict() for r in paper_summary.rows],
+        "criterion": list(paper_verdict.breaches), "runs": paper_summary.runs,
+        "ball": _ball_results(ball_summary, ball_verdict),
+    }, paper_summary, console)
+
+
+def _mm(value: float, digits: int = 1) -> str:
+    """A figure as a table cell, or - for none."""
+    return "-" if math.isnan(value) else f"{value:.{digits}f}"
+
+
+def ball_table(rows: tuple[BallRow, ...]) -> Table:
+    """Per ball scenario, mi20's row and the reference's (ball-robot contact off)."""
+    table = Table(title="The ball: mi20 beside the reference ([ball] robots = false), "
+                        "the same runs",
+                  caption="errors in mm (velocity mm/s); contact: within 0.3 s after a "
+                          "ball-robot contact; ahead: the estimate rolled one frame ahead "
+                          "against the next frame's truth; occluded: the ball undetected "
+                          "within 9 cm of a robot (frames); lost: frames without an estimate "
+                          "or lost; kicks: true kicks, recall within 2 frames / precision / "
+                          "median delay (frames); false: runs without a kick that reported "
+                          "one; possession: share of frames right; swaps: runs with an id "
+                          "swapped")
+    for column in ("scenario", "row", "runs", "RMSE", "contact p95", "vel. p95", "ahead p95",
+                   "contact ahead p95", "occluded p95 (n)", "lost", "kicks", "false",
+                   "possession", "swaps"):
+        table.add_column(column, justify="left" if column in ("scenario", "row") else "right")
+    for r in rows:
+        kicks = "-" if not r.kicks else (
+            f"{r.kicks}: {_mm(100 * r.kick_recall_2, 0)} / {_mm(100 * r.kick_precision, 0)} % "
+            f"/ {_mm(r.kick_delay_median)}")
+        table.add_row(r.scenario, r.variant, str(r.runs), _mm(r.position_rmse_mm),
+                      _mm(r.contact_position_p95_mm), _mm(r.contact_velocity_p95_mm_s, 0),
+                      _mm(r.ahead_p95_mm), _mm(r.contact_ahead_p95_mm),
+                      f"{_mm(r.occluded_p95_mm)} ({r.occluded_frames})", str(r.lost_frames),
+                      kicks, str(r.runs_with_false_kick),
+                      f"{_mm(100 * r.possession_right, 0)} %", str(r.runs_with_swap))
+    return table
 
 
 def report_latency(evaluation: LatencyEvaluation, summary: LatencySummary, verdict: Verdict,

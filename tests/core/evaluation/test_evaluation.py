@@ -59,7 +59,7 @@ def test_spread_of_nothing_is_empty_not_an_error():
     assert empty.as_dict() == {"mean": None, "std": None}
 
 
-@pytest.mark.parametrize("name", sorted(SCENARIOS))
+@pytest.mark.parametrize("name", sorted(s for s in SCENARIOS if not SCENARIOS[s].has_ball))
 @pytest.mark.parametrize("seed", [0, 1])
 def test_full_correction_with_global_gating_never_swaps(name, seed):
     [result] = run_job(name, seed, [FULL_GLOBAL], EstimatorConfig())

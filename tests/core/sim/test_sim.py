@@ -163,9 +163,13 @@ def test_a_recording_is_deterministic_for_a_seed():
 
 @pytest.mark.parametrize("name", sorted(SCENARIOS))
 def test_every_scenario_makes_robots_collide_inside_the_field(name):
+    # a ball scenario's robots meet the ball (pymunk's contacts), the others each other
     scenario = SCENARIOS[name]
     recording = record(scenario, 0)
-    assert any(f.contacts for f in recording.frames)
+    if scenario.has_ball:  # or a kicker fires, the ball at its front
+        assert any(robots for _, robots in recording.ball_touches) or recording.kicks
+    else:
+        assert any(f.contacts for f in recording.frames)
     field = scenario.field
     for f in recording.frames:
         for robot in f.camera.robots:

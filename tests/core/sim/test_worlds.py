@@ -129,6 +129,11 @@ def test_the_suites():
     assert set(SUITES["mismatch"]) == {f"{name}-mm" for name in (
         "center-5x5", "bottom-5x5", "side-7x7", "scrum-5x5", "two-push-one", "line-of-three",
         "pinned", "spin-contact", "slippery", "heavy-light", "into-goal", "line-of-four")}
+    assert SUITES["ball"] == tuple(x for name in (
+        "shot-at-robot", "robot-hits-ball", "dribble", "pinch", "occluded", "crowd", "kick")
+        for x in (name, f"{name}-mm"))
     assert set(SUITES["all"]) == set(SUITES["paper"]) | set(SUITES["hard"]) | set(
-        SUITES["mismatch"])
+        SUITES["mismatch"]) | set(SUITES["ball"])
     assert all(SCENARIOS[name].hard for name in SUITES["mismatch"])
+    assert all(SCENARIOS[name].has_ball and not SCENARIOS[name].hard
+               for name in SUITES["ball"])
