@@ -1,0 +1,180 @@
+"""The ball evaluation and its criterion: recorded ball scenarios measured through stand-in
+estimators whose answers are the truth, or the truth biased, so that every figure is known."""
+
+import dataclasses
+import math
+
+import pytest
+
+from mi20.estimator.settings import EstimatorConfig
+from mi20.evaluation import ball as ball_eval
+from mi20.evaluation import ballmetrics as m
+from mi20.evaluation.ball import BallEvaluation, BallRow, evaluate, summarise, variant_config
+from mi20.evaluation.base import run_all
+from mi20.evaluation.criterion import judge_ball
+from mi20.geometry import Velocity
+from mi20.sim.physics import Team
+from mi20.sim.recording import record
+from mi20.sim.scenarios import SCENARIOS
+from mi20.world import BallState, Kick, RobotRef, RobotState, Visibility, WorldState
+
+
+class _Result:
+    def __init__(self, world):
+        self.world = world
+
+
+def _truthful(recording, bias=(0.0, 0.0), kick_delay=0, hide_unseen=False):
+    """A stand-in for the estimator answering each frame with the truth: the ball (moved
+    by ``bias``, m), the own robots, the true possessor and each kick ``kick_delay`` frames
+    after its first frame."""
+    by_number = {f.camera.frame.frame_number: f for f in recording.frames}
+    rate = recording.world.camera.rate
+    kicks = {}
+    for k in recording.kicks:
+        kicks.setdefault(m.first_frame_after(k.t, rate) + kick_delay, []).append(k)
+    sizes = {key: (c.length, c.width) for key, c in recording.world.robots.items()}
+
+    class Stand:
+        def __init__(self, config, own):
+            pass
+
+        def reidentify(self, truth):
+            raise AssertionError("the truth never swaps")
+
+        def process(self, frame, controls):
+            recorded = by_number[frame.frame_number]
+            truth, robots = recorded.camera.ball, recorded.camera.robots
+            ball = None
+            if truth is not None and not (hide_unseen and not frame.balls):
+                ball = BallState(truth.x + bias[0], truth.y + bias[1], truth.vx, truth.vy)
+            own = tuple(RobotState(r.id, r.pose, Velocity(0, 0, 0), Visibility.SEEN, False,
+                                   r.pose, r.pose) for r in robots if r.team is Team.OWN)
+            holder = m.holder((truth.x, truth.y), (((r.team, r.id), r.pose,
+                                                    *sizes[(r.team, r.id)]) for r in robots),
+                              recording.world.ball.radius)
+            possession = None if holder is None else RobotRef(str(holder[0]), holder[1])
+            said = tuple(Kick(RobotRef(str(k.robot[0]), k.robot[1]), k.t, k.x, k.y, k.vx,
+                              k.vy, k.t, k.x, k.y)
+                         for k in kicks.get(frame.frame_number, ()))
+            return _Result(WorldState(frame.timestamp, frame.frame_number, own, (), ball, 0,
+                                      possession=possession, kicks=said))
+
+    return Stand
+
+
+@pytest.fixture(scope="module")
+def kick_run():
+    recording = record(SCENARIOS["kick"], 3)
+    assert [k.kind for k in recording.kicks] == ["kicker"]
+    return recording
+
+
+def test_the_reference_is_the_estimator_without_ball_robot_contact():
+    base = EstimatorConfig()
+    assert variant_config(base, "5x5", "mi20").ball == base.ball
+    reference = variant_config(base, "5x5", "reference")
+    assert reference.ball == dataclasses.replace(base.ball, robots=False)
+    assert reference.robot_noise == base.robot_noise and reference.collision == base.collision
+
+
+def test_a_perfect_estimate_measures_no_error_and_every_kick(monkeypatch, kick_run):
+    monkeypatch.setattr(ball_eval, "Estimator", _truthful(kick_run))
+    run = evaluate(kick_run, "mi20", EstimatorConfig())
+    assert max(run.position) == 0.0 and max(run.contact_velocity, default=0.0) == 0.0
+    assert (run.kicks, run.kicks_within_2, run.kick_delays, run.false_detections) == (
+        1, 1, (0,), 0)
+    assert run.possession_right == run.frames and run.lost == 0 and run.swaps == 0
+    # the truth rolled one frame ahead by the matched model meets the next truth, away
+    # from the kick (which no rolling foresees)
+    assert sorted(run.ahead)[len(run.ahead) // 2] < 0.0005
+
+
+def test_a_biased_estimate_measures_its_bias(monkeypatch, kick_run):
+    monkeypatch.setattr(ball_eval, "Estimator", _truthful(kick_run, bias=(0.03, 0.04)))
+    run = evaluate(kick_run, "mi20", EstimatorConfig())
+    assert run.position == pytest.approx([0.05] * len(run.position))
+    assert [row.position_rmse_mm for row in summarise([run])] == [pytest.approx(50.0)]
+
+
+def test_late_kicks_miss_the_two_frames_and_frames_without_a_ball_are_lost(monkeypatch):
+    recording = record(SCENARIOS["kick-mm"], 0)
+    unseen = [f for f in recording.frames if not f.camera.frame.balls]
+    first_seen = next(k for k, f in enumerate(recording.frames) if f.camera.frame.balls)
+    assert recording.kicks and unseen  # the ball hidden near a robot in two frames
+    monkeypatch.setattr(ball_eval, "Estimator",
+                        _truthful(recording, kick_delay=3, hide_unseen=True))
+    run = evaluate(recording, "mi20", EstimatorConfig())
+    assert (run.kicks, run.kicks_within_2, run.kick_delays) == (1, 0, (3,))
+    assert run.lost == sum(1 for f in recording.frames[first_seen:] if not f.camera.frame.balls)
+    assert run.occluded == ()  # no estimate while unseen: lost, not an occluded error
+
+
+def _row(scenario, variant, **figures):
+    values = dict(runs=50, frames=3000, position_rmse_mm=3.0, contact_position_p95_mm=5.0,
+                  contact_velocity_p95_mm_s=100.0, ahead_p95_mm=5.0,
+                  contact_ahead_p95_mm=10.0, occluded_p95_mm=10.0, occluded_frames=100,
+                  contact_frames=500, lost_frames=0, kicks=0, kick_recall_2=math.nan,
+                  kick_precision=math.nan, kick_delay_median=math.nan,
+                  runs_with_false_kick=0, possession_right=0.9, runs_with_swap=0)
+    values.update(figures)
+    return BallRow(scenario, variant, **values)
+
+
+def _reference(scenario):
+    return _row(scenario, "reference", occluded_p95_mm=90.0, contact_velocity_p95_mm_s=400.0,
+                contact_ahead_p95_mm=40.0)
+
+
+def test_the_ball_criterion_holds_when_every_rule_does():
+    rows = [_row("pinch-mm", "mi20"), _reference("pinch-mm"),
+            _row("kick-mm", "mi20", kicks=50, kick_recall_2=0.96, kick_precision=1.0),
+            _reference("kick-mm")]
+    assert judge_ball(rows) == []
+
+
+@pytest.mark.parametrize(("figures", "rule"), [
+    ({"occluded_p95_mm": 21.0}, "p95 error while occluded above 20 mm"),
+    ({"occluded_p95_mm": 19.9, "occluded_frames": 3}, None),
+    ({"contact_velocity_p95_mm_s": 201.0},
+     "p95 velocity error after contact above half the reference's"),
+    ({"contact_ahead_p95_mm": 20.5},
+     "p95 one-frame-ahead error after contact above half the reference's"),
+    ({"kicks": 40, "kick_recall_2": 0.9, "kick_precision": 1.0},
+     "kick recall within 2 frames below 95 %"),
+    ({"kicks": 40, "kick_recall_2": 1.0, "kick_precision": math.nan},
+     "kick precision below 95 %"),
+    ({"runs_with_false_kick": 1}, "a kick reported in a run without one"),
+    ({"runs_with_swap": 2}, "an id swaps"),
+])
+def test_each_ball_rule_breaks_on_its_own(figures, rule):
+    rows = [_row("crowd-mm", "mi20", **figures), _reference("crowd-mm")]
+    assert [b.rule for b in judge_ball(rows)] == ([] if rule is None else [rule])
+
+
+def test_a_third_of_the_reference_binds_when_the_reference_is_good():
+    rows = [_row("occluded-mm", "mi20", occluded_p95_mm=15.0),
+            _row("occluded-mm", "reference", occluded_p95_mm=30.0,
+                 contact_velocity_p95_mm_s=400.0, contact_ahead_p95_mm=40.0)]
+    [breach] = judge_ball(rows)
+    assert str(breach) == ("occluded-mm: p95 error while occluded above a third of the "
+                           "reference's: 15.0 mm against 10.0")
+
+
+def test_matched_scenarios_are_judged_for_swaps_only():
+    rows = [_row("pinch", "mi20", occluded_p95_mm=900.0, runs_with_swap=1), _reference("pinch")]
+    assert [b.rule for b in judge_ball(rows)] == ["an id swaps"]
+
+
+def test_todays_estimator_is_measured_and_judged_on_two_seeds():
+    # the evaluation measures main's estimator truthfully; reference and mi20 are the same
+    # estimator until ball-robot contact is implemented, so their rows may only differ there
+    evaluation = BallEvaluation(EstimatorConfig(), ("occluded-mm", "kick-mm"), 2, 0)
+    summary, verdict = run_all(evaluation)
+    assert [(r.scenario, r.variant) for r in summary.rows] == [
+        ("occluded-mm", "mi20"), ("occluded-mm", "reference"), ("kick-mm", "mi20"),
+        ("kick-mm", "reference")]
+    kick = summary.rows[2]
+    assert kick.kicks == 2 and kick.frames > 0 and kick.runs_with_false_kick == 0
+    assert verdict.met == (not judge_ball(summary.rows))
+    assert len(summary.runs) == 4 and set(summary.runs[0]["swaps"]) == {"mi20", "reference"}
