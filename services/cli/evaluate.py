@@ -321,7 +321,7 @@ def _mm(value: float, digits: int = 1) -> str:
 
 def ball_table(rows: tuple[BallRow, ...]) -> Table:
     """Per ball scenario, mi20's row and the reference's (ball-robot contact off)."""
-    table = Table(title="The ball: mi20 beside the reference ([ball] robots = false), "
+    table = Table(title="The ball: mi20 beside the reference (\\[ball] robots = false), "
                         "the same runs",
                   caption="errors in mm (velocity mm/s); contact: within 0.3 s after a "
                           "ball-robot contact; ahead: the estimate rolled one frame ahead "
