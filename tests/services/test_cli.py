@@ -1,5 +1,6 @@
 """The mi20 command: help, the demonstration, config errors."""
 
+import json
 import os
 import shutil
 import signal
@@ -188,7 +189,8 @@ def test_mi20_eval_interrupted_writes_nothing_and_exits_130(tmp_path, capsys, mo
 @pytest.mark.parametrize(("flags", "kind"), [
     (["--latency", "--autoreid", "--wiggle"], "LatencyEvaluation"),
     (["--autoreid", "--wiggle"], "AutoReidEvaluation"), (["--wiggle"], "WiggleEvaluation"),
-    ([], "PaperEvaluation")])
+    ([], "PaperEvaluation"), (["--suite", "ball"], "BallEvaluation"),
+    (["--suite", "all"], "Together")])
 def test_mi20_eval_runs_the_first_evaluation_asked_for(flags, kind):
     from mi20.estimator.settings import EstimatorConfig
     from mi20.services.cli import build_parser
@@ -196,6 +198,21 @@ def test_mi20_eval_runs_the_first_evaluation_asked_for(flags, kind):
 
     chosen = _chosen(build_parser().parse_args(["eval", *flags]), EstimatorConfig())
     assert type(chosen.evaluation).__name__ == kind
+
+
+def test_mi20_eval_of_robot_and_ball_scenarios_prints_both_and_writes_one_file(
+        tmp_path, capsys, monkeypatch):
+    monkeypatch.setenv("COLUMNS", "250")
+    assert main(["eval", "--scenario", "center-5x5", "--scenario", "kick-mm", "--runs", "1",
+                 "--workers", "1", "--out", str(tmp_path)]) == 0
+    out = capsys.readouterr().out
+    assert "Table I" in out and "The ball: mi20 beside the reference ([ball] robots" in out
+    results = json.loads((tmp_path / "results.json").read_text())
+    assert {r["scenario"] for r in results["rows"]} == {"center-5x5"}
+    assert [(r["scenario"], r["variant"]) for r in results["ball"]["rows"]] == [
+        ("kick-mm", "mi20"), ("kick-mm", "reference")]
+    assert results["ball"]["rows"][0]["kicks"] == 1
+    assert any("kick recall" in b for b in results["ball"]["criterion"])  # none detected yet
 
 
 @pytest.mark.parametrize(("signum", "code"), [(signal.SIGINT, 130), (signal.SIGTERM, 143)])
