@@ -10,10 +10,7 @@ import statistics
 from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
 
-import numpy as np
-
 from mi20.estimator.loop import Estimator
-from mi20.estimator.motion import WallLines, roll
 from mi20.estimator.settings import EstimatorConfig, FieldConfig
 from mi20.evaluation import ballmetrics as m
 from mi20.evaluation import criterion
@@ -52,7 +49,7 @@ class BallRun:
     position: tuple[float, ...]  # every frame with an estimate
     contact_position: tuple[float, ...]  # frames within CONTACT_WINDOW after a contact
     contact_velocity: tuple[float, ...]
-    ahead: tuple[float, ...]  # the estimate rolled one frame ahead against its truth
+    ahead: tuple[float, ...]  # the estimator's prediction of a frame from the one before
     contact_ahead: tuple[float, ...]
     occluded: tuple[float, ...]  # frames with the ball undetected near a robot
     lost: int  # frames without an estimate or with it lost, after the ball was first seen
@@ -85,8 +82,8 @@ def evaluate(recording: Recording, variant: str, base: EstimatorConfig,
     scenario = SCENARIOS[recording.scenario]
     config = variant_config(base, scenario.field_size, variant)
     estimator = Estimator(config, recording.own_start)
+    priors = _priors(estimator)
     frames = prepared if prepared is not None else _prepare(recording, base.robot.wheel_base)
-    lines = WallLines.of(config.field.build().walls)
     rate = recording.world.camera.rate
     touches = [t for t, robots in recording.ball_touches if robots]
     times = [f.frame.timestamp for f in frames]
@@ -108,16 +105,15 @@ def evaluate(recording: Recording, variant: str, base: EstimatorConfig,
         est = world.ball
         if est is None or est.visibility is BallVisibility.LOST:
             lost += seen_once
-        if previous is not None and previous[0] == number - 1 and truth is not None:
-            ahead, _ = roll(previous[1], f.frame.timestamp - previous[2], config.ball, lines)
-            error = math.hypot(ahead[0, 0] - truth.x, ahead[1, 0] - truth.y)
+        prior = priors[-1] if priors else None
+        if previous == number - 1 and truth is not None and prior is not None:
+            error = math.hypot(prior[0] - truth.x, prior[1] - truth.y)
             out["ahead"].append(error)
             if windowed:
                 out["contact_ahead"].append(error)
         previous = None
         if est is not None and truth is not None:
-            previous = (number, np.array([[est.x], [est.y], [est.vx], [est.vy]]),
-                        f.frame.timestamp)
+            previous = number
             position = math.hypot(est.x - truth.x, est.y - truth.y)
             out["position"].append(position)
             if windowed:
@@ -142,6 +138,25 @@ def evaluate(recording: Recording, variant: str, base: EstimatorConfig,
         false_detections=sum(1 for j in match.matched if j is None),
         true_pushes=sum(1 for k in kicks if k.kind == "push"), possession_right=right,
         swaps=swaps, world=recording.world.as_dict())
+
+
+def _priors(estimator: Estimator) -> list:
+    """The ball as the estimator predicts each frame, before the frame's detection updates
+    it: its ball filter's position when the frame's association begins (after the time
+    update and the correction; ``Estimator.process``), one per frame (None without a ball),
+    noted by the estimator's ``associate`` wrapped on this one instance. From the previous
+    frame's estimate this is the one-frame-ahead prediction by the estimator's own model:
+    rolling and the walls, and ball-robot contact where the estimator models it."""
+    priors = []
+    associate = estimator.associate
+
+    def noting(frame, corrected):
+        bank = estimator.ball_bank
+        priors.append(tuple(bank.x[0, :2].tolist()) if len(bank) else None)
+        return associate(frame, corrected)
+
+    estimator.associate = noting
+    return priors
 
 
 def _near_robot(ball, robots) -> bool:

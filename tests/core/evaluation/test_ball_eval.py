@@ -4,14 +4,17 @@ estimators whose answers are the truth, or the truth biased, so that every figur
 import dataclasses
 import math
 
+import numpy as np
 import pytest
 
+from mi20.estimator.motion import WallLines, roll
 from mi20.estimator.settings import EstimatorConfig
 from mi20.evaluation import ball as ball_eval
 from mi20.evaluation import ballmetrics as m
 from mi20.evaluation.ball import BallEvaluation, BallRow, evaluate, summarise, variant_config
 from mi20.evaluation.base import run_all
 from mi20.evaluation.criterion import judge_ball
+from mi20.evaluation.paper import _prepare
 from mi20.geometry import Velocity
 from mi20.sim.physics import Team
 from mi20.sim.recording import record
@@ -35,16 +38,28 @@ def _truthful(recording, bias=(0.0, 0.0), kick_delay=0, hide_unseen=False):
         kicks.setdefault(m.first_frame_after(k.t, rate) + kick_delay, []).append(k)
     sizes = {key: (c.length, c.width) for key, c in recording.world.robots.items()}
 
+    class Bank:  # the ball filter as the evaluation reads its prediction of a frame
+        x = np.zeros((0, 4))
+
+        def __len__(self):
+            return len(self.x)
+
     class Stand:
         def __init__(self, config, own):
-            pass
+            self.ball_bank = Bank()
 
         def reidentify(self, truth):
             raise AssertionError("the truth never swaps")
 
+        def associate(self, frame, corrected):
+            pass
+
         def process(self, frame, controls):
             recorded = by_number[frame.frame_number]
             truth, robots = recorded.camera.ball, recorded.camera.robots
+            # it predicts each frame's ball as it will answer it
+            self.ball_bank.x = np.array([[truth.x + bias[0], truth.y + bias[1], 0.0, 0.0]])
+            self.associate(frame, None)
             ball = None
             if truth is not None and not (hide_unseen and not frame.balls):
                 ball = BallState(truth.x + bias[0], truth.y + bias[1], truth.vx, truth.vy)
@@ -70,6 +85,27 @@ def kick_run():
     return recording
 
 
+def test_one_frame_ahead_is_the_estimators_own_prediction_of_the_next_frame():
+    # without ball-robot contact (the reference) that is the previous estimate rolled by
+    # the [ball] model (the walls and friction): the evaluation reads it off the filter, so
+    # that a model with contact is measured by its own prediction too
+    recording = record(SCENARIOS["crowd-mm"], 1)
+    config = variant_config(EstimatorConfig(), "5x5", "reference")
+    estimator = ball_eval.Estimator(config, recording.own_start)
+    priors = ball_eval._priors(estimator)
+    lines = WallLines.of(config.field.build().walls)
+    previous, compared = None, 0
+    for f in _prepare(recording, config.robot.wheel_base):
+        world = estimator.process(f.frame, f.controls).world
+        if previous is not None:
+            rolled, _ = roll(previous[0], f.frame.timestamp - previous[1], config.ball, lines)
+            assert priors[-1] == pytest.approx(tuple(rolled[:2, 0]), abs=1e-12)
+            compared += 1
+        previous = (np.array([[world.ball.x], [world.ball.y], [world.ball.vx],
+                              [world.ball.vy]]), f.frame.timestamp)
+    assert compared > 30
+
+
 def test_the_reference_is_the_estimator_without_ball_robot_contact():
     base = EstimatorConfig()
     assert variant_config(base, "5x5", "mi20").ball == base.ball
@@ -85,15 +121,15 @@ def test_a_perfect_estimate_measures_no_error_and_every_kick(monkeypatch, kick_r
     assert (run.kicks, run.kicks_within_2, run.kick_delays, run.false_detections) == (
         1, 1, (0,), 0)
     assert run.possession_right == run.frames and run.lost == 0 and run.swaps == 0
-    # the truth rolled one frame ahead by the matched model meets the next truth, away
-    # from the kick (which no rolling foresees)
-    assert sorted(run.ahead)[len(run.ahead) // 2] < 0.0005
+    # every frame but the first (and those after a dropped one) predicted from the last
+    assert len(run.ahead) == run.frames - 1 and max(run.ahead) == 0.0
 
 
 def test_a_biased_estimate_measures_its_bias(monkeypatch, kick_run):
     monkeypatch.setattr(ball_eval, "Estimator", _truthful(kick_run, bias=(0.03, 0.04)))
     run = evaluate(kick_run, "mi20", EstimatorConfig())
     assert run.position == pytest.approx([0.05] * len(run.position))
+    assert run.ahead == pytest.approx([0.05] * len(run.ahead))
     assert [row.position_rmse_mm for row in summarise([run])] == [pytest.approx(50.0)]
 
 
