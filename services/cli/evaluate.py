@@ -324,8 +324,8 @@ def ball_table(rows: tuple[BallRow, ...]) -> Table:
     table = Table(title="The ball: mi20 beside the reference (\\[ball] robots = false), "
                         "the same runs",
                   caption="errors in mm (velocity mm/s); contact: within 0.3 s after a "
-                          "ball-robot contact; ahead: the estimate rolled one frame ahead "
-                          "against the next frame's truth; occluded: the ball undetected "
+                          "ball-robot contact; ahead: the estimator's prediction of a frame "
+                          "from the one before against its truth; occluded: the ball undetected "
                           "within 9 cm of a robot (frames); lost: frames without an estimate "
                           "or lost; kicks: true kicks, recall within 2 frames / precision / "
                           "median delay (frames); false: runs without a kick that reported "
