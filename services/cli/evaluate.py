@@ -54,7 +54,10 @@ def add_parser(commands: argparse._SubParsersAction, common: argparse.ArgumentPa
             "seed, and feeds the same recorded frames to the estimator in every collision "
             "mode (full, no-physics, off) and gating (nearest, global). Prints the paper's "
             "Table I (ID swaps) and Tables II-IV (positional errors, cm) beside ours, and "
-            "writes DIR/results.json and two plots."
+            "writes DIR/results.json and two plots. The ball's scenarios (--suite ball) go "
+            "to the estimator as configured and with [ball] robots = false, side by side: "
+            "the ball's table (errors after contacts, one frame ahead and while occluded, "
+            "kicks, possession) and its criterion, in results.json under \"ball\"."
         ),
     )
     p.add_argument("--suite", choices=sorted(SUITES), default=None,
