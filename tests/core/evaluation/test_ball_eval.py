@@ -63,17 +63,22 @@ def _truthful(recording, bias=(0.0, 0.0), kick_delay=0, hide_unseen=False):
             ball = None
             if truth is not None and not (hide_unseen and not frame.balls):
                 ball = BallState(truth.x + bias[0], truth.y + bias[1], truth.vx, truth.vy)
-            own = tuple(RobotState(r.id, r.pose, Velocity(0, 0, 0), Visibility.SEEN, False,
-                                   r.pose, r.pose) for r in robots if r.team is Team.OWN)
+            def states(team, offset):  # opponents' tracks numbered apart from their ids
+                return tuple(RobotState(r.id + offset, r.pose, Velocity(0, 0, 0),
+                                        Visibility.SEEN, False, r.pose, r.pose)
+                             for r in robots if r.team is team)
+
             holder = m.holder((truth.x, truth.y), (((r.team, r.id), r.pose,
                                                     *sizes[(r.team, r.id)]) for r in robots),
                               recording.world.ball.radius)
-            possession = None if holder is None else RobotRef(str(holder[0]), holder[1])
+            possession = None if holder is None else RobotRef(
+                str(holder[0]), holder[1] + (100 if holder[0] is Team.OPPONENT else 0))
             said = tuple(Kick(RobotRef(str(k.robot[0]), k.robot[1]), k.t, k.x, k.y, k.vx,
                               k.vy, k.t, k.x, k.y)
                          for k in kicks.get(frame.frame_number, ()))
-            return _Result(WorldState(frame.timestamp, frame.frame_number, own, (), ball, 0,
-                                      possession=possession, kicks=said))
+            return _Result(WorldState(frame.timestamp, frame.frame_number,
+                                      states(Team.OWN, 0), states(Team.OPPONENT, 100), ball,
+                                      0, possession=possession, kicks=said))
 
     return Stand
 
@@ -123,6 +128,39 @@ def test_a_perfect_estimate_measures_no_error_and_every_kick(monkeypatch, kick_r
     assert run.possession_right == run.frames and run.lost == 0 and run.swaps == 0
     # every frame but the first (and those after a dropped one) predicted from the last
     assert len(run.ahead) == run.frames - 1 and max(run.ahead) == 0.0
+
+
+def test_an_opponent_holding_the_ball_is_told_by_its_track(monkeypatch):
+    recording = record(SCENARIOS["kick"], 0)
+    assert recording.kicks[0].robot == (Team.OPPONENT, 1)
+    monkeypatch.setattr(ball_eval, "Estimator", _truthful(recording))
+    run = evaluate(recording, "mi20", EstimatorConfig())
+    assert run.possession_right == run.frames
+    # naming nobody is right only where nobody holds it
+    held = sum(1 for f in recording.frames if m.holder(
+        (f.camera.ball.x, f.camera.ball.y), (((r.team, r.id), r.pose, 0.075, 0.075)
+                                             for r in f.camera.robots), 0.02135))
+    assert held > 0  # the frames before the kick leaves its front
+
+    class Nobody(_truthful(recording)):
+        def process(self, frame, controls):
+            world = super().process(frame, controls).world
+            return _Result(dataclasses.replace(world, possession=None))
+
+    monkeypatch.setattr(ball_eval, "Estimator", Nobody)
+    assert evaluate(recording, "mi20", EstimatorConfig()).possession_right == run.frames - held
+
+
+def test_the_error_while_occluded_is_taken_where_the_ball_is_unseen_near_a_robot(
+        monkeypatch):
+    recording = record(SCENARIOS["occluded-mm"], 1)
+    hidden = sum(1 for f in recording.frames if not f.camera.frame.balls and any(
+        math.hypot(r.pose.x - f.camera.ball.x, r.pose.y - f.camera.ball.y) < 0.09
+        for r in f.camera.robots))
+    assert hidden == 11
+    monkeypatch.setattr(ball_eval, "Estimator", _truthful(recording, bias=(0.0, 0.02)))
+    run = evaluate(recording, "mi20", EstimatorConfig())
+    assert run.occluded == pytest.approx([0.02] * hidden)
 
 
 def test_a_biased_estimate_measures_its_bias(monkeypatch, kick_run):
