@@ -11,6 +11,7 @@ inspected on its own and ``process`` is the one loop everything runs.
 
 from __future__ import annotations
 
+import dataclasses
 import itertools
 import math
 from collections.abc import Callable, Mapping, Sequence
@@ -19,6 +20,8 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from mi20 import jit
+from mi20.collision import ball_contact
+from mi20.collision.ball_contact import BallContactModel, BallHit
 from mi20.collision.correction import (
     MAX_CONTACT_RECORDS,
     NO_WALLS,
@@ -39,12 +42,20 @@ from mi20.estimator.gating import (
     global_assignment,
     inverses,
 )
-from mi20.estimator.motion import Control, WallLines
+from mi20.estimator.motion import Control, WallLines, roll
 from mi20.estimator.settings import EstimatorConfig
 from mi20.estimator.tracks import LOST, SEEN, VISIBILITY, Tracks
 from mi20.estimator.trust import Models
 from mi20.geometry import Pose, Velocity, moment_of_inertia
-from mi20.world import BallState, BallVisibility, RobotState, Visibility, VisionFrame, WorldState
+from mi20.world import (
+    BallState,
+    BallVisibility,
+    RobotRef,
+    RobotState,
+    Visibility,
+    VisionFrame,
+    WorldState,
+)
 
 Clock = Callable[[], int]
 STAGES = ("predict", "correct", "associate", "update")
@@ -97,6 +108,7 @@ class Association:
     opponents: Pairs = field(default_factory=list)
     new_opponents: list[int] = field(default_factory=list)
     ball: int | None = None
+    ball_found: bool = False  # the ball was lost: its filter starts afresh at ``ball``
     unmatched_own: int = 0
     own_detections: np.ndarray = field(default_factory=lambda: np.zeros((0, 3)))
     opponent_detections: np.ndarray = field(default_factory=lambda: np.zeros((0, 3)))
@@ -156,6 +168,13 @@ class Estimator:
         self.opponents = Tracks()
         self.ball_bank: FilterBank = make_bank(backend, Shape.ball(config.ball_noise))
         self.ball_seen = False
+        self.ball_last_seen = math.nan  # when a detection last updated the ball (s)
+        #: the ball's contacts with robots this frame, each with the robot it touched
+        #: (``docs/notes/ball.md``): what kick detection reads
+        self.ball_contacts: tuple[tuple[RobotRef, BallHit], ...] = ()
+        #: ball detections not taken as the ball (a hand, a second ball), since the start
+        self.extra_ball_detections = 0
+        self._ball_start: np.ndarray | None = None  # the ball at the frame's start
         self._next_opponent = 0
         self._trusting = config.collision.mode is CollisionMode.FULL
         self._correcting = config.collision.mode is not CollisionMode.OFF
@@ -184,6 +203,13 @@ class Estimator:
         self._drive_parameters = config.drive.parameters
         ball = config.ball
         self._ball_model = (ball.rolling_deceleration, ball.radius, ball.wall_restitution)
+        self._ball_robots = ball.robots
+        self._ball_contact = BallContactModel(
+            ball.radius, ball.rolling_deceleration, ball.robot_restitution,
+            ball.robot_friction, box.half_length, box.half_width, config.collision.substeps)
+        self._ball_reach = box.bounding_radius
+        # the chi-square gate of the ball's 2-d innovation: -2 ln(1 - p) exactly
+        self._ball_gate = -2.0 * math.log1p(-config.gating.probability)
         lines = self._wall_lines
         self._lines = (lines.start, lines.inward, lines.direction, lines.length)
         trust, gating = config.trust, config.gating
@@ -278,6 +304,9 @@ class Estimator:
                                 f"got {type(control).__name__}")
         dt = 0.0 if self.time is None else now - self.time
         self.time = now
+        self.ball_contacts = ()
+        self._ball_start = self.ball_bank.x[0].copy() \
+            if dt > 0.0 and self._ball_robots and len(self.ball_bank) else None
         if dt > 0.0 and self._fused:
             return self._predict_fused(now, dt, controls)
         own_last = self.own_bank.x[:, :3].copy()
@@ -350,7 +379,49 @@ class Estimator:
         return Models(rows, prior, drive, drive_s, constant, constant_s)
 
     def correct(self, prediction: Prediction) -> Corrected:
-        """Collision correction of the predictions (robots against robots and walls)."""
+        """Collision correction of the predictions: robots against robots and walls, then
+        (``[ball] robots``) the ball against the robots as corrected."""
+        corrected = self._correct_robots(prediction)
+        if self._ball_start is None:
+            return corrected
+        return self._correct_ball(prediction, corrected)
+
+    def _correct_ball(self, prediction: Prediction, corrected: Corrected) -> Corrected:
+        """The ball's prediction redone among the robots, moving from their poses at the
+        frame's start to their corrected ones (``mi20.collision.ball_contact``); the ball
+        left as predicted when none is near its path. Its contacts count in the frame's."""
+        rows = self.own.active.nonzero()[0]
+        starts = np.concatenate((prediction.own_last[rows], prediction.opponent_last))
+        ends = np.concatenate((corrected.own[rows], corrected.opponents))
+        start, dt = self._ball_start, prediction.dt
+        near = ball_contact.near(start, dt, starts, ends, self._ball_contact.radius,
+                                 self._ball_reach).nonzero()[0]
+        if not len(near):
+            return corrected
+        x, P = self.ball_bank.get(_BALL_ROW)
+        path = ball_contact.advance(start, x[0], dt, starts[near], ends[near],
+                                    self._ball_contact, self._roll_ball, self._lines)
+        if not path.hits and not path.pushed:
+            return corrected
+        P = ball_contact.contact_covariance(P[0], path.hits, dt,
+                                            self.config.ball.restitution_spread)
+        self.ball_bank.set(_BALL_ROW, path.state[None], P[None])
+        refs = [RobotRef("own", self.own.ids[k]) for k in rows.tolist()] \
+            + [RobotRef("opponent", i) for i in self.opponents.ids]
+        self.ball_contacts = tuple((refs[near[hit.robot]], hit) for hit in path.hits)
+        if not path.hits:
+            return corrected
+        return dataclasses.replace(
+            corrected, contacts=corrected.contacts + len(path.hits),
+            budget_hit=corrected.budget_hit or path.budget_hit,
+            points=corrected.points + tuple(hit.point for hit in path.hits))
+
+    def _roll_ball(self, state: np.ndarray, tau: float) -> np.ndarray:
+        """The ball rolled ``tau`` s, bouncing off the walls (``motion.roll``)."""
+        return roll(state.reshape(4, 1), tau, self.config.ball, self._wall_lines)[0][:, 0]
+
+    def _correct_robots(self, prediction: Prediction) -> Corrected:
+        """Collision correction of the robots' predictions (against robots and walls)."""
         if self._fused_correct and prediction.both is not None:  # made by _predict_fused
             own_rows = self.own.active.nonzero()[0]
             if len(own_rows) + len(self.opponents):
@@ -449,7 +520,7 @@ class Estimator:
 
         Detections a vision system labelled with a tracked id (``frame.own_ids``) go to that
         robot; the rest are matched as anonymous ones, with the robots left. The ball takes
-        the detection closest to its estimate.
+        the likeliest detection under its filter (``_associate_ball``).
 
         Parameters
         ----------
@@ -463,13 +534,54 @@ class Estimator:
         else:
             result = self._associate_robots(frame, own, opponents, corrected)
         if frame.balls:
-            if not len(self.ball_bank) or len(frame.balls) == 1:
-                result.ball = 0
-            else:
-                bx, by = self.ball_bank.x[0, :2]
-                result.ball = min(range(len(frame.balls)), key=lambda k: math.hypot(
-                    frame.balls[k].x - bx, frame.balls[k].y - by))
+            result.ball, result.ball_found = self._associate_ball(frame)
+            self.extra_ball_detections += len(frame.balls) - (result.ball is not None)
         return result
+
+    def _associate_ball(self, frame: VisionFrame) -> tuple[int | None, bool]:
+        """The ball's detection, and whether it finds a lost ball again.
+
+        A tracked ball takes the detection of least Mahalanobis distance under its filter
+        if it lies within the chi-square gate; beyond the gate a lone detection is still
+        taken while the ball is out in the open (a kick the model did not see coming), but
+        not while a robot may hide it. A ball never seen, or lost, is found by the
+        detection nearest its last estimate, anywhere. The others are counted
+        (``extra_ball_detections``)."""
+        balls = frame.balls
+        if not len(self.ball_bank):
+            return 0, False
+        x = self.ball_bank.x[0]
+        if self._ball_lost():
+            return min(range(len(balls)), key=lambda k: math.hypot(
+                balls[k].x - x[0], balls[k].y - x[1])), True
+        z, s_inv = self.ball_bank.innovation(_BALL_ROW)
+        r = np.array([(b.x, b.y) for b in balls]) - z[0]
+        d2 = np.einsum("ki,ij,kj->k", r, s_inv[0], r)
+        best = int(np.argmin(d2))
+        if d2[best] <= self._ball_gate:
+            return best, False
+        if len(balls) == 1 and self._hiding(x) is None:
+            return 0, False
+        return None, False
+
+    def _ball_lost(self) -> bool:
+        """Whether the ball has gone unseen for longer than ``[ball] lost_after``."""
+        return not self.time - self.ball_last_seen <= self.config.ball.lost_after
+
+    def _hiding(self, x: np.ndarray) -> RobotRef | None:
+        """The robot whose centre is nearest the ball within ``[ball] occlusion_distance``,
+        if any: the one that may hide it."""
+        best, reach = None, self.config.ball.occlusion_distance
+        for tracks, bank, team in ((self.own, self.own_bank, "own"),
+                                   (self.opponents, self.opponent_bank, "opponent")):
+            if not len(tracks):
+                continue
+            gaps = np.hypot(bank.x[:, 0] - x[0], bank.x[:, 1] - x[1])
+            gaps[~tracks.active] = math.inf
+            k = int(np.argmin(gaps))
+            if gaps[k] <= reach:
+                best, reach = RobotRef(team, tracks.ids[k]), gaps[k]
+        return best
 
     def _associate_fused(self, own: np.ndarray, opponents: np.ndarray,
                          corrected: Corrected | None) -> Association:
@@ -654,11 +766,19 @@ class Estimator:
         self.ball_seen = association.ball is not None
         if association.ball is not None:
             seen = frame.balls[association.ball]
-            if not len(self.ball_bank):
-                self.ball_bank.add(np.array([seen.x, seen.y]))
+            if not len(self.ball_bank) or association.ball_found:
+                self._ball_afresh(seen.x, seen.y)
             else:
                 self.ball_bank.update(_BALL_ROW, np.array([[seen.x, seen.y]]))
+            self.ball_last_seen = now
         return updated
+
+    def _ball_afresh(self, x: float, y: float) -> None:
+        """A ball filter started at this detection: the first, or one found again."""
+        if len(self.ball_bank):
+            self.ball_bank.reset(0, np.array([x, y]))
+        else:
+            self.ball_bank.add(np.array([x, y]))
 
     def _update_fused(self, frame: VisionFrame, association: Association,
                       models: Models | None) -> Updated:
@@ -669,7 +789,7 @@ class Estimator:
         tracks, opponent_tracks = self.own, self.opponents
         ball_z = _NO_BALL
         seen = None if association.ball is None else frame.balls[association.ball]
-        if seen is not None and len(ball):
+        if seen is not None and len(ball) and not association.ball_found:
             ball_z = np.array([[seen.x, seen.y]])
         kept = np.empty(len(opponent_tracks), dtype=np.int64)
         tracking = self.config.tracking
@@ -697,8 +817,10 @@ class Estimator:
             opponent_tracks.keep(kept)
         self._born(frame, association, now)
         self.ball_seen = seen is not None
-        if seen is not None and not len(ball):
-            ball.add(np.array([seen.x, seen.y]))
+        if seen is not None:
+            if not len(ball) or association.ball_found:
+                self._ball_afresh(seen.x, seen.y)
+            self.ball_last_seen = now
         return Updated(kept, len(association.new_opponents))
 
     def _born(self, frame: VisionFrame, association: Association, now: float) -> None:
@@ -732,8 +854,13 @@ class Estimator:
         ball = None
         if len(self.ball_bank):
             x, y, vx, vy = self.ball_bank.x[0].tolist()
-            ball = BallState(x, y, vx, vy, BallVisibility.SEEN if self.ball_seen
-                             else BallVisibility.COASTING)
+            hidden_by, visibility = None, BallVisibility.SEEN
+            if not self.ball_seen:
+                lost = self._ball_lost()
+                hidden_by = None if lost else self._hiding(self.ball_bank.x[0])
+                visibility = BallVisibility.LOST if lost else BallVisibility.COASTING \
+                    if hidden_by is None else BallVisibility.OCCLUDED
+            ball = BallState(x, y, vx, vy, visibility, hidden_by)
         own = _report(self.own, self.own_bank.x, prediction.own_predicted, corrected.own,
                       corrected.own_collided)
         kept = updated.kept_opponents

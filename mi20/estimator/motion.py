@@ -127,8 +127,13 @@ def constant_velocity(x: np.ndarray, dt: float) -> tuple[np.ndarray, np.ndarray]
 class BallModel:
     """A rolling golf ball: constant rolling deceleration (m/s^2), bouncy walls, and
     (``robots``) contact with the robots' boxes: a bounce that keeps ``robot_restitution``
-    of the normal speed and loses ``robot_friction`` of the tangential one. A ball unseen
-    within ``occlusion_distance`` (m) of a robot's centre is occluded, not lost."""
+    of the normal speed and loses ``robot_friction`` of the tangential one (at most
+    ``robot_friction`` times the normal speed's change: Coulomb), after which the filter
+    doubts the normal speed by ``restitution_spread`` (the real restitution's standard
+    deviation about the model's) times the approach speed. A ball unseen within
+    ``occlusion_distance`` (m) of a robot's centre is occluded, not lost; unseen for
+    ``lost_after`` s it is lost, found again by the first plausible detection
+    (``docs/notes/ball.md``)."""
 
     radius: float = 0.02135
     rolling_deceleration: float = 0.4
@@ -137,6 +142,8 @@ class BallModel:
     robot_restitution: float = 0.35
     robot_friction: float = 0.2
     occlusion_distance: float = 0.09
+    restitution_spread: float = 0.35
+    lost_after: float = 1.0
 
     def __post_init__(self) -> None:
         require(self.radius > 0, "radius", "must be positive")
@@ -146,6 +153,8 @@ class BallModel:
                 "must lie in [0, 1]")
         require(0.0 <= self.robot_friction <= 1.0, "robot_friction", "must lie in [0, 1]")
         require(self.occlusion_distance >= 0, "occlusion_distance", "cannot be negative")
+        require(self.restitution_spread >= 0, "restitution_spread", "cannot be negative")
+        require(self.lost_after > 0, "lost_after", "must be positive")
 
 
 def roll(

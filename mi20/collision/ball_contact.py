@@ -1,0 +1,361 @@
+"""The ball against the robots' boxes over one frame: first contact, impulse, the rest.
+
+The ball is a circle rolling with constant deceleration; each robot a box whose pose runs
+linearly in x, y and theta from its pose at the frame's start to its corrected pose at the
+end, as the robots' own contact solver moves them (``first_contact``), so the ball meets
+the robot where the correction put it. Contacts are taken earliest first, at most a
+budget of them a frame; at the end the ball is pushed out of any box it is left in (a ball
+pushed, or squeezed between two robots or a robot and a wall). Plain Python: one ball, a
+few robots near it (``docs/notes/ball.md``).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import numpy as np
+
+#: How near (m) the ball's surface counts as touching a box.
+TOUCHING = 1e-7
+#: An approach slower than this (m/s) does not bounce: a robot pushing the ball, not hitting it.
+RESTING_SPEED = 0.05
+#: Conservative-advancement steps per robot and contact search.
+STEPS = 64
+#: Passes of the end-of-frame projection out of the boxes and walls.
+PASSES = 4
+#: How far (m) beyond a wall a ball can be that crossed it this frame (farther: elsewhere).
+CROSSED = 0.25
+
+#: (state (4,), duration s) -> the state after rolling that long (walls and all).
+Roll = Callable[[np.ndarray, float], np.ndarray]
+
+
+@dataclass(frozen=True, slots=True)
+class BallContactModel:
+    """What the contact needs of the ball and the robots: radius (m), rolling deceleration
+    (m/s^2), restitution and friction against a robot, the robots' half sides (m), and
+    the budget of contacts a frame."""
+
+    radius: float
+    deceleration: float
+    restitution: float
+    friction: float
+    half_length: float
+    half_width: float
+    budget: int = 8
+
+
+@dataclass(frozen=True, slots=True)
+class BallHit:
+    """One contact: which robot (its index among those given), when (s after the frame's
+    start), where on its surface (m), the unit normal from the robot to the ball, the
+    ball's velocity before and after (m/s), the approach speed (m/s, >= 0), the
+    restitution applied (0 for a push) and the share of its tangential speed against the
+    surface the ball kept."""
+
+    robot: int
+    t: float
+    point: tuple[float, float]
+    normal: tuple[float, float]
+    before: tuple[float, float]
+    after: tuple[float, float]
+    approach: float
+    restitution: float
+    kept: float
+
+
+@dataclass(frozen=True, slots=True)
+class BallPath:
+    """The ball over one frame: its state (x, y, vx, vy) at the end, the contacts resolved,
+    whether the budget ran out, and whether the end-of-frame projection moved it."""
+
+    state: np.ndarray
+    hits: tuple[BallHit, ...]
+    budget_hit: bool
+    pushed: bool
+
+
+def box_distance(px: float, py: float, pose: tuple[float, float, float], half_length: float,
+                 half_width: float) -> tuple[float, float, float, float, float]:
+    """Signed distance (m, negative inside) of a point from a box's surface, the unit
+    outward normal there and the nearest surface point: (d, nx, ny, qx, qy)."""
+    x, y, theta = pose
+    c, s = math.cos(theta), math.sin(theta)
+    dx, dy = px - x, py - y
+    lx, ly = c * dx + s * dy, -s * dx + c * dy
+    ex, ey = abs(lx) - half_length, abs(ly) - half_width
+    if ex > 0.0 or ey > 0.0:  # outside: the nearest point is the clamped one
+        qlx, qly = min(max(lx, -half_length), half_length), min(max(ly, -half_width),
+                                                               half_width)
+        ox, oy = lx - qlx, ly - qly
+        d = math.hypot(ox, oy)
+        nlx, nly = ox / d, oy / d
+    elif ex > ey:  # inside, nearest to an end face
+        d, nlx, nly = ex, math.copysign(1.0, lx), 0.0
+        qlx, qly = nlx * half_length, ly
+    else:  # inside, nearest to a side face
+        d, nlx, nly = ey, 0.0, math.copysign(1.0, ly)
+        qlx, qly = lx, nly * half_width
+    return (d, c * nlx - s * nly, s * nlx + c * nly, x + c * qlx - s * qly,
+            y + s * qlx + c * qly)
+
+
+def rolled(state: np.ndarray, tau: float, deceleration: float) -> tuple[float, ...]:
+    """The ball (x, y, vx, vy) after rolling ``tau`` s on an open floor, as
+    ``_motion_kernels.roll_row`` rolls it between walls."""
+    px, py, vx, vy = (float(v) for v in state)
+    speed, slow = math.hypot(vx, vy), deceleration * tau
+    if speed > slow:
+        keep = 1.0 - slow / speed
+        mean = (1.0 + keep) / 2.0
+    elif speed > 0.0:  # stops within tau, after speed^2 / (2 a)
+        keep, mean = 0.0, speed / (2.0 * slow)
+    else:
+        keep, mean = 0.0, 0.0
+    return px + mean * vx * tau, py + mean * vy * tau, keep * vx, keep * vy
+
+
+def near(ball: np.ndarray, dt: float, starts: np.ndarray, ends: np.ndarray, radius: float,
+         reach: float) -> np.ndarray:
+    """The broad phase: which robots (n,) the ball can touch this frame. The ball stays
+    within its speed times dt of where it starts; each robot's box within ``reach`` (its
+    circumradius) of the segment its centre runs along."""
+    if not len(starts):
+        return np.zeros(0, dtype=bool)
+    p = np.asarray(ball[:2], dtype=float)
+    a, b = starts[:, :2], ends[:, :2]
+    ab = b - a
+    length2 = np.einsum("ij,ij->i", ab, ab)
+    f = np.clip(np.einsum("ij,ij->i", p - a, ab) / np.where(length2 > 0.0, length2, 1.0),
+                0.0, 1.0)
+    gap = np.hypot(*(a + f[:, None] * ab - p).T)
+    return gap <= radius + reach + math.hypot(ball[2], ball[3]) * dt + 1e-6
+
+
+def advance(start: np.ndarray, predicted: np.ndarray, dt: float, starts: np.ndarray,
+            ends: np.ndarray, model: BallContactModel, roll: Roll | None = None,
+            walls: tuple[np.ndarray, ...] | None = None) -> BallPath:
+    """The ball over one frame among moving robots.
+
+    Parameters
+    ----------
+    start : numpy.ndarray, shape (4,)
+        The ball's state (x, y, vx, vy) at the frame's start.
+    predicted : numpy.ndarray, shape (4,)
+        Its state at the end without the robots (what the filter predicted): the answer
+        when it touches none.
+    dt : float
+        The frame (s).
+    starts, ends : numpy.ndarray, shape (n, 3)
+        The robots' poses at the frame's start and end (the corrected ones).
+    model : BallContactModel
+    roll : callable, optional
+        Rolls a state for a duration, walls and all (default: the open floor's ``rolled``).
+    walls : tuple of numpy.ndarray, optional
+        ``WallLines``' arrays (start, inward, direction, length), for the end-of-frame
+        projection of a ball pushed into a wall.
+
+    Returns
+    -------
+    BallPath
+    """
+    if roll is None:
+        def roll(state: np.ndarray, tau: float) -> np.ndarray:
+            return np.array(rolled(state, tau, model.deceleration))
+    rates = _robot_rates(starts, ends, dt)
+    hits: list[BallHit] = []
+    t, state, last, budget_hit = 0.0, np.asarray(start, dtype=float).copy(), -1, False
+    while True:
+        found = _first_hit(state, t, dt, starts, ends, rates, model, last)
+        if found is None:
+            break
+        if len(hits) == model.budget:
+            budget_hit = True
+            break
+        t_hit, k = found
+        state, hit = _resolve(state, t, t_hit, k, starts, ends, rates, dt, model)
+        hits.append(hit)
+        t, last = t_hit, k
+    if hits:
+        state = np.asarray(roll(state, dt - t), dtype=float) if dt > t else state
+    else:
+        state = np.asarray(predicted, dtype=float).copy()
+    pushed = _project(state, ends, rates, model, walls if hits else None)
+    return BallPath(state, tuple(hits), budget_hit, pushed)
+
+
+def _robot_rates(starts: np.ndarray, ends: np.ndarray, dt: float) -> np.ndarray:
+    """Each robot's (vx, vy, omega) of its linear motion over the frame (n, 3)."""
+    step = ends - starts
+    step[:, 2] = np.arctan2(np.sin(step[:, 2]), np.cos(step[:, 2]))
+    return step / dt if dt > 0.0 else np.zeros_like(step)
+
+
+def _pose_at(starts: np.ndarray, rates: np.ndarray, k: int, t: float
+             ) -> tuple[float, float, float]:
+    """Robot k's pose t s into the frame."""
+    x, y, theta = starts[k].tolist()
+    vx, vy, omega = rates[k].tolist()
+    return x + vx * t, y + vy * t, theta + omega * t
+
+
+def _surface_velocity(pose: tuple[float, float, float], rate: np.ndarray, qx: float,
+                      qy: float) -> tuple[float, float]:
+    """The velocity of the robot's surface point (qx, qy): v + omega x r."""
+    vx, vy, omega = rate.tolist()
+    return vx - omega * (qy - pose[1]), vy + omega * (qx - pose[0])
+
+
+def _first_hit(state: np.ndarray, t0: float, dt: float, starts: np.ndarray,
+               ends: np.ndarray, rates: np.ndarray, model: BallContactModel,
+               skip: int) -> tuple[float, int] | None:
+    """The earliest contact after t0 with any robot but ``skip`` (the one just hit, which
+    the end-of-frame projection keeps the ball out of): (t, robot) or None."""
+    best: tuple[float, int] | None = None
+    for k in range(len(starts)):
+        if k == skip:
+            continue
+        t = _contact_time(state, t0, dt if best is None else best[0], starts, rates, k, model)
+        if t is not None and (best is None or t < best[0]):
+            best = (t, k)
+    return best
+
+
+def _contact_time(state: np.ndarray, t0: float, until: float, starts: np.ndarray,
+                  rates: np.ndarray, k: int, model: BallContactModel) -> float | None:
+    """When the ball, rolling from ``state`` at t0, first touches robot k while moving into
+    it (or is found inside it), by conservative advancement: each step is the gap over a
+    bound of how fast the gap can close, so no contact is stepped over."""
+    ball_speed = math.hypot(state[2], state[3])
+    vx, vy, omega = rates[k].tolist()
+    robot_speed, spin = math.hypot(vx, vy), abs(omega)
+    t = t0
+    for _ in range(STEPS):
+        px, py, bvx, bvy = rolled(state, t - t0, model.deceleration)
+        pose = _pose_at(starts, rates, k, t)
+        d, nx, ny, qx, qy = box_distance(px, py, pose, model.half_length, model.half_width)
+        gap = d - model.radius
+        if gap <= TOUCHING:
+            sx, sy = _surface_velocity(pose, rates[k], qx, qy)
+            closing = -((bvx - sx) * nx + (bvy - sy) * ny)
+            if gap < -TOUCHING:
+                return t
+            if closing > 0.0:  # the last stretch at the closing speed: t exact
+                return min(t + max(gap, 0.0) / closing, until) if gap > 0.0 else t
+            step = (until - t0) / STEPS  # touching, moving apart: look a little later
+        else:
+            centre = math.hypot(px - pose[0], py - pose[1])
+            rate = ball_speed + robot_speed + spin * (centre + gap)
+            if rate <= 0.0:
+                return None
+            step = gap / rate
+        t += step
+        if t > until:
+            return None
+    return None
+
+
+def _resolve(state: np.ndarray, t0: float, t: float, k: int, starts: np.ndarray,
+             ends: np.ndarray, rates: np.ndarray, dt: float, model: BallContactModel
+             ) -> tuple[np.ndarray, BallHit]:
+    """The ball at its contact with robot k at t: placed touching the box, its velocity
+    relative to the robot's surface reflected with the restitution in the normal and
+    slowed by the friction along the surface (Coulomb-limited), ``docs/notes/ball.md``."""
+    px, py, bvx, bvy = rolled(state, t - t0, model.deceleration)
+    pose = _pose_at(starts, rates, k, t)
+    d, nx, ny, qx, qy = box_distance(px, py, pose, model.half_length, model.half_width)
+    px, py = px + (model.radius - d) * nx, py + (model.radius - d) * ny
+    sx, sy = _surface_velocity(pose, rates[k], qx, qy)
+    rx, ry = bvx - sx, bvy - sy
+    normal = rx * nx + ry * ny
+    after, e, cut = (bvx, bvy), 0.0, 0.0
+    if normal < 0.0:
+        e = model.restitution if -normal > RESTING_SPEED else 0.0
+        jn = -(1.0 + e) * normal  # the normal velocity change, > 0
+        tx, ty = rx - normal * nx, ry - normal * ny
+        tangential = math.hypot(tx, ty)
+        loss = model.friction * min(tangential, jn)  # at most mu * jn: Coulomb
+        cut = loss / tangential if tangential > 0.0 else 0.0
+        after = (sx + rx + jn * nx - cut * tx, sy + ry + jn * ny - cut * ty)
+    hit = BallHit(k, t, (qx, qy), (nx, ny), (bvx, bvy), after, max(-normal, 0.0), e,
+                  1.0 - cut)
+    return np.array([px, py, after[0], after[1]]), hit
+
+
+def _project(state: np.ndarray, ends: np.ndarray, rates: np.ndarray,
+             model: BallContactModel, walls: tuple[np.ndarray, ...] | None) -> bool:
+    """Push the ball (in place) out of every box it ends in, and its velocity's part into
+    the box to the box's; and (given ``walls``: after a contact, which rolled it on the
+    open floor) back inside the walls. A few passes, boxes last: squeezed without room, it
+    is left against the robot. Whether it moved."""
+    moved = False
+    for _ in range(PASSES):
+        again = walls is not None and _inside_walls(state, model.radius, walls)
+        moved |= again
+        for k in range(len(ends)):
+            pose = tuple(ends[k].tolist())
+            d, nx, ny, qx, qy = box_distance(state[0], state[1], pose, model.half_length,
+                                             model.half_width)
+            if d - model.radius >= -TOUCHING:
+                continue
+            state[0] += (model.radius - d) * nx
+            state[1] += (model.radius - d) * ny
+            sx, sy = _surface_velocity(pose, rates[k], qx, qy)
+            into = (state[2] - sx) * nx + (state[3] - sy) * ny
+            if into < 0.0:
+                state[2] -= into * nx
+                state[3] -= into * ny
+            again = moved = True
+        if not again:
+            break
+    return moved
+
+
+def _inside_walls(state: np.ndarray, radius: float, walls: tuple[np.ndarray, ...]) -> bool:
+    """Put the ball (in place) back within ``radius`` of the inner side of every wall it
+    crossed (within the wall's extent), its velocity into the wall stopped."""
+    starts, inward, direction, length = walls
+    moved = False
+    for k in range(len(starts)):
+        ox, oy = state[0] - starts[k, 0], state[1] - starts[k, 1]
+        along = ox * direction[k, 0] + oy * direction[k, 1]
+        c = ox * inward[k, 0] + oy * inward[k, 1]
+        if c >= radius or not 0.0 <= along <= length[k] or c < -CROSSED:
+            continue
+        state[0] += (radius - c) * inward[k, 0]
+        state[1] += (radius - c) * inward[k, 1]
+        into = state[2] * inward[k, 0] + state[3] * inward[k, 1]
+        if into < 0.0:
+            state[2] -= into * inward[k, 0]
+            state[3] -= into * inward[k, 1]
+        moved = True
+    return moved
+
+
+def contact_covariance(P: np.ndarray, hits: tuple[BallHit, ...], dt: float,
+                       spread: float) -> np.ndarray:
+    """The ball's covariance (4, 4) after its contacts: its velocity's through each
+    contact's linear map (the normal part times -e, the tangential times 1 - mu), then
+    widened along the normal by what an unknown restitution (standard deviation
+    ``spread``) leaves unknown: the normal speed by spread times the approach speed, the
+    position by that over the rest of the frame (``docs/notes/ball.md``, "Robustness")."""
+    P = np.array(P, dtype=float)
+    for hit in hits:
+        nx, ny = hit.normal
+        n, tangent = np.array([nx, ny]), np.array([-ny, nx])
+        A = np.eye(4)
+        if hit.approach > 0.0:
+            A[2:, 2:] = -hit.restitution * np.outer(n, n) \
+                + hit.kept * np.outer(tangent, tangent)
+        P = A @ P @ A.T
+        sigma_v = spread * hit.approach
+        sigma_p = sigma_v * max(dt - hit.t, 0.0)
+        nn = np.outer(n, n)
+        P[:2, :2] += sigma_p * sigma_p * nn
+        P[:2, 2:] += sigma_p * sigma_v * nn
+        P[2:, :2] += sigma_p * sigma_v * nn
+        P[2:, 2:] += sigma_v * sigma_v * nn
+    return P
+

@@ -1,0 +1,192 @@
+"""The ball against moving robot boxes (``mi20.collision.ball_contact``): hand-computed
+contacts, pushes and pinches, and the ball never left inside a box."""
+
+import math
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from mi20.collision.ball_contact import (
+    BallContactModel,
+    advance,
+    box_distance,
+    contact_covariance,
+    near,
+    rolled,
+)
+
+# a ball of 2 cm, robots of 8 cm square: round numbers for the hand computations
+MODEL = BallContactModel(radius=0.02, deceleration=0.0, restitution=0.5, friction=0.2,
+                         half_length=0.04, half_width=0.04)
+STILL = np.array([[0.0, 0.0, 0.0]])
+
+
+def _run(ball, dt, starts, ends, model=MODEL, walls=None):
+    ball = np.array(ball, dtype=float)
+    return advance(ball, np.array(rolled(ball, dt, model.deceleration)), dt,
+                   np.array(starts, dtype=float), np.array(ends, dtype=float), model,
+                   walls=walls)
+
+
+def test_box_distance_outside_inside_and_at_a_corner():
+    assert box_distance(0.1, 0.0, (0.0, 0.0, 0.0), 0.04, 0.04) == pytest.approx(
+        (0.06, 1.0, 0.0, 0.04, 0.0))
+    assert box_distance(0.0, 0.03, (0.0, 0.0, 0.0), 0.04, 0.04) == pytest.approx(
+        (-0.01, 0.0, 1.0, 0.0, 0.04))
+    d, nx, ny, qx, qy = box_distance(0.07, 0.08, (0.0, 0.0, 0.0), 0.04, 0.04)
+    assert (d, nx, ny, qx, qy) == pytest.approx((0.05, 0.6, 0.8, 0.04, 0.04))
+    # turned a quarter: the box's x axis is the world's y
+    assert box_distance(0.0, 0.1, (0.0, 0.0, math.pi / 2), 0.05, 0.01)[0] == pytest.approx(
+        0.05)
+
+
+def test_head_on_at_one_metre_a_second_with_restitution_one_half():
+    # it touches when its centre is 0.06 m from the robot's: after 0.14 s, then goes back at
+    # 0.5 m/s for the 0.06 s left
+    path = _run([-0.2, 0.0, 1.0, 0.0], 0.2, STILL, STILL)
+    (hit,) = path.hits
+    assert hit.t == pytest.approx(0.14, abs=1e-9)
+    assert hit.normal == pytest.approx((-1.0, 0.0))
+    assert hit.point == pytest.approx((-0.04, 0.0))
+    assert hit.after == pytest.approx((-0.5, 0.0))
+    assert path.state == pytest.approx([-0.09, 0.0, -0.5, 0.0])
+    assert not path.budget_hit
+
+
+def test_contact_time_of_a_slowing_ball_is_exact():
+    # x(t) = -0.2 + t - 0.25 t^2 reaches -0.06 at t = 2 (1 - sqrt(0.86))
+    model = BallContactModel(0.02, 0.5, 0.5, 0.2, 0.04, 0.04)
+    path = _run([-0.2, 0.0, 1.0, 0.0], 0.2, STILL, STILL, model)
+    t = 2.0 * (1.0 - math.sqrt(0.86))
+    assert path.hits[0].t == pytest.approx(t, abs=1e-9)
+    assert path.hits[0].before == pytest.approx((1.0 - 0.5 * t, 0.0), abs=1e-9)
+    assert path.hits[0].after == pytest.approx((-0.5 * (1.0 - 0.5 * t), 0.0), abs=1e-9)
+
+
+def test_glancing_hit_loses_a_fifth_of_its_sliding_speed():
+    # it meets the face x = -0.04 at y = 0 after 0.14 s: normal speed 1 -> -0.5 (jn 1.5),
+    # tangential 0.5 -> 0.4 (the loss 0.2 * 0.5 is within 0.2 * jn)
+    path = _run([-0.2, -0.07, 1.0, 0.5], 0.2, STILL, STILL)
+    assert path.hits[0].t == pytest.approx(0.14, abs=1e-9)
+    assert path.hits[0].after == pytest.approx((-0.5, 0.4))
+    assert path.hits[0].kept == pytest.approx(0.8)
+
+
+def test_friction_is_coulomb_limited_on_a_shallow_hit():
+    # approach 0.2 m/s, jn = 0.3: the tangential 1.0 loses 0.2 * 0.3, not 0.2 * 1.0
+    path = _run([-0.2, -0.7, 0.2, 1.0], 1.0, STILL, STILL)
+    assert path.hits[0].t == pytest.approx(0.7, abs=1e-9)
+    assert path.hits[0].after == pytest.approx((-0.1, 0.94))
+
+
+def test_robot_driving_into_a_still_ball():
+    # the front (x + 0.04) reaches 0.08 at t = 0.04; the ball leaves at (1 + 0.5) * 1 m/s
+    path = _run([0.1, 0.0, 0.0, 0.0], 0.1, STILL, [[0.1, 0.0, 0.0]])
+    assert path.hits[0].t == pytest.approx(0.04, abs=1e-9)
+    assert path.hits[0].after == pytest.approx((1.5, 0.0))
+    assert path.state == pytest.approx([0.19, 0.0, 1.5, 0.0])
+
+
+def test_a_spinning_robot_hits_with_its_surface_speed():
+    # turning at 1 rad/s, the face point 0.04 m from the centre moves at 0.04 m/s: too slow
+    # to bounce (a push), so the ball leaves at the surface's normal speed
+    dt = 0.1
+    path = _run([0.0, 0.06, 0.0, 0.0], dt, STILL, [[0.0, 0.0, dt]])
+    assert path.pushed or path.hits
+    d = box_distance(path.state[0], path.state[1], (0.0, 0.0, dt), 0.04, 0.04)[0]
+    assert d >= 0.02 - 1e-7
+
+
+def test_a_pushed_ball_moves_with_the_robot_at_contact_distance():
+    # a ball against the front of a robot driving at 0.6 m/s, frame after frame, rolling with
+    # friction: it stays at 0.06 m from the centre at the robot's speed
+    model = BallContactModel(0.02, 0.4, 0.5, 0.2, 0.04, 0.04)
+    dt, speed = 1 / 60, 0.6
+    ball = np.array([0.06, 0.0, speed, 0.0])
+    for k in range(120):
+        start, end = [[k * speed * dt, 0.0, 0.0]], [[(k + 1) * speed * dt, 0.0, 0.0]]
+        path = advance(ball, np.array(rolled(ball, dt, model.deceleration)), dt,
+                       np.array(start), np.array(end), model)
+        ball = path.state
+        assert ball[0] - end[0][0] == pytest.approx(0.06, abs=1e-9)
+        assert ball[2] == pytest.approx(speed, abs=1e-9)
+        # a resting contact: at most one a frame, without a bounce
+        assert len(path.hits) <= 1 and all(h.restitution == 0.0 for h in path.hits)
+
+
+def test_a_push_from_rest_is_a_hit_then_no_jitter():
+    # the first frame the robot starts at 0.6 m/s from touching: the ball bounces ahead at
+    # 0.9 m/s; then the robot catches up only if faster
+    dt = 1 / 60
+    path = _run([0.06, 0.0, 0.0, 0.0], dt, STILL, [[0.01, 0.0, 0.0]])
+    assert path.hits[0].t == 0.0
+    assert path.hits[0].after == pytest.approx((0.9, 0.0))
+
+
+def test_a_ball_squeezed_between_two_robots_stays_between_them():
+    # both close on it by 0.015 m: their faces are 0.03 apart, less than the ball
+    dt = 1 / 60
+    path = _run([0.0, 0.0, 0.0, 0.0], dt, [[-0.07, 0.0, 0.0], [0.07, 0.0, 0.0]],
+                [[-0.055, 0.0, 0.0], [0.055, 0.0, 0.0]])
+    assert path.hits
+    assert -0.055 < path.state[0] < 0.055
+    assert abs(path.state[1]) < 1e-9
+
+
+def test_a_ball_squeezed_between_a_robot_and_a_wall_stays_between_them():
+    # a wall at x = 0.5 (inward -x); the robot drives its front to 0.47, 0.03 from it
+    walls = (np.array([[0.5, -1.0]]), np.array([[-1.0, 0.0]]), np.array([[0.0, 1.0]]),
+             np.array([2.0]))
+    path = _run([0.45, 0.0, 0.0, 0.0], 1 / 60, [[0.39, 0.0, 0.0]], [[0.43, 0.0, 0.0]],
+                walls=walls)
+    assert path.hits
+    assert 0.43 < path.state[0] <= 0.5
+
+
+def test_no_robot_near_leaves_the_prediction_alone():
+    ball = np.array([1.0, 1.0, 0.5, 0.0])
+    assert not near(ball, 1 / 60, STILL, STILL, 0.02, 0.04 * math.sqrt(2)).any()
+    predicted = np.array([1.5, 1.5, 0.1, 0.2])  # whatever the filter said
+    path = advance(ball, predicted, 1 / 60, STILL, STILL, MODEL)
+    assert not path.hits and not path.pushed
+    assert np.array_equal(path.state, predicted)
+
+
+def test_budget_of_contacts_a_frame():
+    # squeezed with room to bounce between two still robots: it rattles until the budget
+    model = BallContactModel(0.02, 0.0, 1.0, 0.0, 0.04, 0.04, budget=3)
+    robots = [[-0.07, 0.0, 0.0], [0.07, 0.0, 0.0]]
+    path = _run([0.0, 0.0, 1.0, 0.0], 0.2, robots, robots, model)
+    assert len(path.hits) == 3 and path.budget_hit
+    assert [h.robot for h in path.hits] == [1, 0, 1]
+
+
+def test_covariance_after_a_hit_doubts_the_normal_speed():
+    # head on (normal -x) at 1 m/s with restitution 0.5, 0.06 s left, spread 0.35: the
+    # normal velocity's variance becomes 0.25 * 1 + 0.35^2, the position's 0.021^2 added
+    path = _run([-0.2, 0.0, 1.0, 0.0], 0.2, STILL, STILL)
+    P = contact_covariance(np.eye(4), path.hits, 0.2, 0.35)
+    assert P[2, 2] == pytest.approx(0.25 + 0.35**2)
+    assert P[3, 3] == pytest.approx(1.0)  # head on: no tangential speed to lose
+    assert P[0, 0] == pytest.approx(1.0 + (0.35 * 0.06) ** 2)
+    assert P[0, 2] == pytest.approx(0.35 * 0.06 * 0.35)
+
+
+finite = st.floats(-1.0, 1.0, allow_nan=False)
+
+
+@settings(max_examples=300, deadline=None)
+@given(st.tuples(st.floats(-0.3, 0.3), st.floats(-0.3, 0.3), st.floats(-2.0, 2.0),
+                 st.floats(-2.0, 2.0)),
+       st.tuples(finite, finite, st.floats(-3.0, 3.0)),
+       st.tuples(st.floats(-0.05, 0.05), st.floats(-0.05, 0.05), st.floats(-0.3, 0.3)))
+def test_the_ball_never_ends_inside_a_robot(ball, start, step):
+    start = np.array([start[0] * 0.1, start[1] * 0.1, start[2]])
+    end = start + np.array(step)
+    model = BallContactModel(0.02135, 0.4, 0.35, 0.2, 0.0375, 0.0375)
+    path = _run(ball, 1 / 60, [start], [end], model)
+    d = box_distance(path.state[0], path.state[1], tuple(end), 0.0375, 0.0375)[0]
+    assert d - 0.02135 >= -1e-6
+    assert np.isfinite(path.state).all()
