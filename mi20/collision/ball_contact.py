@@ -12,7 +12,6 @@ few robots near it (``docs/notes/ball.md``).
 from __future__ import annotations
 
 import math
-from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
@@ -28,15 +27,11 @@ PASSES = 4
 #: How far (m) beyond a wall a ball can be that crossed it this frame (farther: elsewhere).
 CROSSED = 0.25
 
-#: (state (4,), duration s) -> the state after rolling that long (walls and all).
-Roll = Callable[[np.ndarray, float], np.ndarray]
-
-
 @dataclass(frozen=True, slots=True)
 class BallContactModel:
     """What the contact needs of the ball and the robots: radius (m), rolling deceleration
-    (m/s^2), restitution and friction against a robot, the robots' half sides (m), and
-    the budget of contacts a frame."""
+    (m/s^2), restitution and friction against a robot, the robots' half sides (m), the
+    budget of contacts a frame, and the walls' restitution."""
 
     radius: float
     deceleration: float
@@ -45,6 +40,7 @@ class BallContactModel:
     half_length: float
     half_width: float
     budget: int = 8
+    wall_restitution: float = 0.6
 
 
 @dataclass(frozen=True, slots=True)
@@ -135,7 +131,7 @@ def near(ball: np.ndarray, dt: float, starts: np.ndarray, ends: np.ndarray, radi
 
 
 def advance(start: np.ndarray, predicted: np.ndarray, dt: float, starts: np.ndarray,
-            ends: np.ndarray, model: BallContactModel, roll: Roll | None = None,
+            ends: np.ndarray, model: BallContactModel,
             walls: tuple[np.ndarray, ...] | None = None) -> BallPath:
     """The ball over one frame among moving robots.
 
@@ -151,19 +147,15 @@ def advance(start: np.ndarray, predicted: np.ndarray, dt: float, starts: np.ndar
     starts, ends : numpy.ndarray, shape (n, 3)
         The robots' poses at the frame's start and end (the corrected ones).
     model : BallContactModel
-    roll : callable, optional
-        Rolls a state for a duration, walls and all (default: the open floor's ``rolled``).
     walls : tuple of numpy.ndarray, optional
-        ``WallLines``' arrays (start, inward, direction, length), for the end-of-frame
-        projection of a ball pushed into a wall.
+        ``WallLines``' arrays (start, inward, direction, length): after a contact the ball
+        rolls on the open floor to the frame's end, then bounces back off any wall it
+        crossed.
 
     Returns
     -------
     BallPath
     """
-    if roll is None:
-        def roll(state: np.ndarray, tau: float) -> np.ndarray:
-            return np.array(rolled(state, tau, model.deceleration))
     rates = _robot_rates(starts, ends, dt)
     hits: list[BallHit] = []
     t, state, last, budget_hit = 0.0, np.asarray(start, dtype=float).copy(), -1, False
@@ -179,7 +171,7 @@ def advance(start: np.ndarray, predicted: np.ndarray, dt: float, starts: np.ndar
         hits.append(hit)
         t, last = t_hit, k
     if hits:
-        state = np.asarray(roll(state, dt - t), dtype=float) if dt > t else state
+        state = np.array(rolled(state, dt - t, model.deceleration))
     else:
         state = np.asarray(predicted, dtype=float).copy()
     pushed = _project(state, ends, rates, model, walls if hits else None)
@@ -292,7 +284,8 @@ def _project(state: np.ndarray, ends: np.ndarray, rates: np.ndarray,
     is left against the robot. Whether it moved."""
     moved = False
     for _ in range(PASSES):
-        again = walls is not None and _inside_walls(state, model.radius, walls)
+        again = walls is not None and _inside_walls(state, model.radius,
+                                                    model.wall_restitution, walls)
         moved |= again
         for k in range(len(ends)):
             pose = tuple(ends[k].tolist())
@@ -313,9 +306,11 @@ def _project(state: np.ndarray, ends: np.ndarray, rates: np.ndarray,
     return moved
 
 
-def _inside_walls(state: np.ndarray, radius: float, walls: tuple[np.ndarray, ...]) -> bool:
-    """Put the ball (in place) back within ``radius`` of the inner side of every wall it
-    crossed (within the wall's extent), its velocity into the wall stopped."""
+def _inside_walls(state: np.ndarray, radius: float, restitution: float,
+                  walls: tuple[np.ndarray, ...]) -> bool:
+    """Bounce the ball (in place) off every wall it crossed (within the wall's extent), as
+    ``_motion_kernels.roll_row`` bounces it: mirrored back inside by ``1 + restitution``
+    times how far it went past, its velocity into the wall reflected."""
     starts, inward, direction, length = walls
     moved = False
     for k in range(len(starts)):
@@ -324,12 +319,13 @@ def _inside_walls(state: np.ndarray, radius: float, walls: tuple[np.ndarray, ...
         c = ox * inward[k, 0] + oy * inward[k, 1]
         if c >= radius or not 0.0 <= along <= length[k] or c < -CROSSED:
             continue
-        state[0] += (radius - c) * inward[k, 0]
-        state[1] += (radius - c) * inward[k, 1]
+        e = 1.0 + restitution
+        state[0] += e * (radius - c) * inward[k, 0]
+        state[1] += e * (radius - c) * inward[k, 1]
         into = state[2] * inward[k, 0] + state[3] * inward[k, 1]
         if into < 0.0:
-            state[2] -= into * inward[k, 0]
-            state[3] -= into * inward[k, 1]
+            state[2] -= e * into * inward[k, 0]
+            state[3] -= e * into * inward[k, 1]
         moved = True
     return moved
 

@@ -42,7 +42,7 @@ from mi20.estimator.gating import (
     global_assignment,
     inverses,
 )
-from mi20.estimator.motion import Control, WallLines, roll
+from mi20.estimator.motion import Control, WallLines
 from mi20.estimator.settings import EstimatorConfig
 from mi20.estimator.tracks import LOST, SEEN, VISIBILITY, Tracks
 from mi20.estimator.trust import Models
@@ -206,7 +206,8 @@ class Estimator:
         self._ball_robots = ball.robots
         self._ball_contact = BallContactModel(
             ball.radius, ball.rolling_deceleration, ball.robot_restitution,
-            ball.robot_friction, box.half_length, box.half_width, config.collision.substeps)
+            ball.robot_friction, box.half_length, box.half_width, config.collision.substeps,
+            ball.wall_restitution)
         self._ball_reach = box.bounding_radius
         # the chi-square gate of the ball's 2-d innovation: -2 ln(1 - p) exactly
         self._ball_gate = -2.0 * math.log1p(-config.gating.probability)
@@ -400,7 +401,7 @@ class Estimator:
             return corrected
         x, P = self.ball_bank.get(_BALL_ROW)
         path = ball_contact.advance(start, x[0], dt, starts[near], ends[near],
-                                    self._ball_contact, self._roll_ball, self._lines)
+                                    self._ball_contact, self._lines)
         if not path.hits and not path.pushed:
             return corrected
         P = ball_contact.contact_covariance(P[0], path.hits, dt,
@@ -415,10 +416,6 @@ class Estimator:
             corrected, contacts=corrected.contacts + len(path.hits),
             budget_hit=corrected.budget_hit or path.budget_hit,
             points=corrected.points + tuple(hit.point for hit in path.hits))
-
-    def _roll_ball(self, state: np.ndarray, tau: float) -> np.ndarray:
-        """The ball rolled ``tau`` s, bouncing off the walls (``motion.roll``)."""
-        return roll(state.reshape(4, 1), tau, self.config.ball, self._wall_lines)[0][:, 0]
 
     def _correct_robots(self, prediction: Prediction) -> Corrected:
         """Collision correction of the robots' predictions (against robots and walls)."""

@@ -1,0 +1,203 @@
+"""The ball in the estimator: occluded by a robot, coasting, lost and found again; the
+likeliest of several detections; pushed by a robot; and the robots' numbers untouched by it."""
+
+import dataclasses
+import itertools
+from functools import cache
+
+import numpy as np
+import pytest
+
+from mi20.estimator.filters import Backend
+from mi20.estimator.loop import Estimator
+from mi20.estimator.motion import Control
+from mi20.estimator.settings import EstimatorConfig
+from mi20.field import Field
+from mi20.geometry import Pose
+from mi20.sim.game import record_game
+from mi20.world import BallDetection, BallVisibility, RobotRef, VisionFrame
+
+DT = 1 / 60
+ROBOT = Pose(0.0, 0.0, 0.0)
+FRONT = 0.0375 + 0.02135 + 0.0005  # a ball just clear of the robot's front
+
+
+def _config(**ball):
+    base = EstimatorConfig()
+    return dataclasses.replace(base, ball=dataclasses.replace(base.ball, **ball))
+
+
+def _frame(k, own=(ROBOT,), opponents=(), balls=()):
+    return VisionFrame(k * DT, own=tuple(own), opponents=tuple(opponents),
+                       balls=tuple(BallDetection(x, y) for x, y in balls), frame_number=k)
+
+
+def _seen_then_hidden(estimator, ball, seen=30, hidden=10, **robots):
+    """The ball seen still at ``ball`` for ``seen`` frames, then unseen: the world states of
+    the unseen frames."""
+    for k in range(seen):
+        estimator.step(_frame(k, balls=(ball,), **robots))
+    return [estimator.step(_frame(seen + k, **robots)) for k in range(hidden)]
+
+
+def test_unseen_beside_a_robot_the_ball_is_occluded_by_it():
+    estimator = Estimator(_config(), {1: ROBOT})
+    worlds = _seen_then_hidden(estimator, (FRONT, 0.0))
+    assert all(w.ball.visibility is BallVisibility.OCCLUDED for w in worlds)
+    assert all(w.ball.hidden_by == RobotRef("own", 1) for w in worlds)
+    assert not worlds[0].ball.seen
+    # it reappears where it hid: the gate takes it
+    world = estimator.step(_frame(40, balls=((FRONT + 0.001, 0.0),)))
+    assert world.ball.visibility is BallVisibility.SEEN and world.ball.hidden_by is None
+    assert estimator.extra_ball_detections == 0
+
+
+def test_the_occluded_balls_covariance_grows():
+    estimator = Estimator(_config(), {1: ROBOT})
+    spreads = []
+    for k in range(40):
+        estimator.step(_frame(k, balls=((FRONT, 0.0),) if k < 30 else ()))
+        spreads.append(estimator.ball_bank.P[0, 0, 0])
+    assert all(b > a for a, b in itertools.pairwise(spreads[30:]))
+
+
+def test_an_opponent_hides_it_by_its_track_id():
+    estimator = Estimator(_config(), {1: Pose(-0.5, 0.0, 0.0)})
+    worlds = _seen_then_hidden(estimator, (0.5 - FRONT, 0.0), own=(Pose(-0.5, 0.0, 0.0),),
+                               opponents=(Pose(0.5, 0.0, 0.0),))
+    assert worlds[-1].ball.visibility is BallVisibility.OCCLUDED
+    assert worlds[-1].ball.hidden_by == RobotRef("opponent", 0)
+
+
+def test_the_nearest_of_two_robots_hides_it():
+    own = (Pose(0.0, 0.0, 0.0), Pose(0.16, 0.0, 0.0))
+    estimator = Estimator(_config(), {1: own[0], 2: own[1]})
+    worlds = _seen_then_hidden(estimator, (0.1, 0.0), own=own)
+    assert worlds[-1].ball.hidden_by == RobotRef("own", 2)
+
+
+def test_unseen_in_the_open_it_coasts_then_is_lost_then_found_anywhere():
+    estimator = Estimator(_config(lost_after=0.5), {1: ROBOT})
+    worlds = _seen_then_hidden(estimator, (0.5, 0.3), hidden=40)
+    assert worlds[0].ball.visibility is BallVisibility.COASTING
+    assert worlds[0].ball.hidden_by is None
+    # lost once unseen for longer than 0.5 s (30 frames)
+    states = [w.ball.visibility for w in worlds]
+    assert states[:30] == [BallVisibility.COASTING] * 30
+    assert states[31:] == [BallVisibility.LOST] * 9
+    world = estimator.step(_frame(70, balls=((-0.8, -0.3),)))
+    assert world.ball.seen
+    assert (world.ball.x, world.ball.y, world.ball.vx, world.ball.vy) == (-0.8, -0.3, 0, 0)
+
+
+def test_an_occluded_ball_is_lost_after_the_time_too():
+    estimator = Estimator(_config(lost_after=0.2), {1: ROBOT})
+    worlds = _seen_then_hidden(estimator, (FRONT, 0.0), hidden=20)
+    assert worlds[5].ball.visibility is BallVisibility.OCCLUDED
+    assert worlds[-1].ball.visibility is BallVisibility.LOST
+    assert worlds[-1].ball.hidden_by is None
+
+
+@pytest.mark.parametrize("order", [0, 1])
+def test_of_two_detections_the_likeliest_is_taken_and_the_other_counted(order):
+    estimator = Estimator(_config(), {1: Pose(-0.5, 0.0, 0.0)})
+    for k in range(30):
+        estimator.step(_frame(k, own=(Pose(-0.5, 0.0, 0.0),), balls=((0.5, 0.0),)))
+    balls = [(0.5005, 0.0), (0.7, 0.2)]  # the ball, and a hand
+    world = estimator.step(_frame(30, own=(Pose(-0.5, 0.0, 0.0),),
+                                  balls=balls if order == 0 else balls[::-1]))
+    assert world.ball.x == pytest.approx(0.5, abs=0.001)
+    assert estimator.extra_ball_detections == 1
+
+
+def test_a_lone_detection_far_from_a_hidden_ball_is_not_taken():
+    estimator = Estimator(_config(), {1: ROBOT})
+    _seen_then_hidden(estimator, (FRONT, 0.0), hidden=3)
+    world = estimator.step(_frame(33, balls=((0.6, 0.4),)))  # a hand, far off
+    assert world.ball.visibility is BallVisibility.OCCLUDED
+    assert world.ball.x == pytest.approx(FRONT, abs=0.002)
+    assert estimator.extra_ball_detections == 1
+
+
+def test_a_lone_detection_beyond_the_gate_in_the_open_is_taken():
+    # a kick the model did not see coming: the only ball seen, out in the open
+    estimator = Estimator(_config(), {1: ROBOT})
+    for k in range(30):
+        estimator.step(_frame(k, balls=((0.5, 0.5),)))
+    world = estimator.step(_frame(30, balls=((0.55, 0.5),)))
+    assert world.ball.seen and world.ball.x > 0.51 and world.ball.vx > 0.3
+    assert estimator.extra_ball_detections == 0
+
+
+def _dribble(robots: bool):
+    """A robot driving at 0.5 m/s with the ball at its front, the ball unseen after the
+    start: the ball at the end, the robot's x, and the world states."""
+    estimator = Estimator(_config(robots=robots), {1: ROBOT})
+    worlds, x = [], 0.0
+    for k in range(60):
+        speed = 0.5 if k >= 10 else 0.0
+        x += speed * DT
+        pose = Pose(x, 0.0, 0.0)
+        balls = ((x + FRONT, 0.0),) if k < 10 else ()
+        worlds.append(estimator.step(_frame(k, own=(pose,), balls=balls),
+                                     {1: Control(speed, 0.0)}))
+    return worlds[-1].ball, x, worlds
+
+
+def test_a_ball_held_at_a_robots_front_moves_with_it_while_hidden():
+    ball, x, worlds = _dribble(True)
+    assert ball.visibility is BallVisibility.OCCLUDED and ball.hidden_by == RobotRef("own", 1)
+    assert ball.x - x >= 0.0375 + 0.02135 - 1e-6  # not inside the robot: pushed along
+    assert ball.vx > 0.3
+    assert any(w.contacts for w in worlds[10:])
+    passed, _, _ = _dribble(False)  # without the contact it stays put: the robot drives over
+    assert passed.x < x
+
+
+@cache
+def _game():
+    return record_game(3, Field.named("5x5"), 600, seed=3)
+
+
+def _play(config, stage_by_stage=False):
+    game = _game()
+    estimator = Estimator(config, game.own_start)
+    if stage_by_stage:
+        estimator._fused = estimator._fused_correct = estimator._fused_gating = False
+    wheel_base = config.robot.wheel_base
+    out = []
+    for g in game.frames:
+        controls = {rid: Control.from_wheels(w.left, w.right, wheel_base)
+                    for rid, w in g.wheels.items()}
+        world = estimator.step(g.frame, controls)
+        out.append((world, estimator.own_bank.x.copy(), estimator.own_bank.P.copy(),
+                    estimator.opponent_bank.x.copy(), estimator.ball_bank.x.copy(),
+                    estimator.ball_bank.P.copy(), len(estimator.ball_contacts)))
+    return out
+
+
+def test_the_robots_numbers_do_not_depend_on_the_ball_contact():
+    # a game whose robots rush the ball: the ball meets them, the robots' numbers stay
+    with_contact, without = _play(_config()), _play(_config(robots=False))
+    assert sum(c for *_, c in with_contact) > 0  # the ball did meet robots
+    for a, b in zip(with_contact, without, strict=True):
+        assert a[0].own == b[0].own and a[0].opponents == b[0].opponents
+        assert np.array_equal(a[1], b[1]) and np.array_equal(a[2], b[2])
+        assert np.array_equal(a[3], b[3])
+
+
+def test_the_ball_is_the_same_on_the_fused_and_the_stage_by_stage_paths():
+    fused, staged = _play(_config()), _play(_config(), stage_by_stage=True)
+    for a, b in zip(fused, staged, strict=True):
+        assert a[0] == b[0]
+        assert np.array_equal(a[4], b[4]) and np.array_equal(a[5], b[5])
+
+
+def test_the_filterpy_backend_tracks_the_ball_with_its_contacts_too():
+    base = _config()
+    reference = dataclasses.replace(base, filter=dataclasses.replace(
+        base.filter, backend=Backend.FILTERPY))
+    batched, slow = _play(base)[:200], _play(reference)[:200]
+    for a, b in zip(batched, slow, strict=True):
+        assert a[0].ball.visibility == b[0].ball.visibility
+        np.testing.assert_allclose(a[4], b[4], atol=1e-6)
