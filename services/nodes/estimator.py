@@ -182,6 +182,9 @@ class EstimatorService(Node):
                          "after all robots were lost")
         if session.restarts:
             notes.append(f"{session.restarts} restarts (the source's clock went back)")
+        if session.estimator is not None and session.estimator.extra_ball_detections:
+            notes.append(f"{session.estimator.extra_ball_detections} ball detections not "
+                         "taken (a second ball, a hand)")
         if self.control is not None and self.control.answered:
             notes.append(f"{self.control.answered} control requests")
         extra = "; ".join(notes)
