@@ -538,12 +538,12 @@ class Estimator:
     def _associate_ball(self, frame: VisionFrame) -> tuple[int | None, bool]:
         """The ball's detection, and whether it finds a lost ball again.
 
-        A tracked ball takes the detection of least Mahalanobis distance under its filter
-        if it lies within the chi-square gate; beyond the gate a lone detection is still
-        taken while the ball is out in the open (a kick the model did not see coming), but
-        not while a robot may hide it. A ball never seen, or lost, is found by the
-        detection nearest its last estimate, anywhere. The others are counted
-        (``extra_ball_detections``)."""
+        A lone detection is taken, gate or not (a kick or a bounce the model did not see
+        coming leaves any gate; there is one ball). Of several, a tracked ball takes the
+        one of least Mahalanobis distance under its filter if it lies within the
+        chi-square gate, else none: the ball does not jump to a hand or a second ball. A
+        ball never seen, or lost, is found by the detection nearest its last estimate,
+        anywhere. The others are counted (``extra_ball_detections``)."""
         balls = frame.balls
         if not len(self.ball_bank):
             return 0, False
@@ -551,15 +551,13 @@ class Estimator:
         if self._ball_lost():
             return min(range(len(balls)), key=lambda k: math.hypot(
                 balls[k].x - x[0], balls[k].y - x[1])), True
+        if len(balls) == 1:
+            return 0, False
         z, s_inv = self.ball_bank.innovation(_BALL_ROW)
         r = np.array([(b.x, b.y) for b in balls]) - z[0]
         d2 = np.einsum("ki,ij,kj->k", r, s_inv[0], r)
         best = int(np.argmin(d2))
-        if d2[best] <= self._ball_gate:
-            return best, False
-        if len(balls) == 1 and self._hiding(x) is None:
-            return 0, False
-        return None, False
+        return (best if d2[best] <= self._ball_gate else None), False
 
     def _ball_lost(self) -> bool:
         """Whether the ball has gone unseen for longer than ``[ball] lost_after``."""

@@ -110,22 +110,23 @@ def test_of_two_detections_the_likeliest_is_taken_and_the_other_counted(order):
     assert estimator.extra_ball_detections == 1
 
 
-def test_a_lone_detection_far_from_a_hidden_ball_is_not_taken():
+def test_of_two_detections_far_from_the_ball_neither_is_taken():
     estimator = Estimator(_config(), {1: ROBOT})
     _seen_then_hidden(estimator, (FRONT, 0.0), hidden=3)
-    world = estimator.step(_frame(33, balls=((0.6, 0.4),)))  # a hand, far off
+    world = estimator.step(_frame(33, balls=((0.6, 0.4), (-0.6, 0.4))))  # two hands
     assert world.ball.visibility is BallVisibility.OCCLUDED
     assert world.ball.x == pytest.approx(FRONT, abs=0.002)
-    assert estimator.extra_ball_detections == 1
+    assert estimator.extra_ball_detections == 2
 
 
-def test_a_lone_detection_beyond_the_gate_in_the_open_is_taken():
-    # a kick the model did not see coming: the only ball seen, out in the open
+@pytest.mark.parametrize("ball", [(0.5, 0.5), (FRONT, 0.0)])
+def test_a_lone_detection_beyond_the_gate_is_taken(ball):
+    # a kick the model did not see coming, in the open or off a robot: the only ball seen
     estimator = Estimator(_config(), {1: ROBOT})
     for k in range(30):
-        estimator.step(_frame(k, balls=((0.5, 0.5),)))
-    world = estimator.step(_frame(30, balls=((0.55, 0.5),)))
-    assert world.ball.seen and world.ball.x > 0.51 and world.ball.vx > 0.3
+        estimator.step(_frame(k, balls=(ball,)))
+    world = estimator.step(_frame(30, balls=((ball[0] + 0.05, ball[1]),)))
+    assert world.ball.seen and world.ball.x > ball[0] + 0.01 and world.ball.vx > 0.3
     assert estimator.extra_ball_detections == 0
 
 
