@@ -91,6 +91,7 @@ nav:
   - Design notes:
       - Contact physics: notes/collision.md
       - The estimator: notes/estimator.md
+      - The ball among the robots: notes/ball.md
       - The live run and the team: notes/runtime.md
       - The simulated field: notes/simulation.md
       - The evaluations: notes/evaluation.md

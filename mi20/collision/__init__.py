@@ -1,5 +1,6 @@
 """Contact physics of one frame: first contact (SAT), impulse, broad phase, contact islands,
-the event-ordered reference solver, static separation, and the paper's literal octagon.
+the event-ordered reference solver, static separation, the paper's literal octagon, and the
+ball against the robots' boxes (``ball_contact``).
 """
 
 from mi20.exports import lazy_exports
