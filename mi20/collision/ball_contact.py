@@ -98,10 +98,11 @@ def box_distance(px: float, py: float, pose: tuple[float, float, float], half_le
             y + s * qlx + c * qly)
 
 
-def rolled(state: np.ndarray, tau: float, deceleration: float) -> tuple[float, ...]:
+def rolled(state: np.ndarray | tuple[float, ...], tau: float,
+           deceleration: float) -> tuple[float, ...]:
     """The ball (x, y, vx, vy) after rolling ``tau`` s on an open floor, as
     ``_motion_kernels.roll_row`` rolls it between walls."""
-    px, py, vx, vy = (float(v) for v in state)
+    px, py, vx, vy = state.tolist() if isinstance(state, np.ndarray) else state
     speed, slow = math.hypot(vx, vy), deceleration * tau
     if speed > slow:
         keep = 1.0 - slow / speed
@@ -114,20 +115,20 @@ def rolled(state: np.ndarray, tau: float, deceleration: float) -> tuple[float, .
 
 
 def near(ball: np.ndarray, dt: float, starts: np.ndarray, ends: np.ndarray, radius: float,
-         reach: float) -> np.ndarray:
-    """The broad phase: which robots (n,) the ball can touch this frame. The ball stays
-    within its speed times dt of where it starts; each robot's box within ``reach`` (its
-    circumradius) of the segment its centre runs along."""
-    if not len(starts):
-        return np.zeros(0, dtype=bool)
-    p = np.asarray(ball[:2], dtype=float)
-    a, b = starts[:, :2], ends[:, :2]
-    ab = b - a
-    length2 = np.einsum("ij,ij->i", ab, ab)
-    f = np.clip(np.einsum("ij,ij->i", p - a, ab) / np.where(length2 > 0.0, length2, 1.0),
-                0.0, 1.0)
-    gap = np.hypot(*(a + f[:, None] * ab - p).T)
-    return gap <= radius + reach + math.hypot(ball[2], ball[3]) * dt + 1e-6
+         reach: float) -> list[int]:
+    """The broad phase: which robots (indices into ``starts``/``ends``, (n, 3)) the ball can
+    touch this frame. The ball stays within its speed times dt of where it starts; a
+    robot's box within ``reach`` (its circumradius) of the segment its centre runs along,
+    which stays farther from the ball than its end minus its length. Plain floats: a few
+    robots cost less so than a numpy call."""
+    px, py, vx, vy = ball.tolist()
+    limit = radius + reach + math.hypot(vx, vy) * dt + 1e-6
+    out = []
+    for k, ((x0, y0, _), (x1, y1, _)) in enumerate(zip(starts.tolist(), ends.tolist(),
+                                                       strict=True)):
+        if math.hypot(x1 - px, y1 - py) - math.hypot(x1 - x0, y1 - y0) <= limit:
+            out.append(k)
+    return out
 
 
 def advance(start: np.ndarray, predicted: np.ndarray, dt: float, starts: np.ndarray,
@@ -158,7 +159,8 @@ def advance(start: np.ndarray, predicted: np.ndarray, dt: float, starts: np.ndar
     """
     rates = _robot_rates(starts, ends, dt)
     hits: list[BallHit] = []
-    t, state, last, budget_hit = 0.0, np.asarray(start, dtype=float).copy(), -1, False
+    t, state, last, budget_hit = 0.0, tuple(np.asarray(start, dtype=float).tolist()), -1, \
+        False
     while True:
         found = _first_hit(state, t, dt, starts, ends, rates, model, last)
         if found is None:
@@ -172,7 +174,7 @@ def advance(start: np.ndarray, predicted: np.ndarray, dt: float, starts: np.ndar
         t, last = t_hit, k
     if hits:
         state = np.array(rolled(state, dt - t, model.deceleration))
-    else:
+    else:  # untouched: the filter's own prediction (walls and all)
         state = np.asarray(predicted, dtype=float).copy()
     pushed = _project(state, ends, rates, model, walls if hits else None)
     return BallPath(state, tuple(hits), budget_hit, pushed)
@@ -200,7 +202,7 @@ def _surface_velocity(pose: tuple[float, float, float], rate: np.ndarray, qx: fl
     return vx - omega * (qy - pose[1]), vy + omega * (qx - pose[0])
 
 
-def _first_hit(state: np.ndarray, t0: float, dt: float, starts: np.ndarray,
+def _first_hit(state: tuple[float, ...], t0: float, dt: float, starts: np.ndarray,
                ends: np.ndarray, rates: np.ndarray, model: BallContactModel,
                skip: int) -> tuple[float, int] | None:
     """The earliest contact after t0 with any robot but ``skip`` (the one just hit, which
@@ -215,14 +217,17 @@ def _first_hit(state: np.ndarray, t0: float, dt: float, starts: np.ndarray,
     return best
 
 
-def _contact_time(state: np.ndarray, t0: float, until: float, starts: np.ndarray,
+def _contact_time(state: tuple[float, ...], t0: float, until: float, starts: np.ndarray,
                   rates: np.ndarray, k: int, model: BallContactModel) -> float | None:
     """When the ball, rolling from ``state`` at t0, first touches robot k while moving into
     it (or is found inside it), by conservative advancement: each step is the gap over a
-    bound of how fast the gap can close, so no contact is stepped over."""
-    ball_speed = math.hypot(state[2], state[3])
+    bound of how fast the gap can close (their relative speed, what the ball's rolling
+    friction can change of it by ``until``, and the turn), so no contact is stepped over.
+    Touching and moving apart, it stays apart: both move uniformly, so only the ball's
+    slowing and the turn can bring it back within the frame, by a hair the end-of-frame
+    projection takes up."""
     vx, vy, omega = rates[k].tolist()
-    robot_speed, spin = math.hypot(vx, vy), abs(omega)
+    spin = abs(omega)
     t = t0
     for _ in range(STEPS):
         px, py, bvx, bvy = rolled(state, t - t0, model.deceleration)
@@ -236,22 +241,22 @@ def _contact_time(state: np.ndarray, t0: float, until: float, starts: np.ndarray
                 return t
             if closing > 0.0:  # the last stretch at the closing speed: t exact
                 return min(t + max(gap, 0.0) / closing, until) if gap > 0.0 else t
-            step = (until - t0) / STEPS  # touching, moving apart: look a little later
-        else:
-            centre = math.hypot(px - pose[0], py - pose[1])
-            rate = ball_speed + robot_speed + spin * (centre + gap)
-            if rate <= 0.0:
-                return None
-            step = gap / rate
+            return None
+        centre = math.hypot(px - pose[0], py - pose[1])
+        rate = math.hypot(bvx - vx, bvy - vy) + model.deceleration * (until - t) \
+            + spin * (centre + gap)
+        if rate <= 0.0:
+            return None
+        step = gap / rate
         t += step
         if t > until:
             return None
     return None
 
 
-def _resolve(state: np.ndarray, t0: float, t: float, k: int, starts: np.ndarray,
+def _resolve(state: tuple[float, ...], t0: float, t: float, k: int, starts: np.ndarray,
              ends: np.ndarray, rates: np.ndarray, dt: float, model: BallContactModel
-             ) -> tuple[np.ndarray, BallHit]:
+             ) -> tuple[tuple[float, ...], BallHit]:
     """The ball at its contact with robot k at t: placed touching the box, its velocity
     relative to the robot's surface reflected with the restitution in the normal and
     slowed by the friction along the surface (Coulomb-limited), ``docs/notes/ball.md``."""
@@ -273,7 +278,7 @@ def _resolve(state: np.ndarray, t0: float, t: float, k: int, starts: np.ndarray,
         after = (sx + rx + jn * nx - cut * tx, sy + ry + jn * ny - cut * ty)
     hit = BallHit(k, t, (qx, qy), (nx, ny), (bvx, bvy), after, max(-normal, 0.0), e,
                   1.0 - cut)
-    return np.array([px, py, after[0], after[1]]), hit
+    return (px, py, after[0], after[1]), hit
 
 
 def _project(state: np.ndarray, ends: np.ndarray, rates: np.ndarray,
@@ -340,18 +345,14 @@ def contact_covariance(P: np.ndarray, hits: tuple[BallHit, ...], dt: float,
     P = np.array(P, dtype=float)
     for hit in hits:
         nx, ny = hit.normal
-        n, tangent = np.array([nx, ny]), np.array([-ny, nx])
-        A = np.eye(4)
-        if hit.approach > 0.0:
-            A[2:, 2:] = -hit.restitution * np.outer(n, n) \
-                + hit.kept * np.outer(tangent, tangent)
-        P = A @ P @ A.T
+        if hit.approach > 0.0:  # M = -e n n' + kept t t', t = (-ny, nx)
+            a, b = -hit.restitution, hit.kept
+            A = np.eye(4)
+            A[2, 2], A[3, 3] = a * nx * nx + b * ny * ny, a * ny * ny + b * nx * nx
+            A[2, 3] = A[3, 2] = (a - b) * nx * ny
+            P = A @ P @ A.T
         sigma_v = spread * hit.approach
         sigma_p = sigma_v * max(dt - hit.t, 0.0)
-        nn = np.outer(n, n)
-        P[:2, :2] += sigma_p * sigma_p * nn
-        P[:2, 2:] += sigma_p * sigma_v * nn
-        P[2:, :2] += sigma_p * sigma_v * nn
-        P[2:, 2:] += sigma_v * sigma_v * nn
+        g = np.array([sigma_p * nx, sigma_p * ny, sigma_v * nx, sigma_v * ny])
+        P += np.outer(g, g)  # the position's and the speed's doubt along n, correlated
     return P
-

@@ -392,24 +392,29 @@ class Estimator:
         frame's start to their corrected ones (``mi20.collision.ball_contact``); the ball
         left as predicted when none is near its path. Its contacts count in the frame's."""
         rows = self.own.active.nonzero()[0]
-        starts = np.concatenate((prediction.own_last[rows], prediction.opponent_last))
-        ends = np.concatenate((corrected.own[rows], corrected.opponents))
         start, dt = self._ball_start, prediction.dt
-        near = ball_contact.near(start, dt, starts, ends, self._ball_contact.radius,
-                                 self._ball_reach).nonzero()[0]
-        if not len(near):
+        radius, reach = self._ball_contact.radius, self._ball_reach
+        own_start, own_end = (prediction.own_last, corrected.own) if len(rows) == len(
+            self.own) else (prediction.own_last[rows], corrected.own[rows])
+        near_own = ball_contact.near(start, dt, own_start, own_end, radius, reach)
+        near_opponents = ball_contact.near(start, dt, prediction.opponent_last,
+                                           corrected.opponents, radius, reach)
+        if not near_own and not near_opponents:
             return corrected
+        starts = np.concatenate((own_start[near_own],
+                                 prediction.opponent_last[near_opponents]))
+        ends = np.concatenate((own_end[near_own], corrected.opponents[near_opponents]))
+        refs = [RobotRef("own", self.own.ids[k]) for k in rows[near_own].tolist()] \
+            + [RobotRef("opponent", self.opponents.ids[k]) for k in near_opponents]
         x, P = self.ball_bank.get(_BALL_ROW)
-        path = ball_contact.advance(start, x[0], dt, starts[near], ends[near],
-                                    self._ball_contact, self._lines)
+        path = ball_contact.advance(start, x[0], dt, starts, ends, self._ball_contact,
+                                    self._lines)
         if not path.hits and not path.pushed:
             return corrected
         P = ball_contact.contact_covariance(P[0], path.hits, dt,
                                             self.config.ball.restitution_spread)
         self.ball_bank.set(_BALL_ROW, path.state[None], P[None])
-        refs = [RobotRef("own", self.own.ids[k]) for k in rows.tolist()] \
-            + [RobotRef("opponent", i) for i in self.opponents.ids]
-        self.ball_contacts = tuple((refs[near[hit.robot]], hit) for hit in path.hits)
+        self.ball_contacts = tuple((refs[hit.robot], hit) for hit in path.hits)
         if not path.hits:
             return corrected
         return dataclasses.replace(

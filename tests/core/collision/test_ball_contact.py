@@ -147,7 +147,10 @@ def test_a_ball_squeezed_between_a_robot_and_a_wall_stays_between_them():
 
 def test_no_robot_near_leaves_the_prediction_alone():
     ball = np.array([1.0, 1.0, 0.5, 0.0])
-    assert not near(ball, 1 / 60, STILL, STILL, 0.02, 0.04 * math.sqrt(2)).any()
+    assert not near(ball, 1 / 60, STILL, STILL, 0.02, 0.04 * math.sqrt(2))
+    # the robot's path passes the ball: near, though it starts and ends far from it
+    assert near(ball, 1 / 60, np.array([[0.5, 1.0, 0.0]]), np.array([[1.5, 1.0, 0.0]]),
+                0.02, 0.04 * math.sqrt(2)) == [0]
     predicted = np.array([1.5, 1.5, 0.1, 0.2])  # whatever the filter said
     path = advance(ball, predicted, 1 / 60, STILL, STILL, MODEL)
     assert not path.hits and not path.pushed
