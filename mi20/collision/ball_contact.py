@@ -18,6 +18,8 @@ import numpy as np
 
 #: How near (m) the ball's surface counts as touching a box.
 TOUCHING = 1e-7
+#: Within this gap (m) the last stretch is taken at the closing speed (a Newton step).
+CLOSE = 1e-5
 #: An approach slower than this (m/s) does not bounce: a robot pushing the ball, not hitting it.
 RESTING_SPEED = 0.05
 #: Conservative-advancement steps per robot and contact search.
@@ -133,7 +135,7 @@ def near(ball: np.ndarray, dt: float, starts: np.ndarray, ends: np.ndarray, radi
 
 def advance(start: np.ndarray, predicted: np.ndarray, dt: float, starts: np.ndarray,
             ends: np.ndarray, model: BallContactModel,
-            walls: tuple[np.ndarray, ...] | None = None) -> BallPath:
+            walls: Walls | None = None) -> BallPath:
     """The ball over one frame among moving robots.
 
     Parameters
@@ -148,15 +150,15 @@ def advance(start: np.ndarray, predicted: np.ndarray, dt: float, starts: np.ndar
     starts, ends : numpy.ndarray, shape (n, 3)
         The robots' poses at the frame's start and end (the corrected ones).
     model : BallContactModel
-    walls : tuple of numpy.ndarray, optional
-        ``WallLines``' arrays (start, inward, direction, length): after a contact the ball
-        rolls on the open floor to the frame's end, then bounces back off any wall it
-        crossed.
+    walls : list of tuple, optional
+        The walls as ``wall_rows`` gives them: after a contact the ball rolls on the open
+        floor to the frame's end, then bounces back off any wall it crossed.
 
     Returns
     -------
     BallPath
     """
+    starts, ends = starts.tolist(), ends.tolist()  # floats: cheaper than numpy for a few
     rates = _robot_rates(starts, ends, dt)
     hits: list[BallHit] = []
     t, state, last, budget_hit = 0.0, tuple(np.asarray(start, dtype=float).tolist()), -1, \
@@ -180,30 +182,45 @@ def advance(start: np.ndarray, predicted: np.ndarray, dt: float, starts: np.ndar
     return BallPath(state, tuple(hits), budget_hit, pushed)
 
 
-def _robot_rates(starts: np.ndarray, ends: np.ndarray, dt: float) -> np.ndarray:
-    """Each robot's (vx, vy, omega) of its linear motion over the frame (n, 3)."""
-    step = ends - starts
-    step[:, 2] = np.arctan2(np.sin(step[:, 2]), np.cos(step[:, 2]))
-    return step / dt if dt > 0.0 else np.zeros_like(step)
+Poses = list[list[float]]  # (x, y, theta) per robot
+Rates = list[tuple[float, float, float]]  # (vx, vy, omega) per robot
+Walls = list[tuple[float, ...]]  # (start x, y, inward x, y, direction x, y, length) per wall
 
 
-def _pose_at(starts: np.ndarray, rates: np.ndarray, k: int, t: float
-             ) -> tuple[float, float, float]:
+def wall_rows(walls: tuple[np.ndarray, ...]) -> Walls:
+    """``WallLines``' arrays (start, inward, direction, length) as ``advance`` takes them."""
+    starts, inward, direction, length = (np.asarray(a, dtype=float) for a in walls)
+    return [(*s_, *i, *d, n) for s_, i, d, n in zip(
+        starts.tolist(), inward.tolist(), direction.tolist(), length.tolist(), strict=True)]
+
+
+def _robot_rates(starts: Poses, ends: Poses, dt: float) -> Rates:
+    """Each robot's (vx, vy, omega) of its linear motion over the frame."""
+    if dt <= 0.0:
+        return [(0.0, 0.0, 0.0)] * len(starts)
+    out = []
+    for (x0, y0, theta0), (x1, y1, theta1) in zip(starts, ends, strict=True):
+        turn = math.remainder(theta1 - theta0, math.tau)
+        out.append(((x1 - x0) / dt, (y1 - y0) / dt, turn / dt))
+    return out
+
+
+def _pose_at(starts: Poses, rates: Rates, k: int, t: float) -> tuple[float, float, float]:
     """Robot k's pose t s into the frame."""
-    x, y, theta = starts[k].tolist()
-    vx, vy, omega = rates[k].tolist()
+    x, y, theta = starts[k]
+    vx, vy, omega = rates[k]
     return x + vx * t, y + vy * t, theta + omega * t
 
 
-def _surface_velocity(pose: tuple[float, float, float], rate: np.ndarray, qx: float,
-                      qy: float) -> tuple[float, float]:
+def _surface_velocity(pose: tuple[float, float, float], rate: tuple[float, float, float],
+                      qx: float, qy: float) -> tuple[float, float]:
     """The velocity of the robot's surface point (qx, qy): v + omega x r."""
-    vx, vy, omega = rate.tolist()
+    vx, vy, omega = rate
     return vx - omega * (qy - pose[1]), vy + omega * (qx - pose[0])
 
 
-def _first_hit(state: tuple[float, ...], t0: float, dt: float, starts: np.ndarray,
-               ends: np.ndarray, rates: np.ndarray, model: BallContactModel,
+def _first_hit(state: tuple[float, ...], t0: float, dt: float, starts: Poses,
+               ends: Poses, rates: Rates, model: BallContactModel,
                skip: int) -> tuple[float, int] | None:
     """The earliest contact after t0 with any robot but ``skip`` (the one just hit, which
     the end-of-frame projection keeps the ball out of): (t, robot) or None."""
@@ -217,8 +234,8 @@ def _first_hit(state: tuple[float, ...], t0: float, dt: float, starts: np.ndarra
     return best
 
 
-def _contact_time(state: tuple[float, ...], t0: float, until: float, starts: np.ndarray,
-                  rates: np.ndarray, k: int, model: BallContactModel) -> float | None:
+def _contact_time(state: tuple[float, ...], t0: float, until: float, starts: Poses,
+                  rates: Rates, k: int, model: BallContactModel) -> float | None:
     """When the ball, rolling from ``state`` at t0, first touches robot k while moving into
     it (or is found inside it), by conservative advancement: each step is the gap over a
     bound of how fast the gap can close (their relative speed, what the ball's rolling
@@ -226,7 +243,7 @@ def _contact_time(state: tuple[float, ...], t0: float, until: float, starts: np.
     Touching and moving apart, it stays apart: both move uniformly, so only the ball's
     slowing and the turn can bring it back within the frame, by a hair the end-of-frame
     projection takes up."""
-    vx, vy, omega = rates[k].tolist()
+    vx, vy, omega = rates[k]
     spin = abs(omega)
     t = t0
     for _ in range(STEPS):
@@ -234,14 +251,16 @@ def _contact_time(state: tuple[float, ...], t0: float, until: float, starts: np.
         pose = _pose_at(starts, rates, k, t)
         d, nx, ny, qx, qy = box_distance(px, py, pose, model.half_length, model.half_width)
         gap = d - model.radius
-        if gap <= TOUCHING:
+        if gap <= CLOSE:
             sx, sy = _surface_velocity(pose, rates[k], qx, qy)
             closing = -((bvx - sx) * nx + (bvy - sy) * ny)
             if gap < -TOUCHING:
                 return t
             if closing > 0.0:  # the last stretch at the closing speed: t exact
-                return min(t + max(gap, 0.0) / closing, until) if gap > 0.0 else t
-            return None
+                t += max(gap, 0.0) / closing
+                return t if t <= until else None
+            if gap <= TOUCHING:
+                return None
         centre = math.hypot(px - pose[0], py - pose[1])
         rate = math.hypot(bvx - vx, bvy - vy) + model.deceleration * (until - t) \
             + spin * (centre + gap)
@@ -254,8 +273,8 @@ def _contact_time(state: tuple[float, ...], t0: float, until: float, starts: np.
     return None
 
 
-def _resolve(state: tuple[float, ...], t0: float, t: float, k: int, starts: np.ndarray,
-             ends: np.ndarray, rates: np.ndarray, dt: float, model: BallContactModel
+def _resolve(state: tuple[float, ...], t0: float, t: float, k: int, starts: Poses,
+             ends: Poses, rates: Rates, dt: float, model: BallContactModel
              ) -> tuple[tuple[float, ...], BallHit]:
     """The ball at its contact with robot k at t: placed touching the box, its velocity
     relative to the robot's surface reflected with the restitution in the normal and
@@ -281,8 +300,8 @@ def _resolve(state: tuple[float, ...], t0: float, t: float, k: int, starts: np.n
     return (px, py, after[0], after[1]), hit
 
 
-def _project(state: np.ndarray, ends: np.ndarray, rates: np.ndarray,
-             model: BallContactModel, walls: tuple[np.ndarray, ...] | None) -> bool:
+def _project(state: np.ndarray, ends: Poses, rates: Rates, model: BallContactModel,
+             walls: Walls | None) -> bool:
     """Push the ball (in place) out of every box it ends in, and its velocity's part into
     the box to the box's; and (given ``walls``: after a contact, which rolled it on the
     open floor) back inside the walls. A few passes, boxes last: squeezed without room, it
@@ -293,7 +312,7 @@ def _project(state: np.ndarray, ends: np.ndarray, rates: np.ndarray,
                                                     model.wall_restitution, walls)
         moved |= again
         for k in range(len(ends)):
-            pose = tuple(ends[k].tolist())
+            pose = tuple(ends[k])
             d, nx, ny, qx, qy = box_distance(state[0], state[1], pose, model.half_length,
                                              model.half_width)
             if d - model.radius >= -TOUCHING:
@@ -312,26 +331,24 @@ def _project(state: np.ndarray, ends: np.ndarray, rates: np.ndarray,
 
 
 def _inside_walls(state: np.ndarray, radius: float, restitution: float,
-                  walls: tuple[np.ndarray, ...]) -> bool:
+                  walls: Walls) -> bool:
     """Bounce the ball (in place) off every wall it crossed (within the wall's extent), as
     ``_motion_kernels.roll_row`` bounces it: mirrored back inside by ``1 + restitution``
     times how far it went past, its velocity into the wall reflected."""
-    starts, inward, direction, length = walls
-    moved = False
-    for k in range(len(starts)):
-        ox, oy = state[0] - starts[k, 0], state[1] - starts[k, 1]
-        along = ox * direction[k, 0] + oy * direction[k, 1]
-        c = ox * inward[k, 0] + oy * inward[k, 1]
-        if c >= radius or not 0.0 <= along <= length[k] or c < -CROSSED:
+    px, py, vx, vy = state.tolist()
+    moved, e = False, 1.0 + restitution
+    for sx, sy, nx, ny, dx, dy, length in walls:
+        ox, oy = px - sx, py - sy
+        c = ox * nx + oy * ny
+        if c >= radius or c < -CROSSED or not 0.0 <= ox * dx + oy * dy <= length:
             continue
-        e = 1.0 + restitution
-        state[0] += e * (radius - c) * inward[k, 0]
-        state[1] += e * (radius - c) * inward[k, 1]
-        into = state[2] * inward[k, 0] + state[3] * inward[k, 1]
+        px, py = px + e * (radius - c) * nx, py + e * (radius - c) * ny
+        into = vx * nx + vy * ny
         if into < 0.0:
-            state[2] -= e * into * inward[k, 0]
-            state[3] -= e * into * inward[k, 1]
+            vx, vy = vx - e * into * nx, vy - e * into * ny
         moved = True
+    if moved:
+        state[:] = px, py, vx, vy
     return moved
 
 

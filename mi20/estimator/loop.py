@@ -213,6 +213,7 @@ class Estimator:
         self._ball_gate = -2.0 * math.log1p(-config.gating.probability)
         lines = self._wall_lines
         self._lines = (lines.start, lines.inward, lines.direction, lines.length)
+        self._ball_walls = ball_contact.wall_rows(self._lines)
         trust, gating = config.trust, config.gating
         self._trust_rates = (trust.lose_rate, trust.regain_rate)
         self._trust_bounds = (trust.floor, trust.ceiling)
@@ -408,7 +409,7 @@ class Estimator:
             + [RobotRef("opponent", self.opponents.ids[k]) for k in near_opponents]
         x, P = self.ball_bank.get(_BALL_ROW)
         path = ball_contact.advance(start, x[0], dt, starts, ends, self._ball_contact,
-                                    self._lines)
+                                    self._ball_walls)
         if not path.hits and not path.pushed:
             return corrected
         P = ball_contact.contact_covariance(P[0], path.hits, dt,

@@ -15,6 +15,7 @@ from mi20.collision.ball_contact import (
     contact_covariance,
     near,
     rolled,
+    wall_rows,
 )
 
 # a ball of 2 cm, robots of 8 cm square: round numbers for the hand computations
@@ -137,8 +138,8 @@ def test_a_ball_squeezed_between_two_robots_stays_between_them():
 
 def test_a_ball_squeezed_between_a_robot_and_a_wall_stays_between_them():
     # a wall at x = 0.5 (inward -x); the robot drives its front to 0.47, 0.03 from it
-    walls = (np.array([[0.5, -1.0]]), np.array([[-1.0, 0.0]]), np.array([[0.0, 1.0]]),
-             np.array([2.0]))
+    walls = wall_rows((np.array([[0.5, -1.0]]), np.array([[-1.0, 0.0]]),
+                       np.array([[0.0, 1.0]]), np.array([2.0])))
     path = _run([0.45, 0.0, 0.0, 0.0], 1 / 60, [[0.39, 0.0, 0.0]], [[0.43, 0.0, 0.0]],
                 walls=walls)
     assert path.hits
