@@ -169,11 +169,9 @@ class Estimator:
         self.ball_bank: FilterBank = make_bank(backend, Shape.ball(config.ball_noise))
         self.ball_seen = False
         self.ball_last_seen = math.nan  # when a detection last updated the ball (s)
-        #: the ball's contacts with robots this frame, each with the robot it touched
-        #: (``docs/notes/ball.md``): what kick detection reads
+        # this frame's ball contacts with the robot each touched (docs/notes/ball.md)
         self.ball_contacts: tuple[tuple[RobotRef, BallHit], ...] = ()
-        #: ball detections not taken as the ball (a hand, a second ball), since the start
-        self.extra_ball_detections = 0
+        self.extra_ball_detections = 0  # ball detections not taken (a hand, a second ball)
         self._ball_start: np.ndarray | None = None  # the ball at the frame's start
         self._next_opponent = 0
         self._trusting = config.collision.mode is CollisionMode.FULL
@@ -203,12 +201,11 @@ class Estimator:
         self._drive_parameters = config.drive.parameters
         ball = config.ball
         self._ball_model = (ball.rolling_deceleration, ball.radius, ball.wall_restitution)
-        self._ball_robots = ball.robots
+        self._ball_robots, self._ball_reach = ball.robots, box.bounding_radius
         self._ball_contact = BallContactModel(
             ball.radius, ball.rolling_deceleration, ball.robot_restitution,
             ball.robot_friction, box.half_length, box.half_width, config.collision.substeps,
             ball.wall_restitution)
-        self._ball_reach = box.bounding_radius
         # the chi-square gate of the ball's 2-d innovation: -2 ln(1 - p) exactly
         self._ball_gate = -2.0 * math.log1p(-config.gating.probability)
         lines = self._wall_lines

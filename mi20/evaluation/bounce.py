@@ -1,11 +1,10 @@
 """The ball's contact model against balls that bounce harder or softer than it: a ball shot
 at a still robot in pymunk, whose restitution off the robot is not the model's, tracked
 with the contact off, on without doubting the bounce, and on as configured
-(``docs/notes/ball.md``, "Robustness"). Run: ``python -m mi20.evaluation.bounce``."""
+(``docs/notes/ball.md``, "Robustness"); ``mi20 bounce`` prints the table."""
 
 from __future__ import annotations
 
-import argparse
 import dataclasses
 from collections.abc import Sequence
 
@@ -82,27 +81,32 @@ def run(restitution: float, offset: float, speed: float, seed: int,
     return out
 
 
-def main(argv: Sequence[str] | None = None) -> None:
-    """Print the table: p95 of each error per true restitution and variant."""
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--runs", type=int, default=20, help="shots per restitution")
-    args = parser.parse_args(argv)
-    print("| true restitution | variant | position p95 (mm) | velocity p95 (m/s) "
-          "| one frame ahead p95 (mm) |")
-    print("|---|---|---|---|---|")
-    for restitution in (0.0, 0.35, 0.7):
+#: The true restitutions off the robot the model (0.35) meets.
+RESTITUTIONS = (0.0, 0.35, 0.7)
+
+
+def measure(runs: int = 20) -> list[tuple[float, str, np.ndarray]]:
+    """Per true restitution and variant, the p95 of each error (position m, velocity m/s,
+    one frame ahead m) over ``runs`` shots, offsets and speeds drawn per restitution."""
+    out = []
+    for restitution in RESTITUTIONS:
         rng = np.random.default_rng(int(restitution * 100))
         errors: dict[str, list[np.ndarray]] = {name: [] for name in VARIANTS}
-        for seed in range(args.runs):
+        for seed in range(runs):
             offset, speed = rng.uniform(-0.03, 0.03), rng.uniform(1.0, 2.0)
             for name, rows in run(restitution, offset, speed, seed).items():
                 errors[name].append(rows)
         for name in VARIANTS:
-            e = np.concatenate(errors[name])
-            p95 = np.percentile(e, 95, axis=0)
-            print(f"| {restitution} | {name} | {p95[0] * 1000:.1f} | {p95[1]:.2f} "
-                  f"| {p95[2] * 1000:.1f} |")
+            out.append((restitution, name,
+                        np.percentile(np.concatenate(errors[name]), 95, axis=0)))
+    return out
 
 
-if __name__ == "__main__":
-    main()
+def markdown(rows: list[tuple[float, str, np.ndarray]]) -> str:
+    """``measure``'s rows as the Markdown table of ``docs/notes/ball.md``."""
+    lines = ["| true restitution | variant | position p95 (mm) | velocity p95 (m/s) "
+             "| one frame ahead p95 (mm) |", "|---|---|---|---|---|"]
+    for restitution, name, p95 in rows:
+        lines.append(f"| {restitution} | {name} | {p95[0] * 1000:.1f} | {p95[1]:.2f} "
+                     f"| {p95[2] * 1000:.1f} |")
+    return "\n".join(lines)

@@ -27,6 +27,8 @@ COMMANDS: dict[str, tuple[str, str]] = {
     "eval": ("evaluate",
              "count ID swaps and positional errors on the simulated field, beside the paper's"),
     "bench": ("bench", "time the estimator per frame and stage (5v5 and 11v11 with the ball)"),
+    "bounce": ("bounce", "measure the ball's contact model against balls that bounce harder "
+                         "or softer"),
     "fuzz": ("fuzz",
              "feed mutated and random inputs to every decoder and a running vision receiver"),
     "run": ("run", "run every module in one process on the simulated field, with a live status"),
@@ -52,7 +54,7 @@ COMMANDS: dict[str, tuple[str, str]] = {
 
 #: The commands that measure or replay: on a first start they compile the kernels before
 #: they begin (``mi20.services.kernels.compile_first``) rather than run them interpreted.
-COMPILE_FIRST = ("demo", "eval", "bench", "soak", "replay")
+COMPILE_FIRST = ("demo", "eval", "bench", "bounce", "soak", "replay")
 
 
 def chosen_command(argv: Sequence[str]) -> str | None:
