@@ -194,3 +194,19 @@ def test_the_ball_never_ends_inside_a_robot(ball, start, step):
     d = box_distance(path.state[0], path.state[1], tuple(end), 0.0375, 0.0375)[0]
     assert d - 0.02135 >= -1e-6
     assert np.isfinite(path.state).all()
+
+
+@settings(max_examples=200, deadline=None)
+@given(st.floats(0.0, 0.012), st.floats(0.0, 0.012), st.floats(-0.01, 0.01),
+       st.floats(-1.0, 1.0))
+def test_a_pinched_ball_never_passes_through_either_robot(left, right, y, vx):
+    # two robots 0.14 m apart close on a ball between them, leaving it room (>= 0.0427 m):
+    # it ends outside both boxes, between their centres
+    model = BallContactModel(0.02135, 0.4, 0.35, 0.2, 0.0375, 0.0375)
+    starts = [[-0.07, 0.0, 0.0], [0.07, 0.0, 0.0]]
+    ends = [[-0.07 + left, 0.0, 0.0], [0.07 - right, 0.0, 0.0]]
+    path = _run([0.0, y, vx, 0.0], 1 / 60, starts, ends, model)
+    for end in ends:
+        d = box_distance(path.state[0], path.state[1], tuple(end), 0.0375, 0.0375)[0]
+        assert d - 0.02135 >= -1e-6
+    assert ends[0][0] < path.state[0] < ends[1][0]
