@@ -20,6 +20,9 @@ import numpy as np
 TOUCHING = 1e-7
 #: Within this gap (m) the last stretch is taken at the closing speed (a Newton step).
 CLOSE = 1e-5
+#: A closing speed (m/s) below this is rounding, not an approach: a ball squeezed between
+#: robots is set out of each in turn with speeds of 1e-17 m/s left, which must not count.
+MOVING = 1e-9
 #: An approach slower than this (m/s) does not bounce: a robot pushing the ball, not hitting it.
 RESTING_SPEED = 0.05
 #: Conservative-advancement steps per robot and contact search.
@@ -66,8 +69,9 @@ class BallHit:
 
 @dataclass(frozen=True, slots=True)
 class BallPath:
-    """The ball over one frame: its state (x, y, vx, vy) at the end, the contacts resolved,
-    whether the budget ran out, and whether the end-of-frame projection moved it."""
+    """The ball over one frame: its state (x, y, vx, vy) at the end, the contacts resolved
+    (each an impulse), whether the budget ran out, and whether it was only set out of a box
+    (found inside one, or by the end-of-frame projection)."""
 
     state: np.ndarray
     hits: tuple[BallHit, ...]
@@ -163,22 +167,26 @@ def advance(start: np.ndarray, predicted: np.ndarray, dt: float, starts: np.ndar
     hits: list[BallHit] = []
     t, state, last, budget_hit = 0.0, tuple(np.asarray(start, dtype=float).tolist()), -1, \
         False
+    resolved = 0  # contacts resolved, hits or a ball only set out of a box it was in
     while True:
         found = _first_hit(state, t, dt, starts, ends, rates, model, last)
         if found is None:
             break
-        if len(hits) == model.budget:
+        if resolved == model.budget:
             budget_hit = True
             break
         t_hit, k = found
         state, hit = _resolve(state, t, t_hit, k, starts, ends, rates, dt, model)
-        hits.append(hit)
+        if hit.approach > 0.0:  # an impulse: a contact; else only set out of the box
+            hits.append(hit)
+        resolved += 1
         t, last = t_hit, k
-    if hits:
+    if resolved:
         state = np.array(rolled(state, dt - t, model.deceleration))
     else:  # untouched: the filter's own prediction (walls and all)
         state = np.asarray(predicted, dtype=float).copy()
-    pushed = _project(state, ends, rates, model, walls if hits else None)
+    pushed = _project(state, ends, rates, model, walls if resolved else None) \
+        or resolved > len(hits)
     return BallPath(state, tuple(hits), budget_hit, pushed)
 
 
@@ -256,7 +264,7 @@ def _contact_time(state: tuple[float, ...], t0: float, until: float, starts: Pos
             closing = -((bvx - sx) * nx + (bvy - sy) * ny)
             if gap < -TOUCHING:
                 return t
-            if closing > 0.0:  # the last stretch at the closing speed: t exact
+            if closing > MOVING:  # the last stretch at the closing speed: t exact
                 t += max(gap, 0.0) / closing
                 return t if t <= until else None
             if gap <= TOUCHING:
@@ -287,7 +295,7 @@ def _resolve(state: tuple[float, ...], t0: float, t: float, k: int, starts: Pose
     rx, ry = bvx - sx, bvy - sy
     normal = rx * nx + ry * ny
     after, e, cut = (bvx, bvy), 0.0, 0.0
-    if normal < 0.0:
+    if normal < -MOVING:
         e = model.restitution if -normal > RESTING_SPEED else 0.0
         jn = -(1.0 + e) * normal  # the normal velocity change, > 0
         tx, ty = rx - normal * nx, ry - normal * ny
@@ -295,7 +303,8 @@ def _resolve(state: tuple[float, ...], t0: float, t: float, k: int, starts: Pose
         loss = model.friction * min(tangential, jn)  # at most mu * jn: Coulomb
         cut = loss / tangential if tangential > 0.0 else 0.0
         after = (sx + rx + jn * nx - cut * tx, sy + ry + jn * ny - cut * ty)
-    hit = BallHit(k, t, (qx, qy), (nx, ny), (bvx, bvy), after, max(-normal, 0.0), e,
+    hit = BallHit(k, t, (qx, qy), (nx, ny), (bvx, bvy), after,
+                  -normal if normal < -MOVING else 0.0, e,
                   1.0 - cut)
     return (px, py, after[0], after[1]), hit
 
@@ -355,14 +364,16 @@ def _inside_walls(state: np.ndarray, radius: float, restitution: float,
 def contact_covariance(P: np.ndarray, hits: tuple[BallHit, ...], dt: float,
                        spread: float) -> np.ndarray:
     """The ball's covariance (4, 4) after its contacts: its velocity's through each
-    contact's linear map (the normal part times -e, the tangential times 1 - mu), then
-    widened along the normal by what an unknown restitution (standard deviation
-    ``spread``) leaves unknown: the normal speed by spread times the approach speed, the
-    position by that over the rest of the frame (``docs/notes/ball.md``, "Robustness")."""
+    bounce's linear map (the normal part times -e, the tangential times what it kept; a
+    push, too slow to bounce, leaves it: the map would jump as the approach speed falls to
+    nothing, and the covariance with it), then widened along the normal by what an unknown
+    restitution (standard deviation ``spread``) leaves unknown: the normal speed by spread
+    times the approach speed, the position by that over the rest of the frame
+    (``docs/notes/ball.md``, "Robustness")."""
     P = np.array(P, dtype=float)
     for hit in hits:
         nx, ny = hit.normal
-        if hit.approach > 0.0:  # M = -e n n' + kept t t', t = (-ny, nx)
+        if hit.approach > RESTING_SPEED:  # a bounce: M = -e n n' + kept t t', t = (-ny, nx)
             a, b = -hit.restitution, hit.kept
             A = np.eye(4)
             A[2, 2], A[3, 3] = a * nx * nx + b * ny * ny, a * ny * ny + b * nx * nx

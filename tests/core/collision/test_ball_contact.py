@@ -197,7 +197,7 @@ def test_the_ball_never_ends_inside_a_robot(ball, start, step):
 
 
 @settings(max_examples=200, deadline=None)
-@given(st.floats(0.0, 0.012), st.floats(0.0, 0.012), st.floats(-0.01, 0.01),
+@given(st.floats(0.0, 0.0105), st.floats(0.0, 0.0105), st.floats(-0.01, 0.01),
        st.floats(-1.0, 1.0))
 def test_a_pinched_ball_never_passes_through_either_robot(left, right, y, vx):
     # two robots 0.14 m apart close on a ball between them, leaving it room (>= 0.0427 m):
