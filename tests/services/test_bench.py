@@ -126,7 +126,7 @@ def test_the_first_frames_go_through_untimed_before_a_single_timed_run(monkeypat
     process = bench.Estimator.process
 
     def noted(self, frame, control, clock_ns):
-        calls.append((id(self), clock_ns))
+        calls.append((self, clock_ns))  # the object, not its id: a freed one's id is reused
         return process(self, frame, control, clock_ns)
 
     def timed() -> int:
@@ -138,7 +138,7 @@ def test_the_first_frames_go_through_untimed_before_a_single_timed_run(monkeypat
     assert first_timed >= bench.WARM_FRAMES
     assert {clock for _, clock in calls[:first_timed]} == {bench._untimed}
     assert len({estimator for estimator, _ in calls[:first_timed]}) == 1  # its own estimator
-    assert calls[first_timed][0] != calls[0][0]  # the timed run starts afresh
+    assert calls[first_timed][0] is not calls[0][0]  # the timed run starts afresh
     assert len(calls) - first_timed == len(game.frames)
     assert any(row["collisions"] for row in rows)
 
