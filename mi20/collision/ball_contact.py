@@ -137,8 +137,8 @@ def near(ball: np.ndarray, dt: float, starts: np.ndarray, ends: np.ndarray, radi
     return out
 
 
-def advance(start: np.ndarray, predicted: np.ndarray, dt: float, starts: np.ndarray,
-            ends: np.ndarray, model: BallContactModel,
+def advance(start: np.ndarray, predicted: np.ndarray, dt: float,
+            starts: np.ndarray | Poses, ends: np.ndarray | Poses, model: BallContactModel,
             walls: Walls | None = None) -> BallPath:
     """The ball over one frame among moving robots.
 
@@ -151,7 +151,7 @@ def advance(start: np.ndarray, predicted: np.ndarray, dt: float, starts: np.ndar
         when it touches none.
     dt : float
         The frame (s).
-    starts, ends : numpy.ndarray, shape (n, 3)
+    starts, ends : numpy.ndarray, shape (n, 3), or lists of [x, y, theta]
         The robots' poses at the frame's start and end (the corrected ones).
     model : BallContactModel
     walls : list of tuple, optional
@@ -162,7 +162,8 @@ def advance(start: np.ndarray, predicted: np.ndarray, dt: float, starts: np.ndar
     -------
     BallPath
     """
-    starts, ends = starts.tolist(), ends.tolist()  # floats: cheaper than numpy for a few
+    if isinstance(starts, np.ndarray):  # floats: cheaper than numpy for a few robots
+        starts, ends = starts.tolist(), ends.tolist()
     rates = _robot_rates(starts, ends, dt)
     hits: list[BallHit] = []
     t, state, last, budget_hit = 0.0, tuple(np.asarray(start, dtype=float).tolist()), -1, \
@@ -252,15 +253,29 @@ def _contact_time(state: tuple[float, ...], t0: float, until: float, starts: Pos
     slowing and the turn can bring it back within the frame, by a hair the end-of-frame
     projection takes up."""
     vx, vy, omega = rates[k]
-    spin = abs(omega)
+    x0, y0, theta0 = starts[k]
+    spin, decel, radius = abs(omega), model.deceleration, model.radius
+    half_length, half_width = model.half_length, model.half_width
+    bx, by, bvx0, bvy0 = state
+    speed = math.hypot(bvx0, bvy0)
     t = t0
-    for _ in range(STEPS):
-        px, py, bvx, bvy = rolled(state, t - t0, model.deceleration)
-        pose = _pose_at(starts, rates, k, t)
-        d, nx, ny, qx, qy = box_distance(px, py, pose, model.half_length, model.half_width)
-        gap = d - model.radius
+    for _ in range(STEPS):  # rolled, _pose_at and _surface_velocity written out: hot
+        tau = t - t0
+        slow = decel * tau
+        if speed > slow:
+            keep = 1.0 - slow / speed
+            mean = (1.0 + keep) / 2.0
+        elif speed > 0.0:
+            keep, mean = 0.0, speed / (2.0 * slow)
+        else:
+            keep, mean = 0.0, 0.0
+        px, py, bvx, bvy = bx + mean * bvx0 * tau, by + mean * bvy0 * tau, keep * bvx0, \
+            keep * bvy0
+        pose = (x0 + vx * t, y0 + vy * t, theta0 + omega * t)
+        d, nx, ny, qx, qy = box_distance(px, py, pose, half_length, half_width)
+        gap = d - radius
         if gap <= CLOSE:
-            sx, sy = _surface_velocity(pose, rates[k], qx, qy)
+            sx, sy = vx - omega * (qy - pose[1]), vy + omega * (qx - pose[0])
             closing = -((bvx - sx) * nx + (bvy - sy) * ny)
             if gap < -TOUCHING:
                 return t
@@ -270,8 +285,7 @@ def _contact_time(state: tuple[float, ...], t0: float, until: float, starts: Pos
             if gap <= TOUCHING:
                 return None
         centre = math.hypot(px - pose[0], py - pose[1])
-        rate = math.hypot(bvx - vx, bvy - vy) + model.deceleration * (until - t) \
-            + spin * (centre + gap)
+        rate = math.hypot(bvx - vx, bvy - vy) + decel * (until - t) + spin * (centre + gap)
         if rate <= 0.0:
             return None
         step = gap / rate
@@ -375,12 +389,21 @@ def contact_covariance(P: np.ndarray, hits: tuple[BallHit, ...], dt: float,
         nx, ny = hit.normal
         if hit.approach > RESTING_SPEED:  # a bounce: M = -e n n' + kept t t', t = (-ny, nx)
             a, b = -hit.restitution, hit.kept
-            A = np.eye(4)
-            A[2, 2], A[3, 3] = a * nx * nx + b * ny * ny, a * ny * ny + b * nx * nx
-            A[2, 3] = A[3, 2] = (a - b) * nx * ny
-            P = A @ P @ A.T
+            m00, m11, m01 = a * nx * nx + b * ny * ny, a * ny * ny + b * nx * nx, \
+                (a - b) * nx * ny
+            # A = diag(I, M): the position block stays, P_pv becomes P_pv M', P_vv M P_vv M'
+            (_, _, p02, p03), (_, _, p12, p13), (_, _, p22, p23), (_, _, _, p33) = P.tolist()
+            P[0, 2], P[0, 3] = p02 * m00 + p03 * m01, p02 * m01 + p03 * m11
+            P[1, 2], P[1, 3] = p12 * m00 + p13 * m01, p12 * m01 + p13 * m11
+            P[2, 0], P[3, 0], P[2, 1], P[3, 1] = P[0, 2], P[0, 3], P[1, 2], P[1, 3]
+            q00, q01 = m00 * p22 + m01 * p23, m00 * p23 + m01 * p33  # (M P_vv) row 0
+            q10, q11 = m01 * p22 + m11 * p23, m01 * p23 + m11 * p33  # row 1
+            P[2, 2], P[2, 3] = q00 * m00 + q01 * m01, q00 * m01 + q01 * m11
+            P[3, 2], P[3, 3] = P[2, 3], q10 * m01 + q11 * m11
         sigma_v = spread * hit.approach
         sigma_p = sigma_v * max(dt - hit.t, 0.0)
-        g = np.array([sigma_p * nx, sigma_p * ny, sigma_v * nx, sigma_v * ny])
-        P += np.outer(g, g)  # the position's and the speed's doubt along n, correlated
+        g = (sigma_p * nx, sigma_p * ny, sigma_v * nx, sigma_v * ny)
+        for r in range(4):  # the position's and the speed's doubt along n, correlated
+            for c in range(4):
+                P[r, c] += g[r] * g[c]
     return P

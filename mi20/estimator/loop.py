@@ -11,7 +11,6 @@ inspected on its own and ``process`` is the one loop everything runs.
 
 from __future__ import annotations
 
-import dataclasses
 import itertools
 import math
 from collections.abc import Callable, Mapping, Sequence
@@ -399,26 +398,32 @@ class Estimator:
                                            corrected.opponents, radius, reach)
         if not near_own and not near_opponents:
             return corrected
-        starts = np.concatenate((own_start[near_own],
-                                 prediction.opponent_last[near_opponents]))
-        ends = np.concatenate((own_end[near_own], corrected.opponents[near_opponents]))
-        refs = [RobotRef("own", self.own.ids[k]) for k in rows[near_own].tolist()] \
-            + [RobotRef("opponent", self.opponents.ids[k]) for k in near_opponents]
-        x, P = self.ball_bank.get(_BALL_ROW)
-        path = ball_contact.advance(start, x[0], dt, starts, ends, self._ball_contact,
+        own_start, own_end = own_start.tolist(), own_end.tolist()
+        opponent_start, opponent_end = (prediction.opponent_last.tolist(),
+                                        corrected.opponents.tolist())
+        starts = [own_start[k] for k in near_own] + [opponent_start[k] for k in near_opponents]
+        ends = [own_end[k] for k in near_own] + [opponent_end[k] for k in near_opponents]
+        bank = self.ball_bank
+        path = ball_contact.advance(start, bank.x[0], dt, starts, ends, self._ball_contact,
                                     self._ball_walls)
         if not path.hits and not path.pushed:
             return corrected
-        P = ball_contact.contact_covariance(P[0], path.hits, dt,
+        P = ball_contact.contact_covariance(bank.P[0], path.hits, dt,
                                             self.config.ball.restitution_spread)
-        self.ball_bank.set(_BALL_ROW, path.state[None], P[None])
-        self.ball_contacts = tuple((refs[hit.robot], hit) for hit in path.hits)
+        bank.set(_BALL_ROW, path.state[None], P[None])
         if not path.hits:
             return corrected
-        return dataclasses.replace(
-            corrected, contacts=corrected.contacts + len(path.hits),
-            budget_hit=corrected.budget_hit or path.budget_hit,
-            points=corrected.points + tuple(hit.point for hit in path.hits))
+        own_ids, opponent_ids = self.own.ids, self.opponents.ids
+        n_own, row_ids = len(near_own), rows.tolist()
+        self.ball_contacts = tuple(
+            (RobotRef("own", own_ids[row_ids[near_own[hit.robot]]]) if hit.robot < n_own
+             else RobotRef("opponent", opponent_ids[near_opponents[hit.robot - n_own]]), hit)
+            for hit in path.hits)
+        c = corrected
+        return Corrected(c.own, c.own_collided, c.opponents, c.opponents_collided,
+                         c.contacts + len(path.hits), c.budget_hit or path.budget_hit,
+                         c.own_moved, c.opponents_moved,
+                         c.points + tuple(hit.point for hit in path.hits))
 
     def _correct_robots(self, prediction: Prediction) -> Corrected:
         """Collision correction of the robots' predictions (against robots and walls)."""
