@@ -19,6 +19,8 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from mi20 import jit
+from mi20.collision import ball_contact
+from mi20.collision.ball_contact import BallContactModel, BallHit
 from mi20.collision.correction import (
     MAX_CONTACT_RECORDS,
     NO_WALLS,
@@ -45,7 +47,15 @@ from mi20.estimator.settings import EstimatorConfig
 from mi20.estimator.tracks import LOST, SEEN, VISIBILITY, Tracks
 from mi20.estimator.trust import Models
 from mi20.geometry import Pose, Velocity, moment_of_inertia
-from mi20.world import BallState, BallVisibility, RobotState, Visibility, VisionFrame, WorldState
+from mi20.world import (
+    BallState,
+    BallVisibility,
+    RobotRef,
+    RobotState,
+    Visibility,
+    VisionFrame,
+    WorldState,
+)
 
 Clock = Callable[[], int]
 STAGES = ("predict", "correct", "associate", "update")
@@ -98,6 +108,7 @@ class Association:
     opponents: Pairs = field(default_factory=list)
     new_opponents: list[int] = field(default_factory=list)
     ball: int | None = None
+    ball_found: bool = False  # the ball was lost: its filter starts afresh at ``ball``
     unmatched_own: int = 0
     own_detections: np.ndarray = field(default_factory=lambda: np.zeros((0, 3)))
     opponent_detections: np.ndarray = field(default_factory=lambda: np.zeros((0, 3)))
@@ -157,6 +168,11 @@ class Estimator:
         self.opponents = Tracks()
         self.ball_bank: FilterBank = make_bank(backend, Shape.ball(config.ball_noise))
         self.ball_seen = False
+        self.ball_last_seen = math.nan  # when a detection last updated the ball (s)
+        # this frame's ball contacts with the robot each touched (docs/notes/ball.md)
+        self.ball_contacts: tuple[tuple[RobotRef, BallHit], ...] = ()
+        self.extra_ball_detections = 0  # ball detections not taken (a hand, a second ball)
+        self._ball_start: np.ndarray | None = None  # the ball at the frame's start
         self._next_opponent = 0
         self._trusting = config.collision.mode is CollisionMode.FULL
         self._correcting = config.collision.mode is not CollisionMode.OFF
@@ -185,8 +201,16 @@ class Estimator:
         self._drive_parameters = config.drive.parameters
         ball = config.ball
         self._ball_model = (ball.rolling_deceleration, ball.radius, ball.wall_restitution)
+        self._ball_robots, self._ball_reach = ball.robots, box.bounding_radius
+        self._ball_contact = BallContactModel(
+            ball.radius, ball.rolling_deceleration, ball.robot_restitution,
+            ball.robot_friction, box.half_length, box.half_width, config.collision.substeps,
+            ball.wall_restitution)
+        # the chi-square gate of the ball's 2-d innovation: -2 ln(1 - p) exactly
+        self._ball_gate = -2.0 * math.log1p(-config.gating.probability)
         lines = self._wall_lines
         self._lines = (lines.start, lines.inward, lines.direction, lines.length)
+        self._ball_walls = ball_contact.wall_rows(self._lines)
         trust, gating = config.trust, config.gating
         self._trust_rates = (trust.lose_rate, trust.regain_rate)
         self._trust_bounds = (trust.floor, trust.ceiling)
@@ -281,6 +305,9 @@ class Estimator:
                                 f"got {type(control).__name__}")
         dt = 0.0 if self.time is None else now - self.time
         self.time = now
+        self.ball_contacts = ()
+        self._ball_start = self.ball_bank.x[0].copy() \
+            if dt > 0.0 and self._ball_robots and len(self.ball_bank) else None
         if dt > 0.0 and self._fused:
             return self._predict_fused(now, dt, controls)
         own_last = self.own_bank.x[:, :3].copy()
@@ -353,7 +380,56 @@ class Estimator:
         return Models(rows, prior, drive, drive_s, constant, constant_s)
 
     def correct(self, prediction: Prediction) -> Corrected:
-        """Collision correction of the predictions (robots against robots and walls)."""
+        """Collision correction of the predictions: robots against robots and walls, then
+        (``[ball] robots``) the ball against the robots as corrected."""
+        corrected = self._correct_robots(prediction)
+        if self._ball_start is None:
+            return corrected
+        return self._correct_ball(prediction, corrected)
+
+    def _correct_ball(self, prediction: Prediction, corrected: Corrected) -> Corrected:
+        """The ball's prediction redone among the robots, moving from their poses at the
+        frame's start to their corrected ones (``mi20.collision.ball_contact``); the ball
+        left as predicted when none is near its path. Its contacts count in the frame's."""
+        rows = self.own.active.nonzero()[0]
+        start, dt = self._ball_start, prediction.dt
+        radius, reach = self._ball_contact.radius, self._ball_reach
+        own_start, own_end = (prediction.own_last, corrected.own) if len(rows) == len(
+            self.own) else (prediction.own_last[rows], corrected.own[rows])
+        near_own = ball_contact.near(start, dt, own_start, own_end, radius, reach)
+        near_opponents = ball_contact.near(start, dt, prediction.opponent_last,
+                                           corrected.opponents, radius, reach)
+        if not near_own and not near_opponents:
+            return corrected
+        own_start, own_end = own_start.tolist(), own_end.tolist()
+        opponent_start, opponent_end = (prediction.opponent_last.tolist(),
+                                        corrected.opponents.tolist())
+        starts = [own_start[k] for k in near_own] + [opponent_start[k] for k in near_opponents]
+        ends = [own_end[k] for k in near_own] + [opponent_end[k] for k in near_opponents]
+        bank = self.ball_bank
+        path = ball_contact.advance(start, bank.x[0], dt, starts, ends, self._ball_contact,
+                                    self._ball_walls)
+        if not path.hits and not path.pushed:
+            return corrected
+        P = ball_contact.contact_covariance(bank.P[0], path.hits, dt,
+                                            self.config.ball.restitution_spread)
+        bank.set(_BALL_ROW, path.state[None], P[None])
+        if not path.hits:
+            return corrected
+        own_ids, opponent_ids = self.own.ids, self.opponents.ids
+        n_own, row_ids = len(near_own), rows.tolist()
+        self.ball_contacts = tuple(
+            (RobotRef("own", own_ids[row_ids[near_own[hit.robot]]]) if hit.robot < n_own
+             else RobotRef("opponent", opponent_ids[near_opponents[hit.robot - n_own]]), hit)
+            for hit in path.hits)
+        c = corrected
+        return Corrected(c.own, c.own_collided, c.opponents, c.opponents_collided,
+                         c.contacts + len(path.hits), c.budget_hit or path.budget_hit,
+                         c.own_moved, c.opponents_moved,
+                         c.points + tuple(hit.point for hit in path.hits))
+
+    def _correct_robots(self, prediction: Prediction) -> Corrected:
+        """Collision correction of the robots' predictions (against robots and walls)."""
         if self._fused_correct and prediction.both is not None:  # made by _predict_fused
             own_rows = self.own.active.nonzero()[0]
             if len(own_rows) + len(self.opponents):
@@ -452,7 +528,7 @@ class Estimator:
 
         Detections a vision system labelled with a tracked id (``frame.own_ids``) go to that
         robot; the rest are matched as anonymous ones, with the robots left. The ball takes
-        the detection closest to its estimate.
+        the likeliest detection under its filter (``_associate_ball``).
 
         Parameters
         ----------
@@ -466,13 +542,52 @@ class Estimator:
         else:
             result = self._associate_robots(frame, own, opponents, corrected)
         if frame.balls:
-            if not len(self.ball_bank) or len(frame.balls) == 1:
-                result.ball = 0
-            else:
-                bx, by = self.ball_bank.x[0, :2]
-                result.ball = min(range(len(frame.balls)), key=lambda k: math.hypot(
-                    frame.balls[k].x - bx, frame.balls[k].y - by))
+            result.ball, result.ball_found = self._associate_ball(frame)
+            self.extra_ball_detections += len(frame.balls) - (result.ball is not None)
         return result
+
+    def _associate_ball(self, frame: VisionFrame) -> tuple[int | None, bool]:
+        """The ball's detection, and whether it finds a lost ball again.
+
+        A lone detection is taken, gate or not (a kick or a bounce the model did not see
+        coming leaves any gate; there is one ball). Of several, a tracked ball takes the
+        one of least Mahalanobis distance under its filter if it lies within the
+        chi-square gate, else none: the ball does not jump to a hand or a second ball. A
+        ball never seen, or lost, is found by the detection nearest its last estimate,
+        anywhere. The others are counted (``extra_ball_detections``)."""
+        balls = frame.balls
+        if not len(self.ball_bank):
+            return 0, False
+        x = self.ball_bank.x[0]
+        if self._ball_lost():
+            return min(range(len(balls)), key=lambda k: math.hypot(
+                balls[k].x - x[0], balls[k].y - x[1])), True
+        if len(balls) == 1:
+            return 0, False
+        z, s_inv = self.ball_bank.innovation(_BALL_ROW)
+        r = np.array([(b.x, b.y) for b in balls]) - z[0]
+        d2 = np.einsum("ki,ij,kj->k", r, s_inv[0], r)
+        best = int(np.argmin(d2))
+        return (best if d2[best] <= self._ball_gate else None), False
+
+    def _ball_lost(self) -> bool:
+        """Whether the ball has gone unseen for longer than ``[ball] lost_after``."""
+        return not self.time - self.ball_last_seen <= self.config.ball.lost_after
+
+    def _hiding(self, x: np.ndarray) -> RobotRef | None:
+        """The robot whose centre is nearest the ball within ``[ball] occlusion_distance``,
+        if any: the one that may hide it."""
+        best, reach = None, self.config.ball.occlusion_distance
+        for tracks, bank, team in ((self.own, self.own_bank, "own"),
+                                   (self.opponents, self.opponent_bank, "opponent")):
+            if not len(tracks):
+                continue
+            gaps = np.hypot(bank.x[:, 0] - x[0], bank.x[:, 1] - x[1])
+            gaps[~tracks.active] = math.inf
+            k = int(np.argmin(gaps))
+            if gaps[k] <= reach:
+                best, reach = RobotRef(team, tracks.ids[k]), gaps[k]
+        return best
 
     def _associate_fused(self, own: np.ndarray, opponents: np.ndarray,
                          corrected: Corrected | None) -> Association:
@@ -657,11 +772,19 @@ class Estimator:
         self.ball_seen = association.ball is not None
         if association.ball is not None:
             seen = frame.balls[association.ball]
-            if not len(self.ball_bank):
-                self.ball_bank.add(np.array([seen.x, seen.y]))
+            if not len(self.ball_bank) or association.ball_found:
+                self._ball_afresh(seen.x, seen.y)
             else:
                 self.ball_bank.update(_BALL_ROW, np.array([[seen.x, seen.y]]))
+            self.ball_last_seen = now
         return updated
+
+    def _ball_afresh(self, x: float, y: float) -> None:
+        """A ball filter started at this detection: the first, or one found again."""
+        if len(self.ball_bank):
+            self.ball_bank.reset(0, np.array([x, y]))
+        else:
+            self.ball_bank.add(np.array([x, y]))
 
     def _update_fused(self, frame: VisionFrame, association: Association,
                       models: Models | None) -> Updated:
@@ -672,7 +795,7 @@ class Estimator:
         tracks, opponent_tracks = self.own, self.opponents
         ball_z = _NO_BALL
         seen = None if association.ball is None else frame.balls[association.ball]
-        if seen is not None and len(ball):
+        if seen is not None and len(ball) and not association.ball_found:
             ball_z = np.array([[seen.x, seen.y]])
         kept = np.empty(len(opponent_tracks), dtype=np.int64)
         tracking = self.config.tracking
@@ -700,8 +823,10 @@ class Estimator:
             opponent_tracks.keep(kept)
         self._born(frame, association, now)
         self.ball_seen = seen is not None
-        if seen is not None and not len(ball):
-            ball.add(np.array([seen.x, seen.y]))
+        if seen is not None:
+            if not len(ball) or association.ball_found:
+                self._ball_afresh(seen.x, seen.y)
+            self.ball_last_seen = now
         return Updated(kept, len(association.new_opponents))
 
     def _born(self, frame: VisionFrame, association: Association, now: float) -> None:
@@ -747,8 +872,13 @@ class Estimator:
         ball = None
         if len(self.ball_bank):
             x, y, vx, vy = self.ball_bank.x[0].tolist()
-            ball = BallState(x, y, vx, vy, BallVisibility.SEEN if self.ball_seen
-                             else BallVisibility.COASTING)
+            hidden_by, visibility = None, BallVisibility.SEEN
+            if not self.ball_seen:
+                lost = self._ball_lost()
+                hidden_by = None if lost else self._hiding(self.ball_bank.x[0])
+                visibility = BallVisibility.LOST if lost else BallVisibility.COASTING \
+                    if hidden_by is None else BallVisibility.OCCLUDED
+            ball = BallState(x, y, vx, vy, visibility, hidden_by)
         own = _report(self.own, self.own_bank.x, prediction.own_predicted, corrected.own,
                       corrected.own_collided)
         kept = updated.kept_opponents

@@ -1,0 +1,409 @@
+"""The ball against the robots' boxes over one frame: first contact, impulse, the rest.
+
+The ball is a circle rolling with constant deceleration; each robot a box whose pose runs
+linearly in x, y and theta from its pose at the frame's start to its corrected pose at the
+end, as the robots' own contact solver moves them (``first_contact``), so the ball meets
+the robot where the correction put it. Contacts are taken earliest first, at most a
+budget of them a frame; at the end the ball is pushed out of any box it is left in (a ball
+pushed, or squeezed between two robots or a robot and a wall). Plain Python: one ball, a
+few robots near it (``docs/notes/ball.md``).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+#: How near (m) the ball's surface counts as touching a box.
+TOUCHING = 1e-7
+#: Within this gap (m) the last stretch is taken at the closing speed (a Newton step).
+CLOSE = 1e-5
+#: A closing speed (m/s) below this is rounding, not an approach: a ball squeezed between
+#: robots is set out of each in turn with speeds of 1e-17 m/s left, which must not count.
+MOVING = 1e-9
+#: An approach slower than this (m/s) does not bounce: a robot pushing the ball, not hitting it.
+RESTING_SPEED = 0.05
+#: Conservative-advancement steps per robot and contact search.
+STEPS = 64
+#: Passes of the end-of-frame projection out of the boxes and walls.
+PASSES = 4
+#: How far (m) beyond a wall a ball can be that crossed it this frame (farther: elsewhere).
+CROSSED = 0.25
+
+@dataclass(frozen=True, slots=True)
+class BallContactModel:
+    """What the contact needs of the ball and the robots: radius (m), rolling deceleration
+    (m/s^2), restitution and friction against a robot, the robots' half sides (m), the
+    budget of contacts a frame, and the walls' restitution."""
+
+    radius: float
+    deceleration: float
+    restitution: float
+    friction: float
+    half_length: float
+    half_width: float
+    budget: int = 8
+    wall_restitution: float = 0.6
+
+
+@dataclass(frozen=True, slots=True)
+class BallHit:
+    """One contact: which robot (its index among those given), when (s after the frame's
+    start), where on its surface (m), the unit normal from the robot to the ball, the
+    ball's velocity before and after (m/s), the approach speed (m/s, >= 0), the
+    restitution applied (0 for a push) and the share of its tangential speed against the
+    surface the ball kept."""
+
+    robot: int
+    t: float
+    point: tuple[float, float]
+    normal: tuple[float, float]
+    before: tuple[float, float]
+    after: tuple[float, float]
+    approach: float
+    restitution: float
+    kept: float
+
+
+@dataclass(frozen=True, slots=True)
+class BallPath:
+    """The ball over one frame: its state (x, y, vx, vy) at the end, the contacts resolved
+    (each an impulse), whether the budget ran out, and whether it was only set out of a box
+    (found inside one, or by the end-of-frame projection)."""
+
+    state: np.ndarray
+    hits: tuple[BallHit, ...]
+    budget_hit: bool
+    pushed: bool
+
+
+def box_distance(px: float, py: float, pose: tuple[float, float, float], half_length: float,
+                 half_width: float) -> tuple[float, float, float, float, float]:
+    """Signed distance (m, negative inside) of a point from a box's surface, the unit
+    outward normal there and the nearest surface point: (d, nx, ny, qx, qy)."""
+    x, y, theta = pose
+    c, s = math.cos(theta), math.sin(theta)
+    dx, dy = px - x, py - y
+    lx, ly = c * dx + s * dy, -s * dx + c * dy
+    ex, ey = abs(lx) - half_length, abs(ly) - half_width
+    if ex > 0.0 or ey > 0.0:  # outside: the nearest point is the clamped one
+        qlx, qly = min(max(lx, -half_length), half_length), min(max(ly, -half_width),
+                                                               half_width)
+        ox, oy = lx - qlx, ly - qly
+        d = math.hypot(ox, oy)
+        nlx, nly = ox / d, oy / d
+    elif ex > ey:  # inside, nearest to an end face
+        d, nlx, nly = ex, math.copysign(1.0, lx), 0.0
+        qlx, qly = nlx * half_length, ly
+    else:  # inside, nearest to a side face
+        d, nlx, nly = ey, 0.0, math.copysign(1.0, ly)
+        qlx, qly = lx, nly * half_width
+    return (d, c * nlx - s * nly, s * nlx + c * nly, x + c * qlx - s * qly,
+            y + s * qlx + c * qly)
+
+
+def rolled(state: np.ndarray | tuple[float, ...], tau: float,
+           deceleration: float) -> tuple[float, ...]:
+    """The ball (x, y, vx, vy) after rolling ``tau`` s on an open floor, as
+    ``_motion_kernels.roll_row`` rolls it between walls."""
+    px, py, vx, vy = state.tolist() if isinstance(state, np.ndarray) else state
+    speed, slow = math.hypot(vx, vy), deceleration * tau
+    if speed > slow:
+        keep = 1.0 - slow / speed
+        mean = (1.0 + keep) / 2.0
+    elif speed > 0.0:  # stops within tau, after speed^2 / (2 a)
+        keep, mean = 0.0, speed / (2.0 * slow)
+    else:
+        keep, mean = 0.0, 0.0
+    return px + mean * vx * tau, py + mean * vy * tau, keep * vx, keep * vy
+
+
+def near(ball: np.ndarray, dt: float, starts: np.ndarray, ends: np.ndarray, radius: float,
+         reach: float) -> list[int]:
+    """The broad phase: which robots (indices into ``starts``/``ends``, (n, 3)) the ball can
+    touch this frame. The ball stays within its speed times dt of where it starts; a
+    robot's box within ``reach`` (its circumradius) of the segment its centre runs along,
+    which stays farther from the ball than its end minus its length. Plain floats: a few
+    robots cost less so than a numpy call."""
+    px, py, vx, vy = ball.tolist()
+    limit = radius + reach + math.hypot(vx, vy) * dt + 1e-6
+    out = []
+    for k, ((x0, y0, _), (x1, y1, _)) in enumerate(zip(starts.tolist(), ends.tolist(),
+                                                       strict=True)):
+        if math.hypot(x1 - px, y1 - py) - math.hypot(x1 - x0, y1 - y0) <= limit:
+            out.append(k)
+    return out
+
+
+def advance(start: np.ndarray, predicted: np.ndarray, dt: float,
+            starts: np.ndarray | Poses, ends: np.ndarray | Poses, model: BallContactModel,
+            walls: Walls | None = None) -> BallPath:
+    """The ball over one frame among moving robots.
+
+    Parameters
+    ----------
+    start : numpy.ndarray, shape (4,)
+        The ball's state (x, y, vx, vy) at the frame's start.
+    predicted : numpy.ndarray, shape (4,)
+        Its state at the end without the robots (what the filter predicted): the answer
+        when it touches none.
+    dt : float
+        The frame (s).
+    starts, ends : numpy.ndarray, shape (n, 3), or lists of [x, y, theta]
+        The robots' poses at the frame's start and end (the corrected ones).
+    model : BallContactModel
+    walls : list of tuple, optional
+        The walls as ``wall_rows`` gives them: after a contact the ball rolls on the open
+        floor to the frame's end, then bounces back off any wall it crossed.
+
+    Returns
+    -------
+    BallPath
+    """
+    if isinstance(starts, np.ndarray):  # floats: cheaper than numpy for a few robots
+        starts, ends = starts.tolist(), ends.tolist()
+    rates = _robot_rates(starts, ends, dt)
+    hits: list[BallHit] = []
+    t, state, last, budget_hit = 0.0, tuple(np.asarray(start, dtype=float).tolist()), -1, \
+        False
+    resolved = 0  # contacts resolved, hits or a ball only set out of a box it was in
+    while True:
+        found = _first_hit(state, t, dt, starts, ends, rates, model, last)
+        if found is None:
+            break
+        if resolved == model.budget:
+            budget_hit = True
+            break
+        t_hit, k = found
+        state, hit = _resolve(state, t, t_hit, k, starts, ends, rates, dt, model)
+        if hit.approach > 0.0:  # an impulse: a contact; else only set out of the box
+            hits.append(hit)
+        resolved += 1
+        t, last = t_hit, k
+    if resolved:
+        state = np.array(rolled(state, dt - t, model.deceleration))
+    else:  # untouched: the filter's own prediction (walls and all)
+        state = np.asarray(predicted, dtype=float).copy()
+    pushed = _project(state, ends, rates, model, walls if resolved else None) \
+        or resolved > len(hits)
+    return BallPath(state, tuple(hits), budget_hit, pushed)
+
+
+Poses = list[list[float]]  # (x, y, theta) per robot
+Rates = list[tuple[float, float, float]]  # (vx, vy, omega) per robot
+Walls = list[tuple[float, ...]]  # (start x, y, inward x, y, direction x, y, length) per wall
+
+
+def wall_rows(walls: tuple[np.ndarray, ...]) -> Walls:
+    """``WallLines``' arrays (start, inward, direction, length) as ``advance`` takes them."""
+    starts, inward, direction, length = (np.asarray(a, dtype=float) for a in walls)
+    return [(*s_, *i, *d, n) for s_, i, d, n in zip(
+        starts.tolist(), inward.tolist(), direction.tolist(), length.tolist(), strict=True)]
+
+
+def _robot_rates(starts: Poses, ends: Poses, dt: float) -> Rates:
+    """Each robot's (vx, vy, omega) of its linear motion over the frame."""
+    if dt <= 0.0:
+        return [(0.0, 0.0, 0.0)] * len(starts)
+    out = []
+    for (x0, y0, theta0), (x1, y1, theta1) in zip(starts, ends, strict=True):
+        turn = math.remainder(theta1 - theta0, math.tau)
+        out.append(((x1 - x0) / dt, (y1 - y0) / dt, turn / dt))
+    return out
+
+
+def _pose_at(starts: Poses, rates: Rates, k: int, t: float) -> tuple[float, float, float]:
+    """Robot k's pose t s into the frame."""
+    x, y, theta = starts[k]
+    vx, vy, omega = rates[k]
+    return x + vx * t, y + vy * t, theta + omega * t
+
+
+def _surface_velocity(pose: tuple[float, float, float], rate: tuple[float, float, float],
+                      qx: float, qy: float) -> tuple[float, float]:
+    """The velocity of the robot's surface point (qx, qy): v + omega x r."""
+    vx, vy, omega = rate
+    return vx - omega * (qy - pose[1]), vy + omega * (qx - pose[0])
+
+
+def _first_hit(state: tuple[float, ...], t0: float, dt: float, starts: Poses,
+               ends: Poses, rates: Rates, model: BallContactModel,
+               skip: int) -> tuple[float, int] | None:
+    """The earliest contact after t0 with any robot but ``skip`` (the one just hit, which
+    the end-of-frame projection keeps the ball out of): (t, robot) or None."""
+    best: tuple[float, int] | None = None
+    for k in range(len(starts)):
+        if k == skip:
+            continue
+        t = _contact_time(state, t0, dt if best is None else best[0], starts, rates, k, model)
+        if t is not None and (best is None or t < best[0]):
+            best = (t, k)
+    return best
+
+
+def _contact_time(state: tuple[float, ...], t0: float, until: float, starts: Poses,
+                  rates: Rates, k: int, model: BallContactModel) -> float | None:
+    """When the ball, rolling from ``state`` at t0, first touches robot k while moving into
+    it (or is found inside it), by conservative advancement: each step is the gap over a
+    bound of how fast the gap can close (their relative speed, what the ball's rolling
+    friction can change of it by ``until``, and the turn), so no contact is stepped over.
+    Touching and moving apart, it stays apart: both move uniformly, so only the ball's
+    slowing and the turn can bring it back within the frame, by a hair the end-of-frame
+    projection takes up."""
+    vx, vy, omega = rates[k]
+    x0, y0, theta0 = starts[k]
+    spin, decel, radius = abs(omega), model.deceleration, model.radius
+    half_length, half_width = model.half_length, model.half_width
+    bx, by, bvx0, bvy0 = state
+    speed = math.hypot(bvx0, bvy0)
+    t = t0
+    for _ in range(STEPS):  # rolled, _pose_at and _surface_velocity written out: hot
+        tau = t - t0
+        slow = decel * tau
+        if speed > slow:
+            keep = 1.0 - slow / speed
+            mean = (1.0 + keep) / 2.0
+        elif speed > 0.0:
+            keep, mean = 0.0, speed / (2.0 * slow)
+        else:
+            keep, mean = 0.0, 0.0
+        px, py, bvx, bvy = bx + mean * bvx0 * tau, by + mean * bvy0 * tau, keep * bvx0, \
+            keep * bvy0
+        pose = (x0 + vx * t, y0 + vy * t, theta0 + omega * t)
+        d, nx, ny, qx, qy = box_distance(px, py, pose, half_length, half_width)
+        gap = d - radius
+        if gap <= CLOSE:
+            sx, sy = vx - omega * (qy - pose[1]), vy + omega * (qx - pose[0])
+            closing = -((bvx - sx) * nx + (bvy - sy) * ny)
+            if gap < -TOUCHING:
+                return t
+            if closing > MOVING:  # the last stretch at the closing speed: t exact
+                t += max(gap, 0.0) / closing
+                return t if t <= until else None
+            if gap <= TOUCHING:
+                return None
+        centre = math.hypot(px - pose[0], py - pose[1])
+        rate = math.hypot(bvx - vx, bvy - vy) + decel * (until - t) + spin * (centre + gap)
+        if rate <= 0.0:
+            return None
+        step = gap / rate
+        t += step
+        if t > until:
+            return None
+    return None
+
+
+def _resolve(state: tuple[float, ...], t0: float, t: float, k: int, starts: Poses,
+             ends: Poses, rates: Rates, dt: float, model: BallContactModel
+             ) -> tuple[tuple[float, ...], BallHit]:
+    """The ball at its contact with robot k at t: placed touching the box, its velocity
+    relative to the robot's surface reflected with the restitution in the normal and
+    slowed by the friction along the surface (Coulomb-limited), ``docs/notes/ball.md``."""
+    px, py, bvx, bvy = rolled(state, t - t0, model.deceleration)
+    pose = _pose_at(starts, rates, k, t)
+    d, nx, ny, qx, qy = box_distance(px, py, pose, model.half_length, model.half_width)
+    px, py = px + (model.radius - d) * nx, py + (model.radius - d) * ny
+    sx, sy = _surface_velocity(pose, rates[k], qx, qy)
+    rx, ry = bvx - sx, bvy - sy
+    normal = rx * nx + ry * ny
+    after, e, cut = (bvx, bvy), 0.0, 0.0
+    if normal < -MOVING:
+        e = model.restitution if -normal > RESTING_SPEED else 0.0
+        jn = -(1.0 + e) * normal  # the normal velocity change, > 0
+        tx, ty = rx - normal * nx, ry - normal * ny
+        tangential = math.hypot(tx, ty)
+        loss = model.friction * min(tangential, jn)  # at most mu * jn: Coulomb
+        cut = loss / tangential if tangential > 0.0 else 0.0
+        after = (sx + rx + jn * nx - cut * tx, sy + ry + jn * ny - cut * ty)
+    hit = BallHit(k, t, (qx, qy), (nx, ny), (bvx, bvy), after,
+                  -normal if normal < -MOVING else 0.0, e,
+                  1.0 - cut)
+    return (px, py, after[0], after[1]), hit
+
+
+def _project(state: np.ndarray, ends: Poses, rates: Rates, model: BallContactModel,
+             walls: Walls | None) -> bool:
+    """Push the ball (in place) out of every box it ends in, and its velocity's part into
+    the box to the box's; and (given ``walls``: after a contact, which rolled it on the
+    open floor) back inside the walls. A few passes, boxes last: squeezed without room, it
+    is left against the robot. Whether it moved."""
+    moved = False
+    for _ in range(PASSES):
+        again = walls is not None and _inside_walls(state, model.radius,
+                                                    model.wall_restitution, walls)
+        moved |= again
+        for k in range(len(ends)):
+            pose = tuple(ends[k])
+            d, nx, ny, qx, qy = box_distance(state[0], state[1], pose, model.half_length,
+                                             model.half_width)
+            if d - model.radius >= -TOUCHING:
+                continue
+            state[0] += (model.radius - d) * nx
+            state[1] += (model.radius - d) * ny
+            sx, sy = _surface_velocity(pose, rates[k], qx, qy)
+            into = (state[2] - sx) * nx + (state[3] - sy) * ny
+            if into < 0.0:
+                state[2] -= into * nx
+                state[3] -= into * ny
+            again = moved = True
+        if not again:
+            break
+    return moved
+
+
+def _inside_walls(state: np.ndarray, radius: float, restitution: float,
+                  walls: Walls) -> bool:
+    """Bounce the ball (in place) off every wall it crossed (within the wall's extent), as
+    ``_motion_kernels.roll_row`` bounces it: mirrored back inside by ``1 + restitution``
+    times how far it went past, its velocity into the wall reflected."""
+    px, py, vx, vy = state.tolist()
+    moved, e = False, 1.0 + restitution
+    for sx, sy, nx, ny, dx, dy, length in walls:
+        ox, oy = px - sx, py - sy
+        c = ox * nx + oy * ny
+        if c >= radius or c < -CROSSED or not 0.0 <= ox * dx + oy * dy <= length:
+            continue
+        px, py = px + e * (radius - c) * nx, py + e * (radius - c) * ny
+        into = vx * nx + vy * ny
+        if into < 0.0:
+            vx, vy = vx - e * into * nx, vy - e * into * ny
+        moved = True
+    if moved:
+        state[:] = px, py, vx, vy
+    return moved
+
+
+def contact_covariance(P: np.ndarray, hits: tuple[BallHit, ...], dt: float,
+                       spread: float) -> np.ndarray:
+    """The ball's covariance (4, 4) after its contacts: its velocity's through each
+    bounce's linear map (the normal part times -e, the tangential times what it kept; a
+    push, too slow to bounce, leaves it: the map would jump as the approach speed falls to
+    nothing, and the covariance with it), then widened along the normal by what an unknown
+    restitution (standard deviation ``spread``) leaves unknown: the normal speed by spread
+    times the approach speed, the position by that over the rest of the frame
+    (``docs/notes/ball.md``, "Robustness")."""
+    P = np.array(P, dtype=float)
+    for hit in hits:
+        nx, ny = hit.normal
+        if hit.approach > RESTING_SPEED:  # a bounce: M = -e n n' + kept t t', t = (-ny, nx)
+            a, b = -hit.restitution, hit.kept
+            m00, m11, m01 = a * nx * nx + b * ny * ny, a * ny * ny + b * nx * nx, \
+                (a - b) * nx * ny
+            # A = diag(I, M): the position block stays, P_pv becomes P_pv M', P_vv M P_vv M'
+            (_, _, p02, p03), (_, _, p12, p13), (_, _, p22, p23), (_, _, _, p33) = P.tolist()
+            P[0, 2], P[0, 3] = p02 * m00 + p03 * m01, p02 * m01 + p03 * m11
+            P[1, 2], P[1, 3] = p12 * m00 + p13 * m01, p12 * m01 + p13 * m11
+            P[2, 0], P[3, 0], P[2, 1], P[3, 1] = P[0, 2], P[0, 3], P[1, 2], P[1, 3]
+            q00, q01 = m00 * p22 + m01 * p23, m00 * p23 + m01 * p33  # (M P_vv) row 0
+            q10, q11 = m01 * p22 + m11 * p23, m01 * p23 + m11 * p33  # row 1
+            P[2, 2], P[2, 3] = q00 * m00 + q01 * m01, q00 * m01 + q01 * m11
+            P[3, 2], P[3, 3] = P[2, 3], q10 * m01 + q11 * m11
+        sigma_v = spread * hit.approach
+        sigma_p = sigma_v * max(dt - hit.t, 0.0)
+        g = (sigma_p * nx, sigma_p * ny, sigma_v * nx, sigma_v * ny)
+        for r in range(4):  # the position's and the speed's doubt along n, correlated
+            for c in range(4):
+                P[r, c] += g[r] * g[c]
+    return P
