@@ -138,6 +138,16 @@ class Field:
             out.append(Wall(start, end, inward, box, Pose(*centre, math.atan2(dy, dx))))
         return tuple(out)
 
+    def goal_at(self, x: float, y: float, radius: float = 0.0) -> int:
+        """Which goal a ball of ``radius`` centred here lies fully inside (past the goal
+        line by its radius, within the mouth by its radius): +1 the goal at +x, -1 the one
+        at -x, 0 neither (nor on a field without goals)."""
+        if not self.has_goals or abs(y) > self.goal_width / 2 - radius:
+            return 0
+        if abs(x) < self.length / 2 + radius:
+            return 0
+        return 1 if x > 0 else -1
+
     def contains(self, x: float, y: float) -> bool:
         """True if the point lies inside the boundary (on it counts as inside)."""
         points = self.boundary

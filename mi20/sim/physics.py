@@ -292,6 +292,13 @@ class SimField:
         if self._ball is not None:
             self._ball.velocity = (vx, vy)
 
+    def place_ball(self, x: float, y: float) -> None:
+        """Put the ball down at (x, y) m, at rest (a kick-off)."""
+        if self._ball is not None:
+            self._ball.position, self._ball.velocity = (x, y), (0.0, 0.0)
+            self._ball.angular_velocity = 0.0
+            self.space.reindex_shapes_for_body(self._ball)
+
     def advance(self, duration: float) -> None:
         """Run the physics for ``duration`` seconds in fixed steps (the last one whole)."""
         length, every = self.step_length, self.config.control_steps
@@ -364,3 +371,18 @@ class SimField:
         for key, robot in self._robots.items():
             robot.body.each_arbiter(note, key, robot.shape)
         return pairs
+
+    def ball_touches(self) -> set[tuple[Team, int]]:
+        """The robots touching the ball now (from pymunk's arbiters); none without a ball."""
+        if self._ball is None:
+            return set()
+        by_shape, touching = self._by_shape, set()
+
+        def note(arbiter: pymunk.Arbiter) -> None:
+            for shape in arbiter.shapes:
+                key = by_shape.get(shape)
+                if key is not None and _ARBITER_COUNT(arbiter._arbiter):
+                    touching.add(key)
+
+        self._ball.each_arbiter(note)
+        return touching

@@ -1,10 +1,12 @@
 """The decision stub: turns the world state into wheel commands (pure, no I/O); with a
 wiggle, robots whose ids are in doubt turn in place to show who they are (``mi20.team.wiggle``).
 
-Policies: ``hold`` (stand still), ``goto`` (each robot to its own point), ``chase`` (every
-robot at the ball), ``collide`` (robots in pairs drive at each other and push, the
-scripted collision scenario that shows the estimator keeping IDs) and ``circle`` (every robot
-drives a small circle where it is: always moving, never meeting, for watchdog tests).
+Policies: ``play`` (the default: the team plays the ball, one robot pushing it at the
+opponents' goal and the others spread behind it, ``mi20.team.play``), ``hold`` (stand
+still), ``goto`` (each robot to its own point), ``chase`` (every robot at the ball),
+``collide`` (robots in pairs drive at each other and push, the scripted collision scenario
+that shows the estimator keeping IDs) and ``circle`` (every robot drives a small circle
+where it is: always moving, never meeting, for watchdog tests).
 """
 
 from __future__ import annotations
@@ -13,12 +15,14 @@ import math
 from dataclasses import dataclass
 
 from mi20.checks import InvalidSetting, require
+from mi20.field import Field
 from mi20.geometry import MIROSOT_WHEEL_BASE
 from mi20.team.control import DriveController, Wheels
+from mi20.team.play import ATTACK, Aim, PlayConfig, aims
 from mi20.team.wiggle import Wiggle, WiggleConfig
 from mi20.world import RobotState, Visibility, WorldState
 
-POLICIES = ("hold", "goto", "chase", "collide", "circle")
+POLICIES = ("play", "hold", "goto", "chase", "collide", "circle")
 #: A robot id no robot has: its "left wheel" carries the frame number, in thousandths, so the
 #: pipeline benchmark can tell which camera frame a radio frame answers.
 PROBE_ID = 250
@@ -59,7 +63,7 @@ class DecisionConfig:
         How long they stand still after each turn (s).
     """
 
-    policy: str = "collide"
+    policy: str = "play"
     speed: float = 1.5
     probe: bool = False
     targets: tuple[Target, ...] = ()
@@ -107,12 +111,16 @@ class Decision:
     wiggle : WiggleConfig, optional
         The wiggle's settings in place of the ones ``config`` builds (for evaluations that
         vary the others); the wiggle runs only with ``config.wiggle``.
+    field_ : Field, optional
+        The field ``play`` plays on (its goals and walls); the 5 v 5 field by default.
     """
 
     def __init__(self, config: DecisionConfig, wheel_base: float = MIROSOT_WHEEL_BASE,
                  controller: DriveController | None = None,
-                 wiggle: WiggleConfig | None = None) -> None:
+                 wiggle: WiggleConfig | None = None, field_: Field | None = None) -> None:
         self.config = config
+        self.field = field_ or Field.named("5x5")
+        self.play = PlayConfig()
         self.controller = controller or DriveController(wheel_base=wheel_base)
         self.points = config.points
         self.wiggle = (Wiggle(wiggle or config.wiggle_settings(), wheel_base) if config.wiggle
@@ -132,12 +140,18 @@ class Decision:
         out = {}
         robots = sorted(world.ahead.own if world.ahead is not None else world.own,
                         key=lambda r: r.id)
+        plays = self._plays(world, robots) if self.config.policy == "play" else {}
         for k, robot in enumerate(robots):
             if robot.visibility is Visibility.LOST:
                 out[robot.id] = Wheels.stop()
                 continue
             if self.config.policy == "circle":  # wheels at 0.8 and 1.2 of the speed
                 out[robot.id] = Wheels(0.8 * self.config.speed, 1.2 * self.config.speed)
+                continue
+            if self.config.policy == "play":
+                aim = plays.get(robot.id)
+                out[robot.id] = (Wheels.stop() if aim is None else self.controller.towards(
+                    robot.pose, aim.x, aim.y, self.config.speed, arrive=aim.arrive))
                 continue
             target = self._target(world, robots, k)
             out[robot.id] = (Wheels.stop() if target is None else self.controller.towards(
@@ -147,6 +161,14 @@ class Decision:
         if self.config.probe:
             out[PROBE_ID] = Wheels((world.frame_number % PROBE_MODULUS) / 1000.0, 0.0)
         return out
+
+    def _plays(self, world: WorldState, robots: list[RobotState]) -> dict[int, Aim]:
+        """``play``'s aims for the robots not lost; none before the ball was ever seen."""
+        if world.ball is None:
+            return {}
+        playing = [(r.id, r.pose) for r in robots if r.visibility is not Visibility.LOST]
+        return aims(playing, (world.ball.x, world.ball.y), self.field, ATTACK["own"],
+                    self.play)
 
     def _target(self, world: WorldState, robots: list[RobotState],
                 k: int) -> tuple[float, float] | None:

@@ -12,7 +12,7 @@ from rich.live import Live
 from rich.table import Table
 
 from mi20.services.cli import argtypes, output
-from mi20.services.cli.run import world_table
+from mi20.services.cli.run import score_text, world_table
 from mi20.services.latency import in_ms
 from mi20.services.system.config import MODULES
 from mi20.services.system.supervisor import Watch, busy_addresses, in_use, launch
@@ -124,7 +124,7 @@ def status_table(watch: Watch, command: str = "launch") -> Table:
     table = world_table(watch.world, watch.truth_now(), watch.swaps.swapped,
                         f"mi20 {command}: {watch.elapsed:5.1f} s, {watch.rate:4.1f} frames/s, "
                         f"{watch.corrected} frames with a corrected collision, "
-                        f"{watch.swaps.swaps} ID swaps")
+                        f"{watch.swaps.swaps} ID swaps" + score_text(watch))
     table.caption = "\n".join([latency_caption(watch.latency.percentiles()),
                                *_report_lines(watch.reports)])
     return output.whole_lines(table)

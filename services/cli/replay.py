@@ -102,7 +102,8 @@ async def _show(result: ReplayResult, config: EstimatorConfig, host: str, port: 
     stop = asyncio.Event()
     stop_on_signals(stop)
     frames = [(world, result.truth.get(world.frame_number)) for world in result.replayed]
-    server = FieldViewServer(LogFeed(frames), config, host, port)
+    server = FieldViewServer(LogFeed(frames, field_=config.field.build(),
+                                     ball_radius=config.ball.radius), config, host, port)
     await server.start()
     try:
         console.print(f"mi20 replay: the field view is at {server.url}: {len(frames)} "

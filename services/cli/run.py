@@ -35,10 +35,11 @@ def add_parser(commands: argparse._SubParsersAction, common: argparse.ArgumentPa
             "Starts the simulated field (the mock hardware: pymunk robots, camera, mock radio "
             "dongle), the vision receiver, the state estimator, the decision stub and the RF "
             "broadcaster in one process, linked in-process; the broadcaster writes real radio "
-            "frames to the mock dongle through pyserial's socket://. By default four robots "
-            "are driven at each other in pairs and keep pushing; the status shows each "
-            "robot's ID against the simulator's truth and each stage's latency. Ends after "
-            "--duration seconds or on Ctrl-C."
+            "frames to the mock dongle through pyserial's socket://. By default a game: four "
+            "own robots play the ball (policy 'play') against four opponents the simulator "
+            "drives, and a goal puts the ball back on the centre spot; the status shows each "
+            "robot's ID against the simulator's truth, the score and each stage's latency, "
+            "and the summary the ball's figures. Ends after --duration seconds or on Ctrl-C."
         ),
     )
     p.add_argument("--duration", type=argtypes.positive_float, default=10.0,
@@ -101,6 +102,8 @@ def run(args: argparse.Namespace, _config: EstimatorConfig) -> int:
                   str(summary.swaps), str(summary.checked_frames), str(summary.rf_frames))
     console.print()
     console.print(table)
+    if summary.score is not None:
+        console.print(ball_line(summary), markup=False, soft_wrap=True)
     console.print(describe(summary.stages))
     console.print(summary.radio)
     if summary.radio_failure:
@@ -110,6 +113,18 @@ def run(args: argparse.Namespace, _config: EstimatorConfig) -> int:
         console.print("[red]the robots were not stopped at the end[/]")
         return 1
     return 0
+
+
+def ball_line(summary) -> str:
+    """The game in one line: the score, the ball's touches and way, and the estimate's
+    distance from the true ball."""
+    error = summary.ball_error
+    seen = summary.ball_seen / summary.checked_frames if summary.checked_frames else 0.0
+    return (f"ball: score {summary.score} (own:opponents), touched by a robot in "
+            f"{summary.ball_touched} frames, rolled {summary.ball_moved:.1f} m; seen in "
+            f"{100 * seen:.0f} % of the world states, estimate "
+            + ("-" if error is None else f"{1000 * error[0]:.1f}/{1000 * error[1]:.1f} mm")
+            + " (p50/p95) from the truth")
 
 
 def _outer_links(system: SystemConfig, path: Path | None,
@@ -194,6 +209,14 @@ def world_table(world, truth: dict[int, Pose], swapped: set[int], title: str) ->
     return table
 
 
+def score_text(watch) -> str:
+    """The score as the status's title ends with it, where the truth has a ball."""
+    truth = watch.truths.get(watch.world.frame_number) if watch.world else None
+    if watch.field is None or truth is None or truth.ball is None:
+        return ""
+    return f", score {watch.score} (own:opponents)"
+
+
 def _status(state: AllInOne) -> Table:
     """The live status: every own robot against the truth, the radio, errors and latency."""
     rate = state.estimator.counters.frames / state.elapsed if state.elapsed > 0 else 0.0
@@ -201,7 +224,7 @@ def _status(state: AllInOne) -> Table:
     table = world_table(watch.world, watch.truth_now(), watch.swaps.swapped,
                         f"mi20 all-in-one: {state.elapsed:5.1f} s, {rate:4.1f} frames/s, "
                         f"{watch.corrected} frames with a corrected collision, "
-                        f"{watch.swaps.swaps} ID swaps")
+                        f"{watch.swaps.swaps} ID swaps" + score_text(watch))
     table.caption = (f"{state.radio.rf.state().describe()}; vision errors "
                      f"{state.vision.counters.errors}, estimator errors "
                      f"{state.estimator.counters.errors}\n" + describe(state.stages))

@@ -13,6 +13,7 @@ from rich.live import Live
 
 from mi20.services.cli import argtypes, output
 from mi20.services.cli.launch import latency_caption, status_table
+from mi20.services.cli.run import score_text
 from mi20.services.system.observer import Watch, observe
 from mi20.services.system.single import stop_on_signals
 
@@ -49,10 +50,10 @@ def run(args: argparse.Namespace, _config: EstimatorConfig) -> int:
     loaded = argtypes.system_file("status", args.config, console)
     if loaded is None:
         return 2
-    system, _ = loaded
+    system, estimator = loaded
     if not argtypes.links_known("status", args.config, system, ("world", "truth"), console):
         return 2
-    watch = Watch()
+    watch = Watch().plays_on(estimator.field.build(), estimator.ball.radius)
     live = Live(console=console, refresh_per_second=4)
 
     def show(watched: Watch) -> None:  # the live table starts with the first world state
@@ -78,7 +79,9 @@ def run(args: argparse.Namespace, _config: EstimatorConfig) -> int:
     console.print(f"mi20 status: {watch.frames} world states in {seconds:.1f} s, "
                   f"{watch.corrected} with a corrected collision, "
                   + (f"{watch.swaps.swaps} ID swaps against the truth"
-                     if system.links.truth else "no truth link") + "; "
+                     if system.links.truth else "no truth link")
+                  + (f", goals seen {watch.score} (own:opponents)" if score_text(watch) else "")
+                  + "; "
                   + latency_caption(watch.latency.percentiles()), soft_wrap=True)
     return 0
 

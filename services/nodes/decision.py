@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import zmq.asyncio
 
+from mi20.field import Field
 from mi20.protocol.messages import WheelsMessage
 from mi20.services.latency import StageLatency
 from mi20.services.links import Publisher, Subscriber
@@ -18,15 +19,17 @@ class DecisionService(Node):
     name = "decision"
 
     def __init__(self, context: zmq.asyncio.Context, world_url: str, wheels_url: str,
-                 config: DecisionConfig, wheel_base: float) -> None:
-        """``wheel_base`` (m): the robots', from the estimator's configuration."""
+                 config: DecisionConfig, wheel_base: float,
+                 field_: Field | None = None) -> None:
+        """``wheel_base`` (m): the robots', and ``field_`` the one ``play`` plays on (5 v 5
+        if None), from the estimator's configuration."""
         super().__init__()
         self.world = Subscriber(context, None)
         self.out = Publisher(context, wheels_url)
         self.links = [self.world, self.out]
         self.binds = {"wheels": self.out}
         self.peers = {"world": (self.world, world_url)}
-        self.decision = Decision(config, wheel_base)
+        self.decision = Decision(config, wheel_base, field_=field_)
         self.counters = Counters()
         self.latency = StageLatency()
 

@@ -23,9 +23,10 @@ from mi20.services.links import QUEUED, Publisher
 from mi20.services.multicast import Group, Sender
 from mi20.services.nodes.base import Counters, Node, activity
 from mi20.sim.camera import Camera, CameraConfig
+from mi20.sim.match import Match
 from mi20.sim.physics import SimField, Team
 from mi20.team.decision import PROBE_ID, PROBE_MODULUS
-from mi20.world import RobotState, Visibility, VisionFrame, WorldState
+from mi20.world import BallState, RobotState, Visibility, VisionFrame, WorldState
 
 #: Robots stop by themselves when no valid radio frame came for this long (s), as firmware does.
 FIRMWARE_TIMEOUT = 0.25
@@ -193,7 +194,9 @@ class SslVisionCamera:
 
 class SimService(Node):
     """The simulated field in real time: steps the physics, publishes camera frames, and
-    drives the robots with what the mock dongle hears (stopping them when it hears nothing)."""
+    drives the robots with what the mock dongle hears (stopping them when it hears nothing).
+    With the ball (``ball``), a game: the ball on the centre spot, the opponents playing it
+    at our goal, goals counted and the ball put back (``mi20.sim.match``)."""
 
     name = "sim"
 
@@ -203,12 +206,18 @@ class SimService(Node):
                  truth_url: str | None = None, dongle: tuple[str, int] = ("127.0.0.1", 0),
                  latency_log: str | None = None,
                  ssl_vision_camera: SslVisionCamera | None = None,
-                 firasim_ends: tuple[FiraSimCamera, FiraSimPort] | None = None) -> None:
+                 firasim_ends: tuple[FiraSimCamera, FiraSimPort] | None = None,
+                 ball: bool = False, opponents_speed: float = 1.5) -> None:
         """The camera speaks mi20's frames on ``camera_url``, or SSL-Vision
         (``ssl_vision_camera``), or FIRASim (``firasim_ends``: its camera, and its command port
-        in place of the mock dongle)."""
+        in place of the mock dongle). ``ball``: a ball on the centre spot, and the
+        opponents play it at ``opponents_speed`` (m/s); without it they stand still."""
         super().__init__()
-        self.sim = SimField(field_, own, opponents or {})
+        self.sim = SimField(field_, own, opponents or {}, ball=(0.0, 0.0) if ball else None)
+        self.match = Match(self.sim, opponents_speed) if ball else None
+        self.touched_frames = 0  # frames in which a robot touched the ball
+        self.ball_travel = 0.0  # how far the ball rolled (m; its kick-offs not counted)
+        self._ball_at = (0.0, 0.0)
         self.camera = Camera(camera or CameraConfig(), np.random.default_rng(seed))
         # a camera connects to vision, and sends every frame (none replaced while in flight)
         self.field = field_
@@ -246,18 +255,26 @@ class SimService(Node):
     async def serve(self) -> None:
         loop = asyncio.get_running_loop()
         start = loop.time()
+        robots = self.sim.robots()
         while True:
             fresh = loop.time() - self.dongle.heard_at <= FIRMWARE_TIMEOUT
             for robot_id in self.truth:
                 left, right = self.dongle.commands.get(robot_id, (0.0, 0.0)) if fresh \
                     else (0.0, 0.0)
                 self.sim.command(Team.OWN, robot_id, left, right)
+            if self.match is not None:  # the other team, on the last frame's truth
+                self.match.step(robots)
             self.sim.advance(self.camera.period)
             robots = self.sim.robots()  # once a frame: the camera and the truth share it
             shot = self.camera.capture(self.sim, robots)
             self.truth = {r.id: r.pose for r in robots if r.team is Team.OWN}
+            if self.match is not None:
+                self._follow_ball()
             if shot is not None:
                 await self._tell_truth(self._truth_state(shot.frame, robots))
+                if self.match is not None and self.match.referee(robots):
+                    ball = self.sim.ball()  # a goal, once its frame's truth was told:
+                    self._ball_at = (ball.x, ball.y)  # the ball is on the centre line
                 number = shot.frame.frame_number % PROBE_MODULUS
                 self.dongle.sent_at[number] = loop.time()
                 if self.ssl_vision is not None:
@@ -268,6 +285,13 @@ class SimService(Node):
                     await self.out.send(shot.frame)
                 self.counters.frames += 1
             await asyncio.sleep(max(0.0, start + self.sim.time - loop.time()))  # real time
+
+    def _follow_ball(self) -> None:
+        """Count a frame in which a robot touches the ball, and the way it rolled."""
+        self.touched_frames += bool(self.sim.ball_touches())
+        ball = self.sim.ball()
+        self.ball_travel += math.dist(self._ball_at, (ball.x, ball.y))
+        self._ball_at = (ball.x, ball.y)
 
     async def _tell_truth(self, truth: WorldState) -> None:
         """A frame's truth to whoever watches (the counts in one process, the truth link,
@@ -302,12 +326,18 @@ class SimService(Node):
             Path(self.latency_log).write_text(json.dumps(self.dongle.latencies))
 
     def report(self) -> str:
-        """Radio frames heard in, camera frames out, radio bytes that made no frame."""
-        return activity(self.dongle.frames_heard, self.counters.frames, self.dongle.errors)
+        """Radio frames heard in, camera frames out, radio bytes that made no frame; with
+        the ball, the score (own:opponents)."""
+        return activity(self.dongle.frames_heard, self.counters.frames, self.dongle.errors,
+                        extra=f"score {self.match.score}" if self.match is not None else "")
 
     def _truth_state(self, frame: VisionFrame, robots) -> WorldState:
-        """The simulator's truth as a world state, for status and evaluation tools."""
+        """The simulator's truth as a world state, for status and evaluation tools: the own
+        robots, and the ball where there is one."""
         own = tuple(RobotState(r.id, r.pose, r.velocity, Visibility.SEEN, False, r.pose, r.pose)
                     for r in robots if r.team is Team.OWN)
-        return WorldState(frame.timestamp, frame.frame_number, own, (), None, 0)
+        ball = self.sim.ball()
+        return WorldState(frame.timestamp, frame.frame_number, own, (),
+                          None if ball is None else BallState(ball.x, ball.y, ball.vx, ball.vy),
+                          0)
 

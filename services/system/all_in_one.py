@@ -28,6 +28,7 @@ from mi20.services.system.assembly import build
 from mi20.services.system.config import LinksConfig, SystemConfig
 from mi20.services.system.observer import Watch
 from mi20.services.system.single import stop_on_signals
+from mi20.team.play import Score
 
 #: The all-in-one process's links: the same nodes as the networked mode, in-process.
 #: No truth link: the simulator hands each frame's truth to the counts (``AllInOne.watch``),
@@ -69,6 +70,12 @@ class Summary:
     latencies: list[float]  # camera frame sent -> first radio frame answering it (s)
     stages: dict[str, StageLatency]  # per stage, since the vision receiver took a frame in
     truth: dict[int, Pose]  # where the simulator's own robots ended
+    # the game, with a ball on the field (``[sim] ball``), else None and zeros
+    score: Score | None = None  # the simulated field's goals, own:opponents
+    ball_touched: int = 0  # frames in which a robot touched the true ball
+    ball_moved: float = 0.0  # how far the true ball travelled (m)
+    ball_seen: int = 0  # world states whose ball a detection updated
+    ball_error: tuple[float, float] | None = None  # estimate vs truth, p50 and p95 (m)
 
 
 async def run_all_in_one(config: EstimatorConfig, duration: float,
@@ -129,6 +136,7 @@ async def run_all_in_one(config: EstimatorConfig, duration: float,
             others[0].recorder = recorder
         sim.connect()
         state = AllInOne(sim, *[await nodes.enter_async_context(node) for node in others])
+        state.watch.plays_on(sim.field, config.ball.radius)
         bound, refused = _serve_status(status, sim, state.estimator)
         if status_bound is not None:
             status_bound(bound, refused)
@@ -171,10 +179,13 @@ async def run_all_in_one(config: EstimatorConfig, duration: float,
     stopped = all(left == 0.0 and right == 0.0 for robot, (left, right)
                   in sim.dongle.commands.items() if robot in own)
     watch = state.watch
+    match = sim.match
     return Summary(loop.time() - start, state.estimator.counters.frames, watch.corrected,
                    watch.swaps.swaps, watch.checked, radio.rf.frames_written,
                    radio.rf.state().describe(), radio.failure(), stopped,
-                   sim.dongle.latencies, state.stages, dict(sim.truth))
+                   sim.dongle.latencies, state.stages, dict(sim.truth),
+                   match.score if match is not None else None, sim.touched_frames,
+                   sim.ball_travel, watch.ball_seen, watch.ball_error())
 
 
 def _count_off_the_path(state: AllInOne) -> None:

@@ -47,7 +47,7 @@ def build(module: str, context: zmq.asyncio.Context, system: SystemConfig,
                           dongle=(radio.dongle_host,
                                   radio.dongle_port if dongle_port is None else dongle_port),
                           latency_log=sim.latency_log or None, ssl_vision_camera=camera,
-                          firasim_ends=fira)
+                          firasim_ends=fira, ball=sim.ball, opponents_speed=system.decision.speed)
     if module == "vision":
         if vision.source == "ssl-vision":
             return SslVisionService(context, ssl_group, links.vision, MergeConfig(
@@ -70,7 +70,7 @@ def build(module: str, context: zmq.asyncio.Context, system: SystemConfig,
                                 autoreid=system.autoreid if system.autoreid.enabled else None)
     if module == "decision":
         return DecisionService(context, links.world, links.wheels, system.decision,
-                               estimator.robot.wheel_base)
+                               estimator.robot.wheel_base, estimator.field.build())
     if module == "rf":
         return RadioService(context, links.wheels, radio.port, radio.period, radio.stale_after,
                             radio.baudrate, yellow, radio.firasim_wheel_radius)

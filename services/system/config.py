@@ -98,13 +98,16 @@ class RadioConfig:
 @dataclass(frozen=True, slots=True)
 class SimServiceConfig:
     """The simulated field as hardware: camera rate (frames/s), own robots (2, 4 or more,
-    started in facing pairs), opponents standing on the other half, a file to write the
-    pipeline latencies to on shutdown ('' for none), and, when the vision source is
-    SSL-Vision, how many cameras it has and how far (m) each sees into its neighbours'."""
+    started in facing pairs), opponents started in a row along the bottom wall, the ball
+    (``ball``: on the centre spot, the opponents playing it at our goal and a goal putting
+    it back; without it the opponents stand still), a file to write the pipeline latencies
+    to on shutdown ('' for none), and, when the vision source is SSL-Vision, how many
+    cameras it has and how far (m) each sees into its neighbours'."""
 
     camera_rate: float = 30.0
     own: int = 4
-    opponents: int = 0
+    opponents: int = 4
+    ball: bool = True
     latency_log: str = ""
     cameras: int = 1  # speaking SSL-Vision: cameras side by side along the field
     overlap: float = 0.2  # m each camera sees into its neighbour's strip

@@ -6,18 +6,25 @@ from __future__ import annotations
 import asyncio
 import contextlib
 import dataclasses
+import math
 from collections import deque
 from collections.abc import Callable
 from dataclasses import dataclass
 
+import numpy as np
 import zmq.asyncio
 
 from mi20.evaluation.swaps import SwapCounter
+from mi20.field import Field
 from mi20.services.latency import StageLatency
 from mi20.services.links import QUEUED, Subscriber
 from mi20.services.security import OBSERVER, secure_links
 from mi20.services.system.config import SystemConfig
+from mi20.team.play import Score
 from mi20.world import WorldState
+
+#: How many of the latest world states the ball's error is kept for.
+BALL_WINDOW = 30_000
 
 
 @dataclass
@@ -39,11 +46,26 @@ class Watch:
     rate: float = 0.0  # world states a second since then
     changed: asyncio.Event = dataclasses.field(default_factory=asyncio.Event)  # a new one
     queued: deque[WorldState] = dataclasses.field(default_factory=deque)  # to take later
+    # the game, where the truth has a ball and the field is known (``plays_on``): the
+    # score from the true ball, and the estimate's distance from it (m) in world states
+    field: Field | None = None
+    ball_radius: float = 0.0
+    score: Score = dataclasses.field(default_factory=Score)
+    ball_seen: int = 0  # world states whose ball a detection updated
+    ball_errors: deque[float] = dataclasses.field(
+        default_factory=lambda: deque(maxlen=BALL_WINDOW))
+
+    def plays_on(self, field_: Field, ball_radius: float) -> Watch:
+        """Count goals on this field, for a ball of this radius (m); itself."""
+        self.field, self.ball_radius = field_, ball_radius
+        return self
 
     def take_truth(self, truth: WorldState) -> None:
         self.truths[truth.frame_number] = truth
         while len(self.truths) > 64:  # the few frames a world state may lag behind
             del self.truths[next(iter(self.truths))]
+        if truth.ball is not None and self.field is not None:
+            self.score.take(self.field, truth.ball.x, truth.ball.y, self.ball_radius)
 
     def take_world(self, world: WorldState) -> None:
         self.world = world
@@ -54,7 +76,19 @@ class Watch:
         if truth is not None:
             self.swaps.update(self.true_poses(truth), {r.id: r.pose for r in world.own})
             self.checked += 1
+        if world.ball is not None:
+            self.ball_seen += world.ball.seen
+            if truth is not None and truth.ball is not None:
+                self.ball_errors.append(math.hypot(world.ball.x - truth.ball.x,
+                                                   world.ball.y - truth.ball.y))
         self.changed.set()
+
+    def ball_error(self) -> tuple[float, float] | None:
+        """p50 and p95 (m) of the ball estimate's distance from the truth, recently."""
+        if not self.ball_errors:
+            return None
+        p50, p95 = np.percentile(np.fromiter(self.ball_errors, float), (50, 95))
+        return float(p50), float(p95)
 
     def queue_world(self, world: WorldState) -> None:
         """Keep a world state to count at the next ``take_queued``: in one process, counting

@@ -20,9 +20,12 @@ class PipelineError(RuntimeError):
 
 
 async def measure_all_in_one(config: EstimatorConfig, seconds: float) -> list[float]:
-    """Latencies (s) of ``seconds`` of 5v5 at 60 frames/s with every node in this process."""
+    """Latencies (s) of ``seconds`` of 5v5 at 60 frames/s with every node in this process.
+    The field has no ball (both modes): the opponents stand still as the robots do, and
+    every round measures the same frames (no ball game that differs from round to round)."""
     system = SystemConfig(decision=DecisionConfig("hold", probe=True),
-                          sim=SimServiceConfig(camera_rate=60.0, own=5, opponents=5))
+                          sim=SimServiceConfig(camera_rate=60.0, own=5, opponents=5,
+                                               ball=False))
     summary = await run_all_in_one(config, seconds, None, system)
     if not summary.latencies:
         raise PipelineError(f"no radio frame answered a camera frame in {summary.frames} "
@@ -59,6 +62,7 @@ probe = true
 camera_rate = 60.0
 own = 5
 opponents = 5
+ball = false
 latency_log = "{log}"
 """)
         system, _ = load_system(path)

@@ -20,10 +20,12 @@ from mi20.team.decision import DecisionConfig
 
 
 def soak_system(rate: float = 100.0) -> tuple[SystemConfig, EstimatorConfig]:
-    """11 own robots pushing in facing pairs and 11 opponents, on the large field, the
-    decision module carrying frame numbers for the latency probe."""
+    """11 own robots pushing in facing pairs and 11 opponents standing still (no ball: the
+    soak's figures stay those of the same work), on the large field, the decision module
+    carrying frame numbers for the latency probe."""
     system = SystemConfig(decision=DecisionConfig("collide", probe=True),
-                          sim=SimServiceConfig(camera_rate=rate, own=11, opponents=11))
+                          sim=SimServiceConfig(camera_rate=rate, own=11, opponents=11,
+                                               ball=False))
     config = EstimatorConfig()
     config = dataclasses.replace(config, field=dataclasses.replace(config.field, size="7x7"))
     return system, config

@@ -90,7 +90,8 @@ async def launch(config_path: Path, system: SystemConfig, duration: float,
     # which stops the modules in STOP_ORDER (the robots first); a module whose launcher
     # is gone stops by itself (SUPERVISOR_ENV)
     environment = {**os.environ, SUPERVISOR_ENV: str(os.getpid())}
-    watch = Watch()
+    played = estimator or EstimatorConfig()
+    watch = Watch().plays_on(played.field.build(), played.ball.radius)
     processes = {
         name: await asyncio.create_subprocess_exec(
             sys.executable, "-m", "mi20.services.cli", name, "--config", str(config_path),

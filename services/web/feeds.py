@@ -15,6 +15,7 @@ import zmq
 import zmq.asyncio
 
 from mi20.evaluation.swaps import SwapCounter
+from mi20.field import Field
 from mi20.protocol.messages import (
     Error,
     ProtocolError,
@@ -27,6 +28,7 @@ from mi20.services.links import QUEUED, Subscriber, request
 from mi20.services.system.observer import Watch
 from mi20.services.web.commands import Playback
 from mi20.services.web.view import Figures, frame_message
+from mi20.team.play import Score
 from mi20.world import WorldState
 
 log = logging.getLogger(__name__)
@@ -154,11 +156,12 @@ class LiveFeed(_Versioned):
         else:
             latency = {"estimator": watch.latency.percentiles(),
                        "decision": self.decision.percentiles()}
+        truth = watch.truths.get(watch.world.frame_number)
+        playing = watch.field is not None and truth is not None and truth.ball is not None
         figures = Figures(self._rate(), latency,
                           watch.swaps.swaps, frozenset(watch.swaps.swapped), watch.frames,
-                          watch.corrected)
-        return frame_message(watch.world, watch.truths.get(watch.world.frame_number),
-                             figures)
+                          watch.corrected, str(watch.score) if playing else None)
+        return frame_message(watch.world, truth, figures)
 
     async def handle(self, command: Reidentify | Playback) -> dict:
         """Carry a page's re-identification to the estimator; its answer for the page."""
@@ -192,8 +195,12 @@ class LogFeed(_Versioned):
     mode = "log"
 
     def __init__(self, frames: Sequence[tuple[WorldState, WorldState | None]],
-                 speed: float = 1.0) -> None:
+                 speed: float = 1.0, field_: Field | None = None,
+                 ball_radius: float = 0.0) -> None:
+        """``field_``: the field played on, for the score of a log whose truth has a ball
+        (of ``ball_radius``, m)."""
         super().__init__()
+        self.field, self.ball_radius = field_, ball_radius
         if not frames:
             raise ValueError("the log has no world state to show")
         self.frames = list(frames)
@@ -207,18 +214,21 @@ class LogFeed(_Versioned):
 
     def _figures(self) -> list[Figures]:
         """Each frame's panel: swaps against the truth, collisions and the rate so far."""
-        swaps, corrected, out = SwapCounter(), 0, []
+        swaps, corrected, out, score = SwapCounter(), 0, [], Score()
         for k, (world, truth) in enumerate(self.frames):
             corrected += any(r.collided for r in world.own)
+            playing = self.field is not None and truth is not None and truth.ball is not None
             if truth is not None:
                 swaps.update({r.id: r.pose for r in truth.own},
                              {r.id: r.pose for r in world.own})
+            if playing:
+                score.take(self.field, truth.ball.x, truth.ball.y, self.ball_radius)
             first = bisect.bisect_left(self.times, self.times[k] - RATE_WINDOW, 0, k)
             span = self.times[k] - self.times[first]
             rate = (k - first) / span if span > 0 else 0.0
             # the latencies of a live run are not in the world states: none are shown
             out.append(Figures(rate, {}, swaps.swaps, frozenset(swaps.swapped), k + 1,
-                               corrected))
+                               corrected, str(score) if playing else None))
         return out
 
     def _build(self) -> dict:

@@ -24,6 +24,7 @@ class Figures:
     swapped: frozenset[int]  # own robots whose id is on another's robot now
     frames: int  # world states so far
     corrected: int  # of them, with a corrected collision
+    score: str | None = None  # goals own:opponents, where the truth has a ball
 
 
 def field_message(config: EstimatorConfig, mode: str, control: bool,
@@ -72,9 +73,10 @@ def frame_message(world: WorldState, truth: WorldState | None, figures: Figures,
             "own": [{"id": r.id, "x": r.pose.x, "y": r.pose.y, "theta": r.pose.theta}
                     for r in truth.own],
             "opponents": [{"id": r.id, "x": r.pose.x, "y": r.pose.y, "theta": r.pose.theta}
-                          for r in truth.opponents]},
+                          for r in truth.opponents],
+            "ball": None if truth.ball is None else {"x": truth.ball.x, "y": truth.ball.y}},
         "figures": {"rate": figures.rate, "swaps": figures.swaps, "frames": figures.frames,
-                    "corrected": figures.corrected,
+                    "corrected": figures.corrected, "score": figures.score,
                     "latency": {stage: None if p is None else list(p)
                                 for stage, p in figures.latency.items()}},
     }

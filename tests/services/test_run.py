@@ -18,7 +18,9 @@ from mi20.team.decision import DecisionConfig
 @pytest.mark.asyncio
 async def test_the_robots_collide_keep_their_ids_and_are_stopped_at_the_end():
     seen = []
-    summary = await run_all_in_one(EstimatorConfig(), duration=3.0, show=seen.append)
+    system = SystemConfig(decision=DecisionConfig("collide"))
+    summary = await run_all_in_one(EstimatorConfig(), duration=3.0, show=seen.append,
+                                   system=system)
     # the estimator predicts with the commands: it hears every one the broadcaster does
     # (an inproc subscriber that connected before its publisher bound once heard none)
     estimator, radio = seen[-1].estimator, seen[-1].radio
@@ -35,6 +37,36 @@ async def test_the_robots_collide_keep_their_ids_and_are_stopped_at_the_end():
     p50 = [summary.stages[name].percentiles()[0] for name in STAGES]
     assert all(len(summary.stages[name].samples) > 50 for name in STAGES)
     assert p50 == sorted(p50) and 0 < p50[0] < 0.05
+
+
+@pytest.mark.asyncio
+async def test_by_default_a_game_is_played_and_the_summary_tells_it_true(tmp_path):
+    """The default: four own robots play the ball against four opponents the simulated
+    field drives. The ball is in the world states, robots touch it and it rolls; the
+    summary's score is the one the true ball makes, counted again from the truth of every
+    frame in the recorded log, and its ball figures are the world states'."""
+    from mi20.field import Field
+    from mi20.services.system.replay import read_log, replay
+    from mi20.team.play import Score
+
+    seen = []
+    path = tmp_path / "game.log"
+    summary = await run_all_in_one(EstimatorConfig(), duration=5.0, show=seen.append,
+                                   record=path)
+    state = seen[-1]
+    assert summary.swaps == 0 and summary.robots_stopped
+    assert summary.ball_touched > 10 and summary.ball_moved > 0.5  # pushed, and it rolls
+    last = state.estimator.last
+    assert last.ball is not None and len(last.opponents) == 4
+    truth = replay(read_log(path), keep=True).truth  # the log has the ball's truth
+    assert len(truth) >= summary.checked_frames and all(t.ball for t in truth.values())
+    again, field_ = Score(), Field.named("5x5")
+    for number in sorted(truth):
+        again.take(field_, truth[number].ball.x, truth[number].ball.y, 0.02135)
+    assert str(summary.score) == str(again) == str(state.watch.score)
+    assert 0 < summary.ball_seen <= summary.frames
+    assert summary.ball_error is not None and summary.ball_error == state.watch.ball_error()
+    assert summary.ball_error[0] < 0.01  # the estimate follows the ball live (p50 < 1 cm)
 
 
 @pytest.mark.asyncio

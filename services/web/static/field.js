@@ -153,6 +153,13 @@ function draw() {
     for (const r of frame.truth.own.concat(frame.truth.opponents)) {
       box(r.x, r.y, r.theta, null, "rgba(255,255,255,0.85)", 1, [3, 3]);
     }
+    const ball = frame.truth.ball;
+    if (ball) { // the true ball, faintly: a dashed ring where the estimate's disc should be
+      const [px, py] = toPixel(ball.x, ball.y);
+      ctx.strokeStyle = "rgba(255,255,255,0.85)"; ctx.lineWidth = 1; ctx.setLineDash([2, 2]);
+      ctx.beginPath(); ctx.arc(px, py, Math.max(4, 0.0214 * view.scale), 0, 2 * Math.PI);
+      ctx.stroke(); ctx.setLineDash([]);
+    }
   }
   frame.opponents.forEach(drawOpponent);
   const doubted = new Set(frame.in_doubt || []);
@@ -188,6 +195,7 @@ function showFigures(frame) {
   $("contacts").textContent = frame.contacts;
   $("corrected").textContent = f.corrected;
   $("swaps").textContent = frame.truth ? f.swaps : "no truth";
+  $("score").textContent = f.score == null ? "no ball" : f.score;
   const doubt = frame.in_doubt || [];
   $("doubt").textContent = doubt.length ? `${doubt.join(", ")} (re-identify)` : "none";
   $("doubt").className = doubt.length ? "warn" : "";
