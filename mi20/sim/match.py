@@ -13,6 +13,11 @@ from mi20.team.play import ATTACK, PlayConfig, Score, aims
 #: How far apart (m) the candidate spots of a kick-off are, along the centre line, when a
 #: robot stands on the centre spot.
 SPOT_STEP = 0.1
+#: How long (s) the ball is off the field after a goal, in the referee's hand, before it is
+#: put down on the centre spot.
+KICK_OFF_PAUSE = 1.0
+#: Where the ball waits meanwhile (m from the field's edge, beyond the walls' boxes).
+OFF_FIELD = 1.0
 
 
 @dataclass(slots=True)
@@ -21,44 +26,67 @@ class Match:
 
     ``step`` is called once a camera frame, with the robots' truth: the opponents are
     driven on it (they are the simulator's, not ours: they see the truth, not an
-    estimate); ``referee`` then counts a goal once the ball is fully inside a goal mouth
-    and places it back on the centre spot at rest (the nearest free spot on the centre
-    line, if a robot stands there). The robots are not placed again: an operator's hand
-    would do that at a real kick-off, and the estimator would take the jump for robots
-    changing places; the game just plays on from the centre.
+    estimate); ``referee`` then counts a goal once the ball is fully inside a goal mouth,
+    takes the ball off the field for ``pause`` seconds (the referee's hand: out of the
+    camera's sight, ``in_play`` false, the opponents standing) and puts it down on the
+    centre spot at rest (the nearest free spot on the centre line, if a robot stands
+    there). The robots are not placed again: an operator's hand would do that at a real
+    kick-off, and the estimator would take the jump for robots changing places; the game
+    just plays on from the centre.
     """
 
     sim: SimField
     speed: float = 1.5
     play: PlayConfig = field(default_factory=PlayConfig)
     score: Score = field(default_factory=Score)
+    pause: float = KICK_OFF_PAUSE
+    back_at: float | None = None  # when the ball off the field comes back (s, sim time)
     controller: DriveController = field(init=False)
 
     def __post_init__(self) -> None:
         self.controller = DriveController(wheel_base=self.sim.config.robot.wheel_base)
 
     def step(self, robots: list[RobotTruth]) -> None:
-        """Drive the opponents at the ball, and on, at our goal."""
+        """Drive the opponents at the ball, and on, at our goal; stop them while the ball is
+        off the field."""
         ball = self.sim.ball()
         if ball is None:
             return
         team = [(r.id, r.pose) for r in robots if r.team is Team.OPPONENT]
+        if not self.in_play:
+            for robot_id, _ in team:
+                self.sim.command(Team.OPPONENT, robot_id, 0.0, 0.0)
+            return
         for robot_id, aim in aims(team, (ball.x, ball.y), self.sim.field,
                                   ATTACK["opponent"], self.play).items():
             pose = next(p for i, p in team if i == robot_id)
             wheels = self.controller.towards(pose, aim.x, aim.y, self.speed, aim.arrive)
             self.sim.command(Team.OPPONENT, robot_id, wheels.left, wheels.right)
 
+    @property
+    def in_play(self) -> bool:
+        """Whether the ball is on the field (not in the referee's hand after a goal)."""
+        return self.back_at is None
+
     def referee(self, robots: list[RobotTruth]) -> str | None:
-        """The team that scored now (``"own"``, ``"opponent"``), the ball then put back on
-        the centre line; or None."""
+        """The team that scored now (``"own"``, ``"opponent"``), the ball then taken off the
+        field; or None. A ball off the field long enough is put down on the centre line."""
         ball = self.sim.ball()
         if ball is None:
             return None
+        if not self.in_play:
+            if self.sim.time >= self.back_at - 1e-9:
+                self.sim.place_ball(*self.kick_off_spot(robots))
+                self.back_at = None
+            return None
         scored = self.score.take(self.sim.field, ball.x, ball.y, self.sim.config.ball.radius)
         if scored is not None:
-            self.sim.place_ball(*self.kick_off_spot(robots))
             self.score.take(self.sim.field, 0.0, 0.0, 0.0)  # the ball has left the goal
+            if self.pause > 0:
+                self.sim.place_ball(0.0, self.sim.field.width / 2 + OFF_FIELD)
+                self.back_at = self.sim.time + self.pause
+            else:
+                self.sim.place_ball(*self.kick_off_spot(robots))
         return scored
 
     def kick_off_spot(self, robots: list[RobotTruth]) -> tuple[float, float]:

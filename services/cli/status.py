@@ -79,9 +79,8 @@ def run(args: argparse.Namespace, _config: EstimatorConfig) -> int:
     console.print(f"mi20 status: {watch.frames} world states in {seconds:.1f} s, "
                   f"{watch.corrected} with a corrected collision, "
                   + (f"{watch.swaps.swaps} ID swaps against the truth"
-                     if system.links.truth else "no truth link")
-                  + (f", goals seen {watch.score} (own:opponents)" if score_text(watch) else "")
-                  + "; "
+                     if system.links.truth else "no truth link") + "; "
+                  + (f"goals seen {watch.score} (own:opponents); " if score_text(watch) else "")
                   + latency_caption(watch.latency.percentiles()), soft_wrap=True)
     return 0
 

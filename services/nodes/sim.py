@@ -217,7 +217,7 @@ class SimService(Node):
         self.match = Match(self.sim, opponents_speed) if ball else None
         self.touched_frames = 0  # frames in which a robot touched the ball
         self.ball_travel = 0.0  # how far the ball rolled (m; its kick-offs not counted)
-        self._ball_at = (0.0, 0.0)
+        self._ball_at: tuple[float, float] | None = (0.0, 0.0)
         self.camera = Camera(camera or CameraConfig(), np.random.default_rng(seed))
         # a camera connects to vision, and sends every frame (none replaced while in flight)
         self.field = field_
@@ -270,11 +270,12 @@ class SimService(Node):
             self.truth = {r.id: r.pose for r in robots if r.team is Team.OWN}
             if self.match is not None:
                 self._follow_ball()
+            if shot is not None and self.match is not None and not self.match.in_play:
+                shot = dataclasses.replace(shot, frame=dataclasses.replace(shot.frame, balls=()))
             if shot is not None:
                 await self._tell_truth(self._truth_state(shot.frame, robots))
-                if self.match is not None and self.match.referee(robots):
-                    ball = self.sim.ball()  # a goal, once its frame's truth was told:
-                    self._ball_at = (ball.x, ball.y)  # the ball is on the centre line
+                if self.match is not None:
+                    self.match.referee(robots)  # a goal, once its frame's truth was told
                 number = shot.frame.frame_number % PROBE_MODULUS
                 self.dongle.sent_at[number] = loop.time()
                 if self.ssl_vision is not None:
@@ -287,11 +288,13 @@ class SimService(Node):
             await asyncio.sleep(max(0.0, start + self.sim.time - loop.time()))  # real time
 
     def _follow_ball(self) -> None:
-        """Count a frame in which a robot touches the ball, and the way it rolled."""
+        """Count a frame in which a robot touches the ball, and the way it rolled (on the
+        field: not its way off it and back after a goal)."""
         self.touched_frames += bool(self.sim.ball_touches())
         ball = self.sim.ball()
-        self.ball_travel += math.dist(self._ball_at, (ball.x, ball.y))
-        self._ball_at = (ball.x, ball.y)
+        if self.match.in_play and self._ball_at is not None:
+            self.ball_travel += math.dist(self._ball_at, (ball.x, ball.y))
+        self._ball_at = (ball.x, ball.y) if self.match.in_play else None
 
     async def _tell_truth(self, truth: WorldState) -> None:
         """A frame's truth to whoever watches (the counts in one process, the truth link,
@@ -336,7 +339,7 @@ class SimService(Node):
         robots, and the ball where there is one."""
         own = tuple(RobotState(r.id, r.pose, r.velocity, Visibility.SEEN, False, r.pose, r.pose)
                     for r in robots if r.team is Team.OWN)
-        ball = self.sim.ball()
+        ball = self.sim.ball() if self.match is None or self.match.in_play else None
         return WorldState(frame.timestamp, frame.frame_number, own, (),
                           None if ball is None else BallState(ball.x, ball.y, ball.vx, ball.vy),
                           0)

@@ -29,6 +29,10 @@ port = 0
 [sim]
 cameras = 2
 overlap = 0.2
+opponents = 0
+ball = false
+[decision]
+policy = "collide"
 [tracker]
 publish = true
 port = {client.port}
@@ -106,7 +110,8 @@ def test_the_whole_loop_drives_a_team_in_firasim(system_file):
     text = system_file.read_text().replace('port = "socket://127.0.0.1:0"',
                                            'port = "firasim://127.0.0.1:0"')
     system_file.write_text(text + '[vision]\nsource = "firasim"\nfirasim_port = 0\n'
-                                  'own = "yellow"\nnoise = 0.001\n')
+                                  'own = "yellow"\nnoise = 0.001\n'
+                                  '[decision]\npolicy = "collide"\n')
     system, _ = load_system(system_file)
     result = asyncio.run(launch(system_file, system, duration=5.0, startup_timeout=120.0))
     assert result["clean"] == 5 and result["frames"] > 100, result

@@ -13,7 +13,8 @@ from processes import TARGETS, fastest, start_all, start_module, stop_all, watch
 from mi20.services.links import Subscriber
 from mi20.services.system.config import load_system
 
-CIRCLE = '\n[decision]\npolicy = "circle"\nspeed = 1.0\n'
+#: The robots circling on a field of their own (no opponents nor ball: nothing else moves).
+CIRCLE = '\n[decision]\npolicy = "circle"\nspeed = 1.0\n[sim]\nopponents = 0\nball = false\n'
 
 
 @contextlib.asynccontextmanager
@@ -162,8 +163,8 @@ def test_robots_reach_the_targets_of_the_config_over_tcp(system_file):
     targets = "".join(f"[[decision.targets]]\nid = {t.id}\nx = {t.x}\ny = {t.y}\n"
                       for t in TARGETS)
     points = {t.id: (t.x, t.y) for t in TARGETS}
-    path.write_text(path.read_text() + '\n[decision]\npolicy = "goto"\nspeed = 1.0\n'
-                    + targets)
+    path.write_text(path.read_text() + '\n[sim]\nopponents = 0\nball = false\n'
+                    '[decision]\npolicy = "goto"\nspeed = 1.0\n' + targets)
     last = []
 
     def arrived(truth):

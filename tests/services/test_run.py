@@ -11,14 +11,18 @@ from mi20.estimator.settings import EstimatorConfig
 from mi20.services.cli import main
 from mi20.services.latency import STAGES
 from mi20.services.system.all_in_one import run_all_in_one
-from mi20.services.system.config import SystemConfig
+from mi20.services.system.config import SimServiceConfig, SystemConfig
 from mi20.team.decision import DecisionConfig
+
+#: The simulated field as it was before the game: own robots alone, no ball (nothing but
+#: our commands moves them).
+ALONE = SimServiceConfig(opponents=0, ball=False)
 
 
 @pytest.mark.asyncio
 async def test_the_robots_collide_keep_their_ids_and_are_stopped_at_the_end():
     seen = []
-    system = SystemConfig(decision=DecisionConfig("collide"))
+    system = SystemConfig(decision=DecisionConfig("collide"), sim=ALONE)
     summary = await run_all_in_one(EstimatorConfig(), duration=3.0, show=seen.append,
                                    system=system)
     # the estimator predicts with the commands: it hears every one the broadcaster does
@@ -59,10 +63,15 @@ async def test_by_default_a_game_is_played_and_the_summary_tells_it_true(tmp_pat
     last = state.estimator.last
     assert last.ball is not None and len(last.opponents) == 4
     truth = replay(read_log(path), keep=True).truth  # the log has the ball's truth
-    assert len(truth) >= summary.checked_frames and all(t.ball for t in truth.values())
+    balls = [truth[number].ball for number in sorted(truth)]
+    # every frame's, but in the referee's hand for a second after a goal
+    goals = summary.score.own + summary.score.opponents
+    assert len(truth) >= summary.checked_frames and balls[0] is not None
+    assert sum(ball is None for ball in balls) <= 31 * goals
     again, field_ = Score(), Field.named("5x5")
-    for number in sorted(truth):
-        again.take(field_, truth[number].ball.x, truth[number].ball.y, 0.02135)
+    for ball in balls:
+        if ball is not None:
+            again.take(field_, ball.x, ball.y, 0.02135)
     assert str(summary.score) == str(again) == str(state.watch.score)
     assert 0 < summary.ball_seen <= summary.frames
     assert summary.ball_error is not None and summary.ball_error == state.watch.ball_error()
@@ -71,7 +80,8 @@ async def test_by_default_a_game_is_played_and_the_summary_tells_it_true(tmp_pat
 
 @pytest.mark.asyncio
 async def test_the_robots_reach_the_targets_the_config_gives():
-    system = SystemConfig(decision=DecisionConfig("goto", speed=1.0, targets=TARGETS))
+    system = SystemConfig(decision=DecisionConfig("goto", speed=1.0, targets=TARGETS),
+                          sim=ALONE)
     summary = await run_all_in_one(EstimatorConfig(), duration=4.0, system=system)
     for target in TARGETS:
         at = summary.truth[target.id]
@@ -108,7 +118,7 @@ async def test_on_two_ssl_vision_cameras_the_pairs_push_and_keep_their_ids(ident
     """The simulated field's two cameras send SSL-Vision packets over multicast on
     loopback; the pairs meet on the cameras' seam, where both see them. With the start
     rule ``vision``, the ids come from the first frame's labels."""
-    from mi20.services.system.config import SimServiceConfig, StartConfig, VisionConfig
+    from mi20.services.system.config import StartConfig, VisionConfig
 
     system = SystemConfig(vision=VisionConfig(source="ssl-vision", port=0,
                                                 identity=identity),
@@ -117,6 +127,21 @@ async def test_on_two_ssl_vision_cameras_the_pairs_push_and_keep_their_ids(ident
     summary = await run_all_in_one(EstimatorConfig(), duration=3.0, system=system)
     assert summary.frames > 60 and summary.corrected_frames > 5
     assert summary.swaps == 0 and summary.robots_stopped
+    # the game's ball came through SSL-Vision's packets, and the estimate follows it
+    assert summary.ball_error is not None and summary.ball_error[0] < 0.01
+
+
+@pytest.mark.asyncio
+async def test_the_ball_comes_through_firasim_s_frames_too():
+    """The simulated field speaking FIRASim (its frames on a multicast group, its command
+    port on UDP), the default game on it: the ball is in the frames, and estimated."""
+    from mi20.services.system.config import RadioConfig, VisionConfig
+
+    system = SystemConfig(vision=VisionConfig(source="firasim", firasim_port=0),
+                          radio=RadioConfig(port="firasim://127.0.0.1:0", dongle_port=0))
+    summary = await run_all_in_one(EstimatorConfig(), duration=3.0, system=system)
+    assert summary.frames > 60 and summary.ball_touched > 0 and summary.robots_stopped
+    assert summary.ball_error is not None and summary.ball_error[0] < 0.01
 
 
 @pytest.mark.parametrize("enabled", [False, True])
@@ -133,7 +158,7 @@ async def test_ids_swapped_at_the_start_are_repaired_by_commanded_motion(enabled
     poses = tuple(StartPose(i, layout[crossed.get(i, i)].x, layout[crossed.get(i, i)].y,
                             layout[crossed.get(i, i)].theta) for i in layout)
     system = SystemConfig(decision=DecisionConfig("goto", speed=1.0, targets=TARGETS),
-                          start=StartConfig(rule="poses", own=poses),
+                          sim=ALONE, start=StartConfig(rule="poses", own=poses),
                           autoreid=AutoReidConfig(enabled=enabled))
     seen = []
     summary = await run_all_in_one(EstimatorConfig(), duration=5.0, show=seen.append,
@@ -160,7 +185,7 @@ async def test_robots_standing_still_show_who_they_are_by_a_wiggle(wiggle):
     crossed = {1: 2, 2: 1}
     poses = tuple(StartPose(i, layout[crossed.get(i, i)].x, layout[crossed.get(i, i)].y,
                             layout[crossed.get(i, i)].theta) for i in layout)
-    system = SystemConfig(decision=DecisionConfig("hold", wiggle=wiggle),
+    system = SystemConfig(decision=DecisionConfig("hold", wiggle=wiggle), sim=ALONE,
                           start=StartConfig(rule="poses", own=poses),
                           autoreid=AutoReidConfig(enabled=True))
     seen = []
@@ -195,7 +220,8 @@ def test_mi20_run_s_live_table_keeps_each_phrase_on_one_line_at_160_columns(caps
     lines = capsys.readouterr().out.splitlines()
     # the live table's last frame: its title and the caption's radio line, each whole
     assert any(line.strip().startswith("mi20 all-in-one: ")
-               and line.rstrip().endswith("ID swaps") for line in lines), lines
+               and line.rstrip().endswith("ID swaps, score 0:0 (own:opponents)")
+               for line in lines), lines
     assert any(line.strip().startswith("radio socket://")
                and line.rstrip().endswith("estimator errors 0") for line in lines), lines
 

@@ -21,16 +21,32 @@ def play_until(sim, match, seconds, step=1 / 30):
 
 
 def test_a_ball_kicked_into_a_goal_counts_and_goes_back_to_the_centre_spot_at_rest():
-    sim = SimField(FIELD, {1: Pose(-0.5, 0.5, 0.0)}, ball=(0.8, 0.05))
+    sim = SimField(FIELD, {1: Pose(-0.5, 0.5, 0.0)}, {1: Pose(0.5, -0.5, 0.0)},
+                   ball=(0.8, 0.05))
     match = Match(sim)
     sim.kick_ball(1.5, 0.0)  # into the goal at +x, the opponents': own scores
-    scored = [s for s in play_until(sim, match, 1.0) if s is not None]
+    scored = [s for s in play_until(sim, match, 0.5) if s is not None]
     assert scored == ["own"] and (match.score.own, match.score.opponents) == (1, 0)
+    # in the referee's hand for a second: off the field, the opponents standing
+    assert not match.in_play and sim.ball().y > FIELD.width / 2 + 0.5
+    opponent = next(r for r in sim.robots() if r.team is Team.OPPONENT)
+    assert math.hypot(opponent.velocity.vx, opponent.velocity.vy) < 0.01
+    assert set(play_until(sim, match, 1.0)) == {None}
     ball = sim.ball()
-    assert (ball.x, ball.y, ball.vx, ball.vy) == (0.0, 0.0, 0.0, 0.0)
+    assert match.in_play and (ball.x, ball.y, ball.vx, ball.vy) == (0.0, 0.0, 0.0, 0.0)
+    sim.place_ball(-0.8, 0.0)
     sim.kick_ball(-2.0, 0.0)  # and the other way: the opponents score
-    assert [s for s in play_until(sim, match, 1.0) if s is not None] == ["opponent"]
+    assert [s for s in play_until(sim, match, 0.5) if s is not None] == ["opponent"]
     assert str(match.score) == "1:1"
+
+
+def test_without_a_pause_the_ball_is_back_on_the_centre_spot_at_once():
+    sim = SimField(FIELD, {1: Pose(-0.5, 0.5, 0.0)}, ball=(0.8, 0.05))
+    match = Match(sim, pause=0.0)
+    sim.kick_ball(1.5, 0.0)
+    assert [s for s in play_until(sim, match, 0.5) if s is not None] == ["own"]
+    ball = sim.ball()
+    assert match.in_play and (ball.x, ball.y, ball.vx, ball.vy) == (0.0, 0.0, 0.0, 0.0)
 
 
 def test_a_ball_against_the_goal_post_is_no_goal():
