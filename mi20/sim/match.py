@@ -8,7 +8,7 @@ from dataclasses import dataclass, field
 
 from mi20.sim.physics import RobotTruth, SimField, Team
 from mi20.team.control import DriveController
-from mi20.team.play import ATTACK, PlayConfig, Score, aims
+from mi20.team.play import ATTACK, PlayConfig, Score, Unstick, aims
 
 #: How far apart (m) the candidate spots of a kick-off are, along the centre line, when a
 #: robot stands on the centre spot.
@@ -42,6 +42,7 @@ class Match:
     pause: float = KICK_OFF_PAUSE
     back_at: float | None = None  # when the ball off the field comes back (s, sim time)
     controller: DriveController = field(init=False)
+    unstick: Unstick = field(default_factory=Unstick)
 
     def __post_init__(self) -> None:
         self.controller = DriveController(wheel_base=self.sim.config.robot.wheel_base)
@@ -60,7 +61,8 @@ class Match:
         for robot_id, aim in aims(team, (ball.x, ball.y), self.sim.field,
                                   ATTACK["opponent"], self.play).items():
             pose = next(p for i, p in team if i == robot_id)
-            wheels = self.controller.towards(pose, aim.x, aim.y, self.speed, aim.arrive)
+            wheels = self.unstick.wheels(robot_id, pose, self.sim.time, self.controller.towards(
+                pose, aim.x, aim.y, self.speed, aim.arrive))
             self.sim.command(Team.OPPONENT, robot_id, wheels.left, wheels.right)
 
     @property

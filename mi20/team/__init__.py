@@ -1,5 +1,6 @@
-"""Team behaviour: the decision stub's policies, differential-drive control, and the wiggle
-that asks robots in doubt to show who they are.
+"""Team behaviour: the decision stub's policies (``play`` among them, the game's, with its
+score), differential-drive control, and the wiggle that asks robots in doubt to show who
+they are.
 """
 
 from mi20.exports import lazy_exports
@@ -10,6 +11,8 @@ __all__ = [
     "Decision",
     "DecisionConfig",
     "DriveController",
+    "PlayConfig",
+    "Score",
     "Target",
     "Wheels",
     "Wiggle",
@@ -22,6 +25,8 @@ __getattr__, __dir__ = lazy_exports(__name__, {
     "POLICIES": "decision",
     "PROBE_ID": "decision",
     "Target": "decision",
+    "PlayConfig": "play",
+    "Score": "play",
     "DriveController": "control",
     "Wheels": "control",
     "Wiggle": "wiggle",

@@ -18,7 +18,7 @@ from mi20.checks import InvalidSetting, require
 from mi20.field import Field
 from mi20.geometry import MIROSOT_WHEEL_BASE
 from mi20.team.control import DriveController, Wheels
-from mi20.team.play import ATTACK, Aim, PlayConfig, aims
+from mi20.team.play import ATTACK, Aim, PlayConfig, Unstick, aims
 from mi20.team.wiggle import Wiggle, WiggleConfig
 from mi20.world import RobotState, Visibility, WorldState
 
@@ -121,6 +121,7 @@ class Decision:
         self.config = config
         self.field = field_ or Field.named("5x5")
         self.play = PlayConfig()
+        self.unstick = Unstick()
         self.controller = controller or DriveController(wheel_base=wheel_base)
         self.points = config.points
         self.wiggle = (Wiggle(wiggle or config.wiggle_settings(), wheel_base) if config.wiggle
@@ -150,8 +151,9 @@ class Decision:
                 continue
             if self.config.policy == "play":
                 aim = plays.get(robot.id)
-                out[robot.id] = (Wheels.stop() if aim is None else self.controller.towards(
-                    robot.pose, aim.x, aim.y, self.config.speed, arrive=aim.arrive))
+                out[robot.id] = (Wheels.stop() if aim is None else self.unstick.wheels(
+                    robot.id, robot.pose, world.timestamp, self.controller.towards(
+                        robot.pose, aim.x, aim.y, self.config.speed, arrive=aim.arrive)))
                 continue
             target = self._target(world, robots, k)
             out[robot.id] = (Wheels.stop() if target is None else self.controller.towards(

@@ -11,7 +11,7 @@ from mi20.field import Field
 from mi20.geometry import Pose, Velocity
 from mi20.team.control import Wheels
 from mi20.team.decision import Decision, DecisionConfig
-from mi20.team.play import Aim, PlayConfig, Score, aims, striker_aim
+from mi20.team.play import Aim, PlayConfig, Score, Unstick, aims, striker_aim
 from mi20.world import BallState, RobotState, Visibility, WorldState
 
 FIELD = Field.named("5x5")
@@ -25,8 +25,24 @@ def test_behind_the_ball_but_off_its_line_the_striker_goes_to_the_point_behind_i
 
 
 def test_in_the_cone_behind_the_ball_the_striker_drives_through_it():
-    # 0.2 m behind, 0.01 m off the line (the cone is 0.08 m wide there): aim 0.25 m beyond
-    assert striker_aim(Pose(-0.2, 0.01, 0.0), (0.0, 0.0), FIELD, 1.0) == Aim(0.25, 0.0, False)
+    # 0.2 m behind, 0.01 m off the line (the cone is 0.08 m wide there): aim 0.4 m beyond
+    assert striker_aim(Pose(-0.2, 0.01, 0.0), (0.0, 0.0), FIELD, 1.0) == Aim(0.4, 0.0, False)
+
+
+def test_behind_a_ball_on_the_wall_the_striker_there_pushes_it_from_where_it_stands():
+    # the ball against the top wall (y = 0.9): the point behind it, (-0.1 * ux, 0.88 -
+    # 0.1 * uy) with u the unit vector to (1.1, 0), lies above y = 0.85 (the striker's 0.05 m
+    # off the wall): kept at 0.85; standing there, the robot aims through the ball from
+    # where it is, 0.4 m beyond
+    norm = math.hypot(1.1, 0.88)
+    ux = 1.1 / norm
+    at = Pose(-0.1 * ux, 0.85, 0.0)
+    assert striker_aim(Pose(at.x - 0.05, 0.85, 0.0), (0.0, 0.88), FIELD, 1.0) == Aim(
+        pytest.approx(at.x), 0.85, True)  # not there yet: it goes there
+    aim = striker_aim(at, (0.0, 0.88), FIELD, 1.0)
+    dx, dy = -at.x, 0.88 - 0.85
+    reach = math.hypot(dx, dy)
+    assert aim == Aim(pytest.approx(0.4 * dx / reach), 0.85, False)  # y kept off the wall
 
 
 def test_the_line_runs_from_the_ball_to_the_goal_it_attacks():
@@ -71,7 +87,9 @@ def test_supporters_are_kept_off_the_walls():
     robots = [(1, Pose(0.0, -0.7, 0.0)), (2, Pose(-1.0, 0.0, 0.0)), (3, Pose(0.3, 0.0, 0.0)),
               (4, Pose(0.5, 0.0, 0.0))]
     out = aims(robots, (0.0, -0.8), FIELD, 1.0)
-    assert out[4] == Aim(pytest.approx(-0.35), pytest.approx(-0.82), True)  # not -1.15
+    # 3 and 4 level (y = 0): the lower id takes the lower point, kept off the wall
+    assert out[3] == Aim(pytest.approx(-0.35), pytest.approx(-0.82), True)  # not -1.15
+    assert out[4] == Aim(pytest.approx(-0.35), pytest.approx(-0.45), True)
 
 
 @given(st.lists(st.tuples(st.floats(-1.0, 1.0), st.floats(-0.8, 0.8), st.floats(-3, 3)),
@@ -80,11 +98,11 @@ def test_supporters_are_kept_off_the_walls():
 def test_every_robot_gets_a_point_on_the_field_off_the_walls(poses, bx, by, attack):
     robots = [(k + 1, Pose(x, y, t)) for k, (x, y, t) in enumerate(poses)]
     out = aims(robots, (bx, by), FIELD, attack)
-    margin = PlayConfig().margin
+    margin = PlayConfig().striker_margin  # the striker's; the others' are further off
     assert set(out) == {r for r, _ in robots}
     for aim in out.values():
         assert abs(aim.x) <= 1.1 - margin + 1e-12 and abs(aim.y) <= 0.9 - margin + 1e-12
-        assert FIELD.clearance(aim.x, aim.y) > 0.05  # a robot's half diagonal, 0.053: near
+        assert FIELD.clearance(aim.x, aim.y) > 0.02  # in a cut corner too
 
 
 def robot(robot_id, x, y, theta=0.0, visibility=Visibility.SEEN):
@@ -129,3 +147,21 @@ def test_the_score_counts_a_goal_once_until_the_ball_leaves_the_goal():
     assert score.take(FIELD, 0.0, 0.0, 0.02) is None
     assert score.take(FIELD, -1.15, 0.0, 0.02) == "opponent"
     assert (score.own, score.opponents, str(score)) == (1, 1, "1:1")
+
+
+def test_a_robot_that_does_not_move_while_told_to_drive_backs_off_for_a_while():
+    unstick, ahead, still = Unstick(), Wheels(1.0, 1.0), Pose(0.0, 0.0, 0.0)
+    assert unstick.wheels(1, still, 0.0, ahead) == ahead
+    assert unstick.wheels(1, Pose(0.01, 0.0, 0.0), 1.0, ahead) == ahead  # 1 s, not more
+    back = unstick.wheels(1, Pose(0.01, 0.0, 0.0), 1.01, ahead)
+    assert back == Wheels(-0.5, -0.25)  # reversing, turning
+    assert unstick.wheels(1, Pose(0.0, 0.0, 0.0), 1.4, ahead) == back  # for 0.4 s
+    assert unstick.wheels(1, Pose(0.0, 0.0, 0.0), 1.42, ahead) == ahead  # then on again
+
+
+def test_a_robot_that_moves_or_was_told_to_stop_is_not_stuck():
+    unstick, ahead = Unstick(), Wheels(1.0, 1.0)
+    for k in range(30):  # 3 s, moving 3 cm every 0.1 s
+        assert unstick.wheels(1, Pose(0.03 * k, 0.0, 0.0), 0.1 * k, ahead) == ahead
+    for k in range(30):  # 3 s still, told to stop
+        assert unstick.wheels(2, Pose(0.0, 0.0, 0.0), 0.1 * k, Wheels.stop()) == Wheels.stop()
