@@ -15,7 +15,9 @@ from mi20.estimator.settings import EstimatorConfig
 from mi20.protocol import ssl_log
 from mi20.services.cli import main
 from mi20.services.system.all_in_one import run_all_in_one
+from mi20.services.system.config import SimServiceConfig, SystemConfig
 from mi20.services.system.replay import read_log, replay
+from mi20.team.decision import DecisionConfig
 
 #: The recorded run's settings: the paper's nearest gating, under which uncorrected pushes
 #: go wrong by more than a centimetre (the default, global, recovers more of them).
@@ -27,7 +29,9 @@ NEAREST = dataclasses.replace(EstimatorConfig(), gating=dataclasses.replace(
 def recorded(tmp_path_factory):
     """Three seconds of the pairs pushing, all in one process, recorded compressed."""
     path = tmp_path_factory.mktemp("log") / "game.log.gz"
-    summary = asyncio.run(run_all_in_one(NEAREST, duration=3.0, record=path))
+    pairs = SystemConfig(decision=DecisionConfig("collide"),
+                         sim=SimServiceConfig(opponents=0, ball=False))
+    summary = asyncio.run(run_all_in_one(NEAREST, duration=3.0, system=pairs, record=path))
     assert summary.corrected_frames > 5  # the pairs met
     return path
 
