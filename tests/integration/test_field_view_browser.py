@@ -149,7 +149,9 @@ def test_the_live_field_is_drawn_where_the_estimator_says_and_steers_its_ids(bro
     from selenium.webdriver.common.action_chains import ActionChains
 
     config = tmp_path / "system.toml"
-    config.write_text('[decision]\npolicy = "hold"\n[links]\ncontrol = "inproc://control"\n')
+    # the own robots standing on a field of their own (no game to push them off their spots)
+    config.write_text('[decision]\npolicy = "hold"\n[links]\ncontrol = "inproc://control"\n'
+                      '[sim]\nopponents = 0\nball = false\n')
     log = tmp_path / "game.log"
     run = Mi20("run", "--config", str(config), "--duration", "240", "--ui", "127.0.0.1:0",
                "--record", str(log))

@@ -52,6 +52,28 @@ def test_a_frame_carries_robots_contacts_ball_truth_and_figures():
     assert message["figures"]["latency"] == {"estimator": [0.002, 0.01]}
     assert "index" not in message
     assert frame_message(world, None, FIGURES)["truth"] is None
+    assert message["truth"]["ball"] is None and message["figures"]["score"] is None
+
+
+def test_a_game_s_frame_carries_the_true_ball_and_the_score():
+    world = WorldState(1.0, 3, (_robot(1, 0.1, 0.2),), (), BallState(0.3, 0.1, 0, 0), 0)
+    truth = WorldState(1.0, 3, (_robot(1, 0.1, 0.2),), (), BallState(0.31, 0.1, 0, 0), 0)
+    message = frame_message(world, truth, dataclasses.replace(FIGURES, score="2:1"))
+    assert message["truth"]["ball"] == {"x": 0.31, "y": 0.1}
+    assert message["figures"]["score"] == "2:1"
+
+
+def test_a_log_s_panel_counts_the_goals_its_truth_shows():
+    from mi20.field import Field
+
+    frames = []
+    for k, x in enumerate((0.9, 1.15, 1.2, 0.0, 0.5)):  # in the goal at +x from frame 1
+        ball = BallState(x, 0.0, 0, 0)
+        frames.append((WorldState(0.1 * k, k, (_robot(1, 0.0, 0.5),), (), ball, 0),
+                       WorldState(0.1 * k, k, (_robot(1, 0.0, 0.5),), (), ball, 0)))
+    feed = LogFeed(frames, field_=Field.named("5x5"), ball_radius=0.02)
+    assert [f.score for f in feed.figures] == ["0:0", "1:0", "1:0", "1:0", "1:0"]
+    assert {f.score for f in LogFeed(frames).figures} == {None}  # no field: no score
 
 
 def _log(frames=5, swap_from=3):
