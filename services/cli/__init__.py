@@ -41,7 +41,8 @@ COMMANDS: dict[str, tuple[str, str]] = {
                "run a recorded game's estimator again, bit for bit or with other settings"),
     "record": ("record", "log a running system's links to an SSL log file, for mi20 replay"),
     "keys": ("keys", "make the CURVE key pairs that links across a LAN need"),
-    "sim": ("modules", "the simulated field as hardware: camera frames out, radio frames in"),
+    "sim": ("modules", "the simulated field as hardware: camera frames out, radio frames in "
+                       "(with [sim] ball, a game: the opponents play the ball at our goal)"),
     "vision": ("modules", "the vision receiver: camera frames in, checked vision frames out"),
     "estimator": ("modules",
                   "the state estimator: vision frames and wheel commands in, world state out"),

@@ -22,7 +22,8 @@ from mi20.services.system.handshake import HandshakeError
 from mi20.services.system.single import serve
 
 HELP = {
-    "sim": "the simulated field as hardware: camera frames out, radio frames in",
+    "sim": ("the simulated field as hardware: camera frames out, radio frames in (with "
+            "[sim] ball, a game: the opponents play the ball at our goal)"),
     "vision": "the vision receiver: camera frames in, checked vision frames out",
     "estimator": "the state estimator: vision frames and wheel commands in, world state out",
     "decision": "the decision stub: world state in, wheel commands out",
