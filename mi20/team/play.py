@@ -17,7 +17,9 @@ robot is sent (``aims``), from the robots' poses and the ball's position:
   further out for more robots), the lowest robot taking the lowest point, so that their
   ways there do not cross.
 
-Every point is kept ``margin`` off the walls.
+Every point is kept ``margin`` off the walls (the striker's ``striker_margin``: it must get
+behind a ball on a wall). Robots jammed, against each other or a wall, back off for a
+moment (``Unstick``: the one piece of memory, kept by whoever drives them).
 """
 
 from __future__ import annotations
