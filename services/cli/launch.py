@@ -12,7 +12,7 @@ from rich.live import Live
 from rich.table import Table
 
 from mi20.services.cli import argtypes, output
-from mi20.services.cli.run import world_table
+from mi20.services.cli.run import score_text, world_table
 from mi20.services.latency import in_ms
 from mi20.services.nodes.base import ball_line
 from mi20.services.system.config import MODULES
@@ -125,7 +125,7 @@ def status_table(watch: Watch, command: str = "launch") -> Table:
     table = world_table(watch.world, watch.truth_now(), watch.swaps.swapped,
                         f"mi20 {command}: {watch.elapsed:5.1f} s, {watch.rate:4.1f} frames/s, "
                         f"{watch.corrected} frames with a corrected collision, "
-                        f"{watch.swaps.swaps} ID swaps")
+                        f"{watch.swaps.swaps} ID swaps" + score_text(watch))
     table.caption = "\n".join([latency_caption(watch.latency.percentiles()),
                                ball_line(watch.world, watch.kicks),
                                *_report_lines(watch.reports)])

@@ -31,6 +31,7 @@ class Figures:
     corrected: int  # of them, with a corrected collision
     kicks: int = 0  # kicks reported so far
     kick: Kick | None = None  # the latest of them
+    score: str | None = None  # goals own:opponents, where the truth has a ball
 
 
 class KickPaths:
@@ -114,9 +115,11 @@ def frame_message(world: WorldState, truth: WorldState | None, figures: Figures,
             "own": [{"id": r.id, "x": r.pose.x, "y": r.pose.y, "theta": r.pose.theta}
                     for r in truth.own],
             "opponents": [{"id": r.id, "x": r.pose.x, "y": r.pose.y, "theta": r.pose.theta}
-                          for r in truth.opponents]},
+                          for r in truth.opponents],
+            "ball": None if truth.ball is None else {"x": truth.ball.x, "y": truth.ball.y}},
         "figures": {"rate": figures.rate, "swaps": figures.swaps, "frames": figures.frames,
                     "corrected": figures.corrected, "kicks": figures.kicks,
+                    "score": figures.score,
                     "latency": {stage: None if p is None else list(p)
                                 for stage, p in figures.latency.items()}},
     }
