@@ -58,7 +58,10 @@ def test_only_peers_holding_the_system_s_keys_are_let_in(system_file, tmp_path):
             async with field_view(system, EstimatorConfig(), "127.0.0.1", 0) as view, \
                     aiohttp.ClientSession() as session, \
                     session.ws_connect(view.url + "ws") as ws:
-                frame = await next_message(ws, "frame", 30.0)
+                # the truth link may connect after the world link: the first frames
+                # can come before their truth
+                frame = await next_message(ws, "frame", 30.0,
+                                           where=lambda f: f["truth"] is not None)
                 await ws.send_str(json.dumps({"type": "swap", "ids": [1, 2]}))
                 answer = await next_message(ws, "answer", 30.0)
             return state, heard, frame, answer
