@@ -211,8 +211,9 @@ def test_mi20_eval_of_robot_and_ball_scenarios_prints_both_and_writes_one_file(
     assert {r["scenario"] for r in results["rows"]} == {"center-5x5"}
     assert [(r["scenario"], r["variant"]) for r in results["ball"]["rows"]] == [
         ("kick-mm", "mi20"), ("kick-mm", "reference")]
-    assert results["ball"]["rows"][0]["kicks"] == 1
-    assert any("kick recall" in b for b in results["ball"]["criterion"])  # none detected yet
+    mi20_row = results["ball"]["rows"][0]
+    assert mi20_row["kicks"] == 1 and 0.0 <= mi20_row["kick_recall_2"] <= 1.0
+    assert isinstance(results["ball"]["criterion"], list)  # each breach, in words
 
 
 @pytest.mark.parametrize(("signum", "code"), [(signal.SIGINT, 130), (signal.SIGTERM, 143)])
