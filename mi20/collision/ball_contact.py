@@ -11,6 +11,7 @@ few robots near it (``docs/notes/ball.md``).
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass
 
@@ -29,6 +30,9 @@ RESTING_SPEED = 0.05
 STEPS = 64
 #: Passes of the end-of-frame projection out of the boxes and walls.
 PASSES = 4
+#: Within this share of its radius of a second robot's box, a ball set against one is
+#: squeezed between the two (``_pinched``).
+PINCH = 0.5
 #: How far (m) beyond a wall a ball can be that crossed it this frame (farther: elsewhere).
 CROSSED = 0.25
 
@@ -178,10 +182,16 @@ def advance(start: np.ndarray, predicted: np.ndarray, dt: float,
             break
         t_hit, k = found
         state, hit = _resolve(state, t, t_hit, k, starts, ends, rates, dt, model)
+        pinched = last >= 0 and k != last and _pinched(state, t_hit, last, starts, rates,
+                                                       model)
+        if pinched:  # between two robots: carried by both, not bounced from one to the other
+            state, hit = _carried(state, t_hit, k, last, starts, rates, hit)
         if hit.approach > 0.0:  # an impulse: a contact; else only set out of the box
             hits.append(hit)
         resolved += 1
         t, last = t_hit, k
+        if pinched:
+            break
     if resolved:
         state = np.array(rolled(state, dt - t, model.deceleration))
     else:  # untouched: the filter's own prediction (walls and all)
@@ -323,17 +333,44 @@ def _resolve(state: tuple[float, ...], t0: float, t: float, k: int, starts: Pose
     return (px, py, after[0], after[1]), hit
 
 
+def _pinched(state: tuple[float, ...], t: float, other: int, starts: Poses, rates: Rates,
+             model: BallContactModel) -> bool:
+    """Whether the ball, just set touching one robot at t, is within ``PINCH`` of robot
+    ``other`` too (the one it touched before in this frame): squeezed between the two."""
+    pose = _pose_at(starts, rates, other, t)
+    d = box_distance(state[0], state[1], pose, model.half_length, model.half_width)[0]
+    return d - model.radius < PINCH * model.radius
+
+
+def _carried(state: tuple[float, ...], t: float, k: int, other: int, starts: Poses,
+             rates: Rates, hit: BallHit) -> tuple[tuple[float, ...], BallHit]:
+    """The ball squeezed between robots k and ``other`` at t: it moves with them, at the
+    mean of their surfaces' velocities where it is (no bounce: bounced from one to the
+    other it would gain the speed of both at every contact and be shot out of the pinch,
+    which a real ball, held by both, is not). Its hit says so (restitution 0)."""
+    px, py = state[0], state[1]
+    ax, ay = _surface_velocity(_pose_at(starts, rates, k, t), rates[k], px, py)
+    bx, by = _surface_velocity(_pose_at(starts, rates, other, t), rates[other], px, py)
+    after = ((ax + bx) / 2.0, (ay + by) / 2.0)
+    return (px, py, *after), dataclasses.replace(hit, after=after, restitution=0.0)
+
+
 def _project(state: np.ndarray, ends: Poses, rates: Rates, model: BallContactModel,
              walls: Walls | None) -> bool:
     """Push the ball (in place) out of every box it ends in, and its velocity's part into
     the box to the box's; and (given ``walls``: after a contact, which rolled it on the
-    open floor) back inside the walls. A few passes, boxes last: squeezed without room, it
-    is left against the robot. Whether it moved."""
-    moved = False
+    open floor) back inside the walls. A few passes, boxes last; then, squeezed between a
+    box and a wall without room, the wall wins: set against it, its speed into it gone
+    (the robot's estimated box overlaps it, but no ball goes through a wall, and one
+    left beyond it is never brought back). A ball past a wall is set against it, not
+    mirrored back as the free roll bounces it: mirrored, a ball the box pushed past the
+    wall lands back inside the box and is pushed out of its far side. Whether it moved."""
+    moved = walled = boxed = False
     for _ in range(PASSES):
         again = walls is not None and _inside_walls(state, model.radius,
                                                     model.wall_restitution, walls)
         moved |= again
+        walled |= again
         for k in range(len(ends)):
             pose = tuple(ends[k])
             d, nx, ny, qx, qy = box_distance(state[0], state[1], pose, model.half_length,
@@ -347,27 +384,56 @@ def _project(state: np.ndarray, ends: Poses, rates: Rates, model: BallContactMod
             if into < 0.0:
                 state[2] -= into * nx
                 state[3] -= into * ny
-            again = moved = True
+            again = moved = boxed = True
         if not again:
             break
+    moved |= _held(state, ends, rates, model)
+    if walls is not None and (_inside_walls(state, model.radius, 0.0, walls)
+                              or (walled and boxed)):
+        # squeezed against a wall: the wall holds it, the robot's box yields, and it
+        # neither goes into the wall nor bounces off it (the robot presses it there)
+        _inside_walls(state, model.radius, -1.0, walls, PINCH * model.radius)
+        moved = True
     return moved
 
 
+def _held(state: np.ndarray, ends: Poses, rates: Rates, model: BallContactModel) -> bool:
+    """A ball left (in place) within ``PINCH`` of two or more boxes is held between them:
+    it moves at the mean of their surfaces' velocities where it is, not at the last one's
+    that pushed it, nor shot out of the pinch at the speed its bounces gained. Whether it
+    was."""
+    holding = []
+    for k in range(len(ends)):
+        pose = tuple(ends[k])
+        d = box_distance(state[0], state[1], pose, model.half_length, model.half_width)[0]
+        if d - model.radius < PINCH * model.radius:
+            holding.append(_surface_velocity(pose, rates[k], state[0], state[1]))
+    if len(holding) < 2:
+        return False
+    state[2] = sum(v[0] for v in holding) / len(holding)
+    state[3] = sum(v[1] for v in holding) / len(holding)
+    return True
+
+
 def _inside_walls(state: np.ndarray, radius: float, restitution: float,
-                  walls: Walls) -> bool:
-    """Bounce the ball (in place) off every wall it crossed (within the wall's extent), as
-    ``_motion_kernels.roll_row`` bounces it: mirrored back inside by ``1 + restitution``
-    times how far it went past, its velocity into the wall reflected."""
+                  walls: Walls, within: float = 0.0) -> bool:
+    """Set the ball (in place) against every wall it crossed or is ``within`` m of
+    (within the wall's extent), a hair inside (``TOUCHING``, so the filter's next roll does
+    not find it already past), its velocity into the wall reflected with ``restitution``
+    (-1: kept; and then its speed away from the wall is taken too: held against it)."""
     px, py, vx, vy = state.tolist()
     moved, e = False, 1.0 + restitution
     for sx, sy, nx, ny, dx, dy, length in walls:
         ox, oy = px - sx, py - sy
         c = ox * nx + oy * ny
-        if c >= radius or c < -CROSSED or not 0.0 <= ox * dx + oy * dy <= length:
+        if c >= radius + within or c < -CROSSED or not 0.0 <= ox * dx + oy * dy <= length:
             continue
-        px, py = px + e * (radius - c) * nx, py + e * (radius - c) * ny
+        if c < radius + TOUCHING:
+            px, py = px + (radius + TOUCHING - c) * nx, py + (radius + TOUCHING - c) * ny
         into = vx * nx + vy * ny
-        if into < 0.0:
+        if restitution < 0.0:  # held: no speed along the normal either way
+            vx, vy = vx - into * nx, vy - into * ny
+        elif into < 0.0:
             vx, vy = vx - e * into * nx, vy - e * into * ny
         moved = True
     if moved:

@@ -210,3 +210,27 @@ def test_a_pinched_ball_never_passes_through_either_robot(left, right, y, vx):
         d = box_distance(path.state[0], path.state[1], tuple(end), 0.0375, 0.0375)[0]
         assert d - 0.02135 >= -1e-6
     assert ends[0][0] < path.state[0] < ends[1][0]
+
+
+def test_a_ball_squeezed_against_a_wall_is_held_at_it_not_pushed_through():
+    # a wall along y = 0.1 facing -y; the ball (r 0.02) at y 0.075, before a box (half
+    # 0.04) that drives from y 0 to 0.05 in the frame: its front reaches 0.09, leaving the
+    # ball no room (it needs 0.04 between the front and the wall). The wall holds it: set
+    # a hair inside it, y = 0.1 - 0.02 - 1e-7, with no speed across it either way
+    walls = wall_rows((np.array([[-1.0, 0.1]]), np.array([[0.0, -1.0]]),
+                       np.array([[1.0, 0.0]]), np.array([2.0])))
+    path = _run([0.0, 0.075, 0.0, 0.0], 1 / 60, [[0.0, 0.0, 0.0]], [[0.0, 0.05, 0.0]],
+                walls=walls)
+    assert path.state[1] == pytest.approx(0.1 - 0.02 - 1e-7, abs=1e-12)
+    assert path.state[3] == 0.0
+    assert path.pushed
+
+
+def test_a_ball_pinched_between_two_robots_moves_with_both():
+    # two boxes (half 0.04) close from x -/+0.07 to -/+0.05 in 1/60 s (1.2 m/s each) while
+    # both drift 0.01 m in y (0.6 m/s): 0.02 m is left between their faces for a ball of
+    # 0.04. Held by both, it leaves at the mean of their velocities, (0, 0.6) m/s, not shot
+    # out of the pinch by bounces from one to the other
+    path = _run([0.0, 0.0, 0.0, 0.0], 1 / 60, [[-0.07, 0.0, 0.0], [0.07, 0.0, 0.0]],
+                [[-0.05, 0.01, 0.0], [0.05, 0.01, 0.0]])
+    assert path.state[2:] == pytest.approx([0.0, 0.6], abs=1e-9)

@@ -7,6 +7,7 @@ import math
 import numpy as np
 import pytest
 
+from mi20.estimator.loop import Estimator
 from mi20.estimator.motion import WallLines, roll
 from mi20.estimator.settings import EstimatorConfig
 from mi20.evaluation import ball as ball_eval
@@ -252,3 +253,26 @@ def test_todays_estimator_is_measured_and_judged_on_two_seeds():
     assert kick.kicks == 2 and kick.frames > 0 and kick.runs_with_false_kick == 0
     assert verdict.met == (not judge_ball(summary.rows))
     assert len(summary.runs) == 4 and set(summary.runs[0]["swaps"]) == {"mi20", "reference"}
+
+
+def test_a_pinch_against_a_wall_keeps_the_ball_on_the_field():
+    # pinch-mm, seed 4: a robot pushes the ball into the wall (y = 0.9) with no room for
+    # its estimated box. The ball was pushed through the wall at 1.3 m/s and coasted off
+    # the field (to y = 2.4) while hidden; the wall now holds it
+    recording = record(SCENARIOS["pinch-mm"], 4)
+    config = variant_config(EstimatorConfig(), SCENARIOS["pinch-mm"].field_size, "mi20")
+    estimator = Estimator(config, recording.own_start)
+    for f in _prepare(recording, config.robot.wheel_base):
+        ball = estimator.process(f.frame, f.controls).world.ball
+        assert ball is None or abs(ball.y) <= 0.9 - config.ball.radius + 1e-6
+
+
+def test_a_ball_pinched_between_two_robots_is_no_worse_with_contact():
+    # pinch-mm, seed 0: two robots close on the ball. Bounced from one to the other it was
+    # shot out of the pinch at 1.7 m/s: occluded p95 1437 mm against the reference's 427
+    recording = record(SCENARIOS["pinch-mm"], 0)
+    base = EstimatorConfig()
+    prepared = _prepare(recording, base.robot.wheel_base)
+    mi20, reference = (evaluate(recording, v, base, prepared) for v in ball_eval.VARIANTS)
+    assert len(mi20.occluded) == len(reference.occluded) > 0
+    assert m.p95(mi20.occluded) <= m.p95(reference.occluded)
