@@ -198,6 +198,14 @@ def advance(start: np.ndarray, predicted: np.ndarray, dt: float,
         state = np.asarray(predicted, dtype=float).copy()
     pushed = _project(state, ends, rates, model, walls if resolved else None) \
         or resolved > len(hits)
+    holding = _holding(state, ends, model) if pushed else []
+    if len(holding) >= 2 and _holding(np.asarray(start, dtype=float), starts, model):
+        # held through the frame and set out of a box: carried with the pair, not
+        # squeezed out of its side (their estimated boxes leave it no room, the real
+        # ones do); its velocity is theirs already (``_held``)
+        x0, y0 = float(start[0]), float(start[1])
+        state[0] = x0 + sum(rates[k][0] for k in holding) / len(holding) * dt
+        state[1] = y0 + sum(rates[k][1] for k in holding) / len(holding) * dt
     return BallPath(state, tuple(hits), budget_hit, pushed)
 
 
@@ -395,6 +403,17 @@ def _project(state: np.ndarray, ends: Poses, rates: Rates, model: BallContactMod
         _inside_walls(state, model.radius, -1.0, walls, PINCH * model.radius)
         moved = True
     return moved
+
+
+def _holding(state: np.ndarray, poses: Poses, model: BallContactModel) -> list[int]:
+    """The robots whose boxes the ball is within ``PINCH`` of."""
+    out = []
+    for k in range(len(poses)):
+        d = box_distance(state[0], state[1], tuple(poses[k]), model.half_length,
+                         model.half_width)[0]
+        if d - model.radius < PINCH * model.radius:
+            out.append(k)
+    return out
 
 
 def _held(state: np.ndarray, ends: Poses, rates: Rates, model: BallContactModel) -> bool:

@@ -234,3 +234,13 @@ def test_a_ball_pinched_between_two_robots_moves_with_both():
     path = _run([0.0, 0.0, 0.0, 0.0], 1 / 60, [[-0.07, 0.0, 0.0], [0.07, 0.0, 0.0]],
                 [[-0.05, 0.01, 0.0], [0.05, 0.01, 0.0]])
     assert path.state[2:] == pytest.approx([0.0, 0.6], abs=1e-9)
+
+
+def test_a_ball_held_between_two_robots_without_room_is_carried_not_squeezed_out():
+    # two boxes (half 0.04) side by side at x -/+0.055 leave 0.03 m between their faces
+    # for a ball of 0.04 (estimated boxes too big for the real gap): both drive 0.01 m in
+    # y in 1/60 s. Held at the start and the end, the ball is carried with the pair, from
+    # (0, 0) to (0, 0.01) at (0, 0.6) m/s, not pushed out of the pair's side
+    path = _run([0.0, 0.0, 0.0, 0.0], 1 / 60, [[-0.055, 0.0, 0.0], [0.055, 0.0, 0.0]],
+                [[-0.055, 0.01, 0.0], [0.055, 0.01, 0.0]])
+    assert path.state == pytest.approx([0.0, 0.01, 0.0, 0.6], abs=1e-9)
