@@ -6,7 +6,8 @@ end, as the robots' own contact solver moves them (``first_contact``), so the ba
 the robot where the correction put it. Contacts are taken earliest first, at most a
 budget of them a frame; at the end the ball is pushed out of any box it is left in (a ball
 pushed, or squeezed between two robots or a robot and a wall). Plain Python: one ball, a
-few robots near it (``docs/notes/ball.md``).
+few robots near it (``docs/notes/ball.md``), but the first-contact search, the hot loop,
+compiled (``_ball_kernels.first_hit``).
 """
 
 from __future__ import annotations
@@ -15,6 +16,8 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
+
+from mi20.collision import _ball_kernels
 
 #: How near (m) the ball's surface counts as touching a box.
 TOUCHING = 1e-7
@@ -165,18 +168,23 @@ def advance(start: np.ndarray, predicted: np.ndarray, dt: float,
     if isinstance(starts, np.ndarray):  # floats: cheaper than numpy for a few robots
         starts, ends = starts.tolist(), ends.tolist()
     rates = _robot_rates(starts, ends, dt)
+    start_rows, rate_rows = np.array(starts, dtype=float).reshape(-1, 3), np.array(
+        rates, dtype=float).reshape(-1, 3)  # the compiled search's
     hits: list[BallHit] = []
     t, state, last, budget_hit = 0.0, tuple(np.asarray(start, dtype=float).tolist()), -1, \
         False
     resolved = 0  # contacts resolved, hits or a ball only set out of a box it was in
     while True:
-        found = _first_hit(state, t, dt, starts, ends, rates, model, last)
-        if found is None:
+        t_hit, k = _ball_kernels.first_hit(*state, t, dt, start_rows, rate_rows,
+                                           model.deceleration, model.radius,
+                                           model.half_length, model.half_width, last, STEPS,
+                                           CLOSE, TOUCHING, MOVING)
+        if k < 0:
             break
+        t_hit = float(t_hit)  # interpreted, a numpy float
         if resolved == model.budget:
             budget_hit = True
             break
-        t_hit, k = found
         state, hit = _resolve(state, t, t_hit, k, starts, ends, rates, dt, model)
         if hit.approach > 0.0:  # an impulse: a contact; else only set out of the box
             hits.append(hit)
@@ -226,73 +234,6 @@ def _surface_velocity(pose: tuple[float, float, float], rate: tuple[float, float
     """The velocity of the robot's surface point (qx, qy): v + omega x r."""
     vx, vy, omega = rate
     return vx - omega * (qy - pose[1]), vy + omega * (qx - pose[0])
-
-
-def _first_hit(state: tuple[float, ...], t0: float, dt: float, starts: Poses,
-               ends: Poses, rates: Rates, model: BallContactModel,
-               skip: int) -> tuple[float, int] | None:
-    """The earliest contact after t0 with any robot but ``skip`` (the one just hit, which
-    the end-of-frame projection keeps the ball out of): (t, robot) or None."""
-    best: tuple[float, int] | None = None
-    for k in range(len(starts)):
-        if k == skip:
-            continue
-        t = _contact_time(state, t0, dt if best is None else best[0], starts, rates, k, model)
-        if t is not None and (best is None or t < best[0]):
-            best = (t, k)
-    return best
-
-
-def _contact_time(state: tuple[float, ...], t0: float, until: float, starts: Poses,
-                  rates: Rates, k: int, model: BallContactModel) -> float | None:
-    """When the ball, rolling from ``state`` at t0, first touches robot k while moving into
-    it (or is found inside it), by conservative advancement: each step is the gap over a
-    bound of how fast the gap can close (their relative speed, what the ball's rolling
-    friction can change of it by ``until``, and the turn), so no contact is stepped over.
-    Touching and moving apart, it stays apart: both move uniformly, so only the ball's
-    slowing and the turn can bring it back within the frame, by a hair the end-of-frame
-    projection takes up."""
-    vx, vy, omega = rates[k]
-    x0, y0, theta0 = starts[k]
-    spin, decel, radius = abs(omega), model.deceleration, model.radius
-    half_length, half_width = model.half_length, model.half_width
-    bx, by, bvx0, bvy0 = state
-    speed = math.hypot(bvx0, bvy0)
-    t = t0
-    for _ in range(STEPS):  # rolled, _pose_at and _surface_velocity written out: hot
-        tau = t - t0
-        slow = decel * tau
-        if speed > slow:
-            keep = 1.0 - slow / speed
-            mean = (1.0 + keep) / 2.0
-        elif speed > 0.0:
-            keep, mean = 0.0, speed / (2.0 * slow)
-        else:
-            keep, mean = 0.0, 0.0
-        px, py, bvx, bvy = bx + mean * bvx0 * tau, by + mean * bvy0 * tau, keep * bvx0, \
-            keep * bvy0
-        pose = (x0 + vx * t, y0 + vy * t, theta0 + omega * t)
-        d, nx, ny, qx, qy = box_distance(px, py, pose, half_length, half_width)
-        gap = d - radius
-        if gap <= CLOSE:
-            sx, sy = vx - omega * (qy - pose[1]), vy + omega * (qx - pose[0])
-            closing = -((bvx - sx) * nx + (bvy - sy) * ny)
-            if gap < -TOUCHING:
-                return t
-            if closing > MOVING:  # the last stretch at the closing speed: t exact
-                t += max(gap, 0.0) / closing
-                return t if t <= until else None
-            if gap <= TOUCHING:
-                return None
-        centre = math.hypot(px - pose[0], py - pose[1])
-        rate = math.hypot(bvx - vx, bvy - vy) + decel * (until - t) + spin * (centre + gap)
-        if rate <= 0.0:
-            return None
-        step = gap / rate
-        t += step
-        if t > until:
-            return None
-    return None
 
 
 def _resolve(state: tuple[float, ...], t0: float, t: float, k: int, starts: Poses,

@@ -37,7 +37,7 @@ def warm_up(config: EstimatorConfig) -> int:
         gap = max(0.2 - t * 1.0, half)  # they close at 1 m/s each, then stand pushing
         frame = VisionFrame(t, own=(Pose(-gap, 0.0, 0.0), Pose(gap, 0.0, 3.14159)),
                             opponents=(Pose(0.0, 0.4, 1.57),),
-                            balls=(BallDetection(0.3 * t, -0.3),), frame_number=k)
+                            balls=(BallDetection(0.3 * t - 0.1, 0.33),), frame_number=k)
         world = estimator.step(frame, push)
         corrected += any(r.collided for r in world.own)
     return corrected
