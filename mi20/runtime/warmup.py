@@ -35,6 +35,8 @@ def warm_up(config: EstimatorConfig) -> int:
     for k in range(FRAMES):
         t = k / RATE
         gap = max(0.2 - t * 1.0, half)  # they close at 1 m/s each, then stand pushing
+        # the ball rolls past the opponent's side, 7 cm from its centre: the ball's contact
+        # search (``_ball_kernels.first_hit``) runs
         frame = VisionFrame(t, own=(Pose(-gap, 0.0, 0.0), Pose(gap, 0.0, 3.14159)),
                             opponents=(Pose(0.0, 0.4, 1.57),),
                             balls=(BallDetection(0.3 * t - 0.1, 0.33),), frame_number=k)
