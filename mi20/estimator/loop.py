@@ -31,6 +31,7 @@ from mi20.collision.correction import (
     contact_solver,
     inverse,
 )
+from mi20.estimator import ball_shadow
 from mi20.estimator.ball_events import BallEvents
 from mi20.estimator.banks import BatchedBank, FilterBank, Shape, make_bank, rows_of
 from mi20.estimator.gating import (
@@ -173,6 +174,7 @@ class Estimator:
         self.ball_contacts: tuple[tuple[RobotRef, BallHit], ...] = ()
         self.extra_ball_detections = 0  # ball detections not taken (a hand, a second ball)
         self._ball_start: np.ndarray | None = None  # the ball at the frame's start
+        self._ball_shadow: RobotRef | None = None  # the robot hiding the unseen ball
         self._next_opponent = 0
         self._trusting = config.collision.mode is CollisionMode.FULL
         self._correcting = config.collision.mode is not CollisionMode.OFF
@@ -211,6 +213,7 @@ class Estimator:
         lines = self._wall_lines
         self._lines = (lines.start, lines.inward, lines.direction, lines.length)
         self._ball_walls = ball_contact.wall_rows(self._lines)
+        self._shadow_box = (box.half_length, box.half_width, ball.radius, ball.occlusion_margin)
         trust, gating = config.trust, config.gating
         self._trust_rates = (trust.lose_rate, trust.regain_rate)
         self._trust_bounds = (trust.floor, trust.ceiling)
@@ -278,6 +281,7 @@ class Estimator:
         association = self.associate(frame, corrected)
         marks += [clock()] if clock else []
         updated = self.update(frame, association, prediction.models)
+        self._ball_shadow = self._hide_ball() if association.ball is None else None
         world = self.world_state(frame, prediction, corrected, association, updated)
         self._ball_events(world, frame, association)
         marks += [clock()] if clock else []
@@ -573,6 +577,27 @@ class Estimator:
     def _ball_lost(self) -> bool:
         """Whether the ball has gone unseen for longer than ``[ball] lost_after``."""
         return not self.time - self.ball_last_seen <= self.config.ball.lost_after
+
+    def _hide_ball(self) -> RobotRef | None:
+        """With ball-robot contact on, an unseen ball held in the shadow of the robot that
+        may hide it (``ball_shadow.hide``): own robots not lost and opponent tracks, as
+        updated this frame. The robot hiding it, or None."""
+        bank = self.ball_bank
+        if not self._ball_robots or not len(bank) or self.time is None:
+            return None
+        active = self.own.active
+        robots = np.concatenate((self.own_bank.x[active], self.opponent_bank.x))
+        ball = bank.x[0].copy()
+        shadow = ball_shadow.hide(ball, bank.P[0], robots, self.config.ball.occlusion_distance,
+                                  self._ball_gate, self._shadow_box)
+        if shadow is None:
+            return None
+        if shadow.moved:
+            bank.set(_BALL_ROW, ball[None], bank.P[0][None])
+        n_own = int(active.sum())
+        if shadow.robot < n_own:
+            return RobotRef("own", self.own.ids[int(active.nonzero()[0][shadow.robot])])
+        return RobotRef("opponent", self.opponents.ids[shadow.robot - n_own])
 
     def _hiding(self, x: np.ndarray) -> RobotRef | None:
         """The robot whose centre is nearest the ball within ``[ball] occlusion_distance``,
@@ -874,8 +899,10 @@ class Estimator:
             x, y, vx, vy = self.ball_bank.x[0].tolist()
             hidden_by, visibility = None, BallVisibility.SEEN
             if not self.ball_seen:
-                lost = self._ball_lost()
-                hidden_by = None if lost else self._hiding(self.ball_bank.x[0])
+                # a ball held in a robot's shadow stays occluded however long it is hidden
+                lost = self._ball_shadow is None and self._ball_lost()
+                hidden_by = None if lost else self._ball_shadow if self._ball_robots \
+                    else self._hiding(self.ball_bank.x[0])
                 visibility = BallVisibility.LOST if lost else BallVisibility.COASTING \
                     if hidden_by is None else BallVisibility.OCCLUDED
             ball = BallState(x, y, vx, vy, visibility, hidden_by)

@@ -131,7 +131,8 @@ class BallModel:
     ``robot_friction`` times the normal speed's change: Coulomb), after which the filter
     doubts the normal speed by ``restitution_spread`` (the real restitution's standard
     deviation about the model's) times the approach speed. A ball unseen within
-    ``occlusion_distance`` (m) of a robot's centre is occluded, not lost; unseen for
+    ``occlusion_distance`` (m) of a robot's centre is occluded, not lost, and held there at
+    most ``occlusion_margin`` (m) beyond touching the robot's box; unseen for
     ``lost_after`` s it is lost, found again by the first plausible detection
     (``docs/notes/ball.md``)."""
 
@@ -142,6 +143,7 @@ class BallModel:
     robot_restitution: float = 0.35
     robot_friction: float = 0.2
     occlusion_distance: float = 0.09
+    occlusion_margin: float = 0.005
     restitution_spread: float = 0.35
     lost_after: float = 1.0
 
@@ -153,6 +155,7 @@ class BallModel:
                 "must lie in [0, 1]")
         require(0.0 <= self.robot_friction <= 1.0, "robot_friction", "must lie in [0, 1]")
         require(self.occlusion_distance >= 0, "occlusion_distance", "cannot be negative")
+        require(self.occlusion_margin >= 0, "occlusion_margin", "cannot be negative")
         require(self.restitution_spread >= 0, "restitution_spread", "cannot be negative")
         require(self.lost_after > 0, "lost_after", "must be positive")
 

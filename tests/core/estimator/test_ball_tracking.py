@@ -90,12 +90,51 @@ def test_unseen_in_the_open_it_coasts_then_is_lost_then_found_anywhere():
     assert (world.ball.x, world.ball.y, world.ball.vx, world.ball.vy) == (-0.8, -0.3, 0, 0)
 
 
-def test_an_occluded_ball_is_lost_after_the_time_too():
+def test_a_ball_a_robot_hides_stays_occluded_past_the_time_and_is_then_found_anywhere():
     estimator = Estimator(_config(lost_after=0.2), {1: ROBOT})
+    worlds = _seen_then_hidden(estimator, (FRONT, 0.0), hidden=20)
+    assert all(w.ball.visibility is BallVisibility.OCCLUDED for w in worlds)
+    assert worlds[-1].ball.hidden_by == RobotRef("own", 1)
+    # unseen for longer than lost_after: the first detection takes it, wherever it is
+    world = estimator.step(_frame(50, balls=((0.6, 0.4),)))
+    assert world.ball.seen and (world.ball.x, world.ball.y) == (0.6, 0.4)
+
+
+def test_without_ball_robot_contact_a_hidden_ball_is_lost_after_the_time():
+    estimator = Estimator(_config(lost_after=0.2, robots=False), {1: ROBOT})
     worlds = _seen_then_hidden(estimator, (FRONT, 0.0), hidden=20)
     assert worlds[5].ball.visibility is BallVisibility.OCCLUDED
     assert worlds[-1].ball.visibility is BallVisibility.LOST
     assert worlds[-1].ball.hidden_by is None
+
+
+def _bounced_off_a_still_robot(robots: bool, restitution: float = 0.7):
+    """A ball rolling at 1.5 m/s into a still robot's front, unseen from the frame it
+    touches: the robot's model bounces it back hard, the real ball stays against the face
+    (it went unseen: it cannot have left the robot's reach). The unseen frames' worlds."""
+    estimator = Estimator(_config(robots=robots, robot_restitution=restitution),
+                          {1: ROBOT})
+    worlds, x = [], 0.4
+    for k in range(60):
+        x = max(FRONT, x - 1.5 * DT)
+        balls = ((x, 0.0),) if x > FRONT + 0.025 else ()
+        world = estimator.step(_frame(k, balls=balls))
+        if not balls:
+            worlds.append(world)
+    return worlds
+
+
+def test_a_hidden_ball_bounced_out_of_a_robots_reach_is_held_at_its_box():
+    worlds = _bounced_off_a_still_robot(True)
+    assert len(worlds) > 30
+    reach = FRONT - 0.0005 + EstimatorConfig().ball.occlusion_margin
+    for world in worlds:
+        assert world.ball.visibility is BallVisibility.OCCLUDED
+        assert world.ball.hidden_by == RobotRef("own", 1)
+        assert abs(world.ball.y) < 1e-6
+        assert FRONT - 0.0005 - 1e-6 <= world.ball.x <= reach + 1e-6
+    # the reference, which knows nothing of robots, lets it roll on through the robot
+    assert _bounced_off_a_still_robot(False)[-1].ball.x < -0.1
 
 
 @pytest.mark.parametrize("order", [0, 1])
