@@ -375,6 +375,14 @@ def _held(state: np.ndarray, ends: Poses, rates: Rates, model: BallContactModel)
     return True
 
 
+def hold_inside(state: np.ndarray, radius: float, walls: Walls) -> bool:
+    """Set the ball (x, y, vx, vy, in place) against every wall it crossed (its centre
+    nearer the wall than its radius, within ``CROSSED`` beyond it), a hair inside, with no
+    speed across the wall either way: held there, as the end of a frame's contact holds a
+    ball a robot squeezes against a wall. Whether it moved."""
+    return _inside_walls(state, radius, -1.0, walls)
+
+
 def _inside_walls(state: np.ndarray, radius: float, restitution: float,
                   walls: Walls, within: float = 0.0) -> bool:
     """Set the ball (in place) against every wall it crossed or is ``within`` m of

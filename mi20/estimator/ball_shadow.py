@@ -16,6 +16,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from mi20.collision.ball_contact import box_distance
+
 
 @dataclass(frozen=True, slots=True)
 class Shadow:
@@ -104,3 +106,35 @@ def hide(ball: np.ndarray, covariance: np.ndarray, robots: np.ndarray, reach: fl
     dx, dy = dx * scale, dy * scale
     ball[:] = (x + dx, y + dy, vx - omega * dy, vy + omega * dx)
     return Shadow(best, True)
+
+
+def emerging(x: float, y: float, robots: np.ndarray, reach: float,
+             box: tuple[float, float]) -> tuple[float, float]:
+    """The velocity (m/s) of a ball first seen at (x, y), a detection that starts its filter
+    afresh: a ball that appears where a robot may have hidden it (within ``reach`` of the
+    nearest robot's centre) while that robot drives towards it (its velocity along the
+    normal from its box to the ball positive) was carried by it, and moves as the robot
+    does (its centre's velocity: the body that pushed it, not the surface point the ball
+    slides off); any other ball starts still (``docs/notes/ball.md``, "A ball first seen
+    at a robot").
+
+    Parameters
+    ----------
+    x, y : float
+        The detection (m).
+    robots : ndarray (n, 6)
+        The robots' states (x, y, theta, vx, vy, omega).
+    reach : float
+        How far from a robot's centre a ball may be hidden (m, ``[ball] occlusion_distance``).
+    box : (float, float)
+        The robots' half length and half width (m).
+    """
+    if not len(robots):
+        return 0.0, 0.0
+    gaps = np.hypot(robots[:, 0] - x, robots[:, 1] - y)
+    k = int(np.argmin(gaps))
+    if not gaps[k] <= reach:
+        return 0.0, 0.0
+    rx, ry, theta, vx, vy, _ = robots[k].tolist()
+    _, nx, ny, _, _ = box_distance(x, y, (rx, ry, theta), *box)
+    return (vx, vy) if vx * nx + vy * ny > 0.0 else (0.0, 0.0)

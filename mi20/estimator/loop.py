@@ -593,6 +593,10 @@ class Estimator:
         if shadow is None:
             return None
         if shadow.moved:
+            # the walls win: a robot's front that reaches past a wall (the estimated box
+            # overlapping it) leaves no room there, and the ball held on it stays inside,
+            # moving along the wall with the robot (its speed across the wall gone)
+            ball_contact.hold_inside(ball, self._ball_contact.radius, self._ball_walls)
             bank.set(_BALL_ROW, ball[None], bank.P[0][None])
         n_own = int(active.sum())
         if shadow.robot < n_own:
@@ -810,6 +814,15 @@ class Estimator:
             self.ball_bank.reset(0, np.array([x, y]))
         else:
             self.ball_bank.add(np.array([x, y]))
+        if self._ball_robots:  # a ball first seen at a robot driving it moves with it
+            active = self.own.active
+            robots = np.concatenate((self.own_bank.x[active], self.opponent_bank.x))
+            velocity = ball_shadow.emerging(x, y, robots, self.config.ball.occlusion_distance,
+                                            self._shadow_box[:2])
+            if velocity != (0.0, 0.0):
+                state = self.ball_bank.x[0].copy()
+                state[2:] = velocity
+                self.ball_bank.set(_BALL_ROW, state[None], self.ball_bank.P[0][None])
 
     def _update_fused(self, frame: VisionFrame, association: Association,
                       models: Models | None) -> Updated:
