@@ -13,6 +13,7 @@ from mi20.collision.ball_contact import (
     advance,
     box_distance,
     contact_covariance,
+    hold_inside,
     near,
     rolled,
     wall_rows,
@@ -244,3 +245,17 @@ def test_a_ball_held_between_two_robots_without_room_is_carried_not_squeezed_out
     path = _run([0.0, 0.0, 0.0, 0.0], 1 / 60, [[-0.055, 0.0, 0.0], [0.055, 0.0, 0.0]],
                 [[-0.055, 0.01, 0.0], [0.055, 0.01, 0.0]])
     assert path.state == pytest.approx([0.0, 0.01, 0.0, 0.6], abs=1e-9)
+
+
+def test_a_ball_held_past_a_wall_is_set_a_hair_inside_with_no_speed_across_it():
+    # a wall along y = 0.1 facing -y; a ball (r 0.02) whose centre lies 0.005 past it,
+    # moving (0.3, 0.4): set at y = 0.1 - 0.02 - 1e-7, its 0.4 across the wall gone and its
+    # 0.3 along it kept; a ball 0.01 clear of touching is left alone
+    walls = wall_rows((np.array([[-1.0, 0.1]]), np.array([[0.0, -1.0]]),
+                       np.array([[1.0, 0.0]]), np.array([2.0])))
+    ball = np.array([0.2, 0.105, 0.3, 0.4])
+    assert hold_inside(ball, 0.02, walls)
+    assert ball.tolist() == pytest.approx([0.2, 0.1 - 0.02 - 1e-7, 0.3, 0.0], abs=1e-12)
+    clear = np.array([0.2, 0.07, 0.3, 0.4])
+    assert not hold_inside(clear, 0.02, walls)
+    assert clear.tolist() == [0.2, 0.07, 0.3, 0.4]

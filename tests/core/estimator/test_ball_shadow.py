@@ -9,7 +9,7 @@ import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 
-from mi20.estimator.ball_shadow import Shadow, hide, surface_distance
+from mi20.estimator.ball_shadow import Shadow, emerging, hide, surface_distance
 
 HALF = 0.0375
 RADIUS = 0.02135
@@ -100,3 +100,35 @@ def test_a_moved_ball_lies_on_its_robots_reach(x, y, theta, margin, spread):
     # on the line from the robot's centre through where the ball was
     a, b = before[:2] - robots[shadow.robot, :2], ball[:2] - robots[shadow.robot, :2]
     assert a[0] * b[1] - a[1] * b[0] == pytest.approx(0.0, abs=1e-9)
+
+
+def test_a_ball_first_seen_at_a_robot_driving_at_it_moves_as_the_robot():
+    # robot at the origin facing +x, driving at (0.5, 0.1) m/s and turning; the ball 1 cm
+    # off its front face: the normal is +x, along which the robot moves at 0.5 > 0
+    robots = _robots((0, 0, 0, 0.5, 0.1, 3.0))
+    assert emerging(0.0375 + RADIUS + 0.01, 0.0, robots, 0.09, (HALF, HALF)) == (0.5, 0.1)
+
+
+def test_a_ball_first_seen_at_a_robot_driving_off_or_past_it_is_still():
+    front = 0.0375 + RADIUS + 0.01
+    away = _robots((0, 0, 0, -0.5, 0.0, 0.0))  # backing off the ball
+    past = _robots((0, 0, 0, 0.0, 0.5, 0.0))  # sliding along its front: v . n = 0
+    assert emerging(front, 0.0, away, 0.09, (HALF, HALF)) == (0.0, 0.0)
+    assert emerging(front, 0.0, past, 0.09, (HALF, HALF)) == (0.0, 0.0)
+
+
+def test_a_ball_first_seen_beyond_every_robots_reach_is_still():
+    robots = _robots((0, 0, 0, 0.5, 0.0, 0.0))
+    assert emerging(0.091, 0.0, robots, 0.09, (HALF, HALF)) == (0.0, 0.0)
+    assert emerging(0.05, 0.0, robots[:0], 0.09, (HALF, HALF)) == (0.0, 0.0)
+
+
+def test_at_a_corner_the_normal_is_the_corners_and_the_nearest_robot_is_taken():
+    # the ball at (0.06, 0.06) off the corner (0.0375, 0.0375): normal (1, 1)/sqrt(2); a
+    # robot driving (0.3, -0.2) moves along it at 0.1/sqrt(2) > 0, one driving (-0.3, 0.2)
+    # at -0.1/sqrt(2). A second robot farther off (0.2 m) driving at the ball is not taken.
+    other = (0.26, 0.06, math.pi, -1.0, 0.0, 0.0)
+    towards = _robots((0, 0, 0, 0.3, -0.2, 0.0), other)
+    off = _robots((0, 0, 0, -0.3, 0.2, 0.0), other)
+    assert emerging(0.06, 0.06, towards, 0.09, (HALF, HALF)) == (0.3, -0.2)
+    assert emerging(0.06, 0.06, off, 0.09, (HALF, HALF)) == (0.0, 0.0)

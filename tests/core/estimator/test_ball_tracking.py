@@ -241,3 +241,53 @@ def test_the_filterpy_backend_tracks_the_ball_with_its_contacts_too():
     for a, b in zip(batched, slow, strict=True):
         assert a[0].ball.visibility == b[0].ball.visibility
         np.testing.assert_allclose(a[4], b[4], atol=1e-6)
+
+
+def _driving(estimator, vx, frames=30, ball_at=None):
+    """The own robot seen driving along x at ``vx`` from the origin for ``frames`` frames,
+    no ball; then a frame with the ball detected ``ball_at`` (m) ahead of its centre: that
+    frame's world state."""
+    for k in range(frames):
+        estimator.step(_frame(k, own=(Pose(vx * k * DT, 0.0, 0.0),)))
+    x = vx * frames * DT
+    return estimator.step(_frame(frames, own=(Pose(x, 0.0, 0.0),), balls=((x + ball_at, 0.0),)))
+
+
+def test_a_ball_first_seen_at_the_front_of_a_robot_driving_it_moves_with_it():
+    # dribble-mm: the ball hidden at the front emerges mid-push; started still, its first
+    # estimate was the robot's whole speed off
+    world = _driving(Estimator(_config(), {1: ROBOT}), 0.5, ball_at=FRONT + 0.01)
+    assert world.ball.seen
+    assert world.ball.vx == pytest.approx(0.5, abs=0.02)
+    assert world.ball.vy == pytest.approx(0.0, abs=0.02)
+
+
+def test_a_ball_first_seen_before_a_robot_backing_off_or_without_contact_is_still():
+    backing = _driving(Estimator(_config(), {1: ROBOT}), -0.5, ball_at=FRONT + 0.01)
+    assert (backing.ball.vx, backing.ball.vy) == (0.0, 0.0)
+    reference = _driving(Estimator(_config(robots=False), {1: ROBOT}), 0.5,
+                         ball_at=FRONT + 0.01)
+    assert (reference.ball.vx, reference.ball.vy) == (0.0, 0.0)
+    far = _driving(Estimator(_config(), {1: ROBOT}), 0.5, ball_at=0.2)
+    assert (far.ball.vx, far.ball.vy) == (0.0, 0.0)
+
+
+def test_a_hidden_ball_held_on_a_robot_that_reaches_a_wall_stays_inside_the_field():
+    # the 5x5 field's wall along y = -0.9; a robot facing it, its front 0.0125 m off it
+    # (no room for the ball, 0.0427 across); the ball's prediction 0.02 past the wall line,
+    # 0.07 from the robot's centre: beyond its reach (touching plus the margin, 0.06385
+    # along -y), it is set on that reach (y -0.91385, past the wall) and then held a hair
+    # inside the wall, y = -0.9 + radius, with no speed across it (uncertain by 1 cm, the
+    # 6 mm short of the reach is well within the gate)
+    robot = Pose(0.0, -0.85, -np.pi / 2)
+    estimator = Estimator(_config(), {1: robot})
+    for k in range(5):
+        estimator.step(_frame(k, own=(robot,), balls=((0.5, 0.0),)))
+    bank = estimator.ball_bank
+    bank.set(np.array([0]), np.array([[0.0, -0.92, 0.0, -0.3]]),
+             np.diag([1e-4, 1e-4, 1.0, 1.0])[None])
+    assert estimator._hide_ball() == RobotRef("own", 1)
+    x, y, vx, vy = bank.x[0].tolist()
+    assert y == pytest.approx(-0.9 + 0.02135 + 1e-7, abs=1e-9)
+    assert vy == 0.0
+    assert (x, vx) == pytest.approx((0.0, 0.0), abs=1e-3)  # on the robot's line, still
