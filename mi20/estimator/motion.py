@@ -132,7 +132,9 @@ class BallModel:
     doubts the normal speed by ``restitution_spread`` (the real restitution's standard
     deviation about the model's) times the approach speed. A ball unseen within
     ``occlusion_distance`` (m) of a robot's centre is occluded, not lost, and held there at
-    most ``occlusion_margin`` (m) beyond touching the robot's box; unseen for
+    most ``occlusion_margin`` (m) beyond touching the robot's box (and inside the walls); a
+    ball first seen there while the robot drives towards it starts at the robot's velocity;
+    unseen for
     ``lost_after`` s it is lost, found again by the first plausible detection
     (``docs/notes/ball.md``)."""
 
