@@ -5,8 +5,9 @@ an unseen ball lies within reach of one. Its prediction that leaves every robot'
 bounce modelled harder than the real one, a push modelled as a bounce) is set back on the
 edge of the nearest robot's reach, moving with that robot, as CMDragons carry a hidden ball
 with the robot that occludes it; unless no such robot is plausible under the ball's own
-covariance (a ball missed in open play, far from any robot, rolls on as predicted).
-``docs/notes/ball.md``, "The hidden ball".
+covariance (a ball missed in open play, far from any robot, rolls on as predicted). And a
+ball first seen coming out of a robot's shadow, that robot driving it, moves with it
+(``emerging``). ``docs/notes/ball.md``, "The hidden ball" and "A ball first seen at a robot".
 """
 
 from __future__ import annotations
