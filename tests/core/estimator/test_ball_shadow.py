@@ -9,6 +9,7 @@ import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 
+from mi20.collision.ball_contact import box_distance
 from mi20.estimator.ball_shadow import Shadow, emerging, hide, surface_distance
 
 HALF = 0.0375
@@ -132,3 +133,16 @@ def test_at_a_corner_the_normal_is_the_corners_and_the_nearest_robot_is_taken():
     off = _robots((0, 0, 0, -0.3, 0.2, 0.0), other)
     assert emerging(0.06, 0.06, towards, 0.09, (HALF, HALF)) == (0.3, -0.2)
     assert emerging(0.06, 0.06, off, 0.09, (HALF, HALF)) == (0.0, 0.0)
+
+
+@given(st.floats(-0.1, 0.1), st.floats(-0.1, 0.1), st.floats(-math.pi, math.pi),
+       st.floats(-2.0, 2.0), st.floats(-2.0, 2.0))
+def test_a_started_ball_never_has_its_robot_driving_into_it(x, y, theta, vx, vy):
+    # whatever it starts with, the robot's translation does not close on it along the normal
+    # from its box: (v_robot - v_ball) . n <= 0, and it is still or the robot's velocity
+    robots = _robots((0, 0, theta, vx, vy, 1.0))
+    v = emerging(x, y, robots, 0.09, (HALF, HALF))
+    assert v in ((0.0, 0.0), (vx, vy))
+    if 0 < math.hypot(x, y) <= 0.09:
+        _, nx, ny, _, _ = box_distance(x, y, (0.0, 0.0, theta), HALF, HALF)
+        assert (vx - v[0]) * nx + (vy - v[1]) * ny <= 0.0
