@@ -129,7 +129,8 @@ def time_estimator(case: str, game: Game, config: EstimatorConfig, clock_ns: Cal
         Per stage (and ``total``), without and with a corrected collision: the frames, and
         p50, p99 and ``max_ms`` of one set of times, each frame's fastest of the runs (a
         stall of the machine hits one run, a frame that is slow by itself all of them), and
-        the p99 of the contacts.
+        the p99 of the contacts (robots' and the ball's), and how many of the frames had
+        a ball-robot contact.
     """
     config = dataclasses.replace(config, field=dataclasses.replace(
         config.field, length=game.field.length, width=game.field.width,
@@ -147,6 +148,7 @@ def time_estimator(case: str, game: Game, config: EstimatorConfig, clock_ns: Cal
         # the garbage collector inside timed frames (docs/notes/estimator.md, "Speed").
         run = np.zeros((n, len(STAGES) + 1), dtype=np.int64)
         collided, contacts = np.zeros(n, dtype=bool), np.zeros(n, dtype=np.int64)
+        ball_touched = np.zeros(n, dtype=bool)
         gc.collect()
         for k, (g, control) in enumerate(zip(game.frames, controls, strict=True)):
             result = estimator.process(g.frame, control, clock_ns)
@@ -156,6 +158,7 @@ def time_estimator(case: str, game: Game, config: EstimatorConfig, clock_ns: Cal
             collided[k] = bool(result.corrected.own_collided.any()
                                or result.corrected.opponents_collided.any())
             contacts[k] = result.world.contacts
+            ball_touched[k] = bool(estimator.ball_contacts)
         timings.append(run / 1e6)
     fast = np.minimum.reduce(timings)  # every figure of a row from these same times
     rows = []
@@ -172,5 +175,6 @@ def time_estimator(case: str, game: Game, config: EstimatorConfig, clock_ns: Cal
                 "p99_ms": round(float(np.percentile(column, 99)), 4),
                 "max_ms": round(float(column.max()), 4),
                 "contacts_p99": round(float(np.percentile(contacts[mask], 99)), 1),
+                "ball_contact_frames": int((ball_touched & mask).sum()),
             })
     return rows

@@ -1,8 +1,11 @@
 """A game-like run of the simulated field, for the benchmark: robots at work, not in a script.
 
-Both teams' robots drive to random points, meeting now and then on the way; for half a
-second every 8 s they all rush the ball, piling up around it. The frames and the own robots'
-wheel commands are kept, as the estimator would receive them.
+Both teams' robots drive to random points, meeting now and then on the way, but each team's
+robot nearest the ball drives at it, each team for 2 s of every 4 and both at once in
+between for ``BOTH_CHASE`` s, so that the ball is pushed, bounced, squeezed between two and
+hidden beside them (the camera loses it within ``BALL_HIDDEN_WITHIN`` of a robot), as in a
+game; for half a second every 8 s they all rush the ball, piling up around it. The frames
+and the own robots' wheel commands are kept, as the estimator would receive them.
 """
 
 from __future__ import annotations
@@ -19,6 +22,12 @@ from mi20.sim.camera import Camera, CameraConfig
 from mi20.sim.physics import SimField, Team
 from mi20.team.control import DriveController, Wheels
 from mi20.world import VisionFrame
+
+#: The camera loses the ball within this distance of a robot's centre (m: the middle of the
+#: ball suite's 6-8 cm).
+BALL_HIDDEN_WITHIN = 0.07
+#: How long both teams' chasers go for the ball together when the turn passes (s).
+BOTH_CHASE = 0.5
 
 
 @dataclass(frozen=True, slots=True)
@@ -81,7 +90,7 @@ def record_game(per_team: int, field_: Field, n_frames: int,
 
     own = kick_off(per_team, field_, -1.0)
     sim = SimField(field_, own, kick_off(per_team, field_, 1.0), ball=(0.0, 0.0))
-    camera = Camera(CameraConfig(rate=rate), rng)
+    camera = Camera(CameraConfig(rate=rate, ball_hidden_within=BALL_HIDDEN_WITHIN), rng)
     controller = DriveController(wheel_base=sim.config.robot.wheel_base)
     targets = {(team, rid): spot() for team in Team for rid in range(1, per_team + 1)}
     wheels = {rid: Wheels.stop() for rid in own}
@@ -93,11 +102,18 @@ def record_game(per_team: int, field_: Field, n_frames: int,
             tick()
         rushing = (sim.time % 8.0) > 7.5
         ball = sim.ball()
-        for truth in sim.robots():
+        robots = sim.robots()
+        chasers = {team: min((r for r in robots if r.team is team), key=lambda r: math.dist(
+            (r.pose.x, r.pose.y), (ball.x, ball.y))).id for team in Team}
+        for truth in robots:
             key = (truth.team, truth.id)
             if math.dist((truth.pose.x, truth.pose.y), targets[key]) < 0.05:
                 targets[key] = spot()
-            goal = (ball.x, ball.y) if rushing else targets[key]
+            phase = sim.time % 4.0
+            turn = Team.OWN if phase < 2.0 else Team.OPPONENT
+            chasing = rushing or (truth.id == chasers[truth.team] and (
+                truth.team is turn or phase % 2.0 > 2.0 - BOTH_CHASE))
+            goal = (ball.x, ball.y) if chasing else targets[key]
             command = controller.towards(truth.pose, *goal, 1.5)
             sim.command(truth.team, truth.id, command.left, command.right)
             if truth.team is Team.OWN:

@@ -138,7 +138,7 @@ def bench_table(rows: list[dict]) -> Table:
                           "not; reference: filterpy's EKF and the event-ordered solver on "
                           "the same frames")
     for column in ("case", "collisions", "stage", "frames", "p50", "p99", "worst",
-                   "contacts p99"):
+                   "contacts p99", "ball contact frames"):
         table.add_column(column, justify="right" if column not in ("case", "stage") else "left")
     for rate in RATES:
         table.add_column(f"p99 of {rate:g}/s", justify="right")
@@ -146,7 +146,8 @@ def bench_table(rows: list[dict]) -> Table:
         shares = [f"{100 * row['p99_ms'] / (1000 / rate):.0f} %" for rate in RATES]
         table.add_row(row["case"], "yes" if row["collisions"] else "no", row["stage"],
                       str(row["frames"]), f"{row['p50_ms']:.3f}", f"{row['p99_ms']:.3f}",
-                      f"{row['max_ms']:.3f}", f"{row['contacts_p99']:g}", *shares,
+                      f"{row['max_ms']:.3f}", f"{row['contacts_p99']:g}",
+                      str(row["ball_contact_frames"]), *shares,
                       end_section=row["stage"] == "total")
     return table
 

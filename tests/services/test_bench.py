@@ -22,16 +22,20 @@ def test_bench_writes_a_row_per_case_class_and_stage(tmp_path, capsys):
     cases = {"5v5", "11v11", "5v5-reference", "11v11-reference"}
     for row in rows:
         assert set(row) == {"case", "collisions", "stage", "frames", "p50_ms", "p99_ms",
-                            "max_ms", "contacts_p99"}
+                            "max_ms", "contacts_p99", "ball_contact_frames"}
         assert row["case"] in cases
         assert row["collisions"] in {True, False}
         assert row["stage"] in stages
         assert 0 < row["p50_ms"] <= row["p99_ms"] <= row["max_ms"]
         assert (row["contacts_p99"] > 0) == row["collisions"] or not row["collisions"]
+        assert 0 <= row["ball_contact_frames"] <= row["frames"]
     for case in cases:
         mine = [r for r in rows if r["case"] == case]
         assert {r["stage"] for r in mine} == stages
         assert sum(r["frames"] for r in mine if r["stage"] == "total") == 150
+    # the ball is in play: robots touch it in the recorded games
+    assert sum(r["ball_contact_frames"] for r in rows
+               if r["case"] == "5v5" and r["stage"] == "total") > 0
     # the reference runs the same frames: it corrects collisions in the same frames
     for case in ("5v5", "11v11"):
         ours = {r["collisions"]: r["frames"] for r in rows
@@ -121,7 +125,7 @@ def test_the_first_frames_go_through_untimed_before_a_single_timed_run(monkeypat
     from mi20.field import Field
     from mi20.sim.game import record_game
 
-    game = record_game(2, Field.named("5x5"), 120)
+    game = record_game(2, Field.named("5x5"), 200)  # its first collision at frame 189
     calls = []
     process = bench.Estimator.process
 
