@@ -48,8 +48,9 @@ def hide(ball: np.ndarray, covariance: np.ndarray, robots: np.ndarray, reach: fl
     The robot is the one whose centre lies nearest the ball if the ball lies within its
     reach (the ball is left as it is); else the one whose reach is nearest under the ball's
     position covariance, if that squared Mahalanobis distance is within ``gate``: the ball
-    is set on the edge of its reach, on the line from its centre, moving as that robot's
-    body moves there (the robot's velocity and its turn about its centre). With ``box``
+    is set on the edge of its reach, on the line from its centre, at the robot's velocity
+    (its turn left out: the filter's turn rate of a still robot jitters by 1-2 rad/s with
+    noisy headings, and would push a resting ball round it). With ``box``
     (half length, half width, margin) a robot's reach along that line is at most the
     distance at which the ball touches its box plus the margin.
 
@@ -98,9 +99,8 @@ def hide(ball: np.ndarray, covariance: np.ndarray, robots: np.ndarray, reach: fl
     best = int(np.argmin(distances))
     if not distances[best] <= gate:
         return None
-    x, y, _, vx, vy, omega = robots[best].tolist()
+    x, y, _, vx, vy, _ = robots[best].tolist()
+    scale = reaches[best] / gaps[best]
     dx, dy = offsets[best].tolist()
-    scale = reaches[best] / math.hypot(dx, dy)
-    dx, dy = dx * scale, dy * scale
-    ball[:] = (x + dx, y + dy, vx - omega * dy, vy + omega * dx)
+    ball[:] = (x + dx * scale, y + dy * scale, vx, vy)
     return Shadow(best, True)

@@ -51,12 +51,20 @@ def test_a_ball_within_a_robots_reach_is_left_where_it_is():
 def test_a_ball_out_of_reach_is_set_on_its_edge_moving_with_the_robot():
     # robot at the origin driving at 1 m/s along x and turning at 2 rad/s; the ball 0.2 m
     # ahead, uncertain by 0.1 m: 0.11 m short of the reach is (0.11 / 0.1)^2 = 1.21 < gate
-    ball = np.array([0.2, 0.0, 3.0, 0.0])
-    shadow = hide(ball, np.diag([0.01, 0.01, 1.0, 1.0]), _robots((0, 0, 0, 1.0, 0, 2.0)),
+    ball = np.array([0.2, 0.0, 3.0, 0.5])
+    shadow = hide(ball, np.diag([0.01, 0.01, 1.0, 1.0]), _robots((0, 0, 0, 1.0, 0.7, 2.0)),
                   0.09, GATE)
     assert shadow == Shadow(0, True)
-    # on the edge, at the robot's velocity plus its turn about its centre: 2 x 0.09 across
-    assert ball.tolist() == pytest.approx([0.09, 0.0, 1.0, 0.18])
+    # on the edge, at the robot's velocity, its turn left out (not 0.7 + 2 x 0.09)
+    assert ball.tolist() == pytest.approx([0.09, 0.0, 1.0, 0.7])
+
+
+def test_a_ball_held_off_a_diagonal_lies_on_the_line_from_the_centre():
+    # the ball at (0.1, 0.1), 0.141 m out: set at 0.09 along (1, 1) / sqrt 2
+    ball = np.array([0.1, 0.1, 1.0, -1.0])
+    hide(ball, np.eye(4) * 0.01, _robots((0, 0, 0, 0.5, 0, 0)), 0.09, GATE)
+    r = 0.09 / math.sqrt(2.0)
+    assert ball.tolist() == pytest.approx([r, r, 0.5, 0.0])
 
 
 def test_with_the_box_the_reach_is_touching_plus_the_margin():
