@@ -213,7 +213,6 @@ class Estimator:
         lines = self._wall_lines
         self._lines = (lines.start, lines.inward, lines.direction, lines.length)
         self._ball_walls = ball_contact.wall_rows(self._lines)
-        self._shadow_box = (box.half_length, box.half_width, ball.radius, ball.occlusion_margin)
         trust, gating = config.trust, config.gating
         self._trust_rates = (trust.lose_rate, trust.regain_rate)
         self._trust_bounds = (trust.floor, trust.ceiling)
@@ -588,8 +587,10 @@ class Estimator:
         active = self.own.active
         robots = np.concatenate((self.own_bank.x[active], self.opponent_bank.x))
         ball = bank.x[0].copy()
-        shadow = ball_shadow.hide(ball, bank.P[0], robots, self.config.ball.occlusion_distance,
-                                  self._ball_gate, self._shadow_box)
+        box, model = self.config.robot.box, self.config.ball
+        shadow = ball_shadow.hide(ball, bank.P[0], robots, model.occlusion_distance,
+                                  self._ball_gate, (box.half_length, box.half_width,
+                                                    model.radius, model.occlusion_margin))
         if shadow is None:
             return None
         if shadow.moved:
