@@ -10,7 +10,9 @@
 # The status container shows the live field table; attach to it (its logs are a terminal's):
 #   docker compose -f docker/compose.yaml attach status
 # Every module logs a line of its activity every 5 s: docker compose logs rf shows the radio.
-# The field view is published on this host's loopback only: http://127.0.0.1:8020/
+# The field view is published on this host's loopback only: http://127.0.0.1:8020/; as it
+# listens on all of the container's addresses, only a page with its token steers: docker
+# compose logs ui shows the address with the token made at start (or set MI20_UI_TOKEN).
 x-module: &module
   image: mi20
   restart: unless-stopped

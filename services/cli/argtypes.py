@@ -75,7 +75,9 @@ def add_ui_option(parser: argparse.ArgumentParser, what: str) -> None:
                         metavar="[HOST:]PORT",
                         help=f"serve the field view of {what} in a browser at "
                              "http://HOST:PORT/ (default: the system file's [ui], "
-                             "127.0.0.1:8020; port 0: any free one, printed)")
+                             "127.0.0.1:8020; port 0: any free one, printed; beyond "
+                             "loopback the page steers only with the token printed in its "
+                             "address, or set by [ui] token or MI20_UI_TOKEN)")
 
 
 def ui_address(option: tuple[str, int] | None, system) -> tuple[str, int] | None:
@@ -85,6 +87,21 @@ def ui_address(option: tuple[str, int] | None, system) -> tuple[str, int] | None
         return None
     host, port = option
     return host or system.ui.host, system.ui.port if port < 0 else port
+
+
+def ui_token_ok(command: str, console) -> bool:
+    """Whether ``MI20_UI_TOKEN``, where set, is a token one may give the field view; if not,
+    False after one line naming it (never the value)."""
+    from mi20.checks import InvalidSetting
+    from mi20.services.web.access import env_token
+
+    try:
+        env_token()
+    except InvalidSetting as exc:
+        console.print(f"mi20 {command}: {exc.key}: {exc.message}", markup=False,
+                      soft_wrap=True)
+        return False
+    return True
 
 
 def links_known(command: str, path, system, keys: tuple[str, ...], console) -> bool:

@@ -54,6 +54,8 @@ def run(args: argparse.Namespace, _config: EstimatorConfig) -> int:
     system, estimator = loaded
     busy = busy_addresses(system)
     ui = argtypes.ui_address(args.ui, system)
+    if ui is not None and not argtypes.ui_token_ok("launch", console):
+        return 2
     if ui is not None and ui[1] and in_use(*ui):
         busy.append((f"{ui[0]}:{ui[1]}", "the field view"))
     if busy:

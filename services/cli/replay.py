@@ -46,7 +46,9 @@ def add_parser(commands: argparse._SubParsersAction, common: argparse.ArgumentPa
                    metavar="[HOST:]PORT",
                    help="then show the replayed game in a browser at http://HOST:PORT/, "
                         "with play, pause and a time slider, until Ctrl-C (127.0.0.1:8020; "
-                        "port 0: any free one, printed)")
+                        "port 0: any free one, printed; beyond loopback only a page with "
+                        "the token printed in its address, or MI20_UI_TOKEN's, plays and "
+                        "seeks)")
     p.set_defaults(handler=run, config_kind="system")
 
 
@@ -66,6 +68,8 @@ def run(args: argparse.Namespace, _config: EstimatorConfig) -> int:
         console.print(f"mi20 replay: {args.ui[0] or '127.0.0.1'}:{args.ui[1]} (the field "
                       "view) is in use: is another mi20 running on this PC?", markup=False,
                       soft_wrap=True)
+        return 2
+    if args.ui is not None and not argtypes.ui_token_ok("replay", console):
         return 2
     pace = _pacer() if args.speed == "1" else None
     signals.forget()  # before the handler: a SIGTERM from here on is noted
@@ -96,16 +100,18 @@ def run(args: argparse.Namespace, _config: EstimatorConfig) -> int:
 async def _show(result: ReplayResult, config: EstimatorConfig, host: str, port: int,
                 console: Console) -> None:
     """Serve the replayed world states (with the truth of their frames) until Ctrl-C."""
+    from mi20.services.web.access import Access
     from mi20.services.web.feeds import LogFeed
     from mi20.services.web.server import FieldViewServer
 
     stop = asyncio.Event()
     stop_on_signals(stop)
     frames = [(world, result.truth.get(world.frame_number)) for world in result.replayed]
-    server = FieldViewServer(LogFeed(frames, config=config), config, host, port)
+    server = FieldViewServer(LogFeed(frames, config=config), config, host, port,
+                             access=Access.configured(host))
     await server.start()
     try:
-        console.print(f"mi20 replay: the field view is at {server.url}: {len(frames)} "
+        console.print(f"mi20 replay: the field view is at {server.announced}: {len(frames)} "
                       "frames to play, pause and seek (Ctrl-C to stop)", markup=False,
                       soft_wrap=True)
         await stop.wait()

@@ -68,6 +68,8 @@ def run(args: argparse.Namespace, _config: EstimatorConfig) -> int:
         return 2
     system, estimator = loaded
     ui = argtypes.ui_address(args.ui, system)
+    if ui is not None and not argtypes.ui_token_ok("run", console):
+        return 2
     if ui is not None and ui[1] and in_use(*ui):  # before anything else is said or started
         console.print(f"mi20 run: {ui[0]}:{ui[1]} (the field view) is in use: is another "
                       "mi20 running on this PC? Give --ui another port (0: any free one)",

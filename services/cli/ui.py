@@ -28,14 +28,19 @@ def add_parser(commands: argparse._SubParsersAction, common: argparse.ArgumentPa
             "its pose, or re-identify all by the start rule: the requests go to the "
             "estimator's control link. Listens on the system file's [ui] address "
             "(127.0.0.1:8020) unless --listen says otherwise; runs until Ctrl-C, then exits 0, "
-            "or 1 if no world state ever came."
+            "or 1 if no world state ever came. Bound beyond loopback (a LAN address, "
+            "0.0.0.0), only a page with the token steers: one is made at start and printed "
+            "once in the page's address (http://HOST:PORT/?token=...), unless [ui] token or "
+            "the MI20_UI_TOKEN environment variable sets it; a page without it sees the field, "
+            "read-only ([ui] require_token = true asks for it on loopback too)."
         ),
     )
     p.add_argument("--config", type=Path, default=Path("configs/system.toml"),
                    help="system TOML file of the running system (configs/system.toml)")
     p.add_argument("--listen", type=argtypes.listen_address, metavar="[HOST:]PORT",
                    help="where the page is served (default: the system file's [ui]; port "
-                        "0: any free one, printed)")
+                        "0: any free one, printed; beyond loopback the page steers only "
+                        "with the token printed in its address)")
     p.set_defaults(handler=run, config_kind="system")
 
 
@@ -49,6 +54,8 @@ def run(args: argparse.Namespace, _config: EstimatorConfig) -> int:
                                 ("world", "truth", "wheels", "control"), console):
         return 2
     host, port = argtypes.ui_address(args.listen or ("", -1), system)
+    if not argtypes.ui_token_ok("ui", console):
+        return 2
     try:
         return asyncio.run(_serve(system, estimator, host, port, console))
     except ViewAddressError as exc:
@@ -62,7 +69,7 @@ async def _serve(system, estimator, host: str, port: int, console: Console) -> i
     stop = asyncio.Event()
     stop_on_signals(stop)
     async with field_view(system, estimator, host, port) as server:
-        console.print(f"mi20 ui: the field view is at {server.url} (world states from "
+        console.print(f"mi20 ui: the field view is at {server.announced} (world states from "
                       f"{system.links.world}; Ctrl-C to stop)", markup=False, soft_wrap=True)
         await stop.wait()
         frames = server.feed.watch.frames

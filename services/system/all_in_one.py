@@ -148,7 +148,7 @@ async def run_all_in_one(config: EstimatorConfig, duration: float,
                 system, config, *ui, context=context, stages=lambda: state.stages,
                 watch=state.watch))
             if announce is not None:
-                announce(view.url)
+                announce(view.announced)
         camera = sim.ssl_vision or sim.firasim_camera
         if camera is not None:  # to the port the vision receiver joined on (0: any)
             camera.sender.retarget(state.vision.receiver.port)

@@ -27,6 +27,7 @@ from mi20.runtime.start import RULES, overlapping
 from mi20.services.multicast import is_ipv4, is_local_interface, is_multicast
 from mi20.services.nodes.radio_port import port_url_problem
 from mi20.services.security import is_loopback, missing_keys
+from mi20.services.web.access import token_problem
 from mi20.team.decision import DecisionConfig
 
 MODULES = ("sim", "vision", "estimator", "decision", "rf")
@@ -219,14 +220,21 @@ class TrackerConfig:
 class UiConfig:
     """Where the field view (``mi20 ui``, ``--ui``) serves its page: ``host`` (127.0.0.1:
     this PC only; an address of a LAN interface, or 0.0.0.0, to show it to the team) and
-    ``port`` (0: any free one, printed at start)."""
+    ``port`` (0: any free one, printed at start). Bound beyond loopback, only a page with
+    the token steers (others see the field, read-only): ``token`` ('' to make one at start,
+    printed once in the page's URL; ``MI20_UI_TOKEN`` overrides it); ``require_token``
+    asks for it on loopback too (``mi20.services.web.access``)."""
 
     host: str = "127.0.0.1"
     port: int = 8020
+    token: str = ""
+    require_token: bool = False
 
     def __post_init__(self) -> None:
         require(0 <= self.port <= 65535, "port", "must be a TCP port (0 to 65535)")
         require(bool(self.host.strip()), "host", "must name an address to listen on")
+        problem = token_problem(self.token) if self.token else None
+        require(problem is None, "token", problem or "")
 
 
 @dataclass(frozen=True, slots=True)

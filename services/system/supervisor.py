@@ -137,7 +137,7 @@ async def launch(config_path: Path, system: SystemConfig, duration: float,
                     stop.set()
                 else:
                     if announce is not None:
-                        announce(server.url)
+                        announce(server.announced)
             seconds, failed = await observe(system, watch, stop, duration, left, show, died)
     interrupted = stop.is_set()
     codes = await _stop(processes)

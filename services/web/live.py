@@ -14,6 +14,7 @@ from mi20.services.latency import StageLatency
 from mi20.services.security import OBSERVER, secure_links
 from mi20.services.system.config import SystemConfig
 from mi20.services.system.observer import Watch
+from mi20.services.web.access import Access
 from mi20.services.web.feeds import LiveFeed
 from mi20.services.web.server import FieldViewServer
 
@@ -24,10 +25,12 @@ async def field_view(system: SystemConfig, estimator: EstimatorConfig, host: str
                      stages: Callable[[], dict[str, StageLatency]] | None = None,
                      watch: Watch | None = None) -> AsyncIterator[FieldViewServer]:
     """The field view of ``system`` (its links as they are bound) served on
-    ``host``:``port`` while the block runs; ``context``: the process's own (in-process
+    ``host``:``port`` while the block runs, asking for a token as ``[ui]`` and
+    ``MI20_UI_TOKEN`` say (``Access.configured``); ``context``: the process's own (in-process
     links), else one of its own, secured as the system says; ``watch``: the counts of the
     process's summary, which the page then shows (``LiveFeed``). ViewAddressError if the
     address cannot be listened on."""
+    access = Access.configured(host, system.ui.token, system.ui.require_token)
     own = context is None
     context = context or zmq.asyncio.Context()
     authenticator = (secure_links(context, system.security.keys, OBSERVER,
@@ -37,7 +40,8 @@ async def field_view(system: SystemConfig, estimator: EstimatorConfig, host: str
                     links.control or None, stages, watch, estimator)
     if watch is None:  # its own counts: the score too, on this field
         feed.watch.plays_on(estimator.field.build(), estimator.ball.radius)
-    server = FieldViewServer(feed, estimator, host, port, control=bool(links.control))
+    server = FieldViewServer(feed, estimator, host, port, control=bool(links.control),
+                             access=access)
     try:
         await server.start()
         yield server

@@ -1,7 +1,8 @@
 """The field view's web server (aiohttp): the page and its script, and one WebSocket per
 page that is sent the field once, then the latest frame at up to 60 a second, and that
 carries the page's requests to the feed. A bad request is answered, counted and logged; it
-never closes the page's socket."""
+never closes the page's socket. Where the view has a token (``access``), a page steers only
+with it (``?token=`` once, then a cookie); without, it is read-only."""
 
 from __future__ import annotations
 
@@ -18,6 +19,7 @@ from aiohttp import WSMsgType, web
 
 from mi20.estimator.settings import EstimatorConfig
 from mi20.log_rate import worth_logging
+from mi20.services.web.access import Access, Grant
 from mi20.services.web.address import ViewAddressError
 from mi20.services.web.commands import MAX_REQUEST, BadCommand, parse
 from mi20.services.web.feeds import LiveFeed, LogFeed, answer
@@ -52,6 +54,33 @@ def foreign(request: web.Request, listening: str) -> str | None:
     return None
 
 
+#: Why a page without the token may not steer: shown on its banner and in each refusal.
+READ_ONLY = {
+    Grant.NONE: "read-only: this page was opened without the field view's token (open the "
+                "address with ?token= that mi20 printed at start)",
+    Grant.WRONG: "read-only: this browser's token is not this field view's (was it "
+                 "restarted?): open the address with ?token= that mi20 printed at start",
+}
+WRONG_TOKEN_PAGE = """<!doctype html><meta charset="utf-8"><title>mi20: wrong token</title>
+<p>mi20 field view: the token in this address is wrong. Open the address with
+<code>?token=</code> that mi20 printed at start, or <a href="/">the field without a token,
+read-only</a>.</p>
+"""
+
+
+def presented(request: web.Request, cookie: str) -> tuple[str | None, str]:
+    """The token a request gives and how: ``?token=``, an ``Authorization: token T`` (or
+    ``Bearer T``) header, or the page's cookie; (None, "") for none."""
+    if "token" in request.query:
+        return request.query["token"], "address"
+    scheme, _, value = request.headers.get("Authorization", "").partition(" ")
+    if scheme.lower() in ("token", "bearer") and value.strip():
+        return value.strip(), "header"
+    if cookie in request.cookies:
+        return request.cookies[cookie], "cookie"
+    return None, ""
+
+
 def _literal(name: str) -> bool:
     try:
         ipaddress.ip_address(name)
@@ -61,16 +90,20 @@ def _literal(name: str) -> bool:
 
 
 class FieldViewServer:
-    """Serves the page for ``feed`` on ``host``:``port`` (0: any free port)."""
+    """Serves the page for ``feed`` on ``host``:``port`` (0: any free port); ``access``:
+    the token a page needs to steer (default: none, anyone steers)."""
 
     def __init__(self, feed: LiveFeed | LogFeed, config: EstimatorConfig,
-                 host: str = "127.0.0.1", port: int = 8020, control: bool = True) -> None:
+                 host: str = "127.0.0.1", port: int = 8020, control: bool = True,
+                 access: Access | None = None) -> None:
         self.feed = feed
         self.host, self.port = host, port
+        self.access = access or Access()
         self.field = field_message(config, feed.mode, control and feed.mode == "live",
                                    len(getattr(feed, "frames", ())))
         self.pages = 0  # pages connected now
         self.refused = 0  # requests that were not commands, and sockets refused
+        self.wrong_tokens = 0  # pages and sockets that gave a wrong token
         self.failed = 0  # frames that could not be built
         self.runner: web.AppRunner | None = None
         self._feeding: asyncio.Task | None = None
@@ -107,8 +140,20 @@ class FieldViewServer:
 
     @property
     def url(self) -> str:
+        """The page's address (never with the token)."""
         host = f"[{self.host}]" if ":" in self.host else self.host
         return f"http://{host}:{self.port}/"
+
+    @property
+    def announced(self) -> str:
+        """The address for the one start line: with the token, where it was made at start."""
+        return self.access.announced(self.url)
+
+    @property
+    def cookie(self) -> str:
+        """The cookie that holds a page's token (by port: cookies are not kept apart by
+        port, and two views may share a host)."""
+        return f"mi20-token-{self.port}"
 
     async def close(self) -> None:
         """Show every page the feed's last frame (a summary's counts, beside one), then
@@ -139,8 +184,39 @@ class FieldViewServer:
                 self._shown.get(ws) == self.feed.version for ws in self._sockets
                 if not ws.closed and ws in self._shown))
 
-    async def _index(self, _request: web.Request) -> web.FileResponse:
-        return web.FileResponse(STATIC / "index.html")
+    async def _index(self, request: web.Request) -> web.StreamResponse:
+        """The page; given ``?token=``, the right one is kept in a cookie and the page
+        reloaded without it (out of the address bar, the history and a shared screen), a
+        wrong one refused (403) with what to do."""
+        if "token" not in request.query or self.access.open:
+            return web.FileResponse(STATIC / "index.html")
+        grant = self.access.check(request.query["token"])
+        if grant is Grant.NONE:  # an empty ?token=
+            return web.FileResponse(STATIC / "index.html")
+        if grant is Grant.WRONG:
+            self._wrong_token("a page's address")
+            return web.Response(status=403, text=WRONG_TOKEN_PAGE, content_type="text/html")
+        page = web.HTTPSeeOther("/")
+        page.set_cookie(self.cookie, self.access.token, path="/", httponly=True,
+                        samesite="Strict")
+        raise page
+
+    def _wrong_token(self, where: str) -> None:
+        self.wrong_tokens += 1
+        if worth_logging(self.wrong_tokens):  # (never the token itself)
+            log.warning("field view: a wrong token refused in %s (%d so far)", where,
+                        self.wrong_tokens)
+
+    def _grant(self, request: web.Request) -> Grant | None:
+        """What a socket's request may do (None: refuse it, a wrong token given outright;
+        a wrong cookie, left from an earlier start, gives a read-only page that says so)."""
+        given, how = presented(request, self.cookie)
+        grant = self.access.check(given)
+        if grant is Grant.WRONG:
+            self._wrong_token(f"a WebSocket's {how}")
+            if how != "cookie":
+                return None
+        return grant
 
     async def _socket(self, request: web.Request) -> web.StreamResponse:
         refusal = foreign(request, self.host)
@@ -148,17 +224,25 @@ class FieldViewServer:
             self.refused += 1
             log.warning("field view: a WebSocket refused: %s", refusal)
             raise web.HTTPForbidden(text=f"mi20 field view: {refusal}\n")
+        grant = self._grant(request)
+        if grant is None:
+            self.refused += 1
+            raise web.HTTPForbidden(text="mi20 field view: wrong token: give the one mi20 "
+                                         "printed at start\n")
+        read_only = READ_ONLY.get(grant)
         ws = web.WebSocketResponse(heartbeat=5.0, max_msg_size=MAX_REQUEST)
         await ws.prepare(request)
         self._sockets.add(ws)
         self.pages += 1
         pushing: asyncio.Task | None = None
         try:
-            await ws.send_str(json.dumps(self.field))
+            await ws.send_str(json.dumps({**self.field, "read_only": read_only,
+                                          "control": self.field["control"] and not read_only}))
             pushing = asyncio.create_task(self._push(ws))
             async for message in ws:
                 if message.type == WSMsgType.TEXT:
-                    await ws.send_str(json.dumps(await self._answer(message.data)))
+                    await ws.send_str(json.dumps(self._refuse(read_only) if read_only
+                                                 else await self._answer(message.data)))
                 elif message.type == WSMsgType.BINARY:
                     await ws.send_str(json.dumps(self._refuse("a binary message: the page "
                                                               "sends JSON text")))

@@ -23,6 +23,7 @@ const view = {
   drag: null,       // {id, theta, from: [px, py], at: [x, y] | null}
   scale: 1, ox: 0, oy: 0,
   socket: null,
+  readOnly: null,   // why this page may not steer (no token), or null
 };
 window.mi20 = view;
 
@@ -369,6 +370,11 @@ function connect() {
       layout();
       $("mode").textContent = message.mode === "log" ? "replay" : "live";
       $("control").hidden = !message.control;
+      // without the view's token: the field, but no steering (the server refuses it too)
+      view.readOnly = message.read_only || null;
+      $("read-only").textContent = view.readOnly || "";
+      $("read-only").hidden = !view.readOnly;
+      $("play").disabled = $("slider").disabled = Boolean(view.readOnly);
       $("playback").hidden = message.mode !== "log";
       $("slider").max = Math.max(0, message.frames - 1);
       draw();
