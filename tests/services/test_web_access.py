@@ -198,3 +198,19 @@ def test_on_loopback_with_no_token_every_page_steers_as_before():
         finally:
             await server.close()
     asyncio.run(scenario())
+
+
+@pytest.mark.parametrize("command", [["run", "--ui", "127.0.0.1:0", "--duration", "1"],
+                                     ["replay", "LOG", "--ui", "127.0.0.1:0"]])
+def test_a_bad_token_in_the_environment_stops_a_command_before_it_starts(command, monkeypatch,
+                                                                        capsys, tmp_path):
+    from mi20.services.cli import main
+
+    log = tmp_path / "empty.log"  # readable: the token is checked before the replay
+    log.write_bytes(b"")
+    command = [str(log) if word == "LOG" else word for word in command]
+    monkeypatch.setenv(TOKEN_ENV, "hunter2")
+    assert main(command) == 2
+    out = capsys.readouterr().out
+    assert f"mi20 {command[0]}: MI20_UI_TOKEN (environment): must be at least 16" in out
+    assert "hunter2" not in out and "Summary" not in out
