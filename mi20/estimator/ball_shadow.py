@@ -5,8 +5,9 @@ an unseen ball lies within reach of one. Its prediction that leaves every robot'
 bounce modelled harder than the real one, a push modelled as a bounce) is set back on the
 edge of the nearest robot's reach, moving with that robot, as CMDragons carry a hidden ball
 with the robot that occludes it; unless no such robot is plausible under the ball's own
-covariance (a ball missed in open play, far from any robot, rolls on as predicted).
-``docs/notes/ball.md``, "The hidden ball".
+covariance (a ball missed in open play, far from any robot, rolls on as predicted). And a
+ball first seen coming out of a robot's shadow, that robot driving it, moves with it
+(``emerging``). ``docs/notes/ball.md``, "The hidden ball" and "A ball first seen at a robot".
 """
 
 from __future__ import annotations
@@ -15,6 +16,8 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
+
+from mi20.collision.ball_contact import box_distance
 
 
 @dataclass(frozen=True, slots=True)
@@ -104,3 +107,35 @@ def hide(ball: np.ndarray, covariance: np.ndarray, robots: np.ndarray, reach: fl
     dx, dy = offsets[best].tolist()
     ball[:] = (x + dx * scale, y + dy * scale, vx, vy)
     return Shadow(best, True)
+
+
+def emerging(x: float, y: float, robots: np.ndarray, reach: float,
+             box: tuple[float, float]) -> tuple[float, float]:
+    """The velocity (m/s) of a ball first seen at (x, y), a detection that starts its filter
+    afresh: a ball that appears where a robot may have hidden it (within ``reach`` of the
+    nearest robot's centre) while that robot drives towards it (its velocity along the
+    normal from its box to the ball positive) was carried by it, and moves as the robot
+    does (its centre's velocity: the body that pushed it, not the surface point the ball
+    slides off); any other ball starts still (``docs/notes/ball.md``, "A ball first seen
+    at a robot").
+
+    Parameters
+    ----------
+    x, y : float
+        The detection (m).
+    robots : ndarray (n, 6)
+        The robots' states (x, y, theta, vx, vy, omega).
+    reach : float
+        How far from a robot's centre a ball may be hidden (m, ``[ball] occlusion_distance``).
+    box : (float, float)
+        The robots' half length and half width (m).
+    """
+    if not len(robots):
+        return 0.0, 0.0
+    gaps = np.hypot(robots[:, 0] - x, robots[:, 1] - y)
+    k = int(np.argmin(gaps))
+    if not gaps[k] <= reach:
+        return 0.0, 0.0
+    rx, ry, theta, vx, vy, _ = robots[k].tolist()
+    _, nx, ny, _, _ = box_distance(x, y, (rx, ry, theta), *box)
+    return (vx, vy) if vx * nx + vy * ny > 0.0 else (0.0, 0.0)
