@@ -224,7 +224,8 @@ class SimField:
             self._add_robot(Team.OPPONENT, robot_id, pose)
         self._order = sorted(self._robots.items())  # own robots first, by id
         self._by_shape = {robot.shape: key for key, robot in self._robots.items()}
-        self._ball_touched: set[tuple[Team, int]] = set()
+        # per robot touching the ball since the last call: its fastest approach (m/s)
+        self._ball_touched: dict[tuple[Team, int], float] = {}
         self._ball = self._add_ball(*ball) if ball is not None else None
 
     # -- building -----------------------------------------------------------------------
@@ -283,11 +284,18 @@ class SimField:
 
     def _ball_on_robot(self, arbiter: pymunk.Arbiter, space: pymunk.Space, data: object) -> None:
         """Each physics step the ball touches a robot: the robot noted (the contacts' truth,
-        ``ball_contacts``), and the pair's bounce and friction set if the ball has them."""
+        ``ball_contacts``) with its speed towards the ball's centre before this step's
+        impulses (``ball_approaches``), and the pair's bounce and friction set if the ball
+        has them."""
         a, b = arbiter.shapes
-        key = self._by_shape.get(b if a.collision_type == _BALL else a)
+        robot_shape, ball_shape = (b, a) if a.collision_type == _BALL else (a, b)
+        key = self._by_shape.get(robot_shape)
         if key is not None:
-            self._ball_touched.add(key)
+            body, ball = robot_shape.body, ball_shape.body
+            dx, dy = ball.position.x - body.position.x, ball.position.y - body.position.y
+            norm = math.hypot(dx, dy) or 1.0
+            approach = (body.velocity.x * dx + body.velocity.y * dy) / norm
+            self._ball_touched[key] = max(approach, self._ball_touched.get(key, -math.inf))
         cfg = self.config.ball
         if cfg.robot_restitution is not None:
             arbiter.restitution = cfg.robot_restitution
@@ -407,7 +415,14 @@ class SimField:
     def ball_contacts(self) -> set[tuple[Team, int]]:
         """The robots that touched the ball in any physics step since the last call (from
         pymunk's collisions, so a bounce shorter than a frame is not missed)."""
-        touched, self._ball_touched = self._ball_touched, set()
+        return set(self.ball_approaches())
+
+    def ball_approaches(self) -> dict[tuple[Team, int], float]:
+        """``ball_contacts`` with, per robot, its fastest speed towards the ball's centre
+        (m/s; its centre's velocity along the line to the ball's) in the steps it touched
+        it, each read before that step's impulses: a robot driving into the ball is counted
+        at the speed it met it, not the one the collision left it with."""
+        touched, self._ball_touched = self._ball_touched, {}
         return touched
 
     def contacts(self) -> set[tuple[tuple[Team, int], tuple[Team, int]]]:

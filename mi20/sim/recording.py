@@ -131,8 +131,9 @@ def record(scenario: Scenario, seed: int, sim_config: SimConfig | None = None) -
                 pending.insert(0, replace(plan, t=plan.t + KICK_RETRY))  # the ball not yet there
         sim.advance(end - sim.time)
         if setup.ball is not None:
-            touched = frozenset(sim.ball_contacts())
-            kicks += _push_kicks(sim, touched - touched_before)
+            approaches = sim.ball_approaches()
+            touched = frozenset(approaches)
+            kicks += _push_kicks(sim, touched - touched_before, approaches)
             touches.append((sim.time, touched))
             touched_before = touched
     times = [t for t, _ in sent]
@@ -172,16 +173,16 @@ def _kick(sim: SimField, plan: KickPlan) -> TrueKick | None:
     return TrueKick(plan.robot, sim.time, ball.x, ball.y, vx, vy)
 
 
-def _push_kicks(sim: SimField, new: frozenset[RobotKey]) -> list[TrueKick]:
+def _push_kicks(sim: SimField, new: frozenset[RobotKey],
+                approaches: dict[RobotKey, float]) -> list[TrueKick]:
     """The robots that began touching the ball this period driving into it at
-    ``PUSH_KICK_SPEED`` or more (their velocity along the line to the ball's centre)."""
+    ``PUSH_KICK_SPEED`` or more: their centre's velocity along the line to the ball's
+    centre when they met it (``SimField.ball_approaches``, read in the physics steps of
+    the contact before the collision slows them), not at the period's end, by when a robot
+    stopped by the ball, or by a second robot squeezing it, has lost that speed."""
     out, ball = [], sim.ball()
     for robot in sim.robots():
         key = (robot.team, robot.id)
-        if key not in new:
-            continue
-        dx, dy = ball.x - robot.pose.x, ball.y - robot.pose.y
-        norm = math.hypot(dx, dy) or 1.0
-        if (robot.velocity.vx * dx + robot.velocity.vy * dy) / norm >= PUSH_KICK_SPEED:
+        if key in new and approaches[key] >= PUSH_KICK_SPEED:
             out.append(TrueKick(key, sim.time, ball.x, ball.y, ball.vx, ball.vy, "push"))
     return out
