@@ -18,6 +18,8 @@ from collections import deque
 from collections.abc import Sequence
 from dataclasses import dataclass
 
+import numpy as np
+
 from mi20.checks import require
 from mi20.estimator.motion import BallModel, WallLines
 from mi20.geometry import Box
@@ -30,6 +32,13 @@ MAX_ROLL = 30.0
 #: A kick's speed gained must also exceed this many standard deviations of the difference
 #: of the two fits' speeds (the detections' noise over each fit's time span).
 GAIN_SIGMAS = 3.0
+#: A ball whose surface lies this near a wall (m) where a change starts is squeezed between
+#: the wall and the robot: a wedge drives it out faster than the robot moves, so its speed
+#: tells no kick.
+PINCH_GAP = 0.01
+#: A detection comes out of hiding when the ball was last detected more than this many
+#: frame periods before it (the shortest interval between two frames so far).
+UNSEEN_PERIODS = 1.5
 
 
 @dataclass(frozen=True, slots=True)
@@ -248,10 +257,31 @@ class _Fit:
 
     def __init__(self, window: int) -> None:
         self.points: deque[tuple[float, float, float]] = deque(maxlen=window)
+        self.carried: set[float] = set()  # the times of points that are no detections
 
     def reset(self, *points: tuple[float, float, float]) -> None:
         self.points.clear()
         self.points.extend(points)
+        self.carried.clear()
+
+    def carry(self, point: tuple[float, float, float]) -> None:
+        """Add a point that is the ball's estimate, not a detection."""
+        if len(self.points) == self.points.maxlen:
+            self.carried.discard(self.points[0][0])
+        self.points.append(point)
+        self.carried.add(point[0])
+
+    def speed(self) -> float:
+        """The speed of the motion before a change: the line's, or that of its detections
+        alone if faster (a hidden ball's estimate, held in a robot's shadow or bounced by
+        the contact model, may stand still where the ball rolled on)."""
+        _, _, _, vx, vy, _ = self.line()
+        seen = [p for p in self.points if p[0] not in self.carried]
+        speed = math.hypot(vx, vy)
+        if len(seen) >= 2 and len(seen) < len(self.points):
+            _, _, _, svx, svy, _ = _line(seen)
+            speed = max(speed, math.hypot(svx, svy))
+        return speed
 
     def line(self) -> tuple[float, float, float, float, float, float]:
         """Mean time, mean position, velocity and sum of squared time offsets."""
@@ -311,6 +341,12 @@ class KickDetector:
         self.changes = 0  # changes of the ball's motion confirmed so far, kicks or not
         self._robots: deque[tuple[float, tuple[RobotState, ...],
                                   tuple[RobotState, ...]]] = deque(maxlen=4)
+        self._period = math.inf  # the shortest interval between two frames so far (s)
+        self._last_frame: float | None = None
+        self._last_seen: float | None = None  # when the ball was last detected
+        # the last frame the ball was hidden: its time and every robot's centre then
+        self._hidden: tuple[float, tuple[tuple[float, float], ...]] | None = None
+        self._told = False  # the candidate was reported as a kick out of hiding
 
     def update(self, t: float, detection: BallDetection | None, ball: BallState | None,
                own: tuple[RobotState, ...], opponents: tuple[RobotState, ...]
@@ -329,20 +365,27 @@ class KickDetector:
             The robots' estimates after this frame.
         """
         self._robots.append((t, own, opponents))
+        if self._last_frame is not None and t > self._last_frame:
+            self._period = min(self._period, t - self._last_frame)
+        self._last_frame = t
         if self.rolling is not None and t >= self.rolling.stop_t:
             self.rolling = None
         if ball is None or ball.visibility is BallVisibility.LOST:
             self.fit.reset()
-            self.candidate, self.rolling = None, None
+            self.candidate, self.rolling, self._last_seen = None, None, None
             return None
         if detection is None:
             if ball.visibility is BallVisibility.OCCLUDED and self.candidate is None \
                     and self.fit.points:
                 # hidden beside a robot: the estimate (the contact model carrying it)
                 # stands for its motion, so that a kick out of hiding is told against it
-                self.fit.points.append((t, ball.x, ball.y))
+                self.fit.carry((t, ball.x, ball.y))
+                self._hidden = t, tuple((r.pose.x, r.pose.y) for r in own + opponents)
             return None
         point = (t, detection.x, detection.y)
+        unseen = self._last_seen is not None \
+            and t - self._last_seen > UNSEEN_PERIODS * self._period
+        self._last_seen = t
         fit, config = self.fit, self.config
         if fit.points and t - fit.points[-1][0] > config.max_gap:
             fit.reset()  # too long unseen to tell a change from the gap
@@ -351,18 +394,26 @@ class KickDetector:
             fit.points.append(point)
             return None
         if not fit.miss(t, detection.x, detection.y, config.gate, config.noise):
-            self.candidate = None  # a lone outlier before, if any: forgotten
+            self.candidate, self._told = None, False  # a lone outlier before: forgotten
             fit.points.append(point)
             return None
         candidate = self.candidate
         if candidate is None or t - candidate[0] > config.max_gap:
-            self.candidate = point
-            return None
+            self.candidate, self._told = point, False
+            kick = self._unhidden(point) if unseen else None
+            if kick is not None:  # reported now; the next detection refines it
+                self._told, self.rolling = True, kick
+                self.kicks += 1
+            return kick
         self.candidate = None
         self.changes += 1
         new = self._split([candidate, point])
         kick = self._change(new)
         fit.reset(*new)
+        told, self._told = self._told, False
+        if told:  # reported on the first detection: the two refine what rolls from it
+            self.rolling = kick or self.rolling
+            return None
         self.rolling = kick
         if kick is not None:
             self.kicks += 1
@@ -374,8 +425,8 @@ class KickDetector:
         that frame's detection within the old motion's gate)."""
         points = self.fit.points
         for _ in range(2):
-            if len(points) <= 2:
-                break
+            if len(points) <= 2 or points[-1][0] in self.fit.carried:
+                break  # an estimate is no detection of the new motion
             last = points[-1]
             if _off(last, _line(new)) >= _off(last, _line(list(points)[:-1])):
                 break
@@ -403,14 +454,68 @@ class KickDetector:
         config = self.config
         # the two speeds' difference is uncertain by the detections' noise over each fit
         spread = config.noise * math.sqrt(1.0 / ntt + 1.0 / stt)
-        if speed - math.hypot(vx, vy) < max(config.min_speed_gain, GAIN_SIGMAS * spread):
+        kick, robot = self._judge(sx, sy, t0, speed, GAIN_SIGMAS * spread)
+        if not kick:
             return None
+        return self._kick(robot, t0, sx, sy, speed * nvx / after, speed * nvy / after)
+
+    def _unhidden(self, point: tuple[float, float, float]) -> Kick | None:
+        """The kick a first detection out of hiding shows on its own, or None.
+
+        The ball left its old motion at t0, between the fit's last point and this
+        detection; whenever it did, its speed since is at least the distance from where it
+        was last placed to the detection over the time between, less what that place's
+        uncertainty allows: from its last detection, ``GAIN_SIGMAS`` times the two
+        detections' noise; from the last frame it was hidden, ``[ball]
+        occlusion_distance`` from the centre of the robot nearest the detection (a hidden
+        ball lies within reach of some robot). That lower bound must
+        pass the kick's tests (``_judge``); the start is the old motion at the fit's last
+        point, the velocity the straight line from it to the detection."""
+        t, x, y = point
+        fit, noise = self.fit, self.config.noise
+        t0 = fit.points[-1][0]
+        mt, mx, my, vx, vy, _ = fit.line()
+        sx, sy = mx + vx * (t0 - mt), my + vy * (t0 - mt)
+        bound = -math.inf
+        seen = [p for p in fit.points if p[0] not in fit.carried]
+        if seen:
+            ts, xs, ys = seen[-1]
+            bound = (math.hypot(x - xs, y - ys) - GAIN_SIGMAS * noise * math.sqrt(2.0)) \
+                / (t - ts)
+        if self._hidden is not None and self._hidden[0] == t0 and t0 in fit.carried \
+                and self._hidden[1]:
+            # hidden, it lay within reach of a robot: which one, the camera does not say
+            th, centres = self._hidden
+            near = min(math.hypot(x - cx, y - cy) for cx, cy in centres)
+            bound = max(bound, (near - self.model.occlusion_distance) / (t - th))
+        kick, robot = self._judge(sx, sy, t0, bound, 0.0)
+        if not kick:
+            return None
+        distance = math.hypot(x - sx, y - sy)
+        speed = distance / (t - t0) + self.model.rolling_deceleration * (t - t0) / 2
+        return self._kick(robot, t0, sx, sy, speed * (x - sx) / distance,
+                          speed * (y - sy) / distance)
+
+    def _judge(self, sx: float, sy: float, t0: float, speed: float,
+               uncertainty: float) -> tuple[bool, RobotRef | None]:
+        """Whether a ball leaving (sx, sy) at t0 at ``speed`` is a kick, and its kicker
+        (None: none, where none is required). The speed must exceed the old motion's
+        (``_Fit.speed``) by ``min_speed_gain`` and by ``uncertainty``, and the robot
+        nearest by ``push_margin``; the ball must not be squeezed against a wall."""
+        config = self.config
+        if speed - self.fit.speed() < max(config.min_speed_gain, uncertainty):
+            return False, None
         robot, robot_speed = self._kicker(sx, sy, t0)
-        if robot is None and config.require_robot:
-            return None
-        if speed <= robot_speed + config.push_margin:
-            return None
-        kvx, kvy = speed * nvx / after, speed * nvy / after
+        if (robot is None and config.require_robot) or speed <= robot_speed + config.push_margin:
+            return False, robot
+        if robot is not None and _wall_gap(sx, sy, self.walls, self.model.radius) \
+                <= PINCH_GAP:
+            return False, robot  # squeezed out between the robot and the wall
+        return True, robot
+
+    def _kick(self, robot: RobotRef | None, t0: float, sx: float, sy: float, kvx: float,
+              kvy: float) -> Kick:
+        """The kick with its stop, the ball's roll from the start (``roll``)."""
         stop_after, stop_x, stop_y = roll(sx, sy, kvx, kvy, self.model, self.walls).stop
         return Kick(robot, t0, sx, sy, kvx, kvy, t0 + stop_after, stop_x, stop_y)
 
@@ -432,6 +537,16 @@ class KickDetector:
                 if gap <= best_gap:
                     best, best_gap = ref, gap
         return best, speeds.get(best, 0.0) if best is not None else 0.0
+
+
+def _wall_gap(x: float, y: float, walls: WallLines, radius: float) -> float:
+    """The distance from the ball's surface to the nearest wall it lies against (m; a wall
+    counts within its extent and a ball's radius beyond its ends)."""
+    offset = np.array([x, y]) - walls.start
+    across = np.einsum("ij,ij->i", offset, walls.inward) - radius
+    along = np.einsum("ij,ij->i", offset, walls.direction)
+    facing = (along >= -radius) & (along <= walls.length + radius) & (across > -radius)
+    return float(across[facing].min()) if facing.any() else math.inf
 
 
 class BallEvents:

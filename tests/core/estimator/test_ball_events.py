@@ -192,7 +192,8 @@ def test_a_kick_out_of_hiding_is_told_against_the_hidden_ball_s_estimate():
                                kicker, ())
         if kick is not None:
             kicks.append((k, kick))
-    assert [k for k, _ in kicks] == [64]
+    # on its first detection out of hiding (63): 83 mm out, 40 mm beyond any hidden place
+    assert [k for k, _ in kicks] == [63]
     kick = kicks[0][1]
     assert kick.robot == RobotRef("own", 3)
     assert 62 * DT <= kick.t <= 63 * DT  # no earlier than the last frame it was hidden
@@ -386,3 +387,131 @@ def test_a_turning_robot_s_front_sweeping_the_ball_along_is_no_kick():
         positions = [(FRONT, speed * max(k * DT - 60.5 * DT, 0.0)) for k in range(90)]
         kicks = _run(_detector(), positions, lambda t: (turning, ()))
         assert len(kicks) == kicked, speed
+
+
+# -- out of hiding, the motion before, squeezed against a wall ------------------------------
+
+def _frames(detector, frames, robots):
+    """Feed (k, detection or None, estimate) per frame at k * DT (frames absent from the
+    list are dropped: never seen by the detector); the (frame, kick) of every kick."""
+    kicks = []
+    for k, detection, ball in frames:
+        own, opponents = robots(k * DT)
+        kick = detector.update(k * DT, detection, ball, own, opponents)
+        if kick is not None:
+            kicks.append((k, kick))
+    return kicks
+
+
+def _hidden_kick(hidden_until, dropped=()):
+    """A ball at rest at the front of robot 3 (at the origin), hidden from frame 30 to
+    ``hidden_until``, kicked at 2 m/s at 60.5 frames; the estimate holds it at the front."""
+    out = []
+    for k, (x, y) in enumerate(_kicked(60.5 * DT, FRONT, 2.0, 90)):
+        if k in dropped:
+            continue
+        hidden = 30 <= k <= hidden_until
+        ball = BallState(FRONT if hidden else x, 0.0, 0.0, 0.0,
+                         BallVisibility.OCCLUDED if hidden else BallVisibility.SEEN)
+        out.append((k, None if hidden else BallDetection(x, y), ball))
+    return out
+
+
+def test_a_kick_out_of_hiding_is_reported_on_the_first_detection_and_refined_on_the_next():
+    detector = _detector()
+    kicker = (_robot(3, 0.0, 0.0),)
+    # the camera sees it again at frame 63, 2.5 frames after the kick, 83 mm out: more
+    # than occlusion_distance (90 mm) from the robot's centre by 40 mm in 3 frames
+    kicks = _frames(detector, _hidden_kick(62), lambda t: (kicker, ()))
+    assert [k for k, _ in kicks] == [63]
+    kick = kicks[0][1]
+    assert kick.robot == RobotRef("own", 3)
+    assert kick.t == pytest.approx(62 * DT)  # the last frame it was hidden
+    assert kick.x == pytest.approx(FRONT, abs=1e-3)
+    # from the front to 2.5 frames of 2 m/s in one frame: about 5 m/s, said at once
+    assert kick.vx == pytest.approx(2.5 * 2.0, rel=0.02) and kick.vy == pytest.approx(0.0)
+    # the next detection refines the kick that rolls, and is not a second kick
+    assert detector.kicks == 1 and detector.changes == 1
+    assert detector.rolling.vx == pytest.approx(2.0, abs=0.02)
+    assert detector.rolling.t == pytest.approx(62 * DT)  # still no earlier than hidden
+
+
+def test_a_kick_unseen_for_dropped_frames_is_reported_on_the_first_detection():
+    detector = _detector()
+    kicker = (_robot(3, 0.0, 0.0),)
+    # not hidden: frames 61 and 62 dropped; frame 63 shows it 2.5 frames out (83 mm)
+    kicks = _frames(detector, _hidden_kick(0, dropped=(61, 62)), lambda t: (kicker, ()))
+    assert [k for k, _ in kicks] == [63]
+    # the lower bound: (83 - 12.7 mm) over 3 frames is 1.4 m/s, and the line from the
+    # ball's rest at frame 60 to it 1.66 m/s
+    assert kicks[0][1].t == pytest.approx(60 * DT)
+    assert kicks[0][1].vx == pytest.approx(0.083 / (3 * DT), rel=0.02)
+    assert detector.kicks == 1
+
+
+def test_without_a_gap_the_first_detection_off_the_motion_waits_for_the_second():
+    kicker = (_robot(3, 0.0, 0.0),)
+    kicks = _frames(_detector(), _hidden_kick(0), lambda t: (kicker, ()))
+    assert [k for k, _ in kicks] == [62]  # as before: a lone detection could be an outlier
+
+
+@pytest.mark.parametrize("seed", range(20))
+def test_a_noisy_reappearance_beside_the_robot_that_hid_it_is_no_kick(seed):
+    """A ball at rest beside a robot driving slowly past it (0.3 m/s) is hidden while the
+    robot's centre is within 7 cm; the estimate, held at the robot's reach, moves with it
+    and is 2-5 cm off when the ball reappears with 3 mm of noise; frames dropped too."""
+    rng = np.random.default_rng(seed)
+    detector = _detector()
+    speed, ball_x, ball_y = 0.3, 0.3, 0.06
+
+    def robots(t):
+        return (_robot(4, 0.1 + speed * t, 0.0, vx=speed),), ()
+
+    frames = []
+    for k in range(120):
+        rx = 0.1 + speed * k * DT
+        if rng.random() < 0.2:
+            continue  # dropped
+        hidden = math.hypot(rx - ball_x, ball_y) < 0.07
+        x, y = ball_x + rng.normal(0, 0.003), ball_y + rng.normal(0, 0.003)
+        if hidden:
+            ball = BallState(rx + 0.01, 0.06, speed, 0.0, BallVisibility.OCCLUDED)
+            frames.append((k, None, ball))
+        else:
+            frames.append((k, BallDetection(x, y), _ball(x, y)))
+    assert _frames(detector, frames, robots) == []
+    assert detector.kicks == 0
+
+
+def test_a_hidden_estimate_standing_still_does_not_make_a_bounce_a_kick():
+    """A ball rolling at 0.48 m/s meets a robot coming at it at 0.3 m/s and bounces off at
+    0.68 m/s (crowd-mm seed 41): a gain of 0.2 m/s. Hidden for two frames before, the
+    estimate held still where the ball rolled on: a line through it and the detections
+    gives the ball 0.2 m/s before, and the bounce 0.5 m/s gained."""
+    detector = _detector()
+    robot = (_robot(5, 0.2 - FRONT - 0.01, 0.0, vx=0.3),)
+    frames, v_in, v_out, hit = [], -0.48, 0.68, 10
+    for k in range(3, 20):
+        t = k * DT
+        x = 0.2 + v_in * (t - hit * DT) if k <= hit else 0.2 + v_out * (t - hit * DT)
+        if k in (8, 9):  # hidden: the estimate held at frame 7's
+            x7 = 0.2 + v_in * (7 - hit) * DT
+            frames.append((k, None, BallState(x7, 0.0, 0.0, 0.0, BallVisibility.OCCLUDED)))
+        else:
+            frames.append((k, BallDetection(x, 0.0), _ball(x, 0.0)))
+    detector.fit.reset()
+    assert _frames(detector, frames[:3], lambda t: (robot, ())) == []  # three detections
+    kicks = _frames(detector, frames[3:], lambda t: (robot, ()))
+    assert kicks == [] and detector.changes >= 1
+
+
+@pytest.mark.parametrize(("off_wall", "kicked"), [(0.002, False), (0.03, True)])
+def test_a_ball_squeezed_out_between_a_robot_and_a_wall_is_no_kick(off_wall, kicked):
+    """A robot facing the bottom wall (y = -0.9) holds the ball against it; the ball shoots
+    out along the wall at 1.2 m/s, the robot still (pinch-mm seed 11: a wedge drives the
+    ball faster than the robot). 3 cm off the wall, the same is a kick."""
+    y = -0.9 + R + off_wall
+    robot = (_robot(6, 0.3, y + FRONT, -math.pi / 2),)
+    positions = [(0.3 + 1.2 * max(k * DT - 60.5 * DT, 0.0), y) for k in range(90)]
+    kicks = _run(_detector(), positions, lambda t: (robot, ()))
+    assert len(kicks) == int(kicked)
