@@ -49,6 +49,22 @@ def test_the_ball_bounces_off_a_robot_as_drawn_and_the_contact_is_noted():
     assert speeds[0.7] < -0.3
 
 
+def test_a_robot_is_noted_at_the_speed_it_met_the_ball_not_the_one_it_was_left_with():
+    """A robot at 1 m/s into a ball against the wall: stopped dead by the contact, it
+    drove into the ball at 1 m/s (a push kick's truth reads this, pinch-mm seed 34)."""
+    y_ball = -FIELD.width / 2 + 0.02135
+    sim = SimField(FIELD, {1: Pose(0.0, y_ball + 0.25, -math.pi / 2)}, ball=(0.0, y_ball))
+    for _ in range(60):
+        sim.command(Team.OWN, 1, 1.0, 1.0)
+        sim.advance(1 / 60)
+        approaches = sim.ball_approaches()
+        if approaches:
+            break
+    assert approaches[(Team.OWN, 1)] == pytest.approx(1.0, abs=0.02)
+    assert abs(sim.robots()[0].velocity.vy) < 0.1  # what the period's end shows
+    assert sim.ball_approaches() == {}  # each call: the touches since the last
+
+
 def test_without_pairs_set_the_bounce_is_pymunks_product_as_before():
     sim = SimField(FIELD, {1: Pose(0.3, 0.0, 0.0)}, ball=(0.0, 0.0))
     sim.kick_ball(1.0, 0.0)
@@ -111,3 +127,11 @@ def test_a_robot_at_full_speed_into_the_ball_is_a_push_kick():
     kinds = [k.kind for seed in range(5) for k in record(SCENARIOS["robot-hits-ball"],
                                                           seed).kicks]
     assert kinds and set(kinds) == {"push"}
+
+
+def test_two_robots_driving_into_the_ball_from_either_side_are_push_kicks():
+    # pinch-mm seed 34: both meet it at about 0.75 m/s; by the period's end the squeeze has
+    # stopped them, and the ball shoots out sideways at 1.2 m/s
+    kicks = record(SCENARIOS["pinch-mm"], 34).kicks
+    assert {k.robot for k in kicks} == {(Team.OWN, 1), (Team.OWN, 2)}
+    assert {k.kind for k in kicks} == {"push"}
