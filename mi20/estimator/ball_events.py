@@ -323,12 +323,19 @@ class KickDetector:
     While the ball is occluded (hidden beside a robot), the ball's estimate takes the
     detections' place in the fit: a kick out of hiding is told against the motion the
     contact model gave the hidden ball, its t0 no earlier than the last frame it was hidden.
+    The speed before is the fit's, or that of its detections alone if faster (``_Fit.speed``).
+    A ball squeezed out between its robot and a wall (``PINCH_GAP``) is no kick.
 
     ``Kick.t`` is t0 on the frames' clock (the estimated moment of the hit, not the frame
     it was detected on); the kick is reported once, on the frame of the second new
     detection: one frame after the kick when the first frame after it already shows the
-    ball off its old motion, two when that frame is still within the gate. Its stop is
-    the ball's roll from the start (``roll``: rolling deceleration and wall bounces).
+    ball off its old motion, two when that frame is still within the gate. Out of hiding
+    (the ball undetected for more than ``UNSEEN_PERIODS`` frame periods: hidden, or
+    frames dropped) the first detection beyond the gate is reported at once when a lower
+    bound of the ball's speed since it was last placed passes the same tests
+    (``_unhidden``); the second then refines the kick that rolls (``rolling``) without
+    reporting it again. Its stop is the ball's roll from the start (``roll``: rolling
+    deceleration and wall bounces).
     """
 
     def __init__(self, config: BallEventsConfig, box: Box, model: BallModel,
@@ -468,8 +475,9 @@ class KickDetector:
         uncertainty allows: from its last detection, ``GAIN_SIGMAS`` times the two
         detections' noise; from the last frame it was hidden, ``[ball]
         occlusion_distance`` from the centre of the robot nearest the detection (a hidden
-        ball lies within reach of some robot). That lower bound must
-        pass the kick's tests (``_judge``); the start is the old motion at the fit's last
+        ball lies within reach of some robot). The larger bound must pass the kick's tests
+        (``_judge``; above the speed before, it bounds the speed after the kick too: the
+        mean of a ball that sped up once); the start is the old motion at the fit's last
         point, the velocity the straight line from it to the detection."""
         t, x, y = point
         fit, noise = self.fit, self.config.noise
@@ -488,10 +496,10 @@ class KickDetector:
             th, centres = self._hidden
             near = min(math.hypot(x - cx, y - cy) for cx, cy in centres)
             bound = max(bound, (near - self.model.occlusion_distance) / (t - th))
-        kick, robot = self._judge(sx, sy, t0, bound, 0.0)
-        if not kick:
-            return None
         distance = math.hypot(x - sx, y - sy)
+        kick, robot = self._judge(sx, sy, t0, bound, 0.0)
+        if not kick or distance <= 0.0:
+            return None
         speed = distance / (t - t0) + self.model.rolling_deceleration * (t - t0) / 2
         return self._kick(robot, t0, sx, sy, speed * (x - sx) / distance,
                           speed * (y - sy) / distance)
