@@ -17,6 +17,7 @@ from dataclasses import dataclass
 import msgpack
 
 from mi20.geometry import Pose, Velocity
+from mi20.runtime.camera_health import PROBLEMS, CameraStatus
 from mi20.world import (
     Ahead,
     BallDetection,
@@ -101,8 +102,20 @@ class Reidentified:
     detail: str
 
 
+@dataclass(frozen=True, slots=True)
+class CameraReport:
+    """The vision receiver's cameras' health at ``timestamp`` (s, Unix): sent on the
+    vision link now and then, beside the frames."""
+
+    timestamp: float
+    cameras: tuple[CameraStatus, ...]
+
+
 Message = (Hello | Heartbeat | Error | VisionFrame | WorldState | WheelsMessage | Reidentify
-           | Reidentified)
+           | Reidentified | CameraReport)
+#: A camera's measured figures, on the wire only once measured (``CameraStatus``).
+_CAMERA_FIGURES = ("rate", "nominal", "jitter", "latency", "spread", "clock_offset", "drift")
+MAX_CAMERAS = 16
 
 
 # -- encoding ----------------------------------------------------------------------------
@@ -141,6 +154,9 @@ def _to_wire(message: Message) -> dict:
     if isinstance(message, Reidentified):
         return {"type": "reidentified", **head, "frame_number": message.frame_number,
                 "detail": message.detail}
+    if isinstance(message, CameraReport):
+        return {"type": "cameras", **head, "timestamp": message.timestamp,
+                "cameras": [_camera_to_wire(c) for c in message.cameras]}
     if isinstance(message, VisionFrame):
         return {"type": "vision", **head, "frame_number": message.frame_number,
                 "timestamp": message.timestamp,
@@ -182,6 +198,17 @@ def _to_wire(message: Message) -> dict:
 
 
 _VISIBILITY_TEXT = {v: v.value for v in Visibility}
+
+
+def _camera_to_wire(c: CameraStatus) -> dict:
+    wire = {"camera": c.camera, "dropped": c.dropped, "late": c.late,
+            "problems": list(c.problems)}
+    for name in _CAMERA_FIGURES:
+        if getattr(c, name) is not None:
+            wire[name] = getattr(c, name)
+    if c.offset is not None:
+        wire["offset"] = list(c.offset)
+    return wire
 
 
 def _robot_to_wire(r: RobotState, team: str) -> dict:
@@ -661,7 +688,31 @@ def _parse_reidentified(raw) -> Reidentified:
                         _text(raw, "detail", "", limit=2000))
 
 
+def _parse_cameras(raw) -> CameraReport:
+    _fields(raw, "", {"type", "version", "timestamp", "cameras"})
+    cameras = []
+    for k, value in enumerate(_list(raw, "cameras", "", MAX_CAMERAS)):
+        path = f"cameras[{k}]"
+        c = _map(value, path)
+        _fields(c, path, {"camera", "dropped", "late", "problems"},
+                {*_CAMERA_FIGURES, "offset"})
+        figures = {name: _number(c, name, path) for name in _CAMERA_FIGURES if name in c}
+        listed = _list(c, "problems", path, len(PROBLEMS))
+        problems = tuple(_text(listed, j, f"{path}.problems", tuple(PROBLEMS))
+                         for j in range(len(listed)))
+        cameras.append(CameraStatus(
+            _integer(c, "camera", path, 0, 1 << 31),
+            figures.get("rate"), figures.get("nominal"), figures.get("jitter"),
+            figures.get("latency"), _integer(c, "dropped", path, 0, 1 << 62),
+            _integer(c, "late", path, 0, 1 << 62),
+            _pair(c, "offset", path, MAX_COORDINATE) if "offset" in c else None,
+            figures.get("spread"), figures.get("clock_offset"), figures.get("drift"),
+            problems))
+    return CameraReport(_timestamp(raw), tuple(cameras))
+
+
 _PARSERS = {
+    "cameras": _parse_cameras,
     "hello": _parse_hello,
     "heartbeat": _parse_heartbeat,
     "error": _parse_error,

@@ -20,17 +20,19 @@ from mi20.sim.physics import SimField, Team
 from mi20.team.control import DriveController
 from mi20.world import VisionFrame
 
-#: The faults of issue 22, each in camera 1 of four (0 to 3 along x).
+#: The faults of issue 22 (and a clock merely off), each in camera 1 of four (0 to 3
+#: along x).
 FAULTS = {
     "none": None,
     "shifted 3 cm": CameraFault(1, shift=(0.03, 0.0)),
     "20 ms late": CameraFault(1, lag=0.02),
     "half its rate": CameraFault(1, every=2),
     "clock drifting 5 ms/s": CameraFault(1, clock_drift=0.005),
+    "clock 20 ms ahead": CameraFault(1, clock_offset=0.02),
 }
 #: What the health should flag each fault as.
 EXPECTED = {"shifted 3 cm": "offset", "20 ms late": "lag", "half its rate": "rate",
-            "clock drifting 5 ms/s": "drift"}
+            "clock drifting 5 ms/s": "drift", "clock 20 ms ahead": "clock"}
 CAMERAS, OVERLAP, FAULTY = 4, 0.2, 1
 PROCESSING = 0.004  # s from capture to send, every camera
 NETWORK = 0.0005  # s: the most a packet's way to the receiver varies

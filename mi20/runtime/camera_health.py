@@ -280,10 +280,11 @@ class CameraHealth:
             return {}
         drifts = {c: slope(clock) for c, clock in kept.items()
                   if clock[-1][0] - clock[0][0] >= self.settings.clock_window / 2}
+        latest = max(clock[-1][0] for clock in kept.values())
         raw = {}
-        for c, clock in kept.items():  # the median, carried to the latest receipt by the
-            # drift (a drifting clock's median lags it by half a window)
-            latest, middle = clock[-1][0], statistics.median(t for t, _ in clock)
+        for c, clock in kept.items():  # the median, carried by the drift to the latest
+            # receipt of any camera (a drifting clock's median lags it by half a window)
+            middle = statistics.median(t for t, _ in clock)
             raw[c] = (statistics.median(d for _, d in clock)
                       + drifts.get(c, 0.0) * (latest - middle))
         middle = statistics.median(raw.values())
@@ -352,8 +353,25 @@ def describe(status: CameraStatus, problem: str) -> str:
 
 
 def summary(statuses: Iterable[CameraStatus]) -> str:
-    """The cameras in a status line: how many, and what the flagged ones have."""
+    """The cameras in a status line: "all 4 healthy", or the flagged ones' problems."""
     statuses = list(statuses)
     flagged = [f"{s.camera} ({', '.join(s.problems)})" for s in statuses if s.flagged]
-    return (f"{len(statuses)} cameras" + (", flagged: " + "; ".join(flagged) if flagged
-                                          else ", all healthy"))
+    if not statuses:
+        return "no camera heard yet"
+    return "flagged " + "; ".join(flagged) if flagged else f"all {len(statuses)} healthy"
+
+
+def status_line(s: CameraStatus) -> str:
+    """One camera's figures in a line ("-" where not measured), its problems last."""
+
+    def figure(value: float | None, scale: float, form: str) -> str:
+        return "-" if value is None else format(scale * value, form)
+
+    offset = None if s.offset is None else math.hypot(*s.offset)
+    return (f"camera {s.camera}: {figure(s.rate, 1, '.1f')}/{figure(s.nominal, 1, '.1f')} "
+            f"frames/s, jitter {figure(s.jitter, 1000, '.1f')} ms, latency "
+            f"{figure(s.latency, 1000, '.1f')} ms, {s.dropped} dropped, {s.late} late, "
+            f"offset {figure(offset, 100, '.1f')} cm (spread {figure(s.spread, 100, '.1f')}), "
+            f"clock {figure(s.clock_offset, 1000, '+.1f')} ms, drift "
+            f"{figure(s.drift, 1000, '+.2f')} ms/s"
+            + (f": {', '.join(s.problems)}" if s.problems else ""))

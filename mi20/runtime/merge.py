@@ -166,13 +166,15 @@ class CameraMerger:
             self._open, self._last_emitted, self._heard = None, -math.inf, {}
             self.latest = -math.inf
             self.restarts += 1
+        waited_for = frame.camera_id in self.cameras(frame.t_capture)
         self._heard[frame.camera_id] = max(frame.t_capture,
                                            self._heard.get(frame.camera_id, -math.inf))
         self.latest = max(self.latest, frame.t_capture)
         self.without_orientation += frame.without_orientation
         if frame.t_capture <= self._last_emitted + self.settings.window / 2:
             self.late += 1
-            self.health.late(frame.camera_id, frame.t_capture)
+            if waited_for:  # a camera's first frame is late by birth, not by fault
+                self.health.late(frame.camera_id, frame.t_capture)
             return []
         out = []
         window = self._open

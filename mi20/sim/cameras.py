@@ -18,7 +18,7 @@ class CameraFault:
 
     Attributes
     ----------
-    shift : tuple of float
+    shift : tuple of two floats
         Metres (x, y) added to every detection: a calibration off.
     lag : float
         Seconds it sends each frame later than the others (and stamps ``t_sent`` so).
@@ -29,7 +29,7 @@ class CameraFault:
     """
 
     camera: int
-    shift: tuple[float, float] = (0.0, 0.0)
+    shift: tuple[float, ...] = (0.0, 0.0)  # (x, y)
     lag: float = 0.0
     every: int = 1
     clock_offset: float = 0.0

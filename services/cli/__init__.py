@@ -29,6 +29,8 @@ COMMANDS: dict[str, tuple[str, str]] = {
     "bench": ("bench", "time the estimator per frame and stage (5v5 and 11v11 with the ball)"),
     "bounce": ("bounce", "measure the ball's contact model against balls that bounce harder "
                          "or softer"),
+    "cameras": ("cameras", "inject camera faults into the simulated field's SSL-Vision "
+                           "cameras: when each is flagged, and the fusion with and without"),
     "fuzz": ("fuzz",
              "feed mutated and random inputs to every decoder and a running vision receiver"),
     "run": ("run", "run every module in one process on the simulated field, with a live status"),

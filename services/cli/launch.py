@@ -12,7 +12,7 @@ from rich.live import Live
 from rich.table import Table
 
 from mi20.services.cli import argtypes, output
-from mi20.services.cli.run import score_text, world_table
+from mi20.services.cli.run import camera_lines, score_text, world_table
 from mi20.services.latency import in_ms
 from mi20.services.nodes.base import ball_line
 from mi20.services.system.config import MODULES
@@ -121,14 +121,14 @@ def linked_line(links: dict[str, str]) -> str:
 
 def status_table(watch: Watch, command: str = "launch") -> Table:
     """The live status of ``mi20 COMMAND``: every own robot against the truth (if linked),
-    and the latency."""
+    the latency, and the SSL-Vision cameras' health (if the vision receiver reports it)."""
     table = world_table(watch.world, watch.truth_now(), watch.swaps.swapped,
                         f"mi20 {command}: {watch.elapsed:5.1f} s, {watch.rate:4.1f} frames/s, "
                         f"{watch.corrected} frames with a corrected collision, "
                         f"{watch.swaps.swaps} ID swaps" + score_text(watch))
     table.caption = "\n".join([latency_caption(watch.latency.percentiles()),
                                ball_line(watch.world, watch.kicks),
-                               *_report_lines(watch.reports)])
+                               *_report_lines(watch.reports), *camera_lines(watch)])
     return output.whole_lines(table)
 
 

@@ -14,6 +14,7 @@ from rich.table import Table
 
 from mi20.estimator.settings import EstimatorConfig
 from mi20.geometry import Pose
+from mi20.runtime.camera_health import status_line
 from mi20.services.cli import argtypes, output
 from mi20.services.latency import describe
 from mi20.services.nodes.base import ball_line
@@ -210,6 +211,15 @@ def world_table(world, truth: dict[int, Pose], swapped: set[int], title: str) ->
     return table
 
 
+def camera_lines(watch) -> list[str]:
+    """One line per SSL-Vision camera, as its latest health report has it (markup: red when
+    flagged)."""
+    if watch.cameras is None:
+        return []
+    return [f"[red]{status_line(c)}[/]" if c.flagged else status_line(c)
+            for c in watch.cameras.cameras]
+
+
 def score_text(watch) -> str:
     """The score as the status's title ends with it, where the truth has a ball."""
     truth = watch.truths.get(watch.world.frame_number) if watch.world else None
@@ -229,5 +239,6 @@ def _status(state: AllInOne) -> Table:
     table.caption = (f"{state.radio.rf.state().describe()}; vision errors "
                      f"{state.vision.counters.errors}, estimator errors "
                      f"{state.estimator.counters.errors}\n"
-                     + ball_line(watch.world, watch.kicks) + "\n" + describe(state.stages))
+                     + ball_line(watch.world, watch.kicks) + "\n" + describe(state.stages)
+                     + "".join("\n" + line for line in camera_lines(watch)))
     return output.whole_lines(table)

@@ -9,13 +9,15 @@ import dataclasses
 import logging
 import math
 import time
+from collections.abc import Callable
 
 import numpy as np
 import zmq.asyncio
 
 from mi20.geometry import Pose
 from mi20.protocol import firasim, ssl_log, ssl_vision
-from mi20.protocol.messages import ProtocolError
+from mi20.protocol.messages import CameraReport, ProtocolError
+from mi20.runtime.camera_health import summary
 from mi20.services.latency import StageLatency
 from mi20.services.links import QUEUED, Publisher, worth_logging
 from mi20.services.multicast import Group, Receiver
@@ -75,11 +77,20 @@ class MulticastVisionService(Node):
                     log.warning("dropped a bad %s packet (%d so far): %s", self.source,
                                 self.rejected, exc)
                 continue
+            # the cameras' health before the frames: a subscriber that keeps only the
+            # latest message (the estimator's, over TCP) then loses a report, not a frame
+            report = self.cameras_report(time.time()) if frames else None
+            if report is not None:
+                await self.out.send(report)
             for frame in frames:
                 frame = dataclasses.replace(frame, t_received=time.time())
                 await self.out.send(frame)
                 self.latency.mark(frame.t_received)
                 self.counters.frames += 1
+
+    def cameras_report(self, now: float) -> CameraReport | None:
+        """The cameras' health to publish now, if it is time (none here)."""
+        return None
 
     async def close(self) -> None:
         await super().close()
@@ -96,9 +107,13 @@ class MulticastVisionService(Node):
 
 
 class SslVisionService(MulticastVisionService):
-    """SSL-Vision's packets, converted (millimetres to metres) and merged across cameras."""
+    """SSL-Vision's packets, converted (millimetres to metres) and merged across cameras,
+    each camera's health measured on the way (``mi20.runtime.camera_health``): published
+    on the vision link every ``REPORT_EVERY`` s (``CameraReport``), handed to
+    ``on_cameras`` (in one process), and each problem logged as it starts."""
 
     source = "ssl_vision"
+    REPORT_EVERY = 0.5  # s between two reports of the cameras' health
 
     def __init__(self, context: zmq.asyncio.Context, group: Group, vision_url: str,
                  merge: ssl_vision.MergeConfig) -> None:
@@ -106,19 +121,35 @@ class SslVisionService(MulticastVisionService):
         self.record_as = ssl_log.SSL_VISION_2014
         self.merger = ssl_vision.CameraMerger(merge)
         self.field_size: ssl_vision.FieldSize | None = None  # from the latest geometry
+        self._reported = -math.inf
+        self.on_cameras: Callable[[CameraReport], None] | None = None
 
     def frames(self, data: bytes) -> list[VisionFrame]:
         frame, size = ssl_vision.decode(data)
         if size is not None:
             self.field_size = size
-        return self.merger.add(frame) if frame is not None else []
+        return self.merger.add(frame, time.time()) if frame is not None else []
+
+    def cameras_report(self, now: float) -> CameraReport | None:
+        """Every ``REPORT_EVERY`` s: the cameras' health, its new problems logged."""
+        if now - self._reported < self.REPORT_EVERY:
+            return None
+        self._reported = now
+        health = self.merger.health
+        for problem in health.warnings(now):
+            log.warning("SSL-Vision %s", problem)
+        report = CameraReport(now, health.statuses())
+        if self.on_cameras is not None:
+            self.on_cameras(report)
+        return report
 
     def describe(self) -> str:
         cameras = len(self.merger.cameras(self.merger.latest))
         return (f"SSL-Vision udp://{self.group.address}:{self.receiver.port}: {cameras} "
                 f"cameras, {self.merger.late} late, {self.merger.without_orientation} "
                 "without orientation"
-                + (f", {self.merger.restarts} clock restarts" if self.merger.restarts else ""))
+                + (f", {self.merger.restarts} clock restarts" if self.merger.restarts else "")
+                + f"; health: {summary(self.merger.health.statuses())}")
 
 
 class FiraSimVisionService(MulticastVisionService):

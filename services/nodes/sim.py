@@ -23,6 +23,7 @@ from mi20.services.links import QUEUED, Publisher
 from mi20.services.multicast import Group, Sender
 from mi20.services.nodes.base import Counters, Node, activity
 from mi20.sim.camera import Camera, CameraConfig
+from mi20.sim.cameras import CameraFault, SslCameras
 from mi20.sim.match import Match
 from mi20.sim.physics import SimField, Team
 from mi20.team.decision import PROBE_ID, PROBE_MODULUS
@@ -165,31 +166,39 @@ class FiraSimCamera:
 
 class SslVisionCamera:
     """The simulated field's camera as SSL-Vision: each frame as ``cameras`` packets (one
-    per camera, strips along x that overlap by ``overlap`` m), and the field's geometry
-    once a second, sent to a multicast group. Times are Unix time, as SSL-Vision's: the
-    field's clock plus ``epoch``, the Unix time its clock started."""
+    per camera, strips along x that overlap by ``overlap`` m, each with its ``faults``:
+    ``mi20.sim.cameras``), and the field's geometry once a second, sent to a multicast
+    group. Times are Unix time, as SSL-Vision's: the field's clock plus ``epoch``, the Unix
+    time its clock started."""
 
     GEOMETRY_EVERY = 1.0  # s of field time between geometry packets
 
     def __init__(self, group: Group, cameras: int = 1, overlap: float = 0.2,
-                 own: str = "blue", epoch: float | None = None) -> None:
+                 own: str = "blue", epoch: float | None = None,
+                 faults: tuple[CameraFault, ...] = ()) -> None:
         self.sender = Sender(group)
-        self.cameras, self.overlap, self.own = cameras, overlap, own
+        self.cameras, self.overlap, self.own, self.faults = cameras, overlap, own, faults
         self.epoch = time.time() if epoch is None else epoch
         self._geometry_at = -math.inf
+        self._split: SslCameras | None = None
 
     def send(self, frame: VisionFrame, field_: Field, ids: tuple[int, ...] = ()) -> None:
         """One capture's packets; ``ids``, the own robots' true ids, go in the packets as a
-        vision system's pattern ids would (the receiver uses them only if told to)."""
+        vision system's pattern ids would (the receiver uses them only if told to). A
+        camera given a lag sends that much later."""
         if frame.timestamp - self._geometry_at >= self.GEOMETRY_EVERY:
             self._geometry_at = frame.timestamp
             self.sender.send(ssl_vision.encode_geometry(ssl_vision.FieldSize(
                 field_.length, field_.width, field_.goal_width, field_.goal_depth, 0.0)))
-        captured = dataclasses.replace(frame, timestamp=self.epoch + frame.timestamp)
-        for camera in ssl_vision.split_into_cameras(captured, self.own, self.cameras,
-                                                    self.overlap, field_.length, time.time(),
-                                                    ids=ids or None):
-            self.sender.send(ssl_vision.encode(camera))
+        if self._split is None:
+            self._split = SslCameras(self.cameras, self.overlap, field_.length, self.own,
+                                     self.faults, self.epoch)
+        for packet in self._split.capture(frame, time.time(), ids or None):
+            data = ssl_vision.encode(packet.frame)
+            if packet.delay > 0:
+                asyncio.get_running_loop().call_later(packet.delay, self.sender.send, data)
+            else:
+                self.sender.send(data)
 
 
 class SimService(Node):

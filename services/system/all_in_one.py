@@ -137,6 +137,8 @@ async def run_all_in_one(config: EstimatorConfig, duration: float,
         sim.connect()
         state = AllInOne(sim, *[await nodes.enter_async_context(node) for node in others])
         state.watch.plays_on(sim.field, config.ball.radius)
+        if hasattr(state.vision, "on_cameras"):  # SSL-Vision's cameras report their health
+            state.vision.on_cameras = state.watch.take_cameras
         bound, refused = _serve_status(status, sim, state.estimator)
         if status_bound is not None:
             status_bound(bound, refused)

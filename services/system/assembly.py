@@ -37,7 +37,8 @@ def build(module: str, context: zmq.asyncio.Context, system: SystemConfig,
     yellow = vision.own == "yellow"
     if module == "sim":
         field_ = estimator.field.build()
-        camera = (SslVisionCamera(ssl_group, sim.cameras, sim.overlap, vision.own)
+        camera = (SslVisionCamera(ssl_group, sim.cameras, sim.overlap, vision.own,
+                                  faults=sim.faults)
                   if vision.source == "ssl-vision" else None)
         fira = ((FiraSimCamera(fira_group, vision.own),
                  FiraSimPort(yellow, radio.firasim_wheel_radius))
@@ -52,7 +53,8 @@ def build(module: str, context: zmq.asyncio.Context, system: SystemConfig,
         if vision.source == "ssl-vision":
             return SslVisionService(context, ssl_group, links.vision, MergeConfig(
                 vision.own, vision.merge_window, vision.fuse_radius,
-                by_id=vision.identity == "vision"))
+                by_id=vision.identity == "vision", health=vision.camera_health(),
+                heed_health=vision.heed_health))
         if vision.source == "firasim":
             return FiraSimVisionService(context, fira_group, links.vision, vision.own,
                                         vision.noise, vision.noise_theta,

@@ -22,11 +22,13 @@ from mi20.estimator.settings import (
 from mi20.field import Field
 from mi20.geometry import Pose
 from mi20.runtime.autoreid import AutoReidConfig
+from mi20.runtime.camera_health import HealthConfig
 from mi20.runtime.compensation import LatencyConfig
 from mi20.runtime.start import RULES, overlapping
 from mi20.services.multicast import is_ipv4, is_local_interface, is_multicast
 from mi20.services.nodes.radio_port import port_url_problem
 from mi20.services.security import is_loopback, missing_keys
+from mi20.sim.cameras import CameraFault
 from mi20.team.decision import DecisionConfig
 
 MODULES = ("sim", "vision", "estimator", "decision", "rf")
@@ -102,7 +104,8 @@ class SimServiceConfig:
     (``ball``: on the centre spot, the opponents playing it at our goal and a goal putting
     it back; without it the opponents stand still), a file to write the pipeline latencies
     to on shutdown ('' for none), and, when the vision source is SSL-Vision, how many
-    cameras it has and how far (m) each sees into its neighbours'."""
+    cameras it has, how far (m) each sees into its neighbours' and what is wrong with
+    them (``[[sim.faults]]``: ``mi20.sim.cameras.CameraFault``)."""
 
     camera_rate: float = 30.0
     own: int = 4
@@ -111,10 +114,17 @@ class SimServiceConfig:
     latency_log: str = ""
     cameras: int = 1  # speaking SSL-Vision: cameras side by side along the field
     overlap: float = 0.2  # m each camera sees into its neighbour's strip
+    faults: tuple[CameraFault, ...] = ()  # speaking SSL-Vision: faults injected
 
     def __post_init__(self) -> None:
         require(0 < self.camera_rate <= 200, "camera_rate", "must lie in (0, 200] frames/s")
         require(1 <= self.cameras <= 8, "cameras", "must be 1 to 8 cameras")
+        for k, fault in enumerate(self.faults):
+            require(fault.camera < self.cameras, f"faults[{k}].camera",
+                    f"camera {fault.camera} is not one of the {self.cameras} cameras "
+                    "(from 0)")
+        faulty = [f.camera for f in self.faults]
+        require(len(set(faulty)) == len(faulty), "faults", "one entry per camera")
         require(self.overlap >= 0, "overlap", "must be 0 m or more")
         require(1 <= self.own <= 11, "own", "must be 1 to 11 robots")
         require(0 <= self.opponents <= 11, "opponents", "must be 0 to 11 robots")
@@ -167,7 +177,13 @@ class VisionConfig:
     identical robots, the paper's case) or ``vision`` (the ids in the packets, where they
     name a tracked robot; the estimator still tracks and corrects collisions). Cameras'
     frames captured within ``merge_window``
-    (s) are one frame; two cameras' detections within ``fuse_radius`` (m) one robot."""
+    (s) are one frame; two cameras' detections within ``fuse_radius`` (m) one robot. Each
+    camera's health is measured (``camera_health``): a camera whose calibration is more
+    than ``max_overlap_offset`` (m) off the cameras it overlaps weighs ``flagged_weight``
+    in the fusion; ``camera_rate`` is the cameras' nominal rate (0: their median);
+    ``max_camera_lag`` (s) the most a camera's latency may exceed the others';
+    ``max_clock_offset`` (s) the most its clock may be off theirs (the offset is taken off
+    its times before merging either way, unless ``heed_health`` is false)."""
 
     source: str = "mi20"
     group: str = "224.5.23.2"
@@ -181,8 +197,18 @@ class VisionConfig:
     firasim_port: int = 10002
     noise: float = 0.0
     noise_theta: float = 0.0
+    camera_rate: float = 0.0
+    max_overlap_offset: float = 0.02
+    max_camera_lag: float = 0.01
+    max_clock_offset: float = 0.004
+    flagged_weight: float = 0.1
+    heed_health: bool = True
 
     def __post_init__(self) -> None:
+        try:
+            self.camera_health()
+        except InvalidSetting as exc:
+            raise InvalidSetting(_HEALTH_KEYS.get(exc.key, exc.key), exc.message) from None
         require(self.source in VISION_SOURCES, "source",
                 f"{self.source!r} is not one of " + ", ".join(VISION_SOURCES))
         _multicast(self.group, self.port, self.interface)
@@ -198,6 +224,18 @@ class VisionConfig:
                 + ", ".join(IDENTITIES))
         require(self.merge_window > 0, "merge_window", "must be positive")
         require(self.fuse_radius > 0, "fuse_radius", "must be positive")
+
+    def camera_health(self) -> HealthConfig:
+        """What a healthy camera is, by these settings (the rest the core's defaults)."""
+        return HealthConfig(nominal_rate=self.camera_rate, max_offset=self.max_overlap_offset,
+                            max_lag=self.max_camera_lag, max_clock_offset=self.max_clock_offset,
+                            flagged_weight=self.flagged_weight)
+
+
+#: ``HealthConfig``'s names of the ``[vision]`` keys it is made from.
+_HEALTH_KEYS = {"nominal_rate": "camera_rate", "max_offset": "max_overlap_offset",
+                "max_lag": "max_camera_lag", "max_clock_offset": "max_clock_offset",
+                "flagged_weight": "flagged_weight"}
 
 
 @dataclass(frozen=True, slots=True)

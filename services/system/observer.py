@@ -16,6 +16,7 @@ import zmq.asyncio
 
 from mi20.evaluation.swaps import SwapCounter
 from mi20.field import Field
+from mi20.protocol.messages import CameraReport
 from mi20.services.latency import StageLatency
 from mi20.services.links import QUEUED, Subscriber
 from mi20.services.security import OBSERVER, secure_links
@@ -56,6 +57,12 @@ class Watch:
     ball_seen: int = 0  # world states whose ball a detection updated
     ball_errors: deque[float] = dataclasses.field(
         default_factory=lambda: deque(maxlen=BALL_WINDOW))
+    cameras: CameraReport | None = None  # the SSL-Vision cameras' latest health report
+
+    def take_cameras(self, report: CameraReport) -> None:
+        """The vision receiver's latest report of its cameras' health."""
+        self.cameras = report
+        self.changed.set()
 
     def plays_on(self, field_: Field, ball_radius: float) -> Watch:
         """Count goals on this field, for a ball of this radius (m); itself."""
@@ -131,12 +138,16 @@ async def observe(system: SystemConfig, watch: Watch, stop: asyncio.Event, durat
     links = {"world": Subscriber(context, system.links.world, options=every)}
     if system.links.truth:  # without it there is nothing to count swaps against
         links["truth"] = Subscriber(context, system.links.truth, options=every)
+    if system.vision.source == "ssl-vision":  # the cameras' health, beside the frames
+        links["vision"] = Subscriber(context, system.links.vision, options=every)
 
     async def follow(name: str, link: Subscriber) -> None:
         take = watch.take_world if name == "world" else watch.take_truth
         while True:
             message = await link.receive()
-            if isinstance(message, WorldState):
+            if isinstance(message, CameraReport):
+                watch.take_cameras(message)
+            elif isinstance(message, WorldState):
                 take(message)
 
     followers = [asyncio.create_task(follow(name, link)) for name, link in links.items()]

@@ -18,6 +18,7 @@ from mi20.estimator.settings import EstimatorConfig
 from mi20.evaluation.swaps import SwapCounter
 from mi20.field import Field
 from mi20.protocol.messages import (
+    CameraReport,
     Error,
     ProtocolError,
     Reidentified,
@@ -28,7 +29,7 @@ from mi20.services.latency import StageLatency
 from mi20.services.links import QUEUED, Subscriber, request
 from mi20.services.system.observer import Watch
 from mi20.services.web.commands import Playback
-from mi20.services.web.view import Figures, KickPaths, frame_message
+from mi20.services.web.view import Figures, KickPaths, cameras_message, frame_message
 from mi20.team.play import Score
 from mi20.world import WorldState
 
@@ -80,13 +81,15 @@ class LiveFeed(_Versioned):
     def __init__(self, context: zmq.asyncio.Context, world: str, truth: str | None = None,
                  wheels: str | None = None, control: str | None = None,
                  stages: Callable[[], dict[str, StageLatency]] | None = None,
-                 watch: Watch | None = None, config: EstimatorConfig | None = None) -> None:
+                 watch: Watch | None = None, config: EstimatorConfig | None = None,
+                 vision: str | None = None) -> None:
         """``stages``: each stage's latency as the nodes measure it (all in one process);
         without it, the latencies are the world state's and the commands' arrival here.
         ``watch``: the counts the process's summary comes from, fed by whoever runs the
         system; the page shows them, and follows neither the world nor the truth link.
         ``config``: the estimator's, whose field and ball a kick's path is drawn on
-        (default: a 5x5 game)."""
+        (default: a 5x5 game). ``vision``: the vision link, for the SSL-Vision cameras'
+        health reports (unless ``watch`` is given)."""
         super().__init__()
         self.paths = KickPaths(config or EstimatorConfig())
         self.context = context
@@ -102,6 +105,8 @@ class LiveFeed(_Versioned):
             self.links["world"] = Subscriber(context, world, options=QUEUED)
             if truth:
                 self.links["truth"] = Subscriber(context, truth, options=QUEUED)
+            if vision:
+                self.links["vision"] = Subscriber(context, vision, options=QUEUED)
         if wheels:
             self.links["wheels"] = Subscriber(context, wheels)
 
@@ -143,6 +148,8 @@ class LiveFeed(_Versioned):
             elif name == "world" and isinstance(message, WorldState):
                 self.watch.take_world(message)
                 await self._arrived()
+            elif name == "vision" and isinstance(message, CameraReport):
+                self.watch.take_cameras(message)
 
     def _rate(self) -> float:
         """World states a second over the last ``RATE_WINDOW`` seconds."""
@@ -166,7 +173,9 @@ class LiveFeed(_Versioned):
                           watch.swaps.swaps, frozenset(watch.swaps.swapped), watch.frames,
                           watch.corrected, watch.kicks, watch.kick,
                           str(watch.score) if playing else None)
-        return frame_message(watch.world, truth, figures, paths=self.paths)
+        message = frame_message(watch.world, truth, figures, paths=self.paths)
+        message["cameras"] = cameras_message(watch.cameras)
+        return message
 
     async def handle(self, command: Reidentify | Playback) -> dict:
         """Carry a page's re-identification to the estimator; its answer for the page."""

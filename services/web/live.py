@@ -34,7 +34,8 @@ async def field_view(system: SystemConfig, estimator: EstimatorConfig, host: str
                                   system.links.by_key()) if own else None)
     links = system.links
     feed = LiveFeed(context, links.world, links.truth or None, links.wheels,
-                    links.control or None, stages, watch, estimator)
+                    links.control or None, stages, watch, estimator,
+                    vision=links.vision if system.vision.source == "ssl-vision" else None)
     if watch is None:  # its own counts: the score too, on this field
         feed.watch.plays_on(estimator.field.build(), estimator.ball.radius)
     server = FieldViewServer(feed, estimator, host, port, control=bool(links.control))

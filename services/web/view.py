@@ -9,6 +9,8 @@ from dataclasses import dataclass
 from mi20.estimator.ball_events import roll
 from mi20.estimator.motion import WallLines
 from mi20.estimator.settings import EstimatorConfig
+from mi20.protocol.messages import CameraReport
+from mi20.runtime.camera_health import status_line
 from mi20.world import Kick, RobotState, WorldState
 
 #: The lines painted on a MiroSoT field (m), drawn only (the estimator knows walls and
@@ -126,3 +128,12 @@ def frame_message(world: WorldState, truth: WorldState | None, figures: Figures,
     if index is not None:
         message["index"], message["playing"] = index, bool(playing)
     return message
+
+
+def cameras_message(report: CameraReport | None) -> list[dict] | None:
+    """The SSL-Vision cameras' health for the page's camera panel: one entry per camera,
+    its line of figures and its problems (None: no camera reports its health)."""
+    if report is None:
+        return None
+    return [{"camera": c.camera, "line": status_line(c), "problems": list(c.problems)}
+            for c in report.cameras]

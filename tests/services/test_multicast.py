@@ -3,15 +3,18 @@ TTL 0, loopback on; and the vision receiver on SSL-Vision's packets."""
 
 import asyncio
 import socket
+import time
 
 import pytest
 import zmq.asyncio
 
 from mi20.geometry import Pose
 from mi20.protocol import ssl_vision
+from mi20.protocol.messages import CameraReport
 from mi20.services.links import QUEUED, Subscriber
 from mi20.services.multicast import Group, Receiver, Sender, sender_socket
 from mi20.services.nodes.league_vision import SslVisionService
+from mi20.sim.cameras import CameraFault, SslCameras
 from mi20.world import VisionFrame
 
 
@@ -85,7 +88,7 @@ async def test_the_vision_receiver_merges_cameras_and_counts_bad_packets():
                 for camera in ssl_vision.split_into_cameras(frame, "yellow", 2, 0.1, 2.2,
                                                             frame.timestamp):
                     sender.send(ssl_vision.encode(camera))
-                frames.append(await asyncio.wait_for(out.receive(), 5.0))
+                frames.append(await _next_frame(out))
             # 0.02 m: seen by both cameras, one robot; the opponent by camera 0 alone
             assert [(len(f.own), len(f.opponents)) for f in frames] == [(1, 1)] * 3
             assert [f.frame_number for f in frames] == [1, 2, 3]
@@ -99,3 +102,53 @@ async def test_the_vision_receiver_merges_cameras_and_counts_bad_packets():
             sender.close()
             out.close()
     context.destroy(linger=0)
+
+
+async def _next_frame(link: Subscriber) -> VisionFrame:
+    """The next vision frame on the link (the cameras' health reports between them
+    skipped)."""
+    while True:
+        message = await asyncio.wait_for(link.receive(), 5.0)
+        if isinstance(message, VisionFrame):
+            return message
+
+
+@pytest.mark.asyncio
+async def test_the_vision_receiver_reports_a_shifted_camera_and_logs_it_once(caplog):
+    """Four cameras, camera 1's calibration 3 cm off: the report on the vision link flags
+    it (and no other), the status line names it, the log warns of it once."""
+    context = zmq.asyncio.Context()
+    service = SslVisionService(context, Group("224.5.23.2", 0), "inproc://ssl-health-test",
+                               ssl_vision.MergeConfig())
+    service.REPORT_EVERY = 0.0  # a report with every merged frame
+    out = Subscriber(context, "inproc://ssl-health-test", options=QUEUED)
+    cameras = SslCameras(4, 0.2, 2.2, faults=[CameraFault(1, shift=(0.03, 0.0))],
+                         epoch=1.8e9)
+    robots = tuple(Pose(x, 0.1 * k, 0.0) for k, x in enumerate((-0.55, 0.0, -0.6, 0.05)))
+    stop = asyncio.Event()
+    reports = []
+    async with service:
+        task = asyncio.create_task(service.run(stop))
+        sender = Sender(Group("224.5.23.2", service.receiver.port))
+        try:
+            for number in range(30):  # 4 robots on camera 1's seams, 12 samples a pair
+                frame = VisionFrame(number / 60, robots, (), (), number)
+                for packet in cameras.capture(frame, time.time()):
+                    sender.send(ssl_vision.encode(packet.frame))
+                while True:
+                    message = await asyncio.wait_for(out.receive(), 5.0)
+                    if isinstance(message, CameraReport):
+                        reports.append(message)
+                    else:
+                        break
+        finally:
+            stop.set()
+            await asyncio.wait_for(task, 5.0)
+            sender.close()
+            out.close()
+    context.destroy(linger=0)
+    flagged = {c.camera: c.problems for c in reports[-1].cameras if c.flagged}
+    assert flagged == {1: ("offset",)}
+    assert "flagged 1 (offset)" in service.report()
+    warned = [r.getMessage() for r in caplog.records if "camera 1" in r.getMessage()]
+    assert len(warned) == 1 and "calibration offset 3.0 cm" in warned[0]

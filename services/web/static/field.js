@@ -377,6 +377,7 @@ function connect() {
       view.frame = message;
       draw();
       showFigures(message);
+      showCameras(message.cameras); // cameras.js
     } else if (message.type === "answer") {
       showAnswer(message);
     }
