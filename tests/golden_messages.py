@@ -2,6 +2,7 @@
 
 from mi20.geometry import Pose, Velocity
 from mi20.protocol.messages import (
+    CameraReport,
     Error,
     Heartbeat,
     Hello,
@@ -10,6 +11,7 @@ from mi20.protocol.messages import (
     WheelsMessage,
 )
 from mi20.protocol.radio import RadioFrame, WheelCommand
+from mi20.runtime.camera_health import CameraStatus
 from mi20.world import (
     Ahead,
     BallDetection,
@@ -65,6 +67,13 @@ MESSAGES = {
                         Pose(0.3125, -0.5, 1.5), Pose(0.25, -0.5, 1.25)),),
         opponents=(), ball=None, contacts=37, budget_hit=True,
         contact_points=((0.3125, -0.4375),)),
+    # the vision receiver's report of two SSL-Vision cameras: camera 1's calibration 3 cm
+    # off the other's; camera 0 newly heard, its clock not measured yet
+    "cameras": CameraReport(1.8e9, (
+        CameraStatus(0, 60.0, 60.0, 0.0005, 0.004, 0, 0, (-0.015, 0.0), 0.0015, None, None,
+                     ("overlap",)),
+        CameraStatus(1, 59.5, 60.0, 0.00075, 0.00425, 2, 1, (0.015, 0.0), 0.0015, 0.0005,
+                     0.0, ("overlap",)))),
 }
 
 RADIO = RadioFrame(sequence=200, commands=(WheelCommand(1, 1.25, 0.75),

@@ -24,7 +24,7 @@ from mi20.world import VisionFrame
 #: along x).
 FAULTS = {
     "none": None,
-    "shifted 3 cm": CameraFault(1, shift=(0.03, 0.0)),
+    "shifted 3 cm": CameraFault(1, shift_x=0.03),
     "20 ms late": CameraFault(1, lag=0.02),
     "half its rate": CameraFault(1, every=2),
     "clock drifting 5 ms/s": CameraFault(1, clock_drift=0.005),

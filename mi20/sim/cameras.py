@@ -18,8 +18,8 @@ class CameraFault:
 
     Attributes
     ----------
-    shift : tuple of two floats
-        Metres (x, y) added to every detection: a calibration off.
+    shift_x, shift_y : float
+        Metres added to every detection's x and y: a calibration off.
     lag : float
         Seconds it sends each frame later than the others (and stamps ``t_sent`` so).
     every : int
@@ -29,7 +29,8 @@ class CameraFault:
     """
 
     camera: int
-    shift: tuple[float, ...] = (0.0, 0.0)  # (x, y)
+    shift_x: float = 0.0
+    shift_y: float = 0.0
     lag: float = 0.0
     every: int = 1
     clock_offset: float = 0.0
@@ -37,8 +38,8 @@ class CameraFault:
 
     def __post_init__(self) -> None:
         require(0 <= self.camera < 8, "camera", "must be a camera's id, 0 to 7")
-        require(len(self.shift) == 2, "shift", "must be [x, y] in metres")
-        require(all(abs(v) <= 0.5 for v in self.shift), "shift", "must lie within ±0.5 m")
+        require(abs(self.shift_x) <= 0.5, "shift_x", "must lie within ±0.5 m")
+        require(abs(self.shift_y) <= 0.5, "shift_y", "must lie within ±0.5 m")
         require(0 <= self.lag <= 0.5, "lag", "must lie in [0, 0.5] s")
         require(1 <= self.every <= 10, "every", "must be 1 to 10 (one capture in every)")
         require(abs(self.clock_offset) <= 1.0, "clock_offset", "must lie within ±1 s")
@@ -83,7 +84,7 @@ class SslCameras:
 def _faulty(camera: CameraFrame, fault: CameraFault, t: float) -> CameraFrame:
     """A camera's frame with its fault: shifted, renumbered, sent late, its times on a clock
     ``clock_offset + clock_drift * t`` ahead (``t``: the field's time)."""
-    dx, dy = fault.shift
+    dx, dy = fault.shift_x, fault.shift_y
     ahead = fault.clock_offset + fault.clock_drift * t
 
     def moved(robots: tuple[Detection, ...]) -> tuple[Detection, ...]:

@@ -122,7 +122,7 @@ async def test_the_vision_receiver_reports_a_shifted_camera_and_logs_it_once(cap
                                ssl_vision.MergeConfig())
     service.REPORT_EVERY = 0.0  # a report with every merged frame
     out = Subscriber(context, "inproc://ssl-health-test", options=QUEUED)
-    cameras = SslCameras(4, 0.2, 2.2, faults=[CameraFault(1, shift=(0.03, 0.0))],
+    cameras = SslCameras(4, 0.2, 2.2, faults=[CameraFault(1, shift_x=0.03)],
                          epoch=1.8e9)
     robots = tuple(Pose(x, 0.1 * k, 0.0) for k, x in enumerate((-0.55, 0.0, -0.6, 0.05)))
     stop = asyncio.Event()

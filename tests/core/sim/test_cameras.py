@@ -24,7 +24,7 @@ def test_healthy_cameras_split_the_frame_on_unix_time():
 
 
 def test_a_shifted_camera_moves_every_detection_and_ball():
-    fault = CameraFault(1, shift=(0.03, -0.01))
+    fault = CameraFault(1, shift_x=0.03, shift_y=-0.01)
     packets = SslCameras(2, 0.2, 2.2, faults=[fault]).capture(frame(0, 0.0), 0.0)
     (robot,) = packets[1].frame.blue
     assert (robot.x, robot.y) == pytest.approx((0.08, 0.19))
@@ -57,7 +57,7 @@ def test_a_drifting_clock_stamps_both_times_ahead():
 
 
 @pytest.mark.parametrize(("fields", "key"), [({"camera": 8}, "camera"),
-                                             ({"shift": (0.1,)}, "shift"),
+                                             ({"shift_y": 0.6}, "shift_y"),
                                              ({"lag": -0.1}, "lag"), ({"every": 0}, "every"),
                                              ({"clock_drift": 0.2}, "clock_drift")])
 def test_a_bad_fault_names_its_key(fields, key):
