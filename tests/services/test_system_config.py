@@ -188,6 +188,15 @@ def test_start_poses_come_from_the_file_and_the_rule_decides(tmp_path):
     ('[latency]\ncommand = 1.5\n', "latency.command: must lie in [0, 1] s"),
     ('[latency]\ncompensated = true\n', "latency.compensated: unknown key (known here: "
      "camera, camera_from_clock, command, compensate)"),
+    ('[vision]\nmax_overlap_offset = 0.0\n', "vision.max_overlap_offset: must be positive"),
+    ('[vision]\nflagged_weight = 1.5\n', "vision.flagged_weight: must lie in (0, 1]"),
+    ('[vision]\ncamera_rate = -30.0\n', "vision.camera_rate: must be 0 (the cameras' median)"),
+    ('[sim]\ncameras = 2\n[[sim.faults]]\ncamera = 2\n',
+     "sim.faults[0].camera: camera 2 is not one of the 2 cameras"),
+    ('[sim]\ncameras = 3\n[[sim.faults]]\ncamera = 1\nshift_x = 0.9\n',
+     "sim.faults[0].shift_x: must lie within ±0.5 m"),
+    ('[sim]\ncameras = 3\n[[sim.faults]]\ncamera = 1\n[[sim.faults]]\ncamera = 1\n',
+     "sim.faults: one entry per camera"),
 ])
 def test_start_vision_and_tracker_errors_name_the_file_and_key(tmp_path, text, problem):
     path = tmp_path / "system.toml"
@@ -250,3 +259,30 @@ def test_boxes_that_overlap_are_refused(tmp_path, second):
     with pytest.raises(ConfigError, match=r"start.own\[0\]: robots 1 and 2 would stand on "
                                           r"top of each other \(their boxes overlap\)"):
         _load(tmp_path, _pair(second))
+
+
+def test_the_camera_health_settings_reach_the_vision_receiver_s_merge(tmp_path):
+    from mi20.services.system.assembly import build
+
+    path = tmp_path / "system.toml"
+    path.write_text('[links]\nvision = "inproc://health-vision"\ntruth = ""\n'
+                    '[vision]\nsource = "ssl-vision"\nport = 0\nmax_overlap_offset = 0.03\n'
+                    'flagged_weight = 0.2\ncamera_rate = 60.0\nheed_health = false\n'
+                    '[sim]\ncameras = 3\n[[sim.faults]]\ncamera = 1\nshift_x = 0.03\n'
+                    'every = 2\n')
+    system, estimator = load_system(path)
+    assert [(f.camera, f.shift_x, f.every) for f in system.sim.faults] == [(1, 0.03, 2)]
+    import zmq.asyncio
+
+    context = zmq.asyncio.Context()
+    try:
+        vision = build("vision", context, system, estimator)
+        merge = vision.merger.settings
+        vision.out.close()
+        assert (merge.health.max_offset, merge.health.flagged_weight,
+                merge.health.nominal_rate, merge.heed_health) == (0.03, 0.2, 60.0, False)
+        camera = build("sim", context, system, estimator).ssl_vision
+        camera.sender.close()
+        assert camera.faults == system.sim.faults
+    finally:
+        context.destroy(linger=0)
