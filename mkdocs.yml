@@ -73,6 +73,7 @@ nav:
       - Getting started: getting-started.md
       - Networked and LAN use: networked.md
       - The league's protocols: protocols.md
+      - Camera health: cameras.md
       - Start rules and ids: start-rules.md
       - Latency compensation: latency.md
       - Recording and replay: recording.md

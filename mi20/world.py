@@ -1,5 +1,6 @@
 """What goes into the estimator (a vision frame) and what comes out (the world state), as
-``docs/design/estimator.md`` section 1 has them."""
+``docs/design/estimator.md`` section 1 has them; and a camera's health, as the vision
+receiver reports it (``mi20.runtime.camera_health``)."""
 
 from __future__ import annotations
 
@@ -212,3 +213,39 @@ class WorldState:
             if robot.id == robot_id:
                 return robot
         raise KeyError(robot_id)
+
+
+#: The problems a camera is flagged for, and what each means (the status's words).
+PROBLEMS = {
+    "offset": "calibration offset against the cameras it overlaps",
+    "overlap": "disagrees with a camera it overlaps, and which of the two is off is unknown",
+    "rate": "frame rate below its nominal rate",
+    "lag": "latency (t_sent - t_capture) above the other cameras'",
+    "clock": "clock offset against the other cameras",
+    "drift": "clock drifting against the other cameras",
+    "drops": "frames missing (gaps in its frame numbers)",
+    "late": "frames arriving after their capture was merged",
+}
+
+
+@dataclass(frozen=True, slots=True)
+class CameraStatus:
+    """One camera's health now. Rates in frames/s, times in s, offsets in m; None where
+    not measured yet (too few frames, no overlap, no receipt times)."""
+
+    camera: int
+    rate: float | None
+    nominal: float | None
+    jitter: float | None  # standard deviation of the intervals between its captures
+    latency: float | None  # median t_sent - t_capture
+    dropped: int
+    late: int
+    offset: tuple[float, float] | None  # its calibration offset, median of the overlaps
+    spread: float | None  # the overlaps' median absolute deviation
+    clock_offset: float | None  # against the other cameras' clocks
+    drift: float | None  # s/s, likewise
+    problems: tuple[str, ...] = ()
+
+    @property
+    def flagged(self) -> bool:
+        return bool(self.problems)

@@ -17,12 +17,13 @@ from dataclasses import dataclass
 import msgpack
 
 from mi20.geometry import Pose, Velocity
-from mi20.runtime.camera_health import PROBLEMS, CameraStatus
 from mi20.world import (
+    PROBLEMS,
     Ahead,
     BallDetection,
     BallState,
     BallVisibility,
+    CameraStatus,
     Kick,
     RobotRef,
     RobotState,

@@ -12,9 +12,9 @@ from dataclasses import dataclass
 import numpy as np
 
 from mi20.field import Field
+from mi20.runtime.cameras import CameraFault, SslCameras
 from mi20.runtime.merge import CameraMerger, MergeConfig
 from mi20.sim.camera import Camera, CameraConfig
-from mi20.sim.cameras import CameraFault, SslCameras
 from mi20.sim.game import kick_off
 from mi20.sim.physics import SimField, Team
 from mi20.team.control import DriveController
@@ -61,6 +61,7 @@ class FaultResult:
     seams_ignored: tuple[float, float]  # p50, p95 of robots in an overlap
     seams_heeded: tuple[float, float]
     frames_per_capture: tuple[float, float]  # ignored, heeded
+    seen: tuple[float, float]  # detections merged per true robot and capture, likewise
 
 
 def record(seconds: float, seed: int, rate: float = 60.0,
@@ -145,7 +146,7 @@ def run_fault(name: str, frames, truths, length: float, seed: int = 0) -> FaultR
     """One fault, merged with the health ignored and heeded."""
     fault = FAULTS[name]
     stream = packets(frames, fault, length, seed)
-    errors, per_capture, flagged_after, final = {}, {}, None, ()
+    errors, per_capture, seen, flagged_after, final = {}, {}, {}, None, ()
     others: tuple[int, ...] = ()
     for heed in (False, True):
         merger = CameraMerger(MergeConfig(heed_health=heed))
@@ -160,6 +161,7 @@ def run_fault(name: str, frames, truths, length: float, seed: int = 0) -> FaultR
         merger.health.update()
         errors[heed] = _errors(merged, truths, length)
         per_capture[heed] = len(merged) / len(frames)
+        seen[heed] = len(errors[heed]) / sum(len(t.robots) for t in truths)
         if heed:
             statuses = merger.health.statuses()
             final = next((s.problems for s in statuses if s.camera == FAULTY), ())
@@ -169,7 +171,7 @@ def run_fault(name: str, frames, truths, length: float, seed: int = 0) -> FaultR
         name, flagged_after, final, others,
         _p([e for e, _ in errors[False]]), _p([e for e, _ in errors[True]]),
         _p([e for e, seam in errors[False] if seam]), _p([e for e, seam in errors[True] if seam]),
-        (per_capture[False], per_capture[True]))
+        (per_capture[False], per_capture[True]), (seen[False], seen[True]))
 
 
 def measure(seconds: float = 10.0, seed: int = 3) -> list[FaultResult]:
@@ -191,8 +193,8 @@ def markdown(results: list[FaultResult], seconds: float, seed: int) -> str:
              "",
              "| fault | flagged after (s) | camera's problems | all, ignored | all, heeded "
              "| in overlaps, ignored | in overlaps, heeded | frames per capture, ignored / "
-             "heeded |",
-             "|---|---|---|---|---|---|---|---|"]
+             "heeded | robots seen, ignored / heeded |",
+             "|---|---|---|---|---|---|---|---|---|"]
     for r in results:
         flagged = "-" if r.flagged_after is None else f"{r.flagged_after:.2f}"
         problems = ", ".join(r.problems) or "none"
@@ -200,5 +202,6 @@ def markdown(results: list[FaultResult], seconds: float, seed: int) -> str:
             problems += f" (others flagged: {', '.join(map(str, r.others_flagged))})"
         lines.append(f"| {r.fault} | {flagged} | {problems} | {mm(r.ignored)} | "
                      f"{mm(r.heeded)} | {mm(r.seams_ignored)} | {mm(r.seams_heeded)} | "
-                     f"{r.frames_per_capture[0]:.2f} / {r.frames_per_capture[1]:.2f} |")
+                     f"{r.frames_per_capture[0]:.2f} / {r.frames_per_capture[1]:.2f} | "
+                     f"{100 * r.seen[0]:.1f} % / {100 * r.seen[1]:.1f} % |")
     return "\n".join(lines)

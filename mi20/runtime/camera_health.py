@@ -14,18 +14,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from mi20.checks import require
-
-#: The problems a camera is flagged for, and what each means (the status's words).
-PROBLEMS = {
-    "offset": "calibration offset against the cameras it overlaps",
-    "overlap": "disagrees with a camera it overlaps, and which of the two is off is unknown",
-    "rate": "frame rate below its nominal rate",
-    "lag": "latency (t_sent - t_capture) above the other cameras'",
-    "clock": "clock offset against the other cameras",
-    "drift": "clock drifting against the other cameras",
-    "drops": "frames missing (gaps in its frame numbers)",
-    "late": "frames arriving after their capture was merged",
-}
+from mi20.world import PROBLEMS, CameraStatus
 
 
 @dataclass(frozen=True, slots=True)
@@ -88,29 +77,6 @@ class HealthConfig:
                 "must lie in [2, samples]")
         require(0 < self.flagged_weight <= 1, "flagged_weight", "must lie in (0, 1]")
         require(self.clock_deadband >= 0, "clock_deadband", "must be 0 s or more")
-
-
-@dataclass(frozen=True, slots=True)
-class CameraStatus:
-    """One camera's health now. Rates in frames/s, times in s, offsets in m; None where
-    not measured yet (too few frames, no overlap, no receipt times)."""
-
-    camera: int
-    rate: float | None
-    nominal: float | None
-    jitter: float | None  # standard deviation of the intervals between its captures
-    latency: float | None  # median t_sent - t_capture
-    dropped: int
-    late: int
-    offset: tuple[float, float] | None  # its calibration offset, median of the overlaps
-    spread: float | None  # the overlaps' median absolute deviation
-    clock_offset: float | None  # against the other cameras' clocks
-    drift: float | None  # s/s, likewise
-    problems: tuple[str, ...] = ()
-
-    @property
-    def flagged(self) -> bool:
-        return bool(self.problems)
 
 
 def median_abs_deviation(values: Sequence[float]) -> float:

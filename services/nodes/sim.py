@@ -19,11 +19,11 @@ from mi20.geometry import Pose
 from mi20.protocol import firasim, ssl_log, ssl_vision
 from mi20.protocol.messages import ProtocolError, encode
 from mi20.protocol.radio import RadioReceiver
+from mi20.runtime.cameras import CameraFault, SslCameras
 from mi20.services.links import QUEUED, Publisher
 from mi20.services.multicast import Group, Sender
 from mi20.services.nodes.base import Counters, Node, activity
 from mi20.sim.camera import Camera, CameraConfig
-from mi20.sim.cameras import CameraFault, SslCameras
 from mi20.sim.match import Match
 from mi20.sim.physics import SimField, Team
 from mi20.team.decision import PROBE_ID, PROBE_MODULUS
@@ -167,7 +167,7 @@ class FiraSimCamera:
 class SslVisionCamera:
     """The simulated field's camera as SSL-Vision: each frame as ``cameras`` packets (one
     per camera, strips along x that overlap by ``overlap`` m, each with its ``faults``:
-    ``mi20.sim.cameras``), and the field's geometry once a second, sent to a multicast
+    ``mi20.runtime.cameras``), and the field's geometry once a second, sent to a multicast
     group. Times are Unix time, as SSL-Vision's: the field's clock plus ``epoch``, the Unix
     time its clock started."""
 

@@ -23,12 +23,12 @@ from mi20.field import Field
 from mi20.geometry import Pose
 from mi20.runtime.autoreid import AutoReidConfig
 from mi20.runtime.camera_health import HealthConfig
+from mi20.runtime.cameras import CameraFault
 from mi20.runtime.compensation import LatencyConfig
 from mi20.runtime.start import RULES, overlapping
 from mi20.services.multicast import is_ipv4, is_local_interface, is_multicast
 from mi20.services.nodes.radio_port import port_url_problem
 from mi20.services.security import is_loopback, missing_keys
-from mi20.sim.cameras import CameraFault
 from mi20.team.decision import DecisionConfig
 
 MODULES = ("sim", "vision", "estimator", "decision", "rf")
@@ -105,7 +105,7 @@ class SimServiceConfig:
     it back; without it the opponents stand still), a file to write the pipeline latencies
     to on shutdown ('' for none), and, when the vision source is SSL-Vision, how many
     cameras it has, how far (m) each sees into its neighbours' and what is wrong with
-    them (``[[sim.faults]]``: ``mi20.sim.cameras.CameraFault``)."""
+    them (``[[sim.faults]]``: ``mi20.runtime.cameras.CameraFault``)."""
 
     camera_rate: float = 30.0
     own: int = 4

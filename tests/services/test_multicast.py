@@ -11,10 +11,10 @@ import zmq.asyncio
 from mi20.geometry import Pose
 from mi20.protocol import ssl_vision
 from mi20.protocol.messages import CameraReport
+from mi20.runtime.cameras import CameraFault, SslCameras
 from mi20.services.links import QUEUED, Subscriber
 from mi20.services.multicast import Group, Receiver, Sender, sender_socket
 from mi20.services.nodes.league_vision import SslVisionService
-from mi20.sim.cameras import CameraFault, SslCameras
 from mi20.world import VisionFrame
 
 

@@ -1,6 +1,8 @@
 """The simulated field's SSL-Vision cameras: one whole-field frame as several cameras side by
 side see it, each with the faults it is given (a calibration shifted, frames late, a lower
-rate, a clock off or drifting), to test that the cameras' health finds them."""
+rate, a clock off or drifting), to test that the cameras' health finds them. Here, beside
+the merge, rather than in ``mi20.sim``: the system file's ``[[sim.faults]]`` are these, and
+the commands that only read settings load no simulator."""
 
 from __future__ import annotations
 

@@ -4,7 +4,7 @@ import pytest
 
 from mi20.checks import InvalidSetting
 from mi20.geometry import Pose
-from mi20.sim.cameras import CameraFault, SslCameras
+from mi20.runtime.cameras import CameraFault, SslCameras
 from mi20.world import BallDetection, VisionFrame
 
 
