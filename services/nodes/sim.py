@@ -169,7 +169,8 @@ class SslVisionCamera:
     per camera, strips along x that overlap by ``overlap`` m, each with its ``faults``:
     ``mi20.runtime.cameras``), and the field's geometry once a second, sent to a multicast
     group. Times are Unix time, as SSL-Vision's: the field's clock plus ``epoch``, the Unix
-    time its clock started."""
+    time its clock started (by default, reckoned at its first frame, so that ``t_capture``
+    and ``t_sent`` are on one clock however long the system took to start)."""
 
     GEOMETRY_EVERY = 1.0  # s of field time between geometry packets
 
@@ -178,7 +179,7 @@ class SslVisionCamera:
                  faults: tuple[CameraFault, ...] = ()) -> None:
         self.sender = Sender(group)
         self.cameras, self.overlap, self.own, self.faults = cameras, overlap, own, faults
-        self.epoch = time.time() if epoch is None else epoch
+        self.epoch = epoch
         self._geometry_at = -math.inf
         self._split: SslCameras | None = None
 
@@ -191,6 +192,8 @@ class SslVisionCamera:
             self.sender.send(ssl_vision.encode_geometry(ssl_vision.FieldSize(
                 field_.length, field_.width, field_.goal_width, field_.goal_depth, 0.0)))
         if self._split is None:
+            if self.epoch is None:
+                self.epoch = time.time() - frame.timestamp
             self._split = SslCameras(self.cameras, self.overlap, field_.length, self.own,
                                      self.faults, self.epoch)
         for packet in self._split.capture(frame, time.time(), ids or None):

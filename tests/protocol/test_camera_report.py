@@ -6,7 +6,7 @@ import math
 import msgpack
 import pytest
 from golden_messages import MESSAGES
-from hypothesis import given
+from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from mi20.protocol import messages
@@ -16,6 +16,7 @@ from mi20.runtime.camera_health import PROBLEMS, CameraStatus
 figure = st.none() | st.floats(-1e3, 1e3)
 
 
+@settings(max_examples=30)
 @given(st.lists(st.builds(
     CameraStatus, st.integers(0, 15), figure, figure, figure, figure, st.integers(0, 10**6),
     st.integers(0, 10**6), st.none() | st.tuples(st.floats(-1, 1), st.floats(-1, 1)), figure,

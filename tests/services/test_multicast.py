@@ -152,3 +152,25 @@ async def test_the_vision_receiver_reports_a_shifted_camera_and_logs_it_once(cap
     assert "flagged 1 (offset)" in service.report()
     warned = [r.getMessage() for r in caplog.records if "camera 1" in r.getMessage()]
     assert len(warned) == 1 and "calibration offset 3.0 cm" in warned[0]
+
+
+def test_the_simulated_field_s_cameras_stamp_capture_and_send_on_one_clock():
+    """However late the field's first frame comes after the camera was made, its packets'
+    t_capture and t_sent agree (to the time between them), and faults are applied."""
+    from mi20.field import Field
+    from mi20.services.nodes.sim import SslVisionCamera
+
+    camera = SslVisionCamera(Group("224.5.23.2", 1), cameras=2,
+                             faults=(CameraFault(1, clock_offset=0.25),))
+    sent = []
+    camera.sender.send = sent.append
+    try:
+        frame = VisionFrame(40.0, (Pose(0.0, 0.0, 0.0),), (), (), 1200)  # 40 s in
+        camera.send(frame, Field.named("5x5"))
+        frames = [ssl_vision.decode(data)[0] for data in sent]
+        frames = [f for f in frames if f is not None]  # the geometry packet carries none
+        assert [f.camera_id for f in frames] == [0, 1]
+        assert abs(frames[0].t_sent - frames[0].t_capture) < 0.05
+        assert frames[1].t_capture - frames[0].t_capture == pytest.approx(0.25)
+    finally:
+        camera.sender.close()
