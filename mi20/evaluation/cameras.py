@@ -62,6 +62,7 @@ class FaultResult:
     seams_heeded: tuple[float, float]
     frames_per_capture: tuple[float, float]  # ignored, heeded
     seen: tuple[float, float]  # detections merged per true robot and capture, likewise
+    delay: tuple[float, float]  # s, median from a capture to its merged frame, likewise
 
 
 def record(seconds: float, seed: int, rate: float = 60.0,
@@ -146,13 +147,15 @@ def run_fault(name: str, frames, truths, length: float, seed: int = 0) -> FaultR
     """One fault, merged with the health ignored and heeded."""
     fault = FAULTS[name]
     stream = packets(frames, fault, length, seed)
-    errors, per_capture, seen, flagged_after, final = {}, {}, {}, None, ()
+    errors, per_capture, seen, delay, flagged_after, final = {}, {}, {}, {}, None, ()
     others: tuple[int, ...] = ()
     for heed in (False, True):
         merger = CameraMerger(MergeConfig(heed_health=heed))
-        merged = []
+        merged, delays = [], []
         for now, frame in stream:
-            merged += merger.add(frame, now)
+            done = merger.add(frame, now)
+            delays += [now - f.timestamp for f in done]
+            merged += done
             if heed and flagged_after is None and fault is not None:
                 status = {s.camera: s for s in merger.health.statuses()}.get(FAULTY)
                 if status is not None and EXPECTED[name] in status.problems:
@@ -162,6 +165,7 @@ def run_fault(name: str, frames, truths, length: float, seed: int = 0) -> FaultR
         errors[heed] = _errors(merged, truths, length)
         per_capture[heed] = len(merged) / len(frames)
         seen[heed] = len(errors[heed]) / sum(len(t.robots) for t in truths)
+        delay[heed] = float(np.median(delays))
         if heed:
             statuses = merger.health.statuses()
             final = next((s.problems for s in statuses if s.camera == FAULTY), ())
@@ -171,7 +175,8 @@ def run_fault(name: str, frames, truths, length: float, seed: int = 0) -> FaultR
         name, flagged_after, final, others,
         _p([e for e, _ in errors[False]]), _p([e for e, _ in errors[True]]),
         _p([e for e, seam in errors[False] if seam]), _p([e for e, seam in errors[True] if seam]),
-        (per_capture[False], per_capture[True]), (seen[False], seen[True]))
+        (per_capture[False], per_capture[True]), (seen[False], seen[True]),
+        (delay[False], delay[True]))
 
 
 def measure(seconds: float = 10.0, seed: int = 3) -> list[FaultResult]:
@@ -189,12 +194,13 @@ def markdown(results: list[FaultResult], seconds: float, seed: int) -> str:
 
     lines = [f"{CAMERAS} cameras, {OVERLAP:g} m overlaps, 5v5 driving at 1.5 m/s, "
              f"{seconds:g} s at 60 frames/s, seed {seed}; the fault in camera {FAULTY}. "
-             "Errors: merged detections from the truth at their frame's time, p50 / p95, mm.",
+             "Errors: merged detections from the truth at their frame's time, p50 / p95, mm; "
+             "delay: from a capture to its merged frame, p50.",
              "",
              "| fault | flagged after (s) | camera's problems | all, ignored | all, heeded "
              "| in overlaps, ignored | in overlaps, heeded | frames per capture, ignored / "
-             "heeded | robots seen, ignored / heeded |",
-             "|---|---|---|---|---|---|---|---|---|"]
+             "heeded | robots seen, ignored / heeded | delay (ms), ignored / heeded |",
+             "|---|---|---|---|---|---|---|---|---|---|"]
     for r in results:
         flagged = "-" if r.flagged_after is None else f"{r.flagged_after:.2f}"
         problems = ", ".join(r.problems) or "none"
@@ -203,5 +209,6 @@ def markdown(results: list[FaultResult], seconds: float, seed: int) -> str:
         lines.append(f"| {r.fault} | {flagged} | {problems} | {mm(r.ignored)} | "
                      f"{mm(r.heeded)} | {mm(r.seams_ignored)} | {mm(r.seams_heeded)} | "
                      f"{r.frames_per_capture[0]:.2f} / {r.frames_per_capture[1]:.2f} | "
-                     f"{100 * r.seen[0]:.1f} % / {100 * r.seen[1]:.1f} % |")
+                     f"{100 * r.seen[0]:.1f} % / {100 * r.seen[1]:.1f} % | "
+                     f"{1000 * r.delay[0]:.1f} / {1000 * r.delay[1]:.1f} |")
     return "\n".join(lines)

@@ -137,6 +137,7 @@ class CameraHealth:
         self._warned: dict[tuple[int, str], float] = {}  # (camera, problem) -> when
         self._active: set[tuple[int, str]] = set()
         self._applied: dict[int, float] = {}  # the clock offsets applied
+        self._lags: dict[int, float] = {}  # lagging cameras' latency above the others'
 
     def frame(self, camera: int, number: int, t_capture: float, t_sent: float,
               now: float | None = None) -> None:
@@ -189,6 +190,11 @@ class CameraHealth:
         flagged = status is not None and "offset" in status.problems
         return self.settings.flagged_weight if flagged else 1.0
 
+    def lag(self, camera: int) -> float:
+        """Seconds a camera flagged ``lag`` sends later than the others (0 unless flagged):
+        how long the merge waits for its frame of a capture."""
+        return self._lags.get(camera, 0.0)
+
     def statuses(self) -> tuple[CameraStatus, ...]:
         """Every camera's status, by camera id (as of the last ``update``)."""
         return tuple(self._statuses[c] for c in sorted(self._statuses))
@@ -204,7 +210,7 @@ class CameraHealth:
         clocks = self._clocks()
         offsets, spreads, judged = self._overlaps()
         off = {c for c, o in offsets.items() if math.hypot(*o) > s.max_offset}
-        out = {}
+        out, lags = {}, {}
         for camera, kept in self._cameras.items():
             others = [v for c, v in latencies.items() if c != camera and v is not None]
             offset, clock = offsets.get(camera), clocks.get(camera)
@@ -217,9 +223,11 @@ class CameraHealth:
             rate = rates[camera]
             if rate is not None and nominal and rate < (1 - s.rate_tolerance) * nominal:
                 problems.append("rate")
-            if others and latencies[camera] is not None \
-                    and latencies[camera] - statistics.median(others) > s.max_lag:
+            excess = (latencies[camera] - statistics.median(others)
+                      if others and latencies[camera] is not None else 0.0)
+            if excess > s.max_lag:
                 problems.append("lag")
+                lags[camera] = excess
             if clock is not None and abs(clock[0]) > s.max_clock_offset:
                 problems.append("clock")
             if clock is not None and clock[1] is not None and abs(clock[1]) > s.max_drift:
@@ -234,7 +242,7 @@ class CameraHealth:
                 kept.late, offset, spreads.get(camera),
                 None if clock is None else clock[0], None if clock is None else clock[1],
                 tuple(problems))
-        self._statuses = out
+        self._statuses, self._lags = out, lags
         self._applied = {c: v[0] for c, v in clocks.items() if abs(v[0]) >= s.clock_deadband}
 
     def _clocks(self) -> dict[int, tuple[float, float | None]]:

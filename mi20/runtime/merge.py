@@ -110,8 +110,9 @@ class MergeConfig:
     captured within it are one capture; ``fuse_radius`` (m): two cameras' detections
     closer than it are one robot; ``by_id``: robots are told apart by the ids in the
     packets (identity ``vision``), else by place alone (``anonymous``). ``health``: what a
-    healthy camera is; ``heed_health``: take each camera's clock offset off its times and
-    weigh a camera off its calibration down (False: measure and flag only)."""
+    healthy camera is; ``heed_health``: take each camera's clock offset off its times, weigh
+    a camera off its calibration down and wait for a lagging one (False: measure and flag
+    only)."""
 
     own: str = "blue"
     window: float = 0.008
@@ -128,7 +129,9 @@ class CameraMerger:
 
     A capture is complete once every camera seen so far has sent its frame of it, or when
     a frame of a later capture arrives (a camera that went quiet delays nothing for
-    long). Frames of a capture already emitted come too late and are counted, not used.
+    long), unless a camera the health found lagging has yet to send its frame: then when
+    its lag has passed (``heed_health``). Frames of a capture already emitted come too
+    late and are counted, not used.
     The merged frame's time is the capture's, its number the cameras' where they agree
     (always rising). ``health`` measures every camera as its frames come.
     """
@@ -141,7 +144,7 @@ class CameraMerger:
         self._measured = -math.inf  # the capture time health was last measured at
         self._heard: dict[int, float] = {}  # camera -> its latest capture time
         self.latest = -math.inf  # the latest capture time heard from any camera
-        self._open: _Window | None = None
+        self._open: list[_Window] = []  # the captures not yet emitted, oldest first
         self._last_emitted = -math.inf
         self._number = -1  # the last merged frame's number
         self.late = 0  # camera frames that came after their capture was emitted
@@ -163,7 +166,7 @@ class CameraMerger:
         if shift:
             frame = dataclasses.replace(frame, t_capture=frame.t_capture - shift)
         if frame.t_capture < self._last_emitted - self.settings.forget_after:
-            self._open, self._last_emitted, self._heard = None, -math.inf, {}
+            self._open, self._last_emitted, self._heard = [], -math.inf, {}
             self.latest = -math.inf
             self.restarts += 1
         waited_for = frame.camera_id in self.cameras(frame.t_capture)
@@ -176,16 +179,30 @@ class CameraMerger:
             if waited_for:  # a camera's first frame is late by birth, not by fault
                 self.health.late(frame.camera_id, frame.t_capture)
             return []
-        out = []
-        window = self._open
-        if window is not None and (frame.t_capture - window.start > self.settings.window
-                                   or frame.camera_id in window.frames):
-            out.append(self._emit(window))  # a later capture began: this one is over
-            window = None
-        if window is None:
-            window = self._open = _Window(frame.t_capture)
+        window = next((w for w in self._open if frame.camera_id not in w.frames and (
+            abs(frame.t_capture - w.start) <= self.settings.window
+            or (w is self._open[-1] and frame.t_capture - w.start <= self.settings.window))),
+                      None)
+        if window is None:  # a later capture began
+            window = _Window(frame.t_capture)
+            self._open.append(window)
         window.frames[frame.camera_id] = frame
-        if self.cameras(frame.t_capture) <= set(window.frames):
+        return self._ready(self.cameras(frame.t_capture))
+
+    def _ready(self, cameras: set[int]) -> list[VisionFrame]:
+        """The open captures that are over, oldest first: those every camera waited for
+        has sent, and those a later capture has begun after, unless a camera known to lag
+        (heeding the health) may still send its frame."""
+        out = []
+        while self._open:
+            window = self._open[0]
+            missing = cameras - set(window.frames)
+            if missing and len(self._open) == 1:
+                break
+            hold = max((self.health.lag(c) for c in missing), default=0.0) \
+                if self.settings.heed_health else 0.0
+            if missing and hold and self.latest - window.start <= hold + self.settings.window:
+                break  # a lagging camera's frame of this capture is still on its way
             out.append(self._emit(window))
         return out
 
@@ -195,11 +212,11 @@ class CameraMerger:
                 if now - heard <= self.settings.forget_after}
 
     def flush(self) -> list[VisionFrame]:
-        """The capture still open, if any (at the end of a stream)."""
-        return [self._emit(self._open)] if self._open is not None else []
+        """The captures still open, if any (at the end of a stream)."""
+        return [self._emit(window) for window in list(self._open)]
 
     def _emit(self, window: _Window) -> VisionFrame:
-        self._open = None
+        self._open.remove(window)
         frames = list(window.frames.values())
         t_capture = max(f.t_capture for f in frames)
         self._last_emitted = t_capture

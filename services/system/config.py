@@ -183,7 +183,8 @@ class VisionConfig:
     in the fusion; ``camera_rate`` is the cameras' nominal rate (0: their median);
     ``max_camera_lag`` (s) the most a camera's latency may exceed the others';
     ``max_clock_offset`` (s) the most its clock may be off theirs (the offset is taken off
-    its times before merging either way, unless ``heed_health`` is false)."""
+    its times before merging, the camera off its calibration weighted down and a lagging
+    one waited for, unless ``heed_health`` is false)."""
 
     source: str = "mi20"
     group: str = "224.5.23.2"

@@ -214,3 +214,11 @@ def test_a_status_line_says_what_is_not_measured():
     line = status_line(status)
     assert line.startswith("camera 3: -/- frames/s") and "offset - cm" in line
     assert not math.isnan(status.latency)
+
+
+def test_a_lagging_camera_s_lag_is_its_latency_above_the_others_median():
+    health = CameraHealth()
+    feed(health, {0: {}, 1: {"latency": 0.024}, 2: {"latency": 0.006}})
+    # the others' median: 4 and 6 ms, 5 ms; 24 - 5 = 19 ms
+    assert health.lag(1) == pytest.approx(0.019, abs=1e-6)
+    assert health.lag(0) == health.lag(2) == 0.0  # within max_lag: not lagging

@@ -76,3 +76,31 @@ def test_a_camera_s_clock_offset_is_taken_off_before_merging():
     blind = [f for f in results[False] if f.timestamp > EPOCH + 0.5]
     assert len(blind) > len(late) or any(
         f.own and abs(f.own[0].x - (-0.5 + 0.02 * capture(f))) > 0.005 for f in blind)
+
+
+def test_a_capture_waits_for_a_camera_known_to_lag():
+    """Camera 1 sends 20 ms after the others at 60 frames/s: blind, the next capture's
+    frames close each capture before its frame comes (late, its robot missing); heeding
+    the health, the capture waits for it once it is found lagging, in order."""
+    seen = {}
+    for heed in (False, True):
+        merger = CameraMerger(MergeConfig(heed_health=heed))
+        packets = []
+        for k in range(60):
+            t = EPOCH + k / 60
+            frame = VisionFrame(t, (Pose(0.0, 0.0, 0.0),), (), (), k)  # camera 1's alone
+            for camera in split_into_cameras(frame, "blue", 3, 0.1, 2.2, t + 0.004):
+                lag = 0.02 if camera.camera_id == 1 else 0.0
+                camera = type(camera)(camera.camera_id, k, camera.t_capture,
+                                      camera.t_sent + lag, camera.blue)
+                packets.append((t + 0.004 + lag, camera))
+        out = []
+        for now, camera in sorted(packets, key=lambda p: p[0]):
+            out += merger.add(camera, now)
+        out += merger.flush()
+        # once found lagging, up to the last capture (which nothing later closes)
+        seen[heed] = [f for f in out if EPOCH + 0.5 < f.timestamp < EPOCH + 58.5 / 60]
+        times = [f.timestamp for f in out]
+        assert times == sorted(times)  # in order, every one
+    assert all(not f.own for f in seen[False])
+    assert all(len(f.own) == 1 for f in seen[True]) and len(seen[True]) == 28
