@@ -161,11 +161,13 @@ def unused_radio_port(system: SystemConfig, path: Path | None) -> str | None:
 
 
 def status_links(system: SystemConfig) -> tuple[dict[str, str], str | None]:
-    """The system file's world-state and truth links, by key, that this process serves too,
-    so that ``mi20 status`` watches it as it watches ``mi20 launch``; and a line naming those
-    it cannot serve (held by another mi20, in-process, or off this host), or None."""
-    links = {key: url for key, url in system.links.by_key().items()
-             if key in ("world", "truth")}
+    """The system file's world-state and truth links (and, from SSL-Vision's cameras, the
+    vision link, for their health), by key, that this process serves too, so that ``mi20
+    status`` watches it as it watches ``mi20 launch``; and a line naming those it cannot
+    serve (held by another mi20, in-process, or off this host), or None."""
+    watched = ("world", "truth") + (("vision",) if system.vision.source == "ssl-vision"
+                                    else ())
+    links = {key: url for key, url in system.links.by_key().items() if key in watched}
     busy = {url for url, _ in busy_addresses(system, only=tuple(links))}
     served, left = {}, []
     for key, url in links.items():
@@ -179,8 +181,9 @@ def status_links(system: SystemConfig) -> tuple[dict[str, str], str | None]:
             served[key] = url
     if not left:
         return served, None
-    return served, ("; ".join(left) + ": mi20 status cannot watch "
-                    + ("the world state here" if "world" not in served else "the truth here"))
+    unwatched = ("the world state" if "world" not in served else "the truth"
+                 if "truth" in links and "truth" not in served else "the cameras' health")
+    return served, "; ".join(left) + f": mi20 status cannot watch {unwatched} here"
 
 
 def _say_status_links(console, asked: dict[str, str], bound: dict[str, str],

@@ -139,7 +139,7 @@ async def run_all_in_one(config: EstimatorConfig, duration: float,
         state.watch.plays_on(sim.field, config.ball.radius)
         if hasattr(state.vision, "on_cameras"):  # SSL-Vision's cameras report their health
             state.vision.on_cameras = state.watch.take_cameras
-        bound, refused = _serve_status(status, sim, state.estimator)
+        bound, refused = _serve_status(status, sim, state.estimator, state.vision)
         if status_bound is not None:
             status_bound(bound, refused)
         _count_off_the_path(state)
@@ -207,12 +207,13 @@ def _count_off_the_path(state: AllInOne) -> None:
     state.sim.on_truth, state.estimator.on_world = next_frame, watch.queue_world
 
 
-def _serve_status(status: dict[str, str], sim: SimService,
-                  estimator: EstimatorService) -> tuple[dict[str, str], dict[str, str]]:
-    """Bind the world-state and truth publishers also at their ``status`` addresses: the
-    links ``mi20 status`` subscribes to, beside the in-process ones. Where each bound, and
+def _serve_status(status: dict[str, str], sim: SimService, estimator: EstimatorService,
+                  vision) -> tuple[dict[str, str], dict[str, str]]:
+    """Bind the world-state and truth publishers (and the vision receiver's, for SSL-Vision's
+    cameras' health) also at their ``status`` addresses: the links ``mi20 status``
+    subscribes to, beside the in-process ones. Where each bound, and
     why each that could not did not (taken since it was checked: the rest runs on)."""
-    publishers = {"world": estimator.out, "truth": sim.truth_out}
+    publishers = {"world": estimator.out, "truth": sim.truth_out, "vision": vision.out}
     bound, refused = {}, {}
     for key, url in status.items():
         socket = publishers[key].socket
