@@ -50,7 +50,8 @@ def add_parser(commands: argparse._SubParsersAction, common: argparse.ArgumentPa
                    help="system TOML file, as for 'mi20 launch': its [decision], [sim], "
                         "estimator file and [radio] period and stale_after apply; the links "
                         "are in-process, but for links.control, where 'mi20 assign' reaches "
-                        "the estimator, and links.world and links.truth, where 'mi20 status' "
+                        "the estimator, and links.world and links.truth (and links.vision, "
+                        "from SSL-Vision's cameras, for their health), where 'mi20 status' "
                         "watches it; the radio port is the mock dongle's (default: built-in "
                         "settings)")
     p.add_argument("--record", type=Path, metavar="FILE",

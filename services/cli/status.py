@@ -31,7 +31,8 @@ def add_parser(commands: argparse._SubParsersAction, common: argparse.ArgumentPa
             "modules started by hand), on this PC or across the LAN, and shows each own "
             "robot's estimate, visibility, collisions and ID swaps "
             "against the truth, the ball (how it is seen, who holds it, the kicks so far), "
-            "with the frame rate and the latency. Starts nothing. Ends "
+            "with the frame rate and the latency; from SSL-Vision's cameras (by the vision "
+            "link), a line per camera of its health, red when flagged. Starts nothing. Ends "
             "after --duration seconds or on Ctrl-C; exits 1 if no world state came within "
             "--wait seconds."
         ),
