@@ -148,7 +148,7 @@ class CameraHealth:
         if c.last_number is not None and number > c.last_number + 1:
             c.dropped += number - c.last_number - 1
             c.gaps.append((t_capture, number - c.last_number - 1))
-        c.last_number = number if c.last_number is None else max(number, c.last_number)
+        c.last_number = number  # numbers that go back: the camera restarted, counted afresh
         c.captures.append((t_capture, t_sent - t_capture))
         for kept in (c.captures, c.gaps):
             while kept and kept[0][0] < t_capture - s.window:

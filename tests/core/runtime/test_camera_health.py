@@ -222,3 +222,11 @@ def test_a_lagging_camera_s_lag_is_its_latency_above_the_others_median():
     # the others' median: 4 and 6 ms, 5 ms; 24 - 5 = 19 ms
     assert health.lag(1) == pytest.approx(0.019, abs=1e-6)
     assert health.lag(0) == health.lag(2) == 0.0  # within max_lag: not lagging
+
+
+def test_frame_numbers_that_go_back_are_a_restart_not_a_gap():
+    health = CameraHealth()
+    for number, t in [(500, 0.0), (501, 0.03), (0, 0.06), (1, 0.09), (3, 0.12)]:
+        health.frame(0, number, EPOCH + t, EPOCH + t)
+    health.update()
+    assert health.statuses()[0].dropped == 1  # only 2, after the restart
