@@ -12,6 +12,7 @@ import asyncio
 import contextlib
 import ipaddress
 import socket
+import time
 from dataclasses import dataclass
 
 #: The interface used unless the configuration names another: this host only.
@@ -122,7 +123,8 @@ class _Queue(asyncio.DatagramProtocol):
     host (a datagram from elsewhere is counted and dropped)."""
 
     def __init__(self, limit: int, local_only: bool) -> None:
-        self.queue: asyncio.Queue[bytes] = asyncio.Queue(limit)
+        # each with the Unix time it was read off the socket (before any waiting here)
+        self.queue: asyncio.Queue[tuple[bytes, float]] = asyncio.Queue(limit)
         self.local_only = local_only
         self.dropped = 0  # datagrams that found the queue full
         self.foreign = 0  # datagrams from another host, on a loopback-only receiver
@@ -132,7 +134,7 @@ class _Queue(asyncio.DatagramProtocol):
             self.foreign += 1
             return
         try:
-            self.queue.put_nowait(data)
+            self.queue.put_nowait((data, time.time()))
         except asyncio.QueueFull:
             self.dropped += 1
 
@@ -174,6 +176,11 @@ class Receiver:
         return self._protocol.foreign
 
     async def receive(self) -> bytes:
+        return (await self._protocol.queue.get())[0]
+
+    async def receive_stamped(self) -> tuple[bytes, float]:
+        """The next datagram and the Unix time it was read off the socket: its receipt,
+        however long it then waited in the queue."""
         return await self._protocol.queue.get()
 
     def close(self) -> None:

@@ -85,13 +85,26 @@ def median_abs_deviation(values: Sequence[float]) -> float:
     return statistics.median(abs(v - middle) for v in values)
 
 
-def slope(points: Sequence[tuple[float, float]]) -> float:
-    """The least-squares slope of y over x; 0 for fewer than two distinct x."""
-    x = np.fromiter((p[0] for p in points), float, len(points))
-    y = np.fromiter((p[1] for p in points), float, len(points))
-    dx = x - x.mean()
-    denominator = float(dx @ dx)
-    return float(dx @ (y - y.mean())) / denominator if denominator > 0 else 0.0
+#: The quantile of a camera's ``t_sent - receipt`` taken as its clock: high, for the packets
+#: read at once, but not the maximum, which one odd packet would make.
+ENVELOPE = 0.9
+
+
+def envelope(values: Sequence[float]) -> float:
+    """The ``ENVELOPE`` quantile of the values (linear between the two nearest)."""
+    return float(np.quantile(np.asarray(values, float), ENVELOPE))
+
+
+def envelope_slope(points: Sequence[tuple[float, float]]) -> float:
+    """The slope of y over x between the two halves of the points (by x), each half's
+    ``envelope`` of y at its median x: robust to the y of late packets, exact on a line."""
+    half = len(points) // 2
+    first, second = points[:half], points[len(points) - half:]
+    x1 = statistics.median(x for x, _ in first)
+    x2 = statistics.median(x for x, _ in second)
+    if x2 <= x1:
+        return 0.0
+    return (envelope([y for _, y in second]) - envelope([y for _, y in first])) / (x2 - x1)
 
 
 def relative_offsets(pairs: dict[tuple[int, int], tuple[float, float]]
@@ -247,20 +260,19 @@ class CameraHealth:
 
     def _clocks(self) -> dict[int, tuple[float, float | None]]:
         """Each camera's clock offset (s) and drift (s/s, None while its window is short)
-        against the other cameras': its running median of t_sent - receipt, and that
-        difference's slope, each less the cameras' median."""
-        kept = {c: k.clock for c, k in self._cameras.items() if len(k.clock) >= 3}
+        against the other cameras'. A packet read late makes ``t_sent - receipt`` smaller,
+        never larger: each camera's figure is the upper envelope of it (its ``ENVELOPE``
+        quantile), the drift the envelope's slope between the window's two halves, the
+        offset the envelope with the drift taken out, at the latest receipt of any camera;
+        each less the cameras' median."""
+        kept = {c: list(k.clock) for c, k in self._cameras.items() if len(k.clock) >= 3}
         if not kept:
             return {}
-        drifts = {c: slope(clock) for c, clock in kept.items()
-                  if clock[-1][0] - clock[0][0] >= self.settings.clock_window / 2}
         latest = max(clock[-1][0] for clock in kept.values())
-        raw = {}
-        for c, clock in kept.items():  # the median, carried by the drift to the latest
-            # receipt of any camera (a drifting clock's median lags it by half a window)
-            middle = statistics.median(t for t, _ in clock)
-            raw[c] = (statistics.median(d for _, d in clock)
-                      + drifts.get(c, 0.0) * (latest - middle))
+        drifts = {c: envelope_slope(clock) for c, clock in kept.items()
+                  if clock[-1][0] - clock[0][0] >= self.settings.clock_window / 2}
+        raw = {c: envelope([d - drifts.get(c, 0.0) * (t - latest) for t, d in clock])
+               for c, clock in kept.items()}
         middle = statistics.median(raw.values())
         drift_middle = statistics.median(drifts.values()) if drifts else 0.0
         return {c: (offset - middle, drifts[c] - drift_middle if c in drifts else None)

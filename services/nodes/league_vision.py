@@ -46,6 +46,7 @@ class MulticastVisionService(Node):
         self.last_error: str | None = None
         self.counters = Counters()
         self.latency = StageLatency()
+        self.received_at = 0.0  # Unix time the datagram being decoded was read off the socket
         self.recorder = None  # a Recorder the packets are logged to as they came
         self.record_as = ssl_log.UNKNOWN  # their type in the log
 
@@ -64,7 +65,7 @@ class MulticastVisionService(Node):
 
     async def serve(self) -> None:
         while True:
-            data = await self.receiver.receive()
+            data, self.received_at = await self.receiver.receive_stamped()
             self.packets += 1
             if self.recorder is not None:
                 self.recorder.write(self.record_as, data)
@@ -128,7 +129,7 @@ class SslVisionService(MulticastVisionService):
         frame, size = ssl_vision.decode(data)
         if size is not None:
             self.field_size = size
-        return self.merger.add(frame, time.time()) if frame is not None else []
+        return self.merger.add(frame, self.received_at) if frame is not None else []
 
     def cameras_report(self, now: float) -> CameraReport | None:
         """Every ``REPORT_EVERY`` s: the cameras' health, its new problems logged."""

@@ -10,7 +10,9 @@ from test_field_view_browser import Mi20, _until, browser  # noqa: F401  (the fi
 def test_the_camera_panel_shows_a_shifted_camera_red(browser, tmp_path):  # noqa: F811
     config = tmp_path / "system.toml"
     # the own robots stand at x = +-0.45 m: in the overlaps of cameras 0 and 1, 1 and 2
-    config.write_text('[decision]\npolicy = "hold"\n'
+    config.write_text('[links]\ncontrol = "inproc://control"\nworld = "inproc://world"\n'
+                      'truth = "inproc://truth"\nvision = "inproc://vision"\n'
+                      '[decision]\npolicy = "hold"\n'
                       '[vision]\nsource = "ssl-vision"\nport = 0\n'
                       '[sim]\nopponents = 0\nball = false\ncameras = 3\n'
                       '[[sim.faults]]\ncamera = 1\nshift_x = 0.03\n')
@@ -25,7 +27,7 @@ def test_the_camera_panel_shows_a_shifted_camera_red(browser, tmp_path):  # noqa
                 && items.map((li) => [li.dataset.camera, li.className, li.textContent]);""",
                        "camera 1 flagged in the camera panel")
         assert [(camera, kind) for camera, kind, _ in lines] == [
-            ("0", "ok"), ("1", "bad"), ("2", "ok")]
+            ("0", "ok"), ("1", "bad"), ("2", "ok")], [text for _, _, text in lines]
         text = lines[1][2]
         assert "offset 3.0 cm" in text and text.endswith(": offset"), text
         red = browser.execute_script("return getComputedStyle(document.querySelector("

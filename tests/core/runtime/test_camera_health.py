@@ -11,9 +11,10 @@ from mi20.checks import InvalidSetting
 from mi20.runtime.camera_health import (
     CameraHealth,
     HealthConfig,
+    envelope,
+    envelope_slope,
     median_abs_deviation,
     relative_offsets,
-    slope,
     status_line,
     summary,
 )
@@ -61,8 +62,15 @@ def test_the_figures_of_one_camera_by_hand():
 
 def test_helpers_by_hand():
     assert median_abs_deviation([1.0, 2.0, 3.0, 4.0, 100.0]) == 1.0  # |.-3|: 2 1 0 1 97
-    assert slope([(0.0, 1.0), (1.0, 3.0), (2.0, 5.0)]) == pytest.approx(2.0)
-    assert slope([(1.0, 1.0), (1.0, 3.0)]) == 0.0
+    # the 0.9 quantile of 0..10: 9; linear between neighbours: of 0, 10, 20 it is 18
+    assert envelope([float(k) for k in range(11)]) == pytest.approx(9.0)
+    assert envelope([0.0, 10.0, 20.0]) == pytest.approx(18.0)
+    # a line y = 1 + 2x, with every other point read late (y 5 lower): its slope, 2
+    line = [(x / 10, 1 + 2 * x / 10 - (5 if x % 2 else 0)) for x in range(40)]
+    assert envelope_slope(line) == pytest.approx(2.0, rel=0.05)
+    assert envelope_slope([(0.0, 1.0), (1.0, 3.0), (2.0, 5.0), (3.0, 7.0)]) == \
+        pytest.approx(2.0)
+    assert envelope_slope([(1.0, 1.0), (1.0, 3.0)]) == 0.0
     # four cameras in a row, camera 1 3 cm off in x: it carries it all
     offsets = relative_offsets({(0, 1): (0.03, 0.0), (1, 2): (-0.03, 0.0),
                                 (2, 3): (0.0, 0.0)})
@@ -230,3 +238,17 @@ def test_frame_numbers_that_go_back_are_a_restart_not_a_gap():
         health.frame(0, number, EPOCH + t, EPOCH + t)
     health.update()
     assert health.statuses()[0].dropped == 1  # only 2, after the restart
+
+
+def test_packets_read_late_do_not_make_a_camera_s_clock_look_off():
+    """Camera 0 is always read first; the others wait behind it, 6 ms in most captures (as
+    a busy process reads them), at once in one capture in five: no clock is off."""
+    health = CameraHealth()
+    for k in range(60):
+        t = EPOCH + k / 30
+        for camera in range(3):
+            waited = 0.006 * camera * (k % 5 != 0)
+            health.frame(camera, k, t, t + 0.004, t + 0.005 + waited)
+    health.update()
+    assert problems(health) == {}
+    assert all(abs(health.clock_offset(c)) < 0.001 for c in range(3))
