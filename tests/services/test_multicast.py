@@ -39,7 +39,7 @@ def test_a_loopback_receiver_hears_its_own_membership_and_this_host_only():
     queue = _Queue(10, local_only=True)
     queue.datagram_received(b"from afar", ("192.0.2.2", 10002))
     queue.datagram_received(b"from here", ("127.0.0.1", 40000))
-    assert queue.foreign == 1 and queue.queue.get_nowait() == b"from here"
+    assert queue.foreign == 1 and queue.queue.get_nowait()[0] == b"from here"
 
 
 @pytest.mark.parametrize(("arguments", "problem"), [
