@@ -14,6 +14,7 @@ from rich.table import Table
 
 from mi20.estimator.settings import EstimatorConfig
 from mi20.geometry import Pose
+from mi20.runtime.camera_health import status_line
 from mi20.services.cli import argtypes, output
 from mi20.services.latency import describe
 from mi20.services.nodes.base import ball_line
@@ -49,7 +50,8 @@ def add_parser(commands: argparse._SubParsersAction, common: argparse.ArgumentPa
                    help="system TOML file, as for 'mi20 launch': its [decision], [sim], "
                         "estimator file and [radio] period and stale_after apply; the links "
                         "are in-process, but for links.control, where 'mi20 assign' reaches "
-                        "the estimator, and links.world and links.truth, where 'mi20 status' "
+                        "the estimator, and links.world and links.truth (and links.vision, "
+                        "from SSL-Vision's cameras, for their health), where 'mi20 status' "
                         "watches it; the radio port is the mock dongle's (default: built-in "
                         "settings)")
     p.add_argument("--record", type=Path, metavar="FILE",
@@ -162,11 +164,13 @@ def unused_radio_port(system: SystemConfig, path: Path | None) -> str | None:
 
 
 def status_links(system: SystemConfig) -> tuple[dict[str, str], str | None]:
-    """The system file's world-state and truth links, by key, that this process serves too,
-    so that ``mi20 status`` watches it as it watches ``mi20 launch``; and a line naming those
-    it cannot serve (held by another mi20, in-process, or off this host), or None."""
-    links = {key: url for key, url in system.links.by_key().items()
-             if key in ("world", "truth")}
+    """The system file's world-state and truth links (and, from SSL-Vision's cameras, the
+    vision link, for their health), by key, that this process serves too, so that ``mi20
+    status`` watches it as it watches ``mi20 launch``; and a line naming those it cannot
+    serve (held by another mi20, in-process, or off this host), or None."""
+    watched = ("world", "truth") + (("vision",) if system.vision.source == "ssl-vision"
+                                    else ())
+    links = {key: url for key, url in system.links.by_key().items() if key in watched}
     busy = {url for url, _ in busy_addresses(system, only=tuple(links))}
     served, left = {}, []
     for key, url in links.items():
@@ -180,8 +184,9 @@ def status_links(system: SystemConfig) -> tuple[dict[str, str], str | None]:
             served[key] = url
     if not left:
         return served, None
-    return served, ("; ".join(left) + ": mi20 status cannot watch "
-                    + ("the world state here" if "world" not in served else "the truth here"))
+    unwatched = ("the world state" if "world" not in served else "the truth"
+                 if "truth" in links and "truth" not in served else "the cameras' health")
+    return served, "; ".join(left) + f": mi20 status cannot watch {unwatched} here"
 
 
 def _say_status_links(console, asked: dict[str, str], bound: dict[str, str],
@@ -212,6 +217,15 @@ def world_table(world, truth: dict[int, Pose], swapped: set[int], title: str) ->
     return table
 
 
+def camera_lines(watch) -> list[str]:
+    """One line per SSL-Vision camera, as its latest health report has it (markup: red when
+    flagged)."""
+    if watch.cameras is None:
+        return []
+    return [f"[red]{status_line(c)}[/]" if c.flagged else status_line(c)
+            for c in watch.cameras.cameras]
+
+
 def score_text(watch) -> str:
     """The score as the status's title ends with it, where the truth has a ball."""
     truth = watch.truths.get(watch.world.frame_number) if watch.world else None
@@ -231,5 +245,6 @@ def _status(state: AllInOne) -> Table:
     table.caption = (f"{state.radio.rf.state().describe()}; vision errors "
                      f"{state.vision.counters.errors}, estimator errors "
                      f"{state.estimator.counters.errors}\n"
-                     + ball_line(watch.world, watch.kicks) + "\n" + describe(state.stages))
+                     + ball_line(watch.world, watch.kicks) + "\n" + describe(state.stages)
+                     + "".join("\n" + line for line in camera_lines(watch)))
     return output.whole_lines(table)
