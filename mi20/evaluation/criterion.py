@@ -18,6 +18,7 @@ from mi20.sim.scenarios import SCENARIOS
 if TYPE_CHECKING:  # paper.py and ball.py judge by this module: their rows are only types
     from mi20.evaluation.ball import BallRow
     from mi20.evaluation.paper import Row
+    from mi20.evaluation.peer import PeerRow
 
 FULL, OFF = CollisionMode.FULL, CollisionMode.OFF
 NEAREST, GLOBAL = GatingMethod.NEAREST, GatingMethod.GLOBAL
@@ -95,6 +96,45 @@ def _paper_results(scenario: str,
                 out.append(Breach(scenario, f"{key.replace('_', ' ')} above the paper's",
                                   f"{spread.mean:.3f} cm against {limit:.3f} cm"))
     return out
+
+
+#: Over all scenarios together, mi20's ID switches (full correction, global gating) at most
+#: this share of the peer's (issue 22 section 5).
+PEER_SHARE = 1 / 10
+
+
+def judge_peer(rows: Iterable[Row], peer_rows: Iterable[PeerRow]) -> list[Breach]:
+    """Every breach of mi20 against a standard tracker on the same runs: the own robots' ID
+    switches (CLEAR-MOT) with full correction and global gating no more than the peer's in
+    any scenario, and at most ``PEER_SHARE`` of the peer's over all scenarios together.
+
+    Parameters
+    ----------
+    rows : iterable of Row
+        The paper evaluation's rows.
+    peer_rows : iterable of PeerRow
+        The peer's rows of the same runs.
+
+    Returns
+    -------
+    list of Breach
+        In the peer's scenario order; the total last (scenario "all"). A scenario without
+        both figures is not judged.
+    """
+    ours = {r.scenario: r.mot_own for r in rows if (r.mode, r.gating) == (FULL, GLOBAL)}
+    breaches, mine, theirs = [], 0, 0
+    for peer in peer_rows:
+        own = ours.get(peer.scenario)
+        if own is None or peer.mot_own is None:
+            continue
+        mine, theirs = mine + own.switches, theirs + peer.mot_own.switches
+        if own.switches > peer.mot_own.switches:
+            breaches.append(Breach(peer.scenario, f"more ID switches than {peer.peer}",
+                                   f"{own.switches} against {peer.mot_own.switches}"))
+    if mine > theirs * PEER_SHARE:
+        breaches.append(Breach("all", "ID switches above a tenth of the peer's",
+                               f"{mine} against {theirs}"))
+    return breaches
 
 
 #: While the ball is occluded: its p95 position error at most this (mm) ...

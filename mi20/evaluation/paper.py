@@ -8,6 +8,7 @@ import dataclasses
 import math
 from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -18,12 +19,16 @@ from mi20.estimator.motion import Control
 from mi20.estimator.settings import EstimatorConfig, FieldConfig
 from mi20.evaluation import criterion
 from mi20.evaluation.base import Verdict
+from mi20.evaluation.mot import MotRun, MotScores
 from mi20.evaluation.swaps import nearest, truth_points
 from mi20.geometry import Pose
 from mi20.sim.physics import Team
 from mi20.sim.recording import Recording, record
 from mi20.sim.scenarios import SCENARIOS
 from mi20.world import Visibility, VisionFrame
+
+if TYPE_CHECKING:  # the peer's module imports this one
+    from mi20.evaluation.peer import PeerOptions, PeerResult, PeerRow
 
 #: A robot counts as moving (for "typical" errors) above this true speed (m/s) ...
 MOVING_SPEED = 0.3
@@ -68,6 +73,10 @@ class RunResult:
     lost_while_seen: int = 0  # frames in which a robot the camera saw had a lost track
     worst_correct_ms: float = math.nan  # the slowest frame's correction, when timed
     world: dict | None = None  # the run's world as drawn (``World.as_dict``)
+    mot_own: dict[str, float] | None = None  # ``MotRun.counts`` of the own robots' ids
+    mot_opponents: dict[str, float] | None = None  # ... and of the opponents' tracks
+    frame_ns: tuple[int, int] = (0, 0)  # when timed: the frames' time in ``process`` (ns),
+    # and the frames
 
 
 def variant_config(base: EstimatorConfig, field_size: str, variant: Variant) -> EstimatorConfig:
@@ -95,6 +104,8 @@ class _Frame:
     seen: dict[int, tuple[float, float, float, bool]]  # id: (detected x, y, true speed,
     # touching another): what a frame's errors need, looked up once per robot
     points: list[tuple[int, float, float]]  # ``swaps.truth_points(truth)``
+    own_truth: tuple[tuple[int, ...], np.ndarray]  # the true robots' ids and (x, y) rows,
+    opponent_truth: tuple[tuple[int, ...], np.ndarray]  # as CLEAR-MOT takes them
 
 
 def _prepare(recording: Recording, wheel_base: float) -> list[_Frame]:
@@ -110,17 +121,48 @@ def _prepare(recording: Recording, wheel_base: float) -> list[_Frame]:
             v = truth[rid].velocity
             seen[rid] = (p.x, p.y, math.hypot(v.vx, v.vy), rid in touching)
         poses = {rid: r.pose for rid, r in truth.items()}
+        opponents = [r for r in camera.robots if r.team is Team.OPPONENT]
         out.append(_Frame(
             camera.frame,
             {rid: Control.from_wheels(w.left, w.right, wheel_base)
              for rid, w in recorded.wheels.items()},
-            poses, touching, seen, truth_points(poses)))
+            poses, touching, seen, truth_points(poses),
+            (tuple(poses), np.array([(p.x, p.y) for p in poses.values()]).reshape(-1, 2)),
+            (tuple(r.id for r in opponents),
+             np.array([(r.pose.x, r.pose.y) for r in opponents]).reshape(-1, 2))))
     return out
+
+
+#: A track as CLEAR-MOT takes it: (id, x, y).
+Track = tuple[int, float, float]
+
+
+def mot_counts(truth: Sequence[tuple[tuple[int, ...], np.ndarray]],
+               tracks: Sequence[Sequence[Track]],
+               cache: dict | None = None) -> dict[str, float] | None:
+    """``MotRun.counts`` of a run's tracks against its truth, frame by frame; frames with
+    neither a true robot nor a track are left out (no robot of that team on the field).
+    ``cache`` keeps the counts by the tracks: a job's variants share its truth, and those
+    with the same tracks (the same ids at the same places in every frame) get the same
+    counts without motmetrics going through them again."""
+    key = tuple(tuple(frame) for frame in tracks)
+    if cache is not None and key in cache:
+        return cache[key]
+    run = MotRun()
+    for (ids, xy), frame in zip(truth, key, strict=True):
+        if ids or frame:
+            run.update(ids, xy, [t[0] for t in frame],
+                       np.array([t[1:] for t in frame]).reshape(-1, 2))
+    counts = run.counts()
+    if cache is not None:
+        cache[key] = counts
+    return counts
 
 
 def evaluate(recording: Recording, variant: Variant, base: EstimatorConfig,
              keep_trace: bool = False, clock: Clock | None = None,
-             prepared: list[_Frame] | None = None, world: dict | None = None) -> RunResult:
+             prepared: list[_Frame] | None = None, world: dict | None = None,
+             mot_cache: dict | None = None) -> RunResult:
     """Run the estimator over a recording; count swaps and collect positional errors.
 
     Parameters
@@ -139,6 +181,8 @@ def evaluate(recording: Recording, variant: Variant, base: EstimatorConfig,
         ``_prepare(recording, base.robot.wheel_base)``, when made once for all variants.
     world : dict, optional
         ``recording.world.as_dict()``, likewise.
+    mot_cache : dict, optional
+        Shared by the variants of a job: a cache per team (``mot_counts``).
 
     Returns
     -------
@@ -153,15 +197,28 @@ def evaluate(recording: Recording, variant: Variant, base: EstimatorConfig,
     }
     frames = prepared if prepared is not None else _prepare(recording, base.robot.wheel_base)
     lost, hypot = Visibility.LOST, math.hypot
+    own_tracks: list[list[Track]] = []
+    opponent_tracks: list[list[Track]] = []
+    spent = 0
     for f in frames:
-        result = estimator.process(f.frame, f.controls, clock)
         if clock is not None:
+            start = clock()
+            result = estimator.process(f.frame, f.controls, clock)
+            spent += clock() - start
             worst_correct = max(worst_correct, result.stage_ns[1])
+        else:
+            result = estimator.process(f.frame, f.controls, clock)
         number, seen_now, points, swapped = f.frame.frame_number, f.seen, f.points, False
+        tracked: list[Track] = []
+        own_tracks.append(tracked)
+        opponent_tracks.append([(r.id, r.pose.x, r.pose.y) for r in result.world.opponents
+                                if r.visibility is not lost])
         for robot in result.world.own:
             rid = robot.id
+            pose = robot.pose
+            if robot.visibility is not lost:
+                tracked.append((rid, pose.x, pose.y))
             if not swapped and points:  # the swap test (``swaps.swapped_ids``) in this pass
-                pose = robot.pose
                 swapped = nearest(points, pose.x, pose.y) != rid
             seen = seen_now.get(rid)
             if seen is None:
@@ -185,7 +242,12 @@ def evaluate(recording: Recording, variant: Variant, base: EstimatorConfig,
     return RunResult(recording.scenario, recording.seed, variant, swaps, tuple(collisions),
                      tuple(typical), trace, lost_while_seen,
                      worst_correct / 1e6 if clock is not None else math.nan,
-                     recording.world.as_dict() if world is None else world)
+                     recording.world.as_dict() if world is None else world,
+                     mot_counts([f.own_truth for f in frames], own_tracks,
+                                None if mot_cache is None else mot_cache.setdefault("own", {})),
+                     mot_counts([f.opponent_truth for f in frames], opponent_tracks,
+                                None if mot_cache is None else mot_cache.setdefault("opp", {})),
+                     (spent, len(frames)) if clock is not None else (0, 0))
 
 
 def _collisions(series: list[tuple[int, float, float, bool, float]]) -> list[Collision]:
@@ -215,11 +277,12 @@ def _typical(series: list[tuple[int, float, float, bool, float]]) -> list[float]
 #: first call in a process (130-200 ms), which is start-up, not a frame's work. Once per
 #: process, not per scenario: a later scenario's first run is as fast as its second
 #: (docs/notes/evaluation.md, "Where `mi20 eval --suite all`'s time goes").
-_WARMED: set[tuple[Variant, ...]] = set()
+_WARMED: set[tuple[tuple[Variant, ...], PeerOptions | None]] = set()
 
 
 def run_job(scenario: str, seed: int, variants: Sequence[Variant], base: EstimatorConfig,
-            keep_trace: bool = False, clock: Clock | None = None) -> list[RunResult]:
+            keep_trace: bool = False, clock: Clock | None = None,
+            peer: PeerOptions | None = None) -> list:
     """Record one run of a scenario and evaluate it in every variant (one worker's job).
     Timed (``clock``), a process's first job is first run once untimed, so that the times
     are of frames, not of the compiled code loading; its results are the same either way.
@@ -236,21 +299,41 @@ def run_job(scenario: str, seed: int, variants: Sequence[Variant], base: Estimat
         The configuration each variant changes.
     keep_trace, clock
         As for ``evaluate``.
+    peer : PeerOptions, optional
+        A standard tracker to run over the same frames too (``mi20.evaluation.peer``).
 
     Returns
     -------
     list of RunResult
-        One per variant, in the order of ``variants``.
+        One per variant, in the order of ``variants``; with a peer, its ``PeerResult``
+        after them.
     """
     recording = record(SCENARIOS[scenario], seed)
     prepared = _prepare(recording, base.robot.wheel_base)
     world = recording.world.as_dict()  # one dict for the variants: pickled once with them
-    key = tuple(variants)
+    cache: dict = {}  # the variants' CLEAR-MOT counts by their tracks (``mot_counts``)
+    key = (tuple(variants), peer)
     if clock is not None and key not in _WARMED:
         for variant in variants:
-            evaluate(recording, variant, base, prepared=prepared, world=world)
+            evaluate(recording, variant, base, prepared=prepared, world=world, mot_cache=cache)
+        if peer is not None:
+            _run_peer(recording, prepared, base, peer, None)
         _WARMED.add(key)
-    return [evaluate(recording, v, base, keep_trace, clock, prepared, world) for v in variants]
+    results: list = [evaluate(recording, v, base, keep_trace, clock, prepared, world, cache)
+                     for v in variants]
+    if peer is not None:
+        results.append(_run_peer(recording, prepared, base, peer, clock))
+    return results
+
+
+def _run_peer(recording: Recording, prepared: list[_Frame], base: EstimatorConfig,
+              peer: PeerOptions, clock: Clock | None) -> PeerResult:
+    """The peer's ``PeerResult`` of a recording (its module imported on first use: it
+    imports this one, and Stone Soup)."""
+    from mi20.evaluation.peer import evaluate_peer
+
+    return evaluate_peer(recording.scenario, recording.seed, recording.own_start, prepared,
+                         base, peer.noise, clock)
 
 
 @dataclass(frozen=True, slots=True)
@@ -292,6 +375,9 @@ class Row:
     avg_mp_cm: Spread
     avg_mc_cm: Spread
     worst_correct_ms: float = math.nan  # the slowest frame's correction over all runs
+    mot_own: MotScores | None = None  # CLEAR-MOT and IDF1 of the own robots' ids
+    mot_opponents: MotScores | None = None  # ... of the opponents' tracks (None: none)
+    frame_ms: float = math.nan  # a frame's mean time in the estimator, when timed
 
     def as_dict(self) -> dict:
         """The row as results.json has it."""
@@ -301,7 +387,7 @@ class Row:
             if isinstance(value, float):
                 out[f.name] = None if math.isnan(value) else round(value, 4)
                 continue
-            out[f.name] = value.as_dict() if isinstance(value, Spread) else (
+            out[f.name] = value.as_dict() if isinstance(value, Spread | MotScores) else (
                 str(value) if isinstance(value, CollisionMode | GatingMethod) else value)
         return out
 
@@ -324,8 +410,18 @@ def summarise(results: Iterable[RunResult]) -> list[Row]:
             Spread.of(c.peak_mp for c in collisions), Spread.of(c.peak_mc for c in collisions),
             Spread.of(c.avg_mp for c in collisions), Spread.of(c.avg_mc for c in collisions),
             max((r.worst_correct_ms for r in runs), default=math.nan),
+            MotScores.of(r.mot_own for r in runs), MotScores.of(r.mot_opponents for r in runs),
+            _frame_ms(r.frame_ns for r in runs),
         ))
     return rows
+
+
+def _frame_ms(timed: Iterable[tuple[int, int]]) -> float:
+    """The mean time of a frame (ms) over runs' (ns spent, frames); nan if none was timed."""
+    spent = frames = 0
+    for ns, n in timed:
+        spent, frames = spent + ns, frames + n
+    return spent / frames / 1e6 if frames else math.nan
 
 
 def per_run(results: Iterable[RunResult]) -> list[dict]:
@@ -354,6 +450,7 @@ class PaperSummary:
     rows: tuple[Row, ...]
     runs: list[dict]
     traced: RunResult | None
+    peer_rows: tuple[PeerRow, ...] = ()  # with a peer (``mi20.evaluation.peer``)
 
 
 @dataclass(frozen=True, slots=True)
@@ -372,6 +469,8 @@ class PaperEvaluation:
         The first run's seed; the others follow it.
     clock : Clock, optional
         A clock in ns to time each frame's correction with (``evaluate``).
+    peer : PeerOptions, optional
+        A standard tracker to run on the same frames (``mi20.evaluation.peer``).
     """
 
     config: EstimatorConfig
@@ -379,6 +478,7 @@ class PaperEvaluation:
     runs: int
     seed: int = 0
     clock: Clock | None = None
+    peer: PeerOptions | None = None
 
     def jobs(self) -> list[PaperJob]:
         """Every (scenario, seed), scenario by scenario; the first one keeps its traces."""
@@ -386,20 +486,36 @@ class PaperEvaluation:
         return [PaperJob(name, seed, k == 0) for k, (name, seed) in enumerate(pairs)]
 
     def run(self, job: PaperJob) -> list[RunResult]:
-        """One job's run in every variant (``run_job``)."""
+        """One job's run in every variant (``run_job``), and the peer's."""
         return run_job(job.scenario, job.seed, ALL_VARIANTS, self.config, job.keep_trace,
-                       self.clock)
+                       self.clock, self.peer)
 
     def summarise(self, results: Sequence[list[RunResult]]) -> PaperSummary:
-        """The rows (``summarise``), the runs (``per_run``) and the first traced run."""
-        flat = [r for job in results for r in job]
+        """The rows (``summarise``), the runs (``per_run``), the first traced run and the
+        peer's rows."""
+        flat = [r for job in results for r in job if isinstance(r, RunResult)]
         traced = next((r for r in flat if r.trace is not None), None)
-        return PaperSummary(tuple(summarise(flat)), per_run(flat), traced)
+        peer_rows: tuple = ()
+        if self.peer is not None:
+            from mi20.evaluation.peer import summarise_peer
+
+            peer_rows = tuple(summarise_peer(
+                (r for job in results for r in job if not isinstance(r, RunResult)),
+                self.peer.name))
+        return PaperSummary(tuple(summarise(flat)), per_run(flat), traced, peer_rows)
 
     def judge(self, summary: PaperSummary) -> Verdict:
-        """Met if the criterion holds (``criterion.judge``); each breach said in a line."""
+        """Met if the criterion holds (``criterion.judge``, and with a peer
+        ``criterion.judge_peer``); each breach said in a line."""
         breaches = criterion.judge(summary.rows)
+        if summary.peer_rows:
+            breaches += criterion.judge_peer(summary.rows, summary.peer_rows)
         if not breaches:
+            if summary.peer_rows:
+                return Verdict(True, "full correction with global gating swaps in no run, "
+                                     "full swaps in no more runs than off, in every scenario, "
+                                     "and its ID switches are no more than the peer's in any "
+                                     "and at most a tenth of them over all.")
             return Verdict(True, "full correction with global gating swaps in no run, and "
                                  "full swaps in no more runs than off, in every scenario.")
         scenarios = len({b.scenario for b in breaches})

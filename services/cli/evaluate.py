@@ -35,7 +35,17 @@ from mi20.evaluation.latency import (
     LatencyEvaluation,
     LatencySummary,
 )
+from mi20.evaluation.mot import THRESHOLD, MotScores
 from mi20.evaluation.paper import PaperEvaluation, PaperSummary, Row, RunResult, Spread
+from mi20.evaluation.peer import (
+    DEFAULT_NOISE,
+    INSTALL,
+    PEERS,
+    PeerMissing,
+    PeerOptions,
+    PeerRow,
+    require,
+)
 from mi20.evaluation.wiggle import QUICK_REPAIR, ROBOTS, WiggleEvaluation, WiggleSummary
 from mi20.services.cli import argtypes, output
 from mi20.services.system import signals
@@ -99,6 +109,15 @@ def add_parser(commands: argparse._SubParsersAction, common: argparse.ArgumentPa
                         "wrong; with the wiggle and without, --runs seeds each; prints the "
                         "repairs, the time to them and the false ones, and writes "
                         "DIR/wiggle.json")
+    p.add_argument("--peer", choices=PEERS, default=None,
+                   help="also run a standard tracker on the same detections (stonesoup: Stone "
+                        "Soup's Kalman tracker with global nearest neighbour) and add its row "
+                        "to every robot table, with its time per frame beside mi20's; needs "
+                        f"the extra: {INSTALL}")
+    p.add_argument("--peer-noise", type=argtypes.positive_float, default=DEFAULT_NOISE,
+                   help="with --peer: its constant-velocity process noise, the noise "
+                        f"diffusion coefficient per axis in m^2/s^3 ({DEFAULT_NOISE:g}, tuned "
+                        "on the hard suite: docs/evaluation.md)")
     p.add_argument("--seconds", type=argtypes.positive_float, default=SECONDS,
                    help=f"with --latency: seconds of driving per run ({SECONDS:g})")
     p.set_defaults(handler=run)
@@ -107,6 +126,12 @@ def add_parser(commands: argparse._SubParsersAction, common: argparse.ArgumentPa
 def run(args: argparse.Namespace, config: EstimatorConfig) -> int:
     """Run the evaluation the arguments ask for, print its tables and verdict, write its files."""
     console = output.console()
+    if getattr(args, "peer", None):
+        try:
+            require(args.peer)
+        except PeerMissing as exc:
+            console.print(f"mi20 eval: {exc}")
+            return 2
     chosen = _chosen(args, config)
     evaluation = chosen.evaluation
     try:
@@ -156,7 +181,10 @@ def _chosen(args: argparse.Namespace, config: EstimatorConfig) -> _Chosen:
     if args.wiggle:
         return _Chosen(WiggleEvaluation(config, args.runs, args.seed), "wiggle runs",
                        report_wiggle)
-    paper_eval = PaperEvaluation(config, robots, args.runs, args.seed, time.perf_counter_ns)
+    peer = (PeerOptions(args.peer, args.peer_noise) if getattr(args, "peer", None)
+            else None)
+    paper_eval = PaperEvaluation(config, robots, args.runs, args.seed, time.perf_counter_ns,
+                                 peer)
     ball_eval = BallEvaluation(config, balls, args.runs, args.seed)
     if not balls:
         return _Chosen(paper_eval, "runs", report_paper, args.workers, keep_bar=True)
@@ -258,16 +286,35 @@ def _worker_start(run: Callable[[Job], Result]) -> None:
 def report_paper(evaluation: PaperEvaluation, summary: PaperSummary, verdict: Verdict,
                  out: Path, console: Console) -> None:
     """Tables I-IV, the criterion's verdict, results.json and the two plots."""
-    scenarios = list(evaluation.scenarios)
-    console.print(swaps_table(summary.rows, scenarios))
-    for name in scenarios:
-        if name in PAPER_SCENARIOS:
-            console.print(errors_table(summary.rows, name))
+    _print_robot_tables(summary, list(evaluation.scenarios), console)
     console.print(criterion_line(verdict))
     _write_results(out, {
         "seed": evaluation.seed, "rows": [r.as_dict() for r in summary.rows],
-        "criterion": list(verdict.breaches), "runs": summary.runs,
+        "criterion": list(verdict.breaches), "runs": summary.runs, **_peer_results(summary),
     }, summary, console)
+
+
+def _print_robot_tables(summary: PaperSummary, scenarios: list[str], console: Console) -> None:
+    """Table I, CLEAR-MOT of each team, the paper's errors tables, the time per frame
+    with a peer."""
+    peers = summary.peer_rows
+    console.print(swaps_table(summary.rows, scenarios, peers))
+    for team in ("own", "opponents"):
+        table = mot_table(summary.rows, scenarios, team, peers)
+        if table.row_count:
+            console.print(table)
+    for name in scenarios:
+        if name in PAPER_SCENARIOS:
+            console.print(errors_table(summary.rows, name, peers))
+    if peers:
+        console.print(time_table(summary.rows, peers))
+
+
+def _peer_results(summary: PaperSummary) -> dict:
+    """The peer's part of results.json: nothing without one."""
+    if not summary.peer_rows:
+        return {}
+    return {"peer_rows": [r.as_dict() for r in summary.peer_rows]}
 
 
 def _write_results(out: Path, results: dict, paper_summary: PaperSummary | None,
@@ -302,18 +349,14 @@ def report_together(evaluation: Together, summary: tuple[PaperSummary, BallSumma
     paper_eval, ball_eval = evaluation.first, evaluation.second
     paper_summary, ball_summary = summary
     paper_verdict, ball_verdict = paper_eval.judge(paper_summary), ball_eval.judge(ball_summary)
-    scenarios = list(paper_eval.scenarios)
-    console.print(swaps_table(paper_summary.rows, scenarios))
-    for name in scenarios:
-        if name in PAPER_SCENARIOS:
-            console.print(errors_table(paper_summary.rows, name))
+    _print_robot_tables(paper_summary, list(paper_eval.scenarios), console)
     console.print(criterion_line(paper_verdict))
     console.print(ball_table(ball_summary.rows))
     console.print(criterion_line(ball_verdict))
     _write_results(out, {
         "seed": paper_eval.seed, "rows": [r.as_dict() for r in paper_summary.rows],
         "criterion": list(paper_verdict.breaches), "runs": paper_summary.runs,
-        "ball": _ball_results(ball_summary, ball_verdict),
+        **_peer_results(paper_summary), "ball": _ball_results(ball_summary, ball_verdict),
     }, paper_summary, console)
 
 
@@ -452,19 +495,26 @@ def _cell(spread: Spread) -> str:
     return f"{spread.mean:.3f} ± {spread.std:.3f}"
 
 
-def swaps_table(rows: tuple[Row, ...], scenarios: list[str]) -> Table:
+def swaps_table(rows: tuple[Row, ...], scenarios: list[str],
+                peers: tuple[PeerRow, ...] = ()) -> Table:
     """Table I: per scenario and variant, runs with an ID swap, runs with a lost robot and
-    the slowest frame's correction; the paper's Table I beside ours for its scenarios."""
+    the slowest frame's correction; the paper's Table I beside ours for its scenarios, and
+    a peer's column where one ran."""
     table = Table(title="Table I: runs with an ID swap, of the runs [paper: swaps in 50]",
                   caption="cell: runs with a swap/runs (swaps; runs in which a robot the camera "
                           "saw was reported lost; the slowest frame's correction, ms, timed "
                           "after the worker's first run went once untimed, so not the compiled "
                           "code's loading). In brackets: the paper's Table I, its ID swaps in "
-                          "50 runs, beside our nearest gating (the paper's)")
+                          "50 runs, beside our nearest gating (the paper's). A peer's ids: "
+                          "from the start poses, taken again from the truth after a swap or "
+                          "a lost id, as mi20's")
     table.add_column("scenario")
     variants = [(m, g) for m in CollisionMode for g in GatingMethod]
     for mode, gating in variants:
         table.add_column(f"{mode}\n{gating}", justify="right")
+    by_peer = {r.scenario: r for r in peers}
+    if peers:
+        table.add_column(peers[0].peer, justify="right")
     by_key = {(r.scenario, r.mode, r.gating): r for r in rows}
     for name in scenarios:
         cells = []
@@ -482,16 +532,78 @@ def swaps_table(rows: tuple[Row, ...], scenarios: list[str]) -> Table:
             if reference is not None and gating is GatingMethod.NEAREST:
                 text += f" [{reference}]"
             cells.append(text)
+        if peers:
+            p = by_peer.get(name)
+            cells.append("-" if p is None else
+                         f"{p.runs_with_swap}/{p.runs} ({p.swaps}; {p.runs_with_lost_track}; -)")
         table.add_row(name, *cells)
     return table
 
 
-def errors_table(rows: tuple[Row, ...], scenario: str) -> Table:
-    """Tables II-IV: positional errors (cm) with correction on, ours beside the paper's."""
+def _mot_cell(scores: MotScores | None) -> str:
+    """CLEAR-MOT and IDF1 as a table cell, or - for none."""
+    if scores is None:
+        return "-"
+    return (f"{_mm(scores.mota, 3)} {_mm(scores.idf1, 3)} {scores.switches} "
+            f"{scores.fragmentations} {_mm(scores.motp_mm)}")
+
+
+def mot_table(rows: tuple[Row, ...], scenarios: list[str], team: str,
+              peers: tuple[PeerRow, ...] = ()) -> Table:
+    """CLEAR-MOT and IDF1 (py-motmetrics) per scenario and variant for one team ("own" or
+    "opponents"), a peer's column where one ran; only scenarios with that team."""
+    table = Table(title=f"CLEAR-MOT and IDF1, {'own robots' if team == 'own' else 'opponents'}"
+                        " (py-motmetrics)",
+                  caption=f"cell: MOTA IDF1 IDswitches fragmentations MOTP(mm); a track "
+                          f"matches a robot within {THRESHOLD * 100:g} cm (half a robot). "
+                          "mi20's runs as Table I's: re-identified from the truth after a swap")
+    table.add_column("scenario")
+    variants = [(m, g) for m in CollisionMode for g in GatingMethod]
+    for mode, gating in variants:
+        table.add_column(f"{mode}\n{gating}", justify="right")
+    if peers:
+        table.add_column(peers[0].peer, justify="right")
+    key = f"mot_{team}"
+    by_key = {(r.scenario, r.mode, r.gating): getattr(r, key) for r in rows}
+    by_peer = {r.scenario: getattr(r, key) for r in peers}
+    for name in scenarios:
+        cells = [by_key.get((name, m, g)) for m, g in variants]
+        if peers:
+            cells.append(by_peer.get(name))
+        if any(c is not None for c in cells):
+            table.add_row(name, *(_mot_cell(c) for c in cells))
+    return table
+
+
+def time_table(rows: tuple[Row, ...], peers: tuple[PeerRow, ...]) -> Table:
+    """Per scenario, a frame's mean time in mi20's estimator (full correction, global
+    gating) and in the peer's two trackers, measured in the same runs."""
+    name = peers[0].peer
+    table = Table(title=f"Time per frame (ms, mean): mi20 (full, global) and {name}, the "
+                        "same runs",
+                  caption="mi20: its estimator's whole frame (own robots, opponents, ball); "
+                          f"{name}: its own robots' and opponents' trackers")
+    for column in ("scenario", "mi20", name, f"{name} / mi20"):
+        table.add_column(column, justify="left" if column == "scenario" else "right")
+    ours = {r.scenario: r.frame_ms for r in rows
+            if (r.mode, r.gating) == (CollisionMode.FULL, GatingMethod.GLOBAL)}
+    for p in peers:
+        mine = ours.get(p.scenario, math.nan)
+        ratio = p.frame_ms / mine if mine > 0 else math.nan
+        table.add_row(p.scenario, _mm(mine, 3), _mm(p.frame_ms, 3), _mm(ratio, 0))
+    return table
+
+
+def errors_table(rows: tuple[Row, ...], scenario: str, peers: tuple[PeerRow, ...] = ()) -> Table:
+    """Tables II-IV: positional errors (cm) with correction on, ours beside the paper's and
+    a peer's (its MP: it corrects nothing)."""
     table = Table(title=f"Positional errors (cm), {scenario}, correction 'full'")
     table.add_column("")
     for gating in GatingMethod:
         table.add_column(f"ours, {gating}", justify="right")
+    peer = next((p for p in peers if p.scenario == scenario), None)
+    if peer is not None:
+        table.add_column(peer.peer, justify="right")
     reference = paper.POSITIONAL_ERRORS_CM.get(scenario)
     if reference:
         table.add_column("paper", justify="right")
@@ -500,11 +612,16 @@ def errors_table(rows: tuple[Row, ...], scenario: str) -> Table:
     for key, label in ERRORS:
         cells = [_cell(getattr(by_gating[g], f"{key}_cm")) if g in by_gating else "-"
                  for g in GatingMethod]
+        if peer is not None:
+            spread = getattr(peer, f"{key}_cm", None)
+            cells.append("-" if spread is None else _cell(spread))
         if reference:
             mean, std = reference[key]
             cells.append(f"{mean:.3f} ± {std:.3f}")
         table.add_row(label, *cells)
     counts = [str(by_gating[g].collisions) if g in by_gating else "-" for g in GatingMethod]
+    if peer is not None:
+        counts.append(str(peer.collisions))
     if reference:
         counts.append(str(paper.COLLISIONS[scenario]))
     table.add_row("collisions", *counts)

@@ -1,8 +1,11 @@
 """The criterion: the correction never hurts, judged on synthetic results."""
 
+import dataclasses
+
 from mi20.collision.correction import CollisionMode
 from mi20.estimator.gating import GatingMethod
-from mi20.evaluation.criterion import judge
+from mi20.evaluation.criterion import judge, judge_peer
+from mi20.evaluation.mot import MotScores
 from mi20.evaluation.paper import Row, Spread
 
 
@@ -56,3 +59,32 @@ def test_the_papers_scenarios_keep_its_results():
         "center-5x5: Table I's shape: without correction no run swaps: the scenario is not the "
         "paper's",
         "center-5x5: avg mc above the paper's: 0.800 cm against 0.723 cm"]
+
+
+def _switches(scenario, ours, theirs):
+    """mi20's full/global row and the peer's row of one scenario, with these ID switches."""
+    from mi20.evaluation.peer import PeerRow
+
+    def scores(switches):
+        return MotScores(0.99, 1.0, 0.99, switches, 0, 0, 0, 1000)
+
+    row = dataclasses.replace(_row(scenario, "full", "global", 0), mot_own=scores(ours))
+    spread = Spread(0.3, 0.1)
+    peer = PeerRow(scenario, "stonesoup", 50, 0, 0, 10, 0, spread, spread, spread,
+                   scores(theirs), None, 1.0)
+    return row, peer
+
+
+def test_mi20_against_the_peer_no_more_switches_anywhere_and_a_tenth_over_all():
+    pairs = [_switches("a", 0, 12), _switches("b", 1, 3), _switches("c", 0, 0)]
+    rows, peers = zip(*pairs, strict=True)
+    assert judge_peer(rows, peers) == []  # 1 against 15: a fifteenth
+    pairs.append(_switches("d", 2, 1))  # more than the peer here, 3 against 16 over all
+    rows, peers = zip(*pairs, strict=True)
+    assert [str(b) for b in judge_peer(rows, peers)] == [
+        "d: more ID switches than stonesoup: 2 against 1",
+        "all: ID switches above a tenth of the peer's: 3 against 16"]
+    # exactly a tenth holds; a scenario the peer has no figures for is not judged
+    row, peer = _switches("e", 1, 10)
+    lone = dataclasses.replace(_switches("f", 5, 0)[1], mot_own=None)
+    assert judge_peer([row, _switches("f", 5, 0)[0]], [peer, lone]) == []

@@ -103,9 +103,9 @@ def test_a_timed_job_runs_once_untimed_first_in_each_process(monkeypatch):
     real = paper.evaluate
 
     def evaluate(recording, variant, base, keep_trace=False, clock=None, prepared=None,
-                 world=None):
+                 world=None, mot_cache=None):
         calls.append((recording.seed, variant, clock is not None))
-        return real(recording, variant, base, keep_trace, clock, prepared, world)
+        return real(recording, variant, base, keep_trace, clock, prepared, world, mot_cache)
 
     monkeypatch.setattr(paper, "_WARMED", set(), raising=False)
     monkeypatch.setattr(paper, "evaluate", evaluate)
