@@ -23,7 +23,7 @@ SHARED = ROOT.parent / "shared"
 README = ROOT / "README.md"
 MAX_README_LINES = 200
 RUN_COMMAND = "python3 -m venv .venv && .venv/bin/pip install -e . && .venv/bin/mi20 run"
-TEST_COMMAND = ("python3 -m venv .venv && .venv/bin/pip install -e '.[test]' && "
+TEST_COMMAND = ("python3 -m venv .venv && .venv/bin/pip install -e '.[test,peers]' && "
                 ".venv/bin/python tests/lint_imports.py && .venv/bin/pytest")
 #: The repository's top-level folders and files a page may cite by path.
 TOP_FOLDERS = ("mi20", "services", "protocol", "configs", "docker", "docs", "tests", ".ci")

@@ -316,8 +316,10 @@ def run_job(scenario: str, seed: int, variants: Sequence[Variant], base: Estimat
     if clock is not None and key not in _WARMED:
         for variant in variants:
             evaluate(recording, variant, base, prepared=prepared, world=world, mot_cache=cache)
-        if peer is not None:
-            _run_peer(recording, prepared, base, peer, None)
+        if peer is not None:  # its code's first call imports the rest of its library
+            from mi20.evaluation.peer import warm_up
+
+            warm_up(base, peer)
         _WARMED.add(key)
     results: list = [evaluate(recording, v, base, keep_trace, clock, prepared, world, cache)
                      for v in variants]

@@ -44,7 +44,7 @@ from mi20.geometry import Pose
 PEERS = ("stonesoup",)
 #: The constant-velocity model's noise diffusion coefficient (m^2/s^3), as tuned on the hard
 #: suite (docs/evaluation.md, "Tuning the peer").
-DEFAULT_NOISE = 1.0
+DEFAULT_NOISE = 100.0
 #: Tracks beyond this distance (m) of a robot are not given its id.
 REACH = 0.1
 #: The own ids are taken from the start poses in this many first frames (the initiator
@@ -188,6 +188,14 @@ def assign(ids: dict[int, int], targets: Mapping[int, tuple[float, float]],
     for i, j in zip(*linear_sum_assignment(cost), strict=True):
         if cost[i, j] <= REACH:
             ids[free[j].id] = robots[i]
+
+
+def warm_up(config: EstimatorConfig, options: PeerOptions) -> None:
+    """Two frames of one robot through a peer tracker: what Stone Soup imports on its first
+    frames is then loaded, not timed with a run's frames."""
+    tracker = StoneSoupTracker.for_config(config, options.noise)
+    for t in (0.0, 1 / 30, 2 / 30):
+        tracker.step(t, [Pose(0.0, 0.0, 0.0)])
 
 
 @dataclass(frozen=True, slots=True)

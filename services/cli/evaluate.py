@@ -130,7 +130,7 @@ def run(args: argparse.Namespace, config: EstimatorConfig) -> int:
         try:
             require(args.peer)
         except PeerMissing as exc:
-            console.print(f"mi20 eval: {exc}")
+            console.print(f"mi20 eval: {exc}", markup=False)
             return 2
     chosen = _chosen(args, config)
     evaluation = chosen.evaluation

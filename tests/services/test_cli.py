@@ -200,6 +200,30 @@ def test_mi20_eval_runs_the_first_evaluation_asked_for(flags, kind):
     assert type(chosen.evaluation).__name__ == kind
 
 
+def test_mi20_eval_beside_the_peer_adds_its_row_and_its_time_per_frame(tmp_path, capsys,
+                                                                     monkeypatch):
+    monkeypatch.setenv("COLUMNS", "250")
+    assert main(["eval", "--scenario", "bottom-5x5", "--runs", "1", "--workers", "1",
+                 "--peer", "stonesoup", "--out", str(tmp_path)]) == 0
+    out = capsys.readouterr().out
+    assert "stonesoup" in out and "Time per frame (ms, mean): mi20 (full, global)" in out
+    results = json.loads((tmp_path / "results.json").read_text())
+    [peer] = results["peer_rows"]
+    assert (peer["scenario"], peer["peer"], peer["runs"]) == ("bottom-5x5", "stonesoup", 1)
+    assert peer["mot_own"]["objects"] > 0 and peer["frame_ms"] > 0
+    assert {"swaps", "runs_with_swap", "typical_mp_cm", "peak_mp_cm"} <= set(peer)
+
+
+def test_mi20_eval_peer_without_its_extra_says_how_to_install_it(tmp_path, capsys,
+                                                                 monkeypatch):
+    for name in [m for m in sys.modules if m == "stonesoup" or m.startswith("stonesoup.")]:
+        monkeypatch.delitem(sys.modules, name)
+    monkeypatch.setitem(sys.modules, "stonesoup", None)  # as if not installed
+    assert main(["eval", "--runs", "1", "--peer", "stonesoup", "--out", str(tmp_path)]) == 2
+    assert "pip install -e '.[peers]'" in capsys.readouterr().out
+    assert not (tmp_path / "results.json").exists()
+
+
 def test_mi20_eval_of_robot_and_ball_scenarios_prints_both_and_writes_one_file(
         tmp_path, capsys, monkeypatch):
     monkeypatch.setenv("COLUMNS", "250")

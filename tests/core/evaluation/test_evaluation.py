@@ -145,9 +145,13 @@ def test_mi20_eval_writes_results_and_plots(tmp_path, capsys):
     assert len(data["rows"]) == 6  # three modes times two gatings
     keys = {"scenario", "mode", "gating", "runs", "swaps", "runs_with_swap", "collisions",
             "runs_with_lost_track", "typical_mp_cm", "peak_mp_cm", "peak_mc_cm", "avg_mp_cm",
-            "avg_mc_cm", "worst_correct_ms"}
+            "avg_mc_cm", "worst_correct_ms", "mot_own", "mot_opponents", "frame_ms"}
     for row in data["rows"]:
         assert set(row) == keys
+        assert set(row["mot_own"]) == {"mota", "motp_mm", "idf1", "switches", "fragmentations",
+                                       "misses", "false_positives", "objects"}
+        assert row["mot_own"]["objects"] > 0 and row["mot_opponents"] is None  # none there
+        assert row["frame_ms"] > 0
         assert row["scenario"] == "center-5x5" and row["runs"] == 2
         assert row["mode"] in {"full", "no-physics", "off"}
         assert row["gating"] in {"nearest", "global"}
@@ -164,5 +168,7 @@ def test_mi20_eval_writes_results_and_plots(tmp_path, capsys):
         assert set(run["swaps"]) == {"full/nearest", "full/global", "no-physics/nearest",
                                      "no-physics/global", "off/nearest", "off/global"}
     assert isinstance(data["criterion"], list)
+    assert "peer_rows" not in data  # no peer asked for
+    assert "CLEAR-MOT and IDF1, own robots" in out
     for name in ("fig13-non-colliding.png", "fig14-colliding.png"):
         assert (tmp_path / name).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
