@@ -1,7 +1,8 @@
 """Measuring the system: the paper's evaluation and its criterion, the ball's, the published
-figures, the bench, the latency, re-identification and wiggle evaluations, and the scripted
-demo. Each evaluation has the shape of ``Evaluation``: its jobs, a job's run, the summary,
-the verdict.
+figures, the tracking field's standard metrics (CLEAR-MOT, IDF1) and a standard tracker
+beside ours (Stone Soup), the bench, the latency, re-identification and wiggle evaluations,
+and the scripted demo. Each evaluation has the shape of ``Evaluation``: its jobs, a job's
+run, the summary, the verdict.
 """
 
 from mi20.exports import lazy_exports

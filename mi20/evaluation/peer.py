@@ -252,7 +252,8 @@ def evaluate_peer(scenario: str, seed: int, own_start: Mapping[int, Pose],
             if t is not None and t.predicted is not None:
                 mp = math.hypot(x - t.predicted[0], y - t.predicted[1])
                 errors[rid].append((f.frame.frame_number, mp, math.nan, touching, speed))
-        lost_while_seen += len(missing)
+        if k >= START_FRAMES:  # before, the tracks are still being confirmed and given ids
+            lost_while_seen += len(missing)
         if swapped:
             swaps += 1
             ids.clear()

@@ -44,16 +44,18 @@ def _peer_on(script, monkeypatch, scenario="bottom-5x5"):
 
 
 def test_tracks_that_follow_their_robots_keep_the_start_ids(monkeypatch):
-    result = _peer_on(lambda k, truth: {10 + rid: xy for rid, xy in truth.items()}, monkeypatch)
+    # confirmed from the second frame on, as Stone Soup's initiator does: not a lost id
+    result = _peer_on(lambda k, truth: {10 + rid: xy for rid, xy in truth.items() if k},
+                      monkeypatch)
     assert (result.swaps, result.lost_while_seen) == (0, 0)
     [row] = summarise_peer([result])
-    assert (row.mot_own.switches, row.mot_own.mota, row.mot_own.idf1) == (0, 1.0, 1.0)
+    assert (row.mot_own.switches, row.mot_own.misses, row.mot_own.false_positives) == (0, 2, 0)
     assert row.mot_opponents is None  # no opponent on the field, none tracked
 
 
 def test_tracks_that_trade_robots_swap_once_and_are_reidentified(monkeypatch):
     def crossed(k, truth):  # from frame 20 on, each track sits on the other robot
-        (a, pa), (b, pb) = sorted(truth.items())
+        (_, pa), (_, pb) = sorted(truth.items())
         return {10: pa, 11: pb} if k < 20 else {10: pb, 11: pa}
 
     result = _peer_on(crossed, monkeypatch)
@@ -65,7 +67,7 @@ def test_tracks_that_trade_robots_swap_once_and_are_reidentified(monkeypatch):
 
 def test_a_deleted_track_loses_its_robot_until_a_new_one_is_given_the_id(monkeypatch):
     def deleted(k, truth):  # robot 2's track gone in frames 20-21, a new track from 22
-        (a, pa), (b, pb) = sorted(truth.items())
+        (_, pa), (_, pb) = sorted(truth.items())
         return {10: pa} if 20 <= k < 22 else {10: pa, (11 if k < 20 else 12): pb}
 
     result = _peer_on(deleted, monkeypatch)
