@@ -162,7 +162,7 @@ def mot_counts(truth: Sequence[tuple[tuple[int, ...], np.ndarray]],
 def evaluate(recording: Recording, variant: Variant, base: EstimatorConfig,
              keep_trace: bool = False, clock: Clock | None = None,
              prepared: list[_Frame] | None = None, world: dict | None = None,
-             mot_cache: dict | None = None) -> RunResult:
+             mot_cache: dict | None = None, metrics: bool = True) -> RunResult:
     """Run the estimator over a recording; count swaps and collect positional errors.
 
     Parameters
@@ -183,6 +183,9 @@ def evaluate(recording: Recording, variant: Variant, base: EstimatorConfig,
         ``recording.world.as_dict()``, likewise.
     mot_cache : dict, optional
         Shared by the variants of a job: a cache per team (``mot_counts``).
+    metrics : bool
+        Compute CLEAR-MOT and IDF1 (``RunResult.mot_own``, ``mot_opponents``); without,
+        they are None and the run costs half the time.
 
     Returns
     -------
@@ -243,10 +246,11 @@ def evaluate(recording: Recording, variant: Variant, base: EstimatorConfig,
                      tuple(typical), trace, lost_while_seen,
                      worst_correct / 1e6 if clock is not None else math.nan,
                      recording.world.as_dict() if world is None else world,
-                     mot_counts([f.own_truth for f in frames], own_tracks,
-                                None if mot_cache is None else mot_cache.setdefault("own", {})),
-                     mot_counts([f.opponent_truth for f in frames], opponent_tracks,
-                                None if mot_cache is None else mot_cache.setdefault("opp", {})),
+                     *((mot_counts([f.own_truth for f in frames], own_tracks,
+                                   None if mot_cache is None else mot_cache.setdefault("own", {})),
+                        mot_counts([f.opponent_truth for f in frames], opponent_tracks,
+                                   None if mot_cache is None else mot_cache.setdefault("opp", {})))
+                       if metrics else (None, None)),
                      (spent, len(frames)) if clock is not None else (0, 0))
 
 
@@ -282,7 +286,7 @@ _WARMED: set[tuple[tuple[Variant, ...], PeerOptions | None]] = set()
 
 def run_job(scenario: str, seed: int, variants: Sequence[Variant], base: EstimatorConfig,
             keep_trace: bool = False, clock: Clock | None = None,
-            peer: PeerOptions | None = None) -> list:
+            peer: PeerOptions | None = None, metrics: bool = True) -> list:
     """Record one run of a scenario and evaluate it in every variant (one worker's job).
     Timed (``clock``), a process's first job is first run once untimed, so that the times
     are of frames, not of the compiled code loading; its results are the same either way.
@@ -301,6 +305,8 @@ def run_job(scenario: str, seed: int, variants: Sequence[Variant], base: Estimat
         As for ``evaluate``.
     peer : PeerOptions, optional
         A standard tracker to run over the same frames too (``mi20.evaluation.peer``).
+    metrics : bool
+        As for ``evaluate``.
 
     Returns
     -------
@@ -315,14 +321,15 @@ def run_job(scenario: str, seed: int, variants: Sequence[Variant], base: Estimat
     key = (tuple(variants), peer)
     if clock is not None and key not in _WARMED:
         for variant in variants:
-            evaluate(recording, variant, base, prepared=prepared, world=world, mot_cache=cache)
+            evaluate(recording, variant, base, prepared=prepared, world=world, mot_cache=cache,
+                     metrics=metrics)
         if peer is not None:  # its code's first call imports the rest of its library
             from mi20.evaluation.peer import warm_up
 
             warm_up(base, peer)
         _WARMED.add(key)
-    results: list = [evaluate(recording, v, base, keep_trace, clock, prepared, world, cache)
-                     for v in variants]
+    results: list = [evaluate(recording, v, base, keep_trace, clock, prepared, world, cache,
+                              metrics) for v in variants]
     if peer is not None:
         results.append(_run_peer(recording, prepared, base, peer, clock))
     return results

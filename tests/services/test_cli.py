@@ -203,13 +203,13 @@ def test_mi20_eval_runs_the_first_evaluation_asked_for(flags, kind):
 def test_mi20_eval_beside_the_peer_adds_its_row_and_its_time_per_frame(tmp_path, capsys,
                                                                      monkeypatch):
     monkeypatch.setenv("COLUMNS", "250")
-    assert main(["eval", "--scenario", "bottom-5x5", "--runs", "1", "--workers", "1",
+    assert main(["eval", "--scenario", "bottom-5x5-mm", "--runs", "1", "--workers", "1",
                  "--peer", "stonesoup", "--out", str(tmp_path)]) == 0
     out = capsys.readouterr().out
     assert "stonesoup" in out and "Time per frame (ms, mean): mi20 (full, global)" in out
     results = json.loads((tmp_path / "results.json").read_text())
     [peer] = results["peer_rows"]
-    assert (peer["scenario"], peer["peer"], peer["runs"]) == ("bottom-5x5", "stonesoup", 1)
+    assert (peer["scenario"], peer["peer"], peer["runs"]) == ("bottom-5x5-mm", "stonesoup", 1)
     assert peer["mot_own"]["objects"] > 0 and peer["frame_ms"] > 0
     assert {"swaps", "runs_with_swap", "typical_mp_cm", "peak_mp_cm"} <= set(peer)
 

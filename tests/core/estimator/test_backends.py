@@ -67,8 +67,8 @@ def test_both_backends_run_the_estimator_to_the_same_states_and_covariances(
                                             ("line-of-four-mm", 5)])
 def test_the_evaluation_s_figures_are_the_same_on_both_backends(scenario, seed):
     variants = [Variant(m, g) for m in CollisionMode for g in GatingMethod]
-    batched = run_job(scenario, seed, variants, _on(Backend.BATCHED))
-    reference = run_job(scenario, seed, variants, _on(Backend.FILTERPY))
+    batched = run_job(scenario, seed, variants, _on(Backend.BATCHED), metrics=False)
+    reference = run_job(scenario, seed, variants, _on(Backend.FILTERPY), metrics=False)
     for a, b in zip(batched, reference, strict=True):
         assert a.swaps == b.swaps and a.lost_while_seen == b.lost_while_seen
         assert len(a.collisions) == len(b.collisions)

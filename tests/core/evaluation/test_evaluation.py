@@ -62,7 +62,7 @@ def test_spread_of_nothing_is_empty_not_an_error():
 @pytest.mark.parametrize("name", sorted(s for s in SCENARIOS if not SCENARIOS[s].has_ball))
 @pytest.mark.parametrize("seed", [0, 1])
 def test_full_correction_with_global_gating_never_swaps(name, seed):
-    [result] = run_job(name, seed, [FULL_GLOBAL], EstimatorConfig())
+    [result] = run_job(name, seed, [FULL_GLOBAL], EstimatorConfig(), metrics=False)
     assert result.swaps == 0
     assert result.collisions  # the run did have collisions to get through
 
@@ -74,19 +74,21 @@ def test_the_hardest_runs_of_the_50_run_evaluation_keep_every_id(name, seed):
     # prediction to correction (scrum: a long correction's middle passed another robot's
     # detection), against its two ends only (noisy: the robot ended half way, turned), and
     # with the priors shrinking the gate (heavy-light: a blocked robot lost its detection)
-    [result] = run_job(name, seed, [FULL_GLOBAL], EstimatorConfig())
+    [result] = run_job(name, seed, [FULL_GLOBAL], EstimatorConfig(), metrics=False)
     assert result.swaps == 0
 
 
 def test_without_correction_fast_collisions_swap_ids():
-    swaps = [run_job("fast-5x5", seed, [OFF_NEAREST, FULL_GLOBAL], EstimatorConfig())
+    swaps = [run_job("fast-5x5", seed, [OFF_NEAREST, FULL_GLOBAL], EstimatorConfig(),
+                     metrics=False)
              for seed in range(3)]
     assert all(off.swaps > 0 for off, _ in swaps)
     assert all(full.swaps == 0 for _, full in swaps)
 
 
 def test_correction_brings_the_error_over_a_collision_down():
-    runs = [run_job("center-5x5", seed, [FULL_GLOBAL], EstimatorConfig())[0] for seed in range(4)]
+    runs = [run_job("center-5x5", seed, [FULL_GLOBAL], EstimatorConfig(), metrics=False)[0]
+            for seed in range(4)]
     collisions = [c for run in runs for c in run.collisions]
     mp = sum(c.avg_mp for c in collisions) / len(collisions)
     mc = sum(c.avg_mc for c in collisions) / len(collisions)
@@ -103,9 +105,10 @@ def test_a_timed_job_runs_once_untimed_first_in_each_process(monkeypatch):
     real = paper.evaluate
 
     def evaluate(recording, variant, base, keep_trace=False, clock=None, prepared=None,
-                 world=None, mot_cache=None):
+                 world=None, mot_cache=None, metrics=True):
         calls.append((recording.seed, variant, clock is not None))
-        return real(recording, variant, base, keep_trace, clock, prepared, world, mot_cache)
+        return real(recording, variant, base, keep_trace, clock, prepared, world, mot_cache,
+                    metrics)
 
     monkeypatch.setattr(paper, "_WARMED", set(), raising=False)
     monkeypatch.setattr(paper, "evaluate", evaluate)
@@ -123,6 +126,15 @@ def test_a_timed_job_runs_once_untimed_first_in_each_process(monkeypatch):
     assert calls == [(2, v, True) for v in variants]  # the code is loaded: no second warm-up
     assert [r.swaps for r in first] == [r.swaps for r in untimed]
     assert all(r.worst_correct_ms >= 0 for r in first)
+
+
+def test_a_job_scores_every_variant_by_clear_mot_unless_asked_not_to():
+    scored = run_job("center-5x5", 0, (FULL_GLOBAL, OFF_NEAREST), EstimatorConfig())
+    plain = run_job("center-5x5", 0, (FULL_GLOBAL, OFF_NEAREST), EstimatorConfig(),
+                    metrics=False)
+    assert all(r.mot_own["num_objects"] > 0 and r.mot_opponents is None for r in scored)
+    assert all(r.mot_own is None for r in plain)
+    assert [r.swaps for r in scored] == [r.swaps for r in plain]
 
 
 def test_the_variants_of_a_job_share_its_world_so_that_it_is_pickled_once():

@@ -77,9 +77,9 @@ def test_a_deleted_track_loses_its_robot_until_a_new_one_is_given_the_id(monkeyp
 
 
 def test_stone_soup_tracks_two_robots_from_their_start():
-    recording = record(SCENARIOS["bottom-5x5"], 0)
+    recording = record(SCENARIOS["bottom-5x5-mm"], 0)
     frames = _prepare(recording, EstimatorConfig().robot.wheel_base)
-    result = evaluate_peer("bottom-5x5", 0, recording.own_start, frames, EstimatorConfig())
+    result = evaluate_peer("bottom-5x5-mm", 0, recording.own_start, frames, EstimatorConfig())
     [row] = summarise_peer([result])
     scores = row.mot_own
     assert scores.objects == 2 * len(frames)
