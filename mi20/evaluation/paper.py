@@ -25,7 +25,7 @@ from mi20.geometry import Pose
 from mi20.sim.physics import Team
 from mi20.sim.recording import Recording, record
 from mi20.sim.scenarios import SCENARIOS
-from mi20.world import Visibility, VisionFrame
+from mi20.world import RobotState, Visibility, VisionFrame
 
 if TYPE_CHECKING:  # the peer's module imports this one
     from mi20.evaluation.peer import PeerOptions, PeerResult, PeerRow
@@ -184,8 +184,7 @@ def evaluate(recording: Recording, variant: Variant, base: EstimatorConfig,
     mot_cache : dict, optional
         Shared by the variants of a job: a cache per team (``mot_counts``).
     metrics : bool
-        Compute CLEAR-MOT and IDF1 (``RunResult.mot_own``, ``mot_opponents``); without,
-        they are None and the run costs half the time.
+        Compute CLEAR-MOT and IDF1 (``RunResult.mot_own``, ``mot_opponents``; else None).
 
     Returns
     -------
@@ -193,8 +192,7 @@ def evaluate(recording: Recording, variant: Variant, base: EstimatorConfig,
     """
     field_size = SCENARIOS[recording.scenario].field_size
     estimator = Estimator(variant_config(base, field_size, variant), recording.own_start)
-    swaps = lost_while_seen = 0
-    worst_correct = 0
+    swaps = lost_while_seen = worst_correct = spent = 0  # spent: ns in ``process``
     errors: dict[int, list[tuple[int, float, float, bool, float]]] = {
         rid: [] for rid in recording.own_start
     }
@@ -202,26 +200,18 @@ def evaluate(recording: Recording, variant: Variant, base: EstimatorConfig,
     lost, hypot = Visibility.LOST, math.hypot
     own_tracks: list[list[Track]] = []
     opponent_tracks: list[list[Track]] = []
-    spent = 0
     for f in frames:
+        result, ns = _process(estimator, f, clock)
         if clock is not None:
-            start = clock()
-            result = estimator.process(f.frame, f.controls, clock)
-            spent += clock() - start
+            spent += ns
             worst_correct = max(worst_correct, result.stage_ns[1])
-        else:
-            result = estimator.process(f.frame, f.controls, clock)
         number, seen_now, points, swapped = f.frame.frame_number, f.seen, f.points, False
-        tracked: list[Track] = []
-        own_tracks.append(tracked)
-        opponent_tracks.append([(r.id, r.pose.x, r.pose.y) for r in result.world.opponents
-                                if r.visibility is not lost])
+        own_tracks.append(_tracked(result.world.own))
+        opponent_tracks.append(_tracked(result.world.opponents))
         for robot in result.world.own:
             rid = robot.id
-            pose = robot.pose
-            if robot.visibility is not lost:
-                tracked.append((rid, pose.x, pose.y))
             if not swapped and points:  # the swap test (``swaps.swapped_ids``) in this pass
+                pose = robot.pose
                 swapped = nearest(points, pose.x, pose.y) != rid
             seen = seen_now.get(rid)
             if seen is None:
@@ -246,12 +236,36 @@ def evaluate(recording: Recording, variant: Variant, base: EstimatorConfig,
                      tuple(typical), trace, lost_while_seen,
                      worst_correct / 1e6 if clock is not None else math.nan,
                      recording.world.as_dict() if world is None else world,
-                     *((mot_counts([f.own_truth for f in frames], own_tracks,
-                                   None if mot_cache is None else mot_cache.setdefault("own", {})),
-                        mot_counts([f.opponent_truth for f in frames], opponent_tracks,
-                                   None if mot_cache is None else mot_cache.setdefault("opp", {})))
+                     *(_both_counts(frames, own_tracks, opponent_tracks, mot_cache)
                        if metrics else (None, None)),
                      (spent, len(frames)) if clock is not None else (0, 0))
+
+
+def _tracked(robots: Iterable[RobotState]) -> list[Track]:
+    """The robots' tracks as CLEAR-MOT takes them, a lost one left out (its pose is not to
+    be trusted)."""
+    lost = Visibility.LOST
+    return [(r.id, r.pose.x, r.pose.y) for r in robots if r.visibility is not lost]
+
+
+def _process(estimator: Estimator, f: _Frame, clock: Clock | None):
+    """The estimator's answer to a frame, and the time it took (ns; 0 untimed)."""
+    if clock is None:
+        return estimator.process(f.frame, f.controls, clock), 0
+    start = clock()
+    result = estimator.process(f.frame, f.controls, clock)
+    return result, clock() - start
+
+
+def _both_counts(frames: Sequence[_Frame], own: Sequence[Sequence[Track]],
+                 opponents: Sequence[Sequence[Track]], cache: dict | None):
+    """``mot_counts`` of the own robots' tracks and of the opponents', each team with its
+    own cache in ``cache``."""
+    def team(name: str) -> dict | None:
+        return None if cache is None else cache.setdefault(name, {})
+
+    return (mot_counts([f.own_truth for f in frames], own, team("own")),
+            mot_counts([f.opponent_truth for f in frames], opponents, team("opponents")))
 
 
 def _collisions(series: list[tuple[int, float, float, bool, float]]) -> list[Collision]:
