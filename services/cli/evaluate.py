@@ -61,13 +61,15 @@ def add_parser(commands: argparse._SubParsersAction, common: argparse.ArgumentPa
         help="count ID swaps and positional errors on the simulated field, beside the paper's",
         description=(
             "Runs the scenarios on the simulated field (pymunk), each run randomised from its "
-            "seed, and feeds the same recorded frames to the estimator in every collision "
-            "mode (full, no-physics, off) and gating (nearest, global). Prints the paper's "
-            "Table I (ID swaps) and Tables II-IV (positional errors, cm) beside ours, and "
-            "writes DIR/results.json and two plots. The ball's scenarios (--suite ball) go "
-            "to the estimator as configured and with [ball] robots = false, side by side: "
-            "the ball's table (errors after contacts, one frame ahead and while occluded, "
-            "kicks, possession) and its criterion, in results.json under \"ball\"."
+            "seed, and feeds the same recorded frames to the estimator in every collision mode "
+            "(full, no-physics, off) and gating (nearest, global). Prints the paper's Table I (ID"
+            " swaps) and Tables II-IV (positional errors, cm) beside ours, and CLEAR-MOT (MOTA, "
+            "MOTP, ID switches, fragmentations) and IDF1 of every cell for the own robots and the"
+            " opponents (py-motmetrics; a match within half a robot, 3.75 cm), and writes "
+            "DIR/results.json and two plots. The ball's scenarios (--suite ball) go to the "
+            "estimator as configured and with [ball] robots = false, side by side: the ball's "
+            "table (errors after contacts, one frame ahead and while occluded, kicks, possession)"
+            " and its criterion, in results.json under \"ball\"."
         ),
     )
     p.add_argument("--suite", choices=sorted(SUITES), default=None,
