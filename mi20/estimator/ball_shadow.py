@@ -19,6 +19,11 @@ import numpy as np
 
 from mi20.collision.ball_contact import box_distance
 
+#: A robot this slow (m/s) stands still: a ball held at it keeps its slide along the face
+#: (``hide``); at a moving robot the contact model's slide was measured to be too often
+#: wrong (a pushed ball that real friction holds at the front slid off).
+STILL = 0.1
+
 
 @dataclass(frozen=True, slots=True)
 class Shadow:
@@ -45,7 +50,8 @@ def surface_distance(ux: float, uy: float, half_length: float, half_width: float
 
 
 def hide(ball: np.ndarray, covariance: np.ndarray, robots: np.ndarray, reach: float,
-         gate: float, box: tuple[float, float, float, float] | None = None) -> Shadow | None:
+         gate: float, box: tuple[float, float, float, float] | None = None,
+         slide: bool = False) -> Shadow | None:
     """Hold an unseen ball within ``reach`` of the robot that may hide it, in place.
 
     The robot is the one whose centre lies nearest the ball if the ball lies within its
@@ -53,9 +59,12 @@ def hide(ball: np.ndarray, covariance: np.ndarray, robots: np.ndarray, reach: fl
     position covariance, if that squared Mahalanobis distance is within ``gate``: the ball
     is set on the edge of its reach, on the line from its centre, at the robot's velocity
     (its turn left out: the filter's turn rate of a still robot jitters by 1-2 rad/s with
-    noisy headings, and would push a resting ball round it). With ``box``
-    (half length, half width, margin) a robot's reach along that line is at most the
-    distance at which the ball touches its box plus the margin.
+    noisy headings, and would push a resting ball round it). With ``slide`` (the first
+    time a hidden ball is so held) at a robot standing still (at most ``STILL``) it keeps,
+    beside the robot's velocity, its own velocity relative to the robot along the robot's
+    surface there (``slid``): a ball glancing off a still robot's face slides on along it
+    as the contact model bounced it, only the bounce away is dropped. With ``box`` (half length, half width, margin) a robot's reach along that line
+    is at most the distance at which the ball touches its box plus the margin.
 
     Parameters
     ----------
@@ -72,6 +81,8 @@ def hide(ball: np.ndarray, covariance: np.ndarray, robots: np.ndarray, reach: fl
     box : (float, float, float, float), optional
         The robots' half length and half width, the ball's radius and the margin beyond
         touching (m; ``surface_distance``, ``[ball] occlusion_margin``).
+    slide : bool
+        Keep the ball's slide along a still robot's surface when it is moved.
 
     Returns
     -------
@@ -102,11 +113,27 @@ def hide(ball: np.ndarray, covariance: np.ndarray, robots: np.ndarray, reach: fl
     best = int(np.argmin(distances))
     if not distances[best] <= gate:
         return None
-    x, y, _, vx, vy, _ = robots[best].tolist()
+    x, y, theta, vx, vy, _ = robots[best].tolist()
     scale = reaches[best] / gaps[best]
     dx, dy = offsets[best].tolist()
-    ball[:] = (x + dx * scale, y + dy * scale, vx, vy)
+    px, py = x + dx * scale, y + dy * scale
+    if slide:
+        if box is None:
+            nx, ny = dx / gaps[best], dy / gaps[best]
+        else:
+            _, nx, ny, _, _ = box_distance(px, py, (x, y, theta), box[0], box[1])
+        if math.hypot(vx, vy) <= STILL:
+            sx, sy = slid(float(ball[2]) - vx, float(ball[3]) - vy, nx, ny)
+            vx, vy = vx + sx, vy + sy
+    ball[:] = (px, py, vx, vy)
     return Shadow(best, True)
+
+
+def slid(wx: float, wy: float, nx: float, ny: float) -> tuple[float, float]:
+    """The part of a relative velocity (wx, wy) along a surface of unit normal (nx, ny):
+    the velocity less its component along the normal (m/s)."""
+    along = wx * nx + wy * ny
+    return wx - along * nx, wy - along * ny
 
 
 def emerging(x: float, y: float, robots: np.ndarray, reach: float,

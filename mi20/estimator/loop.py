@@ -175,6 +175,7 @@ class Estimator:
         self.extra_ball_detections = 0  # ball detections not taken (a hand, a second ball)
         self._ball_start: np.ndarray | None = None  # the ball at the frame's start
         self._ball_shadow: RobotRef | None = None  # the robot hiding the unseen ball
+        self._ball_held = False  # the unseen ball was moved onto a robot's reach since seen
         self._next_opponent = 0
         self._trusting = config.collision.mode is CollisionMode.FULL
         self._correcting = config.collision.mode is not CollisionMode.OFF
@@ -588,12 +589,16 @@ class Estimator:
         robots = np.concatenate((self.own_bank.x[active], self.opponent_bank.x))
         ball = bank.x[0].copy()
         box, model = self.config.robot.box, self.config.ball
+        if self._ball_shadow is None:
+            self._ball_held = False  # seen (or in the open) last frame: a new hiding
         shadow = ball_shadow.hide(ball, bank.P[0], robots, model.occlusion_distance,
                                   self._ball_gate, (box.half_length, box.half_width,
-                                                    model.radius, model.occlusion_margin))
+                                                    model.radius, model.occlusion_margin),
+                                  slide=not self._ball_held)
         if shadow is None:
             return None
         if shadow.moved:
+            self._ball_held = True
             # the walls win: a robot's front that reaches past a wall (the estimated box
             # overlapping it) leaves no room there, and the ball held on it stays inside,
             # moving along the wall with the robot (its speed across the wall gone)

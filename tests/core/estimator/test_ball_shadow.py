@@ -10,7 +10,7 @@ from hypothesis import given
 from hypothesis import strategies as st
 
 from mi20.collision.ball_contact import box_distance
-from mi20.estimator.ball_shadow import Shadow, emerging, hide, surface_distance
+from mi20.estimator.ball_shadow import Shadow, emerging, hide, slid, surface_distance
 
 HALF = 0.0375
 RADIUS = 0.02135
@@ -73,6 +73,35 @@ def test_with_the_box_the_reach_is_touching_plus_the_margin():
     hide(ball, np.eye(4) * 1e-3, _robots((0, 0, 0, 0, 0, 0)), 0.09, GATE,
          (HALF, HALF, RADIUS, 0.005))
     assert ball.tolist() == pytest.approx([0.0, 0.06385, 0.0, 0.0])
+
+
+def test_the_slide_along_a_surface_is_the_velocity_less_its_normal_part():
+    assert slid(0.3, -0.4, 0.0, 1.0) == pytest.approx((0.3, 0.0))
+    # n = (0.6, 0.8): w . n = 0.18 - 0.32 = -0.14; w + 0.14 n = (0.384, -0.288), across n 0
+    assert slid(0.3, -0.4, 0.6, 0.8) == pytest.approx((0.384, -0.288))
+
+
+def test_a_ball_first_held_slides_on_along_the_face_with_the_robot():
+    # a still robot at the origin facing +x; the ball at (0.02, 0.08) moving (0.25, 0.4):
+    # along (0.2425, 0.9701) it touches the +y face at 0.05885 / 0.970142 = 0.060661, so it
+    # is set at 0.065661 along that line, (0.015925, 0.063701), off the +y face (normal
+    # (0, 1)): the bounce away (0.4) goes, the slide along the face (0.25) stays
+    box = (HALF, HALF, RADIUS, 0.005)
+    point = [0.02 * 0.065661 / math.hypot(0.02, 0.08), 0.08 * 0.065661 / math.hypot(0.02, 0.08)]
+    ball = np.array([0.02, 0.08, 0.25, 0.4])
+    hide(ball, np.eye(4) * 1e-3, _robots((0, 0, 0, 0, 0, 0)), 0.09, GATE, box, slide=True)
+    assert ball.tolist() == pytest.approx([*point, 0.25, 0.0], abs=1e-6)
+    # a robot creeping at (0.03, -0.04) (0.05 m/s: still): the ball's slide relative to it,
+    # (0.22, 0.44) less the normal part, (0.22, 0), on top of the robot's velocity
+    ball = np.array([0.02, 0.08, 0.25, 0.4])
+    hide(ball, np.eye(4) * 1e-3, _robots((0, 0, 0, 0.03, -0.04, 0)), 0.09, GATE, box,
+         slide=True)
+    assert ball.tolist() == pytest.approx([*point, 0.25, -0.04], abs=1e-6)
+    # a robot driving (0.1, -0.2) (0.22 m/s), or no slide asked: the robot's velocity
+    for robot, slide in (((0, 0, 0, 0.1, -0.2, 0), True), ((0, 0, 0, 0.03, -0.04, 0), False)):
+        ball = np.array([0.02, 0.08, 0.25, 0.4])
+        hide(ball, np.eye(4) * 1e-3, _robots(robot), 0.09, GATE, box, slide=slide)
+        assert ball.tolist() == pytest.approx([*point, *robot[3:5]], abs=1e-6)
 
 
 def test_a_robot_the_ball_cannot_plausibly_be_hidden_by_is_not_taken():

@@ -291,3 +291,21 @@ def test_a_hidden_ball_held_on_a_robot_that_reaches_a_wall_stays_inside_the_fiel
     assert y == pytest.approx(-0.9 + 0.02135 + 1e-7, abs=1e-9)
     assert vy == 0.0
     assert (x, vx) == pytest.approx((0.0, 0.0), abs=1e-3)  # on the robot's line, still
+
+
+def test_a_hidden_ball_keeps_its_slide_along_the_face_only_the_first_time_it_is_held():
+    # a still robot at the origin; the ball's prediction 0.08 beside its +y face, moving
+    # (0.3, 0.2): held on the reach (y = 0.06385) it keeps its slide along the face (0.3)
+    # the first time since it was seen, and only the robot's velocity (none) the next
+    estimator = Estimator(_config(), {1: ROBOT})
+    for k in range(5):
+        estimator.step(_frame(k, balls=((0.5, 0.0),)))
+    bank = estimator.ball_bank
+    P = np.diag([1e-4, 1e-4, 1.0, 1.0])[None]
+    bank.set(np.array([0]), np.array([[0.0, 0.08, 0.3, 0.2]]), P)
+    assert estimator._hide_ball() == RobotRef("own", 1)
+    assert bank.x[0].tolist() == pytest.approx([0.0, 0.06385, 0.3, 0.0], abs=1e-3)
+    estimator._ball_shadow = RobotRef("own", 1)  # as ``process`` notes it
+    bank.set(np.array([0]), np.array([[0.0, 0.08, 0.3, 0.2]]), P)
+    estimator._hide_ball()
+    assert bank.x[0].tolist() == pytest.approx([0.0, 0.06385, 0.0, 0.0], abs=1e-3)
