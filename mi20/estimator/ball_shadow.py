@@ -63,8 +63,9 @@ def hide(ball: np.ndarray, covariance: np.ndarray, robots: np.ndarray, reach: fl
     time a hidden ball is so held) at a robot standing still (at most ``STILL``) it keeps,
     beside the robot's velocity, its own velocity relative to the robot along the robot's
     surface there (``slid``): a ball glancing off a still robot's face slides on along it
-    as the contact model bounced it, only the bounce away is dropped. With ``box`` (half length, half width, margin) a robot's reach along that line
-    is at most the distance at which the ball touches its box plus the margin.
+    as the contact model bounced it, only the bounce away is dropped. With ``box`` (half
+    length, half width, margin) a robot's reach along that line is at most the distance at
+    which the ball touches its box plus the margin.
 
     Parameters
     ----------
