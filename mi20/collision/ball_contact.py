@@ -36,6 +36,10 @@ PASSES = 4
 #: Within this share of its radius of a second robot's box, a ball set against one is
 #: squeezed between the two (``_pinched``).
 PINCH = 0.5
+#: Within this share of its radius of touching a wall, a ball held there has no speed into
+#: it (``hold_inside``; wider, a ball the robot pushed that hits the wall a few ms after
+#: the picture lost the speed it really has: measured on ``pinch-mm``, docs/notes/ball.md).
+AT_WALL = 0.1
 #: How far (m) beyond a wall a ball can be that crossed it this frame (farther: elsewhere).
 CROSSED = 0.25
 
@@ -382,8 +386,20 @@ def hold_inside(state: np.ndarray, radius: float, walls: Walls) -> bool:
     """Set the ball (x, y, vx, vy, in place) against every wall it crossed (its centre
     nearer the wall than its radius, within ``CROSSED`` beyond it), a hair inside, with no
     speed across the wall either way: held there, as the end of a frame's contact holds a
-    ball a robot squeezes against a wall. Whether it moved."""
-    return _inside_walls(state, radius, -1.0, walls)
+    ball a robot squeezes against a wall. A ball not past a wall but within ``AT_WALL`` of
+    its radius of touching it loses its speed into the wall (a ball held at a robot's front
+    by the wall, given the robot's velocity, pressed on into the wall at it: the roll then
+    bounced it off the wall, away from the front that holds it there). Whether it moved."""
+    moved = _inside_walls(state, radius, -1.0, walls)
+    px, py, vx, vy = state.tolist()
+    for sx, sy, nx, ny, dx, dy, length in walls:
+        ox, oy = px - sx, py - sy
+        c, into = ox * nx + oy * ny, vx * nx + vy * ny
+        if into < 0.0 and c < radius + AT_WALL * radius and 0.0 <= ox * dx + oy * dy <= length:
+            vx, vy = vx - into * nx, vy - into * ny
+            moved = True
+    state[2:] = vx, vy
+    return moved
 
 
 def _inside_walls(state: np.ndarray, radius: float, restitution: float,

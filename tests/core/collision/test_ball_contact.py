@@ -264,12 +264,27 @@ def test_a_ball_only_one_robot_held_at_the_start_is_not_carried_into_its_box():
 def test_a_ball_held_past_a_wall_is_set_a_hair_inside_with_no_speed_across_it():
     # a wall along y = 0.1 facing -y; a ball (r 0.02) whose centre lies 0.005 past it,
     # moving (0.3, 0.4): set at y = 0.1 - 0.02 - 1e-7, its 0.4 across the wall gone and its
-    # 0.3 along it kept; a ball 0.01 clear of touching is left alone
+    # 0.3 along it kept; a ball 0.015 clear of touching (more than AT_WALL times its
+    # radius, 0.002) is left alone
     walls = wall_rows((np.array([[-1.0, 0.1]]), np.array([[0.0, -1.0]]),
                        np.array([[1.0, 0.0]]), np.array([2.0])))
     ball = np.array([0.2, 0.105, 0.3, 0.4])
     assert hold_inside(ball, 0.02, walls)
     assert ball.tolist() == pytest.approx([0.2, 0.1 - 0.02 - 1e-7, 0.3, 0.0], abs=1e-12)
-    clear = np.array([0.2, 0.07, 0.3, 0.4])
+    clear = np.array([0.2, 0.065, 0.3, 0.4])
     assert not hold_inside(clear, 0.02, walls)
-    assert clear.tolist() == [0.2, 0.07, 0.3, 0.4]
+    assert clear.tolist() == [0.2, 0.065, 0.3, 0.4]
+
+
+def test_a_held_ball_at_a_wall_loses_its_speed_into_it_not_away():
+    # the wall along y = 0.1 facing -y, the ball (r 0.02) 0.001 clear of touching it
+    # (y = 0.079, within AT_WALL times its radius, 0.002): moving (0.3, 0.4), into the
+    # wall, it keeps (0.3, 0) where it is; moving (0.3, -0.4), away from it, all of it
+    walls = wall_rows((np.array([[-1.0, 0.1]]), np.array([[0.0, -1.0]]),
+                       np.array([[1.0, 0.0]]), np.array([2.0])))
+    into = np.array([0.2, 0.079, 0.3, 0.4])
+    assert hold_inside(into, 0.02, walls)
+    assert into.tolist() == [0.2, 0.079, 0.3, 0.0]
+    away = np.array([0.2, 0.079, 0.3, -0.4])
+    assert not hold_inside(away, 0.02, walls)
+    assert away.tolist() == [0.2, 0.079, 0.3, -0.4]
