@@ -208,7 +208,7 @@ def advance(start: np.ndarray, predicted: np.ndarray, dt: float,
         state = np.array(rolled(state, dt - t, model.deceleration))
     else:  # untouched: the filter's own prediction (walls and all)
         state = np.asarray(predicted, dtype=float).copy()
-    pushed = _project(state, ends, rates, model, walls if resolved else None) \
+    pushed = _project(state, ends, rates, model, walls, bool(resolved)) \
         or resolved > len(hits)
     holding = _holding(state, ends, model) if pushed else []
     if len(holding) >= 2 and set(holding) <= set(
@@ -312,19 +312,22 @@ def _carried(state: tuple[float, ...], t: float, k: int, other: int, starts: Pos
 
 
 def _project(state: np.ndarray, ends: Poses, rates: Rates, model: BallContactModel,
-             walls: Walls | None) -> bool:
+             walls: Walls | None, rolled_open: bool = True) -> bool:
     """Push the ball (in place) out of every box it ends in, and its velocity's part into
-    the box to the box's; and (given ``walls``: after a contact, which rolled it on the
-    open floor) back inside the walls. A few passes, boxes last; then, squeezed between a
-    box and a wall without room, the wall wins: set against it, its speed into it gone
-    (the robot's estimated box overlaps it, but no ball goes through a wall, and one
-    left beyond it is never brought back). A ball past a wall is set against it, not
-    mirrored back as the free roll bounces it: mirrored, a ball the box pushed past the
-    wall lands back inside the box and is pushed out of its far side. Whether it moved."""
+    the box to the box's; and (given ``walls``) back inside the walls: after a contact,
+    which rolled it on the open floor (``rolled_open``), or once a box pushed it (the
+    filter's own prediction lies inside the walls, but a box ending over it pushed it
+    past one: ``pinch-mm`` seed 7, 1.9 mm past, moving into it at 1 m/s). A few passes,
+    boxes last; then, squeezed between a box and a wall without room, the wall wins: set
+    against it, its speed into it gone (the robot's estimated box overlaps it, but no ball
+    goes through a wall, and one left beyond it is never brought back). A ball past a
+    wall is set against it, not mirrored back as the free roll bounces it: mirrored, a
+    ball the box pushed past the wall lands back inside the box and is pushed out of its
+    far side. Whether it moved."""
     moved = walled = boxed = False
     for _ in range(PASSES):
-        again = walls is not None and _inside_walls(state, model.radius,
-                                                    model.wall_restitution, walls)
+        again = walls is not None and (rolled_open or boxed) and _inside_walls(
+            state, model.radius, model.wall_restitution, walls)
         moved |= again
         walled |= again
         for k in range(len(ends)):
@@ -344,8 +347,8 @@ def _project(state: np.ndarray, ends: Poses, rates: Rates, model: BallContactMod
         if not again:
             break
     moved |= _held(state, ends, rates, model)
-    if walls is not None and (_inside_walls(state, model.radius, 0.0, walls)
-                              or (walled and boxed)):
+    if walls is not None and (rolled_open or boxed) and (
+            _inside_walls(state, model.radius, 0.0, walls) or (walled and boxed)):
         # squeezed against a wall: the wall holds it, the robot's box yields, and it
         # neither goes into the wall nor bounces off it (the robot presses it there)
         _inside_walls(state, model.radius, -1.0, walls, PINCH * model.radius)

@@ -227,6 +227,23 @@ def test_a_ball_squeezed_against_a_wall_is_held_at_it_not_pushed_through():
     assert path.pushed
 
 
+def test_a_ball_a_box_pushes_past_a_wall_without_a_contact_is_held_at_the_wall():
+    # the wall along y = 0.1 facing -y; the ball (r 0.02) at y 0.07 rolls into it at 1 m/s
+    # (no deceleration) followed by a box (half 0.04) from y 0.005 to 0.025 in 0.02 s, at
+    # the same speed: no contact on the open floor. The filter's roll bounced it off the
+    # wall (e 0.6) at t 0.01 to y 0.074 at -0.6 m/s, 0.011 into the box's end pose (front
+    # at 0.065): pushed out to 0.085, past the wall's touching line (0.08), the wall holds
+    # it a hair inside, with no speed across it
+    walls = wall_rows((np.array([[-1.0, 0.1]]), np.array([[0.0, -1.0]]),
+                       np.array([[1.0, 0.0]]), np.array([2.0])))
+    path = advance(np.array([0.0, 0.07, 0.0, 1.0]), np.array([0.0, 0.074, 0.0, -0.6]), 0.02,
+                   np.array([[0.0, 0.005, math.pi / 2]]), np.array([[0.0, 0.025, math.pi / 2]]),
+                   MODEL, walls=walls)
+    assert not path.hits
+    assert path.state.tolist() == pytest.approx([0.0, 0.1 - 0.02 - 1e-7, 0.0, 0.0], abs=1e-12)
+    assert path.pushed
+
+
 def test_a_ball_pinched_between_two_robots_moves_with_both():
     # two boxes (half 0.04) close from x -/+0.07 to -/+0.05 in 1/60 s (1.2 m/s each) while
     # both drift 0.01 m in y (0.6 m/s): 0.02 m is left between their faces for a ball of
