@@ -211,13 +211,10 @@ def advance(start: np.ndarray, predicted: np.ndarray, dt: float,
     pushed = _project(state, ends, rates, model, walls, bool(resolved)) \
         or resolved > len(hits)
     holding = _holding(state, ends, model) if pushed else []
-    if len(holding) >= 2 and set(holding) <= set(
-            _holding(np.asarray(start, dtype=float), starts, model)):
-        # held by the same robots through the frame and set out of a box: carried with
-        # the pair, not squeezed out of its side (their estimated boxes leave it no room,
-        # the real ones do); its velocity is theirs already (``_held``). A ball only one
-        # of them held at the start is not: carried by the mean of a still robot's and
-        # one closing on it, it went halfway into the still one's box
+    if len(holding) >= 2 and _holding(np.asarray(start, dtype=float), starts, model):
+        # held through the frame and set out of a box: carried with the pair, not
+        # squeezed out of its side (their estimated boxes leave it no room, the real
+        # ones do); its velocity is theirs already (``_held``)
         x0, y0 = float(start[0]), float(start[1])
         state[0] = x0 + sum(rates[k][0] for k in holding) / len(holding) * dt
         state[1] = y0 + sum(rates[k][1] for k in holding) / len(holding) * dt

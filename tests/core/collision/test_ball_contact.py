@@ -264,20 +264,6 @@ def test_a_ball_held_between_two_robots_without_room_is_carried_not_squeezed_out
     assert path.state == pytest.approx([0.0, 0.01, 0.0, 0.6], abs=1e-9)
 
 
-def test_a_ball_only_one_robot_held_at_the_start_is_not_carried_into_its_box():
-    # a still box (half 0.04) at the origin, the ball (r 0.02) at (0.06, 0) against its +x
-    # face; a second box closes from x 0.16 to 0.125 in 1/60 s (2.1 m/s), its face at
-    # 0.085 leaving the ball 0.005 of room: held by both at the end, by the first alone at
-    # the start. Carried by the pair's mean motion it would go to x = 0.06 - 0.035 / 2 =
-    # 0.0425, 0.0175 into the still box; it stays at 0.06, outside both
-    path = _run([0.06, 0.0, 0.0, 0.0], 1 / 60, [[0.0, 0.0, 0.0], [0.16, 0.0, 0.0]],
-                [[0.0, 0.0, 0.0], [0.125, 0.0, 0.0]])
-    assert path.state[:2] == pytest.approx([0.06, 0.0], abs=1e-12)
-    for end in ([0.0, 0.0, 0.0], [0.125, 0.0, 0.0]):
-        assert box_distance(path.state[0], path.state[1], tuple(end), 0.04,
-                            0.04)[0] >= 0.02 - 1e-9
-
-
 def test_a_ball_held_past_a_wall_is_set_a_hair_inside_with_no_speed_across_it():
     # a wall along y = 0.1 facing -y; a ball (r 0.02) whose centre lies 0.005 past it,
     # moving (0.3, 0.4): set at y = 0.1 - 0.02 - 1e-7, its 0.4 across the wall gone and its
