@@ -36,6 +36,10 @@ PASSES = 4
 #: Within this share of its radius of a second robot's box, a ball set against one is
 #: squeezed between the two (``_pinched``).
 PINCH = 0.5
+#: Within this share of its radius of touching a wall, a ball held there has no speed into
+#: it (``hold_inside``; wider, a ball the robot pushed that hits the wall a few ms after
+#: the picture lost the speed it really has: measured on ``pinch-mm``, docs/notes/ball.md).
+AT_WALL = 0.1
 #: How far (m) beyond a wall a ball can be that crossed it this frame (farther: elsewhere).
 CROSSED = 0.25
 
@@ -204,7 +208,7 @@ def advance(start: np.ndarray, predicted: np.ndarray, dt: float,
         state = np.array(rolled(state, dt - t, model.deceleration))
     else:  # untouched: the filter's own prediction (walls and all)
         state = np.asarray(predicted, dtype=float).copy()
-    pushed = _project(state, ends, rates, model, walls if resolved else None) \
+    pushed = _project(state, ends, rates, model, walls, bool(resolved)) \
         or resolved > len(hits)
     holding = _holding(state, ends, model) if pushed else []
     if len(holding) >= 2 and _holding(np.asarray(start, dtype=float), starts, model):
@@ -305,19 +309,22 @@ def _carried(state: tuple[float, ...], t: float, k: int, other: int, starts: Pos
 
 
 def _project(state: np.ndarray, ends: Poses, rates: Rates, model: BallContactModel,
-             walls: Walls | None) -> bool:
+             walls: Walls | None, rolled_open: bool = True) -> bool:
     """Push the ball (in place) out of every box it ends in, and its velocity's part into
-    the box to the box's; and (given ``walls``: after a contact, which rolled it on the
-    open floor) back inside the walls. A few passes, boxes last; then, squeezed between a
-    box and a wall without room, the wall wins: set against it, its speed into it gone
-    (the robot's estimated box overlaps it, but no ball goes through a wall, and one
-    left beyond it is never brought back). A ball past a wall is set against it, not
-    mirrored back as the free roll bounces it: mirrored, a ball the box pushed past the
-    wall lands back inside the box and is pushed out of its far side. Whether it moved."""
+    the box to the box's; and (given ``walls``) back inside the walls: after a contact,
+    which rolled it on the open floor (``rolled_open``), or once a box pushed it (the
+    filter's own prediction lies inside the walls, but a box ending over it pushed it
+    past one: ``pinch-mm`` seed 7, 1.9 mm past, moving into it at 1 m/s). A few passes,
+    boxes last; then, squeezed between a box and a wall without room, the wall wins: set
+    against it, its speed into it gone (the robot's estimated box overlaps it, but no ball
+    goes through a wall, and one left beyond it is never brought back). A ball past a
+    wall is set against it, not mirrored back as the free roll bounces it: mirrored, a
+    ball the box pushed past the wall lands back inside the box and is pushed out of its
+    far side. Whether it moved."""
     moved = walled = boxed = False
     for _ in range(PASSES):
-        again = walls is not None and _inside_walls(state, model.radius,
-                                                    model.wall_restitution, walls)
+        again = walls is not None and (rolled_open or boxed) and _inside_walls(
+            state, model.radius, model.wall_restitution, walls)
         moved |= again
         walled |= again
         for k in range(len(ends)):
@@ -337,8 +344,8 @@ def _project(state: np.ndarray, ends: Poses, rates: Rates, model: BallContactMod
         if not again:
             break
     moved |= _held(state, ends, rates, model)
-    if walls is not None and (_inside_walls(state, model.radius, 0.0, walls)
-                              or (walled and boxed)):
+    if walls is not None and (rolled_open or boxed) and (
+            _inside_walls(state, model.radius, 0.0, walls) or (walled and boxed)):
         # squeezed against a wall: the wall holds it, the robot's box yields, and it
         # neither goes into the wall nor bounces off it (the robot presses it there)
         _inside_walls(state, model.radius, -1.0, walls, PINCH * model.radius)
@@ -379,8 +386,20 @@ def hold_inside(state: np.ndarray, radius: float, walls: Walls) -> bool:
     """Set the ball (x, y, vx, vy, in place) against every wall it crossed (its centre
     nearer the wall than its radius, within ``CROSSED`` beyond it), a hair inside, with no
     speed across the wall either way: held there, as the end of a frame's contact holds a
-    ball a robot squeezes against a wall. Whether it moved."""
-    return _inside_walls(state, radius, -1.0, walls)
+    ball a robot squeezes against a wall. A ball not past a wall but within ``AT_WALL`` of
+    its radius of touching it loses its speed into the wall (a ball held at a robot's front
+    by the wall, given the robot's velocity, pressed on into the wall at it: the roll then
+    bounced it off the wall, away from the front that holds it there). Whether it moved."""
+    moved = _inside_walls(state, radius, -1.0, walls)
+    px, py, vx, vy = state.tolist()
+    for sx, sy, nx, ny, dx, dy, length in walls:
+        ox, oy = px - sx, py - sy
+        c, into = ox * nx + oy * ny, vx * nx + vy * ny
+        if into < 0.0 and c < radius + AT_WALL * radius and 0.0 <= ox * dx + oy * dy <= length:
+            vx, vy = vx - into * nx, vy - into * ny
+            moved = True
+    state[2:] = vx, vy
+    return moved
 
 
 def _inside_walls(state: np.ndarray, radius: float, restitution: float,
