@@ -36,6 +36,10 @@ GAIN_SIGMAS = 3.0
 #: the wall and the robot: a wedge drives it out faster than the robot moves, so its speed
 #: tells no kick.
 PINCH_GAP = 0.01
+#: A ball leaving faster than this (m/s) jumped, no robot kicked it: put back on the centre
+#: spot after a goal, picked up, a second ball (the league's kicks are capped at 6.5 m/s; the
+#: wire format refuses speeds over 20 m/s).
+KICK_SPEED_LIMIT = 10.0
 #: A detection comes out of hiding when the ball was last detected more than this many
 #: frame periods before it (the shortest interval between two frames so far).
 UNSEEN_PERIODS = 1.5
@@ -522,8 +526,11 @@ class KickDetector:
         return True, robot
 
     def _kick(self, robot: RobotRef | None, t0: float, sx: float, sy: float, kvx: float,
-              kvy: float) -> Kick:
-        """The kick with its stop, the ball's roll from the start (``roll``)."""
+              kvy: float) -> Kick | None:
+        """The kick with its stop, the ball's roll from the start (``roll``); None for a
+        ball faster than ``KICK_SPEED_LIMIT``, which jumped."""
+        if not math.hypot(kvx, kvy) <= KICK_SPEED_LIMIT:
+            return None
         stop_after, stop_x, stop_y = roll(sx, sy, kvx, kvy, self.model, self.walls).stop
         return Kick(robot, t0, sx, sy, kvx, kvy, t0 + stop_after, stop_x, stop_y)
 

@@ -31,7 +31,11 @@ async def _frame_with_truth(url: str) -> dict:
 
 @pytest.mark.timeout(240)
 def test_launch_serves_the_field_view_and_mi20_ui_steers_the_running_system(system_file):
-    system_file.write_text(system_file.read_text() + '[decision]\npolicy = "hold"\n')
+    # robots that hold still on a field without a ball, whose opponents stand still: the
+    # swap is then judged by where they stand (with the ball, the opponents play it and may
+    # shove an own robot between the frames compared)
+    system_file.write_text(system_file.read_text()
+                           + '[decision]\npolicy = "hold"\n[sim]\nball = false\n')
     system, _ = load_system(system_file)
 
     async def scenario():

@@ -515,3 +515,18 @@ def test_a_ball_squeezed_out_between_a_robot_and_a_wall_is_no_kick(off_wall, kic
     positions = [(0.3 + 1.2 * max(k * DT - 60.5 * DT, 0.0), y) for k in range(90)]
     kicks = _run(_detector(), positions, lambda t: (robot, ()))
     assert len(kicks) == int(kicked)
+
+
+def test_a_ball_that_jumps_faster_than_any_kick_is_no_kick():
+    # a ball at rest at robot 3's front, hidden, then seen 0.6 m away one frame later (put
+    # back on the centre spot after a goal, a second ball): 36 m/s, over the 10 m/s limit
+    detector = _detector()
+    kicker = (_robot(3, 0.0, 0.0),)
+    frames = [(k, BallDetection(FRONT, 0.0), BallState(FRONT, 0.0, 0.0, 0.0))
+              for k in range(30)]
+    frames += [(30 + k, None, BallState(FRONT, 0.0, 0.0, 0.0, BallVisibility.OCCLUDED))
+               for k in range(3)]
+    frames += [(33 + k, BallDetection(FRONT + 0.6, 0.0), BallState(FRONT + 0.6, 0.0, 0.0, 0.0))
+               for k in range(5)]
+    assert _frames(detector, frames, lambda t: (kicker, ())) == []
+    assert detector.kicks == 0

@@ -4,7 +4,7 @@ import math
 
 import numpy as np
 import pytest
-from hypothesis import given
+from hypothesis import assume, given
 from hypothesis import strategies as st
 
 from mi20.estimator.motion import BallModel, Control, DriveModel, constant_velocity, drive, roll
@@ -70,6 +70,10 @@ def test_sideways_slide_is_braked_by_the_tyres():
 @given(st.lists(st.floats(-3, 3), min_size=6, max_size=6), st.floats(-2, 2), st.floats(-10, 10),
        st.floats(0.005, 0.1))
 def test_drive_jacobian_matches_finite_differences(values, cv, cw, dt):
+    # away from the kink where the tyres brake a sideways slide to a stop exactly within
+    # dt (there the model has no derivative, and finite differences straddle it)
+    lateral = -math.sin(values[2]) * values[3] + math.cos(values[2]) * values[4]
+    assume(abs(abs(lateral) - MODEL.lateral_deceleration * dt) > 1e-4)
     x = _state(*values)
     control = Control(cv, cw)
     _, jac = drive(x, control, dt, MODEL)
