@@ -60,6 +60,9 @@ from mi20.world import (
 
 Clock = Callable[[], int]
 STAGES = ("predict", "correct", "associate", "update")
+#: No driven robot's models (trust prior, the two models' states and covariances): empty
+_NO_MODELS = (np.zeros(0), np.zeros((0, 3)), np.zeros((0, 3, 3)), np.zeros((0, 3)),
+              np.zeros((0, 3, 3)))
 _BALL_ROW = np.zeros(1, dtype=np.int64)  # the ball bank's one row, as the banks take rows
 _NO_PAIRS = np.zeros((0, 2), dtype=np.int64)
 _NO_BALL = np.zeros((0, 2))
@@ -219,8 +222,7 @@ class Estimator:
         self._trust_bounds = (trust.floor, trust.ceiling)
         self._gate_growth = (gating.threshold, gating.growth, gating.max_threshold)
         self._fused_gating = self._fused and isinstance(self._match, GlobalGating)
-        self._no_models = (np.zeros(0), np.zeros((0, 3)), np.zeros((0, 3, 3)),
-                           np.zeros((0, 3)), np.zeros((0, 3, 3)))
+        self._no_models = _NO_MODELS
         self.ball_events = BallEvents(config.ball_events, box, ball, self._wall_lines)
 
     def reidentify(self, own: Mapping[int, Pose]) -> None:
