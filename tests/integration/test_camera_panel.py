@@ -9,11 +9,13 @@ from test_field_view_browser import Mi20, _until, browser  # noqa: F401  (the fi
 @pytest.mark.timeout(300)
 def test_the_camera_panel_shows_a_shifted_camera_red(browser, tmp_path):  # noqa: F811
     config = tmp_path / "system.toml"
-    # the own robots stand at x = +-0.45 m: in the overlaps of cameras 0 and 1, 1 and 2
+    # the own robots stand at x = +-0.45 m: in the overlaps of cameras 0 and 1, 1 and 2;
+    # the clock judged loosely (50 ms): the three cameras share one process, which a loaded
+    # machine schedules late by up to 10 ms, and the panel's offset is what is tested here
     config.write_text('[links]\ncontrol = "inproc://control"\nworld = "inproc://world"\n'
                       'truth = "inproc://truth"\nvision = "inproc://vision"\n'
                       '[decision]\npolicy = "hold"\n'
-                      '[vision]\nsource = "ssl-vision"\nport = 0\n'
+                      '[vision]\nsource = "ssl-vision"\nport = 0\nmax_clock_offset = 0.05\n'
                       '[sim]\nopponents = 0\nball = false\ncameras = 3\n'
                       '[[sim.faults]]\ncamera = 1\nshift_x = 0.03\n')
     run = Mi20("run", "--config", str(config), "--duration", "120", "--ui", "127.0.0.1:0")
